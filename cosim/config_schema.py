@@ -1,0 +1,160 @@
+"""Load frozen dataclasses from TOML tables, collecting every problem before failing.
+
+A configuration section is a frozen dataclass whose fields carry type hints (``float``,
+``int``, ``bool``, ``str``, ``tuple[float, ...]``, ``X | None``, nested dataclasses) and an
+optional ``metadata={"check": callable}`` returning a problem message or ``None``. The loader
+reports unknown keys, wrong types, missing required keys and failed checks, each with its
+dotted key, in one :class:`cosim.errors.ConfigurationError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Callable, Mapping
+from typing import Any, TypeVar
+
+from cosim.errors import ConfigurationError
+
+T = TypeVar("T")
+
+Check = Callable[[Any], "str | None"]
+
+
+def positive(value: float) -> str | None:
+    """Check: strictly positive."""
+    return None if value > 0 else f"must be positive, got {value!r}"
+
+
+def non_negative(value: float) -> str | None:
+    """Check: zero or positive."""
+    return None if value >= 0 else f"must not be negative, got {value!r}"
+
+
+def one_of(*choices: str) -> Check:
+    """Check: one of the given strings."""
+
+    def check(value: str) -> str | None:
+        return None if value in choices else f"must be one of {', '.join(choices)}; got {value!r}"
+
+    return check
+
+
+def in_range(lo: float, hi: float) -> Check:
+    """Check: lo <= value <= hi."""
+
+    def check(value: float) -> str | None:
+        return None if lo <= value <= hi else f"must lie in [{lo}, {hi}], got {value!r}"
+
+    return check
+
+
+def field(default: Any = dataclasses.MISSING, check: Check | None = None, doc: str = "") -> Any:
+    """A dataclass field with an optional value check and a one-line description."""
+    meta = {"check": check, "doc": doc}
+    if isinstance(default, (list, dict, set)):
+        raise TypeError("use tuples for sequence defaults")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, key: str, problems: list[str]) -> Any:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        if len(inner) == 1:
+            return _convert(value, inner[0], key, problems)
+        for arg in inner:
+            trial: list[str] = []
+            out = _convert(value, arg, key, trial)
+            if not trial:
+                return out
+        problems.append(f"{key}: expected {' or '.join(_type_name(a) for a in inner)}, "
+                        f"got {type(value).__name__}")
+        return None
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            problems.append(f"{key}: expected a list, got {type(value).__name__}")
+            return None
+        (item_type, *_rest) = typing.get_args(tp) or (Any,)
+        return tuple(_convert(v, item_type, f"{key}[{i}]", problems) for i, v in enumerate(value))
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            problems.append(f"{key}: expected a table, got {type(value).__name__}")
+            return None
+        return _build(tp, value, key, problems)
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            problems.append(f"{key}: expected a number, got {type(value).__name__} {value!r}")
+            return None
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            problems.append(f"{key}: expected an integer, got {type(value).__name__} {value!r}")
+            return None
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            problems.append(f"{key}: expected true or false, got {type(value).__name__}")
+            return None
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            problems.append(f"{key}: expected a string, got {type(value).__name__}")
+            return None
+        return value
+    if tp is Any:
+        return value
+    raise TypeError(f"unsupported configuration type {tp!r} for {key}")
+
+
+def _build(cls: type[T], data: Mapping[str, Any], prefix: str, problems: list[str]) -> T | None:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    dot = f"{prefix}." if prefix else ""
+    for key in data:
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            problems.append(f"{dot}{key}: unknown key (known keys: {known})")
+    values: dict[str, Any] = {}
+    start = len(problems)
+    for name, f in fields.items():
+        key = f"{dot}{name}"
+        if name in data:
+            local: list[str] = []
+            value = _convert(data[name], hints[name], key, local)
+            problems.extend(local)
+            check = f.metadata.get("check")
+            if not local and check is not None and value is not None:
+                msg = check(value)
+                if msg:
+                    problems.append(f"{key}: {msg}")
+            values[name] = value
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            problems.append(f"{key}: required key missing")
+    if len(problems) > start:
+        return None
+    return cls(**values)
+
+
+def load_dataclass(cls: type[T], data: Mapping[str, Any], context: str = "") -> T:
+    """Build ``cls`` from a parsed TOML mapping, or raise one ConfigurationError.
+
+    Cross-field checks go in the dataclass's optional ``problems()`` method, which returns a
+    list of messages; they run only when every field parsed.
+    """
+    problems: list[str] = []
+    obj = _build(cls, data, "", problems)
+    if obj is not None and hasattr(obj, "problems"):
+        problems.extend(obj.problems())
+    if problems:
+        raise ConfigurationError(problems, context)
+    assert obj is not None
+    return obj

@@ -1,0 +1,176 @@
+"""Scenario files: what a train–bridge seismic run is made of, as frozen dataclasses.
+
+A scenario TOML file has the tables ``[scenario]``, ``[bridge]``, ``[track]``, ``[train]``,
+``[earthquake]``, ``[solver]`` and ``[output]``; every key has a default except the
+scenario's name, so the smallest scenario file is ``[scenario] name = "x"``. Units are in the
+key names. :func:`load_scenario` reports every unknown key, wrong type and impossible value in
+one :class:`cosim.errors.ConfigurationError`.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from cosim.config_schema import field, in_range, load_dataclass, non_negative, one_of, positive
+from cosim.errors import ConfigurationError
+
+CASES = ("train-only", "ec8-mass", "coupled")
+"""The paper's analysis cases: (i) train, no earthquake; (ii) bridge alone with 0.3·Qk
+traffic mass under the earthquake; (iii) train and bridge coupled under the earthquake."""
+
+
+@dataclass(frozen=True)
+class ScenarioSection:
+    name: str = field(doc="short name, used for result file names")
+    description: str = field("", doc="free text")
+    case: str = field("coupled", check=one_of(*CASES), doc="analysis case")
+
+
+@dataclass(frozen=True)
+class BridgeSection:
+    radius_m: float = field(750.0, check=positive, doc="radius of the horizontal curve")
+    spans_m: tuple[float, ...] = field((36.0, 45.0, 45.0, 45.0, 36.0), doc="span lengths")
+    length_m: float = field(207.0, check=positive, doc="deck length, must equal sum(spans)")
+    azimuth_deg: float = field(
+        0.0, check=in_range(-360.0, 360.0), doc="deck chord azimuth, clockwise from north"
+    )
+    integrator: str = field("full", check=one_of("full", "modal"))
+    cutoff_hz: float | None = field(None, check=positive, doc="modal integrator cut-off")
+    n_modes: int | None = field(None, check=positive, doc="modal integrator mode count")
+    damping_ratio: float = field(0.02, check=in_range(0.0, 0.5))
+    cracked_factor: float = field(0.5, check=in_range(0.01, 1.0))
+
+
+@dataclass(frozen=True)
+class TrackSection:
+    index: int = field(1, check=in_range(1, 2), doc="track the train runs on (1 or 2)")
+    cant_rad: float = field(0.105, check=in_range(-0.2, 0.2))
+    conicity: float = field(0.05, check=in_range(0.0, 0.5))
+    approach_m: float = field(
+        5.0, check=non_negative, doc="gap between the first wheel and the bridge at t = 0"
+    )
+
+
+@dataclass(frozen=True)
+class TrainSection:
+    vehicles: int = field(10, check=in_range(1, 100))
+    vehicle: str = field("pioneer", doc="vehicle parameter set or file")
+    spacing_m: float = field(25.0, check=positive, doc="distance between vehicle fronts")
+    speed_kmh: float = field(120.0, check=positive)
+    contact: str = field("rigid", check=one_of("rigid", "hertz"))
+    friction: float = field(0.3, check=in_range(0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class EarthquakeSection:
+    record: str = field("synthetic", doc="'synthetic' or 'files'")
+    files: tuple[str, ...] = field((), doc="AT2 files (east, north, up or PEER names)")
+    seed: int = field(1972, doc="seed of the synthetic record")
+    scale: float = field(1.0, check=non_negative)
+    start_s: float = field(0.0, doc="earthquake start relative to the first vehicle entering")
+
+
+@dataclass(frozen=True)
+class SolverSection:
+    kind: str = field("cosim", check=one_of("cosim", "monolithic"))
+    step_s: float = field(0.002, check=in_range(1e-5, 0.05))
+    scheme: str = field("gauss-seidel", check=one_of("jacobi", "gauss-seidel"))
+    implicit: bool = field(True)
+    acceleration: str = field(
+        "iqn-ils", check=one_of("none", "constant", "aitken", "iqn-ils", "newton")
+    )
+    tolerance: float = field(1e-6, check=positive)
+    max_iterations: int = field(20, check=positive)
+    on_nonconvergence: str = field("warn", check=one_of("raise", "warn", "accept"))
+    duration_s: float | None = field(
+        None, check=positive,
+        doc="end the run this long after the first vehicle enters the bridge (default: when "
+        "the last vehicle has left it)",
+    )
+
+
+@dataclass(frozen=True)
+class OutputSection:
+    directory: str = field("results")
+    flush_s: float = field(1.0, check=positive, doc="wall-time between HDF5 flushes")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete scenario; see the module docstring for the file layout."""
+
+    scenario: ScenarioSection = field()
+    bridge: BridgeSection = field(BridgeSection())
+    track: TrackSection = field(TrackSection())
+    train: TrainSection = field(TrainSection())
+    earthquake: EarthquakeSection = field(EarthquakeSection())
+    solver: SolverSection = field(SolverSection())
+    output: OutputSection = field(OutputSection())
+
+    def problems(self) -> list[str]:
+        """Cross-field checks."""
+        out = []
+        b = self.bridge
+        if not b.spans_m or any(s <= 0 for s in b.spans_m):
+            out.append("bridge.spans_m: every span must be positive")
+        elif not math.isclose(sum(b.spans_m), b.length_m, rel_tol=0, abs_tol=1e-6):
+            out.append(
+                f"bridge.spans_m: spans sum to {sum(b.spans_m):g} m but bridge.length_m is "
+                f"{b.length_m:g} m"
+            )
+        if b.integrator == "modal" and b.cutoff_hz is None and b.n_modes is None:
+            out.append("bridge.integrator: 'modal' needs bridge.cutoff_hz or bridge.n_modes")
+        eq = self.earthquake
+        if eq.record not in ("synthetic", "files"):
+            out.append(f"earthquake.record: must be 'synthetic' or 'files', got {eq.record!r}")
+        elif eq.record == "files" and len(eq.files) != 3:
+            out.append("earthquake.files: three component files are needed with record='files'")
+        return out
+
+    @property
+    def speed_mps(self) -> float:
+        """Running speed [m/s]."""
+        return self.train.speed_kmh / 3.6
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
+        """A copy with dotted keys replaced (``{"train.speed_kmh": 160}``), re-validated."""
+        data = to_dict(self)
+        for dotted, value in overrides.items():
+            section, _, key = dotted.partition(".")
+            if section not in data or not key:
+                raise ConfigurationError([f"{dotted}: unknown key"], "overrides")
+            data[section][key] = value
+        return load_dataclass(Scenario, data, context="overrides")
+
+
+def to_dict(scenario: Scenario) -> dict[str, dict[str, Any]]:
+    """The scenario as nested plain dictionaries (TOML-compatible apart from ``None``)."""
+    from dataclasses import asdict
+
+    out = asdict(scenario)
+    for section in out.values():
+        for key, value in list(section.items()):
+            if isinstance(value, tuple):
+                section[key] = list(value)
+            elif value is None:
+                del section[key]
+    return out
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigurationError([f"{path}: no such file"], "scenario") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
+    return load_dataclass(Scenario, data, context=str(path))
+
+
+__all__ = ["CASES", "Scenario", "load_scenario", "replace", "to_dict"]

@@ -1,0 +1,150 @@
+"""Print the intensity measures of ground-motion records and draw them.
+
+For each PEER AT2 file given, or for the embedded synthetic default record (``--synthetic``,
+also when no file is given), prints NPTS, DT, PGA [g] and its time, PGV, the 5–95 % Arias
+duration, the smoothed Fourier peak frequency and the mean period. ``--plot PNG`` draws the
+layout of the paper's figure 3 (acceleration histories and Fourier spectra). Every file is
+read and checked before anything is printed or drawn.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from cosim.ground_motion.at2 import read_at2
+from cosim.ground_motion.components import orientation_from_label
+from cosim.ground_motion.figure import PlottedComponent, plot_ground_motion
+from cosim.ground_motion.intensity import IntensityMeasures, intensity_measures
+from cosim.ground_motion.synthetic import SyntheticParameters, synthetic_motion
+
+COMMAND = "record"
+HELP = "intensity measures (PGA, PGV, Arias duration, spectra) of AT2 records"
+
+_SYNTHETIC_NAMES = ("E-W", "N-S", "U-D")
+
+
+@dataclass(frozen=True)
+class _Row:
+    name: str
+    source: str
+    synthetic: bool
+    samples: object
+    dt_s: float
+    measures: IntensityMeasures
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("files", nargs="*", type=Path, metavar="FILE", help="PEER .AT2 files")
+    parser.add_argument(
+        "--synthetic", action="store_true", help="the embedded synthetic default record"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed of the synthetic record (default: embedded)"
+    )
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--plot", type=Path, metavar="PNG", help="draw the figure-3 layout")
+
+
+def run(args: argparse.Namespace) -> int:
+    rows = [_file_row(path) for path in args.files]
+    if args.synthetic or not args.files:
+        rows.extend(_synthetic_rows(args.seed))
+    if args.json:
+        print(json.dumps([_as_json(row) for row in rows], indent=2))
+    else:
+        print(_table(rows))
+    if args.plot:
+        _plot(rows, args.plot)
+    return 0
+
+
+def _file_row(path: Path) -> _Row:
+    record = read_at2(path)
+    name = f"{record.component}" if record.component else path.stem
+    return _Row(
+        name=name,
+        source=path.name,
+        synthetic=False,
+        samples=record.acceleration_mps2,
+        dt_s=record.dt_s,
+        measures=intensity_measures(record.acceleration_mps2, record.dt_s),
+    )
+
+
+def _synthetic_rows(seed: int | None) -> list[_Row]:
+    parameters = SyntheticParameters() if seed is None else SyntheticParameters(seed=seed)
+    motion = synthetic_motion(parameters)
+    rows = []
+    for column, name in enumerate(_SYNTHETIC_NAMES):
+        samples = motion.acceleration_enu[:, column]
+        rows.append(
+            _Row(
+                name=f"SYNTHETIC {name}",
+                source=motion.sources[column],
+                synthetic=True,
+                samples=samples,
+                dt_s=motion.dt_s,
+                measures=intensity_measures(samples, motion.dt_s),
+            )
+        )
+    return rows
+
+
+def _as_json(row: _Row) -> dict[str, object]:
+    m = row.measures
+    return {
+        "component": row.name,
+        "source": row.source,
+        "synthetic": row.synthetic,
+        "npts": m.npts,
+        "dt_s": m.dt_s,
+        "pga_g": m.pga_g,
+        "pga_time_s": m.pga_time_s,
+        "pgv_m_per_s": m.pgv_mps,
+        "arias_intensity_m_per_s": m.arias_intensity_mps,
+        "arias_duration_5_95_s": m.arias_duration_s,
+        "fourier_peak_hz": m.fourier_peak_hz,
+        "mean_period_s": m.mean_period_s,
+    }
+
+
+def _table(rows: list[_Row]) -> str:
+    head = (
+        f"{'component':<14} {'source':<32} {'NPTS':>6} {'DT [s]':>7} {'PGA [g]':>8} "
+        f"{'at [s]':>7} {'PGV [cm/s]':>10} {'D5-95 [s]':>9} {'f_peak [Hz]':>11} {'Tm [s]':>7}"
+    )
+    lines = [head, "-" * len(head)]
+    for row in rows:
+        m = row.measures
+        lines.append(
+            f"{row.name:<14} {row.source:<32} {m.npts:>6d} {m.dt_s:>7.4f} {m.pga_g:>8.4f} "
+            f"{m.pga_time_s:>7.3f} {100 * m.pgv_mps:>10.1f} {m.arias_duration_s:>9.2f} "
+            f"{m.fourier_peak_hz:>11.2f} {m.mean_period_s:>7.3f}"
+        )
+    if any(row.synthetic for row in rows):
+        lines.append("SYNTHETIC rows: generated motion, not a recorded earthquake.")
+    return "\n".join(lines)
+
+
+def _figure_order(row: _Row) -> int:
+    orientation = orientation_from_label(row.name.split()[-1]) or orientation_from_label(
+        Path(row.source).stem
+    )
+    if row.name.endswith("U-D") or (orientation and orientation.direction_enu[2] != 0.0):
+        return 0
+    if row.name.endswith("N-S") or (orientation and abs(orientation.direction_enu[1]) > 0.7):
+        return 1
+    return 2
+
+
+def _plot(rows: list[_Row], path: Path) -> None:
+    ordered = sorted(rows, key=_figure_order)
+    components = [
+        PlottedComponent(f"{row.name} ({row.source})", row.samples, row.dt_s) for row in ordered
+    ]
+    synthetic = any(row.synthetic for row in rows)
+    title = "Ground motion" + (" - SYNTHETIC (generated, not recorded)" if synthetic else "")
+    plot_ground_motion(components, path, title)

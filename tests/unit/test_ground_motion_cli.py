@@ -1,0 +1,54 @@
+"""``cosim record``: table and JSON of intensity measures, the figure-3 plot."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.ground_motion.intensity import intensity_measures
+from cosim.ground_motion.synthetic import default_motion
+from cosim.ground_motion.units import STANDARD_GRAVITY_MPS2
+
+
+def test_synthetic_json_matches_the_library_and_is_labelled(capsys):
+    """With no file the command reports the embedded record, three rows marked synthetic,
+    whose numbers are those of the library functions on the same motion (to JSON's float
+    round trip, exact)."""
+    assert main(["record", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    motion = default_motion()
+    assert [row["component"] for row in rows] == ["SYNTHETIC E-W", "SYNTHETIC N-S", "SYNTHETIC U-D"]
+    for column, row in enumerate(rows):
+        assert row["synthetic"] is True
+        m = intensity_measures(motion.acceleration_enu[:, column], motion.dt_s)
+        assert row["npts"] == m.npts
+        assert row["pga_g"] == pytest.approx(m.pga_mps2 / STANDARD_GRAVITY_MPS2, rel=1e-15)
+        assert row["arias_duration_5_95_s"] == m.arias_duration_s
+        assert row["fourier_peak_hz"] == m.fourier_peak_hz
+
+
+def test_table_and_plot_of_a_written_file(tmp_path, capsys):
+    """A 2 Hz sine of 0.1 g in an AT2 file: the table shows PGA 0.1000 g and a 2.00 Hz
+    peak; the plot is a PNG file."""
+    dt, n = 0.005, 2000
+    values = 0.1 * np.sin(2 * np.pi * 2.0 * np.arange(n) * dt + 0.3)
+    fields = [f"{v:15.7E}" for v in values]
+    lines = [
+        "PEER NGA STRONG MOTION DATABASE RECORD",
+        "Sine, 1/1/2000, Lab, 90",
+        "ACCELERATION TIME SERIES IN UNITS OF G",
+        f"NPTS=   {n}, DT=   .0050 SEC,",
+    ]
+    lines += ["".join(fields[i : i + 5]) for i in range(0, n, 5)]
+    path = tmp_path / "SINE-LAB090.AT2"
+    path.write_text("\n".join(lines) + "\n")
+    png = tmp_path / "fig3.png"
+    assert main(["record", str(path), "--synthetic", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if "SINE-LAB090.AT2" in line).split()
+    assert row[2] == str(n) and row[4] == "0.1000" and row[8] == "2.00"
+    assert "SYNTHETIC" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,104 @@
+"""Fig. 6: car-body accelerations of the first and fifth vehicles and their derailment and
+offload factors, with the comfort limits and safety thresholds drawn."""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from cosim.results import metrics
+from cosim.results.figures import style
+from cosim.results.labels import legend_labels, record_caption
+from cosim.results.metrics import static_loads
+from cosim.results.reader import RunFile
+
+
+def chosen_vehicles(runs: list[RunFile]) -> list[str]:
+    """The first and the fifth vehicle (the last one when the train is shorter)."""
+    groups = runs[0].vehicle_groups() if runs else []
+    if not groups:
+        return []
+    second = groups[4] if len(groups) >= 5 else groups[-1]
+    return [groups[0]] if second == groups[0] else [groups[0], second]
+
+
+def _max_over_wheels(factor: np.ndarray, on_bridge: np.ndarray) -> np.ndarray:
+    """Largest factor over the wheels on the bridge per sample; NaN when none is on it."""
+    masked = np.where(on_bridge, factor, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmax(masked, axis=1)
+
+
+def peak_point_history(time_s: np.ndarray, values: np.ndarray, on: np.ndarray) -> np.ndarray:
+    """History of the car-body point (column of ``values`` (n, 3)) holding the peak |value|
+    while the vehicle is on the bridge (``on`` (n,)); NaN while it is off the bridge."""
+    peak = metrics.peak_abs(time_s, values, on)
+    column = peak.column if peak else 1
+    return np.where(on, values[:, column], np.nan)
+
+
+def plot_vehicle_response(runs: list[RunFile], path: Path) -> Path:
+    """Fig. 6: rows vertical / lateral car-body acceleration [m/s²], derailment factor Q/P and
+    offload factor ΔP/P_static (largest over the wheels on the bridge); columns the first and
+    fifth vehicles; one line per run, drawn while the vehicle is on the bridge."""
+    groups = chosen_vehicles(runs)
+    fig, axes = style.new_figure(4, len(groups), row_in=2.4)
+    colors = ["black", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
+    lines = list(
+        zip(
+            runs,
+            itertools.cycle(style.TIMING_STYLES),
+            itertools.cycle(colors),
+            legend_labels(runs),
+            strict=False,
+        )
+    )
+    letters = iter("abcdefghijklmnop")
+    rows = (
+        ("carbody_az", "vertical acceleration [m/s²]", metrics.VERTICAL_COMFORT_LIMIT_MPS2),
+        ("carbody_ay", "lateral acceleration [m/s²]", metrics.LATERAL_COMFORT_LIMIT_MPS2),
+        ("Q/P", "derailment factor Q/P [-]", metrics.DERAILMENT_LIMIT),
+        ("dP/P", "offload factor ΔP/P [-]", metrics.OFFLOAD_LIMIT),
+    )
+    for col, group in enumerate(groups):
+        for row, (what, ylabel, limit) in enumerate(rows):
+            ax = axes[row, col]
+            for run, linestyle, color, label in lines:
+                if group not in run.vehicle_groups():
+                    continue
+                on = run.signal(f"{group}/on_bridge").astype(bool)
+                if what.startswith("carbody"):
+                    y = peak_point_history(run.time, run.signal(f"{group}/{what}"), on.any(axis=1))
+                elif what == "Q/P":
+                    factor = metrics.derailment_factor(
+                        run.signal(f"{group}/P"), run.signal(f"{group}/Q")
+                    )
+                    y = _max_over_wheels(factor, on)
+                else:
+                    P_static = static_loads(run, group)
+                    if P_static is None:
+                        continue
+                    y = _max_over_wheels(
+                        metrics.offload_factor(run.signal(f"{group}/P"), P_static), on
+                    )
+                ax.plot(run.time, y, linestyle=linestyle, color=color, linewidth=0.8, label=label)
+            symmetric = what.startswith("carbody")
+            style.limit_lines(
+                ax, (limit, -limit) if symmetric else (limit,), "comfort limit / safety threshold"
+            )
+            ax.set_ylabel(ylabel)
+            number = int(group.split("_")[1])
+            style.panel(ax, next(letters), f"vehicle {number}")
+        axes[-1, col].set_xlabel("time [s] (0: first vehicle enters the bridge)")
+    style.figure_legend(fig, axes[0, 0], columns=len(runs) + 1)
+    style.caption(
+        fig,
+        "Car-body accelerations (floor point with the peak) and running-safety factors "
+        "(largest over the wheels on the bridge)",
+        record_caption(runs),
+    )
+    return style.save(fig, path)

@@ -1,0 +1,50 @@
+"""Labels of runs and cases for figures, tables and summaries."""
+
+from __future__ import annotations
+
+from cosim.results.reader import RunFile
+
+CASE_LABELS = {
+    "train-only": "(i) train, no earthquake",
+    "ec8-mass": "(ii) bridge + 0.3·Qk mass",
+    "coupled": "(iii) train + bridge",
+}
+"""The paper's three analysis cases."""
+
+
+def case_label(case: str) -> str:
+    """Readable label of an analysis case (the case name itself when unknown)."""
+    return CASE_LABELS.get(case, case or "run")
+
+
+def earthquake_label(start_s: float | None) -> str:
+    """``"earthquake at 3.11 s"`` or ``"no earthquake"``."""
+    return "no earthquake" if start_s is None else f"earthquake at {start_s:.2f} s"
+
+
+def run_label(run: RunFile, with_start: bool = False, with_case: bool = True) -> str:
+    """Label of one run in a legend: its case, and its earthquake start when asked."""
+    parts = [case_label(run.case)] if with_case else []
+    if with_start and run.earthquake_start_s is not None and run.case != "train-only":
+        parts.append(earthquake_label(run.earthquake_start_s))
+    return ", ".join(parts) or case_label(run.case)
+
+
+def legend_labels(runs: list[RunFile]) -> list[str]:
+    """Distinct, short legend labels: the case, the start time only where needed."""
+    cases = {r.case for r in runs}
+    several_per_case = len(cases) < len(runs)
+    return [
+        run_label(r, with_start=several_per_case, with_case=len(cases) > 1 or not several_per_case)
+        for r in runs
+    ]
+
+
+def record_caption(runs: list[RunFile]) -> str:
+    """``"Record: ..."`` naming the distinct record labels of the runs (synthetic marked)."""
+    labels = []
+    for run in runs:
+        label = run.record_label
+        if label and label not in labels:
+            labels.append(label)
+    return "Record: " + ("; ".join(labels) if labels else "not recorded")

@@ -1,0 +1,208 @@
+"""Reading a run file: time, signals, units, root attributes and stored metrics.
+
+:class:`RunFile` checks that the file is a cosim run file of a layout version it knows and
+raises :class:`~cosim.results.errors.RunFileError` otherwise. A run file left ``running`` by
+a crash is opened in SWMR read mode, which tolerates the open-for-writing flag a killed
+writer leaves behind; every sample up to the writer's last flush is there.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from types import TracebackType
+
+import h5py
+import numpy as np
+
+from cosim.results import layout
+from cosim.results.errors import RunFileError
+from cosim.results.metrics_store import read_metrics
+
+
+def _open(path: Path) -> h5py.File:
+    if not path.is_file():
+        raise RunFileError(path, "no such file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as plain_error:
+        try:
+            return h5py.File(path, "r", swmr=True)
+        except OSError:
+            raise RunFileError(path, f"not an HDF5 file ({plain_error})") from None
+
+
+class RunFile:
+    """A run file opened for reading (layout version 1).
+
+    Parameters
+    ----------
+    path
+        The run file.
+
+    Raises
+    ------
+    RunFileError
+        The file does not exist, is not HDF5, is not a cosim run file, or has a layout version
+        this version of cosim does not read.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._file = _open(self.path)
+        try:
+            self._check()
+        except RunFileError:
+            self._file.close()
+            raise
+
+    def _check(self) -> None:
+        attrs = self._file.attrs
+        fmt = attrs.get("format")
+        if isinstance(fmt, bytes):
+            fmt = fmt.decode("utf-8", "replace")
+        if fmt != layout.FORMAT:
+            raise RunFileError(self.path, f"not a cosim run file (root attribute format = {fmt!r})")
+        version = attrs.get("layout_version")
+        if isinstance(version, np.generic):
+            version = version.item()
+        if version != layout.LAYOUT_VERSION:
+            raise RunFileError(
+                self.path,
+                f"run-file layout version {version!r} is not supported "
+                f"(this cosim reads version {layout.LAYOUT_VERSION})",
+            )
+        if layout.TIME_DATASET not in self._file or layout.SIGNALS_GROUP not in self._file:
+            raise RunFileError(self.path, "run file without /time or /signals")
+
+    # ------------------------------------------------------------------ attributes
+    @property
+    def attrs(self) -> dict[str, object]:
+        """All root attributes, as plain Python values."""
+        out = {}
+        for key, value in self._file.attrs.items():
+            out[key] = value.item() if isinstance(value, np.generic) else value
+        return out
+
+    def attr(self, key: str, default: object = None) -> object:
+        """One root attribute, or ``default`` when it is absent."""
+        value = self._file.attrs.get(key, default)
+        return value.item() if isinstance(value, np.generic) else value
+
+    @property
+    def status(self) -> str:
+        return str(self.attr("status", "unknown"))
+
+    @property
+    def record_label(self) -> str:
+        label = str(self.attr("record_label", ""))
+        if self.attr("record_synthetic", False) and "synthetic" not in label.lower():
+            label = f"synthetic {label}".strip()
+        return label
+
+    @property
+    def step_s(self) -> float:
+        return float(self.attr("step_s", float("nan")))
+
+    def _scenario(self) -> dict:
+        try:
+            return tomllib.loads(str(self.attr("scenario_toml", "")))
+        except tomllib.TOMLDecodeError:
+            return {}
+
+    @property
+    def case(self) -> str:
+        """Analysis case (``train-only``, ``ec8-mass``, ``coupled``), or ``""``."""
+        case = self.attr("case", "")
+        if not case:
+            case = self._scenario().get("scenario", {}).get("case", "")
+        return str(case)
+
+    @property
+    def earthquake_start_s(self) -> float | None:
+        """Earthquake start [s] relative to the first vehicle entering; ``None`` for case (i)
+        and when not recorded."""
+        if self.case == "train-only":
+            return None
+        value = self.attr("earthquake_start_s")
+        if value is None:
+            value = self._scenario().get("earthquake", {}).get("start_s")
+        return None if value is None else float(value)
+
+    # ------------------------------------------------------------------ data
+    @property
+    def time(self) -> np.ndarray:
+        """Sample instants [s], shape (n,)."""
+        return self._file[layout.TIME_DATASET][...]
+
+    @property
+    def samples(self) -> int:
+        return int(self._file[layout.TIME_DATASET].shape[0])
+
+    def _dataset(self, key: str) -> h5py.Dataset:
+        ds = self._file[layout.SIGNALS_GROUP].get(key)
+        if not isinstance(ds, h5py.Dataset):
+            raise RunFileError(self.path, f"no signal {key!r}")
+        return ds
+
+    def has(self, key: str) -> bool:
+        """True when ``/signals/<key>`` is a time series of this file."""
+        ds = self._file[layout.SIGNALS_GROUP].get(key)
+        return isinstance(ds, h5py.Dataset) and ds.attrs.get("kind") == layout.KIND_SERIES
+
+    def signal(self, key: str) -> np.ndarray:
+        """Time series ``"<group>/<name>"``, shape (n,) or (n, k), trimmed to ``len(time)``."""
+        ds = self._dataset(key)
+        if ds.attrs.get("kind") != layout.KIND_SERIES:
+            raise RunFileError(self.path, f"{key!r} is a constant, not a time series")
+        return ds[: self.samples]
+
+    def constant(self, key: str) -> np.ndarray:
+        """Constant ``"<group>/<name>"`` (e.g. ``"vehicle_01/P_static"``)."""
+        ds = self._dataset(key)
+        if ds.attrs.get("kind") != layout.KIND_CONSTANT:
+            raise RunFileError(self.path, f"{key!r} is not a constant")
+        return ds[...]
+
+    def unit(self, key: str) -> str:
+        return str(self._dataset(key).attrs.get("unit", ""))
+
+    def description(self, key: str) -> str:
+        return str(self._dataset(key).attrs.get("description", ""))
+
+    def signal_keys(self) -> list[str]:
+        """Keys of every time series, sorted."""
+        keys: list[str] = []
+
+        def visit(name: str, obj: object) -> None:
+            if isinstance(obj, h5py.Dataset) and obj.attrs.get("kind") == layout.KIND_SERIES:
+                keys.append(name)
+
+        self._file[layout.SIGNALS_GROUP].visititems(visit)
+        return sorted(keys)
+
+    def groups(self) -> list[str]:
+        return sorted(self._file[layout.SIGNALS_GROUP].keys())
+
+    def vehicle_groups(self) -> list[str]:
+        """Vehicle groups ``vehicle_01``, ... present in the file, in order."""
+        return [g for g in self.groups() if layout.is_vehicle_group(g)]
+
+    def metrics(self) -> dict | None:
+        """The metrics stored at the end of the run, or ``None``."""
+        return read_metrics(self._file)
+
+    # ------------------------------------------------------------------ lifetime
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> RunFile:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

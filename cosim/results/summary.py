@@ -1,0 +1,167 @@
+"""The summary of a run: its peak metrics, status and cost, as a mapping and as text."""
+
+from __future__ import annotations
+
+import math
+
+from cosim.results.metrics import run_metrics
+from cosim.results.reader import RunFile
+
+
+def _macro_steps(run: RunFile) -> int:
+    if run.samples < 2 or not run.step_s > 0:
+        return 0
+    time = run.time
+    return round((time[-1] - time[0]) / run.step_s)
+
+
+def _vehicle_peaks(vehicle: dict) -> dict:
+    """Per-vehicle peaks: car-body |a| [m/s²], max Q/P and ΔP/P [-] with wheel and time."""
+
+    def pick(section: str, value: str, where: str) -> dict | None:
+        entry = vehicle.get(section)
+        if not entry or entry.get(value) is None:
+            return None
+        return {"max": entry[value], where: entry[where], "time_s": entry["time_s"]}
+
+    return {
+        "on_bridge_s": vehicle.get("on_bridge_s"),
+        "carbody_vertical": pick("carbody_vertical", "abs", "point"),
+        "carbody_lateral": pick("carbody_lateral", "abs", "point"),
+        "derailment": pick("derailment", "max", "wheel"),
+        "offload": pick("offload", "max", "wheel"),
+    }
+
+
+def run_summary(run: RunFile) -> dict:
+    """Summary of a run (stored metrics, or metrics computed from the signals if absent).
+
+    Keys: ``file``, ``status``, ``error``, ``record_label``, ``case``, ``solver``,
+    ``earthquake_start_s``, ``step_s``, ``samples``, ``macro_steps``, ``wall_time_s``,
+    ``bridge`` (vertical/radial peaks [m] with times [s] and spectral peaks [Hz]),
+    ``carbody_vertical``/``carbody_lateral`` (peak [m/s²], vehicle, point, time),
+    ``derailment``/``offload`` (max [-], vehicle, wheel, time), ``vehicles`` (the same peaks
+    per vehicle), ``contact`` (loss events),
+    ``coupling`` (mean and max iterations).
+    """
+    metrics = run.metrics()
+    metrics_source = "stored"
+    if metrics is None:
+        metrics, metrics_source = run_metrics(run), "computed from the signals"
+    train = metrics.get("train", {})
+    return {
+        "file": str(run.path),
+        "status": run.status,
+        "error": run.attr("error"),
+        "record_label": run.record_label,
+        "case": run.case,
+        "solver": run.attr("solver"),
+        "earthquake_start_s": run.earthquake_start_s,
+        "step_s": run.step_s,
+        "samples": run.samples,
+        "macro_steps": _macro_steps(run),
+        "wall_time_s": run.attr("wall_time_s"),
+        "metrics": metrics_source,
+        "bridge": metrics.get("bridge"),
+        "carbody_vertical": train.get("carbody_vertical"),
+        "carbody_lateral": train.get("carbody_lateral"),
+        "derailment": train.get("derailment"),
+        "offload": train.get("offload"),
+        "vehicles": {g: _vehicle_peaks(v) for g, v in metrics.get("vehicles", {}).items()},
+        "contact": metrics.get("contact") if metrics.get("vehicles") else None,
+        "coupling": metrics.get("coupling"),
+    }
+
+
+def _num(value: object, fmt: str = ".4g", unit: str = "") -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    text = format(value, fmt) if isinstance(value, int | float) else str(value)
+    return f"{text} {unit}".rstrip()
+
+
+def _limit_note(entry: dict, limit_key: str) -> str:
+    return f"limit {entry[limit_key]:g}, {'EXCEEDED' if entry['exceeded'] else 'not exceeded'}"
+
+
+def summary_rows(summary: dict) -> list[tuple[str, str]]:
+    """The summary as (label, value) rows, for text output and the HTML report."""
+    rows = [
+        ("status", summary["status"] + (f" ({summary['error']})" if summary["error"] else "")),
+        ("record", summary["record_label"] or "–"),
+        ("case", summary["case"] or "–"),
+        ("solver", str(summary["solver"])),
+        ("earthquake start", _num(summary["earthquake_start_s"], ".3g", "s")),
+    ]
+    bridge = summary["bridge"] or {}
+    for direction in ("vertical", "radial"):
+        entry = bridge.get(direction)
+        if entry:
+            rows.append(
+                (
+                    f"bridge midpoint {direction} peak",
+                    f"{_num(entry['peak_m'], '.4g', 'm')} at {_num(entry['time_s'], '.3f', 's')}"
+                    f"; spectral peak {_num(entry['spectral_peak_hz'], '.3g', 'Hz')}",
+                )
+            )
+    for key, name in (("carbody_vertical", "vertical"), ("carbody_lateral", "lateral")):
+        entry = summary[key]
+        if entry:
+            rows.append(
+                (
+                    f"car-body {name} acceleration peak",
+                    f"{entry['abs']:.3g} m/s² ({entry['vehicle']}, {entry['point']}, "
+                    f"t = {entry['time_s']:.3f} s; {_limit_note(entry, 'limit_mps2')})",
+                )
+            )
+    for key, name in (("derailment", "max Q/P"), ("offload", "max ΔP/P")):
+        entry = summary[key]
+        if entry:
+            rows.append(
+                (
+                    name,
+                    f"{entry['max']:.3g} ({entry['vehicle']}, wheel {entry['wheel']}, "
+                    f"t = {entry['time_s']:.3f} s; {_limit_note(entry, 'limit')})",
+                )
+            )
+    for group, peaks in summary.get("vehicles", {}).items():
+        values = [
+            f"{label} {_num(peaks[key]['max'] if peaks[key] else None, '.3g')}"
+            for key, label in (
+                ("carbody_vertical", "az"),
+                ("carbody_lateral", "ay"),
+                ("derailment", "Q/P"),
+                ("offload", "ΔP/P"),
+            )
+        ]
+        rows.append((f"{group} peaks", ", ".join(values)))
+    contact = summary["contact"]
+    if contact is not None:
+        first = contact["first_events"][0] if contact["first_events"] else None
+        text = f"{contact['events']} event(s), {contact['loss_samples']} wheel-sample(s)"
+        if first:
+            text += (
+                f"; first {first['vehicle']} wheel {first['wheel']} "
+                f"at {first['start_s']:.3f}–{first['end_s']:.3f} s"
+            )
+        rows.append(("contact loss", text))
+    rows.append(("wall time", _num(summary["wall_time_s"], ".3g", "s")))
+    rows.append(("macro steps", f"{summary['macro_steps']} (step {summary['step_s']:g} s)"))
+    coupling = summary["coupling"]
+    if coupling:
+        rows.append(
+            (
+                "coupling iterations",
+                f"mean {coupling['mean_iterations']:.3g}, max {coupling['max_iterations']}",
+            )
+        )
+    return rows
+
+
+def format_summary(summary: dict) -> str:
+    """The summary as aligned text lines."""
+    rows = summary_rows(summary)
+    width = max(len(label) for label, _ in rows)
+    lines = [summary["file"]]
+    lines += [f"  {label:<{width}}  {value}" for label, value in rows]
+    return "\n".join(lines)

@@ -1,0 +1,290 @@
+"""Writing a run file while the run goes.
+
+:class:`RunWriter` creates the file with its metadata and status ``running``, takes the
+signal declarations, then buffers appended samples in memory and writes them to chunked,
+resizable datasets at least every ``flush_interval_s`` of wall time. The file is in HDF5
+single-writer/multiple-reader (SWMR) mode while the run goes, so that a crash, even a
+SIGKILL, leaves a file holding every sample up to the last flush, with ``status =
+running``, and so that the run can be read while it goes. :meth:`RunWriter.close` writes
+the final status, the wall time and the metrics.
+
+Legal call order: ``RunWriter(path, meta)`` → ``define``/``define_constant`` (any number)
+→ ``append``/``append_block`` (any number) → ``close`` (once). The writer is also a context
+manager: leaving the block by an exception closes the file with status ``failed``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from types import TracebackType
+
+import h5py
+import numpy as np
+
+from cosim.results import layout
+from cosim.results.errors import RunFileError
+from cosim.results.metadata import RunMetadata, utc_now
+
+log = logging.getLogger(__name__)
+
+CHUNK_ROWS = 1024
+"""Rows per HDF5 chunk of a time series."""
+
+MAX_BUFFER_ROWS = 8192
+"""Buffered rows that force a write even before the flush interval has passed."""
+
+
+class RunWriter:
+    """Writer of one run file (layout version 1).
+
+    Parameters
+    ----------
+    path
+        File to create (overwritten if it exists); parent folders are created.
+    meta
+        Description of the run, stored as root attributes.
+    flush_interval_s
+        Longest wall time [s] between writes of buffered samples to the file.
+    clock
+        Wall clock [s] (``time.monotonic`` by default; tests pass a fake one).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        meta: RunMetadata,
+        flush_interval_s: float = 1.0,
+        clock: Callable[[], float] = _time.monotonic,
+    ) -> None:
+        if not flush_interval_s > 0:
+            raise ValueError(f"flush_interval_s must be positive, not {flush_interval_s}")
+        self.path = Path(path)
+        self.meta = meta
+        self.flush_interval_s = float(flush_interval_s)
+        self._clock = clock
+        self._started_at = clock()
+        self._last_flush = self._started_at
+        self._specs: dict[str, layout.SignalSpec] = {}
+        self._buffers: dict[str, list[np.ndarray]] = {}
+        self._time_buffer: list[float] = []
+        self._rows_written = 0
+        self._closed = False
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = h5py.File(self.path, "w", libver="latest")
+        attrs = self._file.attrs
+        attrs["format"] = layout.FORMAT
+        attrs["layout_version"] = layout.LAYOUT_VERSION
+        attrs["status"] = layout.STATUS_RUNNING
+        attrs["created_utc"] = utc_now()
+        for key, value in meta.attributes().items():
+            attrs[key] = value
+        self._file.create_dataset(
+            layout.TIME_DATASET,
+            shape=(0,),
+            maxshape=(None,),
+            chunks=(CHUNK_ROWS,),
+            dtype="f8",
+        )
+        self._file[layout.TIME_DATASET].attrs.update(
+            unit="s", description="sample instants t_k = t0 + k*h of the analysis clock"
+        )
+        self._signals = self._file.create_group(layout.SIGNALS_GROUP)
+
+    # ------------------------------------------------------------------ declaration
+    def define(
+        self,
+        spec: layout.SignalSpec | str,
+        unit: str = "",
+        description: str = "",
+        columns: int | None = None,
+        dtype: str = "f8",
+    ) -> None:
+        """Declare one time series (before the first append).
+
+        ``spec`` is a :class:`~cosim.results.layout.SignalSpec`, or its key
+        ``"<group>/<name>"`` with the other fields given as arguments.
+        """
+        if isinstance(spec, str):
+            spec = layout.SignalSpec(spec, unit, description, columns, dtype)
+        self._check_declaring(spec.key)
+        group = self._signals.require_group(spec.group)
+        ds = group.create_dataset(
+            spec.name,
+            shape=(0, *spec.row_shape),
+            maxshape=(None, *spec.row_shape),
+            chunks=(CHUNK_ROWS, *spec.row_shape),
+            dtype=np.dtype(spec.dtype),
+        )
+        ds.attrs.update(unit=spec.unit, description=spec.description, kind=layout.KIND_SERIES)
+        self._specs[spec.key] = spec
+        self._buffers[spec.key] = []
+
+    def define_all(self, specs: Iterable[layout.SignalSpec]) -> None:
+        """Declare several time series."""
+        for spec in specs:
+            self.define(spec)
+
+    def define_constant(self, key: str, value: object, unit: str, description: str) -> None:
+        """Store a constant of a group, e.g. ``"vehicle_01/P_static"`` (8,) [N]."""
+        self._check_declaring(key)
+        group_name, _, name = key.partition("/")
+        ds = self._signals.require_group(group_name).create_dataset(name, data=np.asarray(value))
+        ds.attrs.update(unit=unit, description=description, kind=layout.KIND_CONSTANT)
+
+    def _check_declaring(self, key: str) -> None:
+        if self._closed or self._file.swmr_mode:
+            raise RunFileError(self.path, f"cannot declare {key!r} after the first append")
+        group, sep, name = key.partition("/")
+        if not (sep and group and name) or "/" in name:
+            raise RunFileError(self.path, f"signal key {key!r} is not '<group>/<name>'")
+        if key in self._signals:
+            raise RunFileError(self.path, f"signal {key!r} is declared twice")
+
+    # ------------------------------------------------------------------ appending
+    def append(self, time_s: float, values: Mapping[str, object]) -> None:
+        """Append one sample at ``time_s`` [s]; ``values`` maps every declared key to a value.
+
+        Raises
+        ------
+        RunFileError
+            A declared signal is missing, a key is unknown or a value has the wrong shape.
+        """
+        rows = {}
+        self._check_keys(values)
+        for key, spec in self._specs.items():
+            row = layout.as_array(values[key], spec)
+            if row.shape != spec.row_shape:
+                raise RunFileError(
+                    self.path, f"{key}: sample shape {row.shape}, declared {spec.row_shape}"
+                )
+            rows[key] = row[np.newaxis]
+        self._buffer(np.array([float(time_s)]), rows)
+
+    def append_block(self, times_s: np.ndarray, values: Mapping[str, object]) -> None:
+        """Append m samples at once: ``times_s`` (m,), each value of shape (m, ...)."""
+        times = np.asarray(times_s, dtype=float).reshape(-1)
+        self._check_keys(values)
+        rows = {}
+        for key, spec in self._specs.items():
+            block = layout.as_array(values[key], spec)
+            if block.shape != (times.size, *spec.row_shape):
+                raise RunFileError(
+                    self.path,
+                    f"{key}: block shape {block.shape}, expected {(times.size, *spec.row_shape)}",
+                )
+            rows[key] = block
+        self._buffer(times, rows)
+
+    def _check_keys(self, values: Mapping[str, object]) -> None:
+        if self._closed:
+            raise RunFileError(self.path, "the run file is closed")
+        missing = sorted(set(self._specs) - set(values))
+        unknown = sorted(set(values) - set(self._specs))
+        if missing or unknown:
+            parts = []
+            if missing:
+                parts.append(f"missing signals {missing}")
+            if unknown:
+                parts.append(f"undeclared signals {unknown}")
+            raise RunFileError(self.path, "; ".join(parts))
+
+    def _buffer(self, times: np.ndarray, rows: Mapping[str, np.ndarray]) -> None:
+        if not self._file.swmr_mode:
+            self._file.swmr_mode = True
+        self._time_buffer.extend(times.tolist())
+        for key, block in rows.items():
+            self._buffers[key].append(block)
+        now = self._clock()
+        overdue = now - self._last_flush >= self.flush_interval_s
+        if overdue or len(self._time_buffer) >= MAX_BUFFER_ROWS:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered samples and flush the file to disk."""
+        count = len(self._time_buffer)
+        if count:
+            start = self._rows_written
+            for key, blocks in self._buffers.items():
+                ds = self._signals[key]
+                ds.resize(start + count, axis=0)
+                ds[start:] = np.concatenate(blocks, axis=0)
+                blocks.clear()
+            # Time last: a reader trusts len(/time), so a torn flush never shows half a row.
+            ds = self._file[layout.TIME_DATASET]
+            ds.resize(start + count, axis=0)
+            ds[start:] = self._time_buffer
+            self._time_buffer.clear()
+            self._rows_written += count
+        self._file.flush()
+        self._last_flush = self._clock()
+
+    @property
+    def rows(self) -> int:
+        """Samples appended so far (written or buffered)."""
+        return self._rows_written + len(self._time_buffer)
+
+    # ------------------------------------------------------------------ closing
+    def close(
+        self,
+        status: str = layout.STATUS_COMPLETED,
+        error: str | None = None,
+        metrics: Mapping[str, object] | None = None,
+        wall_time_s: float | None = None,
+    ) -> None:
+        """Write what is buffered, the final status, the wall time and the metrics.
+
+        Parameters
+        ----------
+        status
+            ``"completed"`` or ``"failed"``.
+        error
+            Message of the failure (stored as the root attribute ``error``).
+        metrics
+            Metrics to store in ``/metrics``; by default they are computed from the file
+            (:func:`cosim.results.metrics.run_metrics`) for a completed run.
+        wall_time_s
+            Wall time of the run [s]; by default the time since the writer was created.
+        """
+        if self._closed:
+            return
+        if status not in (layout.STATUS_COMPLETED, layout.STATUS_FAILED):
+            raise ValueError(f"final status must be 'completed' or 'failed', not {status!r}")
+        self.flush()
+        elapsed = self._clock() - self._started_at if wall_time_s is None else wall_time_s
+        self._file.close()
+        self._closed = True
+        # SWMR mode allows no new attributes: reopen the closed file to finish it.
+        with h5py.File(self.path, "r+", libver="latest") as f:
+            f.attrs["status"] = status
+            f.attrs["wall_time_s"] = float(elapsed)
+            f.attrs["finished_utc"] = utc_now()
+            if error is not None:
+                f.attrs["error"] = str(error)
+        if metrics is None and status == layout.STATUS_COMPLETED:
+            from cosim.results.metrics import run_metrics
+            from cosim.results.reader import RunFile
+
+            with RunFile(self.path) as run:
+                metrics = run_metrics(run)
+        if metrics is not None:
+            from cosim.results.metrics_store import write_metrics
+
+            write_metrics(self.path, metrics)
+        log.info("closed %s with status %s after %.3g s", self.path, status, elapsed)
+
+    def __enter__(self) -> RunWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc is None:
+            self.close(layout.STATUS_COMPLETED)
+        else:
+            self.close(layout.STATUS_FAILED, error=f"{type(exc).__name__}: {exc}")

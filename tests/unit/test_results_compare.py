@@ -1,0 +1,68 @@
+"""`cosim compare` arithmetic: differences, relative to the reference peak, and their times."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.results import RunFile, RunMetadata, RunWriter, layout
+from cosim.results.compare import compare_runs, format_comparison, same_grid
+
+
+def _run(path, time, uz, ur, ground=True):
+    meta = RunMetadata(
+        scenario_toml="", record_label="none", solver="cosim", step_s=float(time[1] - time[0])
+    )
+    specs = layout.bridge_signals() + (layout.ground_signals()[:1] if ground else [])
+    with RunWriter(path, meta) as writer:
+        writer.define_all(specs)
+        values = {"bridge/midpoint_uz": uz, "bridge/midpoint_ur": ur}
+        if ground:
+            values["ground/a_east"] = np.zeros(time.size)
+        writer.append_block(time, values)
+    return path
+
+
+def test_same_grid_difference_relative_to_reference_peak(tmp_path):
+    """B = A + 2e-4·δ(t = 0.25 s) on uz: max diff 2e-4, relative 2e-4/3e-3, at 0.25 s."""
+    t = np.arange(501) * 0.001
+    uz = -3e-3 * np.sin(np.pi * t)  # peak |uz| = 3e-3 at t = 0.5 s
+    ur = 1e-3 * np.cos(2 * np.pi * t)
+    bump = np.where(np.isclose(t, 0.25), 2e-4, 0.0)
+    a = _run(tmp_path / "a.h5", t, uz, ur)
+    b = _run(tmp_path / "b.h5", t, uz + bump, ur, ground=False)
+    with RunFile(a) as ra, RunFile(b) as rb:
+        result = compare_runs(ra, rb)
+    assert result["interpolated"] is False
+    entry = result["signals"]["bridge/midpoint_uz"]
+    assert entry["max_abs_diff"] == pytest.approx(2e-4, rel=1e-12)
+    assert entry["relative_to_peak"] == pytest.approx(2e-4 / 3e-3, rel=1e-9)
+    assert entry["time_s"] == pytest.approx(0.25)
+    assert result["signals"]["bridge/midpoint_ur"]["max_abs_diff"] == 0.0
+    assert result["only_in_reference"] == ["ground/a_east"]
+    assert "same time grid" in format_comparison(result)
+
+
+def test_different_grids_are_interpolated_onto_the_reference(tmp_path):
+    """B sampled twice as finely over a shorter interval; linear signals interpolate exactly,
+    so the difference is the constant offset 1e-4 (rounding only) over the shared interval."""
+    ta = np.arange(101) * 0.01  # 0 .. 1 s
+    tb = np.arange(161) * 0.005  # 0 .. 0.8 s
+    a = _run(tmp_path / "a.h5", ta, 2e-3 * ta, -ta)
+    b = _run(tmp_path / "b.h5", tb, 2e-3 * tb + 1e-4, -tb)
+    with RunFile(a) as ra, RunFile(b) as rb:
+        result = compare_runs(ra, rb)
+    assert result["interpolated"] is True
+    assert result["grid"]["samples"] == 81 and result["grid"]["end_s"] == pytest.approx(0.8)
+    uz = result["signals"]["bridge/midpoint_uz"]
+    assert uz["max_abs_diff"] == pytest.approx(1e-4, rel=1e-9)
+    assert uz["reference_peak"] == pytest.approx(2e-3 * 0.8)
+    assert result["signals"]["bridge/midpoint_ur"]["max_abs_diff"] < 1e-12
+    assert "interpolated linearly" in format_comparison(result)
+
+
+def test_grid_identity_tolerates_rounding_only():
+    t = np.arange(10) * 0.002
+    assert same_grid(t, t + 1e-15)
+    assert not same_grid(t, t + 1e-6)
+    assert not same_grid(t, t[:-1])

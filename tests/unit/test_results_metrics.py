@@ -1,0 +1,209 @@
+"""Metrics against hand-computed values on analytic signals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.results import RunFile, RunMetadata, RunWriter, layout
+from cosim.results.metrics import (
+    bridge_metrics,
+    contact_losses,
+    derailment_factor,
+    offload_factor,
+    peak_abs,
+    run_metrics,
+    wheel_maxima,
+)
+from cosim.results.spectra import amplitude_spectrum
+from cosim.results.summary import format_summary, run_summary
+
+DT = 0.001
+
+
+def test_peak_abs_finds_the_signed_extreme_and_its_time():
+    """x = −2.5·sin(2π·1.25·t) peaks at |x| = 2.5 at t = 0.2 s (a grid point, dt = 1 ms)."""
+    t = np.arange(2001) * DT
+    x = -2.5 * np.sin(2 * np.pi * 1.25 * t)
+    peak = peak_abs(t, x)
+    assert peak.abs == pytest.approx(2.5, abs=1e-12)
+    assert peak.value == pytest.approx(-2.5, abs=1e-12)
+    assert peak.time_s == pytest.approx(0.2, abs=1e-12)
+    # Masking out t < 0.5 s leaves the next extreme, +2.5 at t = 0.6 s.
+    later = peak_abs(t, x, t >= 0.5)
+    assert later.value == pytest.approx(2.5, abs=1e-12)
+    assert later.time_s == pytest.approx(0.6, abs=1e-12)
+    assert peak_abs(t, x, np.zeros(t.size, bool)) is None
+
+
+def test_peak_abs_reports_the_column_of_a_multi_column_history():
+    t = np.arange(5) * DT
+    x = np.zeros((5, 3))
+    x[3, 2] = -4.0
+    x[1, 0] = 3.0
+    peak = peak_abs(t, x)
+    assert (peak.column, peak.index, peak.value) == (2, 3, -4.0)
+
+
+def test_spectrum_of_a_sinusoid_peaks_at_its_frequency_with_amplitude_a_t_over_2():
+    """A·sin(2πf0·t) over T = n·dt with f0·T whole: the DFT bin at f0 is exactly n·A/2, so
+    dt·|X| = A·T/2 (discrete orthogonality; rounding only, rel 1e-9)."""
+    n, dt, amplitude, f0 = 2000, 0.01, 3.0, 1.5
+    t = np.arange(n) * dt
+    x = amplitude * np.sin(2 * np.pi * f0 * t)
+    f, a = amplitude_spectrum(x, dt, pad_factor=1).peak()
+    assert f == pytest.approx(f0, abs=1e-12)
+    assert a == pytest.approx(amplitude * n * dt / 2, rel=1e-9)
+    # Zero padding keeps the peak within half the finer bin spacing 1/(4T); the sampled
+    # sinc loses at most 1 − sinc(1/8) = 2.6 % of the amplitude there.
+    f, a = amplitude_spectrum(x, dt).peak()
+    assert f == pytest.approx(f0, abs=0.5 / (4 * n * dt))
+    assert amplitude * n * dt / 2 * 0.97 < a <= amplitude * n * dt / 2 * (1 + 1e-9)
+    # A Hann taper with its coherent gain divided out keeps A·T/2 to the window's
+    # end-effect (symmetric window of n points: relative 1/n).
+    f, a = amplitude_spectrum(x, dt, window="hann", pad_factor=1).peak()
+    assert a == pytest.approx(amplitude * n * dt / 2, rel=2.0 / n)
+
+
+def test_detrending_removes_the_offset_about_which_the_deck_vibrates():
+    """An offset d (deflected shape) adds d·T at 0 Hz; removing the mean takes it away."""
+    n, dt = 2000, 0.01
+    t = np.arange(n) * dt
+    x = -0.005 + 0.001 * np.sin(2 * np.pi * 1.5 * t)
+    f_raw, a_raw = amplitude_spectrum(x, dt, detrend=None, pad_factor=1).peak(f_min_hz=0.0)
+    assert f_raw == 0.0 and a_raw == pytest.approx(0.005 * n * dt, rel=1e-9)
+    f, a = amplitude_spectrum(x, dt, pad_factor=1).peak(f_min_hz=0.0)
+    assert f == pytest.approx(1.5) and a == pytest.approx(0.001 * n * dt / 2, rel=1e-9)
+
+
+def test_wheel_factors_by_hand():
+    """Q/P = |Q|/P, NaN for P ≤ 0; ΔP/P = (P_static − P)/P_static."""
+    P = np.array([[70e3, 35e3, 0.0, -1e3, 70e3, 84e3, 7e3, 70e3]])
+    Q = np.array([[7e3, -28e3, 1e3, 1e3, 0.0, 42e3, 7e3, -56e3]])
+    P_static = np.full(8, 70e3)
+    qp = derailment_factor(P, Q)
+    np.testing.assert_allclose(qp[0, [0, 1, 4, 5, 6, 7]], [0.1, 0.8, 0.0, 0.5, 1.0, 0.8])
+    assert np.isnan(qp[0, 2]) and np.isnan(qp[0, 3])
+    np.testing.assert_allclose(
+        offload_factor(P, P_static)[0], [0.0, 0.5, 1.0, 71 / 70, 0.0, -0.2, 0.9, 0.0]
+    )
+
+
+def test_wheel_maxima_count_only_samples_on_the_bridge():
+    """A larger factor while the wheel is off the bridge is ignored."""
+    t = np.arange(4) * 0.5
+    factor = np.zeros((4, 8))
+    factor[0, 2] = 5.0  # off the bridge
+    factor[2, 2] = 0.7
+    factor[3, 5] = 0.9
+    on = np.zeros((4, 8), bool)
+    on[1:, :] = True
+    result = wheel_maxima(t, factor, on, limit=0.8)
+    assert (result["max"], result["wheel"], result["time_s"]) == (0.9, 6, 1.5)
+    assert result["exceeded"] is True
+    assert result["per_wheel"][2] == {"max": 0.7, "time_s": 1.0}
+    never = wheel_maxima(t, factor, np.zeros((4, 8), bool), limit=0.8)
+    assert never["max"] is None and never["exceeded"] is False
+
+
+def test_contact_losses_are_grouped_into_events():
+    """Negative P on samples 3–5 of wheel 2 and a false contact flag on sample 8 of wheel 7
+    give two events with their times and the smallest P."""
+    t = np.arange(10) * 0.1
+    P = np.full((10, 8), 7e4)
+    P[3:6, 1] = [-10.0, -50.0, -20.0]
+    contact = np.ones((10, 8), bool)
+    contact[8, 6] = False
+    on = np.zeros((10, 8), bool)
+    on[5:, :] = True
+    loss, negative, events = contact_losses(t, P, contact, on, "vehicle_03")
+    assert (loss, negative) == (4, 3)
+    first, second = events
+    assert (first["vehicle"], first["wheel"], first["samples"]) == ("vehicle_03", 2, 3)
+    assert first["start_s"] == pytest.approx(0.3) and first["end_s"] == pytest.approx(0.5)
+    assert first["min_P_N"] == -50.0 and first["on_bridge"] is True
+    assert (second["wheel"], second["start_s"], second["samples"]) == (7, 0.8, 1)
+
+
+def _vehicle_run(path, time, values, p_static):
+    meta = RunMetadata(
+        scenario_toml="",
+        record_label="none",
+        solver="monolithic",
+        step_s=DT,
+        case="coupled",
+        earthquake_start_s=0.0,
+    )
+    with RunWriter(path, meta) as writer:
+        writer.define_all(layout.bridge_signals() + layout.vehicle_signals(1))
+        writer.define_constant("vehicle_01/P_static", p_static, "N", "static wheel loads")
+        writer.append_block(time, values)
+    return path
+
+
+def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
+    """Hand-placed extremes: the car-body and wheel peaks off the bridge are ignored, the
+    ones on it are reported with vehicle, point, wheel and time, against the limits."""
+    n = 1000
+    t = np.arange(n) * DT
+    on = np.zeros((n, 8), bool)
+    on[200:800, :] = True
+    az = np.zeros((n, 3))
+    az[100, 0] = 9.0  # off the bridge
+    az[300, 2] = -2.4  # rear bogie, on the bridge
+    ay = np.zeros((n, 3))
+    ay[500, 1] = 1.2
+    P = np.full((n, 8), 60e3)
+    P[600, 4] = 18e3  # ΔP/P = 0.7 on wheel 5 at 0.6 s
+    Q = np.zeros((n, 8))
+    Q[700, 7] = -54e3  # Q/P = 0.9 on wheel 8 at 0.7 s
+    Q[50, 0] = 60e3  # Q/P = 1.0 off the bridge
+    uz = -0.004 + 0.001 * np.sin(2 * np.pi * 2.0 * t)
+    ur = 0.002 * np.sin(2 * np.pi * 1.5 * t)
+    values = {
+        "bridge/midpoint_uz": uz,
+        "bridge/midpoint_ur": ur,
+        "vehicle_01/carbody_az": az,
+        "vehicle_01/carbody_ay": ay,
+        "vehicle_01/P": P,
+        "vehicle_01/Q": Q,
+        "vehicle_01/on_bridge": on,
+        "vehicle_01/contact": np.ones((n, 8), bool),
+    }
+    path = _vehicle_run(tmp_path / "run.h5", t, values, np.full(8, 60e3))
+    with RunFile(path) as run:
+        m = run_metrics(run)
+        summary = run_summary(run)
+    vertical = m["train"]["carbody_vertical"]
+    assert (vertical["abs"], vertical["value"], vertical["point"]) == (2.4, -2.4, "rear bogie")
+    assert vertical["time_s"] == pytest.approx(0.3) and vertical["exceeded"] is True
+    lateral = m["train"]["carbody_lateral"]
+    assert (lateral["abs"], lateral["point"], lateral["exceeded"]) == (1.2, "centre", False)
+    derail = m["train"]["derailment"]
+    assert derail["max"] == pytest.approx(0.9) and derail["wheel"] == 8
+    assert derail["time_s"] == pytest.approx(0.7) and derail["exceeded"] is True
+    offload = m["train"]["offload"]
+    assert offload["max"] == pytest.approx(0.7) and offload["wheel"] == 5
+    assert offload["vehicle"] == "vehicle_01" and offload["exceeded"] is True
+    assert m["contact"]["rigid_contact_holds"] is True
+    assert m["coupling"] is None
+    # Bridge: peak of −0.004 + 0.001·sin(4πt) is −0.005 at t = 0.375 s; 1 s holds 2 cycles.
+    vz = m["bridge"]["vertical"]
+    assert vz["peak_m"] == pytest.approx(0.005) and vz["time_s"] == pytest.approx(0.375)
+    assert vz["spectral_peak_hz"] == pytest.approx(2.0, abs=0.5 / 4)
+    assert m["bridge"]["radial"]["spectral_peak_hz"] == pytest.approx(1.5, abs=0.5 / 4)
+    peaks = summary["vehicles"]["vehicle_01"]
+    assert peaks["offload"]["wheel"] == 5 and peaks["offload"]["max"] == pytest.approx(0.7)
+    assert peaks["carbody_vertical"]["point"] == "rear bogie"
+    text = format_summary(summary)
+    assert "0.9 (vehicle_01, wheel 8, t = 0.700 s; limit 0.8, EXCEEDED)" in text
+    assert "macro steps" in text and "999 (step 0.001 s)" in text
+
+
+def test_bridge_metrics_need_both_midpoint_signals(tmp_path):
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=DT)
+    with RunWriter(tmp_path / "g.h5", meta) as writer:
+        writer.define_all(layout.ground_signals())
+        writer.append(0.0, {"ground/a_east": 0, "ground/a_north": 0, "ground/a_up": 0})
+    with RunFile(tmp_path / "g.h5") as run:
+        assert bridge_metrics(run) is None

@@ -1,0 +1,195 @@
+"""Run files: what the writer stores is what the reader returns, and bad files are refused."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.results import RunFile, RunFileError, RunMetadata, RunWriter, layout
+from cosim.results.metadata import SOFTWARE
+
+STEP_S = 0.002
+
+
+def _meta(**changes) -> RunMetadata:
+    base = dict(
+        scenario_toml='[scenario]\nname = "t"\ncase = "coupled"\n',
+        record_label="synthetic Kanai–Tajimi (seed 1972)",
+        record_synthetic=True,
+        solver="cosim",
+        step_s=STEP_S,
+        case="coupled",
+        earthquake_start_s=3.11,
+        name="t",
+    )
+    base.update(changes)
+    return RunMetadata(**base)
+
+
+def _step_values(k: int, n_vehicles: int) -> dict[str, np.ndarray]:
+    """Values of step k, each a distinct closed-form function of k and of the column."""
+    t = k * STEP_S
+    values = {
+        "bridge/midpoint_uz": -1e-3 * np.sin(t),
+        "bridge/midpoint_ur": 2e-3 * np.cos(t),
+        "ground/a_east": 0.1 * k,
+        "ground/a_north": -0.2 * k,
+        "ground/a_up": 0.05 * k,
+        "coupling/iterations": 1 + k % 4,
+        "coupling/residual": 10.0 ** -(k % 7),
+    }
+    for m in range(1, n_vehicles + 1):
+        g = layout.vehicle_group(m)
+        values[f"{g}/carbody_az"] = np.array([1.0, 2.0, 3.0]) * t * m
+        values[f"{g}/carbody_ay"] = -np.array([1.0, 2.0, 3.0]) * t * m
+        values[f"{g}/P"] = 7e4 + np.arange(8) * k
+        values[f"{g}/Q"] = 1e3 - np.arange(8) * k
+        values[f"{g}/on_bridge"] = (np.arange(8) + k) % 2 == 0
+        values[f"{g}/contact"] = np.ones(8, bool)
+    return values
+
+
+def _write(path, n_steps=50, n_vehicles=2, block=False):
+    with RunWriter(path, _meta()) as writer:
+        writer.define_all(layout.standard_signals(n_vehicles))
+        writer.define_constant("vehicle_01/P_static", np.full(8, 7e4), "N", "static loads")
+        writer.define_constant("vehicle_02/P_static", np.full(8, 7e4), "N", "static loads")
+        if block:
+            steps = [_step_values(k, n_vehicles) for k in range(n_steps)]
+            stacked = {key: np.stack([s[key] for s in steps]) for key in steps[0]}
+            writer.append_block(np.arange(n_steps) * STEP_S, stacked)
+        else:
+            for k in range(n_steps):
+                writer.append(k * STEP_S, _step_values(k, n_vehicles))
+    return path
+
+
+def test_round_trip_of_signals_units_and_attributes(tmp_path):
+    """Every appended value comes back exactly (float64 storage), on the integer time grid."""
+    path = _write(tmp_path / "run.h5")
+    with RunFile(path) as run:
+        assert run.status == "completed"
+        assert run.attr("format") == "cosim-run" and run.attr("layout_version") == 1
+        assert run.record_label == "synthetic Kanai–Tajimi (seed 1972)"
+        assert run.attr("solver") == "cosim" and run.step_s == STEP_S
+        assert run.case == "coupled" and run.earthquake_start_s == 3.11
+        for name in SOFTWARE:
+            assert run.attr(f"version_{name}")
+        assert run.attr("created_utc") and run.attr("wall_time_s") >= 0
+        np.testing.assert_array_equal(run.time, np.arange(50) * STEP_S)
+        for k in (0, 17, 49):
+            for key, value in _step_values(k, 2).items():
+                np.testing.assert_array_equal(run.signal(key)[k], value)
+        assert run.signal("vehicle_01/on_bridge").dtype == bool
+        assert run.signal("vehicle_02/P").shape == (50, 8)
+        assert run.unit("vehicle_01/P") == "N" and run.unit("bridge/midpoint_ur") == "m"
+        assert "away from the curve centre" in run.description("bridge/midpoint_ur")
+        np.testing.assert_array_equal(run.constant("vehicle_01/P_static"), np.full(8, 7e4))
+        assert run.vehicle_groups() == ["vehicle_01", "vehicle_02"]
+        assert "vehicle_01/P_static" not in run.signal_keys()
+        coupling = run.metrics()["coupling"]
+        expected_iterations = [1 + k % 4 for k in range(50)]
+        assert coupling["max_iterations"] == 4
+        assert coupling["mean_iterations"] == pytest.approx(np.mean(expected_iterations))
+        assert coupling["max_residual"] == 1.0
+
+
+def test_block_append_equals_step_append(tmp_path):
+    """append_block stores the same arrays as one append per step."""
+    a = _write(tmp_path / "a.h5", block=False)
+    b = _write(tmp_path / "b.h5", block=True)
+    with RunFile(a) as ra, RunFile(b) as rb:
+        assert ra.signal_keys() == rb.signal_keys()
+        for key in ra.signal_keys():
+            np.testing.assert_array_equal(ra.signal(key), rb.signal(key))
+
+
+def test_writer_refuses_incomplete_or_misshapen_samples(tmp_path):
+    with RunWriter(tmp_path / "run.h5", _meta()) as writer:
+        writer.define_all(layout.bridge_signals())
+        with pytest.raises(RunFileError, match=r"missing signals \['bridge/midpoint_ur'\]"):
+            writer.append(0.0, {"bridge/midpoint_uz": 0.0})
+        with pytest.raises(RunFileError, match="undeclared signals"):
+            writer.append(0.0, {"bridge/midpoint_uz": 0, "bridge/midpoint_ur": 0, "x/y": 1})
+        with pytest.raises(RunFileError, match="sample shape"):
+            writer.append(0.0, {"bridge/midpoint_uz": [0, 1], "bridge/midpoint_ur": 0})
+        with pytest.raises(RunFileError, match="declared twice"):
+            writer.define("bridge/midpoint_uz", "m", "again")
+        with pytest.raises(RunFileError, match="is not '<group>/<name>'"):
+            writer.define("midpoint", "m", "no group")
+        writer.append(0.0, {"bridge/midpoint_uz": 0.0, "bridge/midpoint_ur": 0.0})
+        with pytest.raises(RunFileError, match="after the first append"):
+            writer.define(layout.ground_signals()[0])
+
+
+def test_exception_in_block_marks_the_run_failed(tmp_path):
+    """Leaving the writer by an exception keeps the samples and records the error."""
+    path = tmp_path / "run.h5"
+    with pytest.raises(RuntimeError), RunWriter(path, _meta()) as writer:
+        writer.define_all(layout.bridge_signals())
+        for k in range(5):
+            writer.append(k * STEP_S, {"bridge/midpoint_uz": k, "bridge/midpoint_ur": -k})
+        raise RuntimeError("bridge step diverged at t = 0.01 s")
+    with RunFile(path) as run:
+        assert run.status == "failed"
+        assert run.attr("error") == "RuntimeError: bridge step diverged at t = 0.01 s"
+        np.testing.assert_array_equal(run.signal("bridge/midpoint_ur"), -np.arange(5.0))
+
+
+def test_reader_refuses_files_that_are_not_run_files(tmp_path):
+    plain = tmp_path / "plain.h5"
+    with h5py.File(plain, "w") as f:
+        f["x"] = [1, 2]
+    with pytest.raises(RunFileError, match="not a cosim run file"):
+        RunFile(plain)
+    text = tmp_path / "notes.h5"
+    text.write_text("not hdf5")
+    with pytest.raises(RunFileError, match="not an HDF5 file"):
+        RunFile(text)
+    with pytest.raises(RunFileError, match="no such file"):
+        RunFile(tmp_path / "missing.h5")
+
+
+def test_reader_refuses_unknown_layout_version(tmp_path):
+    path = _write(tmp_path / "run.h5", n_steps=3)
+    with h5py.File(path, "r+") as f:
+        f.attrs["layout_version"] = 2
+    with pytest.raises(RunFileError, match="layout version 2 is not supported"):
+        RunFile(path)
+
+
+_PEEK = """
+import sys, h5py
+with h5py.File(sys.argv[1], "r", swmr=True) as f:
+    print(f["time"].shape[0], f.attrs["status"])
+"""
+
+
+def _rows_on_disk(path) -> tuple[int, str]:
+    """Rows of /time and status as another process sees them (SWMR read)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _PEEK, str(path)], capture_output=True, text=True, check=True
+    ).stdout.split()
+    return int(out[0]), out[1]
+
+
+def test_samples_reach_the_file_once_the_flush_interval_has_passed(tmp_path):
+    """With a fake clock: samples stay buffered before the interval and are on disk, readable
+    by another process while the run goes, right after it."""
+    now = [0.0]
+    path = tmp_path / "run.h5"
+    writer = RunWriter(path, _meta(), flush_interval_s=1.0, clock=lambda: now[0])
+    writer.define_all(layout.bridge_signals())
+    for k in range(3):
+        now[0] = 0.3 * k
+        writer.append(k * STEP_S, {"bridge/midpoint_uz": k, "bridge/midpoint_ur": k})
+    assert _rows_on_disk(path) == (0, "running")
+    now[0] = 1.0
+    writer.append(3 * STEP_S, {"bridge/midpoint_uz": 3, "bridge/midpoint_ur": 3})
+    assert _rows_on_disk(path) == (4, "running")
+    writer.close()
+    assert _rows_on_disk(path) == (4, "completed")

@@ -1,0 +1,395 @@
+"""The bridge model: matrices, time stepping, contact-point kinematics and monitoring.
+
+Formulation: relative displacements u (with respect to the rigidly moving ground) on the
+independent dofs q of :mod:`bridge_fmu.mesh`; uniform ground acceleration a_g enters as the
+load F = −Tᵀ·M·δ·a_g. Contact forces act on the rails, components in the track frame T of the
+point's track. Time integration is Newmark average acceleration (:mod:`bridge_fmu.newmark`),
+with end-of-step forces and ground acceleration.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from bridge_fmu.assembly import assemble_full, ground_influence, reduce, traffic_mass
+from bridge_fmu.damping import DEFAULT_DAMPING, RayleighDamping
+from bridge_fmu.deck_interpolation import DeckInterpolation
+from bridge_fmu.mesh import BridgeMesh, build_mesh
+from bridge_fmu.modal import DIRECTIONS, ModalResult, eigen_solve, energy_fractions
+from bridge_fmu.newmark import FullIntegrator, ModalIntegrator, NewmarkCoefficients
+from bridge_fmu.parameters import BridgeParameters
+from bridge_fmu.rail_operator import RailOperator, RailOperatorCache
+from vehicle_fmu.contact_data import ContactPoints, RailKinematics
+
+__all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "RailOperator"]
+
+class BridgeStepError(RuntimeError):
+    """A bridge step produced a non-finite result; names the time and the quantity."""
+
+    def __init__(self, time: float, quantity: str) -> None:
+        self.time = time
+        self.quantity = quantity
+        super().__init__(f"bridge step to t = {time:.6g} s gave non-finite {quantity}")
+
+
+@dataclass(frozen=True)
+class BridgeState:
+    """State of the bridge at time t.
+
+    Attributes
+    ----------
+    t
+        Time [s].
+    u, v, a
+        Relative displacement, velocity, acceleration: independent nodal dofs [m, rad]
+        (``full`` integrator) or modal coordinates [kg^½·m] (``modal``), shape (n,).
+    """
+
+    t: float
+    u: NDArray
+    v: NDArray
+    a: NDArray
+
+
+class BridgeModel:
+    """Finite-element model of a railway bridge with moving contact points.
+
+    Parameters
+    ----------
+    params
+        Bridge data.
+    integrator
+        ``"full"`` (sparse Newmark on all dofs) or ``"modal"`` (Newmark on the modes).
+    n_modes, cutoff_hz
+        Modal basis of the ``modal`` integrator: the first ``n_modes`` modes, and/or those
+        below ``cutoff_hz`` [Hz]; default 50 modes.
+    ec8_traffic_mass
+        Add the EC8 quasi-permanent traffic mass ψ₂·Q_k/g on the loaded tracks.
+    damping
+        Rayleigh damping, or None for an undamped structure.
+    azimuth0
+        Overrides ``params.azimuth0``: heading of the deck axis at its start, clockwise from
+        North [rad]; it decides how the E–W and N–S ground components act on the bridge.
+
+    The model is immutable after construction: stepping never changes it (it caches
+    factorisations and contact-point interpolations, which do not alter results).
+    """
+
+    def __init__(
+        self,
+        params: BridgeParameters,
+        integrator: str = "full",
+        n_modes: int | None = None,
+        cutoff_hz: float | None = None,
+        ec8_traffic_mass: bool = False,
+        damping: RayleighDamping | None = DEFAULT_DAMPING,
+        azimuth0: float | None = None,
+    ) -> None:
+        if integrator not in ("full", "modal"):
+            raise ValueError(f"integrator must be 'full' or 'modal', got {integrator!r}")
+        if azimuth0 is not None:
+            params = replace(params, azimuth0=float(azimuth0))
+        self.params = params
+        self.integrator_name = integrator
+        self.ec8_traffic_mass = bool(ec8_traffic_mass)
+        self.damping_model = damping
+        self.mesh: BridgeMesh = build_mesh(params)
+        self._interp = DeckInterpolation(self.mesh)
+        k_full, m_full = assemble_full(self.mesh)
+        if ec8_traffic_mass and params.traffic_tracks:
+            m_full = m_full + traffic_mass(
+                self.mesh, params.traffic_mass_per_track, params.traffic_tracks
+            )
+        self._mass_full = m_full
+        self.stiffness = reduce(self.mesh, k_full)
+        self.mass = reduce(self.mesh, m_full)
+        self._ground_load, self.total_mass = ground_influence(self.mesh, m_full)
+        alpha, beta = damping.coefficients() if damping is not None else (0.0, 0.0)
+        self.rayleigh = (alpha, beta)
+        self.damping = (alpha * self.mass + beta * self.stiffness).tocsc()
+        self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
+                                           params.length)
+        if integrator == "full":
+            self._integrator = FullIntegrator(self.stiffness, self.mass, self.damping)
+            self._basis = None
+        else:
+            if n_modes is None and cutoff_hz is None:
+                n_modes = 50
+            omega, shapes = eigen_solve(self.stiffness, self.mass, n_modes, cutoff_hz)
+            self._basis = shapes
+            self._integrator = ModalIntegrator(omega, alpha + beta * omega**2)
+            self._basis_ground = shapes.T @ self._ground_load
+
+    # -- sizes and states -----------------------------------------------------------------
+    @property
+    def n_dofs(self) -> int:
+        """Number of independent nodal dofs."""
+        return self.stiffness.shape[0]
+
+    @property
+    def n_states(self) -> int:
+        """Length of the state vectors (nodal dofs or modes)."""
+        return self.n_dofs if self._basis is None else self._basis.shape[1]
+
+    @property
+    def modal_shapes(self) -> NDArray | None:
+        """Mass-normalised mode shapes of the modal basis, (n_dofs, n_modes) (None for the
+        full integrator); nodal dofs are ``modal_shapes @ state.u``."""
+        return self._basis
+
+    @property
+    def modal_frequencies_hz(self) -> NDArray | None:
+        """Frequencies of the modal basis [Hz] (None for the full integrator)."""
+        if self._basis is None:
+            return None
+        return self._integrator.omega / (2 * math.pi)
+
+    def initial_state(
+        self,
+        points: ContactPoints | None = None,
+        forces: NDArray | None = None,
+        ground_acc: NDArray | None = None,
+    ) -> BridgeState:
+        """The bridge at rest at t = 0, undeformed, with the acceleration consistent with
+        the given initial loads (zero without them)."""
+        n = self.n_states
+        zero = np.zeros(n)
+        if points is None and ground_acc is None:
+            return BridgeState(0.0, zero, zero.copy(), zero.copy())
+        load = self._load(points, forces, ground_acc)
+        return BridgeState(0.0, zero, zero.copy(), self._integrator.initial_acceleration(load))
+
+    # -- loads and kinematics --------------------------------------------------------------
+    def rail_operator(self, points: ContactPoints) -> RailOperator:
+        """The interpolation matrices of a set of contact points (cached per point set), for
+        solvers that assemble the coupled system themselves."""
+        return self._operator(points)
+
+    @staticmethod
+    def _check_forces(points: ContactPoints, forces: NDArray) -> None:
+        if np.shape(forces) != (len(points), 3):
+            raise ValueError(f"forces must have shape ({len(points)}, 3), got "
+                             f"{np.shape(forces)}")
+
+    def nodal_load(self, points: ContactPoints, forces: NDArray) -> NDArray:
+        """Consistent load on the independent dofs of forces on the rails.
+
+        Parameters
+        ----------
+        points
+            Contact points; inactive ones carry no load.
+        forces
+            Forces on the rails at the points, components (x_T, y_T, z_T) [N], shape (n, 3).
+
+        Returns
+        -------
+        ndarray, shape (n_dofs,)
+            Generalised forces [N, N·m] (moments from the eccentricity and height included).
+        """
+        self._check_forces(points, forces)
+        forces = np.where(points.active[:, None], np.asarray(forces, float), 0.0)
+        return self._operator(points).n0.T @ forces.ravel()
+
+    def rail_displacement(self, points: ContactPoints, q: NDArray) -> NDArray:
+        """Displacement of the rail head at the points for nodal dofs q.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            Components (x_T, y_T, z_T) [m]; zeros at inactive points.
+        """
+        return (self._operator(points).n0 @ q).reshape(-1, 3)
+
+    def rail_kinematics(
+        self, points: ContactPoints, q: NDArray, qdot: NDArray, qddot: NDArray
+    ) -> RailKinematics:
+        """Rail motion at the points following each point, from nodal dofs and rates.
+
+        u = N·q, v = N·q̇ + ṡ·N'·q, a = N·q̈ + 2ṡ·N'·q̇ + ṡ²·N''·q with N' = ∂N/∂s (ṡ
+        constant over the step; ``points.v`` is ṡ). Components (y_T, z_T).
+        """
+        op = self._operator(points)
+        vel = np.repeat(points.v, 3)
+        u = op.n0 @ q
+        v = op.n0 @ qdot + vel * (op.d1 @ q)
+        a = op.n0 @ qddot + 2 * vel * (op.d1 @ qdot) + vel**2 * (op.d2 @ q)
+        return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)))
+
+    def _load(
+        self, points: ContactPoints | None, forces: NDArray | None, ground_acc: NDArray | None
+    ) -> NDArray:
+        """End-of-step load in the integrator's coordinates."""
+        load = np.zeros(self.n_dofs)
+        if points is not None and len(points):
+            load = load + self.nodal_load(points, np.zeros((len(points), 3)) if forces is None
+                                          else forces)
+        if self._basis is None:
+            if ground_acc is not None:
+                load = load - self._ground_load @ np.asarray(ground_acc, float)
+            return load
+        modal = self._basis.T @ load
+        if ground_acc is not None:
+            modal = modal - self._basis_ground @ np.asarray(ground_acc, float)
+        return modal
+
+    # -- time stepping -----------------------------------------------------------------------
+    def nodal(self, x: NDArray) -> NDArray:
+        """Nodal dofs of a state vector (identity for the full integrator)."""
+        return x if self._basis is None else self._basis @ x
+
+    def step(
+        self,
+        state: BridgeState,
+        h: float,
+        points: ContactPoints,
+        forces: NDArray,
+        ground_acc: NDArray,
+        t_end: float | None = None,
+    ) -> tuple[BridgeState, RailKinematics]:
+        """One Newmark step from ``state.t`` to ``state.t + h``.
+
+        Parameters
+        ----------
+        state
+            State at the start of the step.
+        h
+            Step size [s], > 0.
+        points
+            Contact points at the END of the step.
+        forces
+            End-of-step forces on the rails, components in T [N], shape (n, 3).
+        ground_acc
+            End-of-step ground acceleration (east, north, up) [m/s²], shape (3,).
+        t_end
+            Time of the end of the step when the caller keeps an integer time grid
+            (default ``state.t + h``).
+
+        Returns
+        -------
+        state : BridgeState
+            End-of-step state.
+        rail : RailKinematics
+            Rail motion at ``points`` at the end of the step (zeros at inactive points).
+
+        Raises
+        ------
+        ValueError
+            Bad shapes, unknown tracks, active points off the deck, h ≤ 0.
+        BridgeStepError
+            Non-finite loads or results.
+        """
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        load = self._load(points, forces, ground_acc)
+        t1 = state.t + h if t_end is None else float(t_end)
+        if not np.all(np.isfinite(load)):
+            raise BridgeStepError(t1, "loads (forces or ground acceleration)")
+        u, v, a = self._integrator.step(state.u, state.v, state.a, load, h)
+        if not np.all(np.isfinite(u)):
+            raise BridgeStepError(t1, "displacements")
+        new = BridgeState(t1, u, v, a)
+        rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
+        return new, rail
+
+    def rail_compliance(
+        self, state: BridgeState, h: float, points: ContactPoints, derivatives: bool = False
+    ) -> NDArray | tuple[NDArray, NDArray, NDArray]:
+        """Derivative of the end-of-step rail motion with respect to end-of-step forces.
+
+        The step is linear in the forces, so this is exact (independent of ``state``).
+
+        Returns
+        -------
+        ndarray, shape (2n, 3n)
+            ∂u_rail/∂F [m/N]: row 2i + c is component c ∈ (y_T, z_T) of point i, column
+            3i' + k is force component k ∈ (x_T, y_T, z_T) at point i'. With
+            ``derivatives`` the tuple (∂u/∂F, ∂v/∂F, ∂a/∂F) of such arrays.
+        """
+        del state
+        op = self._operator(points)
+        n = len(points)
+        coef = NewmarkCoefficients(h)
+        yz = np.flatnonzero(np.arange(3 * n) % 3 != 0)
+        if self._basis is None:
+            dq = self._integrator.solve_load(h, op.n0.T.toarray())
+            d0, d1, d2 = ((m @ dq)[yz] for m in (op.n0, op.d1, op.d2))
+        else:
+            # rail rows on the modes: (N·Φ)·diag(gain)·(N·Φ)ᵀ, no nodal-size products
+            g = self._integrator.gain(h)
+            load_modal = (op.n0 @ self._basis).T * g[:, None]
+            d0, d1, d2 = ((m @ self._basis)[yz] @ load_modal for m in (op.n0, op.d1, op.d2))
+        if not derivatives:
+            return d0
+        vel = np.repeat(points.v, 3)[yz, None]
+        dv = coef.a1 * d0 + vel * d1
+        da = coef.a0 * d0 + 2 * vel * coef.a1 * d1 + vel**2 * d2
+        return d0, dv, da
+
+    def static_displacement(
+        self,
+        points: ContactPoints | None = None,
+        forces: NDArray | None = None,
+        ground_acc: NDArray | None = None,
+    ) -> NDArray:
+        """Static nodal displacement K⁻¹·F under rail forces and a constant ground
+        acceleration (its quasi-static inertia load −M·δ·a_g), shape (n_dofs,)."""
+        load = np.zeros(self.n_dofs)
+        if points is not None:
+            load = load + self.nodal_load(points, forces)
+        if ground_acc is not None:
+            load = load - self._ground_load @ np.asarray(ground_acc, float)
+        return spla.spsolve(self.stiffness, load)
+
+    def ground_load(self, ground_acc: NDArray) -> NDArray:
+        """Seismic load −Tᵀ·M·δ·a_g on the independent dofs [N, N·m] for a ground
+        acceleration (east, north, up) [m/s²]."""
+        return -self._ground_load @ np.asarray(ground_acc, float)
+
+    # -- modes ---------------------------------------------------------------------------------
+    def modes(self, n: int = 10) -> ModalResult:
+        """The first n modes of the model (with its traffic mass option)."""
+        omega, shapes = eigen_solve(self.stiffness, self.mass, n)
+        gamma = shapes.T @ self._ground_load
+        full = self.mesh.transformation @ shapes
+        energy = energy_fractions(full, self._mass_full, self.mesh.node_frames)
+        return ModalResult(
+            frequencies_hz=omega / (2 * math.pi),
+            shapes=shapes,
+            participation=gamma,
+            effective_mass_ratio=gamma**2 / self.total_mass[None, :],
+            energy_fraction=energy,
+            directions=tuple(DIRECTIONS[i] for i in np.argmax(energy, axis=1)),
+        )
+
+    # -- monitoring ----------------------------------------------------------------------------
+    @property
+    def midpoint_sigma(self) -> float:
+        """Arc length of the deck midpoint [m]."""
+        return 0.5 * self.params.length
+
+    def deck_displacement(self, state: BridgeState | NDArray, sigma: NDArray) -> NDArray:
+        """Displacement of the deck axis (centroid) at arc lengths σ [m].
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            (longitudinal along the tangent, radial positive away from the curve centre,
+            vertical positive up) [m]. On a straight deck "radial" is to the right.
+        """
+        q = self.nodal(state.u if isinstance(state, BridgeState) else np.asarray(state))
+        b, elem = self._interp.deck_axis_matrices(sigma)
+        qe = (self.mesh.transformation @ q)[self._interp.element_dofs(elem)]
+        d = np.einsum("nij,nj->ni", b, qe)
+        outward = -1.0 if not self.params.radius < 0 else 1.0
+        return np.column_stack([d[:, 0], outward * d[:, 1], d[:, 2]])
+
+    def midpoint_displacement(self, state: BridgeState | NDArray) -> tuple[float, float]:
+        """(vertical, radial) displacement of the deck axis at mid-length [m]; radial positive
+        away from the curve centre."""
+        d = self.deck_displacement(state, np.array([self.midpoint_sigma]))[0]
+        return float(d[2]), float(d[1])

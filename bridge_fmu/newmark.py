@@ -1,0 +1,140 @@
+"""Newmark average-acceleration integration (γ = 1/2, β = 1/4) of M·ü + C·u̇ + K·u = F.
+
+Unconditionally stable, second-order accurate and free of numerical damping. The load F is
+taken at the end of the step. Two implementations share the formulas:
+
+- :class:`FullIntegrator`: sparse matrices, the effective stiffness K + M/(βh²) + γC/(βh)
+  factorised once per step size (``scipy.sparse.linalg.splu``) and cached;
+- :class:`ModalIntegrator`: uncoupled modal equations η̈ + c_i·η̇ + ω_i²·η = φ_iᵀ·F, with
+  modal damping c_i = α + β·ω_i² (exact for Rayleigh damping), vectorised over modes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients"]
+
+GAMMA = 0.5
+BETA = 0.25
+
+
+@dataclass(frozen=True)
+class NewmarkCoefficients:
+    """Step-size dependent coefficients of the displacement form, for a step h [s]."""
+
+    h: float
+
+    @property
+    def a0(self) -> float:
+        """1/(βh²): ∂ü₁/∂u₁."""
+        return 1.0 / (BETA * self.h**2)
+
+    @property
+    def a1(self) -> float:
+        """γ/(βh): ∂u̇₁/∂u₁."""
+        return GAMMA / (BETA * self.h)
+
+    def predictors(self, u: NDArray, v: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
+        """(M-term, C-term) vectors of the right-hand side: a0·u + v/(βh) + (1/(2β) − 1)·a and
+        a1·u + (γ/β − 1)·v + h/2·(γ/β − 2)·a."""
+        h = self.h
+        pm = self.a0 * u + v / (BETA * h) + (0.5 / BETA - 1.0) * a
+        pc = self.a1 * u + (GAMMA / BETA - 1.0) * v + 0.5 * h * (GAMMA / BETA - 2.0) * a
+        return pm, pc
+
+    def update(
+        self, u0: NDArray, v0: NDArray, a0: NDArray, u1: NDArray
+    ) -> tuple[NDArray, NDArray]:
+        """End-of-step (velocity, acceleration) from the new displacement."""
+        h = self.h
+        acc = self.a0 * (u1 - u0) - v0 / (BETA * h) - (0.5 / BETA - 1.0) * a0
+        vel = v0 + h * ((1.0 - GAMMA) * a0 + GAMMA * acc)
+        return vel, acc
+
+
+class FullIntegrator:
+    """Newmark on the full sparse system.
+
+    Parameters
+    ----------
+    stiffness, mass, damping
+        K, M, C on the independent dofs, sparse (n, n).
+    """
+
+    def __init__(self, stiffness: sp.spmatrix, mass: sp.spmatrix, damping: sp.spmatrix) -> None:
+        self.stiffness = stiffness.tocsc()
+        self.mass = mass.tocsr()
+        self.damping = damping.tocsr()
+        self._lu: dict[float, spla.SuperLU] = {}
+
+    def factor(self, h: float) -> spla.SuperLU:
+        """LU factors of the effective stiffness for step h, cached per step size."""
+        lu = self._lu.get(h)
+        if lu is None:
+            c = NewmarkCoefficients(h)
+            k_eff = (self.stiffness + c.a0 * self.mass + c.a1 * self.damping).tocsc()
+            lu = spla.splu(k_eff)
+            if len(self._lu) > 8:
+                self._lu.clear()
+            self._lu[h] = lu
+        return lu
+
+    def step(
+        self, u: NDArray, v: NDArray, a: NDArray, force: NDArray, h: float
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """One step with the end-of-step load ``force`` (n,); returns (u, v, a) at its end."""
+        c = NewmarkCoefficients(h)
+        pm, pc = c.predictors(u, v, a)
+        rhs = force + self.mass @ pm + self.damping @ pc
+        u1 = self.factor(h).solve(rhs)
+        v1, a1 = c.update(u, v, a, u1)
+        return u1, v1, a1
+
+    def solve_load(self, h: float, loads: NDArray) -> NDArray:
+        """∂u₁/∂F·loads: response of the end-of-step displacement to load columns (n, k)."""
+        return self.factor(h).solve(np.asarray(loads, float))
+
+    def initial_acceleration(self, force: NDArray) -> NDArray:
+        """M⁻¹·F, the acceleration of the structure at rest under the load F."""
+        return spla.spsolve(self.mass.tocsc(), force)
+
+
+class ModalIntegrator:
+    """Newmark on uncoupled modal coordinates.
+
+    Parameters
+    ----------
+    omega
+        Circular frequencies ω_i [rad/s], shape (m,).
+    modal_damping
+        c_i = 2ζ_i·ω_i [1/s], shape (m,).
+    """
+
+    def __init__(self, omega: NDArray, modal_damping: NDArray) -> None:
+        self.omega = np.asarray(omega, float)
+        self.modal_damping = np.asarray(modal_damping, float)
+
+    def gain(self, h: float) -> NDArray:
+        """1 / (ω² + a0 + a1·c): ∂η₁/∂(modal load), shape (m,)."""
+        c = NewmarkCoefficients(h)
+        return 1.0 / (self.omega**2 + c.a0 + c.a1 * self.modal_damping)
+
+    def step(
+        self, u: NDArray, v: NDArray, a: NDArray, force: NDArray, h: float
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """One step with the end-of-step modal load (m,); returns (η, η̇, η̈) at its end."""
+        c = NewmarkCoefficients(h)
+        pm, pc = c.predictors(u, v, a)
+        u1 = self.gain(h) * (force + pm + self.modal_damping * pc)
+        v1, a1 = c.update(u, v, a, u1)
+        return u1, v1, a1
+
+    def initial_acceleration(self, force: NDArray) -> NDArray:
+        """Modal acceleration of the structure at rest under the modal load."""
+        return np.asarray(force, float).copy()

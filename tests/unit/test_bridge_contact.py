@@ -1,0 +1,191 @@
+"""Contact-point loads and rail kinematics of the curved bridge: virtual work, total time
+derivatives along moving points, and the compliance of one step."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+
+from bridge_fmu.model import BridgeModel, BridgeStepError
+from bridge_fmu.parameters import BridgeParameters
+from vehicle_fmu.contact_data import ContactPoints
+
+
+@pytest.fixture(scope="module")
+def paper() -> BridgeParameters:
+    return BridgeParameters.paper()
+
+
+@pytest.fixture(scope="module")
+def full(paper) -> BridgeModel:
+    return BridgeModel(paper)
+
+
+@pytest.fixture(scope="module")
+def modal(paper) -> BridgeModel:
+    return BridgeModel(paper, integrator="modal", n_modes=40)
+
+
+def _points(rng, n=12, speed=33.33):
+    track = rng.integers(1, 3, n)
+    s = rng.uniform(5.0, 200.0, n)
+    y = rng.choice([0.75, -0.75], n)
+    return ContactPoints(track, s, np.full(n, speed), y, np.ones(n, bool))
+
+
+def test_virtual_work_of_loads_and_rail_displacements(full):
+    """Σ F·u_rail equals load·q to round-off (the rail interpolation is the transpose of
+    the load operator); relative tolerance 1e-12 of the work magnitude."""
+    rng = np.random.default_rng(1)
+    pts = _points(rng)
+    forces = rng.normal(size=(len(pts), 3)) * 1e5
+    q = rng.normal(size=full.n_dofs) * 1e-3
+    work_rail = np.sum(forces * full.rail_displacement(pts, q))
+    work_nodal = full.nodal_load(pts, forces) @ q
+    scale = np.sum(np.abs(forces * full.rail_displacement(pts, q)))
+    assert abs(work_rail - work_nodal) <= 1e-12 * scale
+
+
+def test_load_resultant_includes_eccentricity_moment(full, paper):
+    """A rail force normal to the canted track plane at offset e and height h does the work
+    F·(e·cos φ − h·sin φ) in a unit rotation of the cross-sections about the deck tangent
+    (nodal field θ = tangent at every deck node, u = 0). The nodal tangents differ from the
+    element chords by up to L_e/(2R) ≈ 1.3e-3 rad, which bounds the relative error."""
+    s_mid = 100.0
+    pts = ContactPoints([1], [s_mid], [0.0], [0.0], [True])
+    force = np.array([[0.0, 0.0, -1.0e5]])
+    q_full = np.zeros(full.mesh.transformation.shape[0])
+    nd = full.mesh.n_deck_nodes
+    tang = full.mesh.deck_frames[:, :, 0]
+    for k in range(3):
+        q_full[6 * np.arange(nd) + 3 + k] = tang[:, k]
+    t = full.mesh.transformation
+    q = np.linalg.lstsq(t[: 6 * nd].toarray(), q_full[: 6 * nd], rcond=None)[0]
+    cant = paper.cant
+    e = paper.track_offsets[0]
+    z_t = np.array([0.0, np.sin(cant), np.cos(cant)])
+    y_h = e  # lateral position of the track centre line
+    h = paper.rail_height
+    expected = -1.0e5 * (z_t[2] * y_h - z_t[1] * h)
+    assert full.nodal_load(pts, force) @ q == pytest.approx(expected, rel=2e-3)
+
+
+def test_rail_kinematics_are_total_time_derivatives(full):
+    """v_rail and a_rail equal five-point central differences of u_rail(t) = N(s(t))·q(t)
+    along points moving at 33 m/s with q(t) quadratic in t. dt = 1e-4 s keeps every point in
+    its element; u_rail(t) is then a polynomial of degree ≤ 5 in t up to the frame rotation,
+    so the truncation is ~dt⁴ and round-off (~1e-19/dt² for a) sets the tolerances."""
+    rng = np.random.default_rng(2)
+    pts0 = _points(rng, n=8)
+    q0, q1, q2 = (rng.normal(size=full.n_dofs) * 1e-3 for _ in range(3))
+
+    def q_at(t):
+        return q0 + q1 * t + 0.5 * q2 * t**2
+
+    def u_at(t):
+        p = ContactPoints(pts0.track, pts0.s + pts0.v * t, pts0.v, pts0.y, pts0.active)
+        return full.rail_displacement(p, q_at(t))[:, 1:]
+
+    dt = 1e-4
+    rail = full.rail_kinematics(pts0, q0, q1, q2)
+    up, upp, um, umm, u0 = (u_at(k * dt) for k in (1, 2, -1, -2, 0))
+    v_fd = (8 * (up - um) - (upp - umm)) / (12 * dt)
+    a_fd = (16 * (up + um) - (upp + umm) - 30 * u0) / (12 * dt**2)
+    np.testing.assert_allclose(rail.u, u_at(0.0), rtol=1e-14, atol=1e-18)
+    np.testing.assert_allclose(rail.v, v_fd, rtol=1e-6, atol=1e-9 * np.abs(v_fd).max())
+    np.testing.assert_allclose(rail.a, a_fd, rtol=1e-4, atol=1e-5 * np.abs(a_fd).max())
+    # the convective terms matter: without them the velocity would be off by far more
+    assert np.abs(full.rail_kinematics(pts0, q0, q1 * 0, q2).v).max() > 1e-3 * np.abs(v_fd).max()
+
+
+@pytest.mark.parametrize("which", ["full", "modal"])
+def test_rail_compliance_matches_finite_differences_of_step(which, full, modal):
+    """The step is linear in the forces, so a force perturbation of 1 kN reproduces the
+    compliance to round-off (relative 1e-7 of the largest entry)."""
+    model = full if which == "full" else modal
+    rng = np.random.default_rng(3)
+    pts = _points(rng, n=4)
+    h = 0.005
+    state = model.initial_state()
+    forces = rng.normal(size=(4, 3)) * 1e5
+    for _ in range(3):
+        state, _ = model.step(state, h, pts, forces, np.array([0.5, -0.3, 0.2]))
+    base_f = rng.normal(size=(4, 3)) * 1e5
+    g = np.array([0.1, 0.2, -0.1])
+    _, rail0 = model.step(state, h, pts, base_f, g)
+    cu, cv, ca = model.rail_compliance(state, h, pts, derivatives=True)
+    eps = 1e3
+    for col in range(12):
+        f = base_f.copy()
+        f.flat[col] += eps
+        _, rail = model.step(state, h, pts, f, g)
+        for comp, got in ((cu, rail.u), (cv, rail.v), (ca, rail.a)):
+            fd = (got - getattr(rail0, "u" if comp is cu else "v" if comp is cv else "a"))
+            np.testing.assert_allclose(comp[:, col], fd.ravel() / eps,
+                                       atol=1e-7 * np.abs(comp).max())
+    assert np.array_equal(model.rail_compliance(state, h, pts), cu)
+
+
+def test_inactive_points_carry_no_load_and_get_zero_motion(full):
+    """An inactive point (even off the bridge) changes nothing and reads zeros."""
+    rng = np.random.default_rng(4)
+    pts = _points(rng, n=3)
+    act = ContactPoints(np.r_[pts.track, 1], np.r_[pts.s, 500.0], np.r_[pts.v, 30.0],
+                        np.r_[pts.y, 0.75], np.r_[pts.active, False])
+    forces = rng.normal(size=(3, 3)) * 1e5
+    state = full.initial_state()
+    s1, r1 = full.step(state, 0.01, pts, forces, np.zeros(3))
+    s2, r2 = full.step(state, 0.01, act, np.vstack([forces, [1e6, 1e6, 1e6]]), np.zeros(3))
+    np.testing.assert_array_equal(s1.u, s2.u)
+    np.testing.assert_array_equal(r2.u[3], 0.0)
+    np.testing.assert_array_equal(r1.u, r2.u[:3])
+
+
+def test_active_point_off_the_deck_is_rejected(full):
+    """An active point beyond the deck end is a caller error (ValueError naming σ)."""
+    pts = ContactPoints([1], [250.0], [30.0], [0.75], [True])
+    with pytest.raises(ValueError, match="outside the bridge"):
+        full.nodal_load(pts, np.zeros((1, 3)))
+
+
+def test_state_is_a_value_and_model_is_unchanged_by_stepping(full):
+    """States survive deepcopy and pickle; stepping twice from one state gives identical
+    results (the model holds no hidden dynamic state)."""
+    rng = np.random.default_rng(5)
+    pts = _points(rng, n=3)
+    forces = rng.normal(size=(3, 3)) * 1e5
+    s0 = full.initial_state()
+    a, _ = full.step(s0, 0.01, pts, forces, np.ones(3))
+    b, _ = full.step(copy.deepcopy(s0), 0.01, pts, forces, np.ones(3))
+    c = pickle.loads(pickle.dumps(a))
+    np.testing.assert_array_equal(a.u, b.u)
+    np.testing.assert_array_equal(a.u, c.u)
+    assert a.t == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("which", ["full", "modal"])
+def test_initial_state_acceleration_balances_initial_loads(which, full, modal):
+    """At rest under initial rail forces and ground acceleration, M·a0 = F (full) or
+    a0 = Φᵀ·F (modal, mass-normalised modes), to round-off of the summation order."""
+    model = full if which == "full" else modal
+    rng = np.random.default_rng(6)
+    pts = _points(rng, n=4)
+    forces = rng.normal(size=(4, 3)) * 1e5
+    ag = np.array([0.3, -0.2, 0.1])
+    state = model.initial_state(pts, forces, ag)
+    load = model.nodal_load(pts, forces) + model.ground_load(ag)
+    if which == "full":
+        np.testing.assert_allclose(model.mass @ state.a, load, atol=1e-8 * np.abs(load).max())
+    else:
+        expected = model.modal_shapes.T @ load
+        np.testing.assert_allclose(state.a, expected, atol=1e-12 * np.abs(expected).max())
+
+
+def test_non_finite_forces_raise_with_the_time(full):
+    """A NaN force on an active point raises BridgeStepError naming the end-of-step time."""
+    pts = ContactPoints([1], [50.0], [30.0], [0.75], [True])
+    with pytest.raises(BridgeStepError, match=r"t = 0\.01"):
+        full.step(full.initial_state(), 0.01, pts, np.array([[np.nan, 0, 0]]), np.zeros(3))

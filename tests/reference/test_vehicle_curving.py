@@ -1,0 +1,122 @@
+"""Steady curving on R = 750 m with cant 0.105 rad: force balance of the quasi-static state."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vehicle_fmu.model import VehicleModel
+from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.track import Alignment
+
+G, RADIUS, CANT = 9.81, 750.0, 0.105
+BALANCE_SPEED = float(np.sqrt(G * RADIUS * np.tan(CANT)))
+
+
+@pytest.fixture(scope="module")
+def params() -> VehicleParameters:
+    return VehicleParameters.load("pioneer")
+
+
+@pytest.fixture(scope="module")
+def curve():
+    return Alignment.circular(RADIUS, 3000.0, cant=CANT).track(0.0)
+
+
+def _equilibrium(params, curve, speed):
+    model = VehicleModel(params, curve, speed, 500.0)
+    state = model.equilibrium_state()
+    return model, state, model.wheel_forces(state)
+
+
+def test_lateral_wheel_forces_balance_the_uncompensated_acceleration(params, curve):
+    """Acceptance: at 120 km/h the wheels push the rails outwards (−y_T) with
+    m·(v²/R·cos θ − g·sin θ) in total, within 2 % (Newton's second law for the whole vehicle in
+    the track plane; the bodies' frames differ by at most 0.015 rad along the car)."""
+    v = 120 / 3.6
+    _, _, forces = _equilibrium(params, curve, v)
+    a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
+    assert -forces.total[1] == pytest.approx(params.total_mass * a_unc, rel=0.02)
+
+
+def test_normal_wheel_forces_balance_gravity_and_centrifugal_force(params, curve):
+    """The z_T balance: Σ P = m·(g·cos θ + v²/R·sin θ) within 0.1 %."""
+    v = 120 / 3.6
+    _, _, forces = _equilibrium(params, curve, v)
+    expected = params.total_mass * (G * np.cos(CANT) + v**2 / RADIUS * np.sin(CANT))
+    assert forces.vertical_load.sum() == pytest.approx(expected, rel=1e-3)
+
+
+def test_balance_speed_leaves_no_net_lateral_force(params, curve):
+    """Acceptance: at v = sqrt(g·R·tan θ) = 27.8 m/s the net lateral force is below 1 % of the
+    weight (only curving creep forces remain, and they cancel within the vehicle)."""
+    _, _, forces = _equilibrium(params, curve, BALANCE_SPEED)
+    assert abs(forces.total[1]) < 0.01 * params.total_mass * G
+
+
+def test_wheelsets_run_outwards_and_outer_wheels_carry_more(params, curve):
+    """Above the balance speed the outer (right) wheels are loaded more than the inner ones
+    and the wheelsets shift outwards (y < 0) to roll on larger outer radii; the floor feels the
+    uncompensated lateral acceleration (within 5 %: the car body rolls outwards on its
+    suspension, which adds g·roll)."""
+    v = 120 / 3.6
+    model, state, forces = _equilibrium(params, curve, v)
+    p = forces.vertical_load
+    assert np.all(p[1::2] > p[0::2])
+    for w in range(1, 5):
+        assert state.q[model.dof_names.index(f"wheelset{w}.y")] < 0
+    a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
+    np.testing.assert_allclose(forces.floor_acceleration[:, 0], a_unc, rtol=0.05)
+
+
+def test_quasi_static_state_is_steady(params, curve):
+    """Stepping from the equilibrium on the circular curve (0.5 s, h = 5 ms) changes no
+    coordinate by more than 1e-8 m: the equilibrium solves the same equations the
+    integrator does."""
+    model, state, _ = _equilibrium(params, curve, 120 / 3.6)
+    start = state.q.copy()
+    for _ in range(100):
+        state, _ = model.step(state, 0.005)
+    assert np.max(np.abs(state.q - start)) < 1e-8
+
+
+def test_run_through_a_transition_settles_on_the_curve(params):
+    """At 25 m/s (below the balance speed; the slowest curving mode decays at −0.29 1/s,
+    `running_eigenvalues`) through a 100 m clothoid with cant ramp into the arc: the
+    transition's transient (up to 17 mm) decays, halving from 5 s to 10 s, and at 10 s the net
+    lateral force is within 3 % of the arc's quasi-static value (e^(−0.29·5) ≈ 0.23 of the
+    transient left)."""
+    from vehicle_fmu.track import Arc, Clothoid, Tangent
+
+    line = Alignment([Tangent(60.0), Clothoid(100.0, 0.0, 1 / RADIUS, 0.0, CANT),
+                      Arc(1000.0, 1 / RADIUS, CANT)]).track(0.0)
+    model = VehicleModel(params, line, 25.0, 60.0)
+    state = model.equilibrium_state()
+    deviation = {}
+    for k in range(1, 1001):
+        state, forces = model.step(state, 0.01)
+        if k in (500, 1000):
+            quasi = model.equilibrium_state(t=state.t)
+            deviation[k] = np.max(np.abs(state.q - quasi.q))
+    assert deviation[1000] < 0.5 * deviation[500]
+    expected = model.wheel_forces(quasi).total[1]
+    assert forces.total[1] == pytest.approx(expected, rel=0.03)
+
+
+def test_bogie_curving_offset_matches_rigid_bogie_theory(params, curve):
+    """At the balance speed with linear creep (μ raised), the mean lateral displacement of a
+    bogie's two wheelsets matches rigid-bogie curving theory for coned wheels without flange
+    contact, ȳ = −(κ·b·r0/λ)·(1 + (f22/f11)·(l/b)²) = −32 mm (yaw moment balance of the
+    longitudinal creep against the lateral creep of the wheelsets' angles of attack ±κl;
+    pure rolling alone would give −9.2 mm). Within 15 %: the primary yaw stiffness
+    (2·kx·1 m² = 63 MN·m/rad) is only about five times the wheelsets' creep yaw stiffness
+    2b²f11, so the bogie is not rigid, and the car body's secondary forces act on it."""
+    model = VehicleModel(params, curve, BALANCE_SPEED, 500.0, friction=1e3)
+    state = model.equilibrium_state()
+    lam, b, r0, l = 0.05, params.contact_semi_spacing, params.wheel_radius, params.semi_wheelbase
+    coeff = model.creep_law.coefficients(state.normal_force * np.sqrt(1 + lam**2))
+    ratio = float(np.mean(coeff[:, 1] / coeff[:, 0]))
+    theory = -(b * r0 / (lam * RADIUS)) * (1 + ratio * (l / b) ** 2)
+    y = [state.q[model.dof_names.index(f"wheelset{w}.y")] for w in range(1, 5)]
+    assert np.mean(y[:2]) == pytest.approx(theory, rel=0.15)
+    assert np.mean(y[2:]) == pytest.approx(theory, rel=0.15)

@@ -1,0 +1,146 @@
+"""Wheel–rail contact geometry of conical wheels on knife-edge rails, linear in the DOF.
+
+Wheel k belongs to wheelset w = k // 2 (0-based) and has side σ = +1 (left, even k) or −1
+(right). With the wheelset's lateral y, vertical z, roll φ relative to its trajectory frame and
+the rail motion (u_y, u_z) under the wheel, the rolling radius is r = r0 + σλ(y − u_y)
+(conicity λ) and the vertical gap of the wheel above its rail is
+
+    g_k = z + σ(b − λr0)φ − σλy − c_k,     c_k = u_z − σλu_y,
+
+linear in q: g = G·q − c. Its gradient Gᵀ is the direction of the normal force (vertical
+component N, lateral −σλN, the cone's contact angle, roll moment σ(b − λr0)N), so that rigid
+contact (g ≡ 0) is workless. Creepages of the wheel relative to the rail, linearised:
+
+    ξx = ẋ/v − σbψ̇/v − κ·cos φ·(σb + y) − σλ(y − u_y)/r0
+    ξy = (ẏ + r0φ̇ − v_y)/v − ψ + κ·cos φ·x
+    φs = (ψ̇ + vκ·cos φ)/v − σλ/r0
+
+(v_y the rail's lateral velocity following the contact, φs the spin about the contact normal,
+κ·cos φ the frame's yaw rate per metre), i.e. ξ = X_q·q + X_v·q̇ + ξ0. The creep forces
+(Fx, Fy, Mz) act at (0, σb, −r0) from the wheelset centre, Fy along the contact plane's
+lateral direction (0, 1, σλ)/√(1 + λ²) and Mz about the normal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vehicle_fmu.layout import Layout
+
+__all__ = ["ContactGeometry"]
+
+
+@dataclass(frozen=True)
+class ContactGeometry:
+    """Constant contact matrices of one vehicle (n wheels, n_dof degrees of freedom).
+
+    Build with :meth:`build`. Attributes: ``side`` σ (n,); ``gap`` G (n, n_dof); creepage
+    maps ``creep_q``/``creep_v`` (n, 3, n_dof) and the curvature-dependent part
+    ``creep_q_kappa`` (n, 3, n_dof) to be multiplied by κ·cos φ of the wheel's wheelset;
+    ``creep_map`` (n_dof, n, 3) from (Fx, Fy, Mz) to generalised forces; for rigid contact
+    ``independent``/``dependent`` DOF indices, the map ``reduction`` T (n_dof, n_ind) and
+    ``dependent_from_rail`` (n_dof, n) giving the dependent coordinates from c.
+    """
+
+    conicity: float
+    semi_spacing: float
+    wheel_radius: float
+    speed: float
+    side: NDArray
+    wheelset_of_wheel: NDArray
+    gap: NDArray
+    creep_q: NDArray
+    creep_v: NDArray
+    creep_q_kappa: NDArray
+    creep_map: NDArray
+    independent: NDArray
+    dependent: NDArray
+    reduction: NDArray
+    dependent_from_rail: NDArray
+
+    @classmethod
+    def build(
+        cls, layout: Layout, conicity: float, semi_spacing: float, wheel_radius: float,
+        speed: float,
+    ) -> ContactGeometry:
+        lam, b, r0, v = conicity, semi_spacing, wheel_radius, speed
+        beta = b - lam * r0
+        nw = len(layout.wheelsets)
+        n, nd = 2 * nw, layout.n_dof
+        side = np.tile([1.0, -1.0], nw)
+        gap = np.zeros((n, nd))
+        xq = np.zeros((n, 3, nd))
+        xv = np.zeros((n, 3, nd))
+        xk = np.zeros((n, 3, nd))
+        cmap = np.zeros((nd, n, 3))
+        t_dep = np.zeros((nd, n))
+        root = np.sqrt(1.0 + lam**2)
+        dependent = []
+        for w, body in enumerate(layout.wheelsets):
+            ix, iy, iz, iroll, iyaw = (layout.slot_of(body, s)
+                                       for s in ("x", "y", "z", "roll", "yaw"))
+            dependent += [iz, iroll]
+            t_dep[iz, 2 * w] = t_dep[iz, 2 * w + 1] = 0.5
+            t_dep[iroll, 2 * w], t_dep[iroll, 2 * w + 1] = 0.5 / beta, -0.5 / beta
+            for k in (2 * w, 2 * w + 1):
+                sg = side[k]
+                gap[k, iz], gap[k, iroll], gap[k, iy] = 1.0, sg * beta, -sg * lam
+                xv[k, 0, ix], xv[k, 0, iyaw] = 1.0 / v, -sg * b / v
+                xq[k, 0, iy] = -sg * lam / r0
+                xk[k, 0, iy] = -1.0
+                xv[k, 1, iy], xv[k, 1, iroll] = 1.0 / v, r0 / v
+                xq[k, 1, iyaw] = -1.0
+                xk[k, 1, ix] = 1.0
+                xv[k, 2, iyaw] = 1.0 / v
+                cmap[ix, k, 0], cmap[iyaw, k, 0] = 1.0, -sg * b
+                cmap[iy, k, 1], cmap[iz, k, 1] = 1.0 / root, sg * lam / root
+                cmap[iroll, k, 1] = (b * lam + r0) / root
+                cmap[iyaw, k, 2] = 1.0 / root
+        dependent = np.array(sorted(dependent), dtype=np.int64)
+        independent = np.setdiff1d(np.arange(nd), dependent)
+        # rigid contact: the dependent roll follows the lateral displacement, λ·y/β
+        reduction = np.zeros((nd, len(independent)))
+        reduction[independent, np.arange(len(independent))] = 1.0
+        col = {int(j): c for c, j in enumerate(independent)}
+        for body in layout.wheelsets:
+            iy, iroll = layout.slot_of(body, "y"), layout.slot_of(body, "roll")
+            reduction[iroll, col[iy]] = lam / beta
+        return cls(
+            conicity=lam, semi_spacing=b, wheel_radius=r0, speed=v, side=side,
+            wheelset_of_wheel=np.repeat(np.arange(nw), 2), gap=gap, creep_q=xq, creep_v=xv,
+            creep_q_kappa=xk, creep_map=cmap, independent=independent, dependent=dependent,
+            reduction=reduction, dependent_from_rail=t_dep,
+        )
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.side)
+
+    def rail_offset(self, rail_u: NDArray) -> NDArray:
+        """c_k = u_z − σλu_y for rail motions (n, 2) (displacement, velocity or acceleration)."""
+        return rail_u[:, 1] - self.side * self.conicity * rail_u[:, 0]
+
+    def creepage_constant(self, yaw_rate_per_m: NDArray, rail_uy: NDArray,
+                          rail_vy: NDArray) -> NDArray:
+        """ξ0 (n, 3) for the frame yaw rates κ·cos φ [1/m] of each wheel's wheelset."""
+        sg, lam, b, r0 = self.side, self.conicity, self.semi_spacing, self.wheel_radius
+        out = np.empty((self.n_wheels, 3))
+        out[:, 0] = -yaw_rate_per_m * sg * b + sg * lam * rail_uy / r0
+        out[:, 1] = -rail_vy / self.speed
+        out[:, 2] = yaw_rate_per_m - sg * lam / r0
+        return out
+
+    def wheel_forces(self, normal: NDArray, creep: NDArray) -> NDArray:
+        """Force of the rail on each wheel in T (Fx, Fy, Fz), shape (n, 3).
+
+        ``normal`` is the vertical component N of the normal force, ``creep`` (Fx, Fy, Mz).
+        """
+        lam, sg = self.conicity, self.side
+        root = np.sqrt(1.0 + lam**2)
+        return np.column_stack(
+            [creep[:, 0], creep[:, 1] / root - sg * lam * normal,
+             normal + sg * lam * creep[:, 1] / root]
+        )

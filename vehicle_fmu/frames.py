@@ -1,0 +1,96 @@
+"""Moving trajectory frames: the canted track frame T(s) carried along the track at speed v.
+
+A body's trajectory frame sits on the track centre line at the body's arc length s_i(t) and
+is oriented like T(s_i). With ' = d/ds, the frame's angular velocity is v·Ω(s) and its angular
+acceleration v²·Ω'(s) at constant speed, where, in T components,
+
+    Ω = (−φ', −κ·sin φ, κ·cos φ),
+
+κ the curvature (positive turning left), φ the cant angle (DEVELOPERS.md sign convention).
+The position of the origin has r_c' = x_T and r_c'' = R·(Ω × e_x).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vehicle_fmu.track import TrackLine
+
+__all__ = ["TrajectoryFrames", "cross", "skew", "trajectory_frames"]
+
+
+@dataclass(frozen=True)
+class TrajectoryFrames:
+    """Frames at n arc lengths.
+
+    Attributes
+    ----------
+    s
+        Arc lengths [m], shape (n,).
+    rotation
+        T in G (columns x_T, y_T, z_T), shape (n, 3, 3).
+    origin
+        Position of the frame origin in G [m], shape (n, 3).
+    omega, omega_rate
+        Ω [1/m] and Ω' [1/m²] in T components, shape (n, 3).
+    curvature, cant
+        κ [1/m] and φ [rad], shape (n,).
+    """
+
+    s: NDArray
+    rotation: NDArray
+    origin: NDArray
+    omega: NDArray
+    omega_rate: NDArray
+    curvature: NDArray
+    cant: NDArray
+
+
+def trajectory_frames(track: TrackLine, s: NDArray) -> TrajectoryFrames:
+    """Evaluate the trajectory frames of a track at arc lengths ``s`` [m], shape (n,)."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    kappa = np.atleast_1d(track.curvature(s))
+    phi = np.atleast_1d(track.cant(s))
+    dphi = np.atleast_1d(track.cant_rate(s))
+    sigma = np.atleast_1d(track.sigma(s))
+    scale = 1.0 - track.alignment.curvature(sigma) * track.offset
+    dkappa = np.atleast_1d(track.alignment.curvature_rate(sigma)) / scale**3
+    sn, cs = np.sin(phi), np.cos(phi)
+    omega = np.column_stack([-dphi, -kappa * sn, kappa * cs])
+    # dφ/ds = φ_σ'/(1 − κe) varies with κ on an offset track: (dφ/ds)' = dφ/ds·(1 − κe)·e·κ_t'
+    ddphi = dphi * scale * track.offset * dkappa
+    omega_rate = np.column_stack(
+        [-ddphi, -dkappa * sn - kappa * cs * dphi, dkappa * cs - kappa * sn * dphi]
+    )
+    return TrajectoryFrames(
+        s=s,
+        rotation=track.frame(s),
+        origin=track.position(s),
+        omega=omega,
+        omega_rate=omega_rate,
+        curvature=kappa,
+        cant=phi,
+    )
+
+
+def skew(v: NDArray) -> NDArray:
+    """Cross-product matrices ṽ with ṽ·w = v × w, shape (..., 3, 3) for v of shape (..., 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros((*v.shape[:-1], 3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def cross(a: NDArray, b: NDArray) -> NDArray:
+    """Row-wise cross product a × b of arrays of shape (..., 3) (broadcasting)."""
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out

@@ -1,0 +1,548 @@
+"""The multibody railway vehicle on a curved, canted track: equations of motion and stepping.
+
+Equations (paper eqs. 3–7, see :mod:`vehicle_fmu.inertia`, :mod:`vehicle_fmu.suspension`,
+:mod:`vehicle_fmu.contact`): M·q̈ = F(q, q̇, t) + Gᵀ·N with the trajectory-frame inertial,
+gravity and seismic loads, the suspension, the creep forces, and the normal forces N. The
+running coordinate is prescribed: the vehicle's front end is at s(t) = s_front0 + v·t and body i
+at s(t) − d_i.
+
+Rigid contact ("rigid"): the 2 constraints per wheelset g = 0 fix its vertical displacement
+and roll from its lateral displacement and the rail motion; the remaining coordinates are
+integrated (q = T·q_ind + e(u), q̇ = T·q̇_ind + e(v), q̈ = T·q̈_ind + e(a)) and N are the
+Lagrange multipliers N = (G M⁻¹Gᵀ)⁻¹ G (q̈ − M⁻¹F) of zero relative normal acceleration.
+Elastic contact ("hertz"): N = C_H·max(−g, 0)^1.5 over all coordinates.
+
+Time integration: BDF2 (variable step, backward Euler on a step without history), applied to
+the first-order form of the independent coordinates, with the end-of-step inputs: A- and
+L-stable, so the stiff creep damping (time constants of milliseconds, far shorter with scaled
+creep) and the Hertz contact are damped at any step, second-order accurate. Each step solves
+the residual in the end-of-step accelerations (with rigid contact together with the normal
+forces) by Newton's method with an analytic Jacobian: suspension, inertial and gyroscopic
+terms exact, creep through the Shen–Hedrick–Elkins derivatives in the creepages and in N.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, fields
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from vehicle_fmu.contact import ContactGeometry
+from vehicle_fmu.contact_data import ContactPoints, RailKinematics
+from vehicle_fmu.creep import CreepLaw
+from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
+from vehicle_fmu.inertia import body_loads
+from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
+from vehicle_fmu.outputs import floor_acceleration, wheel_outputs
+from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.state import VehicleState, WheelForces
+from vehicle_fmu.suspension import SuspensionForces, suspension_forces
+from vehicle_fmu.track import TrackLine
+
+__all__ = ["VehicleModel", "VehicleStepError"]
+
+log = logging.getLogger(__name__)
+
+CONTACT_MODELS = ("rigid", "hertz")
+_DS = 0.05  # arc-length step of the geometric-rate difference [m]
+
+
+class VehicleStepError(RuntimeError):
+    """The Newton iteration of a step (or of the equilibrium) did not converge."""
+
+    def __init__(self, t: float, quantity: str, value: float) -> None:
+        self.t, self.quantity, self.value = t, quantity, value
+        super().__init__(f"vehicle step to t = {t:.6g} s did not converge: {quantity} {value:.3e}")
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    t: float
+    frames: TrajectoryFrames
+    suspension: SuspensionForces
+    yaw_rate: NDArray  # κ·cos φ at each wheel's wheelset [1/m]
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    force: NDArray  # F (n_dof,), without rigid normal forces
+    d_dq: NDArray  # −∂F/∂q
+    d_dqd: NDArray  # −∂F/∂q̇
+    normal: NDArray  # N used (rigid: the current multipliers; hertz: from the gaps)
+    d_dnormal: NDArray  # ∂F/∂N through the creep forces (n_dof, n_wheels)
+    creepage: NDArray
+    creep: NDArray
+
+
+def _take(frames: TrajectoryFrames, part: slice) -> TrajectoryFrames:
+    return TrajectoryFrames(*(getattr(frames, f.name)[part] for f in fields(TrajectoryFrames)))
+
+
+class VehicleModel:
+    """A railway vehicle running at constant speed along a track line.
+
+    Parameters
+    ----------
+    params
+        The vehicle type.
+    track_line
+        The track it runs on (geometry by arc length).
+    speed_mps
+        Constant running speed v > 0 [m/s].
+    s_front0
+        Arc length of the vehicle's front end (car-body front, ``vehicle_length/2`` ahead of
+        the car-body centre) at t = 0 [m].
+    contact
+        ``"rigid"`` (normal forces as constraint forces) or ``"hertz"`` (elastic, loss of
+        contact allowed).
+    conicity
+        Wheel conicity λ (rolling radius r0 ± λ·y; contact angle atan λ).
+    friction
+        Coulomb coefficient μ; default the parameter set's (0.3 for "pioneer").
+    creep_scale
+        Factor on Kalker's coefficients (1 for the physical law).
+    gravity
+        g [m/s²].
+    track_index
+        1-based index j of the track, reported in :meth:`wheel_points`.
+    layout
+        Topology; default the 38-DOF vehicle of ``params``.
+
+    Notes
+    -----
+    The model is immutable after construction; states are values (:class:`VehicleState`).
+    """
+
+    def __init__(
+        self,
+        params: VehicleParameters,
+        track_line: TrackLine,
+        speed_mps: float,
+        s_front0: float,
+        contact: str = "rigid",
+        conicity: float = 0.05,
+        friction: float | None = None,
+        creep_scale: float = 1.0,
+        gravity: float = 9.81,
+        track_index: int = 1,
+        layout: Layout | None = None,
+    ) -> None:
+        problems = []
+        if not np.isfinite(speed_mps) or speed_mps <= 0:
+            problems.append(f"speed_mps must be positive, got {speed_mps!r}")
+        if contact not in CONTACT_MODELS:
+            problems.append(f"contact must be one of {CONTACT_MODELS}, got {contact!r}")
+        if not 0.0 < conicity < 0.5:
+            problems.append(f"conicity must lie in (0, 0.5), got {conicity!r}")
+        mu = params.friction if friction is None else float(friction)
+        if mu <= 0:
+            problems.append(f"friction must be positive, got {friction!r}")
+        if creep_scale <= 0:
+            problems.append(f"creep_scale must be positive, got {creep_scale!r}")
+        if not np.isfinite(s_front0):
+            problems.append("s_front0 must be finite")
+        if problems:
+            raise ValueError("VehicleModel: " + "; ".join(problems))
+        self.params = params
+        self.track = track_line
+        self.speed = float(speed_mps)
+        self.s_front0 = float(s_front0)
+        self.contact = contact
+        self.conicity = float(conicity)
+        self.friction = mu
+        self.creep_scale = float(creep_scale)
+        self.gravity = float(gravity)
+        self.track_index = int(track_index)
+        self.layout = layout if layout is not None else vehicle_layout(params, gravity)
+        lay = self.layout
+        self.spin_rate = self.speed / params.wheel_radius
+        diag = np.concatenate([lay.mass[:, None].repeat(3, axis=1), lay.inertia], axis=1)
+        self.mass = diag.reshape(-1)[lay.dof]
+        self.geometry = ContactGeometry.build(
+            lay, self.conicity, params.contact_semi_spacing, params.wheel_radius, self.speed
+        )
+        self.creep_law = CreepLaw(
+            params.wheel_radius, params.rail_crown_radius, params.young_modulus,
+            params.poisson_ratio, mu, self.creep_scale,
+        )
+        g = self.geometry.gap
+        inv_m = 1.0 / self.mass
+        self._normal_solve = np.linalg.solve((g * inv_m) @ g.T, g)  # (n, n_dof)
+        if contact == "rigid":
+            self._reduction = self.geometry.reduction
+            self._rail_map = self.geometry.dependent_from_rail
+        else:
+            self._reduction = np.eye(lay.n_dof)
+            self._rail_map = np.zeros((lay.n_dof, self.geometry.n_wheels))
+        self._ind = np.array([int(np.flatnonzero(self._reduction[:, c] == 1.0)[0])
+                              for c in range(self._reduction.shape[1])])
+        self._cache: dict[float, _Geometry] = {}
+        self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
+        slot_body, slot = np.divmod(lay.dof, 6)
+        same = slot_body[:, None] == slot_body[None, :]
+        r38, c38 = np.nonzero(same)
+        self._blocks = (slot_body[r38], slot[r38], slot[c38], r38, c38)
+        self._static_loads = self._level_static_loads()
+
+    # -- alternative constructors and properties -----------------------------------------
+    @classmethod
+    def free_wheelset(
+        cls, params: VehicleParameters, track_line: TrackLine, speed_mps: float, s0: float,
+        **options,
+    ) -> VehicleModel:
+        """A single wheelset without suspension (5 DOF, 2 wheels) at arc length ``s0``."""
+        return cls(params, track_line, speed_mps, s0, layout=free_wheelset_layout(params),
+                   **options)
+
+    @property
+    def n_dof(self) -> int:
+        """Number of degrees of freedom (38 for the vehicle)."""
+        return self.layout.n_dof
+
+    @property
+    def n_wheels(self) -> int:
+        return self.geometry.n_wheels
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """``body.slot`` name of each coordinate."""
+        return self.layout.dof_names
+
+    @property
+    def static_wheel_loads(self) -> NDArray:
+        """Vertical wheel loads P_static at rest on level straight rigid track [N], (n,)."""
+        return self._static_loads.copy()
+
+    def body_arc_lengths(self, t: float) -> NDArray:
+        """Arc length s_i(t) of each body's trajectory frame [m], shape (nb,)."""
+        return self.s_front0 + self.speed * t - self.layout.offset
+
+    def wheel_points(self, t: float) -> ContactPoints:
+        """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left)."""
+        s_w = self.body_arc_lengths(t)[self.layout.wheelsets]
+        n = self.n_wheels
+        return ContactPoints(
+            track=np.full(n, self.track_index),
+            s=np.repeat(s_w, 2),
+            v=np.full(n, self.speed),
+            y=self.geometry.side * self.params.contact_semi_spacing,
+            active=np.ones(n, dtype=bool),
+        )
+
+    # -- geometry and loads --------------------------------------------------------------
+    def _geometry_at(self, t: float) -> _Geometry:
+        geo = self._cache.get(t)
+        if geo is not None:
+            return geo
+        s = self.body_arc_lengths(t)
+        nb = len(s)
+        every = trajectory_frames(self.track, np.concatenate([s, s + _DS, s - _DS]))
+        frames, ahead, behind = (_take(every, slice(i * nb, (i + 1) * nb)) for i in range(3))
+        susp = self._suspension(every, frames, ahead, behind)
+        ws = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
+        yaw = frames.curvature[ws] * np.cos(frames.cant[ws])
+        geo = _Geometry(t, frames, self._select(susp), yaw)
+        if len(self._cache) > 8:
+            self._cache.clear()
+        self._cache[t] = geo
+        return geo
+
+    def _suspension(self, every: TrajectoryFrames, frames: TrajectoryFrames,
+                    ahead: TrajectoryFrames, behind: TrajectoryFrames) -> SuspensionForces:
+        """Suspension K, C, f; reused while every body sees the same constant curvature and
+        cant (a tangent or a circular arc), where they do not depend on the position."""
+        uniform = (np.ptp(every.curvature) == 0.0 and np.ptp(every.cant) == 0.0
+                   and not np.any(every.omega[:, 0]))
+        key = (float(every.curvature[0]), float(every.cant[0])) if uniform else None
+        if key is not None and key in self._suspension_cache:
+            return self._suspension_cache[key]
+        susp = suspension_forces(self.layout, frames, ahead, behind, self.speed, _DS)
+        if key is not None:
+            if len(self._suspension_cache) > 16:
+                self._suspension_cache.clear()
+            self._suspension_cache[key] = susp
+        return susp
+
+    def _select(self, susp: SuspensionForces) -> SuspensionForces:
+        d = self.layout.dof
+        return SuspensionForces(susp.stiffness[np.ix_(d, d)], susp.damping[np.ix_(d, d)],
+                                susp.force[d])
+
+    def _evaluate(
+        self, q: NDArray, qd: NDArray, geo: _Geometry, rail: RailKinematics,
+        ground_acc: NDArray, normal: NDArray, elastic: bool | None = None,
+    ) -> _Evaluation:
+        lay, cg = self.layout, self.geometry
+        nb, d = lay.n_bodies, lay.dof
+        q6 = np.zeros(6 * nb)
+        qd6 = np.zeros(6 * nb)
+        q6[d], qd6[d] = q, qd
+        load, dq_b, dqd_b = body_loads(
+            lay, geo.frames, q6.reshape(nb, 6), qd6.reshape(nb, 6), self.speed,
+            self.spin_rate, self.gravity, ground_acc,
+        )
+        kq = np.zeros((lay.n_dof, lay.n_dof))
+        kqd = np.zeros((lay.n_dof, lay.n_dof))
+        body, row, col, r38, c38 = self._blocks
+        kq[r38, c38] = -dq_b[body, row, col]
+        kqd[r38, c38] = -dqd_b[body, row, col]
+        sus = geo.suspension
+        force = load.reshape(-1)[d] + sus.force - sus.stiffness @ q - sus.damping @ qd
+        kq += sus.stiffness
+        kqd += sus.damping
+        if elastic if elastic is not None else self.contact == "hertz":
+            gap = cg.gap @ q - cg.rail_offset(rail.u)
+            pen = np.clip(-gap, 0.0, None)
+            c_h = self.params.hertz_stiffness
+            normal = c_h * pen**1.5
+            force += cg.gap.T @ normal
+            kq += cg.gap.T @ ((1.5 * c_h * np.sqrt(pen))[:, None] * cg.gap)
+        xq = cg.creep_q + geo.yaw_rate[:, None, None] * cg.creep_q_kappa
+        xi = (np.einsum("kij,j->ki", xq, q) + np.einsum("kij,j->ki", cg.creep_v, qd)
+              + cg.creepage_constant(geo.yaw_rate, rail.u[:, 0], rail.v[:, 0]))
+        root = np.sqrt(1.0 + self.conicity**2)
+        magnitude = np.clip(normal, 0.0, None) * root
+        creep, dcreep, dcreep_dn = self.creep_law.forces(xi, magnitude)
+        dcreep_dn = dcreep_dn * root
+        cmap = cg.creep_map
+        force += cmap.reshape(lay.n_dof, -1) @ creep.reshape(-1)
+        d_dn = np.einsum("dki,ki->dk", cmap, dcreep_dn)
+        flat = cmap.reshape(lay.n_dof, -1)
+        kq -= flat @ np.einsum("kij,kjn->kin", dcreep, xq).reshape(-1, lay.n_dof)
+        kqd -= flat @ np.einsum("kij,kjn->kin", dcreep, cg.creep_v).reshape(-1, lay.n_dof)
+        if elastic if elastic is not None else self.contact == "hertz":
+            kq += d_dn @ ((1.5 * self.params.hertz_stiffness * np.sqrt(pen))[:, None] * cg.gap)
+        return _Evaluation(force, kq, kqd, normal, d_dn, xi, creep)
+
+    def _coordinates(self, ind: NDArray, rail_part: NDArray) -> NDArray:
+        return self._reduction @ ind + self._rail_map @ rail_part
+
+    def _multipliers(self, qdd: NDArray, force: NDArray) -> NDArray:
+        return self._normal_solve @ (qdd - force / self.mass)
+
+    # -- static and quasi-static states --------------------------------------------------
+    def _level_static_loads(self) -> NDArray:
+        n = self.n_wheels
+        nb = self.layout.n_bodies
+        level = TrajectoryFrames(
+            s=np.zeros(nb), rotation=np.repeat(np.eye(3)[None], nb, axis=0),
+            origin=np.zeros((nb, 3)), omega=np.zeros((nb, 3)), omega_rate=np.zeros((nb, 3)),
+            curvature=np.zeros(nb), cant=np.zeros(nb),
+        )
+        load, _, _ = body_loads(self.layout, level, np.zeros((nb, 6)), np.zeros((nb, 6)),
+                                0.0, 0.0, self.gravity, np.zeros(3))
+        susp = self._select(suspension_forces(self.layout, level, level, level, 0.0, 1.0))
+        force = load.reshape(-1)[self.layout.dof] + susp.force
+        normal = self._multipliers(np.zeros(self.n_dof), force)
+        return self.geometry.wheel_forces(normal, np.zeros((n, 3)))[:, 2]
+
+    def initial_state(self, q: ArrayLike | None = None, qd: ArrayLike | None = None,
+                      normal_force: ArrayLike | None = None) -> VehicleState:
+        """A state at t = 0 with given coordinates and velocities (no step history)."""
+        n = self.n_dof
+        q = np.zeros(n) if q is None else np.array(q, dtype=float)
+        qd = np.zeros(n) if qd is None else np.array(qd, dtype=float)
+        normal = (self._static_loads.copy() if normal_force is None
+                  else np.array(normal_force, dtype=float))
+        return VehicleState(
+            t=0.0, q=q, qd=qd, qdd=np.zeros(n), normal_force=normal, q_prev=q.copy(),
+            qd_prev=qd.copy(), h_prev=0.0, t0=0.0, k=0,
+            contact_lost_at=np.full(self.n_wheels, np.nan),
+        )
+
+    def equilibrium_state(self, t: float = 0.0, tol: float = 1e-9,
+                          max_iter: int = 50) -> VehicleState:
+        """Quasi-static equilibrium on rigid track at the position of time ``t``.
+
+        Solves F(q, 0) + Gᵀ·N = 0 (gravity, centrifugal and curving creep forces, cant) with
+        q̇ = q̈ = 0, by Newton's method with the least-squares step (the vehicle's longitudinal
+        position is indeterminate on straight track; the minimum-norm solution keeps it).
+        For Hertz contact the static wheel approach is included.
+
+        Raises
+        ------
+        VehicleStepError
+            If the iteration does not converge.
+        """
+        geo = self._geometry_at(t)
+        rail = RailKinematics.zeros(self.n_wheels)
+        cg = self.geometry
+        zero_qd = np.zeros(self.n_dof)
+        normal = self._static_loads.copy()
+        weight = self.layout.mass.sum() * self.gravity
+        red = self.geometry.reduction
+        t_map = cg.dependent_from_rail
+        ind = np.zeros(red.shape[1])
+        zero_c = np.zeros(self.n_wheels)
+        for _ in range(max_iter):
+            q = red @ ind + t_map @ zero_c
+            ev = self._evaluate(q, zero_qd, geo, rail, np.zeros(3), normal, elastic=False)
+            residual = red.T @ ev.force
+            new_normal = self._multipliers(np.zeros(self.n_dof), ev.force)
+            step = scipy.linalg.lstsq(red.T @ ev.d_dq @ red, residual, cond=1e-12)[0]
+            ind = ind + step
+            change = np.max(np.abs(new_normal - normal))
+            normal = new_normal
+            if np.max(np.abs(step)) < tol and change < 1e-7 * weight:
+                break
+        else:
+            raise VehicleStepError(t, "equilibrium increment", float(np.max(np.abs(step))))
+        q = red @ ind
+        if self.contact == "hertz":
+            q = self._hertz_equilibrium(q, normal, geo, rail, tol, max_iter)
+        state = self.initial_state(q, zero_qd, normal)
+        return VehicleState(**{**state.__dict__, "t": float(t), "t0": float(t)})
+
+    def _hertz_equilibrium(self, q: NDArray, normal: NDArray, geo: _Geometry,
+                           rail: RailKinematics, tol: float, max_iter: int) -> NDArray:
+        cg = self.geometry
+        approach = (np.clip(normal, 0.0, None) / self.params.hertz_stiffness) ** (2.0 / 3.0)
+        q = q + np.linalg.lstsq(cg.gap, -approach, rcond=None)[0]
+        zero = np.zeros(self.n_dof)
+        for _ in range(max_iter):
+            ev = self._evaluate(q, zero, geo, rail, np.zeros(3), normal)
+            step = scipy.linalg.lstsq(ev.d_dq, ev.force, cond=1e-12)[0]
+            q = q + step
+            normal = ev.normal
+            if np.max(np.abs(step)) < tol:
+                return q
+        raise VehicleStepError(geo.t, "Hertz equilibrium increment", float(np.max(np.abs(step))))
+
+    # -- time stepping -------------------------------------------------------------------
+    def step(
+        self,
+        state: VehicleState,
+        h: float,
+        rail: RailKinematics | None = None,
+        ground_acc: ArrayLike | None = None,
+        tol: float = 1e-10,
+        max_iter: int = 30,
+    ) -> tuple[VehicleState, WheelForces]:
+        """Advance one implicit step from ``state.t`` to ``state.t + h``.
+
+        Parameters
+        ----------
+        state
+            The state at the start of the step.
+        h
+            Step size [s] > 0.
+        rail
+            Rail-head motion under each wheel at the END of the step (T components, total
+            time derivatives following the wheel); ``None`` for rigid motionless rails.
+        ground_acc
+            Ground acceleration in G at the END of the step [m/s²], shape (3,).
+        tol
+            Convergence tolerance on the coordinate increment [m, rad].
+        max_iter
+            Newton iterations allowed.
+
+        Returns
+        -------
+        state, forces
+            The end-of-step state and wheel forces.
+
+        Raises
+        ------
+        VehicleStepError
+            If Newton's method does not converge.
+        """
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        n_w = self.n_wheels
+        rail = RailKinematics.zeros(n_w) if rail is None else rail
+        acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
+        if h == state.h_prev:
+            t0, k = state.t0, state.k + 1
+        else:
+            t0, k = state.t, 1
+        t_new = t0 + k * h
+        geo = self._geometry_at(t_new)
+        if state.h_prev > 0:
+            w = h / state.h_prev
+            a1, a2, beta = (1 + w) ** 2 / (1 + 2 * w), -(w**2) / (1 + 2 * w), (1 + w) / (1 + 2 * w)
+        else:
+            a1, a2, beta = 1.0, 0.0, 1.0
+        ind = self._ind
+        bh = beta * h
+        vel_pred = a1 * state.qd[ind] + a2 * state.qd_prev[ind]
+        pos_pred = a1 * state.q[ind] + a2 * state.q_prev[ind] + bh * vel_pred
+        red = self._reduction
+        cg = self.geometry
+        c_u, c_v, c_a = (cg.rail_offset(x) for x in (rail.u, rail.v, rail.a))
+        x = state.qdd[ind].copy()
+        normal = state.normal_force.copy()
+        weight = self.layout.mass.sum() * self.gravity
+        rigid = self.contact == "rigid"
+        n_x = len(x)
+        mass = np.diag(self.mass)
+        for iteration in range(max_iter):
+            q = self._coordinates(pos_pred + bh**2 * x, c_u)
+            qd = self._coordinates(vel_pred + bh * x, c_v)
+            qdd = self._coordinates(x, c_a)
+            ev = self._evaluate(q, qd, geo, rail, acc, normal)
+            residual = red.T @ (self.mass * qdd - ev.force)
+            d_dx = (bh * ev.d_dqd + bh**2 * ev.d_dq) @ red
+            jac = red.T @ (mass @ red + d_dx)
+            if rigid:
+                # unknowns (x, N): N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
+                s_n = self._normal_solve
+                res_n = normal - self._multipliers(qdd, ev.force)
+                full = np.block([
+                    [jac, -red.T @ ev.d_dnormal],
+                    [-s_n @ (red + d_dx / self.mass[:, None]),
+                     np.eye(n_w) + s_n @ (ev.d_dnormal / self.mass[:, None])],
+                ])
+                sol = np.linalg.solve(full, -np.concatenate([residual, res_n]))
+                dx, dn = sol[:n_x], sol[n_x:]
+                normal = normal + dn
+                change = np.max(np.abs(dn)) if n_w else 0.0
+            else:
+                dx = np.linalg.solve(jac, -residual)
+                change = 0.0
+            x = x + dx
+            increment = bh**2 * np.max(np.abs(dx))
+            log.debug("iteration %d: increment %.3e, normal change %.3e", iteration, increment,
+                      change)
+            if increment < tol and change < 1e-8 * weight:
+                break
+        else:
+            raise VehicleStepError(t_new, "increment", float(increment))
+        # the last evaluation (increment below tol) gives the end-of-step forces
+        q = self._coordinates(pos_pred + bh**2 * x, c_u)
+        qd = self._coordinates(vel_pred + bh * x, c_v)
+        qdd = self._coordinates(x, c_a)
+        if not rigid:
+            normal = ev.normal
+        lost = state.contact_lost_at.copy()
+        newly = (normal <= 0.0) & np.isnan(lost)
+        if np.any(newly):
+            log.warning("loss of contact at t = %.6g s on wheel(s) %s", t_new,
+                        (np.flatnonzero(newly) + 1).tolist())
+        lost[newly] = t_new
+        new_state = VehicleState(
+            t=t_new, q=q, qd=qd, qdd=qdd, normal_force=normal, q_prev=state.q.copy(),
+            qd_prev=state.qd.copy(), h_prev=float(h), t0=t0, k=k, contact_lost_at=lost,
+        )
+        return new_state, self._outputs(new_state, geo, ev, acc)
+
+    def wheel_forces(self, state: VehicleState, rail: RailKinematics | None = None,
+                     ground_acc: ArrayLike | None = None) -> WheelForces:
+        """The wheel forces of a state (e.g. the equilibrium) with its stored normal forces."""
+        rail = RailKinematics.zeros(self.n_wheels) if rail is None else rail
+        acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
+        geo = self._geometry_at(state.t)
+        ev = self._evaluate(state.q, state.qd, geo, rail, acc, state.normal_force)
+        return self._outputs(state, geo, ev, acc)
+
+    def _outputs(self, state: VehicleState, geo: _Geometry, ev: _Evaluation,
+                 ground_acc: NDArray) -> WheelForces:
+        p = self.params
+        floor = floor_acceleration(
+            self.layout, geo.frames, state, self.speed, self.gravity, ground_acc,
+            p.bogie_semi_spacing, p.floor_height - p.car_cg_height,
+        )
+        return wheel_outputs(self.geometry, state, ev.creep, ev.creepage, self._static_loads,
+                             floor)

@@ -1,0 +1,19 @@
+"""Generic FMI 2.0 co-simulation master: systems, subsystems, schemes, accelerations, observers.
+
+It knows nothing of bridges or trains. Typical use::
+
+    system = CoupledSystem(subsystems, connections, start_values)
+    scheme = make_scheme("jacobi", implicit=True, acceleration=make_acceleration("iqn-ils"))
+    Execution(system, scheme, [MemoryRecorder()]).run(stop_time=10.0, step_size=1e-3)
+"""
+
+from cosim.master.acceleration import make_acceleration
+from cosim.master.convergence import ConvergenceMeasure
+from cosim.master.coupling import CoupledSystem
+from cosim.master.execution import Execution
+from cosim.master.observers import DiagnosticsRecorder, MemoryRecorder
+from cosim.master.schemes import make_scheme
+from cosim.master.system import ConnectionSpec
+
+__all__ = ["ConnectionSpec", "ConvergenceMeasure", "CoupledSystem", "DiagnosticsRecorder",
+           "Execution", "MemoryRecorder", "make_acceleration", "make_scheme"]

@@ -1,0 +1,97 @@
+"""An execution: one coupled system, one scheme, a list of observers, on an integer time grid."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from cosim.errors import ConfigurationError
+from cosim.master.coupling import CoupledSystem
+from cosim.master.observers import Observer
+from cosim.master.schemes import Scheme
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """Start time, step size and number of macro steps of a completed run."""
+
+    start_time: float
+    step_size: float
+    n_steps: int
+
+    @property
+    def stop_time(self) -> float:
+        """``t0 + n·H`` [s]."""
+        return self.start_time + self.n_steps * self.step_size
+
+
+def step_count(start_time: float, stop_time: float, step_size: float) -> int:
+    """Number of macro steps ``n`` with ``t0 + n·H = stop`` (to 1e-9 relative); else an error."""
+    problems = []
+    if not step_size > 0:
+        problems.append(f"step size {step_size} must be positive")
+    if not stop_time > start_time:
+        problems.append(f"stop time {stop_time} must be after start time {start_time}")
+    if problems:
+        raise ConfigurationError(problems, "time grid")
+    n = round((stop_time - start_time) / step_size)
+    if n < 1 or abs(start_time + n * step_size - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
+        raise ConfigurationError(
+            [f"(stop − start) = {stop_time - start_time} s is not a multiple of the step "
+             f"{step_size} s"], "time grid")
+    return n
+
+
+class Execution:
+    """Runs ``system`` with ``scheme`` and tells ``observers``.
+
+    Time is ``t_k = t0 + k·H``. Subsystems are set up and initialized by :meth:`run` and
+    terminated at its end, also when a subsystem fails; observers are then told the error, so
+    recorders can mark their files.
+    """
+
+    def __init__(self, system: CoupledSystem, scheme: Scheme,
+                 observers: Sequence[Observer] = ()) -> None:
+        self.system = system
+        self.scheme = scheme
+        self.observers = list(observers)
+
+    def run(self, stop_time: float, step_size: float, start_time: float = 0.0) -> RunSummary:
+        """Simulate from ``start_time`` to ``stop_time`` [s] with macro step ``step_size`` [s]."""
+        n_steps = step_count(start_time, stop_time, step_size)
+        system, error = self.system, None
+        started = []
+        try:
+            for sub in system.subsystems:
+                sub.setup(start_time, stop_time, system.start_values.get(sub.name, {}))
+            for sub in system.subsystems:
+                sub.initialize()
+                sub.get_outputs()
+            self.scheme.initialize(system)
+            for obs in self.observers:
+                obs.started(system, start_time, step_size, n_steps)
+                started.append(obs)
+            self._notify(0, start_time, None)
+            for k in range(n_steps):
+                t = start_time + k * step_size
+                diagnostics = self.scheme.step(k + 1, t, step_size)
+                self._notify(k + 1, start_time + (k + 1) * step_size, diagnostics)
+        except BaseException as exc:
+            error = exc
+            raise
+        finally:
+            for sub in system.subsystems:
+                try:
+                    sub.terminate()
+                except Exception:  # keep the first error; free the other subsystems
+                    log.warning("%s: terminate failed", sub.name, exc_info=True)
+            for obs in started:
+                obs.finished(error)
+        return RunSummary(start_time, step_size, n_steps)
+
+    def _notify(self, step: int, time: float, diagnostics) -> None:
+        for obs in self.observers:
+            obs.recorded(step, time, self.system, diagnostics)

@@ -1,0 +1,131 @@
+"""Open FMU archives safely: checks, refusal reasons and extraction to a safe folder.
+
+pythonfmu-built FMUs crash in ``fmi2Instantiate`` when the unzip folder's path contains ``#``,
+``%`` or non-ASCII characters, so FMUs are extracted below a temporary folder whose path has
+none of them. Archive entries that would land outside that folder are refused.
+"""
+
+from __future__ import annotations
+
+import platform
+import re
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from fmpy.model_description import ModelDescription, read_model_description
+
+from cosim.errors import CosimError
+
+
+class FmuRefusedError(CosimError, ValueError):
+    """An FMU the master cannot use; names the file and the reason."""
+
+    def __init__(self, path: str | Path, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
+_SAFE_PATH = re.compile(r"^[A-Za-z0-9_./\-]+$")
+
+
+def platform_folder() -> str:
+    """FMI 2.0 binaries folder name of this machine (``linux64``, ``darwin64``, ``win64``)."""
+    system = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(platform.system(), "")
+    return f"{system}64"
+
+
+def is_safe_path(path: str | Path) -> bool:
+    """True if ``path`` has only ASCII letters, digits and ``_ . / -`` (no ``#``, ``%``, space)."""
+    return bool(_SAFE_PATH.match(str(path)))
+
+
+def safe_temporary_folder(prefix: str = "cosim-fmu-") -> Path:
+    """Create a fresh temporary folder whose absolute path passes :func:`is_safe_path`."""
+    for base in (tempfile.gettempdir(), "/tmp", "/var/tmp"):
+        if is_safe_path(Path(base).resolve()) and Path(base).is_dir():
+            folder = Path(tempfile.mkdtemp(prefix=prefix, dir=base)).resolve()
+            if is_safe_path(folder):
+                return folder
+            shutil.rmtree(folder, ignore_errors=True)
+    raise CosimError("no temporary folder without '#', '%' or non-ASCII characters in its path")
+
+
+def _check_entries(path: Path, archive: zipfile.ZipFile) -> None:
+    for name in archive.namelist():
+        parts = PurePosixPath(name.replace("\\", "/")).parts
+        if name.startswith(("/", "\\")) or ".." in parts or (parts and ":" in parts[0]):
+            raise FmuRefusedError(path, f"archive entry {name!r} points outside the FMU folder")
+
+
+@dataclass(frozen=True)
+class FmuArchive:
+    """A checked FMU file: its model description and, once extracted, its unzip folder."""
+
+    path: Path
+    model_description: ModelDescription
+
+
+def inspect_fmu(path: str | Path) -> FmuArchive:
+    """Check that ``path`` is a usable FMI 2.0 co-simulation FMU for this platform.
+
+    Raises
+    ------
+    FmuRefusedError
+        Not a file, not a zip archive, an entry escaping the folder, no modelDescription.xml,
+        an unreadable model description, an FMI version other than 2.0, a model-exchange-only
+        FMU, or no binary for this platform.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FmuRefusedError(path, "no such file")
+    if not zipfile.is_zipfile(path):
+        raise FmuRefusedError(path, "not an FMU: the file is not a zip archive")
+    with zipfile.ZipFile(path) as archive:
+        _check_entries(path, archive)
+        names = set(archive.namelist())
+    if "modelDescription.xml" not in names:
+        raise FmuRefusedError(path, "not an FMU: modelDescription.xml is missing")
+    with zipfile.ZipFile(path) as archive:
+        try:
+            root = ET.fromstring(archive.read("modelDescription.xml"))
+        except ET.ParseError as exc:
+            raise FmuRefusedError(path, f"unreadable modelDescription.xml: {exc}") from exc
+    version = root.get("fmiVersion", "?")
+    if version != "2.0":
+        raise FmuRefusedError(
+            path, f"FMI version {version} is not supported (FMI 2.0 co-simulation only)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # FMPy raises plain exceptions for malformed XML
+        raise FmuRefusedError(path, f"unreadable modelDescription.xml: {exc}") from exc
+    if md.coSimulation is None:
+        raise FmuRefusedError(path, "model exchange only: the FMU has no CoSimulation interface")
+    folder = platform_folder()
+    binary = f"binaries/{folder}/{md.coSimulation.modelIdentifier}"
+    if not any(name.startswith(binary + ".") for name in names):
+        raise FmuRefusedError(
+            path, f"no binary for this platform ({folder}): {binary}.* is not in the archive"
+        )
+    return FmuArchive(path=path, model_description=md)
+
+
+def extract_fmu(path: str | Path, folder: Path | None = None) -> Path:
+    """Extract a checked FMU into ``folder`` (a fresh safe temporary folder by default).
+
+    Returns the unzip folder; the caller removes it (``shutil.rmtree``) when done.
+    """
+    path = Path(path)
+    target = (folder or safe_temporary_folder()).resolve()
+    with zipfile.ZipFile(path) as archive:
+        _check_entries(path, archive)
+        for member in archive.infolist():
+            destination = (target / member.filename).resolve()
+            if not destination.is_relative_to(target):
+                raise FmuRefusedError(path, f"archive entry {member.filename!r} escapes the folder")
+        archive.extractall(target)
+    return target

@@ -1,0 +1,371 @@
+"""FMI 2.0 co-simulation FMU as a :class:`~cosim.master.subsystem.Subsystem`, over FMPy.
+
+FMPy loads the shared library and types the FMI functions; the hot loop calls those typed
+functions directly with value-reference arrays and buffers built once in :meth:`setup` (the
+buffers are the master's own coupling arrays, so no data is copied). Every status other than
+fmi2OK (fmi2Warning too, unless ``tolerate_warnings``) raises :class:`FmiCallError` naming the
+instance, the FMI function and the simulation time; fmi2Discard raises the subclass
+:class:`StepDiscardedError`, so a caller can retry with a smaller step.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import shutil
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from fmpy import fmi2
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.errors import SubsystemError
+from cosim.master.extraction import extract_fmu, inspect_fmu
+from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
+from cosim.master.variables import TYPES, Variable, VariableType
+
+log = logging.getLogger(__name__)
+
+STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
+
+
+class FmiCallError(SubsystemError):
+    """An FMI function returned fmi2Error, fmi2Fatal or fmi2Pending (``status`` holds it)."""
+
+    def __init__(self, instance: str, call: str, time: float | None, status: int,
+                 message: str = "") -> None:
+        self.status = status
+        name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+        super().__init__(instance, call, time, f"returned {name}" + (f" ({message})"
+                                                                       if message else ""))
+
+
+class StepDiscardedError(FmiCallError):
+    """fmi2DoStep returned fmi2Discard: the step may be retried with a smaller step size."""
+
+
+_C_TYPES = {VariableType.REAL: ctypes.c_double, VariableType.INTEGER: ctypes.c_int,
+            VariableType.BOOLEAN: ctypes.c_int}
+_SET = {VariableType.REAL: "fmi2SetReal", VariableType.INTEGER: "fmi2SetInteger",
+        VariableType.BOOLEAN: "fmi2SetBoolean"}
+_GET = {VariableType.REAL: "fmi2GetReal", VariableType.INTEGER: "fmi2GetInteger",
+        VariableType.BOOLEAN: "fmi2GetBoolean"}
+
+
+def variables_from_model_description(model_description) -> dict[str, Variable]:
+    """Return the Real, Integer and Boolean scalar variables of an FMPy model description."""
+    out = {}
+    for sv in model_description.modelVariables:
+        if sv.type not in ("Real", "Integer", "Boolean", "Enumeration"):
+            continue
+        kind = VariableType.INTEGER if sv.type == "Enumeration" else VariableType(sv.type)
+        start = sv.start
+        if start is not None:
+            if kind is VariableType.REAL:
+                start = float(start)
+            elif kind is VariableType.BOOLEAN:
+                start = str(start).lower() in ("true", "1")
+            else:
+                start = int(start)
+        out[sv.name] = Variable(sv.name, int(sv.valueReference), kind, sv.causality,
+                                sv.variability or "continuous", sv.unit or "", start)
+    return out
+
+
+class _Transfer:
+    """A cached FMI get/set call for one type: function, value references, buffer pointer."""
+
+    __slots__ = ("count", "function", "pointer", "vrs")
+
+    def __init__(self, function, vrs: list[int], values: np.ndarray, ctype) -> None:
+        self.count = len(vrs)
+        self.function = function
+        self.vrs = (ctypes.c_uint * max(self.count, 1))(*vrs)
+        if self.count and not values.flags.c_contiguous:
+            raise ValueError("coupling buffer views must be contiguous")
+        self.pointer = values.ctypes.data_as(ctypes.POINTER(ctype))
+
+
+class FmuSubsystem(Subsystem):
+    """One instance of an FMI 2.0 co-simulation FMU.
+
+    Parameters
+    ----------
+    path
+        The ``.fmu`` file; checked with :func:`~cosim.master.extraction.inspect_fmu` and
+        extracted to a safe temporary folder (removed by :meth:`terminate`).
+    name
+        Instance name.
+    tolerate_warnings
+        Log fmi2Warning and go on, instead of raising :class:`FmiCallError` (the default:
+        every status other than fmi2OK stops the run).
+    """
+
+    def __init__(self, path: str | Path, name: str, tolerate_warnings: bool = False) -> None:
+        super().__init__()
+        self.tolerate_warnings = tolerate_warnings
+        archive = inspect_fmu(path)
+        self.path = Path(path)
+        self.name = name
+        self.model_description = archive.model_description
+        self.variables = variables_from_model_description(self.model_description)
+        cs = self.model_description.coSimulation
+        self.capabilities = Capabilities(
+            can_get_and_set_state=bool(cs.canGetAndSetFMUstate),
+            can_interpolate_inputs=bool(cs.canInterpolateInputs),
+            provides_directional_derivatives=bool(cs.providesDirectionalDerivative),
+        )
+        self._unzip: Path | None = None
+        self._fmu: FMU2Slave | None = None
+        self._c = None
+        self._time: float | None = None
+        self._states: dict[int, ctypes.c_void_p] = {}
+        self._next_state = 0
+        self._last_message = ""
+        self._failed_status = fmi2.fmi2OK
+        self._set: list[_Transfer] = []
+        self._get: list[_Transfer] = []
+
+    # ----------------------------------------------------------------- FMI plumbing
+    def _check(self, call: str, status: int) -> None:
+        if status == fmi2.fmi2OK:
+            return
+        if status == fmi2.fmi2Warning and self.tolerate_warnings:
+            log.warning("%s: %s returned fmi2Warning at t = %s", self.name, call, self._time)
+            return
+        if status >= fmi2.fmi2Error:
+            self._failed_status = max(self._failed_status, status)
+        kind = StepDiscardedError if status == fmi2.fmi2Discard else FmiCallError
+        raise kind(self.name, call, self._time, status, self._last_message)
+
+    def _logger(self, env, instance, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        self._last_message = text
+        level = logging.INFO if status <= fmi2.fmi2Warning else logging.ERROR
+        log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES[min(status, 5)], text)
+
+    def _function(self, name: str):
+        return getattr(self._fmu.dll, name)
+
+    def _by_name(self, names) -> list[int]:
+        return [self.variables[n].value_reference for n in names]
+
+    # ----------------------------------------------------------------- interface
+    def bind(self, inputs: IOBinding, outputs: IOBinding) -> None:
+        super().bind(inputs, outputs)
+        self._slope_names = list(inputs.names[VariableType.REAL])
+
+    def setup(self, start_time: float, stop_time: float | None,
+              start_values: Mapping[str, float | int | bool]) -> None:
+        md = self.model_description
+        self._unzip = extract_fmu(self.path)
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(self._unzip),
+                              modelIdentifier=md.coSimulation.modelIdentifier,
+                              instanceName=self.name)
+        callbacks = fmi2.fmi2CallbackFunctions()
+        callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+        callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))
+        except Exception:  # the proxy only formats variadic messages
+            log.debug("FMPy logger proxy not available")
+        self._callbacks = callbacks
+        self._time = start_time
+        try:
+            self._fmu.instantiate(callbacks=callbacks)
+        except Exception as exc:
+            raise SubsystemError(self.name, "fmi2Instantiate", start_time, str(exc)) from exc
+        self._c = self._fmu.component
+        self._check("fmi2SetupExperiment", self._function("fmi2SetupExperiment")(
+            self._c, fmi2.fmi2False, 0.0, start_time,
+            fmi2.fmi2True if stop_time is not None else fmi2.fmi2False,
+            stop_time if stop_time is not None else 0.0))
+        self._apply_start_values(start_values)
+        self._check("fmi2EnterInitializationMode",
+                    self._function("fmi2EnterInitializationMode")(self._c))
+        self._set = [_Transfer(self._function(_SET[t]), self._by_name(self.inputs.names[t]),
+                               self.inputs.values[t], _C_TYPES[t]) for t in TYPES]
+        self._get = [_Transfer(self._function(_GET[t]), self._by_name(self.outputs.names[t]),
+                               self.outputs.values[t], _C_TYPES[t]) for t in TYPES]
+        self._set_active = [(tr, _SET[t]) for tr, t in zip(self._set, TYPES, strict=True)
+                            if tr.count]
+        self._get_active = [(tr, _GET[t]) for tr, t in zip(self._get, TYPES, strict=True)
+                            if tr.count]
+        self.advance = self._make_advance()
+        n = len(self._slope_names)
+        self._slope_vrs = (ctypes.c_uint * max(n, 1))(*self._by_name(self._slope_names))
+        self._slope_order = (ctypes.c_int * max(n, 1))(*([1] * n))
+        self._slope_values = np.zeros(n)
+        self._slope_pointer = self._slope_values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._set_slopes = (self._function("fmi2SetRealInputDerivatives")
+                            if self.capabilities.can_interpolate_inputs else None)
+        self._do_step = self._function("fmi2DoStep")
+
+    def _make_advance(self):
+        """Build the hot-path closure: set inputs, step, get outputs, with cached arguments."""
+        c, do_step, check = self._c, self._function("fmi2DoStep"), self._check
+        no_set_prior = fmi2.fmi2False if self.rollback else fmi2.fmi2True
+        sets = [(tr.function, tr.vrs, tr.count, tr.pointer, call)
+                for tr, call in self._set_active]
+        gets = [(tr.function, tr.vrs, tr.count, tr.pointer, call)
+                for tr, call in self._get_active]
+
+        if len(sets) == 1 and len(gets) == 1:
+            (f_set, vr_set, n_set, p_set, c_set), (f_get, vr_get, n_get, p_get, c_get) = (
+                sets[0], gets[0])
+
+            def advance_one(t: float, h: float) -> None:
+                status = f_set(c, vr_set, n_set, p_set)
+                if status:
+                    self._time = t
+                    check(c_set, status)
+                status = do_step(c, t, h, no_set_prior)
+                if status:
+                    self._time = t
+                    check("fmi2DoStep", status)
+                self._time = t + h
+                status = f_get(c, vr_get, n_get, p_get)
+                if status:
+                    check(c_get, status)
+
+            return advance_one
+
+        def advance(t: float, h: float) -> None:
+            for function, vrs, count, pointer, call in sets:
+                status = function(c, vrs, count, pointer)
+                if status:
+                    self._time = t
+                    check(call, status)
+            status = do_step(c, t, h, no_set_prior)
+            if status:
+                self._time = t
+                check("fmi2DoStep", status)
+            self._time = t + h
+            for function, vrs, count, pointer, call in gets:
+                status = function(c, vrs, count, pointer)
+                if status:
+                    check(call, status)
+
+        return advance
+
+    def _apply_start_values(self, start_values: Mapping[str, float | int | bool]) -> None:
+        for t in TYPES:
+            items = [(self.variables[k].value_reference, v) for k, v in start_values.items()
+                     if self.variables[k].type is t]
+            if not items:
+                continue
+            vrs = (ctypes.c_uint * len(items))(*[vr for vr, _ in items])
+            vals = (_C_TYPES[t] * len(items))(*[v if t is VariableType.REAL else int(v)
+                                               for _, v in items])
+            self._check(_SET[t], self._function(_SET[t])(self._c, vrs, len(items), vals))
+
+    def initialize(self) -> None:
+        self._check("fmi2ExitInitializationMode",
+                    self._function("fmi2ExitInitializationMode")(self._c))
+
+    def set_inputs(self) -> None:
+        c = self._c
+        for transfer, call in self._set_active:
+            status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
+            if status:
+                self._check(call, status)
+
+    def set_input_slopes(self, slopes: np.ndarray) -> None:
+        n = len(self._slope_names)
+        if not n:
+            return
+        if self._set_slopes is None:
+            raise SubsystemError(self.name, "fmi2SetRealInputDerivatives", self._time,
+                                 "the FMU cannot interpolate inputs")
+        self._slope_values[:] = slopes
+        status = self._set_slopes(self._c, self._slope_vrs, n, self._slope_order,
+                                  self._slope_pointer)
+        if status:
+            self._check("fmi2SetRealInputDerivatives", status)
+
+    def expect_rollback(self, rollback: bool) -> None:
+        super().expect_rollback(rollback)
+        if self._c is not None:
+            self.advance = self._make_advance()
+
+    def do_step(self, t: float, h: float) -> None:
+        self._time = t
+        status = self._do_step(self._c, t, h,
+                               fmi2.fmi2False if self.rollback else fmi2.fmi2True)
+        if status:
+            self._check("fmi2DoStep", status)
+        self._time = t + h
+
+    def get_outputs(self) -> None:
+        c = self._c
+        for transfer, call in self._get_active:
+            status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
+            if status:
+                self._check(call, status)
+
+    def save_state(self) -> int:
+        state = ctypes.c_void_p()
+        self._check("fmi2GetFMUstate",
+                    self._function("fmi2GetFMUstate")(self._c, ctypes.byref(state)))
+        index = self._next_state
+        self._next_state += 1
+        self._states[index] = state
+        return index
+
+    def restore_state(self, index: int) -> None:
+        self._check("fmi2SetFMUstate",
+                    self._function("fmi2SetFMUstate")(self._c, self._states[index]))
+
+    def release_state(self, index: int) -> None:
+        state = self._states.pop(index)
+        self._check("fmi2FreeFMUstate",
+                    self._function("fmi2FreeFMUstate")(self._c, ctypes.byref(state)))
+
+    def output_input_jacobian(self) -> np.ndarray:
+        outs = self._by_name(self.outputs.names[VariableType.REAL])
+        ins = self._by_name(self.inputs.names[VariableType.REAL])
+        n_out, n_in = len(outs), len(ins)
+        jac = np.zeros((n_out, n_in))
+        if not (n_out and n_in):
+            return jac
+        v_unknown = (ctypes.c_uint * n_out)(*outs)
+        v_known = (ctypes.c_uint * n_in)(*ins)
+        seed = (ctypes.c_double * n_in)()
+        column = (ctypes.c_double * n_out)()
+        function = self._function("fmi2GetDirectionalDerivative")
+        for j in range(n_in):
+            seed[j] = 1.0
+            self._check("fmi2GetDirectionalDerivative",
+                        function(self._c, v_unknown, n_out, v_known, n_in, seed, column))
+            seed[j] = 0.0
+            jac[:, j] = column[:]
+        return jac
+
+    def terminate(self) -> None:
+        if self._fmu is not None and self._c is not None:
+            for index in list(self._states):
+                if self._failed_status >= fmi2.fmi2Error:  # freeing is not allowed any more
+                    self._states.pop(index)
+                    continue
+                try:
+                    self.release_state(index)
+                except SubsystemError:
+                    log.warning("%s: could not free FMU state %d", self.name, index)
+            try:
+                # FMI 2.0: after fmi2Error only fmi2FreeInstance (or fmi2Reset) is allowed,
+                # after fmi2Fatal nothing at all
+                if self._failed_status < fmi2.fmi2Error:
+                    self._function("fmi2Terminate")(self._c)
+                if self._failed_status < fmi2.fmi2Fatal:
+                    self._fmu.freeInstance()
+            except Exception:  # free what can be freed
+                log.warning("%s: terminating after an error", self.name, exc_info=True)
+            self._c = None
+        self._fmu = None
+        if self._unzip is not None:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+            self._unzip = None

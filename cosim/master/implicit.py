@@ -1,0 +1,213 @@
+"""Implicit (iterative) coupling with rollback: Jacobi or Gauss–Seidel iterations.
+
+Every subsystem's state is saved at the start of a macro step; each re-iteration restores it.
+The coupling vector ``x`` is every connected Real input; one iteration maps it to ``H(x)``
+(in Gauss–Seidel order, inputs fed by subsystems already stepped in the iteration take the
+fresh values). An :class:`~cosim.master.acceleration.Acceleration` proposes the next ``x``;
+:meth:`ImplicitScheme.interface_jacobian` gives ``H'`` to interface Newton.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+
+from cosim.errors import ConfigurationError, ConvergenceError
+from cosim.master.acceleration import Acceleration, NoAcceleration
+from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
+from cosim.master.coupling import CoupledSystem, gauss_seidel_order
+from cosim.master.schemes import POLICIES, Scheme, StepDiagnostics
+from cosim.master.variables import VariableType
+
+log = logging.getLogger(__name__)
+REAL = VariableType.REAL
+DISCRETE = (VariableType.INTEGER, VariableType.BOOLEAN)
+
+
+class ImplicitScheme(Scheme):
+    """Iterative coupling with rollback (Jacobi when ``gauss_seidel`` is false).
+
+    Parameters
+    ----------
+    gauss_seidel
+        Serial (True) or parallel (False) evaluation of one iteration.
+    acceleration
+        An :class:`~cosim.master.acceleration.Acceleration` (plain iteration by default).
+    measures
+        Convergence measures; inputs none selects use ``default_measure``.
+    default_measure
+        Measure of the unselected inputs (relative, 1e-6 by default).
+    min_iterations, max_iterations
+        Bounds on the iterations per macro step.
+    policy
+        ``raise`` (ConvergenceError), ``warn`` (log a warning) or ``accept``, when a step does
+        not converge within ``max_iterations``.
+    fd_step
+        Relative finite-difference step of the interface Jacobian.
+    order, extrapolation, interpolate_inputs
+        As for the explicit schemes (order: Gauss–Seidel only).
+    """
+
+    implicit = True
+
+    def __init__(self, gauss_seidel: bool = False, acceleration: Acceleration | None = None,
+                 measures: Sequence[ConvergenceMeasure] = (),
+                 default_measure: ConvergenceMeasure | None = None, min_iterations: int = 1,
+                 max_iterations: int = 50, policy: str = "raise", fd_step: float = 1e-6,
+                 order: Sequence[str] | None = None, extrapolation: int = 0,
+                 interpolate_inputs: bool = False) -> None:
+        super().__init__(order, extrapolation, interpolate_inputs)
+        problems = []
+        if policy not in POLICIES:
+            problems.append(f"non-convergence policy {policy!r} is not one of {POLICIES}")
+        if not 1 <= min_iterations <= max_iterations:
+            problems.append(f"need 1 <= min_iterations ({min_iterations}) <= max_iterations "
+                            f"({max_iterations})")
+        if problems:
+            raise ConfigurationError(problems, "implicit scheme")
+        self.gauss_seidel = gauss_seidel
+        self.name = "implicit " + ("gauss-seidel" if gauss_seidel else "jacobi")
+        self.acceleration = acceleration or NoAcceleration()
+        self.measures = list(measures)
+        self.default_measure = default_measure
+        self.min_iterations, self.max_iterations = min_iterations, max_iterations
+        self.policy = policy
+        self.fd_step = fd_step
+
+    def initialize(self, system: CoupledSystem) -> None:
+        refused = [s.name for s in system.subsystems if not s.capabilities.can_get_and_set_state]
+        if refused:
+            raise ConfigurationError(
+                [f"{n}: cannot get and set its state (canGetAndSetFMUstate is false); an "
+                 "implicit scheme needs rollback" for n in refused], self.name)
+        super().initialize(system)
+        names = [s.name for s in system.subsystems]
+        if self.gauss_seidel:
+            names = self.order_names or gauss_seidel_order(names, system.connections)
+        self.order = [system.index[n] for n in names]
+        self.forward = (system.forward_mask(self.order) if self.gauss_seidel
+                        else np.zeros(system.n_coupled, dtype=bool))
+        self.check = ConvergenceCheck(self.measures, system.input_names[REAL],
+                                      self.default_measure)
+        self.acceleration.initialize(system.n_coupled, self.check.scale, self)
+
+    # -------------------------------------------------------------- one iteration
+    def _evaluate(self, x: np.ndarray, t: float, h: float) -> np.ndarray:
+        sys, stepper = self.system, self.stepper
+        u, y = sys.inputs[REAL], sys.outputs[REAL]
+        if not self.gauss_seidel:
+            u[:] = x
+            sys.transfer_discrete()
+        for i in self.order:
+            block = sys.blocks[i]
+            if self.gauss_seidel:
+                sl = block.inputs[REAL]
+                fresh = y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl]
+                u[sl] = np.where(self.forward[sl], fresh, x[sl])
+                sys.transfer_discrete(block)
+            stepper.advance(i, t, h)
+        return sys.coupled_inputs()
+
+    def _discrete_settled(self) -> bool:
+        sys = self.system
+        return all(np.array_equal(sys.inputs[k], sys.outputs[k][sys.source[k]])
+                   for k in DISCRETE)
+
+    def step(self, n: int, t: float, h: float) -> StepDiagnostics:
+        sys = self.system
+        self._start()
+        self._t, self._h = t, h
+        self._states = [s.save_state() for s in sys.subsystems]
+        try:
+            x = self._predictor()
+            self.check.start_step()
+            self.acceleration.start_step()
+            converged, values = False, []
+            for k in range(1, self.max_iterations + 1):
+                if k > 1:
+                    for sub, index in zip(sys.subsystems, self._states, strict=True):
+                        sub.restore_state(index)
+                x_tilde = self._evaluate(x, t, h)
+                values = self.check.values(x, x_tilde)
+                converged = self.check.converged(values) and self._discrete_settled()
+                if (converged and k >= self.min_iterations) or k == self.max_iterations:
+                    break
+                x = self.acceleration.update(x, x_tilde)
+            self.acceleration.end_step(k, converged)
+        except BaseException:
+            self._release_states(quietly=True)
+            raise
+        self._release_states()
+        outcome = "converged" if converged else self._not_converged(n, t + h, k, values)
+        self.history.push(sys.outputs[REAL])
+        return StepDiagnostics(n, t + h, k, values, converged, outcome,
+                               list(self.stepper.seconds))
+
+    def _release_states(self, quietly: bool = False) -> None:
+        """Free the states saved at the step start (``quietly``: while an error propagates)."""
+        for sub, index in zip(self.system.subsystems, self._states, strict=True):
+            try:
+                sub.release_state(index)
+            except Exception:
+                if not quietly:
+                    raise
+                log.debug("%s: could not release state %s after an error", sub.name, index)
+
+    def _not_converged(self, n: int, t: float, iterations: int, values: list[float]) -> str:
+        residual = max(values) if values else float("nan")
+        if self.policy == "raise":
+            raise ConvergenceError(n, t, iterations, residual)
+        if self.policy == "warn":
+            log.warning("coupling did not converge at step %d (t = %g s) after %d iterations; "
+                        "residual %.3e", n, t, iterations, residual)
+            return "warned"
+        return "accepted"
+
+    # -------------------------------------------------------------- Jacobian for Newton
+    def _subsystem_jacobian(self, i: int) -> np.ndarray:
+        sys, stepper = self.system, self.stepper
+        sub, block = sys.subsystems[i], sys.blocks[i]
+        if sub.capabilities.provides_directional_derivatives and not stepper.interpolating[i]:
+            return sub.output_input_jacobian()
+        u = sys.inputs[REAL][block.inputs[REAL]]
+        y = sys.outputs[REAL][block.outputs[REAL]]
+        saved_u, saved_y = u.copy(), y.copy()
+        saved_discrete = {k: sys.outputs[k][block.outputs[k]].copy() for k in DISCRETE}
+        jac = np.zeros((len(y), len(u)))
+        for j in range(len(u)):
+            delta = self.fd_step * max(abs(saved_u[j]), self.check.scale[block.inputs[REAL]][j])
+            sub.restore_state(self._states[i])
+            u[:] = saved_u
+            u[j] += delta
+            stepper.advance(i, self._t, self._h)
+            jac[:, j] = (y - saved_y) / delta
+        u[:] = saved_u
+        y[:] = saved_y
+        for k in DISCRETE:
+            sys.outputs[k][block.outputs[k]] = saved_discrete[k]
+        return jac
+
+    def interface_jacobian(self) -> np.ndarray:
+        """``dH/dx`` at the last evaluated iterate, shape (n, n), by the chain rule.
+
+        Subsystem sensitivities come from directional derivatives where provided (and inputs
+        are not interpolated), else from finite differences with rollback to the step start.
+        """
+        sys = self.system
+        n = sys.n_coupled
+        src, scale = sys.source[REAL], sys.scale
+        d_outputs = np.zeros((len(sys.outputs[REAL]), n))
+        for i in self.order:
+            block = sys.blocks[i]
+            sl = block.inputs[REAL]
+            rows = np.arange(n)[sl]
+            d_inputs = np.zeros((len(rows), n))
+            d_inputs[np.arange(len(rows)), rows] = 1.0
+            fwd = self.forward[sl]
+            if fwd.any():
+                d_inputs[fwd] = scale[rows[fwd], None] * d_outputs[src[rows[fwd]]]
+            if len(rows):
+                d_outputs[block.outputs[REAL]] = self._subsystem_jacobian(i) @ d_inputs
+        return scale[:, None] * d_outputs[src]

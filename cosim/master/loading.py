@@ -1,0 +1,45 @@
+"""Load a system description by file type and instantiate its subsystems."""
+
+from __future__ import annotations
+
+from contextlib import ExitStack
+from pathlib import Path
+
+from cosim.errors import ConfigurationError
+from cosim.master.fmu import FmuSubsystem
+from cosim.master.ssp_format import SspPackage, load_ssd
+from cosim.master.subsystem import Subsystem
+from cosim.master.system import SystemDescription
+from cosim.master.toml_format import load_toml_system
+
+
+def load_system(path: str | Path, resources: ExitStack) -> SystemDescription:
+    """Read ``.toml``, ``.ssd`` or ``.ssp``; temporary folders are registered on ``resources``."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".toml":
+        return load_toml_system(path)
+    if suffix == ".ssd":
+        return load_ssd(path)
+    if suffix == ".ssp":
+        package = resources.enter_context(SspPackage(path))
+        return package.description
+    raise ConfigurationError([f"unknown system file type {suffix!r} (.toml, .ssd or .ssp)"],
+                             str(path))
+
+
+def instantiate_fmus(description: SystemDescription,
+                     tolerate_warnings: bool = False) -> list[Subsystem]:
+    """Create one :class:`FmuSubsystem` per component (checks every FMU, reports all refusals).
+
+    ``tolerate_warnings``: log fmi2Warning instead of stopping the run.
+    """
+    subsystems, problems = [], []
+    for comp in description.components:
+        try:
+            subsystems.append(FmuSubsystem(comp.source, comp.name, tolerate_warnings))
+        except Exception as exc:  # FmuRefusedError and unreadable files alike
+            problems.append(f"component {comp.name}: {exc}")
+    if problems:
+        raise ConfigurationError(problems, description.name)
+    return subsystems

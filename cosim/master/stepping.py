@@ -1,0 +1,71 @@
+"""Stepping one subsystem inside a macro step: inputs, optional slopes, step, outputs, timing."""
+
+from __future__ import annotations
+
+from time import perf_counter
+
+import numpy as np
+
+from cosim.master.coupling import CoupledSystem
+from cosim.master.variables import VariableType
+
+REAL = VariableType.REAL
+
+
+class SubsystemStepper:
+    """Advances the subsystems of a :class:`CoupledSystem` and times them.
+
+    With ``interpolate`` true, subsystems that can interpolate inputs get the start-of-step
+    values (``start_inputs``, set by the scheme at the step start) with the slope towards the
+    end-of-step values held in the input buffer; the buffer keeps the end-of-step values.
+    """
+
+    def __init__(self, system: CoupledSystem, interpolate: bool = False) -> None:
+        self.system = system
+        self.seconds = [0.0] * len(system.subsystems)
+        self.interpolating = [interpolate and s.capabilities.can_interpolate_inputs
+                              and len(system.inputs[REAL][b.inputs[REAL]]) > 0
+                              for s, b in zip(system.subsystems, system.blocks, strict=True)]
+        self.any_interpolating = any(self.interpolating)
+        self.start_inputs = np.zeros(system.n_coupled)
+
+    def advance(self, i: int, t: float, h: float) -> None:
+        """Set inputs of subsystem ``i``, step it from ``t`` over ``h`` and read its outputs."""
+        sub = self.system.subsystems[i]
+        begin = perf_counter()
+        if self.interpolating[i]:
+            sl = self.system.blocks[i].inputs[REAL]
+            view = self.system.inputs[REAL][sl]
+            end_values = view.copy()
+            view[:] = self.start_inputs[sl]
+            sub.set_inputs()
+            view[:] = end_values
+            sub.set_input_slopes((end_values - self.start_inputs[sl]) / h)
+            sub.do_step(t, h)
+            sub.get_outputs()
+        else:
+            sub.advance(t, h)
+        self.seconds[i] += perf_counter() - begin
+
+    def advancers(self, order) -> list[tuple[int, object]]:
+        """``(index, advance)`` pairs of the subsystems in ``order``, for :meth:`advance_all`.
+
+        Build them after the subsystems are set up (FMUs bind their fast path in ``setup``).
+        """
+        return [(i, self.system.subsystems[i].advance) for i in order]
+
+    def advance_all(self, advancers, t: float, h: float) -> None:
+        """Advance the subsystems of ``advancers`` without interpolation, timing each."""
+        seconds = self.seconds
+        before = perf_counter()
+        for i, advance in advancers:
+            advance(t, h)
+            after = perf_counter()
+            seconds[i] += after - before
+            before = after
+
+    def reset_timers(self) -> None:
+        """Zero the per-subsystem wall times."""
+        seconds = self.seconds
+        for i in range(len(seconds)):
+            seconds[i] = 0.0

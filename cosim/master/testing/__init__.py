@@ -1,0 +1,1 @@
+"""Test artefacts of the master: C test FMUs built on demand."""

@@ -1,0 +1,105 @@
+"""System validation and loading: every problem reported at once, TOML and SSD readers."""
+
+from __future__ import annotations
+
+import pytest
+
+from cosim.errors import ConfigurationError
+from cosim.master.coupling import CoupledSystem
+from cosim.master.fmu import FmuSubsystem
+from cosim.master.ssp_format import load_ssd, write_ssd
+from cosim.master.system import ComponentSpec, ConnectionSpec, SystemDescription
+from cosim.master.testing.cfmu import build_mass_spring_fmu
+from cosim.master.toml_format import load_toml_system
+
+
+@pytest.fixture(scope="module")
+def fmu():
+    return build_mass_spring_fmu()
+
+
+def test_all_problems_are_listed_in_one_error(fmu):
+    """Unknown variable, causality, type and unit mismatches, double connection, scale on an
+    Integer, bad start value and an unconnected input without start: seven problems at once."""
+    a, b = FmuSubsystem(fmu, "a"), FmuSubsystem(fmu, "b")
+    connections = [
+        ConnectionSpec("a", "nope", "b", "u"),            # unknown variable
+        ConnectionSpec("a", "x", "b", "x"),               # target is an output
+        ConnectionSpec("a", "counter", "b", "f_in"),      # Integer -> Real
+        ConnectionSpec("a", "v", "b", "u"),               # m/s -> m (and u connected twice)
+        ConnectionSpec("a", "tag_out", "b", "tag_in", scale=2.0),  # scale on an Integer
+    ]
+    with pytest.raises(ConfigurationError) as info:
+        CoupledSystem([a, b], connections, {"a": {"x": 1.0}})
+    text = str(info.value)
+    for fragment in ("has no variable 'nope'", "b.x is output, not input", "type mismatch",
+                     "unit mismatch", "connected twice", "scale/offset apply to Real",
+                     "a.x: a output cannot be given a start value"):
+        assert fragment in text
+    assert len(info.value.problems) == 7
+
+
+def test_unconnected_input_without_start_value_is_reported():
+    """An in-process subsystem whose input has no start value and no connection."""
+    from cosim.master.mock import LinearMockSubsystem
+    from cosim.master.variables import Variable, VariableType
+
+    sub = LinearMockSubsystem("m", [[0.0]], [[1.0]], [[1.0]], [[0.0]], [0.0], ["u"], ["y"])
+    sub.variables["u"] = Variable("u", 0, VariableType.REAL, "input", start=None)
+    with pytest.raises(ConfigurationError, match=r"m\.u is not connected and has no start value"):
+        CoupledSystem([sub], [])
+
+
+def test_toml_and_ssd_describe_the_same_system(tmp_path, fmu):
+    """write_ssd of a TOML-loaded system reads back to the same description."""
+    (tmp_path / "sys.toml").write_text(f"""
+name = "pair"
+[[component]]
+name = "left"
+fmu = "{fmu}"
+[component.start]
+x0 = 1.0
+method = 1
+flag_in = true
+[[component]]
+name = "right"
+fmu = "{fmu}"
+[[connection]]
+from = "left.x"
+to = "right.u"
+scale = 2.0
+offset = 0.5
+""")
+    from_toml = load_toml_system(tmp_path / "sys.toml")
+    write_ssd(from_toml, tmp_path / "sys.ssd")
+    from_ssd = load_ssd(tmp_path / "sys.ssd")
+    assert from_ssd.connections == from_toml.connections
+    assert [c.start_values for c in from_ssd.components] == [
+        {"x0": 1.0, "method": 1, "flag_in": True}, {}]
+    assert [c.source.resolve() for c in from_ssd.components] == [fmu.resolve()] * 2
+
+
+def test_toml_reader_reports_every_bad_entry(tmp_path):
+    """Unknown top-level key, missing 'fmu', bad 'from', unknown connection key: four."""
+    (tmp_path / "bad.toml").write_text("""
+colour = "red"
+[[component]]
+name = "a"
+[[connection]]
+from = "a"
+to = "b.u"
+speed = 3
+""")
+    with pytest.raises(ConfigurationError) as info:
+        load_toml_system(tmp_path / "bad.toml")
+    assert len(info.value.problems) == 4
+
+
+def test_description_roundtrip_keeps_types(tmp_path):
+    """Booleans, Integers and Reals survive an SSD round trip with their Python types."""
+    description = SystemDescription("s", (ComponentSpec("c", tmp_path / "c.fmu",
+                                                        {"b": False, "i": 3, "r": 0.25}),), ())
+    write_ssd(description, tmp_path / "s.ssd")
+    values = load_ssd(tmp_path / "s.ssd").components[0].start_values
+    assert values == {"b": False, "i": 3, "r": 0.25}
+    assert [type(v) for v in values.values()] == [bool, int, float]

@@ -1,0 +1,185 @@
+"""FMI 2.0 co-simulation slave of the bridge (pythonfmu), delegating to :mod:`bridge_fmu`.
+
+Variables (``docs/interface.md``): per contact slot i = 1..n_contacts the inputs
+``contact[i].active/track/s/v/y/Fx/Fy/Fz`` and outputs ``contact[i].uy/uz/vy/vz/ay/az``;
+``ground.a_east/a_north/a_up``; the deck-midpoint monitors ``deck_mid.uz/ur/az/ar``.
+Inputs set before ``do_step(t, h)`` are the values at t + h. The slot count is a structural
+parameter read from ``cosim_bridge_structure.toml`` in this instance's resources folder.
+
+FMU state: a deep copy of the bridge state and every input and output buffer, taken on save
+and again on restore; serialised with pickle.
+"""
+
+from __future__ import annotations
+
+import copy
+import pickle
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import (
+    Boolean,
+    Fmi2Causality,
+    Fmi2Initial,
+    Fmi2Slave,
+    Fmi2Variability,
+    Integer,
+    Real,
+    String,
+)
+from pythonfmu.enums import Fmi2Status
+
+from bridge_fmu.damping import RayleighDamping
+from bridge_fmu.model import BridgeModel
+from bridge_fmu.parameters import BridgeParameters
+from vehicle_fmu.contact_data import ContactPoints
+
+DEFAULT_CONTACTS = 80
+_REAL_IN = ("s", "v", "y", "Fx", "Fy", "Fz")
+_RAIL_OUT = ("uy", "uz", "vy", "vz", "ay", "az")
+_MONITORS = ("deck_mid.uz", "deck_mid.ur", "deck_mid.az", "deck_mid.ar")
+_PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+_IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
+_IN_DISCRETE = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.discrete}
+_OUT = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
+
+
+def slot_count(resources: str | None) -> int:
+    """Read ``n_contacts`` from the resources folder (default 80 without the file)."""
+    path = Path(resources) / "cosim_bridge_structure.toml" if resources else None
+    if path is None or not path.is_file():
+        return DEFAULT_CONTACTS
+    return int(tomllib.loads(path.read_text())["n_contacts"])
+
+
+class CosimBridge(Fmi2Slave):
+    """Bridge FMU: ``n_contacts`` contact slots over a :class:`~bridge_fmu.model.BridgeModel`
+    built in ``exit_initialization_mode`` from the parameters."""
+
+    author = "cosim"
+    description = "Curved railway bridge (finite elements) with moving wheel-rail contact slots"
+
+    def __init__(self, **kwargs):
+        n = int(kwargs.pop("n_contacts", 0)) or slot_count(kwargs.get("resources"))
+        super().__init__(**kwargs)
+        self.n_contacts = n
+        self.parameter_file, self.integrator = "", "full"
+        self.n_modes, self.modal_cutoff, self.ec8_traffic_mass = 0, 0.0, False
+        self.damping_ratio, self.damping_f1, self.damping_f2 = 0.02, 1.5, 10.0
+        self.azimuth0, self.override_azimuth = 0.0, False
+        self._active = np.zeros(n, dtype=bool)
+        self._track = np.ones(n, dtype=np.int64)
+        self._inputs = np.zeros((n, len(_REAL_IN)))
+        self._rail = np.zeros((n, len(_RAIL_OUT)))
+        self._ground = np.zeros(3)
+        self._monitor = np.zeros(len(_MONITORS))
+        self._model: BridgeModel | None = None
+        self._state = None
+        self._failure = ""
+        self._register()
+
+    def _register(self) -> None:
+        self.register_variable(Integer("n_contacts", causality=Fmi2Causality.local,
+                                       variability=Fmi2Variability.constant,
+                                       initial=Fmi2Initial.exact, getter=lambda: self.n_contacts))
+        for name in ("parameter_file", "integrator"):
+            self.register_variable(String(name, **_PAR))
+        self.register_variable(Integer("n_modes", **_PAR))
+        for name in ("modal_cutoff", "damping_ratio", "damping_f1", "damping_f2", "azimuth0"):
+            self.register_variable(Real(name, **_PAR))
+        for name in ("ec8_traffic_mass", "override_azimuth"):
+            self.register_variable(Boolean(name, **_PAR))
+        for i in range(self.n_contacts):
+            self._array_var(Boolean, f"contact[{i + 1}].active", self._active, (i,),
+                            _IN_DISCRETE)
+            self._array_var(Integer, f"contact[{i + 1}].track", self._track, (i,), _IN_DISCRETE)
+            for c, q in enumerate(_REAL_IN):
+                self._array_var(Real, f"contact[{i + 1}].{q}", self._inputs, (i, c), _IN)
+            for c, q in enumerate(_RAIL_OUT):
+                self._array_var(Real, f"contact[{i + 1}].{q}", self._rail, (i, c), _OUT)
+        for c, q in enumerate(("a_east", "a_north", "a_up")):
+            self._array_var(Real, f"ground.{q}", self._ground, (c,), _IN)
+        for c, name in enumerate(_MONITORS):
+            self._array_var(Real, name, self._monitor, (c,), _OUT)
+
+    def _array_var(self, kind: type, name: str, array: np.ndarray, index: tuple,
+                   attrs: dict) -> None:
+        """Register a variable read from (and, for non-outputs, written to) array[index]."""
+        setter = None if attrs is _OUT else (lambda v: array.__setitem__(index, v))
+        self.register_variable(kind(name, getter=lambda: array[index], setter=setter, **attrs))
+
+    def _parameters(self) -> BridgeParameters:
+        params = (BridgeParameters.from_toml(self.parameter_file) if self.parameter_file
+                  else BridgeParameters.paper())
+        if not self.override_azimuth:
+            return params
+        return replace(params, azimuth0=float(self.azimuth0))
+
+    def exit_initialization_mode(self) -> None:
+        # An exception escaping into pythonfmu's wrapper takes its fatal path, which can
+        # crash the host process: failures are logged as errors and refuse every step.
+        try:
+            self._build_model()
+        except Exception as exc:
+            self._failure = f"initialisation failed: {exc}"
+            self.log(self._failure, Fmi2Status.error)
+
+    def _build_model(self) -> None:
+        damping = RayleighDamping((self.damping_ratio,) * 2, (self.damping_f1, self.damping_f2))
+        self._model = BridgeModel(
+            self._parameters(), integrator=self.integrator, n_modes=self.n_modes or None,
+            cutoff_hz=self.modal_cutoff or None, ec8_traffic_mass=self.ec8_traffic_mass,
+            damping=damping)
+        self._state = self._model.initial_state()
+
+    def _points(self) -> ContactPoints:
+        s, v, y = (self._inputs[:, c] for c in range(3))
+        track = np.where(self._active, self._track, 1)
+        return ContactPoints(track, np.where(self._active, s, 0.0), v, y, self._active)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._failure:
+            self.log(self._failure, Fmi2Status.error)
+            return False
+        try:
+            self._advance(current_time, step_size)
+        except Exception as exc:  # bad input or a failed physics step; state unchanged
+            self.log(f"t = {current_time:.6g} s: {exc}", Fmi2Status.error)
+            return False
+        return True
+
+    def _advance(self, current_time: float, step_size: float) -> None:
+        forces = np.where(self._active[:, None], self._inputs[:, 3:], 0.0)
+        self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
+                                             self._ground.copy(),
+                                             t_end=current_time + step_size)
+        for c, x in enumerate((rail.u, rail.v, rail.a)):
+            self._rail[:, 2 * c:2 * c + 2] = np.where(self._active[:, None], x, 0.0)
+        sigma = np.array([self._model.midpoint_sigma])
+        u = self._model.deck_displacement(self._state, sigma)[0]
+        a = self._model.deck_displacement(self._state.a, sigma)[0]
+        self._monitor[:] = (u[2], u[1], a[2], a[1])
+
+    def _physical_state(self) -> dict:
+        return {"state": self._state, "active": self._active, "track": self._track,
+                "inputs": self._inputs, "rail": self._rail, "ground": self._ground,
+                "monitor": self._monitor}
+
+    def _get_fmu_state(self) -> dict:
+        return copy.deepcopy(self._physical_state())
+
+    def _set_fmu_state(self, state: dict) -> None:
+        saved = copy.deepcopy(state)
+        self._state = saved.pop("state")
+        for name, value in saved.items():
+            getattr(self, f"_{name}")[...] = value
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict:
+        return pickle.loads(data)

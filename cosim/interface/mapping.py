@@ -1,0 +1,169 @@
+"""Mapping of interface names to a third-party FMU's own names and units.
+
+A mapping file (TOML) lets a vehicle FMU whose variables are named and scaled differently
+connect unchanged. Each entry of the ``[variables]`` table maps one interface name to the
+FMU's name, the unit the FMU declares and the linear conversion to the interface's SI unit::
+
+    [variables]
+    "ground.a_up" = "AccZ"                       # same unit, other name
+    "wheel[{k}].Fz" = { name = "Fz_{w}{side}", unit = "kN", scale = 1000.0 }
+
+    # interface value [SI] = scale * FMU value + offset
+
+Keys may use the placeholders ``{k}`` (wheel 1..8), which expands the entry for every wheel;
+the FMU name may then use ``{k}``, ``{w}`` (wheelset 1..4) and ``{side}`` (``L``/``R``) and
+``{side_lower}`` (``l``/``r``). Interface names without an entry keep their own name and unit.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cosim.errors import ConfigurationError
+from cosim.interface.variables import WHEELS_PER_VEHICLE
+
+__all__ = ["InterfaceMapping", "VariableMap"]
+
+_ENTRY_KEYS = {"name", "unit", "scale", "offset"}
+
+
+@dataclass(frozen=True)
+class VariableMap:
+    """How one interface variable appears in the FMU.
+
+    Attributes
+    ----------
+    fmu_name
+        The FMU's variable name.
+    unit
+        The unit the FMU declares for it; ``None`` means the interface unit.
+    scale, offset
+        interface value [SI] = ``scale`` * FMU value + ``offset``.
+    """
+
+    fmu_name: str
+    unit: str | None = None
+    scale: float = 1.0
+    offset: float = 0.0
+
+    def to_interface(self, fmu_value: float) -> float:
+        """Convert a value read from the FMU to the interface unit."""
+        return self.scale * fmu_value + self.offset
+
+    def to_fmu(self, value: float) -> float:
+        """Convert an interface value to the FMU's unit (the inverse of ``to_interface``)."""
+        return (value - self.offset) / self.scale
+
+
+@dataclass(frozen=True)
+class InterfaceMapping:
+    """Interface name -> :class:`VariableMap`; names without an entry map to themselves.
+
+    Attributes
+    ----------
+    entries
+        Explicit entries by interface name (placeholders already expanded).
+    source
+        Where the mapping came from (file name), for error messages.
+    """
+
+    entries: Mapping[str, VariableMap] = field(default_factory=dict)
+    source: str = ""
+
+    def __getitem__(self, interface_name: str) -> VariableMap:
+        return self.entries.get(interface_name, VariableMap(interface_name))
+
+    def fmu_name(self, interface_name: str) -> str:
+        """Return the FMU's name of an interface variable."""
+        return self[interface_name].fmu_name
+
+    @classmethod
+    def load(cls, path: str | Path) -> InterfaceMapping:
+        """Read a mapping file.
+
+        Raises
+        ------
+        ConfigurationError
+            Listing every malformed entry, naming the file.
+        """
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ConfigurationError([str(exc)], context=str(path)) from exc
+        return cls.from_dict(data, source=str(path))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "mapping") -> InterfaceMapping:
+        """Build a mapping from the parsed TOML document (see the module docstring).
+
+        Raises
+        ------
+        ConfigurationError
+            Listing every malformed entry.
+        """
+        problems: list[str] = []
+        unknown = set(data) - {"variables", "description"}
+        problems += [f"unknown table [{key}]" for key in sorted(unknown)]
+        table = data.get("variables", {})
+        if not isinstance(table, Mapping):
+            raise ConfigurationError(["[variables] must be a table"], context=source)
+        entries: dict[str, VariableMap] = {}
+        for key, value in table.items():
+            entry = _parse_entry(key, value, problems)
+            if entry is None:
+                continue
+            for name, mapped in _expand(key, entry):
+                if name in entries:
+                    problems.append(f"{name!r} is mapped twice")
+                entries[name] = mapped
+        if problems:
+            raise ConfigurationError(problems, context=source)
+        return cls(entries, source)
+
+
+def _parse_entry(key: str, value: Any, problems: list[str]) -> VariableMap | None:
+    if isinstance(value, str):
+        return VariableMap(value)
+    if not isinstance(value, Mapping):
+        problems.append(f"{key!r}: expected a name or a table, got {type(value).__name__}")
+        return None
+    extra = set(value) - _ENTRY_KEYS
+    if extra:
+        problems.append(f"{key!r}: unknown keys {sorted(extra)}")
+    name = value.get("name")
+    if not isinstance(name, str) or not name:
+        problems.append(f"{key!r}: 'name' (the FMU's variable name) is required")
+        return None
+    unit = value.get("unit")
+    if unit is not None and not isinstance(unit, str):
+        problems.append(f"{key!r}: 'unit' must be a string")
+        unit = None
+    numbers = {}
+    for item, default in (("scale", 1.0), ("offset", 0.0)):
+        number = value.get(item, default)
+        if isinstance(number, bool) or not isinstance(number, int | float):
+            problems.append(f"{key!r}: {item!r} must be a number, got {number!r}")
+            number = default
+        numbers[item] = float(number)
+    if numbers["scale"] == 0.0 or not math.isfinite(numbers["scale"]):
+        problems.append(f"{key!r}: 'scale' must be finite and non-zero")
+        return None
+    return VariableMap(name, unit, numbers["scale"], numbers["offset"])
+
+
+def _expand(key: str, entry: VariableMap) -> list[tuple[str, VariableMap]]:
+    if "{k}" not in key:
+        return [(key, entry)]
+    out = []
+    for k in range(1, WHEELS_PER_VEHICLE + 1):
+        side = "L" if k % 2 else "R"
+        fields = {"k": k, "w": (k + 1) // 2, "side": side, "side_lower": side.lower()}
+        name = entry.fmu_name.format(**fields)
+        out.append((key.format(k=k), VariableMap(name, entry.unit, entry.scale, entry.offset)))
+    return out

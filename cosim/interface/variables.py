@@ -1,0 +1,182 @@
+"""The canonical variables of the wheel–rail contact interface (``docs/interface.md``).
+
+Every vehicle FMU exposes the same variables for its eight wheels and the ground motion;
+every bridge FMU exposes ``n_contacts`` contact slots, the ground motion and the deck-midpoint
+monitoring outputs. Names are FMI 2.0 structured names (``wheel[3].Fz``), units SI.
+
+Frames and signs: forces and rail motions are components in the canted track frame T of the
+contact point's track (x along the track, y to the left in the track plane, z normal to it,
+up); ground accelerations are components in the global frame G (East, North, Up).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+__all__ = [
+    "GROUND_INPUTS",
+    "UNIT_BASE",
+    "WHEELS_PER_VEHICLE",
+    "InterfaceVariable",
+    "bridge_variables",
+    "contact_name",
+    "vehicle_variables",
+    "wheel_name",
+]
+
+Causality = Literal["input", "output", "parameter", "structuralParameter"]
+VariableType = Literal["Real", "Integer", "Boolean", "String"]
+
+WHEELS_PER_VEHICLE = 8
+"""Wheels of a vehicle: k = 1..8, wheelset (k + 1) // 2 from the front, odd k left."""
+
+UNIT_BASE: dict[str, dict[str, int]] = {
+    "m": {"m": 1},
+    "mm": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "kN": {"kg": 1, "m": 1, "s": -2},
+    "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "rad": {"rad": 1},
+    "s": {"s": 1},
+    "Hz": {"s": -1},
+    "1": {},
+}
+"""SI base-unit exponents of the unit names used by the FMUs (for ``UnitDefinitions``)."""
+
+UNIT_FACTOR: dict[str, float] = {"kN": 1000.0, "mm": 1.0e-3}
+"""Factor to the SI unit of units that are not coherent SI (``BaseUnit factor``)."""
+
+
+@dataclass(frozen=True)
+class InterfaceVariable:
+    """One FMI variable of the contact interface.
+
+    Attributes
+    ----------
+    name
+        FMI structured name, e.g. ``"wheel[3].Fz"``.
+    causality
+        FMI causality seen from the FMU: ``"input"`` or ``"output"``.
+    type
+        FMI type: ``"Real"``, ``"Integer"`` or ``"Boolean"``.
+    unit
+        Unit name (``"m"``, ``"m/s"``, ``"m/s2"``, ``"N"``), ``None`` for non-Real variables.
+    description
+        Meaning, frame and sign convention, as in ``docs/interface.md``.
+    """
+
+    name: str
+    causality: Causality
+    type: VariableType
+    unit: str | None
+    description: str
+
+
+def wheel_name(k: int, quantity: str) -> str:
+    """Return the interface name of quantity ``quantity`` of wheel ``k`` (1-based)."""
+    return f"wheel[{k}].{quantity}"
+
+
+def contact_name(i: int, quantity: str) -> str:
+    """Return the interface name of quantity ``quantity`` of bridge contact slot ``i``."""
+    return f"contact[{i}].{quantity}"
+
+
+_WHEEL_OUTPUTS: tuple[tuple[str, VariableType, str | None, str], ...] = (
+    ("s", "Real", "m", "arc length of the contact point along its track"),
+    ("v", "Real", "m/s", "ds/dt of the contact point"),
+    ("track", "Integer", None, "index j (1-based) of the track the wheel runs on"),
+    ("y", "Real", "m", "lateral position of the contact point in T from the track centre line"),
+    ("Fx", "Real", "N", "force of the wheel on the rail, x_T component (along the track)"),
+    ("Fy", "Real", "N", "force of the wheel on the rail, y_T component (to the left)"),
+    ("Fz", "Real", "N", "force of the wheel on the rail, z_T component (up; weight < 0)"),
+    ("on_bridge", "Boolean", None, "the contact point lies on the bridge"),
+)
+
+_RAIL_QUANTITIES: tuple[tuple[str, str, str], ...] = (
+    ("uy", "m", "rail-head displacement at the contact point, y_T component"),
+    ("uz", "m", "rail-head displacement at the contact point, z_T component"),
+    ("vy", "m/s", "total time derivative of uy following the contact point"),
+    ("vz", "m/s", "total time derivative of uz following the contact point"),
+    ("ay", "m/s2", "second total time derivative of uy following the contact point"),
+    ("az", "m/s2", "second total time derivative of uz following the contact point"),
+)
+
+GROUND_INPUTS: tuple[InterfaceVariable, ...] = (
+    InterfaceVariable("ground.a_east", "input", "Real", "m/s2", "free-field ground acc., East"),
+    InterfaceVariable("ground.a_north", "input", "Real", "m/s2", "free-field ground acc., North"),
+    InterfaceVariable("ground.a_up", "input", "Real", "m/s2", "free-field ground acc., Up"),
+)
+"""The three free-field ground-acceleration inputs, components in G."""
+
+DECK_MONITORS: tuple[InterfaceVariable, ...] = (
+    InterfaceVariable("deck_mid.uz", "output", "Real", "m", "deck midpoint vertical disp., up"),
+    InterfaceVariable(
+        "deck_mid.ur", "output", "Real", "m", "deck midpoint radial disp., away from centre"
+    ),
+    InterfaceVariable("deck_mid.az", "output", "Real", "m/s2", "deck midpoint vertical acc."),
+    InterfaceVariable("deck_mid.ar", "output", "Real", "m/s2", "deck midpoint radial acc."),
+)
+"""Monitoring outputs of the bridge FMU at the deck midpoint (relative to the ground)."""
+
+
+def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVariable, ...]:
+    """Return the interface variables every vehicle FMU must expose.
+
+    Parameters
+    ----------
+    n_wheels
+        Number of wheels (8 for a four-axle vehicle).
+
+    Returns
+    -------
+    tuple of InterfaceVariable
+        Per wheel the eight outputs then the six rail inputs, followed by the ground inputs.
+    """
+    out: list[InterfaceVariable] = []
+    for k in range(1, n_wheels + 1):
+        for q, typ, unit, text in _WHEEL_OUTPUTS:
+            out.append(InterfaceVariable(wheel_name(k, q), "output", typ, unit, text))
+        for q, unit, text in _RAIL_QUANTITIES:
+            out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text))
+    return (*out, *GROUND_INPUTS)
+
+
+def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
+    """Return the interface variables a bridge FMU with ``n_contacts`` slots must expose.
+
+    Parameters
+    ----------
+    n_contacts
+        Number of contact slots (the structural parameter ``n_contacts``), at least 1.
+
+    Returns
+    -------
+    tuple of InterfaceVariable
+        Per slot the eight inputs then the six rail outputs, the ground inputs and the
+        deck-midpoint monitors.
+
+    Raises
+    ------
+    ValueError
+        If ``n_contacts`` < 1.
+    """
+    if n_contacts < 1:
+        raise ValueError(f"n_contacts must be at least 1, got {n_contacts}")
+    out: list[InterfaceVariable] = []
+    slot_inputs: tuple[tuple[str, VariableType, str | None, str], ...] = (
+        ("active", "Boolean", None, "the slot carries a wheel on the bridge"),
+        *(w for w in _WHEEL_OUTPUTS if w[0] != "on_bridge"),
+    )
+    for i in range(1, n_contacts + 1):
+        for q, typ, unit, text in slot_inputs:
+            out.append(InterfaceVariable(contact_name(i, q), "input", typ, unit, text))
+        for q, unit, text in _RAIL_QUANTITIES:
+            out.append(InterfaceVariable(contact_name(i, q), "output", "Real", unit, text))
+    return (*out, *GROUND_INPUTS, *DECK_MONITORS)

@@ -1,0 +1,116 @@
+"""The pythonfmu vehicle FMU through FMPy: validation, statics, rollback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+from fmu_support import vehicle_fmu
+
+from cosim.interface import check_fmu, wheel_name
+from cosim.interface.connected_fmu import InterfaceFMU
+from vehicle_fmu.parameters import VehicleParameters
+
+WHEELS = range(1, 9)
+FORCES = [wheel_name(k, q) for k in WHEELS for q in ("Fx", "Fy", "Fz")]
+STRAIGHT = {"radius": 0.0, "cant": 0.0}
+
+
+def test_vehicle_fmu_validates_and_conforms():
+    """validate_fmu reports no problem and the FMU passes the interface check."""
+    path = vehicle_fmu()
+    assert validate_fmu(str(path)) == []
+    md = check_fmu(path, "vehicle")
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+
+
+def test_vehicle_fmu_static_wheel_loads_and_positions():
+    """On straight level track at rest each wheel pushes down with m·g/8 (the equilibrium
+    iteration stops at 1e-7 of the weight), no longitudinal force, and lateral forces that
+    cancel on each wheelset (left–right symmetry); wheel positions follow the
+    layout: front end at s_front0 − (position − 1)·spacing, wheelsets 2.25, 4.75, 20.25 and
+    22.75 m behind it for the pioneer car (12.5 m half length, 9 m and 1.25 m semi-spacings)."""
+    params = VehicleParameters.load("pioneer")
+    fmu = InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters={
+        **STRAIGHT, "s_front0": 40.0, "position_in_train": 2, "vehicle_spacing": 25.0})
+    try:
+        out = fmu.get_array(FORCES).reshape(8, 3)
+        s = fmu.get_array([wheel_name(k, "s") for k in WHEELS])
+        on = fmu.get([wheel_name(k, "on_bridge") for k in WHEELS])
+    finally:
+        fmu.close()
+    weight = params.total_mass * 9.81
+    np.testing.assert_allclose(out[:, 2], -weight / 8, rtol=1e-6)
+    np.testing.assert_allclose(out[:, 0], 0.0, atol=1e-6 * weight)
+    np.testing.assert_allclose(out[0::2, 1], -out[1::2, 1], atol=1e-6 * weight)
+    wheelsets = 15.0 - np.array([2.25, 4.75, 20.25, 22.75])
+    np.testing.assert_allclose(s, np.repeat(wheelsets, 2), atol=1e-9)
+    assert [bool(v) for v in on.values()] == [True] * 4 + [False] * 4
+
+
+def _rail(fmu: InterfaceFMU, n: int) -> None:
+    """A made-up smooth rail motion under every wheel at step n."""
+    values = {}
+    for k in WHEELS:
+        phase = 0.3 * n + 0.1 * k
+        values |= {wheel_name(k, "uz"): -1e-3 * np.sin(phase),
+                   wheel_name(k, "vz"): -0.02 * np.cos(phase),
+                   wheel_name(k, "az"): 0.4 * np.sin(phase),
+                   wheel_name(k, "uy"): 2e-4 * np.sin(phase),
+                   wheel_name(k, "vy"): 4e-3 * np.cos(phase),
+                   wheel_name(k, "ay"): -0.08 * np.sin(phase)}
+    values |= {"ground.a_east": 0.5 * np.sin(n), "ground.a_up": 0.1}
+    fmu.set(values)
+
+
+def _outputs(fmu: InterfaceFMU) -> np.ndarray:
+    return fmu.get_array([*FORCES, "body.z", "body.az", "floor.ay", "floor.az"])
+
+
+def test_vehicle_fmu_rollback_is_bitwise():
+    """Step, save, step with input A, restore, step with A again: identical bits; the same
+    through serialise/deserialise into a fresh instance. The vehicle is on a curved,
+    canted bridge, so creep forces and the step history (BDF2) are exercised; the outputs
+    must differ between save and the A step, or the test would prove nothing."""
+    h = 5e-3
+    params = {"s_front0": 60.0}
+    fmu = InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters=params)
+    fresh = InterfaceFMU(vehicle_fmu(), "vehicle", "fresh", parameters=params)
+    try:
+        for n in range(5):
+            _rail(fmu, n)
+            fmu.do_step(n * h, h)
+        saved = fmu.save_state()
+        before = _outputs(fmu)
+        blob = fmu.serialize_state(saved)
+        _rail(fmu, 5)
+        fmu.do_step(5 * h, h)
+        first = _outputs(fmu)
+        assert not np.array_equal(first, before)
+        for n in range(6, 9):
+            _rail(fmu, n)
+            fmu.do_step(n * h, h)
+        fmu.restore_state(saved)
+        np.testing.assert_array_equal(_outputs(fmu), before)
+        _rail(fmu, 5)
+        fmu.do_step(5 * h, h)
+        np.testing.assert_array_equal(_outputs(fmu), first)
+        state = fresh.deserialize_state(blob)
+        fresh.restore_state(state)
+        _rail(fresh, 5)
+        fresh.do_step(5 * h, h)
+        np.testing.assert_array_equal(_outputs(fresh), first)
+        fresh.free_state(state)
+        fmu.free_state(saved)
+    finally:
+        fmu.close()
+        fresh.close()
+
+
+@pytest.mark.parametrize("bad", [{"contact": "glue"}, {"speed": -1.0}])
+def test_vehicle_fmu_refuses_bad_parameters(bad):
+    """Invalid parameters make initialisation fail with an error naming the FMU instance."""
+    from cosim.errors import SubsystemError
+
+    with pytest.raises(SubsystemError, match="veh"):
+        InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters=bad)

@@ -1,0 +1,176 @@
+"""The C vertical-plane vehicle FMU through FMPy: validation, statics, harmonic response,
+rollback, and connection of a renamed, rescaled variant through a mapping file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+from fmu_support import vehicle_c_fmu
+
+from cosim.errors import ConfigurationError
+from cosim.fmu_build.c_vehicle import C_VEHICLE_PARAMETERS, build_c_vehicle
+from cosim.interface import InterfaceMapping, check_fmu, wheel_name
+from cosim.interface.connected_fmu import InterfaceFMU
+
+P = {name: value for name, value, *_ in C_VEHICLE_PARAMETERS}
+WHEELS = range(1, 9)
+FZ = [wheel_name(k, "Fz") for k in WHEELS]
+
+
+def _rail(fmu: InterfaceFMU, uz: float, vz: float, az: float) -> None:
+    values = {}
+    for k in WHEELS:
+        values |= {wheel_name(k, "uz"): uz, wheel_name(k, "vz"): vz, wheel_name(k, "az"): az}
+    fmu.set(values)
+
+
+def test_vehicle_c_validates_and_conforms():
+    """validate_fmu reports no problem and the FMU passes the interface check."""
+    path = vehicle_c_fmu()
+    assert validate_fmu(str(path)) == []
+    check_fmu(path, "vehicle")
+
+
+def test_vehicle_c_static_equilibrium():
+    """At t = 0 every wheel pushes the rail down with a quarter of a wheelset's share of the
+    weight, Fz = −m·g/8 (exact up to rounding), and the car body sits at the closed-form
+    static deflection of the springs in series: m_c·g/(2 k2) + (m_c/2 + m_b)·g/(2 k1)."""
+    fmu = InterfaceFMU(vehicle_c_fmu(), "vehicle", "veh")
+    try:
+        g = P["gravity"]
+        total = P["mass_body"] + 2 * P["mass_bogie"] + 4 * P["mass_wheelset"]
+        np.testing.assert_allclose(fmu.get_array(FZ), -total * g / 8, rtol=1e-12)
+        sag = (P["mass_body"] * g / (2 * P["k_secondary"])
+               + (P["mass_body"] / 2 + P["mass_bogie"]) * g / (2 * P["k_primary"]))
+        assert fmu.get(["body.z"])["body.z"] == pytest.approx(-sag, rel=1e-12)
+        s = fmu.get_array([wheel_name(k, "s") for k in WHEELS])
+        front = P["bogie_semi_spacing"] + P["semi_wheelbase"]
+        offsets = [0.0, 2 * P["semi_wheelbase"], 2 * P["bogie_semi_spacing"],
+                   2 * front]
+        expected = -P["front_overhang"] - np.array(offsets)
+        np.testing.assert_allclose(s, np.repeat(expected, 2), atol=1e-12)
+    finally:
+        fmu.close()
+
+
+def _bounce_amplitude(freq_hz: float) -> complex:
+    """Car-body bounce over rail motion for in-phase harmonic rail motion at all wheels:
+    the two-degree-of-freedom bounce system (body on two secondary suspensions, each bogie
+    on two primary suspensions), solved in the frequency domain."""
+    w = 2 * np.pi * freq_hz
+    mc, mb = P["mass_body"], P["mass_bogie"]
+    k1, c1, k2, c2 = P["k_primary"], P["c_primary"], P["k_secondary"], P["c_secondary"]
+    z2 = k2 + 1j * w * c2
+    z1 = k1 + 1j * w * c1
+    a = np.array([[-w**2 * mc + 2 * z2, -2 * z2], [-z2, -w**2 * mb + z2 + 2 * z1]])
+    rhs = np.array([0.0, 2 * z1])
+    return np.linalg.solve(a, rhs)[0]
+
+
+def test_vehicle_c_harmonic_bounce_response():
+    """All rails moving together as A·sin(ωt) (1 mm, 1.5 Hz): after the transient the car
+    body oscillates with the frequency-domain amplitude of the bounce system within 0.5 %
+    (Newmark period error (ωh)²/12 ≈ 3e-6 at h = 2 ms; the transient has decayed by e^-8)."""
+    amp, freq, h = 1e-3, 1.5, 2e-3
+    w = 2 * np.pi * freq
+    fmu = InterfaceFMU(vehicle_c_fmu(), "vehicle", "veh")
+    try:
+        static = fmu.get(["body.z"])["body.z"]
+        steps = 4000
+        body = np.empty(steps)
+        for n in range(steps):
+            t = (n + 1) * h
+            _rail(fmu, amp * np.sin(w * t), amp * w * np.cos(w * t), -amp * w**2 * np.sin(w * t))
+            fmu.do_step(n * h, h)
+            body[n] = fmu.get(["body.z"])["body.z"] - static
+    finally:
+        fmu.close()
+    tail = body[-int(2 / freq / h):]
+    measured = 0.5 * (tail.max() - tail.min())
+    assert measured == pytest.approx(abs(_bounce_amplitude(freq)) * amp, rel=5e-3)
+
+
+def test_vehicle_c_rollback_is_bitwise():
+    """Save, step with A, restore, step with A: identical bits, also through serialise."""
+    fmu = InterfaceFMU(vehicle_c_fmu(), "vehicle", "veh")
+    try:
+        h = 1e-3
+        for n in range(10):
+            _rail(fmu, 1e-3 * n, 1e-3 / h, 0.0)
+            fmu.do_step(n * h, h)
+        state = fmu.save_state()
+        blob = fmu.serialize_state(state)
+        _rail(fmu, -2e-3, -0.5, 3.0)
+        fmu.do_step(10 * h, h)
+        first = fmu.get_array([*FZ, "body.z", "body.az"])
+        fmu.restore_state(state)
+        _rail(fmu, -2e-3, -0.5, 3.0)
+        fmu.do_step(10 * h, h)
+        np.testing.assert_array_equal(fmu.get_array([*FZ, "body.z", "body.az"]), first)
+        again = fmu.deserialize_state(blob)
+        fmu.restore_state(again)
+        _rail(fmu, -2e-3, -0.5, 3.0)
+        fmu.do_step(10 * h, h)
+        np.testing.assert_array_equal(fmu.get_array([*FZ, "body.z", "body.az"]), first)
+        fmu.free_state(state)
+        fmu.free_state(again)
+    finally:
+        fmu.close()
+
+
+def _vendor_name(name: str) -> str:
+    """A third party's naming: ``wheel[3].Fz`` -> ``Fz_2L``, ``ground.a_up`` -> ``AccUp``."""
+    if name.startswith("ground."):
+        return {"a_east": "AccEast", "a_north": "AccNorth", "a_up": "AccUp"}[name[7:]]
+    k = int(name[name.index("[") + 1:name.index("]")])
+    quantity = name.split(".")[1]
+    return f"{quantity}_{(k + 1) // 2}{'L' if k % 2 else 'R'}"
+
+
+VENDOR_MAPPING = """
+description = "vehicle_c with vendor names, forces in kN"
+[variables]
+"ground.a_east" = "AccEast"
+"ground.a_north" = "AccNorth"
+"ground.a_up" = "AccUp"
+"wheel[{k}].s" = "s_{w}{side}"
+"wheel[{k}].v" = "v_{w}{side}"
+"wheel[{k}].y" = "y_{w}{side}"
+"wheel[{k}].track" = "track_{w}{side}"
+"wheel[{k}].on_bridge" = "on_bridge_{w}{side}"
+"wheel[{k}].Fx" = { name = "Fx_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].Fy" = { name = "Fy_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].Fz" = { name = "Fz_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].uy" = "uy_{w}{side}"
+"wheel[{k}].uz" = "uz_{w}{side}"
+"wheel[{k}].vy" = "vy_{w}{side}"
+"wheel[{k}].vz" = "vz_{w}{side}"
+"wheel[{k}].ay" = "ay_{w}{side}"
+"wheel[{k}].az" = "az_{w}{side}"
+"""
+
+
+def test_renamed_vehicle_connects_through_mapping(tmp_path):
+    """A vendor-named FMU reporting forces in kN is refused without a mapping and, with the
+    mapping file, gives the canonical FMU's forces in N (to rounding of the kN scaling)."""
+    vendor = build_c_vehicle(tmp_path / "vendor.fmu", names=_vendor_name, force_unit="kN")
+    assert validate_fmu(str(vendor)) == []
+    with pytest.raises(ConfigurationError):
+        check_fmu(vendor, "vehicle")
+    mapping_file = tmp_path / "vendor.toml"
+    mapping_file.write_text(VENDOR_MAPPING)
+    mapping = InterfaceMapping.load(mapping_file)
+    mapped = InterfaceFMU(vendor, "vehicle", "vendor", mapping=mapping)
+    plain = InterfaceFMU(vehicle_c_fmu(), "vehicle", "plain")
+    try:
+        h = 1e-3
+        for n in range(50):
+            for fmu in (mapped, plain):
+                _rail(fmu, -1e-3 * np.sin(n / 7), 0.0, 0.0)
+                fmu.do_step(n * h, h)
+            np.testing.assert_allclose(mapped.get_array(FZ), plain.get_array(FZ), rtol=1e-13)
+        assert mapped.get([wheel_name(3, "s")]) == plain.get([wheel_name(3, "s")])
+    finally:
+        mapped.close()
+        plain.close()

@@ -1,0 +1,184 @@
+"""FMI 2.0 co-simulation slave of a railway vehicle (pythonfmu), delegating to
+:mod:`vehicle_fmu`.
+
+Variables (``docs/interface.md``): per wheel k = 1..8 the outputs
+``wheel[k].s/v/track/y/Fx/Fy/Fz/on_bridge`` and inputs ``wheel[k].uy/uz/vy/vz/ay/az``;
+``ground.a_east/a_north/a_up``. Inputs set before ``do_step(t, h)`` are the values at t + h.
+Arc lengths on the interface are measured along the track from the bridge start; the
+modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
+``approach_length`` (reference arc length) after its origin.
+
+FMU state: a deep copy of the vehicle state and every input and output buffer, taken on save
+and again on restore; serialised with pickle.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+
+import numpy as np
+from pythonfmu import (
+    Boolean,
+    Fmi2Causality,
+    Fmi2Slave,
+    Fmi2Variability,
+    Integer,
+    Real,
+    String,
+)
+from pythonfmu.enums import Fmi2Status
+
+from vehicle_fmu.contact_data import RailKinematics
+from vehicle_fmu.model import VehicleModel
+from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.track import Alignment
+
+N_WHEELS = 8
+_OUT = ("s", "v", "y", "Fx", "Fy", "Fz")
+_RAIL = ("uy", "uz", "vy", "vz", "ay", "az")
+_MONITORS = ("body.z", "body.az", "floor.ay", "floor.az")
+_PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+_IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
+_OUT_C = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
+_OUT_D = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.discrete}
+
+
+class CosimVehicle(Fmi2Slave):
+    """Vehicle FMU: eight wheels over a :class:`~vehicle_fmu.model.VehicleModel` built in
+    ``exit_initialization_mode`` from the parameters, starting in static equilibrium."""
+
+    author = "cosim"
+    description = "3D multibody railway vehicle running at constant speed on a curved track"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.vehicle, self.contact, self.conicity, self.creep_scale = "pioneer", "rigid", 0.05, 1.0
+        self.speed, self.s_front0, self.vehicle_spacing = 33.33, 0.0, 25.0
+        self.position_in_train, self.track = 1, 1
+        self.friction, self.radius, self.cant, self.track_offset = 0.3, 750.0, 0.105, 0.0
+        self.approach_length, self.bridge_length, self.line_length = 100.0, 207.0, 1000.0
+        self._rail = np.zeros((N_WHEELS, len(_RAIL)))
+        self._ground = np.zeros(3)
+        self._out = np.zeros((N_WHEELS, len(_OUT)))
+        self._track_out = np.ones(N_WHEELS, dtype=np.int64)
+        self._on_bridge = np.zeros(N_WHEELS, dtype=bool)
+        self._monitor = np.zeros(len(_MONITORS))
+        self._model = self._state = None
+        self._s_bridge = 0.0
+        self._failure = ""
+        self._register()
+
+    def _register(self) -> None:
+        for name in ("vehicle", "contact"):
+            self.register_variable(String(name, **_PAR))
+        for name in ("position_in_train", "track"):
+            self.register_variable(Integer(name, **_PAR))
+        for name in ("speed", "s_front0", "vehicle_spacing", "friction", "conicity",
+                     "creep_scale", "radius", "cant", "track_offset", "approach_length",
+                     "bridge_length", "line_length"):
+            self.register_variable(Real(name, **_PAR))
+        for k in range(N_WHEELS):
+            w = f"wheel[{k + 1}]"
+            for c, q in enumerate(_OUT):
+                self._array_var(Real, f"{w}.{q}", self._out, (k, c), _OUT_C)
+            self._array_var(Integer, f"{w}.track", self._track_out, (k,), _OUT_D)
+            self._array_var(Boolean, f"{w}.on_bridge", self._on_bridge, (k,), _OUT_D)
+            for c, q in enumerate(_RAIL):
+                self._array_var(Real, f"{w}.{q}", self._rail, (k, c), _IN)
+        for c, q in enumerate(("a_east", "a_north", "a_up")):
+            self._array_var(Real, f"ground.{q}", self._ground, (c,), _IN)
+        for c, name in enumerate(_MONITORS):
+            self._array_var(Real, name, self._monitor, (c,), _OUT_C)
+
+    def _array_var(self, kind: type, name: str, array: np.ndarray, index: tuple,
+                   attrs: dict) -> None:
+        """Register a variable read from (and, for non-outputs, written to) array[index]."""
+        setter = None if attrs["causality"] is Fmi2Causality.output else (
+            lambda v: array.__setitem__(index, v))
+        self.register_variable(kind(name, getter=lambda: array[index], setter=setter, **attrs))
+
+    def exit_initialization_mode(self) -> None:
+        # An exception escaping into pythonfmu's wrapper takes its fatal path, which can
+        # crash the host process: failures are logged as errors and refuse every step.
+        try:
+            self._build_model()
+        except Exception as exc:
+            self._failure = f"initialisation failed: {exc}"
+            self.log(self._failure, Fmi2Status.error)
+
+    def _build_model(self) -> None:
+        params = VehicleParameters.load(self.vehicle)
+        curvature_radius = self.radius if self.radius != 0.0 else math.inf
+        alignment = Alignment.circular(curvature_radius, self.line_length, cant=self.cant)
+        line = alignment.track(self.track_offset)
+        self._s_bridge = float(line.s(self.approach_length))
+        s_bridge_end = float(line.s(self.approach_length + self.bridge_length))
+        self._bridge_span = (self._s_bridge, s_bridge_end)
+        s_front = self.s_front0 - (self.position_in_train - 1) * self.vehicle_spacing
+        self._model = VehicleModel(
+            params, line, self.speed, s_front + self._s_bridge, contact=self.contact,
+            conicity=self.conicity, friction=self.friction, creep_scale=self.creep_scale,
+            track_index=self.track)
+        car = self._model.layout.body_names.index("car")
+        self._car_z = self._model.layout.slot_of(car, "z")
+        self._state = self._model.equilibrium_state()
+        self._publish(0.0, self._model.wheel_forces(self._state))
+
+    def _publish(self, t: float, wheel) -> None:
+        points = self._model.wheel_points(t)
+        s = points.s
+        self._out[:, 0] = s - self._s_bridge
+        self._out[:, 1] = points.v
+        self._out[:, 2] = points.y
+        self._out[:, 3:] = wheel.force
+        self._track_out[:] = points.track
+        self._on_bridge[:] = (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
+        floor = wheel.floor_acceleration[1]
+        z = self._car_z
+        self._monitor[:] = (self._state.q[z], self._state.qdd[z], floor[0], floor[1])
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._failure:
+            self.log(self._failure, Fmi2Status.error)
+            return False
+        try:
+            self._advance(current_time, step_size)
+        except Exception as exc:  # bad input or a failed physics step; state unchanged
+            self.log(f"t = {current_time:.6g} s: {exc}", Fmi2Status.error)
+            return False
+        return True
+
+    def _advance(self, current_time: float, step_size: float) -> None:
+        on = self._on_bridge_at(current_time + step_size)[:, None]
+        rail = RailKinematics(*(np.where(on, self._rail[:, 2 * c:2 * c + 2], 0.0)
+                                for c in range(3)))
+        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy())
+        self._publish(current_time + step_size, wheel)
+
+    def _on_bridge_at(self, t: float) -> np.ndarray:
+        s = self._model.wheel_points(t).s
+        return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
+
+    def _physical_state(self) -> dict:
+        return {"state": self._state, "rail": self._rail, "ground": self._ground,
+                "out": self._out, "track_out": self._track_out, "on_bridge": self._on_bridge,
+                "monitor": self._monitor}
+
+    def _get_fmu_state(self) -> dict:
+        return copy.deepcopy(self._physical_state())
+
+    def _set_fmu_state(self, state: dict) -> None:
+        saved = copy.deepcopy(state)
+        self._state = saved.pop("state")
+        for name, value in saved.items():
+            getattr(self, f"_{name}")[...] = value
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict:
+        return pickle.loads(data)

@@ -21,24 +21,19 @@ import logging
 import shutil
 import tempfile
 from collections.abc import Iterable, Mapping
-from ctypes import byref
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import calloc, extract, free
+from fmpy import extract
 from fmpy.fmi2 import (
     FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
 )
-from fmpy.logging import addLoggerProxy
 
 from cosim.errors import SubsystemError
 from cosim.interface.checking import Kind, check_fmu
 from cosim.interface.mapping import InterfaceMapping, VariableMap
+from cosim.master import fmi_logging
 
 __all__ = ["InterfaceFMU"]
 
@@ -47,40 +42,19 @@ _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _ERROR, _FATAL = 3, 4
 _MESSAGES: dict[str, list[tuple[int, str]]] = {}
 """Messages of the current FMI call, by instance name (FMPy's logger proxy is global)."""
-_CALLBACKS: list[fmi2CallbackFunctions] = []
 
 
-def _logger(_env, instance, status, _category, message) -> None:
-    name = instance.decode("utf-8", "replace") if instance else ""
-    text = message.decode("utf-8", "replace")
-    _MESSAGES.setdefault(name, []).append((status, text))
-    level = logging.WARNING if status >= 1 else logging.DEBUG
-    log.log(level, "%s [%s] %s", name, _STATUS[min(status, 5)], text)
+def _record(name: str):
+    def handler(status: int, text: str) -> None:
+        _MESSAGES.setdefault(name, []).append((status, text))
+        level = logging.WARNING if status >= 1 else logging.DEBUG
+        log.log(level, "%s [%s] %s", name, _STATUS[min(status, 5)], text)
+
+    return handler
 
 
-_LOGGER = fmi2CallbackLoggerTYPE(_logger)
 _UNSAFE_PATH_CHARS = set("#%")
 """Characters pythonfmu cannot handle in the unzip folder path."""
-
-
-def _callbacks() -> fmi2CallbackFunctions:
-    """The FMI callbacks shared by all instances, the logger filing each message under its
-    instance name.
-
-    FMPy's proxy that formats the variadic log arguments keeps a single process-wide logger,
-    which any later instantiation (by other code) may replace with a callback it frees
-    afterwards; the proxy is therefore pointed back at this module's permanent logger before
-    each instantiation.
-    """
-    if not _CALLBACKS:
-        callbacks = fmi2CallbackFunctions()
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        _CALLBACKS.append(callbacks)
-    callbacks = _CALLBACKS[0]
-    callbacks.logger = _LOGGER
-    addLoggerProxy(byref(callbacks))
-    return callbacks
 
 
 class InterfaceFMU:
@@ -150,7 +124,9 @@ class InterfaceFMU:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
-        self._call("fmi2Instantiate", self._slave.instantiate, callbacks=_callbacks(),
+        callbacks = fmi_logging.shared_callbacks()
+        fmi_logging.register(self.name, _record(self.name))
+        self._call("fmi2Instantiate", self._slave.instantiate, callbacks=callbacks,
                    loggingOn=True)
         self._instantiated = True
         self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
@@ -268,5 +244,6 @@ class InterfaceFMU:
                 self._slave.freeInstance()
         finally:
             _MESSAGES.pop(self.name, None)
+            fmi_logging.unregister(self.name)
             if self._own_dir:
                 shutil.rmtree(self._unzip_dir, ignore_errors=True)

@@ -21,6 +21,7 @@ from fmpy import fmi2
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SubsystemError
+from cosim.master import fmi_logging
 from cosim.master.extraction import extract_fmu, inspect_fmu
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
@@ -53,10 +54,17 @@ _GET = {VariableType.REAL: "fmi2GetReal", VariableType.INTEGER: "fmi2GetInteger"
         VariableType.BOOLEAN: "fmi2GetBoolean"}
 
 
-def variables_from_model_description(model_description) -> dict[str, Variable]:
-    """Return the Real, Integer and Boolean scalar variables of an FMPy model description."""
+def variables_from_model_description(model_description, strings: bool = False
+                                     ) -> dict[str, Variable]:
+    """Return the Real, Integer and Boolean scalar variables of an FMPy model description,
+    or with ``strings=True`` its String variables."""
     out = {}
     for sv in model_description.modelVariables:
+        if strings:
+            if sv.type == "String":
+                out[sv.name] = Variable(sv.name, int(sv.valueReference), VariableType.STRING,
+                                        sv.causality, sv.variability or "fixed", "", sv.start)
+            continue
         if sv.type not in ("Real", "Integer", "Boolean", "Enumeration"):
             continue
         kind = VariableType.INTEGER if sv.type == "Enumeration" else VariableType(sv.type)
@@ -110,6 +118,8 @@ class FmuSubsystem(Subsystem):
         self.name = name
         self.model_description = archive.model_description
         self.variables = variables_from_model_description(self.model_description)
+        self.string_variables = variables_from_model_description(self.model_description,
+                                                                 strings=True)
         cs = self.model_description.coSimulation
         self.capabilities = Capabilities(
             can_get_and_set_state=bool(cs.canGetAndSetFMUstate),
@@ -139,8 +149,7 @@ class FmuSubsystem(Subsystem):
         kind = StepDiscardedError if status == fmi2.fmi2Discard else FmiCallError
         raise kind(self.name, call, self._time, status, self._last_message)
 
-    def _logger(self, env, instance, status, category, message) -> None:
-        text = message.decode("utf-8", "replace") if message else ""
+    def _on_message(self, status: int, text: str) -> None:
         self._last_message = text
         level = logging.INFO if status <= fmi2.fmi2Warning else logging.ERROR
         log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES[min(status, 5)], text)
@@ -163,16 +172,8 @@ class FmuSubsystem(Subsystem):
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(self._unzip),
                               modelIdentifier=md.coSimulation.modelIdentifier,
                               instanceName=self.name)
-        callbacks = fmi2.fmi2CallbackFunctions()
-        callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
-        callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-        callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(ctypes.byref(callbacks))
-        except Exception:  # the proxy only formats variadic messages
-            log.debug("FMPy logger proxy not available")
+        callbacks = fmi_logging.shared_callbacks()
+        fmi_logging.register(self.name, self._on_message)
         self._callbacks = callbacks
         self._time = start_time
         try:
@@ -252,10 +253,18 @@ class FmuSubsystem(Subsystem):
 
         return advance
 
-    def _apply_start_values(self, start_values: Mapping[str, float | int | bool]) -> None:
+    def _apply_start_values(self, start_values: Mapping[str, float | int | bool | str]
+                            ) -> None:
+        texts = [(self.string_variables[k].value_reference, v) for k, v in start_values.items()
+                 if k in self.string_variables]
+        if texts:
+            vrs = (ctypes.c_uint * len(texts))(*[vr for vr, _ in texts])
+            vals = (ctypes.c_char_p * len(texts))(*[str(v).encode("utf-8") for _, v in texts])
+            self._check("fmi2SetString",
+                        self._function("fmi2SetString")(self._c, vrs, len(texts), vals))
         for t in TYPES:
             items = [(self.variables[k].value_reference, v) for k, v in start_values.items()
-                     if self.variables[k].type is t]
+                     if k in self.variables and self.variables[k].type is t]
             if not items:
                 continue
             vrs = (ctypes.c_uint * len(items))(*[vr for vr, _ in items])
@@ -365,6 +374,7 @@ class FmuSubsystem(Subsystem):
             except Exception:  # free what can be freed
                 log.warning("%s: terminating after an error", self.name, exc_info=True)
             self._c = None
+        fmi_logging.unregister(self.name, self._on_message)
         self._fmu = None
         if self._unzip is not None:
             shutil.rmtree(self._unzip, ignore_errors=True)

@@ -76,13 +76,17 @@ class Subsystem(ABC):
     name
         Instance name, unique in a system.
     variables
-        All scalar variables by name; known right after construction (validation uses it).
+        All connectable scalar variables by name; known right after construction (validation
+        uses it).
+    string_variables
+        String variables by name (parameters that take a start value, never connected).
     capabilities
         A :class:`Capabilities`.
     """
 
     name: str
     variables: Mapping[str, Variable]
+    string_variables: Mapping[str, Variable] = {}
     capabilities: Capabilities = Capabilities()
 
     def __init__(self) -> None:

@@ -77,9 +77,11 @@ def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[Conne
             problems.append(f"start values for unknown component {comp!r}")
             continue
         for var in values:
-            variable = sub.variables.get(var)
+            variable = sub.variables.get(var) or sub.string_variables.get(var)
             if variable is None:
                 problems.append(f"{comp}: start value for unknown variable {var!r}")
+            elif variable.type is VariableType.STRING and not isinstance(values[var], str):
+                problems.append(f"{comp}.{var}: a String needs a string start value")
             elif variable.causality not in _SETTABLE:
                 problems.append(f"{comp}.{var}: a {variable.causality} cannot be given a "
                                 "start value")

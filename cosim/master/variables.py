@@ -14,15 +14,20 @@ class VariableType(StrEnum):
     REAL = "Real"
     INTEGER = "Integer"
     BOOLEAN = "Boolean"
+    STRING = "String"
 
     @property
     def dtype(self) -> type:
-        """numpy dtype of the coupling buffers of this type (FMI 2 uses C int for both)."""
+        """numpy dtype of the coupling buffers of this type (FMI 2 uses C int for both).
+
+        Strings are parameters only: they have no coupling buffer."""
+        if self is VariableType.STRING:
+            raise TypeError("String variables cannot be connected")
         return np.float64 if self is VariableType.REAL else np.int32
 
 
 TYPES: tuple[VariableType, ...] = (VariableType.REAL, VariableType.INTEGER, VariableType.BOOLEAN)
-"""The connectable types in the order the master keeps its buffers."""
+"""The connectable types in the order the master keeps its buffers (Strings are not)."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,8 @@ class Variable:
     value_reference
         FMI value reference (any unique integer for in-process subsystems).
     type
-        One of :class:`VariableType`; String variables are not represented.
+        One of :class:`VariableType`. String variables are kept apart (a subsystem's
+        ``string_variables``): they can be given start values but not connected.
     causality
         FMI causality: ``input``, ``output``, ``parameter``, ``calculatedParameter``, ``local``,
         ``independent``.

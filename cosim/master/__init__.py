@@ -12,8 +12,9 @@ from cosim.master.convergence import ConvergenceMeasure
 from cosim.master.coupling import CoupledSystem
 from cosim.master.execution import Execution
 from cosim.master.observers import DiagnosticsRecorder, MemoryRecorder
+from cosim.master.retry import DiscardRetry
 from cosim.master.schemes import make_scheme
 from cosim.master.system import ConnectionSpec
 
 __all__ = ["ConnectionSpec", "ConvergenceMeasure", "CoupledSystem", "DiagnosticsRecorder",
-           "Execution", "MemoryRecorder", "make_acceleration", "make_scheme"]
+           "DiscardRetry", "Execution", "MemoryRecorder", "make_acceleration", "make_scheme"]

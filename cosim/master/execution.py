@@ -8,7 +8,9 @@ from dataclasses import dataclass
 
 from cosim.errors import ConfigurationError
 from cosim.master.coupling import CoupledSystem
+from cosim.master.finiteness import check_finite_outputs
 from cosim.master.observers import Observer
+from cosim.master.retry import DiscardRetry
 from cosim.master.schemes import Scheme
 
 log = logging.getLogger(__name__)
@@ -50,14 +52,26 @@ class Execution:
 
     Time is ``t_k = t0 + k·H``. Subsystems are set up and initialized by :meth:`run` and
     terminated at its end, also when a subsystem fails; observers are then told the error, so
-    recorders can mark their files.
+    recorders can mark their files. Every Real output received is checked to be finite
+    (:mod:`cosim.master.finiteness`).
+
+    Parameters
+    ----------
+    system, scheme, observers
+        What to run, how, and who is told.
+    discard
+        How to handle a step a subsystem rejects (fmi2Discard): a
+        :class:`~cosim.master.retry.DiscardRetry` retries it with smaller steps; None (the
+        default) stops the run with the subsystem's error.
     """
 
     def __init__(self, system: CoupledSystem, scheme: Scheme,
-                 observers: Sequence[Observer] = ()) -> None:
+                 observers: Sequence[Observer] = (), discard: DiscardRetry | None = None
+                 ) -> None:
         self.system = system
         self.scheme = scheme
         self.observers = list(observers)
+        self.discard = discard
 
     def run(self, stop_time: float, step_size: float, start_time: float = 0.0) -> RunSummary:
         """Simulate from ``start_time`` to ``stop_time`` [s] with macro step ``step_size`` [s]."""
@@ -70,14 +84,17 @@ class Execution:
             for sub in system.subsystems:
                 sub.initialize()
                 sub.get_outputs()
+            check_finite_outputs(system, start_time)
             self.scheme.initialize(system)
+            advance = (self.scheme.step if self.discard is None
+                       else self.discard.bind(system, self.scheme).step)
             for obs in self.observers:
                 obs.started(system, start_time, step_size, n_steps)
                 started.append(obs)
             self._notify(0, start_time, None)
             for k in range(n_steps):
                 t = start_time + k * step_size
-                diagnostics = self.scheme.step(k + 1, t, step_size)
+                diagnostics = advance(k + 1, t, step_size)
                 self._notify(k + 1, start_time + (k + 1) * step_size, diagnostics)
         except BaseException as exc:
             error = exc

@@ -6,6 +6,11 @@ buffers are the master's own coupling arrays, so no data is copied). Every statu
 fmi2OK (fmi2Warning too, unless ``tolerate_warnings``) raises :class:`FmiCallError` naming the
 instance, the FMI function and the simulation time; fmi2Discard raises the subclass
 :class:`StepDiscardedError`, so a caller can retry with a smaller step.
+
+After fmi2Error the instance accepts no call but ``fmi2FreeInstance`` and after fmi2Fatal none
+at all (FMI 2.0, section 2.1.3): the subsystem then refuses every further request without
+calling the FMU, drops its saved states unfreed, and :meth:`FmuSubsystem.terminate` calls
+only what the standard still allows.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from fmpy.fmi2 import FMU2Slave
 from cosim.errors import SubsystemError
 from cosim.master import fmi_logging
 from cosim.master.extraction import extract_fmu, inspect_fmu
+from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
 
@@ -42,7 +48,7 @@ class FmiCallError(SubsystemError):
                                                                        if message else ""))
 
 
-class StepDiscardedError(FmiCallError):
+class StepDiscardedError(FmiCallError, StepRejectedError):
     """fmi2DoStep returned fmi2Discard: the step may be retried with a smaller step size."""
 
 
@@ -110,6 +116,8 @@ class FmuSubsystem(Subsystem):
         every status other than fmi2OK stops the run).
     """
 
+    output_call = "fmi2GetReal"
+
     def __init__(self, path: str | Path, name: str, tolerate_warnings: bool = False) -> None:
         super().__init__()
         self.tolerate_warnings = tolerate_warnings
@@ -151,11 +159,24 @@ class FmuSubsystem(Subsystem):
 
     def _on_message(self, status: int, text: str) -> None:
         self._last_message = text
-        level = logging.INFO if status <= fmi2.fmi2Warning else logging.ERROR
+        level = (logging.INFO if status <= fmi2.fmi2Warning
+                 else logging.WARNING if status == fmi2.fmi2Discard else logging.ERROR)
         log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES[min(status, 5)], text)
 
     def _function(self, name: str):
         return getattr(self._fmu.dll, name)
+
+    def _refuse_if_failed(self, call: str) -> None:
+        """Raise instead of calling ``call`` on an instance that returned fmi2Error/Fatal."""
+        if self._failed_status >= fmi2.fmi2Error:
+            status = STATUS_NAMES[min(self._failed_status, 5)]
+            raise SubsystemError(self.name, call, self._time,
+                                 f"not called: the FMU returned {status} before")
+
+    @property
+    def failed(self) -> bool:
+        """True once the FMU returned fmi2Error or fmi2Fatal (no further FMI call is made)."""
+        return self._failed_status >= fmi2.fmi2Error
 
     def _by_name(self, names) -> list[int]:
         return [self.variables[n].value_reference for n in names]
@@ -177,7 +198,9 @@ class FmuSubsystem(Subsystem):
         self._callbacks = callbacks
         self._time = start_time
         try:
-            self._fmu.instantiate(callbacks=callbacks)
+            # logging on: pythonfmu slaves pass on no message otherwise, not even the
+            # exception that failed their step
+            self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
         except Exception as exc:
             raise SubsystemError(self.name, "fmi2Instantiate", start_time, str(exc)) from exc
         self._c = self._fmu.component
@@ -277,6 +300,7 @@ class FmuSubsystem(Subsystem):
                     self._function("fmi2ExitInitializationMode")(self._c))
 
     def set_inputs(self) -> None:
+        self._refuse_if_failed("fmi2SetReal")
         c = self._c
         for transfer, call in self._set_active:
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
@@ -302,6 +326,7 @@ class FmuSubsystem(Subsystem):
             self.advance = self._make_advance()
 
     def do_step(self, t: float, h: float) -> None:
+        self._refuse_if_failed("fmi2DoStep")
         self._time = t
         status = self._do_step(self._c, t, h,
                                fmi2.fmi2False if self.rollback else fmi2.fmi2True)
@@ -310,6 +335,7 @@ class FmuSubsystem(Subsystem):
         self._time = t + h
 
     def get_outputs(self) -> None:
+        self._refuse_if_failed("fmi2GetReal")
         c = self._c
         for transfer, call in self._get_active:
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
@@ -317,6 +343,7 @@ class FmuSubsystem(Subsystem):
                 self._check(call, status)
 
     def save_state(self) -> int:
+        self._refuse_if_failed("fmi2GetFMUstate")
         state = ctypes.c_void_p()
         self._check("fmi2GetFMUstate",
                     self._function("fmi2GetFMUstate")(self._c, ctypes.byref(state)))
@@ -326,11 +353,14 @@ class FmuSubsystem(Subsystem):
         return index
 
     def restore_state(self, index: int) -> None:
+        self._refuse_if_failed("fmi2SetFMUstate")
         self._check("fmi2SetFMUstate",
                     self._function("fmi2SetFMUstate")(self._c, self._states[index]))
 
     def release_state(self, index: int) -> None:
         state = self._states.pop(index)
+        if self._failed_status >= fmi2.fmi2Error:  # freeing is not allowed any more
+            return
         self._check("fmi2FreeFMUstate",
                     self._function("fmi2FreeFMUstate")(self._c, ctypes.byref(state)))
 

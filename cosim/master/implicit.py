@@ -1,6 +1,8 @@
 """Implicit (iterative) coupling with rollback: Jacobi or Gauss–Seidel iterations.
 
 Every subsystem's state is saved at the start of a macro step; each re-iteration restores it.
+When a subsystem rejects the step (fmi2Discard), every subsystem is restored to the step start
+before the error propagates, so the step can be retried (:mod:`cosim.master.retry`).
 The coupling vector ``x`` is every connected Real input; one iteration maps it to ``H(x)``
 (in Gauss–Seidel order, inputs fed by subsystems already stepped in the iteration take the
 fresh values). An :class:`~cosim.master.acceleration.Acceleration` proposes the next ``x``;
@@ -18,6 +20,7 @@ from cosim.errors import ConfigurationError, ConvergenceError
 from cosim.master.acceleration import Acceleration, NoAcceleration
 from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
 from cosim.master.coupling import CoupledSystem, gauss_seidel_order
+from cosim.master.rejection import StepRejectedError
 from cosim.master.schemes import POLICIES, Scheme, StepDiagnostics
 from cosim.master.variables import VariableType
 
@@ -108,6 +111,7 @@ class ImplicitScheme(Scheme):
                 u[sl] = np.where(self.forward[sl], fresh, x[sl])
                 sys.transfer_discrete(block)
             stepper.advance(i, t, h)
+        self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
 
     def _discrete_settled(self) -> bool:
@@ -136,6 +140,11 @@ class ImplicitScheme(Scheme):
                     break
                 x = self.acceleration.update(x, x_tilde)
             self.acceleration.end_step(k, converged)
+        except StepRejectedError:  # leave every subsystem at t, so the step can be retried
+            for sub, index in zip(sys.subsystems, self._states, strict=True):
+                sub.restore_state(index)
+            self._release_states(quietly=True)
+            raise
         except BaseException:
             self._release_states(quietly=True)
             raise

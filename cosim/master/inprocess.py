@@ -15,6 +15,11 @@ The wrapped object (a *process model*) provides
 and optionally ``initialize()``, ``get_state() / set_state(state)`` (rollback; the adapter
 deep-copies) and ``output_input_jacobian(outputs, inputs)`` (an ndarray). Physics models keep
 their state as values, so :func:`copy.deepcopy` is a faithful save.
+
+An exception inside the model's ``do_step`` stops the run as a
+:class:`~cosim.errors.SubsystemError` naming the instance, ``do_step`` and the step's start
+time, with the exception chained; a model that wants its step retried with a smaller one
+raises :class:`~cosim.master.rejection.StepRejectedError` (as fmi2Discard does for FMUs).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim.errors import CosimError, SubsystemError
 from cosim.master.subsystem import Capabilities, Subsystem
 from cosim.master.variables import TYPES, VariableType
 
@@ -66,7 +72,13 @@ class InProcessSubsystem(Subsystem):
         self._slopes = {n: float(s) for n, s in zip(names, slopes, strict=True)}
 
     def do_step(self, t: float, h: float) -> None:
-        self.model.do_step(t, h, self._inputs, self._slopes)
+        try:
+            self.model.do_step(t, h, self._inputs, self._slopes)
+        except CosimError:
+            raise
+        except Exception as exc:  # name the instance and the time of the failed step
+            raise SubsystemError(self.name, "do_step", t,
+                                 f"{type(exc).__name__}: {exc}") from exc
 
     def get_outputs(self) -> None:
         values = self.model.outputs()

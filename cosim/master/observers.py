@@ -103,6 +103,16 @@ class DiagnosticsRecorder(Observer):
         """Wall time per subsystem and step [s], shape (n_steps, n_subsystems)."""
         return np.array([d.seconds for d in self.steps])
 
+    @property
+    def outcomes(self) -> list[str]:
+        """Outcome per macro step (``explicit``, ``converged``, ``warned``, ``accepted``)."""
+        return [d.outcome for d in self.steps]
+
+    @property
+    def retries(self) -> list[tuple[int, float, float, str]]:
+        """Every rejected attempt: ``(macro step, start time [s], step size [s], instance)``."""
+        return [(d.step, t, h, name) for d in self.steps for t, h, name in d.retries]
+
 
 class ProgressBar(Observer):
     """A tqdm progress bar over the macro steps (on standard error)."""

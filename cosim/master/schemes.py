@@ -8,6 +8,8 @@ convention (end-of-step values; see :mod:`cosim.master.subsystem`).
   (order 0: the outputs at ``t_n``, held).
 - Explicit Gauss–Seidel: subsystems in order; inputs from subsystems already stepped are
   their fresh outputs at ``t_{n+1}``, others are extrapolated.
+- Every scheme checks that all Real outputs it receives are finite, once per transfer
+  (:mod:`cosim.master.finiteness`).
 - Implicit Jacobi / Gauss–Seidel (:mod:`cosim.master.implicit`): every subsystem's state is
   saved at ``t_n``; the step is iterated from the predictor (extrapolated outputs) and every
   re-iteration restores the states first, until the convergence measures hold. The
@@ -28,6 +30,7 @@ import numpy as np
 from cosim.errors import ConfigurationError
 from cosim.master.coupling import CoupledSystem, gauss_seidel_order
 from cosim.master.extrapolation import OutputHistory
+from cosim.master.finiteness import output_screen
 from cosim.master.stepping import SubsystemStepper
 from cosim.master.variables import VariableType
 
@@ -42,7 +45,11 @@ class StepDiagnostics:
 
     ``outcome`` is ``explicit``, ``converged``, or for a step that did not converge the
     policy applied: ``warned`` or ``accepted``. ``residuals`` holds the final value of each
-    convergence measure; ``seconds`` the wall time spent in each subsystem [s].
+    convergence measure; ``seconds`` the wall time spent in each subsystem [s]. A step a
+    subsystem rejected and that was retried in smaller pieces (:mod:`cosim.master.retry`)
+    lists each rejected attempt in ``retries`` as ``(start time [s], step size [s],
+    instance)`` and counts its accepted pieces in ``substeps``; the other fields then sum
+    (iterations, seconds) or take the worst (residuals, converged, outcome) over the pieces.
     """
 
     step: int
@@ -52,6 +59,8 @@ class StepDiagnostics:
     converged: bool = True
     outcome: str = "explicit"
     seconds: list[float] = field(default_factory=list)
+    retries: list[tuple[float, float, str]] = field(default_factory=list)
+    substeps: int = 1
 
 
 class Scheme:
@@ -82,6 +91,8 @@ class Scheme:
         self.stepper = SubsystemStepper(system, self.interpolate_inputs)
         self.history = OutputHistory(self.extrapolation)
         self.history.push(system.outputs[REAL])
+        self._check_outputs = output_screen(system)
+        """``(time, order=None)``: stop with a NonFiniteOutputError on NaN or inf outputs."""
 
     def _predictor(self) -> np.ndarray:
         return self.system.coupled_inputs(self.history.extrapolate())
@@ -123,6 +134,7 @@ class ExplicitJacobi(Scheme):
                 stepper.advance(i, t, h)
         else:
             stepper.advance_all(self._advancers, t, h)
+        self._check_outputs(t + h)
         if not self._plain:
             self.history.push(sys.outputs[REAL])
         return StepDiagnostics(n, t + h, seconds=list(stepper.seconds))
@@ -150,6 +162,7 @@ class ExplicitGaussSeidel(Scheme):
             sys.inputs[REAL][sl] = (y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl])
             sys.transfer_discrete(block)
             stepper.advance(i, t, h)
+        self._check_outputs(t + h, self.order)
         self.history.push(y)
         return StepDiagnostics(n, t + h, seconds=list(stepper.seconds))
 

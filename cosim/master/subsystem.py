@@ -82,12 +82,15 @@ class Subsystem(ABC):
         String variables by name (parameters that take a start value, never connected).
     capabilities
         A :class:`Capabilities`.
+    output_call
+        Name of the call that delivers the outputs, for error messages.
     """
 
     name: str
     variables: Mapping[str, Variable]
     string_variables: Mapping[str, Variable] = {}
     capabilities: Capabilities = Capabilities()
+    output_call: str = "get_outputs"
 
     def __init__(self) -> None:
         self.inputs = IOBinding.empty()

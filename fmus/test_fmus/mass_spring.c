@@ -8,9 +8,18 @@
  * substeps, inputs held at the set value or, when input derivatives were set, linear in time
  * from the set value (FMI 2.0 meaning); method = 1: one backward-Euler step that reads the
  * inputs as end-of-step values. Integer and Boolean pass-through variables exercise
- * non-Real connections. fail_time >= 0 makes fmi2DoStep return fail_status (2 = fmi2Discard,
- * 3 = fmi2Error) for the first step ending after fail_time. The directional derivative is the
- * sensitivity of the end-of-step outputs to the end-of-step inputs of the last step.
+ * non-Real connections. The directional derivative is the sensitivity of the end-of-step
+ * outputs to the end-of-step inputs of the last step.
+ *
+ * Fault injection:
+ * - fail_time >= 0 makes fmi2DoStep return fail_status (1 = fmi2Warning, 2 = fmi2Discard,
+ *   3 = fmi2Error, 4 = fmi2Fatal) for every step ending after fail_time and, if fail_until >= 0,
+ *   no later than fail_until; with max_step > 0 only steps longer than max_step fail (a
+ *   discard that a smaller step avoids). A refused step leaves the state unchanged.
+ * - bad_time >= 0 sets the displacement to bad_value (NaN or infinity) at the end of the
+ *   first step ending after bad_time, as a diverging integrator would.
+ * - After fmi2Fatal every further call is a violation of FMI 2.0: it is reported through the
+ *   logger ("<function> called after fmi2Fatal") and refused with fmi2Fatal.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,7 +27,8 @@
 
 #include "fmi2Functions.h"
 
-enum { R_M, R_KW, R_CW, R_KC, R_X0, R_V0, R_FAIL_T, R_U = 10, R_F, R_X = 20, R_V, R_FOUT };
+enum { R_M, R_KW, R_CW, R_KC, R_X0, R_V0, R_FAIL_T, R_FAIL_UNTIL, R_MAX_STEP, R_BAD_T,
+       R_U = 10, R_F, R_X = 20, R_V, R_FOUT, R_BAD_VALUE = 30 };
 enum { I_METHOD, I_NSUB, I_FAIL_STATUS, I_COUNTER, I_TAG_IN, I_TAG_OUT };
 enum { B_FLAG_IN, B_FLAG_OUT, B_POSITIVE };
 
@@ -29,8 +39,8 @@ typedef struct {
 } State;
 
 typedef struct {
-    double m, kw, cw, kc, x0, v0, fail_t;
-    int method, nsub, fail_status;
+    double m, kw, cw, kc, x0, v0, fail_t, fail_until, max_step, bad_t, bad_value;
+    int method, nsub, fail_status, fatal;
     State s;
     fmi2CallbackFunctions cb;
     char name[128];
@@ -39,6 +49,18 @@ typedef struct {
 static void log_msg(Model *c, fmi2Status st, const char *msg) {
     if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, st, "error", msg);
 }
+
+/* True (and reported) when the instance already returned fmi2Fatal. */
+static int after_fatal(fmi2Component c, const char *function) {
+    Model *m = (Model *)c;
+    if (!m || !m->fatal) return 0;
+    char msg[160];
+    snprintf(msg, sizeof msg, "%s called after fmi2Fatal", function);
+    log_msg(m, fmi2Fatal, msg);
+    return 1;
+}
+
+#define GUARD(c, name) do { if (after_fatal((c), (name))) return fmi2Fatal; } while (0)
 
 static double accel(const Model *c, double x, double v, double u, double f) {
     return (-c->kw * x - c->cw * v + c->kc * (u - x) + f) / c->m;
@@ -85,6 +107,10 @@ static double real_value(const Model *c, fmi2ValueReference vr, int *ok) {
     case R_X0: return c->x0;
     case R_V0: return c->v0;
     case R_FAIL_T: return c->fail_t;
+    case R_FAIL_UNTIL: return c->fail_until;
+    case R_MAX_STEP: return c->max_step;
+    case R_BAD_T: return c->bad_t;
+    case R_BAD_VALUE: return c->bad_value;
     case R_U: return s->u;
     case R_F: return s->f;
     case R_X: return s->x;
@@ -98,6 +124,7 @@ static double real_value(const Model *c, fmi2ValueReference vr, int *ok) {
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String x[]) {
+    GUARD(c, "fmi2SetDebugLogging");
     return fmi2OK;
 }
 
@@ -108,24 +135,33 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     Model *c = (Model *)calloc(1, sizeof(Model));
     if (!c) return NULL;
     c->m = 1.0; c->kw = 1.0; c->cw = 0.0; c->kc = 0.0; c->x0 = 0.0; c->v0 = 0.0;
-    c->fail_t = -1.0; c->method = 0; c->nsub = 10; c->fail_status = 3;
+    c->fail_t = -1.0; c->fail_until = -1.0; c->max_step = 0.0; c->bad_t = -1.0;
+    c->method = 0; c->nsub = 10; c->fail_status = 3;
     if (cb) c->cb = *cb;
     strncpy(c->name, name ? name : "", sizeof(c->name) - 1);
     return c;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
+void fmi2FreeInstance(fmi2Component c) {
+    if (after_fatal(c, "fmi2FreeInstance")) return;
+    free(c);
+}
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol,
                                fmi2Real start, fmi2Boolean stopDef, fmi2Real stop) {
+    GUARD(c, "fmi2SetupExperiment");
     ((Model *)c)->s.t = start;
     ((Model *)c)->s.t0 = start;
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    GUARD(c, "fmi2EnterInitializationMode");
+    return fmi2OK;
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    GUARD(c, "fmi2ExitInitializationMode");
     Model *m = (Model *)c;
     m->s.x = m->x0;
     m->s.v = m->v0;
@@ -134,10 +170,11 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c) { GUARD(c, "fmi2Terminate"); return fmi2OK; }
+fmi2Status fmi2Reset(fmi2Component c) { GUARD(c, "fmi2Reset"); return fmi2OK; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    GUARD(c, "fmi2GetReal");
     int ok;
     for (size_t i = 0; i < n; i++) {
         v[i] = real_value((Model *)c, vr[i], &ok);
@@ -148,6 +185,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                           fmi2Integer v[]) {
+    GUARD(c, "fmi2GetInteger");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         switch (vr[i]) {
@@ -164,6 +202,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                           fmi2Boolean v[]) {
+    GUARD(c, "fmi2GetBoolean");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         switch (vr[i]) {
@@ -177,11 +216,13 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                          fmi2String v[]) {
+    GUARD(c, "fmi2GetString");
     return n ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real v[]) {
+    GUARD(c, "fmi2SetReal");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         switch (vr[i]) {
@@ -192,6 +233,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case R_X0: m->x0 = v[i]; break;
         case R_V0: m->v0 = v[i]; break;
         case R_FAIL_T: m->fail_t = v[i]; break;
+        case R_FAIL_UNTIL: m->fail_until = v[i]; break;
+        case R_MAX_STEP: m->max_step = v[i]; break;
+        case R_BAD_T: m->bad_t = v[i]; break;
+        case R_BAD_VALUE: m->bad_value = v[i]; break;
         case R_U: m->s.u = v[i]; m->s.du = 0.0; break;
         case R_F: m->s.f = v[i]; m->s.df = 0.0; break;
         default: return fmi2Error;
@@ -202,6 +247,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                           const fmi2Integer v[]) {
+    GUARD(c, "fmi2SetInteger");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         switch (vr[i]) {
@@ -217,6 +263,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                           const fmi2Boolean v[]) {
+    GUARD(c, "fmi2SetBoolean");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] != B_FLAG_IN) return fmi2Error;
@@ -227,10 +274,12 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                          const fmi2String v[]) {
+    GUARD(c, "fmi2SetString");
     return n ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    GUARD(c, "fmi2GetFMUstate");
     if (*state == NULL) *state = malloc(sizeof(State));
     if (*state == NULL) return fmi2Error;
     memcpy(*state, &((Model *)c)->s, sizeof(State));
@@ -238,31 +287,37 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    GUARD(c, "fmi2SetFMUstate");
     if (state == NULL) return fmi2Error;
     memcpy(&((Model *)c)->s, state, sizeof(State));
     return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    GUARD(c, "fmi2FreeFMUstate");
     free(*state);
     *state = NULL;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
+    GUARD(c, "fmi2SerializedFMUstateSize");
     return fmi2Error;
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
+    GUARD(c, "fmi2SerializeFMUstate");
     return fmi2Error;
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n,
                                    fmi2FMUstate *s) {
+    GUARD(c, "fmi2DeSerializeFMUstate");
     return fmi2Error;
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vU[],
                                         size_t nU, const fmi2ValueReference vK[], size_t nK,
                                         const fmi2Real dvK[], fmi2Real dvU[]) {
+    GUARD(c, "fmi2GetDirectionalDerivative");
     Model *m = (Model *)c;
     const State *s = &m->s;
     double du = 0.0, df = 0.0;
@@ -296,6 +351,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                        size_t n, const fmi2Integer order[],
                                        const fmi2Real v[]) {
+    GUARD(c, "fmi2SetRealInputDerivatives");
     Model *m = (Model *)c;
     for (size_t i = 0; i < n; i++) {
         if (order[i] != 1) return fmi2Error;
@@ -308,41 +364,54 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                         size_t n, const fmi2Integer order[], fmi2Real v[]) {
+    GUARD(c, "fmi2GetRealOutputDerivatives");
     return fmi2Error;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    GUARD(c, "fmi2DoStep");
     Model *m = (Model *)c;
     State *s = &m->s;
-    if (m->fail_t >= 0.0 && t + h > m->fail_t + 1e-12) {
+    double end = t + h;
+    int in_window = m->fail_t >= 0.0 && end > m->fail_t + 1e-12
+                    && (m->fail_until < 0.0 || end <= m->fail_until + 1e-12);
+    if (in_window && (m->max_step <= 0.0 || h > m->max_step * (1.0 + 1e-12))) {
         char msg[160];
-        snprintf(msg, sizeof msg, "injected failure in the step from t = %g", t);
+        snprintf(msg, sizeof msg, "injected failure in the step from t = %g over h = %g", t, h);
         log_msg(m, (fmi2Status)m->fail_status, msg);
+        if (m->fail_status == fmi2Fatal) m->fatal = 1;
         return (fmi2Status)m->fail_status;
     }
+    int was_before = m->bad_t >= 0.0 && s->t <= m->bad_t + 1e-12;
     s->t0 = t; s->x0s = s->x; s->v0s = s->v; s->h0 = h;
     advance(m, h, s->u, s->f, s->du, s->df, &s->x, &s->v);
+    if (was_before && end > m->bad_t + 1e-12) s->x = m->bad_value;
     s->t = t + h;
     s->counter += 1;
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
+fmi2Status fmi2CancelStep(fmi2Component c) { GUARD(c, "fmi2CancelStep"); return fmi2Error; }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) {
+    GUARD(c, "fmi2GetStatus");
     return fmi2Discard;
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
+    GUARD(c, "fmi2GetRealStatus");
     if (k != fmi2LastSuccessfulTime) return fmi2Discard;
     *v = ((Model *)c)->s.t;
     return fmi2OK;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) {
+    GUARD(c, "fmi2GetIntegerStatus");
     return fmi2Discard;
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) {
+    GUARD(c, "fmi2GetBooleanStatus");
     return fmi2Discard;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) {
+    GUARD(c, "fmi2GetStringStatus");
     return fmi2Discard;
 }

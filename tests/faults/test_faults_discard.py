@@ -210,3 +210,40 @@ def test_min_step_size_must_be_positive():
 
     with pytest.raises(ConfigurationError, match="min_step_size 0 must be positive"):
         DiscardRetry(min_step_size=0)
+
+
+def test_simulate_command_retries_a_discarded_step_with_min_step(tmp_path, fmu):
+    """`cosim simulate --min-step` passes the retry policy: the run that stops on the
+    discarded step without it completes with it, on the retried grid, and the file records
+    both rejected attempts (from 0.2 s over 0.1 s, from 0.25 s over 0.05 s)."""
+    from cosim.cli import main
+
+    system = tmp_path / "discarding.toml"
+    start = ", ".join(f"{k} = {v}" for k, v in WINDOW.items())
+    system.write_text(f"""
+name = "discarding"
+[[component]]
+name = "left"
+fmu = "{fmu}"
+start = {{ x0 = 1.0, k_couple = 2.0 }}
+[[component]]
+name = "right"
+fmu = "{fmu}"
+start = {{ k_couple = 2.0, {start} }}
+[[connection]]
+from = "left.x"
+to = "right.u"
+[[connection]]
+from = "right.x"
+to = "left.u"
+""")
+    base = ["simulate", str(system), "--stop", str(STOP), "--step", str(H), "--implicit",
+            "--acceleration", "iqn-ils", "--no-progress"]
+    assert main([*base, "-o", str(tmp_path / "stopped.h5")]) == 2
+    out = tmp_path / "retried.h5"
+    assert main([*base, "--min-step", "0.01", "-o", str(out)]) == 0
+    results = read_results(out)
+    assert results["status"] == "completed"
+    np.testing.assert_allclose(results["time"], np.arange(0.0, STOP + 1e-9, H), atol=1e-12)
+    rejected = [r[1:3] for r in results["retries"]]
+    np.testing.assert_allclose(rejected, [(0.2, 0.1), (0.25, 0.05)], atol=1e-12)

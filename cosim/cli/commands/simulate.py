@@ -21,6 +21,7 @@ from cosim.master.execution import Execution
 from cosim.master.hdf5_recorder import HDF5Recorder
 from cosim.master.loading import instantiate_fmus, load_system
 from cosim.master.observers import ProgressBar
+from cosim.master.retry import DiscardRetry
 from cosim.master.schemes import POLICIES, make_scheme
 
 COMMAND = "simulate"
@@ -49,6 +50,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iter", type=int, default=50)
     parser.add_argument("--policy", choices=POLICIES, default="raise",
                         help="what to do when a step does not converge")
+    parser.add_argument("--min-step", type=float, default=None, metavar="H_MIN",
+                        help="retry a step an FMU rejects (fmi2Discard) with halved macro "
+                             "steps down to H_MIN [s]; default: a rejected step stops the run")
     parser.add_argument("--extrapolation", type=int, choices=(0, 1, 2), default=0,
                         help="order of the input extrapolation (explicit schemes, predictor)")
     parser.add_argument("--interpolate", action="store_true",
@@ -93,8 +97,9 @@ def run(args: argparse.Namespace) -> int:
         progress = sys.stderr.isatty() if args.progress is None else args.progress
         if progress:
             observers.append(ProgressBar(desc=description.name))
-        summary = Execution(system, _scheme(args), observers).run(args.stop, args.step,
-                                                                    args.start)
+        discard = DiscardRetry(args.min_step) if args.min_step is not None else None
+        summary = Execution(system, _scheme(args), observers, discard=discard).run(
+            args.stop, args.step, args.start)
     print(f"{description.name}: {summary.n_steps} steps to t = {summary.stop_time:g} s; "
           f"results in {args.output}")
     return 0

@@ -62,7 +62,8 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
-def _convert(value: Any, tp: Any, key: str, problems: list[str]) -> Any:
+def _convert(value: Any, tp: Any, key: str, problems: list[str],
+             failed: set[str] | None = None) -> Any:
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         args = typing.get_args(tp)
@@ -70,7 +71,7 @@ def _convert(value: Any, tp: Any, key: str, problems: list[str]) -> Any:
             return None
         inner = [a for a in args if a is not type(None)]
         if len(inner) == 1:
-            return _convert(value, inner[0], key, problems)
+            return _convert(value, inner[0], key, problems, failed)
         for arg in inner:
             trial: list[str] = []
             out = _convert(value, arg, key, trial)
@@ -89,7 +90,10 @@ def _convert(value: Any, tp: Any, key: str, problems: list[str]) -> Any:
         if not isinstance(value, Mapping):
             problems.append(f"{key}: expected a table, got {type(value).__name__}")
             return None
-        return _build(tp, value, key, problems)
+        nested: list[str] = []
+        obj = _build(tp, value, key, nested, failed if failed is not None else set())
+        problems.extend(nested)
+        return obj
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             problems.append(f"{key}: expected a number, got {type(value).__name__} {value!r}")
@@ -115,7 +119,11 @@ def _convert(value: Any, tp: Any, key: str, problems: list[str]) -> Any:
     raise TypeError(f"unsupported configuration type {tp!r} for {key}")
 
 
-def _build(cls: type[T], data: Mapping[str, Any], prefix: str, problems: list[str]) -> T | None:
+def _build(cls: type[T], data: Mapping[str, Any], prefix: str, problems: list[str],
+           failed: set[str]) -> T | None:
+    """Build ``cls`` from ``data``; a field that fails is reported in ``problems``, its key
+    added to ``failed`` and its default used in its place, so that the cross-field checks
+    can still run. Returns ``None`` only when a required field is missing or failed."""
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     dot = f"{prefix}." if prefix else ""
@@ -124,36 +132,57 @@ def _build(cls: type[T], data: Mapping[str, Any], prefix: str, problems: list[st
             known = ", ".join(sorted(fields))
             problems.append(f"{dot}{key}: unknown key (known keys: {known})")
     values: dict[str, Any] = {}
-    start = len(problems)
+    complete = True
     for name, f in fields.items():
         key = f"{dot}{name}"
-        if name in data:
+        has_default = f.default is not dataclasses.MISSING
+        if name in data and dataclasses.is_dataclass(hints[name]) and isinstance(
+                data[name], Mapping):
+            value = _build(hints[name], data[name], key, problems, failed)
+            if value is None:  # a required key of the section is missing or failed
+                failed.add(key)
+                if not has_default:
+                    complete = False
+                    continue
+                value = f.default
+            values[name] = value
+        elif name in data:
             local: list[str] = []
-            value = _convert(data[name], hints[name], key, local)
-            problems.extend(local)
+            value = _convert(data[name], hints[name], key, local, failed)
             check = f.metadata.get("check")
             if not local and check is not None and value is not None:
                 msg = check(value)
                 if msg:
-                    problems.append(f"{key}: {msg}")
+                    local.append(f"{key}: {msg}")
+            problems.extend(local)
+            if local:
+                failed.add(key)
+                if not has_default:
+                    complete = False
+                    continue
+                value = f.default
             values[name] = value
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+        elif not has_default and f.default_factory is dataclasses.MISSING:
             problems.append(f"{key}: required key missing")
-    if len(problems) > start:
-        return None
-    return cls(**values)
+            complete = False
+    return cls(**values) if complete else None
 
 
 def load_dataclass(cls: type[T], data: Mapping[str, Any], context: str = "") -> T:
     """Build ``cls`` from a parsed TOML mapping, or raise one ConfigurationError.
 
     Cross-field checks go in the dataclass's optional ``problems()`` method, which returns a
-    list of messages; they run only when every field parsed.
+    list of messages naming every key they involve (``"bridge.spans_m: … bridge.length_m
+    …"``). They run together with the field checks, with defaults standing in for fields that
+    failed; a cross-field message naming a failed key is dropped (its field's own message
+    says what is wrong).
     """
     problems: list[str] = []
-    obj = _build(cls, data, "", problems)
+    failed: set[str] = set()
+    obj = _build(cls, data, "", problems, failed)
     if obj is not None and hasattr(obj, "problems"):
-        problems.extend(obj.problems())
+        problems.extend(msg for msg in obj.problems()
+                        if not any(key in msg for key in failed))
     if problems:
         raise ConfigurationError(problems, context)
     assert obj is not None

@@ -1,9 +1,9 @@
 """Bad scenario files: one error listing every problem, each with its key; nothing starts.
 
-Validation runs in two rounds (``cosim.config_schema.load_dataclass``): every field's own
-problems (unknown keys, wrong types, impossible values) are collected and reported together;
-the cross-field checks (spans against the length, modal options, record files) need parsed
-fields and are reported together once every field parses.
+Validation (``cosim.config_schema.load_dataclass``) collects every field's own problems
+(unknown keys, wrong types, impossible values) and the cross-field checks (spans against the
+length, modal options, record files) in one list; a cross-field check that involves a field
+which failed is left out, since that field's own message says what is wrong.
 """
 
 from __future__ import annotations

@@ -33,8 +33,18 @@ class FmuRefusedError(CosimError, ValueError):
 _SAFE_PATH = re.compile(r"^[A-Za-z0-9_./\-]+$")
 
 
-def platform_folder() -> str:
-    """FMI 2.0 binaries folder name of this machine (``linux64``, ``darwin64``, ``win64``)."""
+def platform_folder(fmi_version: str = "2.0") -> str:
+    """Binaries folder name of this machine for an FMI version.
+
+    FMI 2.0: ``linux64``, ``darwin64``, ``win64``; FMI 3.0: the platform tuple
+    ``<architecture>-<system>`` (``x86_64-linux``, ``aarch64-darwin``, ``x86_64-windows``).
+    """
+    if fmi_version.startswith("3."):
+        machine = platform.machine().lower()
+        architecture = {"amd64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
+        system = {"Linux": "linux", "Darwin": "darwin", "Windows": "windows"}.get(
+            platform.system(), platform.system().lower())
+        return f"{architecture}-{system}"
     system = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(platform.system(), "")
     return f"{system}64"
 
@@ -70,15 +80,40 @@ class FmuArchive:
     model_description: ModelDescription
 
 
-def inspect_fmu(path: str | Path) -> FmuArchive:
-    """Check that ``path`` is a usable FMI 2.0 co-simulation FMU for this platform.
+SUPPORTED_VERSIONS: tuple[str, ...] = ("2.0", "3.0")
+"""The FMI versions the master can couple (FMI 1.0 is not among them)."""
+
+
+def fmi_release(version: str) -> str | None:
+    """``"2.0"`` or ``"3.0"`` for an ``fmiVersion`` attribute (``"3.0"``, ``"3.0.1"`` … are
+    FMI 3.0), None for any other version."""
+    if version == "2.0":
+        return "2.0"
+    return "3.0" if version.startswith("3.") else None
+
+
+def inspect_fmu(path: str | Path, versions: tuple[str, ...] = ("2.0",)) -> FmuArchive:
+    """Check that ``path`` is a usable co-simulation FMU of one of ``versions`` for this
+    platform.
+
+    Parameters
+    ----------
+    path
+        The ``.fmu`` file.
+    versions
+        The FMI versions the caller handles, among :data:`SUPPORTED_VERSIONS`: ``("2.0",)``
+        for :class:`~cosim.master.fmu.FmuSubsystem` (the default), ``("3.0",)`` for
+        :class:`~cosim.master.fmu3.Fmu3Subsystem`, both for
+        :func:`~cosim.master.loading.fmu_subsystem`, which picks the class by the model
+        description's ``fmiVersion``.
 
     Raises
     ------
     FmuRefusedError
         Not a file, not a zip archive, an entry escaping the folder, no modelDescription.xml,
-        an unreadable model description, an FMI version other than 2.0, a model-exchange-only
-        FMU, or no binary for this platform.
+        an unreadable model description, an FMI version not in ``versions`` (FMI 1.0 never
+        is), a model-exchange-only FMU, or no binary for this platform (FMI 2.0 folders
+        ``linux64`` ..., FMI 3.0 folders ``x86_64-linux`` ...).
     """
     path = Path(path)
     if not path.is_file():
@@ -96,16 +131,18 @@ def inspect_fmu(path: str | Path) -> FmuArchive:
         except ET.ParseError as exc:
             raise FmuRefusedError(path, f"unreadable modelDescription.xml: {exc}") from exc
     version = root.get("fmiVersion", "?")
-    if version != "2.0":
+    if fmi_release(version) not in versions:
+        accepted = " and ".join(versions)
         raise FmuRefusedError(
-            path, f"FMI version {version} is not supported (FMI 2.0 co-simulation only)")
+            path, f"FMI version {version} is not supported here (FMI {accepted} co-simulation "
+            "only)")
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # FMPy raises plain exceptions for malformed XML
         raise FmuRefusedError(path, f"unreadable modelDescription.xml: {exc}") from exc
     if md.coSimulation is None:
         raise FmuRefusedError(path, "model exchange only: the FMU has no CoSimulation interface")
-    folder = platform_folder()
+    folder = platform_folder(version)
     binary = f"binaries/{folder}/{md.coSimulation.modelIdentifier}"
     if not any(name.startswith(binary + ".") for name in names):
         raise FmuRefusedError(

@@ -6,7 +6,9 @@ from contextlib import ExitStack
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
+from cosim.master.extraction import SUPPORTED_VERSIONS, fmi_release, inspect_fmu
 from cosim.master.fmu import FmuSubsystem
+from cosim.master.fmu3 import Fmu3Subsystem
 from cosim.master.ssp_format import SspPackage, load_ssd
 from cosim.master.subsystem import Subsystem
 from cosim.master.system import SystemDescription
@@ -28,16 +30,29 @@ def load_system(path: str | Path, resources: ExitStack) -> SystemDescription:
                              str(path))
 
 
+def fmu_subsystem(path: str | Path, name: str, tolerate_warnings: bool = False
+                  ) -> FmuSubsystem | Fmu3Subsystem:
+    """The subsystem for the FMU at ``path``: :class:`FmuSubsystem` for FMI 2.0,
+    :class:`Fmu3Subsystem` for FMI 3.0 (by the model description's ``fmiVersion``).
+
+    Raises :class:`~cosim.master.extraction.FmuRefusedError` for an unusable FMU.
+    """
+    version = inspect_fmu(path, SUPPORTED_VERSIONS).model_description.fmiVersion
+    kind = Fmu3Subsystem if fmi_release(version) == "3.0" else FmuSubsystem
+    return kind(path, name, tolerate_warnings)
+
+
 def instantiate_fmus(description: SystemDescription,
                      tolerate_warnings: bool = False) -> list[Subsystem]:
-    """Create one :class:`FmuSubsystem` per component (checks every FMU, reports all refusals).
+    """Create one FMU subsystem per component (checks every FMU, reports all refusals).
 
-    ``tolerate_warnings``: log fmi2Warning instead of stopping the run.
+    FMI 2.0 and FMI 3.0 FMUs may be mixed (:func:`fmu_subsystem` picks the class).
+    ``tolerate_warnings``: log fmi2Warning / fmi3Warning instead of stopping the run.
     """
     subsystems, problems = [], []
     for comp in description.components:
         try:
-            subsystems.append(FmuSubsystem(comp.source, comp.name, tolerate_warnings))
+            subsystems.append(fmu_subsystem(comp.source, comp.name, tolerate_warnings))
         except Exception as exc:  # FmuRefusedError and unreadable files alike
             problems.append(f"component {comp.name}: {exc}")
     if problems:

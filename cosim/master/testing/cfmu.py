@@ -145,3 +145,89 @@ def build_mass_spring_fmu(
             archive.write(library, f"binaries/linux64/{MASS_SPRING_ID}.so")
         os.replace(partial, target)  # atomic: concurrent builds cannot see a partial file
     return target
+
+
+# ------------------------------------------------------------------------------ FMI 3.0
+MASS_SPRING3_ID = "cosim_mass_spring3"
+MASS_SPRING3_TOKEN = "{0f4e2a8c-5b7d-4c1e-8f36-2d9b7a1c4e53}"
+
+_FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+_FMI3_VR_OFFSET = {"Real": 0, "Integer": 40, "Boolean": 50}
+_FMI3_DROPPED = {"bad_time", "bad_value"}
+
+MASS_SPRING3_VARIABLES: tuple[tuple[str, str, int, str, str, str, object], ...] = (
+    ("time", "Float64", 60, "independent", "continuous", "s", None),
+    *((name, _FMI3_TYPES[kind], vr + _FMI3_VR_OFFSET[kind], causality, variability, unit, start)
+      for name, kind, vr, causality, variability, unit, start in MASS_SPRING_VARIABLES
+      if name not in _FMI3_DROPPED),
+    ("terminate_time", "Float64", 9, "parameter", "fixed", "s", -1.0),
+    ("counter64", "Int64", 46, "output", "discrete", "", None),
+)
+"""Variables of the FMI 3.0 mass–spring FMU: those of the FMI 2.0 one with the same names
+and start values (without the bad values), as Float64, Int32 and Boolean with value
+references unique across types, plus ``time``, ``terminate_time`` and the Int64 output
+``counter64``."""
+
+
+def mass_spring3_model_description(
+    can_get_and_set_state: bool = True, directional_derivatives: bool = True
+) -> str:
+    """Return the FMI 3.0 modelDescription.xml text of the mass–spring test FMU."""
+    units = sorted({v[5] for v in MASS_SPRING3_VARIABLES if v[5]})
+    unit_defs = "".join(f"    <Unit name={quoteattr(u)}/>\n" for u in units)
+    lines, outputs = [], []
+    for name, kind, vr, causality, variability, unit, start in MASS_SPRING3_VARIABLES:
+        attrs = f' unit="{unit}"' if unit and kind == "Float64" else ""
+        if start is not None:
+            attrs += f' start="{_start_text(start)}"'
+        if causality == "parameter":
+            attrs += ' initial="exact"'
+        if causality == "output":
+            outputs.append(vr)
+        lines.append(f'    <{kind} name="{name}" valueReference="{vr}" causality="{causality}" '
+                     f'variability="{variability}"{attrs}/>')
+    structure = "".join(f'    <Output valueReference="{vr}"/>\n' for vr in outputs)
+    structure += "".join(f'    <InitialUnknown valueReference="{vr}"/>\n' for vr in outputs)
+    flag = "true" if can_get_and_set_state else "false"
+    dd = "true" if directional_derivatives else "false"
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<fmiModelDescription fmiVersion="3.0" modelName="{MASS_SPRING3_ID}" '
+        f'instantiationToken="{MASS_SPRING3_TOKEN}" variableNamingConvention="structured">\n'
+        f'  <CoSimulation modelIdentifier="{MASS_SPRING3_ID}" '
+        'canHandleVariableCommunicationStepSize="true" '
+        f'canGetAndSetFMUState="{flag}" providesDirectionalDerivatives="{dd}"/>\n'
+        f"  <UnitDefinitions>\n{unit_defs}  </UnitDefinitions>\n"
+        "  <ModelVariables>\n" + "\n".join(lines) + "\n  </ModelVariables>\n"
+        f"  <ModelStructure>\n{structure}  </ModelStructure>\n"
+        "</fmiModelDescription>\n"
+    )
+
+
+def build_mass_spring3_fmu(
+    out_dir: Path | None = None,
+    can_get_and_set_state: bool = True,
+    directional_derivatives: bool = True,
+) -> Path:
+    """Build (or reuse) the FMI 3.0 mass–spring test FMU and return the ``.fmu`` path.
+
+    The binary goes to the FMI 3.0 platform folder ``binaries/x86_64-linux``. Parameters as in
+    :func:`build_mass_spring_fmu`.
+    """
+    source = FMU_SOURCES / "test_fmus" / "mass_spring3.c"
+    xml = mass_spring3_model_description(can_get_and_set_state, directional_derivatives)
+    digest = hashlib.sha1(source.read_bytes() + xml.encode()).hexdigest()[:10]
+    out_dir = Path(out_dir) if out_dir is not None else DEFAULT_FMU_DIR / "test_fmus"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"mass_spring3_{digest}.fmu"
+    if target.exists():
+        return target
+    with tempfile.TemporaryDirectory(prefix="cosim-cfmu-", dir=out_dir) as tmp:
+        library = Path(tmp) / f"{MASS_SPRING3_ID}.so"
+        _compile(source, library)
+        partial = Path(tmp) / target.name
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", xml)
+            archive.write(library, f"binaries/x86_64-linux/{MASS_SPRING3_ID}.so")
+        os.replace(partial, target)  # atomic: concurrent builds cannot see a partial file
+    return target

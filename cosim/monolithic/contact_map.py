@@ -1,0 +1,101 @@
+"""Where each vehicle's wheels meet the bridge: bridge arc lengths and on-bridge flags.
+
+Each vehicle runs on its own track line, whose arc length has its own origin; the bridge
+measures arc length along each track from the bridge start (``docs/interface.md``). The map
+holds, per vehicle, the stretch ``[s_start, s_end]`` of its line that lies on the bridge and
+turns the vehicle's wheel points into the bridge's contact points (slots ``8m .. 8m + 7`` for
+vehicle m, as the master's connection table of the train does).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vehicle_fmu.contact_data import ContactPoints
+from vehicle_fmu.model import VehicleModel
+
+__all__ = ["BridgeContactMap", "WheelSet"]
+
+
+@dataclass(frozen=True)
+class WheelSet:
+    """The contact points of all wheels at one instant.
+
+    Attributes
+    ----------
+    points
+        All wheels in vehicle order (vehicle m holds ``slots[m]``), arc lengths from the
+        bridge start, ``active`` where the wheel is on the bridge, shape (n,).
+    slots
+        One slice per vehicle into the n points.
+    """
+
+    points: ContactPoints
+    slots: tuple[slice, ...]
+
+    @property
+    def active(self) -> NDArray:
+        """On-bridge flags, shape (n,)."""
+        return self.points.active
+
+    def of_vehicle(self, m: int) -> ContactPoints:
+        """Vehicle m's wheels."""
+        p, sl = self.points, self.slots[m]
+        return ContactPoints(p.track[sl], p.s[sl], p.v[sl], p.y[sl], p.active[sl])
+
+
+class BridgeContactMap:
+    """Bridge stretch of each vehicle's track line.
+
+    Parameters
+    ----------
+    vehicles
+        The vehicles.
+    spans
+        Per vehicle ``(s_start, s_end)`` [m]: arc lengths along its track line of the bridge
+        start and end. ``None``: every line has its origin at the bridge start and the bridge
+        end at reference arc length ``bridge_length`` (``s_end = line.s(bridge_length)``).
+    bridge_length
+        Deck length along the reference axis [m], used when ``spans`` is None.
+    """
+
+    def __init__(self, vehicles: Sequence[VehicleModel],
+                 spans: Sequence[tuple[float, float]] | None = None,
+                 bridge_length: float | None = None) -> None:
+        if spans is None:
+            if bridge_length is None:
+                spans = [(0.0, -np.inf)] * len(vehicles)  # nothing is on a missing bridge
+            else:
+                spans = [(0.0, float(v.track.s(bridge_length))) for v in vehicles]
+        if len(spans) != len(vehicles):
+            raise ValueError(f"need one bridge span per vehicle: {len(spans)} spans for "
+                             f"{len(vehicles)} vehicles")
+        self.vehicles = list(vehicles)
+        self.spans = np.array(spans, dtype=float).reshape(len(vehicles), 2)
+        sizes = [v.n_wheels for v in self.vehicles]
+        ends = np.cumsum([0, *sizes])
+        self.slots = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(ends))
+
+    @property
+    def n_points(self) -> int:
+        """Number of wheels of all vehicles."""
+        return self.slots[-1].stop if self.slots else 0
+
+    def at(self, t: float) -> WheelSet:
+        """All wheels' contact points at time ``t`` [s]."""
+        parts = []
+        for v, (start, end) in zip(self.vehicles, self.spans, strict=True):
+            p = v.wheel_points(t)
+            on = (p.s >= start) & (p.s <= end)
+            parts.append(ContactPoints(p.track, p.s - start, p.v, p.y, on))
+        if not parts:
+            empty = np.zeros(0)
+            return WheelSet(ContactPoints(empty, empty, empty, empty, empty), self.slots)
+        joined = ContactPoints(*(np.concatenate([getattr(p, f) for p in parts])
+                                 for f in ("track", "s", "v", "y", "active")))
+        return WheelSet(joined, self.slots)

@@ -1,0 +1,101 @@
+"""Interface sensitivity of one vehicle step: ∂(wheel forces)/∂(rail motion), by differences.
+
+The vehicle step maps the end-of-step rail motion under its wheels (per wheel u_y, u_z, v_y,
+v_z, a_y, a_z) to the end-of-step wheel forces (per wheel F_x, F_y, F_z). Newton's method of
+the monolithic solver needs the derivative of this map; it is taken by forward differences
+of the vehicle's own step (its internal Newton iteration converged far below the
+perturbations), only for the wheels on the bridge (the others see rigid rails).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vehicle_fmu.contact_data import RailKinematics
+from vehicle_fmu.model import VehicleModel
+from vehicle_fmu.state import VehicleState
+
+__all__ = ["RAIL_COMPONENTS", "VehicleSensitivity", "pack_rail", "rail_sensitivity", "unpack_rail"]
+
+RAIL_COMPONENTS = 6
+"""Rail-motion values per wheel: (u_y, u_z, v_y, v_z, a_y, a_z)."""
+
+_STEPS = np.array([1e-7, 1e-7, 1e-5, 1e-5, 1e-3, 1e-3])
+"""Difference steps [m, m, m/s, m/s, m/s², m/s²]: force changes of order 10–100 N at the
+macro steps used (≥ 0.1 ms), far above the vehicle step's convergence level."""
+
+
+def pack_rail(rail: RailKinematics) -> NDArray:
+    """Rail motion as one array (n, 6): (u_y, u_z, v_y, v_z, a_y, a_z) per wheel."""
+    return np.concatenate([rail.u, rail.v, rail.a], axis=1)
+
+
+def unpack_rail(values: NDArray) -> RailKinematics:
+    """Inverse of :func:`pack_rail` for an array (n, 6)."""
+    values = np.asarray(values, dtype=float)
+    return RailKinematics(values[:, 0:2].copy(), values[:, 2:4].copy(), values[:, 4:6].copy())
+
+
+def rail_sensitivity(
+    vehicle: VehicleModel, state: VehicleState, h: float, rail: NDArray, ground_acc: NDArray,
+    wheels: NDArray, forces: NDArray | None = None,
+) -> NDArray:
+    """∂F/∂r of one vehicle step at the rail motion ``rail``.
+
+    Parameters
+    ----------
+    vehicle, state, h, ground_acc
+        The step (model, start state, step size [s], end-of-step ground acceleration in G
+        [m/s²]).
+    rail
+        Rail motion at which to differentiate, shape (n_wheels, 6) (see :func:`pack_rail`).
+    wheels
+        Boolean mask (n_wheels,): differentiate only with respect to these wheels' rail
+        motion (the other columns are zero).
+    forces
+        Wheel forces (n_wheels, 3) of the step at ``rail``, if already known.
+
+    Returns
+    -------
+    ndarray, shape (n_wheels·3, n_wheels·6)
+        Row 3k + c: force component c of wheel k; column 6k' + j: rail value j of wheel k'.
+    """
+    n = vehicle.n_wheels
+    if forces is None:
+        forces = vehicle.step(state, h, unpack_rail(rail), ground_acc)[1].force
+    base = np.asarray(forces, dtype=float).ravel()
+    jac = np.zeros((3 * n, RAIL_COMPONENTS * n))
+    flat = np.asarray(rail, dtype=float).ravel()
+    for col in np.flatnonzero(np.repeat(np.asarray(wheels, bool), RAIL_COMPONENTS)):
+        delta = _STEPS[col % RAIL_COMPONENTS]
+        moved = flat.copy()
+        moved[col] += delta
+        perturbed = vehicle.step(state, h, unpack_rail(moved.reshape(n, -1)), ground_acc)[1]
+        jac[:, col] = (perturbed.force.ravel() - base) / delta
+    return jac
+
+
+class VehicleSensitivity:
+    """A stored ∂F/∂r of one vehicle, with the step size and the wheels it was taken for.
+
+    Parameters
+    ----------
+    matrix
+        ∂F/∂r, shape (n_wheels·3, n_wheels·6) (see :func:`rail_sensitivity`).
+    wheels
+        Mask (n_wheels,) of the wheels whose columns were differentiated.
+    h
+        Step size [s] of the step it was taken for (the derivative scales with h).
+    """
+
+    __slots__ = ("h", "matrix", "wheels")
+
+    def __init__(self, matrix: NDArray, wheels: NDArray, h: float) -> None:
+        self.matrix = matrix
+        self.wheels = np.asarray(wheels, dtype=bool).copy()
+        self.h = float(h)
+
+    def covers(self, wheels: NDArray, h: float) -> bool:
+        """Whether it holds the columns of every wheel in ``wheels``, for step size ``h``."""
+        return self.h == h and bool(np.all(self.wheels[np.asarray(wheels, bool)]))

@@ -1,0 +1,98 @@
+"""Values of the monolithic solver: its state and the outputs of one step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numpy.typing import NDArray
+
+from bridge_fmu.model import BridgeState
+from cosim.monolithic.sensitivity import VehicleSensitivity
+from vehicle_fmu.contact_data import ContactPoints, RailKinematics
+from vehicle_fmu.state import VehicleState, WheelForces
+
+__all__ = ["MonolithicOutputs", "MonolithicState", "VehicleOutputs"]
+
+
+@dataclass(frozen=True)
+class MonolithicState:
+    """State of the whole train–bridge system at ``t = t0 + k·h``.
+
+    Attributes
+    ----------
+    t
+        Time [s].
+    t0, k, h
+        Time grid of the current step size: ``t = t0 + k·h`` (``h`` = 0 before the first
+        step).
+    bridge
+        Bridge state (None without a bridge).
+    vehicles
+        One state per vehicle, in the order of the solver's vehicle list.
+    forces
+        Last wheel forces on the rails of all wheels in vehicle order, components in T [N],
+        shape (n_wheels_total, 3): the predictor of the next step.
+    sensitivity
+        The vehicles' last interface sensitivities ∂F/∂(rail motion), one per vehicle (or
+        None before the first evaluation). They
+        only speed up Newton's method (the chord iteration reuses them); the converged
+        solution does not depend on them beyond the tolerance.
+    """
+
+    t: float
+    t0: float
+    k: int
+    h: float
+    bridge: BridgeState | None
+    vehicles: tuple[VehicleState, ...]
+    forces: NDArray
+    sensitivity: tuple[VehicleSensitivity | None, ...]
+
+
+@dataclass(frozen=True)
+class VehicleOutputs:
+    """End-of-step interface values of one vehicle.
+
+    Attributes
+    ----------
+    points
+        Its wheels' contact points, arc length ``s`` measured along the track from the
+        bridge start (negative on the approach), ``active`` = on the bridge.
+    forces
+        Wheel forces on the rails (components in T) and the derived P, Q, contact flags.
+    rail
+        Rail motion under each wheel (zeros off the bridge), components (y_T, z_T).
+    """
+
+    points: ContactPoints
+    forces: WheelForces
+    rail: RailKinematics
+
+
+@dataclass(frozen=True)
+class MonolithicOutputs:
+    """What one monolithic step produced.
+
+    Attributes
+    ----------
+    t
+        End-of-step time [s].
+    vehicles
+        Per vehicle its :class:`VehicleOutputs`.
+    bridge
+        End-of-step bridge state (None without a bridge).
+    iterations
+        Newton iterations of the step (1 when no wheel is on the bridge).
+    residual
+        Final residual: max |F − F_vehicle(rail(F))| over the contact forces, relative to
+        the largest static wheel load (0 when no wheel is on the bridge).
+    jacobian_updates
+        How many times the vehicle sensitivities were evaluated in this step.
+    """
+
+    t: float
+    vehicles: tuple[VehicleOutputs, ...]
+    bridge: BridgeState | None
+    iterations: int
+    residual: float
+    jacobian_updates: int

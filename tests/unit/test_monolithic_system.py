@@ -1,0 +1,122 @@
+"""The monolithic solver's pieces against independent calculations with the physics classes:
+the condensed bridge step, the converged contact solve, the rigid-track limit, input checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.errors import ConfigurationError, ConvergenceError
+from cosim.monolithic import MonolithicSystem
+from cosim.monolithic.compliance import condense_bridge
+from cosim.monolithic.sensitivity import pack_rail, unpack_rail
+from cosim.monolithic.train_setup import TrainOnBridge, no_ground_motion
+
+H = 5e-3
+
+
+def _shake(t: float) -> np.ndarray:
+    """A smooth made-up ground acceleration (east, north, up) [m/s²]."""
+    return np.array([1.2 * np.sin(9.0 * t), -0.8 * np.cos(14.0 * t), 0.5 * np.sin(30.0 * t)])
+
+
+@pytest.fixture(scope="module")
+def system() -> MonolithicSystem:
+    """Two vehicles on the curved paper bridge (front 40 m onto the deck: vehicle 2 partly on
+    the approach), under ground motion."""
+    return TrainOnBridge(s_front0=40.0, ground_acc=_shake).monolithic()
+
+
+def test_condensed_bridge_step_is_exact(system):
+    """The bridge step is linear in the forces: r_free + G·F equals the rail motion of a
+    bridge step with the forces F (random, 100 kN scale, at the active points) to round-off
+    (1e-9 of the largest value), from a deformed moving state."""
+    bridge = system.bridge
+    state = system.initial_state()
+    for _ in range(3):
+        state, _ = system.step(state, H)
+    wheels = system.contacts.at(state.t + H)
+    points = wheels.points
+    assert 0 < points.active.sum() < len(points)
+    points = type(points)(points.track, np.where(points.active, points.s, 0.0), points.v,
+                          points.y, points.active)
+    acc = _shake(state.t + H)
+    condensed = condense_bridge(bridge, state.bridge, H, points, acc, state.t + H)
+    forces = np.random.default_rng(3).normal(0.0, 1e5, (len(points), 3))
+    forces[~points.active] = 0.0
+    _, rail = bridge.step(state.bridge, H, points, forces, acc)
+    expected = np.where(points.active[:, None], pack_rail(rail), 0.0)
+    got = condensed.rail(forces)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+def test_converged_step_satisfies_bridge_and_vehicles(system):
+    """After a step, the forces and rail motions satisfy each subsystem: every vehicle step
+    with the reported rail motion gives the reported forces (to the tolerance, 1e-10 of the
+    static wheel load, times 10 for the vehicles' own convergence), and the bridge step with
+    the reported forces gives the reported rail motion (to G·ΔF: ≤ 1e-9 of its peak)."""
+    state = system.initial_state()
+    for _ in range(4):
+        previous = state
+        state, out = system.step(state, H)
+    assert out.residual <= system.tolerance
+    scale = system.force_scale
+    for m, (vehicle, v_out) in enumerate(zip(system.vehicles, out.vehicles, strict=True)):
+        _, wheel = vehicle.step(previous.vehicles[m], H, v_out.rail, _shake(out.t))
+        np.testing.assert_allclose(wheel.force, v_out.forces.force, rtol=0,
+                                   atol=10 * system.tolerance * scale)
+    points = system.contacts.at(out.t).points
+    forces = np.concatenate([v.forces.force for v in out.vehicles])
+    active = points.active
+    bridge_points = type(points)(points.track, np.where(active, points.s, 0.0), points.v,
+                                 points.y, active)
+    _, rail = system.bridge.step(previous.bridge, H, bridge_points,
+                                 np.where(active[:, None], forces, 0.0), _shake(out.t))
+    reported = np.concatenate([pack_rail(v.rail) for v in out.vehicles])
+    expected = np.where(active[:, None], pack_rail(rail), 0.0)
+    peak = np.abs(expected).max(axis=0)
+    assert np.all(np.abs(reported - expected).max(axis=0) <= 1e-9 * peak)
+    np.testing.assert_array_equal(out.bridge.u, state.bridge.u)
+
+
+def test_without_bridge_every_vehicle_runs_on_rigid_track():
+    """With no bridge the solver steps each vehicle on rigid rails: bitwise the vehicle's own
+    step with zero rail motion, one iteration, zero residual."""
+    case = TrainOnBridge(n_vehicles=1, ground_acc=_shake)
+    params = case.bridge_parameters()
+    vehicles, _ = case.vehicle_models(params)
+    system = MonolithicSystem(None, vehicles, _shake)
+    state = system.initial_state()
+    alone = vehicles[0].equilibrium_state()
+    for _ in range(3):
+        state, out = system.step(state, H)
+        alone, wheel = vehicles[0].step(alone, H, unpack_rail(np.zeros((8, 6))),
+                                        _shake(state.t))
+        assert (out.iterations, out.residual) == (1, 0.0)
+    np.testing.assert_array_equal(state.vehicles[0].q, alone.q)
+    np.testing.assert_array_equal(out.vehicles[0].forces.force, wheel.force)
+    assert not out.vehicles[0].points.active.any()
+
+
+def test_time_stays_on_the_integer_grid(system):
+    """t_k = k·h exactly after many steps (no accumulation of h)."""
+    state = system.initial_state()
+    for _ in range(7):
+        state, out = system.step(state, 0.1 / 7)
+    assert state.t == out.t == 7 * (0.1 / 7)
+
+
+def test_too_few_iterations_raise_a_convergence_error():
+    """One Newton iteration cannot meet 1e-10 with wheels on the bridge: ConvergenceError
+    naming the step."""
+    system = TrainOnBridge(n_vehicles=1, ground_acc=no_ground_motion).monolithic(
+        max_iterations=1)
+    with pytest.raises(ConvergenceError, match="step 1"):
+        system.step(system.initial_state(), H)
+
+
+def test_bad_settings_are_reported_together():
+    """Non-positive tolerance and zero iterations: one ConfigurationError listing both."""
+    with pytest.raises(ConfigurationError) as err:
+        MonolithicSystem(None, [], no_ground_motion, tolerance=0.0, max_iterations=0)
+    assert len(err.value.problems) == 3

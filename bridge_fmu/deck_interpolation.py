@@ -136,11 +136,10 @@ class DeckInterpolation:
         r = np.einsum("nji,nj->ni", R, position - self._start[elem])
         r[:, 0] -= x
         local = section_point_matrix(x, L, r)
-        out = np.empty_like(local)
-        for b in range(4):
-            blk = slice(3 * b, 3 * b + 3)
-            out[:, :, blk] = R @ local[:, :, blk] @ np.transpose(R, (0, 2, 1))
-        return out
+        # R·local_b·Rᵀ for the four 3×3 blocks b at once: rows (i, b) of R·local times Rᵀ
+        n = len(elem)
+        left = (R @ local).reshape(n, 12, 3)
+        return (left @ np.transpose(R, (0, 2, 1))).reshape(n, 3, 12)
 
     def rail_matrices(
         self, track: NDArray, s: NDArray, y: NDArray, elem: NDArray | None = None

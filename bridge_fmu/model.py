@@ -112,6 +112,7 @@ class BridgeModel:
         alpha, beta = damping.coefficients() if damping is not None else (0.0, 0.0)
         self.rayleigh = (alpha, beta)
         self.damping = (alpha * self.mass + beta * self.stiffness).tocsc()
+        self._deck_axis_cache: dict[bytes, tuple[NDArray, NDArray]] = {}
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -316,7 +317,7 @@ class BridgeModel:
         coef = NewmarkCoefficients(h)
         yz = np.flatnonzero(np.arange(3 * n) % 3 != 0)
         if self._basis is None:
-            dq = self._integrator.solve_load(h, op.n0.T.toarray())
+            dq = self._integrator.sparse_load_response(h, op.n0.T)
             d0, d1, d2 = ((m @ dq)[yz] for m in (op.n0, op.d1, op.d2))
         else:
             # rail rows on the modes: (N·Φ)·diag(gain)·(N·Φ)ᵀ, no nodal-size products
@@ -382,11 +383,24 @@ class BridgeModel:
             vertical positive up) [m]. On a straight deck "radial" is to the right.
         """
         q = self.nodal(state.u if isinstance(state, BridgeState) else np.asarray(state))
-        b, elem = self._interp.deck_axis_matrices(sigma)
-        qe = (self.mesh.transformation @ q)[self._interp.element_dofs(elem)]
+        b, dofs = self._deck_axis(np.asarray(sigma, float))
+        qe = (self.mesh.transformation @ q)[dofs]
         d = np.einsum("nij,nj->ni", b, qe)
         outward = -1.0 if not self.params.radius < 0 else 1.0
         return np.column_stack([d[:, 0], outward * d[:, 1], d[:, 2]])
+
+    def _deck_axis(self, sigma: NDArray) -> tuple[NDArray, NDArray]:
+        """Deck-axis interpolation (n, 3, 12) and element dofs (n, 12) at σ, cached per σ
+        (monitors ask for the same points every step)."""
+        key = np.ascontiguousarray(sigma).tobytes()
+        hit = self._deck_axis_cache.get(key)
+        if hit is None:
+            b, elem = self._interp.deck_axis_matrices(sigma)
+            hit = (b, self._interp.element_dofs(elem))
+            if len(self._deck_axis_cache) > 16:
+                self._deck_axis_cache.clear()
+            self._deck_axis_cache[key] = hit
+        return hit
 
     def midpoint_displacement(self, state: BridgeState | NDArray) -> tuple[float, float]:
         """(vertical, radial) displacement of the deck axis at mid-length [m]; radial positive

@@ -22,6 +22,9 @@ __all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients"]
 
 GAMMA = 0.5
 BETA = 0.25
+#: largest model (independent dofs) whose effective stiffness is inverted densely for the
+#: rail compliance (2500 dofs: 50 MB per step size)
+DENSE_INVERSE_LIMIT = 2500
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,7 @@ class FullIntegrator:
         self.mass = mass.tocsr()
         self.damping = damping.tocsr()
         self._lu: dict[float, spla.SuperLU] = {}
+        self._inverse: dict[float, NDArray] = {}
 
     def factor(self, h: float) -> spla.SuperLU:
         """LU factors of the effective stiffness for step h, cached per step size."""
@@ -99,6 +103,28 @@ class FullIntegrator:
     def solve_load(self, h: float, loads: NDArray) -> NDArray:
         """∂u₁/∂F·loads: response of the end-of-step displacement to load columns (n, k)."""
         return self.factor(h).solve(np.asarray(loads, float))
+
+    def inverse(self, h: float) -> NDArray:
+        """Dense inverse of the effective stiffness for step h, (n, n), cached per step size.
+
+        For many sparse load columns (the rail compliance: three per contact point, each on
+        the twelve dofs of one element) one product with the inverse is several times
+        cheaper than a triangular solve per column.
+        """
+        inv = self._inverse.get(h)
+        if inv is None:
+            inv = self.factor(h).solve(np.eye(self.stiffness.shape[0]))
+            if len(self._inverse) > 2:
+                self._inverse.clear()
+            self._inverse[h] = inv
+        return inv
+
+    def sparse_load_response(self, h: float, loads: sp.spmatrix) -> NDArray:
+        """∂u₁/∂F·loads for sparse load columns (n, k), as a dense (n, k) array: through the
+        cached inverse up to :data:`DENSE_INVERSE_LIMIT` dofs, by solves beyond."""
+        if self.stiffness.shape[0] > DENSE_INVERSE_LIMIT:
+            return self.solve_load(h, loads.toarray())
+        return (sp.csr_matrix(loads.T) @ self.inverse(h).T).T
 
     def initial_acceleration(self, force: NDArray) -> NDArray:
         """M⁻¹·F, the acceleration of the structure at rest under the load F."""

@@ -5,6 +5,12 @@ displacement components (x_T, y_T, z_T) of each point; Nᵀ maps rail forces to 
 nodal load. ∂N/∂s and ∂²N/∂s² give the convective terms of the rail kinematics. Operators
 are cached per point set, since a coupled step evaluates the same end-of-step points in
 every iteration.
+
+The points move every macro step, so building an operator is on the hot path. The map T
+from independent to full dofs touches at most 12 independent dofs per deck element; its
+rows of each element are kept as a dense block (12 × 12, padded with zero columns), so
+that an operator is the batched product of the (3 × 12) element interpolations with these
+blocks, written straight into CSR arrays (no sparse–sparse product).
 """
 
 from __future__ import annotations
@@ -67,6 +73,7 @@ class RailOperatorCache:
     ) -> None:
         self._interp = interp
         self._t = transformation.tocsr()
+        self._elem_cols, self._elem_t = _element_blocks(interp, self._t)
         self._length = float(deck_length)
         self._size = int(size)
         self._cache: OrderedDict[bytes, RailOperator] = OrderedDict()
@@ -105,12 +112,40 @@ class RailOperatorCache:
         b0, bp, bpp, bm, bmm = stencil.reshape(5, m, 3, 12)
         mats = (b0, (8 * (bp - bm) - (bpp - bmm)) / (12 * _DS),
                 (16 * (bp + bm) - (bpp + bmm) - 30 * b0) / (12 * _DS**2))
-        dofs = self._interp.element_dofs(elem)
-        rows = np.broadcast_to((3 * act)[:, None, None] + np.arange(3)[None, :, None],
-                               b0.shape).ravel()
-        cols = np.broadcast_to(dofs[:, None, :], b0.shape).ravel()
-        shape = (3 * len(points), self._t.shape[0])
+        width = self._elem_cols.shape[1]
+        cols = np.repeat(self._elem_cols[elem], 3, axis=0).ravel()
+        indptr = np.zeros(3 * len(points) + 1, dtype=np.int64)
+        rows = (3 * act[:, None] + np.arange(3)).ravel()
+        indptr[rows + 1] = width
+        np.cumsum(indptr, out=indptr)
+        shape = (3 * len(points), self._t.shape[1])
+        blocks = self._elem_t[elem]
         return RailOperator(*(
-            (sp.csr_matrix((mat.ravel(), (rows, cols)), shape=shape) @ self._t).tocsr()
+            sp.csr_matrix(((mat @ blocks).ravel(), cols, indptr), shape=shape)
             for mat in mats
         ))
+
+
+def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
+                    ) -> tuple[NDArray, NDArray]:
+    """Independent dofs of each deck element and the rows of T on them.
+
+    Returns
+    -------
+    cols : ndarray of int, shape (n_elements, w)
+        Independent dof indices reached from each element's 12 full dofs, padded by
+        repeating the first one (w the largest count).
+    blocks : ndarray, shape (n_elements, 12, w)
+        T[element dofs, cols]; padding columns are zero.
+    """
+    dofs = interp.element_dofs(np.arange(interp.mesh.n_deck_elements))
+    per_elem = [transformation[d] for d in dofs]
+    used = [np.unique(rows.indices) for rows in per_elem]
+    width = max(1, max(len(u) for u in used))
+    cols = np.zeros((len(dofs), width), dtype=np.int64)
+    blocks = np.zeros((len(dofs), dofs.shape[1], width))
+    for e, (rows, u) in enumerate(zip(per_elem, used, strict=True)):
+        if len(u):
+            cols[e, :len(u)], cols[e, len(u):] = u, u[0]
+            blocks[e, :, :len(u)] = rows[:, u].toarray()
+    return cols, blocks

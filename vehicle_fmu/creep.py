@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from importlib import resources
 
 import numpy as np
@@ -22,6 +22,12 @@ __all__ = [
     "kalker_coefficients",
     "shen_hedrick_elkins",
 ]
+
+
+#: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (Kalker's dimensionless C_ij times G)
+_AREA_POWERS = np.array([1.0, 1.0, 1.5, 2.0])
+#: their logarithmic derivatives in N, since a·b ∝ N^(2/3)
+_RATE_FACTORS = _AREA_POWERS * 2.0 / 3.0
 
 
 @cache
@@ -132,40 +138,44 @@ def shen_hedrick_elkins(
     and ε = 1/u beyond (Shen, Hedrick & Elkins 1983), a smooth (C¹) function of u.
     """
     f11, f22, f23, f33 = coefficients.T
+    xi_x, xi_y, spin = creepage.T
     n = len(f11)
+    # linear (Kalker) forces and their constant creepage Jacobian `lin`
+    fx = -f11 * xi_x
+    fy = -f22 * xi_y - f23 * spin
+    mz = f23 * xi_y - f33 * spin
     lin = np.zeros((n, 3, 3))
     lin[:, 0, 0] = -f11
     lin[:, 1, 1], lin[:, 1, 2] = -f22, -f23
     lin[:, 2, 1], lin[:, 2, 2] = f23, -f33
-    f_lin = np.einsum("nij,nj->ni", lin, creepage)
-    limit = friction * np.clip(normal_force, 0.0, None)
-    resultant = np.hypot(f_lin[:, 0], f_lin[:, 1])
-    safe_limit = np.where(limit > 0.0, limit, 1.0)
-    u = resultant / safe_limit
-    eps = np.where(u <= 3.0, 1.0 - u / 3.0 + u**2 / 27.0, 1.0 / np.maximum(u, 3.0))
-    deps_du = np.where(u <= 3.0, -1.0 / 3.0 + 2.0 * u / 27.0, -1.0 / np.maximum(u, 3.0) ** 2)
-    safe_res = np.where(resultant > 0.0, resultant, 1.0)
-    dres = (f_lin[:, 0, None] * lin[:, 0, :] + f_lin[:, 1, None] * lin[:, 1, :]) / safe_res[
-        :, None
-    ]
-    dres[resultant == 0.0] = 0.0
-    jac = eps[:, None, None] * lin + np.einsum(
-        "ni,nj->nij", f_lin, (deps_du / safe_limit)[:, None] * dres
-    )
+    f_lin = np.column_stack([fx, fy, mz])
+    limit = friction * np.maximum(normal_force, 0.0)
     on = limit > 0.0
-    forces = np.where(on[:, None], eps[:, None] * f_lin, 0.0)
-    jac = np.where(on[:, None, None], jac, 0.0)
+    resultant = np.hypot(fx, fy)
+    safe_limit = np.where(on, limit, 1.0)
+    u = resultant / safe_limit
+    small = u <= 3.0
+    u_big = np.maximum(u, 3.0)
+    eps = np.where(small, 1.0 - u / 3.0 + u**2 / 27.0, 1.0 / u_big)
+    deps_du = np.where(small, -1.0 / 3.0 + 2.0 * u / 27.0, -1.0 / u_big**2)
+    moving = resultant > 0.0
+    safe_res = np.where(moving, resultant, 1.0)
+    # ∂F'/∂ξ = (Fx·lin[0] + Fy·lin[1])/F' = (−f11·Fx, −f22·Fy, −f23·Fy)/F'
+    dres = np.column_stack([-f11 * fx, -f22 * fy, -f23 * fy]) * (
+        np.where(moving, 1.0 / safe_res, 0.0) * (deps_du / safe_limit))[:, None]
+    jac = eps[:, None, None] * lin + f_lin[:, :, None] * dres[:, None, :]
+    scale = np.where(on, eps, 0.0)
+    forces = scale[:, None] * f_lin
+    jac *= on[:, None, None]
     if coefficient_rates is None:
         return forces, jac
     r11, r22, r23, r33 = coefficient_rates.T
-    xi_x, xi_y, spin = creepage.T
     lin_rate = np.column_stack([-r11 * xi_x, -r22 * xi_y - r23 * spin, r23 * xi_y - r33 * spin])
-    res_rate = (f_lin[:, 0] * lin_rate[:, 0] + f_lin[:, 1] * lin_rate[:, 1]) / safe_res
-    res_rate[resultant == 0.0] = 0.0
+    res_rate = np.where(moving, (fx * lin_rate[:, 0] + fy * lin_rate[:, 1]) / safe_res, 0.0)
     safe_n = np.where(on, normal_force, 1.0)
     u_rate = res_rate / safe_limit - u / safe_n
     normal_rate = eps[:, None] * lin_rate + f_lin * (deps_du * u_rate)[:, None]
-    return forces, jac, np.where(on[:, None], normal_rate, 0.0)
+    return forces, jac, normal_rate * on[:, None]
 
 
 @dataclass(frozen=True)
@@ -199,22 +209,28 @@ class CreepLaw:
         """G = E/(2(1 + ν)) [Pa]."""
         return self.young_modulus / (2.0 * (1.0 + self.poisson_ratio))
 
+    @cached_property
+    def _ellipse(self) -> tuple[float, float, float, NDArray]:
+        """Constants of the contact ellipse: (size factor k with c = (k·N)^(1/3), semi-axis
+        factors of a and b, Kalker's C11, C22, C23, C33 at its fixed shape)."""
+        curv_a, curv_b = 0.5 / self.wheel_radius, 0.5 / self.rail_crown_radius
+        total = curv_a + curv_b
+        size = 1.5 * (1.0 - self.poisson_ratio**2) / (self.young_modulus * total)
+        a, b = hertz_semi_axes(1.0 / size, curv_a, curv_b, self.young_modulus,
+                               self.poisson_ratio)
+        cij = kalker_coefficients(a / b, self.poisson_ratio)[0]
+        return size, float(a[0]), float(b[0]), cij
+
     def coefficients(self, normal_force: ArrayLike) -> NDArray:
-        """Kalker's f11, f22, f23, f33 at normal forces N [N], shape (n, 4)."""
-        a, b = hertz_semi_axes(
-            normal_force,
-            0.5 / self.wheel_radius,
-            0.5 / self.rail_crown_radius,
-            self.young_modulus,
-            self.poisson_ratio,
-        )
-        ratio = np.divide(a, b, out=np.ones_like(a), where=b > 0)
-        cij = kalker_coefficients(ratio, self.poisson_ratio)
-        ab = a * b
-        g = self.shear_modulus * self.scale
-        return np.column_stack(
-            [g * ab * cij[:, 0], g * ab * cij[:, 1], g * ab**1.5 * cij[:, 2], g * ab**2 * cij[:, 3]]
-        )
+        """Kalker's f11, f22, f23, f33 at normal forces N [N], shape (n, 4).
+
+        The ellipse's shape (a/b, hence Kalker's C_ij) does not depend on N; only its size
+        c = (k·N)^(1/3) does (:func:`hertz_semi_axes`), so the shape is evaluated once.
+        """
+        size, m_a, m_b, cij = self._ellipse
+        c = np.cbrt(size * np.maximum(np.atleast_1d(np.asarray(normal_force, dtype=float)), 0.0))
+        ab = (m_a * c) * (m_b * c)
+        return ab[:, None] ** _AREA_POWERS * (self.shear_modulus * self.scale * cij)
 
     def forces(self, creepage: NDArray, normal_force: NDArray) -> tuple[NDArray, ...]:
         """Saturated (Fx, Fy, Mz), their creepage Jacobian (n, 3, 3) and their derivative with
@@ -226,5 +242,5 @@ class CreepLaw:
         normal = np.asarray(normal_force, dtype=float)
         coeff = self.coefficients(normal)
         safe = np.where(normal > 0, normal, 1.0)
-        rates = coeff * (np.array([2.0, 2.0, 3.0, 4.0]) / 3.0) / safe[:, None]
+        rates = coeff * _RATE_FACTORS / safe[:, None]
         return shen_hedrick_elkins(creepage, coeff, normal, self.friction, rates)

@@ -10,6 +10,7 @@ attachment points that coincide in the static state, plus rotational springs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -93,11 +94,15 @@ class Layout:
 
     def slot_of(self, body: int, slot: str) -> int:
         """Index among the DOF of one body slot (ValueError for a prescribed slot)."""
-        full = 6 * body + SLOT_NAMES.index(slot)
-        hit = np.flatnonzero(self.dof == full)
-        if len(hit) == 0:
+        index = self._dof_of_slot.get(6 * body + SLOT_NAMES.index(slot))
+        if index is None:
             raise ValueError(f"{self.body_names[body]}.{slot} is not a degree of freedom")
-        return int(hit[0])
+        return index
+
+    @cached_property
+    def _dof_of_slot(self) -> dict[int, int]:
+        """DOF index of each body slot 6·body + slot that is a degree of freedom."""
+        return {int(full): i for i, full in enumerate(self.dof)}
 
 
 def _dof_indices(n_bodies: int, wheelsets: list[int]) -> NDArray:

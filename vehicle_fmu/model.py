@@ -34,7 +34,7 @@ from vehicle_fmu.contact import ContactGeometry
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.creep import CreepLaw
 from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
-from vehicle_fmu.inertia import body_loads
+from vehicle_fmu.inertia import FrameLoads, body_loads
 from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
 from vehicle_fmu.outputs import floor_acceleration, wheel_outputs
 from vehicle_fmu.parameters import VehicleParameters
@@ -60,10 +60,19 @@ class VehicleStepError(RuntimeError):
 
 @dataclass(frozen=True)
 class _Geometry:
+    """What the frames of one instant fix: F = force0 + ground·a_g − K0·q − C0·q̇ + gyroscopic
+    + creep (+ Hertz) on the DOF, with K0, C0 the suspension and the frame-fixed inertial
+    derivatives."""
+
     t: float
     frames: TrajectoryFrames
-    suspension: SuspensionForces
+    loads: FrameLoads
+    force0: NDArray  # (n_dof,)
+    ground: NDArray  # (n_dof, 3)
+    stiffness0: NDArray  # K0 (n_dof, n_dof)
+    damping0: NDArray  # C0 (n_dof, n_dof), without the gyroscopic terms
     yaw_rate: NDArray  # κ·cos φ at each wheel's wheelset [1/m]
+    creep_q: NDArray  # ∂ξ/∂q with the frame's yaw rate, (n_wheels, 3, n_dof)
 
 
 @dataclass(frozen=True)
@@ -185,7 +194,19 @@ class VehicleModel:
         same = slot_body[:, None] == slot_body[None, :]
         r38, c38 = np.nonzero(same)
         self._blocks = (slot_body[r38], slot[r38], slot[c38], r38, c38)
+        # rotation DOF, their index among the body rates (nb, 3), and the gyroscopic
+        # Jacobian's entries: (body, slot pair) of each (row, column) of the DOF matrices
+        rot_dof = np.flatnonzero(slot >= 3)
+        rot = (slot[r38] >= 3) & (slot[c38] >= 3)
+        self._rotation_blocks = (
+            rot_dof, 3 * slot_body[rot_dof] + slot[rot_dof] - 3, slot_body[r38][rot],
+            (slot[r38][rot] - 3, slot[c38][rot] - 3), r38[rot], c38[rot],
+        )
         self._static_loads = self._level_static_loads()
+        # constant blocks of the Newton matrix: TᵀMT, S_N·T and S_N·M⁻¹
+        red = self._reduction
+        self._newton_constants = (red.T @ (self.mass[:, None] * red), self._normal_solve @ red,
+                                  self._normal_solve / self.mass[None, :])
 
     # -- alternative constructors and properties -----------------------------------------
     @classmethod
@@ -244,7 +265,18 @@ class VehicleModel:
         susp = self._suspension(every, frames, ahead, behind)
         ws = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
         yaw = frames.curvature[ws] * np.cos(frames.cant[ws])
-        geo = _Geometry(t, frames, self._select(susp), yaw)
+        xq = self.geometry.creep_q + yaw[:, None, None] * self.geometry.creep_q_kappa
+        loads = FrameLoads.build(self.layout, frames, self.speed, self.spin_rate, self.gravity)
+        d = self.layout.dof
+        body, row, col, r38, c38 = self._blocks
+        stiffness0 = susp.stiffness.copy()
+        damping0 = susp.damping.copy()
+        stiffness0[r38, c38] -= loads.d_dq[body, row, col]
+        damping0[r38, c38] -= loads.d_dqd[body, row, col]
+        ground = np.zeros((nb, 6, 3))
+        ground[:, :3] = loads.ground
+        geo = _Geometry(t, frames, loads, loads.constant.reshape(-1)[d] + susp.force,
+                        ground.reshape(6 * nb, 3)[d], stiffness0, damping0, yaw, xq)
         if len(self._cache) > 8:
             self._cache.clear()
         self._cache[t] = geo
@@ -252,14 +284,16 @@ class VehicleModel:
 
     def _suspension(self, every: TrajectoryFrames, frames: TrajectoryFrames,
                     ahead: TrajectoryFrames, behind: TrajectoryFrames) -> SuspensionForces:
-        """Suspension K, C, f; reused while every body sees the same constant curvature and
-        cant (a tangent or a circular arc), where they do not depend on the position."""
+        """Suspension K, C, f on the DOF; reused while every body sees the same constant
+        curvature and cant (a tangent or a circular arc), where they do not depend on the
+        position."""
         uniform = (np.ptp(every.curvature) == 0.0 and np.ptp(every.cant) == 0.0
                    and not np.any(every.omega[:, 0]))
         key = (float(every.curvature[0]), float(every.cant[0])) if uniform else None
         if key is not None and key in self._suspension_cache:
             return self._suspension_cache[key]
-        susp = suspension_forces(self.layout, frames, ahead, behind, self.speed, _DS)
+        susp = self._select(suspension_forces(self.layout, frames, ahead, behind, self.speed,
+                                              _DS))
         if key is not None:
             if len(self._suspension_cache) > 16:
                 self._suspension_cache.clear()
@@ -276,23 +310,16 @@ class VehicleModel:
         ground_acc: NDArray, normal: NDArray, elastic: bool | None = None,
     ) -> _Evaluation:
         lay, cg = self.layout, self.geometry
-        nb, d = lay.n_bodies, lay.dof
-        q6 = np.zeros(6 * nb)
-        qd6 = np.zeros(6 * nb)
-        q6[d], qd6[d] = q, qd
-        load, dq_b, dqd_b = body_loads(
-            lay, geo.frames, q6.reshape(nb, 6), qd6.reshape(nb, 6), self.speed,
-            self.spin_rate, self.gravity, ground_acc,
-        )
-        kq = np.zeros((lay.n_dof, lay.n_dof))
-        kqd = np.zeros((lay.n_dof, lay.n_dof))
-        body, row, col, r38, c38 = self._blocks
-        kq[r38, c38] = -dq_b[body, row, col]
-        kqd[r38, c38] = -dqd_b[body, row, col]
-        sus = geo.suspension
-        force = load.reshape(-1)[d] + sus.force - sus.stiffness @ q - sus.damping @ qd
-        kq += sus.stiffness
-        kqd += sus.damping
+        rot_dof, rot_rate, entry_body, entry_slots, rows, cols = self._rotation_blocks
+        rate = np.zeros((lay.n_bodies, 3))
+        rate.reshape(-1)[rot_rate] = qd[rot_dof]
+        moment, d_rot = geo.loads.gyroscopic(rate)
+        force = (geo.force0 + geo.ground @ ground_acc - geo.stiffness0 @ q
+                 - geo.damping0 @ qd)
+        force[rot_dof] += moment.reshape(-1)[rot_rate]
+        kq = geo.stiffness0.copy()
+        kqd = geo.damping0.copy()
+        kqd[rows, cols] -= d_rot[entry_body, entry_slots[0], entry_slots[1]]
         if elastic if elastic is not None else self.contact == "hertz":
             gap = cg.gap @ q - cg.rail_offset(rail.u)
             pen = np.clip(-gap, 0.0, None)
@@ -300,7 +327,7 @@ class VehicleModel:
             normal = c_h * pen**1.5
             force += cg.gap.T @ normal
             kq += cg.gap.T @ ((1.5 * c_h * np.sqrt(pen))[:, None] * cg.gap)
-        xq = cg.creep_q + geo.yaw_rate[:, None, None] * cg.creep_q_kappa
+        xq = geo.creep_q
         xi = (np.einsum("kij,j->ki", xq, q) + np.einsum("kij,j->ki", cg.creep_v, qd)
               + cg.creepage_constant(geo.yaw_rate, rail.u[:, 0], rail.v[:, 0]))
         root = np.sqrt(1.0 + self.conicity**2)
@@ -477,7 +504,8 @@ class VehicleModel:
         weight = self.layout.mass.sum() * self.gravity
         rigid = self.contact == "rigid"
         n_x = len(x)
-        mass = np.diag(self.mass)
+        reduced_mass, normal_of_x, normal_scaled = self._newton_constants
+        full = np.empty((n_x + n_w, n_x + n_w))
         for iteration in range(max_iter):
             q = self._coordinates(pos_pred + bh**2 * x, c_u)
             qd = self._coordinates(vel_pred + bh * x, c_v)
@@ -485,16 +513,14 @@ class VehicleModel:
             ev = self._evaluate(q, qd, geo, rail, acc, normal)
             residual = red.T @ (self.mass * qdd - ev.force)
             d_dx = (bh * ev.d_dqd + bh**2 * ev.d_dq) @ red
-            jac = red.T @ (mass @ red + d_dx)
+            jac = reduced_mass + red.T @ d_dx
             if rigid:
                 # unknowns (x, N): N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
-                s_n = self._normal_solve
                 res_n = normal - self._multipliers(qdd, ev.force)
-                full = np.block([
-                    [jac, -red.T @ ev.d_dnormal],
-                    [-s_n @ (red + d_dx / self.mass[:, None]),
-                     np.eye(n_w) + s_n @ (ev.d_dnormal / self.mass[:, None])],
-                ])
+                full[:n_x, :n_x] = jac
+                full[:n_x, n_x:] = -red.T @ ev.d_dnormal
+                full[n_x:, :n_x] = -normal_of_x - normal_scaled @ d_dx
+                full[n_x:, n_x:] = np.eye(n_w) + normal_scaled @ ev.d_dnormal
                 sol = np.linalg.solve(full, -np.concatenate([residual, res_n]))
                 dx, dn = sol[:n_x], sol[n_x:]
                 normal = normal + dn

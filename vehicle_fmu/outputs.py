@@ -86,10 +86,9 @@ def floor_acceleration(
     gravity_t = rot.T @ np.array([0.0, 0.0, -gravity])
     omega = v * om + qd[3:]
     alpha = v**2 * om_rate + qdd[3:]
-    out = np.empty((3, 2))
-    for row, x in enumerate((bogie_semi_spacing, 0.0, -bogie_semi_spacing)):
-        arm = np.array([x, 0.0, floor_above_cg])
-        a = acc_cg + cross(alpha, arm) + cross(omega, cross(omega, arm))
-        specific = a - gravity_t
-        out[row] = specific[1], specific[2] - gravity
-    return out
+    arms = np.zeros((3, 3))
+    arms[:, 0] = bogie_semi_spacing, 0.0, -bogie_semi_spacing
+    arms[:, 2] = floor_above_cg
+    a = acc_cg + cross(alpha, arms) + cross(omega, cross(omega, arms))
+    specific = a - gravity_t
+    return np.column_stack([specific[:, 1], specific[:, 2] - gravity])

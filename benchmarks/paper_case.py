@@ -1,0 +1,193 @@
+"""The paper case with both solvers: wall time, real-time factor and where the time goes.
+
+Runs ``examples/paper.toml`` (case "coupled": ten vehicles, the 207 m bridge, the
+three-component record, first vehicle entering to last leaving) with the co-simulation and
+with the monolithic solver, then the co-simulation with 20 vehicles, each in its own process
+(so that each run's peak memory is its own), and prints the five figures of the performance
+targets:
+
+1. real-time factor of the co-simulation, simulated / wall time (target ≥ 1);
+2. monolithic wall time / simulated time (target ≤ 1/3);
+3. co-simulation wall time / monolithic wall time (target ≤ 2);
+4. co-simulation wall time per macro step with 20 vehicles / with 10 (target ≤ 2.1; per
+   step, since the longer train also takes longer to cross);
+5. peak memory (resident set) of the co-simulation process (target ≤ 1 GB);
+
+plus the macro steps, coupling iterations per step, and a profile summary per run: the
+process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
+slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
+entries. Profiling slows a run down; the wall times are from runs without the profiler,
+the profile from a second, shorter run (``--profile-duration``).
+
+The study runner is resolved when the benchmark runs (``cosim.study.run``), so that this file
+does not depend on the runner's internals beyond ``plan_run`` / ``run_plan``.
+
+Run: ``.venv/bin/python benchmarks/paper_case.py [--duration S] [--vehicles-scaling 20]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import pstats
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "examples" / "paper.toml"
+
+#: where a function's own time is counted, by the first matching part of its file name
+CATEGORIES = (
+    ("vehicle physics", ("vehicle_fmu/",), ("cosim_vehicle_slave",)),
+    ("bridge physics", ("bridge_fmu/",), ("cosim_bridge_slave",)),
+    ("FMU slave adapters", ("cosim_vehicle_slave", "cosim_bridge_slave", "pythonfmu/"), ()),
+    ("FMI calls (FMPy, ctypes)", ("fmpy/", "ctypes/"), ()),
+    ("recording (results, HDF5)", ("cosim/results/", "h5py/", "cosim/study/signals"), ()),
+    ("master", ("cosim/master/",), ()),
+    ("monolithic solver", ("cosim/monolithic/",), ()),
+    ("numpy / scipy", ("numpy/", "scipy/"), ()),
+)
+
+
+def _category(filename: str) -> str:
+    name = filename.replace("\\", "/")
+    for label, include, exclude in CATEGORIES:
+        if any(part in name for part in include) and not any(p in name for p in exclude):
+            return label
+    return "other" if not name.startswith("~") else "built-ins"
+
+
+def profile_summary(stats: pstats.Stats, top: int) -> dict:
+    """Own time by category [s] and the ``top`` functions by own time."""
+    by_category: dict[str, float] = {}
+    rows = []
+    for (filename, line, func), (_, _, own, cumulative, _) in stats.stats.items():
+        label = _category(filename)
+        by_category[label] = by_category.get(label, 0.0) + own
+        rows.append((own, cumulative, f"{Path(filename).name}:{line}({func})"))
+    rows.sort(reverse=True)
+    return {"categories": dict(sorted(by_category.items(), key=lambda kv: -kv[1])),
+            "top": rows[:top]}
+
+
+def _plan(n_vehicles: int, duration: float | None, solver: str):
+    from cosim.scenario.config import load_scenario
+    from cosim.study.setup import plan_run
+
+    overrides = {"train.vehicles": n_vehicles, "solver.kind": solver}
+    if duration is not None:
+        overrides["solver.duration_s"] = duration
+    return plan_run(load_scenario(SCENARIO).with_overrides(overrides))
+
+
+def _iterations(path: Path) -> float | None:
+    from cosim.results.reader import RunFile
+
+    run = RunFile(path)
+    if not run.has("coupling/iterations"):
+        return None
+    return float(run.signal("coupling/iterations").mean())
+
+
+def one_run(solver: str, n_vehicles: int, duration: float | None, profile_duration: float,
+            top: int, out: Path) -> None:
+    """Run one case in this process and write its figures as JSON to ``out``."""
+    from cosim.study.run import run_plan
+
+    plan = _plan(n_vehicles, duration, solver)
+    with tempfile.TemporaryDirectory() as tmp:
+        run_file = Path(tmp) / "run.h5"
+        begin = time.perf_counter()
+        run_plan(plan, run_file, solver=solver, base_dir=SCENARIO.parent)
+        wall = time.perf_counter() - begin
+        iterations = _iterations(run_file)
+        summary = None
+        if profile_duration > 0:
+            short = _plan(n_vehicles, min(profile_duration, plan.n_steps * plan.step_s), solver)
+            profiler = cProfile.Profile()
+            profiler.enable()
+            run_plan(short, Path(tmp) / "profiled.h5", solver=solver, base_dir=SCENARIO.parent)
+            profiler.disable()
+            summary = profile_summary(pstats.Stats(profiler), top)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # kB on Linux
+    out.write_text(json.dumps({
+        "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
+        "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,
+        "step_s": plan.step_s, "iterations_per_step": iterations, "peak_bytes": peak,
+        "profile": summary,
+    }))
+
+
+def _spawn(args: argparse.Namespace, solver: str, n_vehicles: int, out: Path) -> dict:
+    cmd = [sys.executable, __file__, "--one", solver, str(n_vehicles), str(out),
+           "--profile-duration", str(args.profile_duration), "--top", str(args.top)]
+    if args.duration is not None:
+        cmd += ["--duration", str(args.duration)]
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    return json.loads(out.read_text())
+
+
+def _report(run: dict) -> None:
+    print(f"\n{run['solver']}, {run['vehicles']} vehicles: {run['macro_steps']} macro steps of "
+          f"{run['step_s'] * 1e3:g} ms ({run['simulated_s']:.2f} s simulated) in "
+          f"{run['wall_s']:.1f} s wall, {run['wall_s'] / run['macro_steps'] * 1e3:.2f} ms per "
+          f"step, peak memory {run['peak_bytes'] / 2**20:.0f} MiB")
+    if run["iterations_per_step"] is not None:
+        print(f"  coupling iterations per step: {run['iterations_per_step']:.2f}")
+    profile = run["profile"]
+    if profile:
+        total = sum(profile["categories"].values())
+        print(f"  profile (own time, {total:.1f} s):")
+        for label, seconds in profile["categories"].items():
+            print(f"    {label:28s} {seconds:8.2f} s {100 * seconds / total:5.1f} %")
+        print("  top entries (own, cumulative [s]):")
+        for own, cumulative, name in profile["top"]:
+            print(f"    {own:8.2f} {cumulative:8.2f}  {name}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, help="simulate only this long [s]")
+    parser.add_argument("--profile-duration", type=float, default=1.0,
+                        help="length of the profiled run [s] (0: no profile)")
+    parser.add_argument("--vehicles-scaling", type=int, default=20,
+                        help="train length of the scaling run (0: skip it)")
+    parser.add_argument("--top", type=int, default=12, help="profile entries shown")
+    parser.add_argument("--one", nargs=3, metavar=("SOLVER", "VEHICLES", "OUT"),
+                        help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.one:
+        solver, n, out = args.one
+        one_run(solver, int(n), args.duration, args.profile_duration, args.top, Path(out))
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        cosim = _spawn(args, "cosim", 10, tmp / "cosim.json")
+        mono = _spawn(args, "monolithic", 10, tmp / "mono.json")
+        longer = (_spawn(args, "cosim", args.vehicles_scaling, tmp / "long.json")
+                  if args.vehicles_scaling else None)
+    for run in (cosim, mono, longer):
+        if run is not None:
+            _report(run)
+    print("\nfigures (targets in brackets)")
+    print(f"  co-simulation real-time factor        {cosim['simulated_s'] / cosim['wall_s']:7.3f}"
+          "  (>= 1)")
+    print(f"  monolithic wall / simulated time      {mono['wall_s'] / mono['simulated_s']:7.3f}"
+          "  (<= 0.333)")
+    print(f"  co-simulation / monolithic wall time  {cosim['wall_s'] / mono['wall_s']:7.3f}"
+          "  (<= 2)")
+    if longer is not None:
+        ratio = ((longer["wall_s"] / longer["macro_steps"])
+                 / (cosim["wall_s"] / cosim["macro_steps"]))
+        print(f"  {args.vehicles_scaling} / 10 vehicles, cost per step     {ratio:7.3f}"
+              "  (<= 2.1)")
+    print(f"  co-simulation peak memory [GB]        {cosim['peak_bytes'] / 1e9:7.3f}  (<= 1)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""Bulk Real access of the slaves against pythonfmu's one-variable-at-a-time path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pythonfmu import Fmi2Slave
+
+from bridge_fmu.cosim_bridge_slave import CosimBridge
+from vehicle_fmu.cosim_vehicle_slave import CosimVehicle
+
+
+def _reals(slave: Fmi2Slave, causality: str) -> list[int]:
+    return [v.value_reference for v in slave.vars.values()
+            if type(v).__name__ == "Real" and v.causality.name == causality]
+
+
+@pytest.fixture(params=["vehicle", "bridge"])
+def slave(request) -> Fmi2Slave:
+    if request.param == "vehicle":
+        return CosimVehicle(instance_name="v")
+    return CosimBridge(instance_name="b", n_contacts=6)
+
+
+def test_bulk_set_and_get_match_the_per_variable_path(slave):
+    """Inputs written in bulk (shuffled order) read back identically through pythonfmu's own
+    getters, and bulk reads of inputs and outputs equal the per-variable reads: exact, since
+    both copy the same float64 values."""
+    rng = np.random.default_rng(3)
+    inputs = list(rng.permutation(_reals(slave, "input")))
+    values = list(rng.normal(size=len(inputs)))
+    slave.set_real(inputs, values)
+    assert Fmi2Slave.get_real(slave, inputs) == values
+    outputs = _reals(slave, "output")
+    for name in ("_out", "_rail", "_monitor"):
+        buffer = getattr(slave, name, None)
+        if buffer is not None:
+            buffer[...] = rng.normal(size=buffer.shape)
+    mixed = list(rng.permutation(inputs + outputs))
+    assert slave.get_real(mixed) == Fmi2Slave.get_real(slave, mixed)
+
+
+def test_requests_outside_the_arrays_take_the_generic_path(slave):
+    """A request including a parameter (not an array element) is served by pythonfmu's path,
+    with the same values; writing an output is refused as pythonfmu refuses it."""
+    parameter = next(v.value_reference for v in slave.vars.values()
+                     if type(v).__name__ == "Real" and v.causality.name == "parameter")
+    some = [parameter, *_reals(slave, "input")[:3]]
+    assert slave.get_real(some) == Fmi2Slave.get_real(slave, some)
+    with pytest.raises(TypeError):
+        slave.set_real(_reals(slave, "output")[:1], [1.0])

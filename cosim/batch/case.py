@@ -1,0 +1,128 @@
+"""Running one case inside a worker process: scenario file, runner call, result, record.
+
+:func:`run_case` is the task a sweep submits once per case. It never raises for a failing
+case: the error and its traceback go into the case's record, so the sweep goes on.
+
+The case runner contract (the default is ``cosim.study.run:run_scenario_file``)::
+
+    runner(scenario_path: Path, result_path: Path) -> Mapping[str, Any] | None
+
+runs the scenario file and writes its HDF5 result to ``result_path``; it returns the peak
+metrics, or ``None`` to have them read from the result file by the sweep's metrics reader
+(``summary_metrics(path) -> dict``, by default ``cosim.results:summary_metrics``). The FMUs
+of the case are loaded by the runner, so inside the worker process.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+import traceback
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from cosim.batch.record import COMPLETED, FAILED, CaseRecord, flatten_metrics, write_atomic
+from cosim.batch.references import resolve
+from cosim.batch.store import SweepStore, verify_result
+from cosim.batch.sweep import Case
+from cosim.batch.toml_writer import dumps_tables
+from cosim.scenario.config import Scenario, to_dict
+
+logger = logging.getLogger(__name__)
+
+
+def write_case_scenario(case: Case, base: Scenario, store: SweepStore) -> Path:
+    """Write the case's complete scenario file (results directed into the case folder).
+
+    Raises
+    ------
+    cosim.errors.ConfigurationError
+        The overrides make an invalid scenario (the case's "broken parameter").
+    """
+    scenario = base.with_overrides({**case.overrides, "output.directory": str(store.cases)})
+    path = store.scenario_path(case.case_id)
+    header = f"Case {case.case_id}: base scenario with overrides\n" + "\n".join(
+        f"  {key} = {value!r}" for key, value in case.overrides.items()
+    )
+    write_atomic(path, dumps_tables(to_dict(scenario), header=header))
+    return path
+
+
+def _execute(case: Case, base: Scenario, store: SweepStore, runner_ref: str,
+             metrics_ref: str) -> dict[str, Any]:
+    store.result_path(case.case_id).unlink(missing_ok=True)  # of an earlier attempt
+    scenario_path = write_case_scenario(case, base, store)
+    partial = store.partial_path(case.case_id)
+    partial.unlink(missing_ok=True)
+    runner = resolve(runner_ref, "case runner")
+    returned = runner(scenario_path, partial)
+    if not partial.is_file():
+        raise RuntimeError(f"case runner {runner_ref} wrote no result file {partial}")
+    if not verify_result(partial):
+        raise RuntimeError(f"result file {partial} is unreadable or not marked completed")
+    if returned is None:
+        returned = resolve(metrics_ref, "metrics reader")(partial)
+    if not isinstance(returned, Mapping):
+        raise TypeError(f"metrics must be a mapping, got {type(returned).__name__}")
+    metrics = flatten_metrics(returned)
+    os.replace(partial, store.result_path(case.case_id))
+    return metrics
+
+
+def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
+             metrics_ref: str) -> CaseRecord:
+    """Run one case and write its record; the task a sweep submits for each case.
+
+    Parameters
+    ----------
+    case
+        The case (id, varied parameters, every override).
+    base
+        The sweep's base scenario.
+    out_dir
+        The sweep's output folder (see :class:`cosim.batch.store.SweepStore`).
+    runner_ref, metrics_ref
+        ``"module:function"`` of the case runner and of the metrics reader, imported here,
+        in the worker.
+
+    Returns
+    -------
+    CaseRecord
+        ``completed`` with the metrics, or ``failed`` with the error and traceback; the same
+        record is written to ``cases/<id>.json``.
+    """
+    store = SweepStore(out_dir)
+    store.create()
+    start = time.perf_counter()
+    try:
+        metrics = _execute(case, base, store, runner_ref, metrics_ref)
+    except Exception as exc:
+        logger.info("case %s failed: %s", case.case_id, exc)
+        record = failed_record(case, exc, time.perf_counter() - start)
+    else:
+        record = CaseRecord(
+            case_id=case.case_id,
+            parameters=dict(case.parameters),
+            status=COMPLETED,
+            wall_time_s=time.perf_counter() - start,
+            metrics=metrics,
+            result=store.result_path(case.case_id).name,
+        )
+    write_atomic(store.record_path(case.case_id), record.to_json())
+    return record
+
+
+def failed_record(case: Case, exc: BaseException, wall_time_s: float = float("nan"),
+                  ) -> CaseRecord:
+    """The record of a case that raised ``exc`` (or whose worker was lost)."""
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    return CaseRecord(
+        case_id=case.case_id,
+        parameters=dict(case.parameters),
+        status=FAILED,
+        error=f"{type(exc).__name__}: {exc}".strip(),
+        traceback=text,
+        wall_time_s=wall_time_s,
+    )

@@ -1,0 +1,185 @@
+"""The summary table of a sweep, as CSV and as HDF5.
+
+One row per case, in the sweep's case order: ``case_id``, the varied parameters (dotted
+scenario keys), ``status``, ``error``, ``wall_time_s``, the peak metrics (names as the
+metrics reader gives them, nested names joined with dots) and ``traceback``. Cases that have
+not run (yet) are listed with status ``pending``; a metric a case lacks is empty in CSV and
+NaN in HDF5.
+
+HDF5 layout (``layout = "cosim-sweep-summary"``, ``version = 1`` as root attributes, with
+``sweep``, ``base``, ``mode`` and the counts of each status): string datasets ``case_id``,
+``status``, ``error``, ``traceback``; float dataset ``wall_time_s`` (unit attribute ``s``);
+groups ``parameters`` and ``metrics`` with one dataset per column, float64 when every value
+is a number (NaN where missing), UTF-8 strings otherwise. Both files are replaced
+atomically, so a summary on disk is always whole.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from cosim.batch.record import STATUSES, CaseRecord
+
+LAYOUT = "cosim-sweep-summary"
+VERSION = 1
+CSV_NAME = "summary.csv"
+HDF5_NAME = "summary.h5"
+
+
+@dataclass(frozen=True)
+class SummaryTable:
+    """A summary read back from HDF5: columns as arrays of one length (the case count)."""
+
+    name: str
+    case_id: list[str]
+    status: list[str]
+    error: list[str]
+    traceback: list[str]
+    wall_time_s: np.ndarray
+    parameters: dict[str, np.ndarray]
+    metrics: dict[str, np.ndarray]
+
+    def row(self, case_id: str) -> dict[str, Any]:
+        """One case's row as a flat mapping."""
+        i = self.case_id.index(case_id)
+        out: dict[str, Any] = {"case_id": case_id, "status": self.status[i],
+                               "error": self.error[i], "wall_time_s": self.wall_time_s[i]}
+        out.update({k: v[i] for k, v in self.parameters.items()})
+        out.update({k: v[i] for k, v in self.metrics.items()})
+        return out
+
+
+def metric_names(records: Sequence[CaseRecord]) -> list[str]:
+    """Every metric name of the records, in first-seen order."""
+    names: dict[str, None] = {}
+    for record in records:
+        names.update(dict.fromkeys(record.metrics))
+    return list(names)
+
+
+def _cell(value: Any) -> Any:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    if isinstance(value, (list, tuple)):
+        return json.dumps(value)
+    return value
+
+
+def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequence[str]) -> None:
+    """Write the summary table as CSV (see the module docstring for the columns)."""
+    metrics = metric_names(records)
+    header = ["case_id", *parameter_keys, "status", "error", "wall_time_s", *metrics,
+              "traceback"]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(header)
+        for r in records:
+            writer.writerow([
+                r.case_id,
+                *(_cell(r.parameters.get(k)) for k in parameter_keys),
+                r.status, r.error, _cell(r.wall_time_s),
+                *(_cell(r.metrics.get(m)) for m in metrics),
+                r.traceback,
+            ])
+    os.replace(tmp, path)
+
+
+def _column(values: Sequence[Any]) -> np.ndarray:
+    numeric = all(
+        v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in values
+    )
+    if numeric:
+        return np.array([math.nan if v is None else float(v) for v in values], dtype=np.float64)
+    return np.array(["" if v is None else str(v) for v in values], dtype=object)
+
+
+def _write_column(group: h5py.Group, name: str, values: Sequence[Any]) -> None:
+    column = _column(values)
+    if column.dtype == object:
+        group.create_dataset(name, data=column.astype(str).tolist(),
+                             dtype=h5py.string_dtype("utf-8"))
+    else:
+        group.create_dataset(name, data=column)
+
+
+def write_hdf5(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequence[str],
+               attrs: dict[str, Any]) -> None:
+    """Write the summary table as HDF5 (see the module docstring for the layout)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    strings = h5py.string_dtype("utf-8")
+    with h5py.File(tmp, "w") as h5:
+        h5.attrs["layout"] = LAYOUT
+        h5.attrs["version"] = VERSION
+        for key, value in attrs.items():
+            h5.attrs[key] = value
+        for status in STATUSES:
+            h5.attrs[f"n_{status}"] = sum(r.status == status for r in records)
+        for name in ("case_id", "status", "error", "traceback"):
+            h5.create_dataset(name, data=[getattr(r, name) for r in records], dtype=strings)
+        wall = h5.create_dataset("wall_time_s", data=np.array(
+            [r.wall_time_s for r in records], dtype=np.float64))
+        wall.attrs["unit"] = "s"
+        params = h5.create_group("parameters", track_order=True)
+        for key in parameter_keys:
+            _write_column(params, key, [r.parameters.get(key) for r in records])
+        metrics = h5.create_group("metrics", track_order=True)
+        for name in metric_names(records):
+            _write_column(metrics, name, [r.metrics.get(name) for r in records])
+    os.replace(tmp, path)
+
+
+def write_summary(out_dir: str | Path, records: Sequence[CaseRecord],
+                  parameter_keys: Sequence[str], attrs: dict[str, Any] | None = None,
+                  ) -> tuple[Path, Path]:
+    """Write ``summary.csv`` and ``summary.h5`` into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    csv_path, h5_path = out / CSV_NAME, out / HDF5_NAME
+    write_csv(csv_path, records, parameter_keys)
+    write_hdf5(h5_path, records, parameter_keys, attrs or {})
+    return csv_path, h5_path
+
+
+def _strings(dataset: h5py.Dataset) -> list[str]:
+    return [v.decode("utf-8") if isinstance(v, bytes) else str(v) for v in dataset[()]]
+
+
+def _read_group(group: h5py.Group) -> dict[str, np.ndarray]:
+    out = {}
+    for name, dataset in group.items():
+        out[name] = (np.array(_strings(dataset), dtype=object)
+                     if dataset.dtype.kind in "OSU" else dataset[()])
+    return out
+
+
+def read_summary(path: str | Path) -> SummaryTable:
+    """Read a ``summary.h5`` written by :func:`write_summary`.
+
+    Raises
+    ------
+    ValueError
+        The file is not a sweep summary.
+    """
+    with h5py.File(path, "r") as h5:
+        if h5.attrs.get("layout") != LAYOUT:
+            raise ValueError(f"{path}: not a sweep summary (layout {h5.attrs.get('layout')!r})")
+        return SummaryTable(
+            name=str(h5.attrs.get("sweep", "")),
+            case_id=_strings(h5["case_id"]),
+            status=_strings(h5["status"]),
+            error=_strings(h5["error"]),
+            traceback=_strings(h5["traceback"]),
+            wall_time_s=h5["wall_time_s"][()],
+            parameters=_read_group(h5["parameters"]),
+            metrics=_read_group(h5["metrics"]),
+        )

@@ -1,0 +1,308 @@
+"""Sweep files: a base scenario and the parameters to vary, expanded into cases.
+
+A sweep file is TOML::
+
+    [sweep]
+    name = "timing"                 # short name, used in the summary
+    base = "paper.toml"             # base scenario, relative to the sweep file
+    mode = "product"                # "product" (every combination) or "zip" (element-wise)
+    runner = "cosim.study.run:run_scenario_file"   # optional: the case runner
+    metrics = "cosim.results:summary_metrics"      # optional: metrics of a result file
+
+    [fixed]                         # optional: overrides applied to every case
+    "solver.step_s" = 0.005
+
+    [parameters]                    # dotted scenario keys and their values
+    "earthquake.start_s" = [0.54, 3.11, 5.67]
+    "train.speed_kmh" = { start = 80, stop = 200, step = 20 }
+    "earthquake.scale" = { start = 0.5, stop = 1.5, num = 5 }
+
+A range ``{start, stop, step}`` runs on the integer grid ``start + k*step`` up to and
+including ``stop`` when ``stop`` lies on the grid; ``{start, stop, num}`` is
+:func:`numpy.linspace`. Ranges of integers stay integers. In ``zip`` mode every parameter
+must have the same number of values. :func:`load_sweep` reports every problem of the file in
+one :class:`cosim.errors.ConfigurationError`; values a scenario rejects (a negative speed)
+are not the sweep's problem: that case fails alone when it runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import tomllib
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.batch.case_id import case_id
+from cosim.errors import ConfigurationError
+from cosim.scenario.config import Scenario, load_scenario
+
+DEFAULT_RUNNER = "cosim.study.run:run_scenario_file"
+"""The case runner of real sweeps: one co-simulation from a scenario file to a result file."""
+
+DEFAULT_METRICS = "cosim.results:summary_metrics"
+"""The function reading the peak metrics of a result file."""
+
+MODES = ("product", "zip")
+
+_SWEEP_KEYS = ("name", "base", "mode", "runner", "metrics", "description")
+_TOP_TABLES = ("sweep", "fixed", "parameters")
+_GRID_TOLERANCE = 1e-9
+"""Relative slack (in steps) for ``stop`` to count as lying on a ``start + k*step`` grid."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a sweep.
+
+    Attributes
+    ----------
+    case_id
+        Stable identifier, a readable slug of the varied values plus a short hash
+        (see :func:`cosim.batch.case_id.case_id`); names the case's files.
+    parameters
+        The varied dotted keys and their values, in the sweep file's order.
+    overrides
+        Every override applied to the base scenario: the ``[fixed]`` table, then
+        ``parameters``.
+    """
+
+    case_id: str
+    parameters: dict[str, Any]
+    overrides: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the base scenario and its cases, in a deterministic order.
+
+    Attributes
+    ----------
+    name, description
+        From the ``[sweep]`` table.
+    path, base_path
+        The sweep file and the (resolved) base scenario file.
+    base
+        The validated base scenario.
+    mode
+        ``"product"`` or ``"zip"``.
+    runner, metrics
+        ``"module:function"`` of the case runner and of the metrics reader.
+    parameter_keys
+        The varied dotted keys, in file order.
+    cases
+        Every case, product or zip order.
+    """
+
+    name: str
+    path: Path
+    base_path: Path
+    base: Scenario
+    mode: str
+    runner: str
+    metrics: str
+    parameter_keys: tuple[str, ...]
+    cases: tuple[Case, ...]
+    description: str = ""
+
+
+def scenario_keys() -> dict[str, Any]:
+    """Every dotted scenario key (``"train.speed_kmh"``) and its type hint."""
+    out: dict[str, Any] = {}
+    for section in dataclasses.fields(Scenario):
+        section_type = typing.get_type_hints(Scenario)[section.name]
+        for name, hint in typing.get_type_hints(section_type).items():
+            out[f"{section.name}.{name}"] = hint
+    return out
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list[Any]:
+    """Values of a ``{start, stop, step}`` or ``{start, stop, num}`` range table.
+
+    Parameters
+    ----------
+    spec
+        The range table.
+    key
+        Its dotted key, for messages.
+    problems
+        Problem messages are appended here; the return value is then empty.
+
+    Returns
+    -------
+    list
+        Python ints when start, stop and step are all integers, floats otherwise.
+    """
+    allowed = {"start", "stop", "step", "num"}
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        problems.append(f"parameters.{key}: unknown range keys {unknown} (use start, stop, step "
+                        f"or start, stop, num)")
+        return []
+    if "start" not in spec or "stop" not in spec or ("step" in spec) == ("num" in spec):
+        problems.append(f"parameters.{key}: a range needs start, stop and exactly one of step, num")
+        return []
+    start, stop = spec["start"], spec["stop"]
+    if not (_number(start) and _number(stop)):
+        problems.append(f"parameters.{key}: range start and stop must be numbers")
+        return []
+    if "num" in spec:
+        num = spec["num"]
+        if not isinstance(num, int) or isinstance(num, bool) or num < 1:
+            problems.append(f"parameters.{key}: num must be a positive integer, got {num!r}")
+            return []
+        return [float(v) for v in np.linspace(start, stop, num)]
+    step = spec["step"]
+    if not _number(step) or step == 0 or (stop - start) * step < 0:
+        problems.append(f"parameters.{key}: step {step!r} does not lead from {start} to {stop}")
+        return []
+    count = math.floor((stop - start) / step + _GRID_TOLERANCE) + 1
+    if all(isinstance(v, int) for v in (start, stop, step)):
+        return [start + k * step for k in range(count)]
+    return [float(start + k * step) for k in range(count)]
+
+
+def _values(raw: Any, key: str, problems: list[str]) -> list[Any]:
+    if isinstance(raw, Mapping):
+        values = expand_range(raw, key, problems)
+    elif isinstance(raw, list):
+        values = list(raw)
+    else:
+        problems.append(f"parameters.{key}: expected a list of values or a range table, "
+                        f"got {type(raw).__name__}")
+        return []
+    if not values and not any(p.startswith(f"parameters.{key}:") for p in problems):
+        problems.append(f"parameters.{key}: no values")
+    return values
+
+
+def expand_cases(
+    base: Scenario, fixed: Mapping[str, Any], parameters: Mapping[str, Sequence[Any]], mode: str
+) -> tuple[Case, ...]:
+    """The cases of a sweep, product or zip of the parameter values in file order.
+
+    Raises
+    ------
+    ConfigurationError
+        Two cases with the same values (their ids would collide).
+    """
+    keys = list(parameters)
+    columns = [list(parameters[k]) for k in keys]
+    rows = zip(*columns, strict=True) if mode == "zip" else itertools.product(*columns)
+    cases = []
+    for row in rows:
+        varied = dict(zip(keys, row, strict=True))
+        overrides = {**fixed, **varied}
+        cases.append(Case(case_id(base, overrides, varied), varied, overrides))
+    seen: dict[str, Case] = {}
+    duplicates = []
+    for case in cases:
+        if case.case_id in seen:
+            duplicates.append(f"parameters: the values {case.parameters} appear twice")
+        seen[case.case_id] = case
+    if duplicates:
+        raise ConfigurationError(duplicates, "sweep")
+    return tuple(cases)
+
+
+def _check_keys(table: Mapping[str, Any], where: str, known: Mapping[str, Any],
+                problems: list[str]) -> None:
+    for key in table:
+        if key not in known:
+            problems.append(f"{where}.{key}: not a scenario key (section.key, e.g. "
+                            f"train.speed_kmh)")
+
+
+def parse_sweep(data: Mapping[str, Any], path: Path) -> Sweep:
+    """Validate a parsed sweep table; ``path`` locates the base scenario.
+
+    Raises
+    ------
+    ConfigurationError
+        Every problem of the sweep table at once, or the base scenario's problems.
+    """
+    problems: list[str] = []
+    for table in data:
+        if table not in _TOP_TABLES:
+            problems.append(f"{table}: unknown table (known: {', '.join(_TOP_TABLES)})")
+    head = data.get("sweep", {})
+    fixed = data.get("fixed", {})
+    params = data.get("parameters", {})
+    for name, table in (("sweep", head), ("fixed", fixed), ("parameters", params)):
+        if not isinstance(table, Mapping):
+            problems.append(f"{name}: expected a table")
+    if problems:
+        raise ConfigurationError(problems, str(path))
+    for key in head:
+        if key not in _SWEEP_KEYS:
+            problems.append(f"sweep.{key}: unknown key (known keys: {', '.join(_SWEEP_KEYS)})")
+    for key in ("name", "base"):
+        if key not in head:
+            problems.append(f"sweep.{key}: required key missing")
+        elif not isinstance(head[key], str) or not head[key]:
+            problems.append(f"sweep.{key}: expected a non-empty string")
+    mode = head.get("mode", "product")
+    if mode not in MODES:
+        problems.append(f"sweep.mode: must be one of {', '.join(MODES)}; got {mode!r}")
+    for key in ("runner", "metrics", "description"):
+        if key in head and not isinstance(head[key], str):
+            problems.append(f"sweep.{key}: expected a string")
+    for key in ("runner", "metrics"):
+        if isinstance(head.get(key), str) and ":" not in head[key]:
+            problems.append(f"sweep.{key}: expected 'module:function', got {head[key]!r}")
+    known = scenario_keys()
+    _check_keys(fixed, "fixed", known, problems)
+    _check_keys(params, "parameters", known, problems)
+    if not params:
+        problems.append("parameters: at least one parameter to vary is needed")
+    overlap = sorted(set(fixed) & set(params))
+    if overlap:
+        problems.append(f"fixed: keys {overlap} are also varied in [parameters]")
+    values = {key: _values(raw, key, problems) for key, raw in params.items()}
+    if mode == "zip" and len({len(v) for v in values.values()}) > 1:
+        counts = ", ".join(f"{k}: {len(v)}" for k, v in values.items())
+        problems.append(f"parameters: mode 'zip' needs equally many values ({counts})")
+    if problems:
+        raise ConfigurationError(problems, str(path))
+    base_path = (path.parent / head["base"]).resolve()
+    base = load_scenario(base_path)
+    return Sweep(
+        name=head["name"],
+        path=path,
+        base_path=base_path,
+        base=base,
+        mode=mode,
+        runner=head.get("runner", DEFAULT_RUNNER),
+        metrics=head.get("metrics", DEFAULT_METRICS),
+        parameter_keys=tuple(params),
+        cases=expand_cases(base, fixed, values, mode),
+        description=head.get("description", ""),
+    )
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep TOML file (see the module docstring for its layout).
+
+    Raises
+    ------
+    ConfigurationError
+        The file is missing, not TOML, or has problems (all listed at once).
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigurationError([f"{path}: no such file"], "sweep") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
+    return parse_sweep(data, path)

@@ -1,0 +1,48 @@
+"""Summary figures: the curves drawn are the completed cases, grouped and sorted."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.batch.plotting import plot_summary, summary_curves
+from cosim.batch.record import COMPLETED, FAILED, CaseRecord
+from cosim.batch.summary import read_summary, write_summary
+
+KEYS = ["train.speed_kmh", "earthquake.start_s"]
+
+
+def _passage_s(speed_kmh: float) -> float:
+    """Train passage over the paper bridge: (207 + 9·25 + 20.5) m at the speed."""
+    return 452.5 / (speed_kmh / 3.6)
+
+
+def _summary(tmp_path):
+    records = []
+    for speed in (160.0, 80.0, 120.0):
+        for start in (0.54, 3.11):
+            status = FAILED if (speed, start) == (120.0, 3.11) else COMPLETED
+            metrics = ({"train_on_bridge_s": _passage_s(speed), "where": "deck"}
+                       if status == COMPLETED else {})
+            records.append(CaseRecord(f"c{speed:g}-{start:g}", {KEYS[0]: speed, KEYS[1]: start},
+                                      status, metrics=metrics))
+    return write_summary(tmp_path, records, KEYS, {"sweep": "s"})[1]
+
+
+def test_curves_hold_completed_cases_per_other_parameter_sorted(tmp_path):
+    table = read_summary(_summary(tmp_path))
+    curves = summary_curves(table, "train_on_bridge_s", KEYS[0])
+    assert sorted(curves) == ["start_s=0.54", "start_s=3.11"]
+    x, y = curves["start_s=0.54"]
+    np.testing.assert_array_equal(x, [80.0, 120.0, 160.0])
+    np.testing.assert_allclose(y, [_passage_s(v) for v in x], rtol=1e-15)
+    x, _ = curves["start_s=3.11"]
+    np.testing.assert_array_equal(x, [80.0, 160.0])  # the failed case is left out
+
+
+def test_one_figure_per_numeric_metric_and_parameter(tmp_path):
+    written = plot_summary(_summary(tmp_path), tmp_path / "fig")
+    names = sorted(p.name for p in written)
+    assert names == ["train_on_bridge_s__vs__earthquake.start_s.png",
+                     "train_on_bridge_s__vs__train.speed_kmh.png"]
+    for path in written:
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

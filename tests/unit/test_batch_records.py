@@ -1,0 +1,105 @@
+"""Case records, result verification and the summary table (CSV and HDF5)."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.batch.record import COMPLETED, FAILED, PENDING, CaseRecord, flatten_metrics
+from cosim.batch.store import SweepStore, verify_result
+from cosim.batch.summary import read_summary, write_summary
+from cosim.batch.testing import write_metrics_file
+
+
+def _records() -> list[CaseRecord]:
+    return [
+        CaseRecord("a-1", {"train.speed_kmh": 100.0, "earthquake.record": "synthetic"},
+                   COMPLETED, wall_time_s=1.5, metrics={"peak_m": 0.012, "wheel": 3},
+                   result="a-1.h5"),
+        CaseRecord("b-2", {"train.speed_kmh": -5.0, "earthquake.record": "files"}, FAILED,
+                   error="ConfigurationError: speed", traceback="Traceback\n  line 1\n",
+                   wall_time_s=0.01),
+        CaseRecord("c-3", {"train.speed_kmh": 140.0, "earthquake.record": "synthetic"},
+                   PENDING),
+    ]
+
+
+def test_record_round_trips_through_json_with_nan():
+    record = CaseRecord("x", {"k.v": 1.0}, COMPLETED, wall_time_s=math.nan,
+                        metrics={"m": math.inf, "n": 2.5})
+    back = CaseRecord.from_json(record.to_json())
+    assert math.isnan(back.wall_time_s) and math.isnan(back.metrics["m"])
+    assert back.metrics["n"] == 2.5 and back.parameters == {"k.v": 1.0}
+
+
+def test_nested_metrics_flatten_to_dotted_python_scalars():
+    flat = flatten_metrics({"qp": {"max": np.float64(0.4), "vehicle": np.int64(3)},
+                            "ok": True, "where": "span 2", "arr": np.arange(2),
+                            "losses": [{"wheel": 1}], "bridge": None})
+    assert flat == {"qp.max": 0.4, "qp.vehicle": 3, "ok": True, "where": "span 2",
+                    "arr": "[0 1]", "losses": '[{"wheel": 1}]', "bridge": None}
+    assert type(flat["qp.max"]) is float and type(flat["qp.vehicle"]) is int
+
+
+def test_verify_result_accepts_completed_and_refuses_broken_files(tmp_path):
+    good = tmp_path / "good.h5"
+    write_metrics_file(good, {"m": 1.0}, np.arange(10_000.0))
+    assert verify_result(good)
+    truncated = tmp_path / "truncated.h5"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    assert not verify_result(truncated)
+    assert not verify_result(tmp_path / "missing.h5")
+    marked = tmp_path / "marked.h5"
+    with h5py.File(marked, "w") as h5:
+        h5.attrs["status"] = "failed"
+    assert not verify_result(marked)
+    unmarked = tmp_path / "unmarked.h5"
+    with h5py.File(unmarked, "w") as h5:
+        h5["x"] = 1.0
+    assert verify_result(unmarked)
+
+
+def test_store_counts_a_case_done_only_with_record_and_verified_result(tmp_path):
+    store = SweepStore(tmp_path)
+    store.create()
+    record = _records()[0]
+    store.record_path("a-1").write_text(record.to_json())
+    assert store.completed_record("a-1") is None  # no result file yet
+    write_metrics_file(store.result_path("a-1"), {"peak_m": 0.012})
+    assert store.completed_record("a-1") == record
+    store.record_path("a-1").write_text("{ not json")
+    assert store.completed_record("a-1") is None
+
+
+def test_summary_round_trips_through_hdf5_and_csv(tmp_path):
+    records = _records()
+    csv_path, h5_path = write_summary(tmp_path, records, ["train.speed_kmh",
+                                                          "earthquake.record"], {"sweep": "s"})
+    table = read_summary(h5_path)
+    assert table.name == "s" and table.case_id == ["a-1", "b-2", "c-3"]
+    assert table.status == [COMPLETED, FAILED, PENDING]
+    np.testing.assert_array_equal(table.parameters["train.speed_kmh"], [100.0, -5.0, 140.0])
+    assert list(table.parameters["earthquake.record"]) == ["synthetic", "files", "synthetic"]
+    np.testing.assert_array_equal(table.metrics["peak_m"], [0.012, np.nan, np.nan])
+    assert table.traceback[1] == "Traceback\n  line 1\n"
+    assert table.row("a-1")["wheel"] == 3.0
+    with h5py.File(h5_path) as h5:
+        assert (h5.attrs["n_completed"], h5.attrs["n_failed"], h5.attrs["n_pending"]) == (
+            1, 1, 1)
+    with csv_path.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["status"] for r in rows] == [COMPLETED, FAILED, PENDING]
+    assert float(rows[0]["peak_m"]) == 0.012 and rows[1]["peak_m"] == ""
+    assert rows[1]["traceback"] == "Traceback\n  line 1\n"
+    assert rows[2]["wall_time_s"] == ""
+
+
+def test_reading_something_else_as_a_summary_is_refused(tmp_path):
+    path = tmp_path / "other.h5"
+    write_metrics_file(path, {"m": 1.0})
+    with pytest.raises(ValueError, match="not a sweep summary"):
+        read_summary(path)

@@ -5,6 +5,7 @@ from cosim.results.errors import RunFileError
 from cosim.results.layout import LAYOUT_VERSION, SignalSpec, standard_signals, vehicle_group
 from cosim.results.metadata import RunMetadata
 from cosim.results.reader import RunFile
+from cosim.results.summary import summary_metrics
 from cosim.results.writer import RunWriter
 
 __all__ = [
@@ -15,5 +16,6 @@ __all__ = [
     "RunWriter",
     "SignalSpec",
     "standard_signals",
+    "summary_metrics",
     "vehicle_group",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from cosim.results.metrics import run_metrics
 from cosim.results.reader import RunFile
@@ -165,3 +166,19 @@ def format_summary(summary: dict) -> str:
     lines = [summary["file"]]
     lines += [f"  {label:<{width}}  {value}" for label, value in rows]
     return "\n".join(lines)
+
+
+_PEAK_KEYS = ("bridge", "carbody_vertical", "carbody_lateral", "derailment", "offload",
+              "contact", "coupling", "wall_time_s", "macro_steps", "status", "record_label")
+
+
+def summary_metrics(path: str | Path) -> dict:
+    """The peak metrics of a run file, for tables of many runs (a sweep's summary).
+
+    The entries of :func:`run_summary` that describe the response (bridge, car-body
+    accelerations, safety factors, contact, coupling effort, wall time, status and record),
+    without the per-vehicle breakdown.
+    """
+    with RunFile(path) as run:
+        summary = run_summary(run)
+    return {key: summary[key] for key in _PEAK_KEYS if key in summary}

@@ -46,3 +46,26 @@ def test_one_figure_per_numeric_metric_and_parameter(tmp_path):
                      "train_on_bridge_s__vs__train.speed_kmh.png"]
     for path in written:
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plot_command_draws_a_sweep_summary(tmp_path, capsys):
+    """`cosim plot summary.h5` recognises a sweep summary and writes the same figures."""
+    from cosim.cli import main
+
+    assert main(["plot", str(_summary(tmp_path)), "-o", str(tmp_path / "cli")]) == 0
+    printed = capsys.readouterr().out.split()
+    assert sorted(p.rsplit("/", 1)[1] for p in printed) == [
+        "train_on_bridge_s__vs__earthquake.start_s.png",
+        "train_on_bridge_s__vs__train.speed_kmh.png"]
+
+
+def test_summary_metrics_reads_the_peaks_of_a_run_file(tmp_path):
+    """The batch's default metrics function returns the run summary's peak entries."""
+    from cosim.results import summary_metrics
+    from cosim.results.synthetic import write_synthetic_run
+
+    path = write_synthetic_run(tmp_path / "run.h5")
+    metrics = summary_metrics(path)
+    assert metrics["status"] == "completed"
+    assert metrics["bridge"]["vertical"]["peak_m"] > 0
+    assert "vehicles" not in metrics

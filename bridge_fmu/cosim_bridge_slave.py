@@ -34,6 +34,7 @@ from pythonfmu.enums import Fmi2Status
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
 from bridge_fmu.parameters import BridgeParameters
+from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints
 
 DEFAULT_CONTACTS = 80
@@ -54,7 +55,7 @@ def slot_count(resources: str | None) -> int:
     return int(tomllib.loads(path.read_text())["n_contacts"])
 
 
-class CosimBridge(Fmi2Slave):
+class CosimBridge(ArrayVariables, Fmi2Slave):
     """Bridge FMU: ``n_contacts`` contact slots over a :class:`~bridge_fmu.model.BridgeModel`
     built in ``exit_initialization_mode`` from the parameters."""
 
@@ -108,7 +109,10 @@ class CosimBridge(Fmi2Slave):
                    attrs: dict) -> None:
         """Register a variable read from (and, for non-outputs, written to) array[index]."""
         setter = None if attrs is _OUT else (lambda v: array.__setitem__(index, v))
-        self.register_variable(kind(name, getter=lambda: array[index], setter=setter, **attrs))
+        var = kind(name, getter=lambda: array[index], setter=setter, **attrs)
+        self.register_variable(var)
+        if kind is Real:
+            self._bind_real(var.value_reference, array, index, setter is not None)
 
     def _parameters(self) -> BridgeParameters:
         params = (BridgeParameters.from_toml(self.parameter_file) if self.parameter_file

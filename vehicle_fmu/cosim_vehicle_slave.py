@@ -3,7 +3,9 @@
 
 Variables (``docs/interface.md``): per wheel k = 1..8 the outputs
 ``wheel[k].s/v/track/y/Fx/Fy/Fz/on_bridge`` and inputs ``wheel[k].uy/uz/vy/vz/ay/az``;
-``ground.a_east/a_north/a_up``. Inputs set before ``do_step(t, h)`` are the values at t + h.
+``ground.a_east/a_north/a_up``; monitors ``body.z/az``, ``floor.ay/az`` (floor centre) and
+``floor[p].ay/az`` (p = 1, 2, 3: above the front bogie, the centre, above the rear bogie;
+lateral y_T and vertical z_T [m/s²]). Inputs set before ``do_step(t, h)`` are the values at t + h.
 Arc lengths on the interface are measured along the track from the bridge start; the
 modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
 ``approach_length`` (reference arc length) after its origin.
@@ -30,6 +32,7 @@ from pythonfmu import (
 )
 from pythonfmu.enums import Fmi2Status
 
+from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
@@ -39,13 +42,14 @@ N_WHEELS = 8
 _OUT = ("s", "v", "y", "Fx", "Fy", "Fz")
 _RAIL = ("uy", "uz", "vy", "vz", "ay", "az")
 _MONITORS = ("body.z", "body.az", "floor.ay", "floor.az")
+_FLOOR_POINTS = 3  # floor[1..3]: above the front bogie, the centre, above the rear bogie
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
 _OUT_C = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
 _OUT_D = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.discrete}
 
 
-class CosimVehicle(Fmi2Slave):
+class CosimVehicle(ArrayVariables, Fmi2Slave):
     """Vehicle FMU: eight wheels over a :class:`~vehicle_fmu.model.VehicleModel` built in
     ``exit_initialization_mode`` from the parameters, starting in static equilibrium."""
 
@@ -65,6 +69,7 @@ class CosimVehicle(Fmi2Slave):
         self._track_out = np.ones(N_WHEELS, dtype=np.int64)
         self._on_bridge = np.zeros(N_WHEELS, dtype=bool)
         self._monitor = np.zeros(len(_MONITORS))
+        self._floor = np.zeros((_FLOOR_POINTS, 2))
         self._model = self._state = None
         self._s_bridge = 0.0
         self._failure = ""
@@ -91,13 +96,19 @@ class CosimVehicle(Fmi2Slave):
             self._array_var(Real, f"ground.{q}", self._ground, (c,), _IN)
         for c, name in enumerate(_MONITORS):
             self._array_var(Real, name, self._monitor, (c,), _OUT_C)
+        for p in range(_FLOOR_POINTS):
+            for c, q in enumerate(("ay", "az")):
+                self._array_var(Real, f"floor[{p + 1}].{q}", self._floor, (p, c), _OUT_C)
 
     def _array_var(self, kind: type, name: str, array: np.ndarray, index: tuple,
                    attrs: dict) -> None:
         """Register a variable read from (and, for non-outputs, written to) array[index]."""
         setter = None if attrs["causality"] is Fmi2Causality.output else (
             lambda v: array.__setitem__(index, v))
-        self.register_variable(kind(name, getter=lambda: array[index], setter=setter, **attrs))
+        var = kind(name, getter=lambda: array[index], setter=setter, **attrs)
+        self.register_variable(var)
+        if kind is Real:
+            self._bind_real(var.value_reference, array, index, setter is not None)
 
     def exit_initialization_mode(self) -> None:
         # An exception escaping into pythonfmu's wrapper takes its fatal path, which can
@@ -135,6 +146,7 @@ class CosimVehicle(Fmi2Slave):
         self._out[:, 3:] = wheel.force
         self._track_out[:] = points.track
         self._on_bridge[:] = (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
+        self._floor[:] = wheel.floor_acceleration
         floor = wheel.floor_acceleration[1]
         z = self._car_z
         self._monitor[:] = (self._state.q[z], self._state.qdd[z], floor[0], floor[1])
@@ -164,7 +176,7 @@ class CosimVehicle(Fmi2Slave):
     def _physical_state(self) -> dict:
         return {"state": self._state, "rail": self._rail, "ground": self._ground,
                 "out": self._out, "track_out": self._track_out, "on_bridge": self._on_bridge,
-                "monitor": self._monitor}
+                "monitor": self._monitor, "floor": self._floor}
 
     def _get_fmu_state(self) -> dict:
         return copy.deepcopy(self._physical_state())

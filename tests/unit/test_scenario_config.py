@@ -52,3 +52,38 @@ def test_invalid_toml_names_the_file(tmp_path):
     f.write_text("[scenario\nname=")
     with pytest.raises(ConfigurationError, match="not valid TOML"):
         load_scenario(f)
+
+
+def test_run_duration_is_optional_and_must_be_positive(tmp_path):
+    """``solver.duration_s`` defaults to None (the whole passage) and refuses values ≤ 0."""
+    sc = load_scenario(REPO_ROOT / "examples" / "paper.toml")
+    assert sc.solver.duration_s is None
+    assert sc.with_overrides({"solver.duration_s": 2.5}).solver.duration_s == 2.5
+    with pytest.raises(ConfigurationError, match=r"solver\.duration_s"):
+        sc.with_overrides({"solver.duration_s": -1.0})
+
+
+def test_quick_example_loads_with_a_short_window():
+    sc = load_scenario(REPO_ROOT / "examples" / "quick.toml")
+    assert sc.train.vehicles == 2
+    assert sc.solver.duration_s is not None and sc.solver.duration_s <= 5.0
+
+
+def test_field_and_cross_field_problems_come_in_one_list(tmp_path):
+    """A negative radius and spans that do not sum to the length are both reported at once;
+    a cross-field check involving a field that failed is left out (no spurious message)."""
+    f = tmp_path / "s.toml"
+    f.write_text('[scenario]\nname = "x"\n[bridge]\nradius_m = -1\nspans_m = [36, 45]\n'
+                 '[train]\nspeed_kmh = -3\n')
+    with pytest.raises(ConfigurationError) as err:
+        load_scenario(f)
+    problems = err.value.problems
+    assert any(p.startswith("bridge.radius_m") for p in problems)
+    assert any(p.startswith("train.speed_kmh") for p in problems)
+    assert any("spans sum to 81 m" in p for p in problems)
+    assert len(problems) == 3
+    g = tmp_path / "t.toml"
+    g.write_text('[scenario]\nname = "x"\n[bridge]\nlength_m = "long"\nspans_m = [36, 45]\n')
+    with pytest.raises(ConfigurationError) as err:
+        load_scenario(g)
+    assert [p.split(":")[0] for p in err.value.problems] == ["bridge.length_m"]

@@ -1,0 +1,213 @@
+"""The co-simulation of a run plan: the bridge FMU, one vehicle FMU per vehicle and an
+in-process ground-motion source, coupled by the master (``cosim.master``).
+
+Connections follow ``docs/interface.md`` §4: wheel k of vehicle m (both 1-based) feeds bridge
+slot i = 8·(m − 1) + k (``on_bridge → active``, ``track``, ``s``, ``v``, ``y``, ``Fx``,
+``Fy``, ``Fz``), the slot's rail motion goes back to the wheel, and the ground source feeds
+every FMU's ``ground.*`` inputs. Scheme, acceleration, tolerance, iteration limit and
+non-convergence policy come from the scenario's ``[solver]`` table; the Gauss–Seidel order is
+ground, vehicles, bridge.
+
+Convergence is checked per coupled quantity with ``relative`` measures (preCICE sense) at the
+scenario's tolerance: wheel forces into the bridge, and the rail displacements, velocities
+and accelerations into the vehicles, each scaled by a typical magnitude so that the
+accelerations see comparable residuals. The prescribed running positions and the ground
+motion do not change within a step.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from cosim.ground_motion import GroundMotion
+from cosim.master.acceleration import make_acceleration
+from cosim.master.convergence import ConvergenceMeasure
+from cosim.master.coupling import CoupledSystem
+from cosim.master.execution import Execution, RunSummary
+from cosim.master.inprocess import InProcessSubsystem
+from cosim.master.observers import Observer, ProgressBar
+from cosim.master.schemes import Scheme, make_scheme
+from cosim.master.system import ConnectionSpec
+from cosim.master.variables import VariableType
+from cosim.study.bridge_data import bridge_data, write_bridge_file
+from cosim.study.fmus import ParameterisedFmu, project_fmus
+from cosim.study.ground import GROUND_OUTPUTS, GroundSource
+from cosim.study.setup import RunPlan
+from cosim.study.signals import RunSink, VehicleSample
+
+log = logging.getLogger(__name__)
+
+WHEELS = 8
+WHEEL_TO_SLOT = ("track", "s", "v", "y", "Fx", "Fy", "Fz")
+RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az")
+
+FORCE_SCALE_N = 1.0e5
+"""Typical wheel force [N] (a static wheel load is 60–90 kN)."""
+RAIL_SCALES = {"u": 1.0e-3, "v": 1.0e-2, "a": 1.0}
+"""Typical rail displacement [m], velocity [m/s] and acceleration [m/s²] under a train."""
+
+
+def vehicle_name(number: int) -> str:
+    """Instance name of vehicle ``number`` (1-based, from the front)."""
+    return f"vehicle_{number:02d}"
+
+
+def slot(number: int, wheel: int) -> int:
+    """Bridge contact slot (1-based) of wheel ``wheel`` of vehicle ``number``."""
+    return WHEELS * (number - 1) + wheel
+
+
+def connections(n_vehicles: int) -> list[ConnectionSpec]:
+    """Connections of a train of ``n_vehicles`` with the bridge and the ground source."""
+    out = []
+    for m in range(1, n_vehicles + 1):
+        veh = vehicle_name(m)
+        for k in range(1, WHEELS + 1):
+            i = slot(m, k)
+            out.append(ConnectionSpec(veh, f"wheel[{k}].on_bridge", "bridge",
+                                      f"contact[{i}].active"))
+            out += [ConnectionSpec(veh, f"wheel[{k}].{q}", "bridge", f"contact[{i}].{q}")
+                    for q in WHEEL_TO_SLOT]
+            out += [ConnectionSpec("bridge", f"contact[{i}].{q}", veh, f"wheel[{k}].{q}")
+                    for q in RAIL_TO_WHEEL]
+    for target in ["bridge"] + [vehicle_name(m) for m in range(1, n_vehicles + 1)]:
+        out += [ConnectionSpec("ground", q, target, f"ground.{q}") for q in GROUND_OUTPUTS]
+    return out
+
+
+def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int]:
+    """Parameters of vehicle FMU ``number`` (Real and Integer ones)."""
+    sc = plan.scenario
+    return {
+        "speed": plan.speed_mps, "s_front0": plan.s_front0_m, "position_in_train": number,
+        "vehicle_spacing": sc.train.spacing_m, "conicity": sc.track.conicity,
+        "friction": sc.train.friction, "track": plan.track_index,
+        "radius": plan.bridge.radius, "cant": plan.bridge.cant,
+        "track_offset": plan.track_offset_m, "approach_length": plan.approach_sigma_m,
+        "bridge_length": plan.bridge.length, "line_length": plan.line_sigma_m,
+    }
+
+
+def bridge_start_values(plan: RunPlan) -> dict[str, float | int | bool]:
+    """Parameters of the bridge FMU (Real, Integer and Boolean ones)."""
+    b = plan.scenario.bridge
+    return {"n_modes": int(b.n_modes or 0), "modal_cutoff": float(b.cutoff_hz or 0.0),
+            "damping_ratio": b.damping_ratio, "ec8_traffic_mass": plan.case == "ec8-mass"}
+
+
+def measures(tolerance: float) -> list[ConvergenceMeasure]:
+    """Relative convergence measures per coupled quantity (see the module docstring)."""
+    out = [ConvergenceMeasure("relative", tolerance, "bridge.contact[[]*].F?", FORCE_SCALE_N)]
+    for prefix, scale in RAIL_SCALES.items():
+        out.append(ConvergenceMeasure("relative", tolerance, f"vehicle_*.wheel[[]*].{prefix}?",
+                                      scale))
+    return out
+
+
+def scheme(plan: RunPlan) -> Scheme:
+    """The coupling scheme of the scenario's ``[solver]`` table."""
+    s = plan.scenario.solver
+    order = ["ground"] + [vehicle_name(m) for m in range(1, plan.n_vehicles + 1)] + ["bridge"]
+    if not s.implicit:
+        return make_scheme(s.scheme, False, order=order)
+    return make_scheme(
+        s.scheme, True, acceleration=make_acceleration(s.acceleration),
+        measures=measures(s.tolerance),
+        default_measure=ConvergenceMeasure("absolute", s.tolerance),
+        max_iterations=s.max_iterations, policy=s.on_nonconvergence, order=order)
+
+
+class CosimRecorder(Observer):
+    """Observer that hands every recorded instant of the co-simulation to a :class:`RunSink`.
+
+    Car-body floor accelerations are read from the vehicle FMUs' ``floor.ay``/``floor.az``
+    (centre of the floor); the front- and rear-bogie columns are NaN unless the FMU also
+    provides ``floor[1..3].ay``/``.az``.
+    """
+
+    def __init__(self, sink: RunSink, n_vehicles: int, time_offset_s: float) -> None:
+        self.sink = sink
+        self.n_vehicles = n_vehicles
+        self.time_offset_s = time_offset_s
+
+    def started(self, system, start_time, step_size, n_steps) -> None:
+        real = {n: k for k, n in enumerate(system.output_names[VariableType.REAL])}
+        boolean = {n: k for k, n in enumerate(system.output_names[VariableType.BOOLEAN])}
+        self._real = system.outputs[VariableType.REAL]
+        self._bool = system.outputs[VariableType.BOOLEAN]
+        self._midpoint = [real[f"bridge.deck_mid.{q}"] for q in ("uz", "ur")]
+        self._ground = [real[f"ground.{q}"] for q in GROUND_OUTPUTS]
+        self._force, self._on, self._floor = [], [], []
+        for m in range(1, self.n_vehicles + 1):
+            v = vehicle_name(m)
+            self._force.append(np.array([[real[f"{v}.wheel[{k}].F{c}"] for c in "xyz"]
+                                         for k in range(1, WHEELS + 1)]))
+            self._on.append(np.array([boolean[f"{v}.wheel[{k}].on_bridge"]
+                                      for k in range(1, WHEELS + 1)]))
+            points = [f"{v}.floor[{p}]" for p in (1, 2, 3)]
+            if all(f"{p}.az" in real for p in points):
+                cols = [[real[f"{p}.{q}"] for p in points] for q in ("az", "ay")]
+            else:
+                cols = [[-1, real[f"{v}.floor.{q}"], -1] for q in ("az", "ay")]
+            self._floor.append(np.array(cols))
+        self.sink.declare_static_loads([-self._real[f][:, 2] for f in self._force])
+
+    def _vehicle(self, m: int) -> VehicleSample:
+        force = self._real[self._force[m]]
+        floor = np.where(self._floor[m] >= 0, self._real[self._floor[m]], np.nan)
+        return VehicleSample(carbody_az=floor[0], carbody_ay=floor[1], force=force,
+                             on_bridge=self._bool[self._on[m]].astype(bool),
+                             contact=-force[:, 2] > 0.0)
+
+    def recorded(self, step, time, system, diagnostics) -> None:
+        iterations = 0 if diagnostics is None else diagnostics.iterations
+        residual = (max(diagnostics.residuals) if diagnostics is not None
+                    and diagnostics.residuals else 0.0)
+        self.sink.append(time - self.time_offset_s, tuple(self._real[self._midpoint]),
+                         self._real[self._ground],
+                         [self._vehicle(m) for m in range(self.n_vehicles)],
+                         iterations, residual)
+
+
+def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
+              progress: bool = False, observers: Sequence[Observer] = ()) -> RunSummary:
+    """Co-simulate ``plan`` with the project's FMUs, recording into ``sink``.
+
+    Parameters
+    ----------
+    plan
+        The run plan.
+    motion
+        Ground motion on the run clock, or ``None``.
+    sink
+        Where the samples go (run time shifted so that τ = 0 at the first vehicle entering).
+    progress
+        Show a progress bar on standard error.
+    observers
+        Further observers of the execution.
+    """
+    bridge_fmu, vehicle_fmu = project_fmus(WHEELS * plan.n_vehicles)
+    s = plan.scenario
+    with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
+        bridge_file = write_bridge_file(bridge_data(s), Path(tmp) / "bridge.toml")
+        subsystems = [InProcessSubsystem(GroundSource(motion), "ground"),
+                      ParameterisedFmu(bridge_fmu, "bridge",
+                                       {"parameter_file": str(bridge_file),
+                                        "integrator": s.bridge.integrator})]
+        start = {"bridge": bridge_start_values(plan)}
+        for m in range(1, plan.n_vehicles + 1):
+            subsystems.append(ParameterisedFmu(vehicle_fmu, vehicle_name(m),
+                                               {"vehicle": s.train.vehicle,
+                                                "contact": s.train.contact}))
+            start[vehicle_name(m)] = vehicle_start_values(plan, m)
+        system = CoupledSystem(subsystems, connections(plan.n_vehicles), start,
+                               context=s.scenario.name)
+        recorder = CosimRecorder(sink, plan.n_vehicles, plan.entry_time_s)
+        extra = [ProgressBar(desc=f"{s.scenario.name} {plan.case}")] if progress else []
+        execution = Execution(system, scheme(plan), [recorder, *extra, *observers])
+        return execution.run(plan.stop_time_s, plan.step_s)

@@ -1,0 +1,73 @@
+"""The project's FMUs for a run: built when missing or out of date, String parameters set.
+
+The bridge FMU needs one contact slot per wheel of the train; the default build has 80
+(ten vehicles). A longer train gets its own build in ``fmus/build/slots_<N>/``. Builds are
+serialised by a lock file in the build folder, so parallel runs can share it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import fcntl
+import logging
+from collections.abc import Mapping
+from pathlib import Path
+
+from cosim.fmu_build.build_all import build_all
+from cosim.master.fmu import FmuSubsystem
+from cosim.paths import DEFAULT_FMU_DIR
+
+log = logging.getLogger(__name__)
+
+DEFAULT_SLOTS = 80
+"""Contact slots of the bridge FMU of the default build (``cosim build-fmus``)."""
+
+
+def project_fmus(n_wheels: int) -> tuple[Path, Path]:
+    """Paths of (bridge.fmu, vehicle.fmu) with at least ``n_wheels`` contact slots, built
+    (or rebuilt after a source change) by :func:`cosim.fmu_build.build_all.build_all`."""
+    slots = max(DEFAULT_SLOTS, n_wheels)
+    folder = DEFAULT_FMU_DIR if slots == DEFAULT_SLOTS else DEFAULT_FMU_DIR / f"slots_{slots}"
+    folder.mkdir(parents=True, exist_ok=True)
+    # Runs in parallel processes must not rebuild the same files at once.
+    with open(folder / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            reports = build_all(folder, n_contacts=slots)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    for report in reports:
+        if report.rebuilt:
+            log.info("built %s", report.path)
+    return folder / "bridge.fmu", folder / "vehicle.fmu"
+
+
+class ParameterisedFmu(FmuSubsystem):
+    """An :class:`~cosim.master.fmu.FmuSubsystem` that also sets String parameters (which
+    the master's start values, Real/Integer/Boolean, do not carry) before initialisation.
+
+    Parameters
+    ----------
+    path, name
+        FMU file and instance name.
+    strings
+        String parameter values by variable name.
+    """
+
+    def __init__(self, path: str | Path, name: str, strings: Mapping[str, str]) -> None:
+        super().__init__(path, name)
+        by_name = {v.name: v for v in self.model_description.modelVariables}
+        unknown = [k for k in strings if k not in by_name or by_name[k].type != "String"]
+        if unknown:
+            raise ValueError(f"{name}: no String parameters {unknown} in {path}")
+        self._strings = {by_name[k].valueReference: str(v) for k, v in strings.items()}
+
+    def _apply_start_values(self, start_values: Mapping[str, float | int | bool]) -> None:
+        super()._apply_start_values(start_values)
+        if not self._strings:
+            return
+        vrs = (ctypes.c_uint * len(self._strings))(*self._strings)
+        values = (ctypes.c_char_p * len(self._strings))(
+            *[v.encode("utf-8") for v in self._strings.values()])
+        self._check("fmi2SetString",
+                    self._function("fmi2SetString")(self._c, vrs, len(self._strings), values))

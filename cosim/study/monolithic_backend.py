@@ -1,0 +1,119 @@
+"""The monolithic run of a plan: bridge and vehicles in one implicit step
+(:class:`cosim.monolithic.MonolithicSystem`), recorded in the same run-file layout as the
+co-simulation.
+
+The physics objects are built exactly as the FMUs build them: the bridge from the same
+parameter data and Rayleigh damping (targets 1.5 and 10 Hz, the bridge FMU's defaults), each
+vehicle on the plan's track line with its front end at ``s_front0 − (m − 1)·spacing``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+
+import numpy as np
+
+from bridge_fmu.damping import RayleighDamping
+from bridge_fmu.model import BridgeModel
+from cosim.errors import ConfigurationError
+from cosim.ground_motion import GroundMotion
+from cosim.study.ground import ground_acceleration
+from cosim.study.setup import RunPlan
+from cosim.study.signals import RunSink, VehicleSample
+from vehicle_fmu.model import VehicleModel
+
+log = logging.getLogger(__name__)
+
+DAMPING_TARGETS_HZ = (1.5, 10.0)
+"""Frequencies at which the Rayleigh damping reaches the scenario's ratio (as the FMU)."""
+
+
+def _monolithic_module():
+    try:
+        return importlib.import_module("cosim.monolithic")
+    except ImportError as exc:
+        raise ConfigurationError(
+            [f"the monolithic solver (cosim.monolithic) is not available: {exc}"],
+            "solver.kind = 'monolithic'") from None
+
+
+def bridge_model(plan: RunPlan) -> BridgeModel:
+    """The bridge of ``plan`` as the bridge FMU builds it."""
+    b = plan.scenario.bridge
+    damping = RayleighDamping((b.damping_ratio,) * 2, DAMPING_TARGETS_HZ)
+    return BridgeModel(plan.bridge, integrator=b.integrator, n_modes=b.n_modes,
+                       cutoff_hz=b.cutoff_hz, ec8_traffic_mass=plan.case == "ec8-mass",
+                       damping=damping)
+
+
+def vehicle_models(plan: RunPlan) -> list[VehicleModel]:
+    """The vehicles of ``plan`` on its track line, front of the train first."""
+    line = plan.vehicle_line()
+    start = plan.line_bridge_start_m
+    sc = plan.scenario
+    return [VehicleModel(plan.vehicle, line, plan.speed_mps,
+                         start + plan.s_front0_m - m * sc.train.spacing_m,
+                         contact=sc.train.contact, conicity=sc.track.conicity,
+                         friction=sc.train.friction, track_index=plan.track_index)
+            for m in range(plan.n_vehicles)]
+
+
+def _vehicle_sample(out) -> VehicleSample:
+    wheel = out.forces
+    floor = np.asarray(wheel.floor_acceleration, dtype=float)
+    return VehicleSample(carbody_az=floor[:, 1], carbody_ay=floor[:, 0],
+                         force=np.asarray(wheel.force), on_bridge=np.asarray(out.points.active),
+                         contact=np.asarray(wheel.in_contact))
+
+
+def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
+                   progress: bool = False) -> None:
+    """Run ``plan`` with the monolithic solver, recording into ``sink`` (run time shifted so
+    that τ = 0 when the first vehicle enters the bridge)."""
+    mono = _monolithic_module()
+    bridge = bridge_model(plan)
+    vehicles = vehicle_models(plan)
+    start = plan.line_bridge_start_m
+    spans = [(start, start + plan.bridge_track_length_m)] * len(vehicles)
+    s = plan.scenario.solver
+    system = mono.MonolithicSystem(bridge, vehicles, lambda t: ground_acceleration(motion, t),
+                                   tolerance=min(s.tolerance, 1e-8),
+                                   max_iterations=max(s.max_iterations, 50),
+                                   bridge_spans=spans)
+    state = system.initial_state()
+    sink.declare_static_loads([v.wheel_forces(st).vertical_load
+                               for v, st in zip(vehicles, state.vehicles, strict=True)])
+    offset, h = plan.entry_time_s, plan.step_s
+
+    def record(t: float, bridge_state, outputs) -> None:
+        mid = bridge.midpoint_displacement(bridge_state)
+        sink.append(t - offset, mid, ground_acceleration(motion, t),
+                    [_vehicle_sample(o) for o in outputs])
+
+    initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
+               for v, st in zip(vehicles, state.vehicles, strict=True)]
+    record(0.0, state.bridge, initial)
+    steps = range(plan.n_steps)
+    if progress:
+        from tqdm import tqdm
+
+        steps = tqdm(steps, desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
+    for _ in steps:
+        state, outputs = system.step(state, h)
+        record(outputs.t, outputs.bridge, outputs.vehicles)
+
+
+class _Initial:
+    """Vehicle outputs at t = 0 (equilibrium on rigid track) in the shape of the solver's."""
+
+    def __init__(self, points, forces) -> None:
+        self.points, self.forces = points, forces
+
+
+def _initial_outputs(vehicle: VehicleModel, state, s_start: float, length: float) -> _Initial:
+    from dataclasses import replace
+
+    points = vehicle.wheel_points(0.0)
+    on = (points.s >= s_start) & (points.s <= s_start + length)
+    return _Initial(replace(points, active=on), vehicle.wheel_forces(state))

@@ -1,0 +1,117 @@
+"""One analysis case of a scenario, one run file: the entry point of ``cosim run`` and of
+the batch sweeps (``cosim.study.run:run_scenario_file``)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from cosim.batch.toml_writer import dumps_tables
+from cosim.errors import ConfigurationError
+from cosim.ground_motion import GroundMotion
+from cosim.results import RunMetadata, RunWriter
+from cosim.scenario.config import Scenario, load_scenario, to_dict
+from cosim.study.ground import run_ground_motion
+from cosim.study.setup import RunPlan, plan_run
+from cosim.study.signals import RunSink
+
+log = logging.getLogger(__name__)
+
+SOLVERS = ("cosim", "monolithic")
+
+
+def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMetadata:
+    sc = plan.scenario
+    toml = dumps_tables(to_dict(sc), header=f"Scenario {sc.scenario.name}, case {plan.case}")
+    return RunMetadata(
+        scenario_toml=toml,
+        record_label="none" if motion is None else motion.display_label,
+        solver=solver, step_s=plan.step_s,
+        record_synthetic=bool(motion is not None and motion.synthetic),
+        case=plan.case,
+        earthquake_start_s=plan.earthquake_start_s if motion is not None else None,
+        name=sc.scenario.name,
+        extra={"window_start_s": 0.0,
+               "window_end_s": plan.exit_time_s - plan.entry_time_s,
+               "run_start_s": -plan.entry_time_s,
+               "n_vehicles": plan.n_vehicles,
+               "speed_mps": plan.speed_mps,
+               "track": plan.track_index},
+    )
+
+
+def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
+             progress: bool = False, base_dir: str | Path | None = None) -> Path:
+    """Run ``plan`` with ``solver`` (``cosim`` or ``monolithic``) into ``out_file``.
+
+    The file is written as the run goes (``docs/results.md``); a failure closes it with
+    ``status = failed`` and re-raises.
+    """
+    if solver not in SOLVERS:
+        raise ConfigurationError([f"solver {solver!r} is not one of {', '.join(SOLVERS)}"],
+                                 plan.scenario.scenario.name)
+    motion = run_ground_motion(plan, base_dir)
+    out_file = Path(out_file)
+    started = time.perf_counter()
+    writer = RunWriter(out_file, _metadata(plan, motion, solver),
+                       flush_interval_s=plan.scenario.output.flush_s)
+    with writer:
+        sink = RunSink(writer, plan.n_vehicles, coupling=solver == "cosim")
+        if solver == "cosim":
+            from cosim.study.cosim_backend import run_cosim
+
+            run_cosim(plan, motion, sink, progress=progress)
+        else:
+            from cosim.study.monolithic_backend import run_monolithic
+
+            run_monolithic(plan, motion, sink, progress=progress)
+    log.info("%s (%s, %s): %d steps in %.1f s -> %s", plan.scenario.scenario.name, plan.case,
+             solver, plan.n_steps, time.perf_counter() - started, out_file)
+    return out_file
+
+
+def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = None,
+                 solver: str | None = None, progress: bool = False,
+                 base_dir: str | Path | None = None) -> Path:
+    """Run one case of ``scenario`` into the run file ``out_file``.
+
+    Parameters
+    ----------
+    scenario
+        The scenario.
+    out_file
+        HDF5 run file to write.
+    case
+        ``train-only``, ``ec8-mass`` or ``coupled``; default the scenario's ``scenario.case``.
+    solver
+        ``cosim`` or ``monolithic``; default the scenario's ``solver.kind``.
+    progress
+        Progress bar on standard error.
+    base_dir
+        Folder relative record files are resolved against.
+
+    Returns
+    -------
+    Path
+        ``out_file``.
+    """
+    plan = plan_run(scenario, case)
+    return run_plan(plan, out_file, solver or scenario.solver.kind, progress, base_dir)
+
+
+def run_scenario_file(path_or_scenario: str | Path | Scenario, out_file: str | Path,
+                      overrides: Mapping[str, Any] | None = None) -> None:
+    """Run a scenario file (or scenario) with optional dotted-key overrides into
+    ``out_file``: the case runner of ``cosim batch`` (it returns ``None``, so the sweep reads
+    the metrics from the run file)."""
+    if isinstance(path_or_scenario, Scenario):
+        scenario, base_dir = path_or_scenario, None
+    else:
+        scenario = load_scenario(path_or_scenario)
+        base_dir = Path(path_or_scenario).resolve().parent
+    if overrides:
+        scenario = scenario.with_overrides(dict(overrides))
+    run_scenario(scenario, out_file, base_dir=base_dir)

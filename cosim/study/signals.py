@@ -1,0 +1,116 @@
+"""The run file's signals for a run plan, shared by the co-simulation and the monolithic run.
+
+Both solvers hand one sample at a time as plain arrays; :class:`RunSink` turns them into the
+standard signals of ``docs/results.md`` (layout version 1) and appends them to a
+:class:`~cosim.results.RunWriter`, which writes them to the file as the run goes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.results import RunWriter, standard_signals, vehicle_group
+
+
+@dataclass(frozen=True)
+class VehicleSample:
+    """One vehicle at one instant.
+
+    Attributes
+    ----------
+    carbody_az, carbody_ay
+        Car-body floor vertical and lateral accelerations [m/s²] at the front bogie, the
+        centre and the rear bogie, shape (3,); NaN where the solver has no value.
+    force
+        Force of each wheel on the rail, components in T [N], shape (8, 3).
+    on_bridge
+        The wheel's contact point lies on the bridge, shape (8,).
+    contact
+        The wheel is in contact, shape (8,).
+    """
+
+    carbody_az: np.ndarray
+    carbody_ay: np.ndarray
+    force: np.ndarray
+    on_bridge: np.ndarray
+    contact: np.ndarray
+
+    @property
+    def vertical_load(self) -> np.ndarray:
+        """P = −Fz [N], positive in compression, shape (8,)."""
+        return -np.asarray(self.force)[:, 2]
+
+    @property
+    def lateral_force(self) -> np.ndarray:
+        """Q = Fy [N], lateral force on the rail in T, positive left, shape (8,)."""
+        return np.asarray(self.force)[:, 1]
+
+
+class RunSink:
+    """Declares the standard signals of a run and appends samples to its writer.
+
+    Parameters
+    ----------
+    writer
+        The open run file.
+    n_vehicles
+        Vehicles of the run (0 for the bridge alone).
+    coupling
+        Record the coupling iterations and residual (co-simulation).
+    """
+
+    def __init__(self, writer: RunWriter, n_vehicles: int, coupling: bool) -> None:
+        self.writer = writer
+        self.n_vehicles = n_vehicles
+        self.coupling = coupling
+        writer.define_all(standard_signals(n_vehicles, coupling=coupling))
+        self._static_written = False
+
+    def declare_static_loads(self, loads: Sequence[np.ndarray]) -> None:
+        """Store each vehicle's static wheel loads P_static [N], (8,) each, before the first
+        sample."""
+        for number, p_static in enumerate(loads, start=1):
+            self.writer.define_constant(
+                f"{vehicle_group(number)}/P_static", np.asarray(p_static, dtype=float), "N",
+                "static wheel loads: vertical loads of wheels 1..8 in quasi-static equilibrium "
+                "at the start position (curved, canted track at the running speed)")
+
+    def append(self, time_s: float, midpoint: tuple[float, float], ground: np.ndarray,
+               vehicles: Sequence[VehicleSample], iterations: int = 1,
+               residual: float = 0.0) -> None:
+        """Append one sample.
+
+        Parameters
+        ----------
+        time_s
+            Analysis time τ [s].
+        midpoint
+            Deck-midpoint (vertical, radial) displacement [m].
+        ground
+            Ground acceleration (east, north, up) [m/s²].
+        vehicles
+            One :class:`VehicleSample` per vehicle, from the front of the train.
+        iterations, residual
+            Coupling iterations and final residual of the step (co-simulation only).
+        """
+        values: dict[str, object] = {
+            "bridge/midpoint_uz": midpoint[0],
+            "bridge/midpoint_ur": midpoint[1],
+            "ground/a_east": ground[0],
+            "ground/a_north": ground[1],
+            "ground/a_up": ground[2],
+        }
+        for number, veh in enumerate(vehicles, start=1):
+            g = vehicle_group(number)
+            values.update({
+                f"{g}/carbody_az": veh.carbody_az, f"{g}/carbody_ay": veh.carbody_ay,
+                f"{g}/P": veh.vertical_load, f"{g}/Q": veh.lateral_force,
+                f"{g}/on_bridge": veh.on_bridge, f"{g}/contact": veh.contact,
+            })
+        if self.coupling:
+            values["coupling/iterations"] = iterations
+            values["coupling/residual"] = residual
+        self.writer.append(time_s, values)

@@ -1,0 +1,126 @@
+"""The paper's study of a scenario: cases (i)–(iii) and the earthquake-timing study, then the
+figures and the HTML report of the results layer.
+
+Runs (one run file each, in ``<out>/runs/``):
+
+- ``<name>_train-only.h5``: (i) the train over the bridge, no earthquake;
+- ``<name>_ec8-mass.h5``: (ii) the bridge alone with the EC8 traffic mass under the
+  earthquake, started at the scenario's ``earthquake.start_s``;
+- ``<name>_coupled.h5``: (iii) train and bridge under the earthquake, same start;
+- ``<name>_coupled_eq<start>s.h5``: (iii) with the earthquake starting when the first
+  vehicle is at the midpoints of spans 1, 3 and 5 (:data:`TIMING_STARTS_S`).
+
+Runs are independent; with ``workers > 1`` they run in that many processes (each process
+loads its own FMUs).
+"""
+
+from __future__ import annotations
+
+import logging
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from cosim.results.report import write_report
+from cosim.scenario.config import Scenario
+from cosim.study.run import run_scenario
+
+log = logging.getLogger(__name__)
+
+TIMING_STARTS_S = (0.54, 3.11, 5.67)
+"""Earthquake start times [s] after the first vehicle enters that put it at the midpoints of
+spans 1, 3 and 5 at 120 km/h (Zeng & Dimitrakopoulos)."""
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """One run of a study: its file name, analysis case and scenario overrides."""
+
+    file_name: str
+    case: str
+    overrides: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """Where a study left its results: run files, figures folder, report page, failures.
+
+    ``failures`` holds (run file, error message) of every run that failed; the report then
+    covers the completed runs only.
+    """
+
+    run_files: tuple[Path, ...]
+    report: Path | None
+    failures: tuple[tuple[Path, str], ...] = ()
+
+    @property
+    def completed(self) -> tuple[Path, ...]:
+        """Run files of the runs that completed."""
+        failed = {path for path, _ in self.failures}
+        return tuple(p for p in self.run_files if p not in failed)
+
+
+def study_runs(scenario: Scenario, starts_s: tuple[float, ...] = TIMING_STARTS_S
+               ) -> list[StudyRun]:
+    """The runs of the study of ``scenario``."""
+    name = scenario.scenario.name
+    runs = [StudyRun(f"{name}_{case}.h5", case) for case in ("train-only", "ec8-mass",
+                                                              "coupled")]
+    runs += [StudyRun(f"{name}_coupled_eq{start:.2f}s.h5", "coupled",
+                      (("earthquake.start_s", float(start)),)) for start in starts_s]
+    return runs
+
+
+def _run_one(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path | None,
+             progress: bool) -> Path:
+    sc = scenario.with_overrides(dict(run.overrides)) if run.overrides else scenario
+    return run_scenario(sc, out_file, case=run.case, progress=progress, base_dir=base_dir)
+
+
+def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | None = None,
+              workers: int = 1, starts_s: tuple[float, ...] = TIMING_STARTS_S,
+              progress: bool = False) -> StudyOutcome:
+    """Run the study of ``scenario`` into ``out_dir`` and write its figures and report.
+
+    Parameters
+    ----------
+    scenario
+        The scenario (its solver is used for every run).
+    out_dir
+        Results folder: run files in ``runs/``, figures and ``report.html`` at the top.
+    base_dir
+        Folder relative record files are resolved against.
+    workers
+        Processes running the cases in parallel (1: one after the other, here).
+    starts_s
+        Earthquake start times of the timing study [s].
+    progress
+        Progress bars (only with ``workers == 1``).
+    """
+    out = Path(out_dir)
+    runs = study_runs(scenario, tuple(starts_s))
+    files = [out / "runs" / r.file_name for r in runs]
+    base = Path(base_dir) if base_dir is not None else None
+    failures: list[tuple[Path, str]] = []
+    if workers <= 1:
+        for run, path in zip(runs, files, strict=True):
+            log.info("study run %s", path.name)
+            try:
+                _run_one(scenario, run, path, base, progress)
+            except Exception as exc:  # the other runs still go; the failure is reported
+                log.error("study run %s failed: %s", path.name, exc)
+                failures.append((path, f"{type(exc).__name__}: {exc}"))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_run_one, scenario, run, path, base, False)
+                       for run, path in zip(runs, files, strict=True)]
+            for path, future in zip(files, futures, strict=True):
+                try:
+                    future.result()
+                except Exception as exc:
+                    log.error("study run %s failed: %s", path.name, exc)
+                    failures.append((path, f"{type(exc).__name__}: {exc}"))
+    failed = {p for p, _ in failures}
+    done = [p for p in files if p not in failed]
+    report = write_report(done, out) if done else None
+    return StudyOutcome(tuple(files), report, tuple(failures))

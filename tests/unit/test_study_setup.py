@@ -1,0 +1,102 @@
+"""Run plans of scenarios: geometry, start positions, time grid and analysis window, checked
+against hand calculations from the scenario and vehicle data."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bridge_fmu.model import BridgeModel
+from bridge_fmu.parameters import BridgeParameters
+from cosim.errors import ConfigurationError
+from cosim.paths import REPO_ROOT
+from cosim.scenario import load_scenario
+from cosim.study.bridge_data import bridge_parameters, start_azimuth_deg
+from cosim.study.setup import plan_run
+
+PAPER = REPO_ROOT / "examples" / "paper.toml"
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_scenario(PAPER)
+
+
+def test_paper_scenario_gives_the_calibrated_paper_bridge(paper):
+    """The scenario's geometry (R 750 m, five spans, chord due North, cant 0.105 rad,
+    cracked factor 0.5) rebuilds the calibrated parameter file; only the start azimuth
+    differs, by the rounding of the file's 7.9068° (< 1e-6 rad)."""
+    ours, ref = bridge_parameters(paper), BridgeParameters.paper()
+    assert ours.azimuth0 == pytest.approx(ref.azimuth0, abs=1e-6)
+    from dataclasses import replace
+    assert replace(ours, azimuth0=ref.azimuth0) == ref
+
+
+def test_start_azimuth_of_a_left_hand_arc():
+    """A left-hand arc turns its heading by L/R: the chord lies L/(2R) left of the start
+    tangent, so a chord due North starts at +L/(2R) (207/1500 rad = 7.9068°)."""
+    assert start_azimuth_deg(0.0, 207.0, 750.0) == pytest.approx(7.9068, abs=1e-4)
+    assert start_azimuth_deg(30.0, 100.0, 1000.0) == pytest.approx(30.0 + math.degrees(0.05))
+
+
+def test_paper_window_matches_the_paper_timings(paper):
+    """First wheel 5 m before the bridge at t = 0: it enters at 5/v = 0.15 s. Track 1 lies
+    2.25 m inside the deck axis, so its length on the bridge is 207·(1 − 2.25/750) m. The
+    Pioneer vehicle's axles span 20.5 m behind a 2.25 m overhang, so the first vehicle is on
+    the bridge for (206.379 + 20.5)/v = 6.806 s (the paper: 0–6.82 s on the deck axis) and
+    the last wheel of the tenth vehicle (225 + 20.5 m behind the first wheel) leaves at
+    0.15 + (206.379 + 245.5)/v."""
+    plan = plan_run(paper)
+    v = 120 / 3.6
+    assert plan.entry_time_s == pytest.approx(5.0 / v, rel=1e-12)
+    assert plan.bridge_track_length_m == pytest.approx(207.0 * (1 - 2.25 / 750.0), rel=1e-12)
+    assert plan.s_front0_m == pytest.approx(-5.0 + 2.25, rel=1e-12)
+    assert plan.exit_time_s - plan.entry_time_s == pytest.approx((206.379 + 245.5) / v,
+                                                                 rel=1e-12)
+    assert (206.379 + 20.5) / v == pytest.approx(6.82, abs=0.02)
+    assert (plan.n_steps + 1) * plan.step_s >= plan.exit_time_s > plan.n_steps * plan.step_s
+    assert plan.earthquake_time_s == pytest.approx(plan.entry_time_s)
+
+
+def test_vehicle_line_is_the_bridge_track_line(paper):
+    """Over the bridge, the vehicles' line (with its approach) and the bridge model's own
+    track 1 line have the same curvature, cant and length, point by point."""
+    plan = plan_run(paper)
+    line, start = plan.vehicle_line(), plan.line_bridge_start_m
+    bridge_line = BridgeModel(plan.bridge).mesh.tracks[0]
+    s = np.linspace(0.0, bridge_line.length, 9)
+    np.testing.assert_allclose(line.curvature(start + s), bridge_line.curvature(s), rtol=1e-12)
+    np.testing.assert_allclose(line.cant(start + s), bridge_line.cant(s), rtol=1e-12)
+    assert bridge_line.length == pytest.approx(plan.bridge_track_length_m, rel=1e-9)
+    rear = plan.s_front0_m - plan.train_length_m
+    assert start + rear > 0.0, "the whole train starts on the modelled line"
+
+
+def test_cases_differ_in_vehicles_and_earthquake(paper):
+    """(i) has the train and no earthquake, (ii) the bridge alone under the earthquake on
+    the same window, (iii) both."""
+    i, ii, iii = (plan_run(paper, c) for c in ("train-only", "ec8-mass", "coupled"))
+    assert (i.n_vehicles, i.earthquake) == (10, False)
+    assert (ii.n_vehicles, ii.earthquake) == (0, True)
+    assert (iii.n_vehicles, iii.earthquake) == (10, True)
+    assert i.n_steps == ii.n_steps == iii.n_steps
+
+
+def test_duration_cuts_the_run_and_start_time_counts_from_entry(paper):
+    """With duration_s the run ends on the first grid instant ≥ entry + duration; the
+    earthquake start counts from the first vehicle entering."""
+    sc = paper.with_overrides({"solver.duration_s": 1.0, "solver.step_s": 0.01,
+                               "earthquake.start_s": 3.11})
+    plan = plan_run(sc)
+    assert plan.n_steps == math.ceil((plan.entry_time_s + 1.0) / 0.01 - 1e-9)
+    assert plan.earthquake_time_s == pytest.approx(plan.entry_time_s + 3.11)
+
+
+def test_unknown_case_and_span_count_are_refused(paper):
+    with pytest.raises(ConfigurationError, match="case 'wind'"):
+        plan_run(paper, "wind")
+    sc = paper.with_overrides({"bridge.spans_m": [50.0, 50.0], "bridge.length_m": 100.0})
+    with pytest.raises(ConfigurationError, match="5 spans"):
+        plan_run(sc)

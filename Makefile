@@ -18,10 +18,11 @@ $(STAMP): pyproject.toml
 fmus: setup
 	$(BIN)/cosim build-fmus
 
-# The main job on its embedded default.
+# The main job on its embedded default: the paper's study (cases i-iii and the
+# earthquake-timing study) on the embedded synthetic record; figures and report.html in
+# results/paper/.
 run: fmus
-	$(BIN)/cosim modes -n 10
-	$(BIN)/cosim vehicle-info
+	$(BIN)/cosim study examples/paper.toml --workers 2 --out results/paper
 
 # The default test run (slow suites excluded; `make test-all` runs them too).
 test: fmus

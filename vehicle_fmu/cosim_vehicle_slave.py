@@ -63,6 +63,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self.position_in_train, self.track = 1, 1
         self.friction, self.radius, self.cant, self.track_offset = 0.3, 750.0, 0.105, 0.0
         self.approach_length, self.bridge_length, self.line_length = 100.0, 207.0, 1000.0
+        self.azimuth_bridge_start = 0.0
         self._rail = np.zeros((N_WHEELS, len(_RAIL)))
         self._ground = np.zeros(3)
         self._out = np.zeros((N_WHEELS, len(_OUT)))
@@ -82,7 +83,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
             self.register_variable(Integer(name, **_PAR))
         for name in ("speed", "s_front0", "vehicle_spacing", "friction", "conicity",
                      "creep_scale", "radius", "cant", "track_offset", "approach_length",
-                     "bridge_length", "line_length"):
+                     "bridge_length", "line_length", "azimuth_bridge_start"):
             self.register_variable(Real(name, **_PAR))
         for k in range(N_WHEELS):
             w = f"wheel[{k + 1}]"
@@ -122,7 +123,12 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
     def _build_model(self) -> None:
         params = VehicleParameters.load(self.vehicle)
         curvature_radius = self.radius if self.radius != 0.0 else math.inf
-        alignment = Alignment.circular(curvature_radius, self.line_length, cant=self.cant)
+        # heading at the line's origin such that the bridge start has azimuth_bridge_start
+        # (dψ/dσ = −κ), so that the ground acceleration maps as on the bridge
+        curvature = 0.0 if math.isinf(curvature_radius) else 1.0 / curvature_radius
+        azimuth0 = self.azimuth_bridge_start + curvature * self.approach_length
+        alignment = Alignment.circular(curvature_radius, self.line_length, cant=self.cant,
+                                       azimuth0=azimuth0)
         line = alignment.track(self.track_offset)
         self._s_bridge = float(line.s(self.approach_length))
         s_bridge_end = float(line.s(self.approach_length + self.bridge_length))

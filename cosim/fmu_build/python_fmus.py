@@ -50,7 +50,9 @@ PARAMETER_UNITS: dict[str, str] = {
     "speed": "m/s", "s_front0": "m", "vehicle_spacing": "m", "friction": "1",
     "conicity": "1", "creep_scale": "1", "radius": "m", "cant": "rad", "track_offset": "m",
     "approach_length": "m", "bridge_length": "m", "line_length": "m",
+    "azimuth_bridge_start": "rad",
     "body.z": "m", "body.az": "m/s2", "floor.ay": "m/s2", "floor.az": "m/s2",
+    **{f"floor[{i}].a{c}": "m/s2" for i in (1, 2, 3) for c in "yz"},
     # bridge
     "modal_cutoff": "Hz", "damping_ratio": "1", "damping_f1": "Hz", "damping_f2": "Hz",
     "azimuth0": "rad",

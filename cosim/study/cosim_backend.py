@@ -90,6 +90,7 @@ def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int]:
         "radius": plan.bridge.radius, "cant": plan.bridge.cant,
         "track_offset": plan.track_offset_m, "approach_length": plan.approach_sigma_m,
         "bridge_length": plan.bridge.length, "line_length": plan.line_sigma_m,
+        "azimuth_bridge_start": plan.bridge.azimuth0,
     }
 
 

@@ -108,9 +108,14 @@ class RunPlan:
         return (n - 1) * self.scenario.train.spacing_m + self.vehicle.vehicle_length
 
     def vehicle_line(self) -> TrackLine:
-        """The vehicles' track line; arc length s_line = s + :attr:`line_bridge_start_m`."""
-        alignment = Alignment.circular(self.bridge.radius, self.line_sigma_m,
-                                       cant=self.bridge.cant)
+        """The vehicles' track line; arc length s_line = s + :attr:`line_bridge_start_m`.
+
+        Its heading at the bridge start equals the deck's (dψ/dσ = −κ), so the vehicles map
+        the ground acceleration onto their frames as the bridge does."""
+        curvature = 0.0 if math.isinf(self.bridge.radius) else 1.0 / self.bridge.radius
+        alignment = Alignment.circular(
+            self.bridge.radius, self.line_sigma_m, cant=self.bridge.cant,
+            azimuth0=self.bridge.azimuth0 + curvature * self.approach_sigma_m)
         return alignment.track(self.track_offset_m)
 
     @property

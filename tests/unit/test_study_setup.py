@@ -100,3 +100,22 @@ def test_unknown_case_and_span_count_are_refused(paper):
     sc = paper.with_overrides({"bridge.spans_m": [50.0, 50.0], "bridge.length_m": 100.0})
     with pytest.raises(ConfigurationError, match="5 spans"):
         plan_run(sc)
+
+
+def test_vehicle_line_heads_like_the_deck_at_the_bridge_start():
+    """The vehicles' line and the bridge deck share the heading at the bridge start (and so
+    map the E/N ground components onto the same local directions)."""
+    import math
+
+    from bridge_fmu.model import BridgeModel
+    from cosim.paths import REPO_ROOT
+    from cosim.scenario import load_scenario
+    from cosim.study.setup import plan_run
+
+    plan = plan_run(load_scenario(REPO_ROOT / "examples" / "paper.toml"))
+    line = plan.vehicle_line()
+    deck_track = BridgeModel(plan.bridge).mesh.tracks[plan.track_index - 1]
+    at_start = float(line.azimuth(plan.line_bridge_start_m))
+    assert at_start == pytest.approx(float(deck_track.azimuth(0.0)), abs=1e-9)
+    assert at_start == pytest.approx(plan.bridge.azimuth0, abs=1e-9)
+    assert abs(plan.bridge.azimuth0) > math.radians(1.0)

@@ -123,12 +123,11 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
     def _build_model(self) -> None:
         params = VehicleParameters.load(self.vehicle)
         curvature_radius = self.radius if self.radius != 0.0 else math.inf
-        # heading at the line's origin such that the bridge start has azimuth_bridge_start
-        # (dψ/dσ = −κ), so that the ground acceleration maps as on the bridge
-        curvature = 0.0 if math.isinf(curvature_radius) else 1.0 / curvature_radius
-        azimuth0 = self.azimuth_bridge_start + curvature * self.approach_length
-        alignment = Alignment.circular(curvature_radius, self.line_length, cant=self.cant,
-                                       azimuth0=azimuth0)
+        # heading azimuth_bridge_start at the bridge start, as the deck: the ground
+        # acceleration maps onto the vehicle's frames as onto the bridge's
+        alignment = Alignment.circular_through(curvature_radius, self.line_length,
+                                               self.azimuth_bridge_start,
+                                               self.approach_length, cant=self.cant)
         line = alignment.track(self.track_offset)
         self._s_bridge = float(line.s(self.approach_length))
         s_bridge_end = float(line.s(self.approach_length + self.bridge_length))

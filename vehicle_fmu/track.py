@@ -138,6 +138,16 @@ class Alignment:
         curvature = 0.0 if np.isinf(radius) else 1.0 / radius
         return cls([Arc(length, curvature, cant)], azimuth0=azimuth0)
 
+    @classmethod
+    def circular_through(
+        cls, radius: float, length: float, azimuth: float, at: float, cant: float = 0.0
+    ) -> Alignment:
+        """Like :meth:`circular`, with heading ``azimuth`` [rad] at reference arc length
+        ``at`` [m] instead of at the start (dψ/dσ = −κ): the line through a bridge whose
+        start, ``at`` metres along the line, has heading ``azimuth``."""
+        curvature = 0.0 if np.isinf(radius) else 1.0 / radius
+        return cls.circular(radius, length, cant=cant, azimuth0=azimuth + curvature * at)
+
     # -- piecewise quantities -------------------------------------------------------------
     def _locate(self, sigma: NDArray) -> tuple[NDArray, NDArray]:
         idx = np.searchsorted(self._starts, sigma, side="right") - 1

@@ -164,7 +164,8 @@ class TrainOnBridge:
                 "track_offset": self.track_offset(params),
                 "radius": self.radius if self.curved else 0.0, "cant": self.track_cant,
                 "approach_length": self.approach_length, "bridge_length": params.length,
-                "line_length": self.line_length, "friction": self.friction}
+                "line_length": self.line_length, "friction": self.friction,
+                "azimuth_bridge_start": params.azimuth0}
 
     def bridge_start_values(self) -> dict:
         """Numeric parameters of the bridge slave."""
@@ -182,8 +183,9 @@ class TrainOnBridge:
                        ) -> tuple[list[VehicleModel], list[tuple[float, float]]]:
         """The vehicle models and, per vehicle, the bridge stretch (s_start, s_end) of its
         line, as the vehicle slave builds them."""
-        line = Alignment.circular(self.radius, self.line_length,
-                                  cant=self.track_cant).track(self.track_offset(params))
+        line = Alignment.circular_through(
+            self.radius, self.line_length, params.azimuth0, self.approach_length,
+            cant=self.track_cant).track(self.track_offset(params))
         start = float(line.s(self.approach_length))
         end = float(line.s(self.approach_length + params.length))
         vp = VehicleParameters.load(self.vehicle)

@@ -112,10 +112,9 @@ class RunPlan:
 
         Its heading at the bridge start equals the deck's (dψ/dσ = −κ), so the vehicles map
         the ground acceleration onto their frames as the bridge does."""
-        curvature = 0.0 if math.isinf(self.bridge.radius) else 1.0 / self.bridge.radius
-        alignment = Alignment.circular(
-            self.bridge.radius, self.line_sigma_m, cant=self.bridge.cant,
-            azimuth0=self.bridge.azimuth0 + curvature * self.approach_sigma_m)
+        alignment = Alignment.circular_through(
+            self.bridge.radius, self.line_sigma_m, self.bridge.azimuth0,
+            self.approach_sigma_m, cant=self.bridge.cant)
         return alignment.track(self.track_offset_m)
 
     @property

@@ -69,3 +69,12 @@ def test_bad_segments_are_refused():
         Tangent(-1.0)
     with pytest.raises(ValueError, match="cant"):
         Arc(10.0, 0.0, cant=1.0)
+
+
+def test_circular_through_has_the_given_heading_at_the_given_point():
+    """Heading ψ at σ = a: ψ0 = ψ + a/R for a left curve (dψ/dσ = −1/R); straight: ψ0 = ψ."""
+    al = Alignment.circular_through(750.0, 500.0, azimuth=0.138, at=120.0)
+    assert al.azimuth(120.0) == pytest.approx(0.138, abs=1e-12)
+    assert al.azimuth0 == pytest.approx(0.138 + 120.0 / 750.0, abs=1e-12)
+    straight = Alignment.circular_through(np.inf, 500.0, azimuth=0.3, at=120.0)
+    assert straight.azimuth(0.0) == pytest.approx(0.3)

@@ -101,7 +101,43 @@ class _Transfer:
         self.pointer = values.ctypes.data_as(ctypes.POINTER(ctype))
 
 
-class FmuSubsystem(Subsystem):
+class FmuStateHandling:
+    """Save, restore and release FMU states by index, for FMI 2 and FMI 3 subsystems.
+
+    The host class provides ``_c`` (the instance), ``_function(name)``, ``_check(call,
+    status)``, ``_refuse_if_failed(call)``, ``_failed_status``, ``_states`` (index → state
+    pointer) and ``_next_state``; ``STATE_CALLS`` names its get, set and free functions.
+    After an error status the standard allows no further free: a state is then dropped.
+    """
+
+    STATE_CALLS: tuple[str, str, str] = ("fmi2GetFMUstate", "fmi2SetFMUstate",
+                                         "fmi2FreeFMUstate")
+    _ERROR_STATUS = 3  # fmi2Error and fmi3Error
+
+    def save_state(self) -> int:
+        call = self.STATE_CALLS[0]
+        self._refuse_if_failed(call)
+        state = ctypes.c_void_p()
+        self._check(call, self._function(call)(self._c, ctypes.byref(state)))
+        index = self._next_state
+        self._next_state += 1
+        self._states[index] = state
+        return index
+
+    def restore_state(self, index: int) -> None:
+        call = self.STATE_CALLS[1]
+        self._refuse_if_failed(call)
+        self._check(call, self._function(call)(self._c, self._states[index]))
+
+    def release_state(self, index: int) -> None:
+        state = self._states.pop(index)
+        if self._failed_status >= self._ERROR_STATUS:  # freeing is not allowed any more
+            return
+        call = self.STATE_CALLS[2]
+        self._check(call, self._function(call)(self._c, ctypes.byref(state)))
+
+
+class FmuSubsystem(FmuStateHandling, Subsystem):
     """One instance of an FMI 2.0 co-simulation FMU.
 
     Parameters
@@ -341,28 +377,6 @@ class FmuSubsystem(Subsystem):
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
             if status:
                 self._check(call, status)
-
-    def save_state(self) -> int:
-        self._refuse_if_failed("fmi2GetFMUstate")
-        state = ctypes.c_void_p()
-        self._check("fmi2GetFMUstate",
-                    self._function("fmi2GetFMUstate")(self._c, ctypes.byref(state)))
-        index = self._next_state
-        self._next_state += 1
-        self._states[index] = state
-        return index
-
-    def restore_state(self, index: int) -> None:
-        self._refuse_if_failed("fmi2SetFMUstate")
-        self._check("fmi2SetFMUstate",
-                    self._function("fmi2SetFMUstate")(self._c, self._states[index]))
-
-    def release_state(self, index: int) -> None:
-        state = self._states.pop(index)
-        if self._failed_status >= fmi2.fmi2Error:  # freeing is not allowed any more
-            return
-        self._check("fmi2FreeFMUstate",
-                    self._function("fmi2FreeFMUstate")(self._c, ctypes.byref(state)))
 
     def output_input_jacobian(self) -> np.ndarray:
         outs = self._by_name(self.outputs.names[VariableType.REAL])

@@ -43,7 +43,7 @@ from fmpy.fmi3 import FMU3Slave
 
 from cosim.errors import SubsystemError
 from cosim.master.extraction import extract_fmu, inspect_fmu
-from cosim.master.fmu import FmiCallError, StepDiscardedError
+from cosim.master.fmu import FmiCallError, FmuStateHandling, StepDiscardedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
 
@@ -197,7 +197,7 @@ class _Transfer3:
         self.vrs_address = ctypes.addressof(self.vrs)
 
 
-class Fmu3Subsystem(Subsystem):
+class Fmu3Subsystem(FmuStateHandling, Subsystem):
     """One instance of an FMI 3.0 co-simulation FMU.
 
     Parameters
@@ -213,6 +213,8 @@ class Fmu3Subsystem(Subsystem):
     """
 
     output_call = "fmi3GetFloat64"
+
+    STATE_CALLS = ("fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState")
 
     def __init__(self, path: str | Path, name: str, tolerate_warnings: bool = False) -> None:
         super().__init__()
@@ -444,28 +446,6 @@ class Fmu3Subsystem(Subsystem):
                 self._check(tr.call, status)
             if tr.index is not None:
                 tr.view[tr.index] = tr.native
-
-    def save_state(self) -> int:
-        self._refuse_if_failed("fmi3GetFMUState")
-        state = ctypes.c_void_p()
-        self._check("fmi3GetFMUState",
-                    self._function("fmi3GetFMUState")(self._c, ctypes.byref(state)))
-        index = self._next_state
-        self._next_state += 1
-        self._states[index] = state
-        return index
-
-    def restore_state(self, index: int) -> None:
-        self._refuse_if_failed("fmi3SetFMUState")
-        self._check("fmi3SetFMUState",
-                    self._function("fmi3SetFMUState")(self._c, self._states[index]))
-
-    def release_state(self, index: int) -> None:
-        state = self._states.pop(index)
-        if self._failed_status >= fmi3.fmi3Error:  # freeing is not allowed any more
-            return
-        self._check("fmi3FreeFMUState",
-                    self._function("fmi3FreeFMUState")(self._c, ctypes.byref(state)))
 
     def output_input_jacobian(self) -> np.ndarray:
         outs = self._by_name(self.outputs.names[VariableType.REAL])

@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim.results import layout
 from cosim.results.errors import RunFileError
+from cosim.results.events import CONTACT_LOSS, EVENTS_GROUP, ContactLossEvent
 from cosim.results.metrics_store import read_metrics
 
 
@@ -187,6 +188,25 @@ class RunFile:
     def vehicle_groups(self) -> list[str]:
         """Vehicle groups ``vehicle_01``, ... present in the file, in order."""
         return [g for g in self.groups() if layout.is_vehicle_group(g)]
+
+    def event_tables(self) -> list[str]:
+        """Names of the event tables ``/events/<name>`` of the file, sorted (none in a file
+        written without them)."""
+        group = self._file.get(EVENTS_GROUP)
+        return sorted(group.keys()) if isinstance(group, h5py.Group) else []
+
+    def events(self, name: str) -> np.ndarray | None:
+        """Event table ``/events/<name>`` as a structured array (one row per event), or
+        ``None`` when the file has no such table."""
+        ds = self._file.get(f"{EVENTS_GROUP}/{name}")
+        return ds[...] if isinstance(ds, h5py.Dataset) else None
+
+    def contact_loss_events(self) -> list[ContactLossEvent] | None:
+        """Losses of contact found while the run went under the rigid-contact assumption
+        (``solver.on_contact_loss``), in the order found; ``None`` when the run did not
+        watch for them (Hertz contact, no vehicles, a file written before the table)."""
+        rows = self.events(CONTACT_LOSS)
+        return None if rows is None else [ContactLossEvent.from_row(r) for r in rows]
 
     def metrics(self) -> dict | None:
         """The metrics stored at the end of the run, or ``None``."""

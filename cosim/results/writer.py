@@ -8,9 +8,11 @@ SIGKILL, leaves a file holding every sample up to the last flush, with ``status 
 running``, and so that the run can be read while it goes. :meth:`RunWriter.close` writes
 the final status, the wall time and the metrics.
 
-Legal call order: ``RunWriter(path, meta)`` → ``define``/``define_constant`` (any number)
-→ ``append``/``append_block`` (any number) → ``close`` (once). The writer is also a context
-manager: leaving the block by an exception closes the file with status ``failed``.
+Legal call order: ``RunWriter(path, meta)`` → ``define``/``define_constant``/
+``define_events`` (any number) → ``append``/``append_block``/``append_event`` (any number)
+→ ``close`` (once). Event rows (``/events/<name>``, :mod:`cosim.results.events`) are
+buffered and flushed with the samples. The writer is also a context manager: leaving the
+block by an exception closes the file with status ``failed``.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 
 from cosim.results import layout
 from cosim.results.errors import RunFileError
+from cosim.results.events import EVENTS_GROUP, EventTableSpec
 from cosim.results.metadata import RunMetadata, utc_now
 
 log = logging.getLogger(__name__)
@@ -70,6 +73,8 @@ class RunWriter:
         self._specs: dict[str, layout.SignalSpec] = {}
         self._buffers: dict[str, list[np.ndarray]] = {}
         self._time_buffer: list[float] = []
+        self._event_specs: dict[str, EventTableSpec] = {}
+        self._event_buffers: dict[str, list[tuple]] = {}
         self._rows_written = 0
         self._closed = False
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -134,6 +139,22 @@ class RunWriter:
         ds = self._signals.require_group(group_name).create_dataset(name, data=np.asarray(value))
         ds.attrs.update(unit=unit, description=description, kind=layout.KIND_CONSTANT)
 
+    def define_events(self, spec: EventTableSpec) -> None:
+        """Declare the event table ``/events/<spec.name>`` (before the first append); it
+        starts empty and grows by :meth:`append_event`."""
+        if self._closed or self._file.swmr_mode:
+            raise RunFileError(self.path, f"cannot declare events {spec.name!r} after the "
+                               "first append")
+        group = self._file.require_group(EVENTS_GROUP)
+        if spec.name in group:
+            raise RunFileError(self.path, f"event table {spec.name!r} is declared twice")
+        ds = group.create_dataset(spec.name, shape=(0,), maxshape=(None,), chunks=(64,),
+                                  dtype=spec.dtype)
+        ds.attrs.update(description=spec.description,
+                        fields=[name for name, _, _ in spec.fields], units=spec.units)
+        self._event_specs[spec.name] = spec
+        self._event_buffers[spec.name] = []
+
     def _check_declaring(self, key: str) -> None:
         if self._closed or self._file.swmr_mode:
             raise RunFileError(self.path, f"cannot declare {key!r} after the first append")
@@ -178,6 +199,19 @@ class RunWriter:
             rows[key] = block
         self._buffer(times, rows)
 
+    def append_event(self, name: str, row: tuple) -> None:
+        """Add one row to the declared event table ``name``; it reaches the file with the
+        next flush (at the latest on :meth:`close`)."""
+        if self._closed:
+            raise RunFileError(self.path, "the run file is closed")
+        if name not in self._event_specs:
+            raise RunFileError(self.path, f"event table {name!r} is not declared")
+        try:
+            np.array([tuple(row)], dtype=self._event_specs[name].dtype)
+        except (TypeError, ValueError) as exc:
+            raise RunFileError(self.path, f"event {name!r}: bad row {row!r} ({exc})") from None
+        self._event_buffers[name].append(tuple(row))
+
     def _check_keys(self, values: Mapping[str, object]) -> None:
         if self._closed:
             raise RunFileError(self.path, "the run file is closed")
@@ -218,8 +252,19 @@ class RunWriter:
             ds[start:] = self._time_buffer
             self._time_buffer.clear()
             self._rows_written += count
+        self._flush_events()
         self._file.flush()
         self._last_flush = self._clock()
+
+    def _flush_events(self) -> None:
+        for name, rows in self._event_buffers.items():
+            if not rows:
+                continue
+            ds = self._file[EVENTS_GROUP][name]
+            start = ds.shape[0]
+            ds.resize(start + len(rows), axis=0)
+            ds[start:] = np.array(rows, dtype=self._event_specs[name].dtype)
+            rows.clear()
 
     @property
     def rows(self) -> int:

@@ -86,6 +86,11 @@ class SolverSection:
     tolerance: float = field(1e-6, check=positive)
     max_iterations: int = field(20, check=positive)
     on_nonconvergence: str = field("warn", check=one_of("raise", "warn", "accept"))
+    on_contact_loss: str = field(
+        "warn", check=one_of("stop", "warn"),
+        doc="a wheel's vertical load P <= 0 under rigid contact: stop the run or log and "
+        "record the event (Hertz contact: not applied, loss of contact is physical)",
+    )
     duration_s: float | None = field(
         None, check=positive,
         doc="end the run this long after the first vehicle enters the bridge (default: when "

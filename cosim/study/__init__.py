@@ -16,6 +16,9 @@ cosim_backend
     The co-simulation: bridge FMU, one vehicle FMU per vehicle and the ground source.
 monolithic_backend
     The same run with the monolithic solver (``cosim.monolithic``).
+contact_loss
+    Loss of wheel–rail contact under rigid contact, watched after every step of either
+    solver, and the policy ``solver.on_contact_loss`` (``warn``, ``stop``).
 run
     :func:`run_scenario` and :func:`run_scenario_file`: one case, one run file.
 study

@@ -35,6 +35,7 @@ from cosim.master.schemes import Scheme, make_scheme
 from cosim.master.system import ConnectionSpec
 from cosim.master.variables import VariableType
 from cosim.study.bridge_data import bridge_data, write_bridge_file
+from cosim.study.contact_loss import ContactLossMonitor, ContactLossObserver
 from cosim.study.fmus import ParameterisedFmu, project_fmus
 from cosim.study.ground import GROUND_OUTPUTS, GroundSource
 from cosim.study.setup import RunPlan
@@ -176,7 +177,8 @@ class CosimRecorder(Observer):
 
 
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
-              progress: bool = False, observers: Sequence[Observer] = ()) -> RunSummary:
+              progress: bool = False, observers: Sequence[Observer] = (),
+              contact_loss: ContactLossMonitor | None = None) -> RunSummary:
     """Co-simulate ``plan`` with the project's FMUs, recording into ``sink``.
 
     Parameters
@@ -191,6 +193,16 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         Show a progress bar on standard error.
     observers
         Further observers of the execution.
+    contact_loss
+        Monitor of contact loss under rigid contact, told the vehicle FMUs' wheel loads
+        after every recorded instant (after ``sink``); ``None``: not watched.
+
+    Raises
+    ------
+    cosim.errors.CosimError
+        From the master (a failing FMU, non-finite outputs, non-convergence with policy
+        ``raise``) or the monitor (policy ``stop``); every instant recorded before is in
+        ``sink``.
     """
     bridge_fmu, vehicle_fmu = project_fmus(WHEELS * plan.n_vehicles)
     s = plan.scenario
@@ -209,6 +221,9 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         system = CoupledSystem(subsystems, connections(plan.n_vehicles), start,
                                context=s.scenario.name)
         recorder = CosimRecorder(sink, plan.n_vehicles, plan.entry_time_s)
+        watch = ([] if contact_loss is None else
+                 [ContactLossObserver(contact_loss, [vehicle_name(m)
+                                                     for m in range(1, plan.n_vehicles + 1)])])
         extra = [ProgressBar(desc=f"{s.scenario.name} {plan.case}")] if progress else []
-        execution = Execution(system, scheme(plan), [recorder, *extra, *observers])
+        execution = Execution(system, scheme(plan), [recorder, *watch, *extra, *observers])
         return execution.run(plan.stop_time_s, plan.step_s)

@@ -5,6 +5,10 @@ co-simulation.
 The physics objects are built exactly as the FMUs build them: the bridge from the same
 parameter data and Rayleigh damping (targets 1.5 and 10 Hz, the bridge FMU's defaults), each
 vehicle on the plan's track line with its front end at ``s_front0 − (m − 1)·spacing``.
+
+A failing vehicle step is reported as the co-simulation reports a failing vehicle FMU: a
+:class:`~cosim.errors.SubsystemError` naming the vehicle instance (``vehicle_MM``), the call
+(``step``), the time and the physics error, chained to it.
 """
 
 from __future__ import annotations
@@ -16,8 +20,10 @@ import numpy as np
 
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
-from cosim.errors import ConfigurationError
+from cosim.errors import ConfigurationError, SubsystemError
 from cosim.ground_motion import GroundMotion
+from cosim.results import vehicle_group
+from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import ground_acceleration
 from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
@@ -47,15 +53,50 @@ def bridge_model(plan: RunPlan) -> BridgeModel:
                        damping=damping)
 
 
-def vehicle_models(plan: RunPlan) -> list[VehicleModel]:
-    """The vehicles of ``plan`` on its track line, front of the train first."""
+class VehicleInstance(VehicleModel):
+    """A :class:`~vehicle_fmu.model.VehicleModel` with the instance name of its vehicle,
+    which names it when a step fails.
+
+    Parameters
+    ----------
+    instance
+        Instance name, ``vehicle_MM`` (as the co-simulation's vehicle FMU).
+    *args, **kwargs
+        As :class:`~vehicle_fmu.model.VehicleModel`.
+    """
+
+    def __init__(self, instance: str, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.instance = instance
+
+    def step(self, state, h, rail=None, ground_acc=None, **options):
+        """:meth:`VehicleModel.step <vehicle_fmu.model.VehicleModel.step>`.
+
+        Raises
+        ------
+        SubsystemError
+            The physics step raised ``ValueError`` or ``RuntimeError``: names the instance,
+            ``step``, the end-of-step time t + h [s] and the error (chained).
+        """
+        try:
+            return super().step(state, h, rail, ground_acc, **options)
+        except (ValueError, RuntimeError) as exc:
+            if isinstance(exc, SubsystemError):
+                raise
+            raise SubsystemError(self.instance, "step", state.t + h,
+                                 f"{type(exc).__name__}: {exc}") from exc
+
+
+def vehicle_models(plan: RunPlan) -> list[VehicleInstance]:
+    """The vehicles of ``plan`` on its track line, front of the train first, named
+    ``vehicle_01``, ``vehicle_02``, ..."""
     line = plan.vehicle_line()
     start = plan.line_bridge_start_m
     sc = plan.scenario
-    return [VehicleModel(plan.vehicle, line, plan.speed_mps,
-                         start + plan.s_front0_m - m * sc.train.spacing_m,
-                         contact=sc.train.contact, conicity=sc.track.conicity,
-                         friction=sc.train.friction, track_index=plan.track_index)
+    return [VehicleInstance(vehicle_group(m + 1), plan.vehicle, line, plan.speed_mps,
+                            start + plan.s_front0_m - m * sc.train.spacing_m,
+                            contact=sc.train.contact, conicity=sc.track.conicity,
+                            friction=sc.train.friction, track_index=plan.track_index)
             for m in range(plan.n_vehicles)]
 
 
@@ -68,9 +109,16 @@ def _vehicle_sample(out) -> VehicleSample:
 
 
 def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
-                   progress: bool = False) -> None:
+                   progress: bool = False, contact_loss: ContactLossMonitor | None = None
+                   ) -> None:
     """Run ``plan`` with the monolithic solver, recording into ``sink`` (run time shifted so
-    that τ = 0 when the first vehicle enters the bridge)."""
+    that τ = 0 when the first vehicle enters the bridge).
+
+    ``contact_loss`` (or ``None``: not watched) is told the wheel loads of every recorded
+    instant after ``sink``. Raises :class:`~cosim.errors.SubsystemError` (a vehicle step
+    failed), :class:`~cosim.errors.ConvergenceError` (the contact solve did not converge) or
+    :class:`~cosim.study.contact_loss.ContactLossError` (policy ``stop``); every instant
+    recorded before is in ``sink``."""
     mono = _monolithic_module()
     bridge = bridge_model(plan)
     vehicles = vehicle_models(plan)
@@ -88,8 +136,11 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
 
     def record(t: float, bridge_state, outputs) -> None:
         mid = bridge.midpoint_displacement(bridge_state)
-        sink.append(t - offset, mid, ground_acceleration(motion, t),
-                    [_vehicle_sample(o) for o in outputs])
+        samples = [_vehicle_sample(o) for o in outputs]
+        sink.append(t - offset, mid, ground_acceleration(motion, t), samples)
+        if contact_loss is not None:
+            contact_loss.check(t, [v.vertical_load for v in samples],
+                               [v.on_bridge for v in samples])
 
     initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
                for v, st in zip(vehicles, state.vehicles, strict=True)]

@@ -14,6 +14,7 @@ from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
 from cosim.scenario.config import Scenario, load_scenario, to_dict
+from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
 from cosim.study.setup import RunPlan, plan_run
 from cosim.study.signals import RunSink
@@ -48,7 +49,18 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     """Run ``plan`` with ``solver`` (``cosim`` or ``monolithic``) into ``out_file``.
 
     The file is written as the run goes (``docs/results.md``); a failure closes it with
-    ``status = failed`` and re-raises.
+    ``status = failed`` and re-raises. Under rigid contact the run is watched for loss of
+    contact (:mod:`cosim.study.contact_loss`, policy ``solver.on_contact_loss``).
+
+    Raises
+    ------
+    ConfigurationError
+        Unknown solver.
+    cosim.errors.CosimError
+        The run failed: :class:`~cosim.master.fmu.FmiCallError` and other
+        :class:`~cosim.errors.SubsystemError` s (an FMU or physics step failing, non-finite
+        outputs), :class:`~cosim.errors.ConvergenceError` (policy ``raise``),
+        :class:`~cosim.study.contact_loss.ContactLossError` (policy ``stop``).
     """
     if solver not in SOLVERS:
         raise ConfigurationError([f"solver {solver!r} is not one of {', '.join(SOLVERS)}"],
@@ -58,16 +70,21 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     started = time.perf_counter()
     writer = RunWriter(out_file, _metadata(plan, motion, solver),
                        flush_interval_s=plan.scenario.output.flush_s)
+    watched = plan.scenario.train.contact == "rigid" and plan.n_vehicles > 0
     with writer:
-        sink = RunSink(writer, plan.n_vehicles, coupling=solver == "cosim")
+        sink = RunSink(writer, plan.n_vehicles, coupling=solver == "cosim",
+                       contact_events=watched)
+        monitor = (ContactLossMonitor(plan.scenario.solver.on_contact_loss, plan.n_vehicles,
+                                      plan.entry_time_s, sink.record_contact_loss)
+                   if watched else None)
         if solver == "cosim":
             from cosim.study.cosim_backend import run_cosim
 
-            run_cosim(plan, motion, sink, progress=progress)
+            run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor)
         else:
             from cosim.study.monolithic_backend import run_monolithic
 
-            run_monolithic(plan, motion, sink, progress=progress)
+            run_monolithic(plan, motion, sink, progress=progress, contact_loss=monitor)
     log.info("%s (%s, %s): %d steps in %.1f s -> %s", plan.scenario.scenario.name, plan.case,
              solver, plan.n_steps, time.perf_counter() - started, out_file)
     return out_file

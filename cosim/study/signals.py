@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.results import RunWriter, standard_signals, vehicle_group
+from cosim.results.events import CONTACT_LOSS, CONTACT_LOSS_TABLE, ContactLossEvent
 
 
 @dataclass(frozen=True)
@@ -60,13 +61,19 @@ class RunSink:
         Vehicles of the run (0 for the bridge alone).
     coupling
         Record the coupling iterations and residual (co-simulation).
+    contact_events
+        Declare the ``/events/contact_loss`` table (runs watched for loss of contact under
+        the rigid-contact assumption, :mod:`cosim.study.contact_loss`).
     """
 
-    def __init__(self, writer: RunWriter, n_vehicles: int, coupling: bool) -> None:
+    def __init__(self, writer: RunWriter, n_vehicles: int, coupling: bool,
+                 contact_events: bool = False) -> None:
         self.writer = writer
         self.n_vehicles = n_vehicles
         self.coupling = coupling
         writer.define_all(standard_signals(n_vehicles, coupling=coupling))
+        if contact_events:
+            writer.define_events(CONTACT_LOSS_TABLE)
         self._static_written = False
 
     def declare_static_loads(self, loads: Sequence[np.ndarray]) -> None:
@@ -77,6 +84,10 @@ class RunSink:
                 f"{vehicle_group(number)}/P_static", np.asarray(p_static, dtype=float), "N",
                 "static wheel loads: vertical loads of wheels 1..8 in quasi-static equilibrium "
                 "at the start position (curved, canted track at the running speed)")
+
+    def record_contact_loss(self, event: ContactLossEvent) -> None:
+        """Add one loss of contact to the run file's ``/events/contact_loss`` table."""
+        self.writer.append_event(CONTACT_LOSS, event.row())
 
     def append(self, time_s: float, midpoint: tuple[float, float], ground: np.ndarray,
                vehicles: Sequence[VehicleSample], iterations: int = 1,

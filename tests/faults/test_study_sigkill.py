@@ -1,0 +1,104 @@
+"""``cosim run`` killed with SIGKILL mid-way leaves a run file that opens, says ``running``
+and holds complete samples up to the last flush: at most one flush interval (``output.flush_s``
+= 1 s, the default) of wall time lost.
+
+The child is the command line itself, running the study fault scenario for 8 s of analysis
+time (about 800 macro steps) with its progress bar on standard error, which reports the
+macro steps recorded; the parent also reads the run file while it is written (SWMR) and kills
+the child about 3 s after its first report. As in ``test_results_crash.py`` and
+``test_faults_master_sigkill.py``, every step the child reported more than one flush interval
+(plus a margin for the pipe) before the kill must be in the file; its samples must be whole
+rows in every signal and equal a run of the same scenario in this process (to round-off:
+see the test).
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+from study_fault_scenario import STEP_S, assert_prefix_of, cli_arguments, scenario
+
+from cosim.results import RunFile, RunFileError
+from cosim.study.run import run_scenario
+
+FLUSH_INTERVAL_S = 1.0
+MARGIN_S = 0.3
+"""Allowance for the pipe and scheduling delay between the child's report and the parent
+reading it (2 cores shared with other work)."""
+RUN_FOR_S = 3.0
+LONG = {"solver__duration_s": 8.0, "earthquake__scale": 1.0}
+"""A run of about 800 steps under the record at its own strength."""
+
+_STEPS = re.compile(rb"(\d+)/(\d+) \[")
+
+
+def _samples_in_file(path) -> int | None:
+    """Samples a reader sees in the run file now, or ``None`` before it is readable."""
+    try:
+        with RunFile(path) as run:
+            return run.samples
+    except RunFileError:
+        return None
+
+
+def _watch(child: subprocess.Popen, path) -> tuple[list, list]:
+    """Read the child's progress until RUN_FOR_S after its first report; (reports, polls):
+    (steps recorded, parent clock) and (samples a reader saw in the file, parent clock)."""
+    reports, polls = [], []
+    while not reports or reports[-1][1] - reports[0][1] <= RUN_FOR_S:
+        chunk = child.stderr.read1(65536)
+        assert chunk, "the run ended before it was killed"
+        now = time.monotonic()
+        counts = [int(done) for done, _ in _STEPS.findall(chunk)]
+        if counts and counts[-1] > 0:
+            reports.append((counts[-1], now))
+            seen = _samples_in_file(path)
+            if seen is not None:
+                polls.append((seen, now))
+    return reports, polls
+
+
+def _run_and_kill(path):
+    """Start ``cosim run`` with its progress bar, SIGKILL it RUN_FOR_S after its first
+    report; (reports, polls, parent clock at the kill)."""
+    args = [*cli_arguments(path, **LONG), "--progress"]
+    args.remove("--no-progress")
+    with subprocess.Popen([sys.executable, "-m", "cosim", *args],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) as child:
+        try:
+            reports, polls = _watch(child, path)
+        finally:
+            killed_at = time.monotonic()
+            child.send_signal(signal.SIGKILL)
+    assert child.returncode == -signal.SIGKILL
+    return reports, polls, killed_at
+
+
+def test_sigkill_of_cosim_run_keeps_every_sample_up_to_the_last_flush(tmp_path):
+    path = tmp_path / "killed.h5"
+    reports, polls, killed_at = _run_and_kill(path)
+    with RunFile(path) as run:
+        assert run.status == "running"
+        n = run.samples
+    safe = max(steps for steps, seen in reports
+               if seen < killed_at - FLUSH_INTERVAL_S - MARGIN_S)
+    assert n >= safe + 1 > 1  # steps 0..safe
+    assert polls and n >= max(count for count, _ in polls)
+    with h5py.File(path, "r", swmr=True) as f:  # whole rows: every signal reached len(time)
+        lengths = []
+        f["signals"].visititems(lambda name, ds: lengths.append(ds.shape[0])
+                                if ds.attrs.get("kind") == "series" else None)
+        assert lengths and min(lengths) >= f["time"].shape[0] == n
+    # The reference run is cut after n samples, so its modelled line beyond the bridge is
+    # shorter (the plan sizes it to the run): the track geometry's round-off differs, and the
+    # physical signals agree to 1e-13..1e-10 of their peaks (measured), checked at 1e-8. The
+    # coupling residuals, differences of nearly equal iterates, are left out.
+    reference = tmp_path / "reference.h5"
+    run_scenario(scenario(**{**LONG, "solver__duration_s": n * STEP_S}), reference)
+    physical = ("bridge", "ground", "vehicle_01")
+    assert assert_prefix_of(path, reference, of_peak=1e-8, groups=physical) == n

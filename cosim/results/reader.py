@@ -17,7 +17,13 @@ import numpy as np
 
 from cosim.results import layout
 from cosim.results.errors import RunFileError
-from cosim.results.events import CONTACT_LOSS, EVENTS_GROUP, ContactLossEvent
+from cosim.results.events import (
+    CONTACT_LOSS,
+    EVENTS_GROUP,
+    RETRIES,
+    ContactLossEvent,
+    RetryEvent,
+)
 from cosim.results.metrics_store import read_metrics
 
 
@@ -207,6 +213,13 @@ class RunFile:
         watch for them (Hertz contact, no vehicles, a file written before the table)."""
         rows = self.events(CONTACT_LOSS)
         return None if rows is None else [ContactLossEvent.from_row(r) for r in rows]
+
+    def retry_events(self) -> list[RetryEvent] | None:
+        """Macro-step attempts a subsystem rejected (fmi2Discard) and that were retried with
+        smaller steps (``solver.retry_min_step_s``), in the order taken; ``None`` when the
+        run had no retry policy (the monolithic solver, retries off, an older file)."""
+        rows = self.events(RETRIES)
+        return None if rows is None else [RetryEvent.from_row(r) for r in rows]
 
     def metrics(self) -> dict | None:
         """The metrics stored at the end of the run, or ``None``."""

@@ -18,6 +18,9 @@ from typing import Any
 from cosim.config_schema import field, in_range, load_dataclass, non_negative, one_of, positive
 from cosim.errors import ConfigurationError
 
+RETRY_STEP_DIVISOR = 8
+"""``solver.retry_min_step_s`` defaults to ``step_s`` over this (three halvings)."""
+
 CASES = ("train-only", "ec8-mass", "coupled")
 """The paper's analysis cases: (i) train, no earthquake; (ii) bridge alone with 0.3·Qk
 traffic mass under the earthquake; (iii) train and bridge coupled under the earthquake."""
@@ -96,6 +99,18 @@ class SolverSection:
         doc="end the run this long after the first vehicle enters the bridge (default: when "
         "the last vehicle has left it)",
     )
+    retry_min_step_s: float | None = field(
+        None, check=non_negative,
+        doc="a macro step an FMU rejects (fmi2Discard) is retried in halves down to this "
+        "step size (default step_s/8: up to three halvings; 0: no retry, the run stops)",
+    )
+
+    @property
+    def retry_min_step(self) -> float | None:
+        """Smallest retried step size [s], or ``None`` when rejected steps are not retried."""
+        if self.retry_min_step_s is None:
+            return self.step_s / RETRY_STEP_DIVISOR
+        return self.retry_min_step_s or None
 
 
 @dataclass(frozen=True)
@@ -134,6 +149,10 @@ class Scenario:
             out.append(f"earthquake.record: must be 'synthetic' or 'files', got {eq.record!r}")
         elif eq.record == "files" and len(eq.files) != 3:
             out.append("earthquake.files: three component files are needed with record='files'")
+        s = self.solver
+        if s.retry_min_step_s is not None and s.retry_min_step_s >= s.step_s:
+            out.append(f"solver.retry_min_step_s: must be smaller than solver.step_s "
+                       f"({s.step_s:g} s) or 0 (no retry), got {s.retry_min_step_s:g}")
         return out
 
     @property

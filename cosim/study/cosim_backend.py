@@ -6,7 +6,9 @@ slot i = 8·(m − 1) + k (``on_bridge → active``, ``track``, ``s``, ``v``, ``
 ``Fy``, ``Fz``), the slot's rail motion goes back to the wheel, and the ground source feeds
 every FMU's ``ground.*`` inputs. Scheme, acceleration, tolerance, iteration limit and
 non-convergence policy come from the scenario's ``[solver]`` table; the Gauss–Seidel order is
-ground, vehicles, bridge.
+ground, vehicles, bridge. A macro step an FMU rejects (fmi2Discard) is retried in halves
+down to ``solver.retry_min_step_s`` and every retry is recorded
+(:mod:`cosim.study.retries`).
 
 Convergence is checked per coupled quantity with ``relative`` measures (preCICE sense) at the
 scenario's tolerance: wheel forces into the bridge, and the rail displacements, velocities
@@ -31,13 +33,15 @@ from cosim.master.coupling import CoupledSystem
 from cosim.master.execution import Execution, RunSummary
 from cosim.master.inprocess import InProcessSubsystem
 from cosim.master.observers import Observer, ProgressBar
+from cosim.master.retry import DiscardRetry
 from cosim.master.schemes import Scheme, make_scheme
 from cosim.master.system import ConnectionSpec
 from cosim.master.variables import VariableType
 from cosim.study.bridge_data import bridge_data, write_bridge_file
 from cosim.study.contact_loss import ContactLossMonitor, ContactLossObserver
-from cosim.study.fmus import ParameterisedFmu, project_fmus
+from cosim.study.fmus import project_fmus
 from cosim.study.ground import GROUND_OUTPUTS, GroundSource
+from cosim.study.retries import DiscardNotingFmu, RejectionNotes, RetryRecorder, retry_table
 from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
 
@@ -197,26 +201,37 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         Monitor of contact loss under rigid contact, told the vehicle FMUs' wheel loads
         after every recorded instant (after ``sink``); ``None``: not watched.
 
+    A macro step an FMU rejects (fmi2Discard) is retried in halves down to
+    ``solver.retry_min_step_s`` (:class:`~cosim.master.retry.DiscardRetry`); each retry is
+    logged and added to the run file's ``/events/retries`` table. The implicit schemes
+    return every FMU to the step start from the states they save anyway; the explicit ones
+    then save every FMU's state at each macro step (the project's FMUs can get and set
+    their states).
+
     Raises
     ------
     cosim.errors.CosimError
         From the master (a failing FMU, non-finite outputs, non-convergence with policy
-        ``raise``) or the monitor (policy ``stop``); every instant recorded before is in
-        ``sink``.
+        ``raise``, a rejected step that cannot be retried:
+        :class:`~cosim.master.retry.DiscardNotRetriedError`, or with retries off
+        :class:`~cosim.master.fmu.StepDiscardedError`) or the monitor (policy ``stop``);
+        every instant recorded before is in ``sink``.
     """
     bridge_fmu, vehicle_fmu = project_fmus(WHEELS * plan.n_vehicles)
     s = plan.scenario
+    min_step = s.solver.retry_min_step
+    notes = RejectionNotes()
     with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
         bridge_file = write_bridge_file(bridge_data(s), Path(tmp) / "bridge.toml")
         subsystems = [InProcessSubsystem(GroundSource(motion), "ground"),
-                      ParameterisedFmu(bridge_fmu, "bridge",
+                      DiscardNotingFmu(bridge_fmu, "bridge",
                                        {"parameter_file": str(bridge_file),
-                                        "integrator": s.bridge.integrator})]
+                                        "integrator": s.bridge.integrator}, notes)]
         start = {"bridge": bridge_start_values(plan)}
         for m in range(1, plan.n_vehicles + 1):
-            subsystems.append(ParameterisedFmu(vehicle_fmu, vehicle_name(m),
+            subsystems.append(DiscardNotingFmu(vehicle_fmu, vehicle_name(m),
                                                {"vehicle": s.train.vehicle,
-                                                "contact": s.train.contact}))
+                                                "contact": s.train.contact}, notes))
             start[vehicle_name(m)] = vehicle_start_values(plan, m)
         system = CoupledSystem(subsystems, connections(plan.n_vehicles), start,
                                context=s.scenario.name)
@@ -224,6 +239,10 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         watch = ([] if contact_loss is None else
                  [ContactLossObserver(contact_loss, [vehicle_name(m)
                                                      for m in range(1, plan.n_vehicles + 1)])])
+        retries = ([] if min_step is None else
+                   [RetryRecorder(retry_table(sink.writer), plan.entry_time_s, notes)])
         extra = [ProgressBar(desc=f"{s.scenario.name} {plan.case}")] if progress else []
-        execution = Execution(system, scheme(plan), [recorder, *watch, *extra, *observers])
+        execution = Execution(system, scheme(plan),
+                              [recorder, *retries, *watch, *extra, *observers],
+                              discard=None if min_step is None else DiscardRetry(min_step))
         return execution.run(plan.stop_time_s, plan.step_s)

@@ -8,13 +8,17 @@ vehicle on the plan's track line with its front end at ``s_front0 − (m − 1)�
 
 A failing vehicle step is reported as the co-simulation reports a failing vehicle FMU: a
 :class:`~cosim.errors.SubsystemError` naming the vehicle instance (``vehicle_MM``), the call
-(``step``), the time and the physics error, chained to it.
+(``step``), the time and the physics error, chained to it. As in the co-simulation, such
+a step is retried in halves down to ``solver.retry_min_step_s`` (the monolithic step is
+pure, so the retry starts from the state it was given) and every retry is recorded in the
+run file's ``/events/retries`` table (:mod:`cosim.study.retries`).
 """
 
 from __future__ import annotations
 
 import importlib
 import logging
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -23,8 +27,10 @@ from bridge_fmu.model import BridgeModel
 from cosim.errors import ConfigurationError, SubsystemError
 from cosim.ground_motion import GroundMotion
 from cosim.results import vehicle_group
+from cosim.results.events import RetryEvent
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import ground_acceleration
+from cosim.study.retries import retry_table, step_in_halves
 from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
 from vehicle_fmu.model import VehicleModel
@@ -115,8 +121,12 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     that τ = 0 when the first vehicle enters the bridge).
 
     ``contact_loss`` (or ``None``: not watched) is told the wheel loads of every recorded
-    instant after ``sink``. Raises :class:`~cosim.errors.SubsystemError` (a vehicle step
-    failed), :class:`~cosim.errors.ConvergenceError` (the contact solve did not converge) or
+    instant after ``sink``. A step in which a vehicle step fails is retried in halves down
+    to ``solver.retry_min_step_s`` (:func:`~cosim.study.retries.step_in_halves`), each
+    retry logged and recorded in ``/events/retries``. Raises
+    :class:`~cosim.errors.SubsystemError` (a vehicle step failed, with retries off),
+    :class:`~cosim.master.retry.DiscardNotRetriedError` (it failed down to the minimum step),
+    :class:`~cosim.errors.ConvergenceError` (the contact solve did not converge) or
     :class:`~cosim.study.contact_loss.ContactLossError` (policy ``stop``); every instant
     recorded before is in ``sink``."""
     mono = _monolithic_module()
@@ -133,11 +143,15 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     sink.declare_static_loads([v.wheel_forces(st).vertical_load
                                for v, st in zip(vehicles, state.vehicles, strict=True)])
     offset, h = plan.entry_time_s, plan.step_s
+    min_step = s.retry_min_step
+    record_retry = None if min_step is None else retry_table(sink.writer)
 
-    def record(t: float, bridge_state, outputs) -> None:
+    def record(t: float, bridge_state, outputs, retries: Sequence[RetryEvent] = ()) -> None:
         mid = bridge.midpoint_displacement(bridge_state)
         samples = [_vehicle_sample(o) for o in outputs]
         sink.append(t - offset, mid, ground_acceleration(motion, t), samples)
+        for event in retries:
+            record_retry(event)
         if contact_loss is not None:
             contact_loss.check(t, [v.vertical_load for v in samples],
                                [v.on_bridge for v in samples])
@@ -145,14 +159,17 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
                for v, st in zip(vehicles, state.vehicles, strict=True)]
     record(0.0, state.bridge, initial)
-    steps = range(plan.n_steps)
+    steps = range(1, plan.n_steps + 1)
     if progress:
         from tqdm import tqdm
 
         steps = tqdm(steps, desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
-    for _ in steps:
-        state, outputs = system.step(state, h)
-        record(outputs.t, outputs.bridge, outputs.vehicles)
+    for n in steps:
+        rejected: list = []
+        state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
+        record(outputs.t, outputs.bridge, outputs.vehicles,
+               [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
+                for t, size, exc in rejected])
 
 
 class _Initial:

@@ -50,7 +50,9 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
 
     The file is written as the run goes (``docs/results.md``); a failure closes it with
     ``status = failed`` and re-raises. Under rigid contact the run is watched for loss of
-    contact (:mod:`cosim.study.contact_loss`, policy ``solver.on_contact_loss``).
+    contact (:mod:`cosim.study.contact_loss`, policy ``solver.on_contact_loss``); a step a
+    vehicle (or the bridge FMU) rejects is retried with smaller steps and recorded
+    (:mod:`cosim.study.retries`, ``solver.retry_min_step_s``).
 
     Raises
     ------
@@ -59,7 +61,9 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     cosim.errors.CosimError
         The run failed: :class:`~cosim.master.fmu.FmiCallError` and other
         :class:`~cosim.errors.SubsystemError` s (an FMU or physics step failing, non-finite
-        outputs), :class:`~cosim.errors.ConvergenceError` (policy ``raise``),
+        outputs, a rejected step not retried:
+        :class:`~cosim.master.retry.DiscardNotRetriedError`),
+        :class:`~cosim.errors.ConvergenceError` (policy ``raise``),
         :class:`~cosim.study.contact_loss.ContactLossError` (policy ``stop``).
     """
     if solver not in SOLVERS:

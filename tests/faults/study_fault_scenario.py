@@ -67,3 +67,14 @@ def assert_prefix_of(partial: Path, complete: Path, of_peak: float = 0.0,
             else:
                 np.testing.assert_array_equal(x, y, err_msg=key)
     return n
+
+
+def assert_first_samples_equal(a: Path, b: Path, n: int) -> None:
+    """Assert that the first ``n`` samples of the run files ``a`` and ``b`` are equal, bit
+    for bit, in time and in every time series."""
+    with RunFile(a) as x, RunFile(b) as y:
+        assert min(x.samples, y.samples) >= n > 0
+        np.testing.assert_array_equal(x.time[:n], y.time[:n])
+        assert x.signal_keys() == y.signal_keys()
+        for key in x.signal_keys():
+            np.testing.assert_array_equal(x.signal(key)[:n], y.signal(key)[:n], err_msg=key)

@@ -142,7 +142,7 @@ def test_hertz_contact_may_lose_contact_without_the_policy(tmp_path):
     with RunFile(path) as run:
         assert run.status == "completed"
         assert (run.signal("vehicle_01/P") <= 0.0).any()
-        assert run.contact_loss_events() is None and run.event_tables() == []
+        assert run.contact_loss_events() is None and "contact_loss" not in run.event_tables()
 
 
 def test_cosim_run_stops_with_the_error_on_standard_error(tmp_path, capsys, stopped):

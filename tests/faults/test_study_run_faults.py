@@ -74,12 +74,13 @@ def _vehicle_failing_from(monkeypatch, fault_time_s: float) -> None:
 def test_vehicle_fmu_raising_in_its_step(tmp_path, capsys, monkeypatch, clean):
     """The vehicle physics raises in the step ending at t = 0.5 s: the slave logs the
     exception and rejects the step (its ``do_step`` returns false, which pythonfmu reports as
-    fmi2Discard; the study sets no retry policy), and the master names the instance
+    fmi2Discard; retries are off here, ``solver.retry_min_step_s = 0``: the retry is
+    ``test_study_retry.py``'s), and the master names the instance
     (vehicle_01), the call (fmi2DoStep), the step start 0.49 s and the physics' message with
     its value."""
     _vehicle_failing_from(monkeypatch, FAULT_TIME_S)
     path = tmp_path / "vehicle.h5"
-    line = _failing_run(path, capsys)
+    line = _failing_run(path, capsys, solver__retry_min_step_s=0)
     assert line == ("cosim run: error: vehicle_01: fmi2DoStep failed at t = 0.49 s: returned "
                     "fmi2Discard (t = 0.49 s: vehicle step to t = 0.5 s did not converge: "
                     "increment 1.250e+01)")
@@ -134,12 +135,12 @@ def test_coupling_nonconvergence_with_policy_raise(tmp_path, capsys, clean):
 
 
 def test_monolithic_vehicle_step_raising(tmp_path, capsys, monkeypatch, clean):
-    """The same vehicle failure under the monolithic solver: a SubsystemError naming the
-    vehicle instance (vehicle_01), the call (step), the end-of-step time and the physics'
-    message; the samples before are the clean monolithic run's."""
+    """The same vehicle failure under the monolithic solver (retries off): a SubsystemError
+    naming the vehicle instance (vehicle_01), the call (step), the end-of-step time and the
+    physics' message; the samples before are the clean monolithic run's."""
     _vehicle_failing_from(monkeypatch, FAULT_TIME_S)
     path = tmp_path / "mono.h5"
-    line = _failing_run(path, capsys, solver__kind="monolithic")
+    line = _failing_run(path, capsys, solver__kind="monolithic", solver__retry_min_step_s=0)
     assert line == ("cosim run: error: vehicle_01: step failed at t = 0.5 s: VehicleStepError: "
                     "vehicle step to t = 0.5 s did not converge: increment 1.250e+01")
     _samples_before(path, clean["monolithic"], FAULT_TIME_S)

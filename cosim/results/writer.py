@@ -199,6 +199,11 @@ class RunWriter:
             rows[key] = block
         self._buffer(times, rows)
 
+    def flush_due(self) -> bool:
+        """Whether the next append writes the buffer to the file (``flush_interval_s`` of
+        wall time has passed since the last write)."""
+        return self._clock() - self._last_flush >= self.flush_interval_s
+
     def append_event(self, name: str, row: tuple) -> None:
         """Add one row to the declared event table ``name``; it reaches the file with the
         next flush (at the latest on :meth:`close`)."""

@@ -134,7 +134,16 @@ class CosimRecorder(Observer):
     Car-body floor accelerations are read from the vehicle FMUs' ``floor.ay``/``floor.az``
     (centre of the floor); the front- and rear-bogie columns are NaN unless the FMU also
     provides ``floor[1..3].ay``/``.az``.
+
+    Recording is kept off the hot path: each instant costs one gather of the recorded
+    outputs into a preallocated block, and the block goes to the sink as one
+    ``append_block`` when the run file is about to write (its flush interval has passed),
+    when the block is full, and when the run ends, normally or not. What a killed process
+    loses is therefore still bounded by the run file's flush interval.
     """
+
+    BLOCK_ROWS = 256
+    """Instants gathered before they are handed over at the latest."""
 
     def __init__(self, sink: RunSink, n_vehicles: int, time_offset_s: float) -> None:
         self.sink = sink
@@ -146,38 +155,68 @@ class CosimRecorder(Observer):
         boolean = {n: k for k, n in enumerate(system.output_names[VariableType.BOOLEAN])}
         self._real = system.outputs[VariableType.REAL]
         self._bool = system.outputs[VariableType.BOOLEAN]
-        self._midpoint = [real[f"bridge.deck_mid.{q}"] for q in ("uz", "ur")]
-        self._ground = [real[f"ground.{q}"] for q in GROUND_OUTPUTS]
-        self._force, self._on, self._floor = [], [], []
-        for m in range(1, self.n_vehicles + 1):
+        nv = self.n_vehicles
+        midpoint = [real[f"bridge.deck_mid.{q}"] for q in ("uz", "ur")]
+        ground = [real[f"ground.{q}"] for q in GROUND_OUTPUTS]
+        force = np.array([[[real[f"{vehicle_name(m)}.wheel[{k}].F{c}"] for c in "xyz"]
+                           for k in range(1, WHEELS + 1)] for m in range(1, nv + 1)],
+                         dtype=np.intp).reshape(nv, WHEELS, 3)
+        floor = np.full((nv, 2, 3), -1, dtype=np.intp)  # (vehicle, az/ay, point)
+        for m in range(1, nv + 1):
             v = vehicle_name(m)
-            self._force.append(np.array([[real[f"{v}.wheel[{k}].F{c}"] for c in "xyz"]
-                                         for k in range(1, WHEELS + 1)]))
-            self._on.append(np.array([boolean[f"{v}.wheel[{k}].on_bridge"]
-                                      for k in range(1, WHEELS + 1)]))
             points = [f"{v}.floor[{p}]" for p in (1, 2, 3)]
-            if all(f"{p}.az" in real for p in points):
-                cols = [[real[f"{p}.{q}"] for p in points] for q in ("az", "ay")]
-            else:
-                cols = [[-1, real[f"{v}.floor.{q}"], -1] for q in ("az", "ay")]
-            self._floor.append(np.array(cols))
-        self.sink.declare_static_loads([-self._real[f][:, 2] for f in self._force])
-
-    def _vehicle(self, m: int) -> VehicleSample:
-        force = self._real[self._force[m]]
-        floor = np.where(self._floor[m] >= 0, self._real[self._floor[m]], np.nan)
-        return VehicleSample(carbody_az=floor[0], carbody_ay=floor[1], force=force,
-                             on_bridge=self._bool[self._on[m]].astype(bool),
-                             contact=-force[:, 2] > 0.0)
+            for j, q in enumerate(("az", "ay")):
+                if all(f"{p}.{q}" in real for p in points):
+                    floor[m - 1, j] = [real[f"{p}.{q}"] for p in points]
+                else:
+                    floor[m - 1, j, 1] = real[f"{v}.floor.{q}"]
+        self._on = np.array([[boolean[f"{vehicle_name(m)}.wheel[{k}].on_bridge"]
+                              for k in range(1, WHEELS + 1)] for m in range(1, nv + 1)],
+                            dtype=np.intp).reshape(nv, WHEELS)
+        self._floor_known = floor >= 0
+        # one gather per instant: midpoint (2), ground (3), forces, floor accelerations
+        self._gather = np.concatenate([midpoint, ground, force.ravel(),
+                                       np.where(self._floor_known, floor, 0).ravel()])
+        self._split = np.cumsum([2, 3, force.size])
+        self.sink.declare_static_loads([-self._real[f][:, 2] for f in force])
+        rows = self.BLOCK_ROWS
+        self._times = np.empty(rows)
+        self._rows = np.empty((rows, len(self._gather)))
+        self._on_rows = np.empty((rows, nv, WHEELS), dtype=bool)
+        self._coupling = np.empty((rows, 2))
+        self._count = 0
 
     def recorded(self, step, time, system, diagnostics) -> None:
-        iterations = 0 if diagnostics is None else diagnostics.iterations
-        residual = (max(diagnostics.residuals) if diagnostics is not None
-                    and diagnostics.residuals else 0.0)
-        self.sink.append(time - self.time_offset_s, tuple(self._real[self._midpoint]),
-                         self._real[self._ground],
-                         [self._vehicle(m) for m in range(self.n_vehicles)],
-                         iterations, residual)
+        k = self._count
+        self._times[k] = time - self.time_offset_s
+        self._rows[k] = self._real[self._gather]
+        self._on_rows[k] = self._bool[self._on]
+        self._coupling[k, 0] = 0 if diagnostics is None else diagnostics.iterations
+        self._coupling[k, 1] = (max(diagnostics.residuals) if diagnostics is not None
+                                and diagnostics.residuals else 0.0)
+        self._count = k + 1
+        if self._count == self.BLOCK_ROWS or self.sink.flush_due():
+            self._hand_over()
+
+    def finished(self, error) -> None:
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        m = self._count
+        if not m:
+            return
+        self._count = 0
+        nv = self.n_vehicles
+        midpoint, ground, force, floor = np.split(self._rows[:m], self._split, axis=1)
+        force = force.reshape(m, nv, WHEELS, 3)
+        floor = np.where(self._floor_known, floor.reshape(m, nv, 2, 3), np.nan)
+        on = self._on_rows[:m]
+        vehicles = [VehicleSample(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1],
+                                  force=force[:, v], on_bridge=on[:, v].copy(),
+                                  contact=-force[:, v, :, 2] > 0.0)
+                    for v in range(nv)]
+        self.sink.append_block(self._times[:m].copy(), midpoint, ground, vehicles,
+                               self._coupling[:m, 0].astype(int), self._coupling[:m, 1].copy())
 
 
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,

@@ -54,6 +54,7 @@ class GroundSource:
         self.variables = [Variable(name, k, VariableType.REAL, "output", unit="m/s2")
                           for k, name in enumerate(GROUND_OUTPUTS)]
         self._time = 0.0
+        self._last: tuple[float, dict[str, float]] | None = None
 
     def setup(self, start_time: float, start_values: dict) -> None:
         """Set the clock to ``start_time`` [s] (no parameters)."""
@@ -64,9 +65,12 @@ class GroundSource:
         self._time = t + h
 
     def outputs(self) -> dict[str, float]:
-        """Ground acceleration at the current time."""
-        acc = ground_acceleration(self.motion, self._time)
-        return dict(zip(GROUND_OUTPUTS, acc.tolist(), strict=True))
+        """Ground acceleration at the current time (evaluated once per instant: the
+        iterations of a coupled step ask again for the same time)."""
+        if self._last is None or self._last[0] != self._time:
+            acc = ground_acceleration(self.motion, self._time)
+            self._last = (self._time, dict(zip(GROUND_OUTPUTS, acc.tolist(), strict=True)))
+        return dict(self._last[1])
 
     def get_state(self) -> float:
         """The clock [s] (the whole state)."""

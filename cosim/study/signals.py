@@ -41,13 +41,14 @@ class VehicleSample:
 
     @property
     def vertical_load(self) -> np.ndarray:
-        """P = −Fz [N], positive in compression, shape (8,)."""
-        return -np.asarray(self.force)[:, 2]
+        """P = −Fz [N], positive in compression, shape (8,) (or (m, 8) for a block)."""
+        return -np.asarray(self.force)[..., 2]
 
     @property
     def lateral_force(self) -> np.ndarray:
-        """Q = Fy [N], lateral force on the rail in T, positive left, shape (8,)."""
-        return np.asarray(self.force)[:, 1]
+        """Q = Fy [N], lateral force on the rail in T, positive left, shape (8,) (or
+        (m, 8) for a block)."""
+        return np.asarray(self.force)[..., 1]
 
 
 class RunSink:
@@ -107,6 +108,25 @@ class RunSink:
         iterations, residual
             Coupling iterations and final residual of the step (co-simulation only).
         """
+        self.writer.append(time_s, self._values(np.asarray(midpoint), np.asarray(ground),
+                                                vehicles, iterations, residual))
+
+    def append_block(self, times_s: np.ndarray, midpoint: np.ndarray, ground: np.ndarray,
+                     vehicles: Sequence[VehicleSample], iterations: np.ndarray,
+                     residual: np.ndarray) -> None:
+        """Append m samples at once: as :meth:`append` with a leading axis of length m on
+        every array (``midpoint`` (m, 2), ``ground`` (m, 3), each vehicle's fields (m, ...),
+        ``iterations`` and ``residual`` (m,))."""
+        self.writer.append_block(times_s, self._values(midpoint.T, ground.T, vehicles,
+                                                       iterations, residual))
+
+    def flush_due(self) -> bool:
+        """Whether the run file writes its buffer at the next sample (its flush interval has
+        passed): the moment for a caller that batches samples to hand them over."""
+        return self.writer.flush_due()
+
+    def _values(self, midpoint: np.ndarray, ground: np.ndarray,
+                vehicles: Sequence[VehicleSample], iterations, residual) -> dict[str, object]:
         values: dict[str, object] = {
             "bridge/midpoint_uz": midpoint[0],
             "bridge/midpoint_ur": midpoint[1],
@@ -124,4 +144,4 @@ class RunSink:
         if self.coupling:
             values["coupling/iterations"] = iterations
             values["coupling/residual"] = residual
-        self.writer.append(time_s, values)
+        return values

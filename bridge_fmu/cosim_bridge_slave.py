@@ -6,13 +6,13 @@ Variables (``docs/interface.md``): per contact slot i = 1..n_contacts the inputs
 Inputs set before ``do_step(t, h)`` are the values at t + h. The slot count is a structural
 parameter read from ``cosim_bridge_structure.toml`` in this instance's resources folder.
 
-FMU state: a deep copy of the bridge state and every input and output buffer, taken on save
-and again on restore; serialised with pickle.
+FMU state: the bridge state (a value: a step returns a new one) and copies of every input and
+output buffer; restoring copies the buffers back in place, so one saved state can be
+restored any number of times. Serialised with pickle.
 """
 
 from __future__ import annotations
 
-import copy
 import pickle
 import tomllib
 from dataclasses import replace
@@ -30,6 +30,13 @@ from pythonfmu import (
     String,
 )
 from pythonfmu.enums import Fmi2Status
+
+try:  # inside an FMU: an identical installed copy of the physics keeps its compiled cache
+    from cosim_fmu_packages import prefer_installed
+except ImportError:  # imported from the source tree
+    pass
+else:
+    prefer_installed(["bridge_fmu", "vehicle_fmu"])
 
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
@@ -111,8 +118,8 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         setter = None if attrs is _OUT else (lambda v: array.__setitem__(index, v))
         var = kind(name, getter=lambda: array[index], setter=setter, **attrs)
         self.register_variable(var)
-        if kind is Real:
-            self._bind_real(var.value_reference, array, index, setter is not None)
+        self._bind_array({Real: "real", Integer: "integer", Boolean: "boolean"}[kind],
+                         var.value_reference, array, index, setter is not None)
 
     def _parameters(self) -> BridgeParameters:
         params = (BridgeParameters.from_toml(self.parameter_file) if self.parameter_file
@@ -172,13 +179,17 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
                 "monitor": self._monitor}
 
     def _get_fmu_state(self) -> dict:
-        return copy.deepcopy(self._physical_state())
+        # the bridge state is a value (a step returns a new one, its arrays are never
+        # changed in place); the buffers are updated in place, so they are copied
+        saved = self._physical_state()
+        return {name: value if name == "state" else value.copy()
+                for name, value in saved.items()}
 
     def _set_fmu_state(self, state: dict) -> None:
-        saved = copy.deepcopy(state)
-        self._state = saved.pop("state")
-        for name, value in saved.items():
-            getattr(self, f"_{name}")[...] = value
+        self._state = state["state"]
+        for name, value in state.items():
+            if name != "state":
+                getattr(self, f"_{name}")[...] = value
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

@@ -165,6 +165,16 @@ class DeckInterpolation:
         elem : ndarray, shape (n,)
             The deck element of each point.
         """
+        sigma, position, frame = self.rail_points(track, s, y)
+        if elem is None:
+            elem = self.locate(sigma)
+        N = self.point_matrix(elem, sigma, position)
+        return np.einsum("nji,njk->nik", frame, N), elem
+
+    def rail_points(self, track: NDArray, s: NDArray, y: NDArray
+                    ) -> tuple[NDArray, NDArray, NDArray]:
+        """Deck arc length σ [m] (n,), position in G [m] (n, 3) and track frame T (n, 3, 3)
+        of points at arc length s [m] and lateral position y [m] on tracks j (1-based)."""
         n = len(s)
         sigma = np.empty(n)
         position = np.empty((n, 3))
@@ -175,12 +185,16 @@ class DeckInterpolation:
             sel = track == j
             line = self.mesh.tracks[j - 1]
             sigma[sel] = line.sigma(s[sel])
-            frame[sel] = line.frame(s[sel])
-            position[sel] = line.position(s[sel]) + y[sel, None] * frame[sel, :, 1]
-        if elem is None:
-            elem = self.locate(sigma)
-        N = self.point_matrix(elem, sigma, position)
-        return np.einsum("nji,njk->nik", frame, N), elem
+            geometry = line.points(s[sel])  # frame and position from one compiled lookup
+            frame[sel] = geometry.frame
+            position[sel] = geometry.position + y[sel, None] * geometry.frame[:, :, 1]
+        return sigma, position, frame
+
+    def element_geometry(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Deck element frames (ne, 3, 3), lengths [m] (ne,), node arc lengths σ [m]
+        (ne + 1,) and start-node positions in G [m] (ne, 3), C-contiguous."""
+        c = np.ascontiguousarray
+        return c(self._frames), c(self._length), c(self._sigma), c(self._start)
 
     def deck_axis_matrices(self, sigma: NDArray) -> tuple[NDArray, NDArray]:
         """Interpolation of deck-axis points, components (tangent, left, up).

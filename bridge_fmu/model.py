@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
@@ -216,9 +217,14 @@ class BridgeModel:
         """
         op = self._operator(points)
         vel = np.repeat(points.v, 3)
-        u = op.n0 @ q
-        v = op.n0 @ qdot + vel * (op.d1 @ q)
-        a = op.n0 @ qddot + 2 * vel * (op.d1 @ qdot) + vel**2 * (op.d2 @ q)
+        # one product with [N; N'; N''] for the three rates (the unused N'·q̈, N''·q̇, N''·q̈
+        # cost less than separate sparse calls)
+        n_rows = op.n0.shape[0]
+        prod = op.stacked @ np.column_stack([q, qdot, qddot])
+        n0, d1, d2 = prod[:n_rows], prod[n_rows:2 * n_rows], prod[2 * n_rows:]
+        u = n0[:, 0]
+        v = n0[:, 1] + vel * d1[:, 0]
+        a = n0[:, 2] + 2 * vel * d1[:, 1] + vel**2 * d2[:, 0]
         return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)))
 
     def _load(
@@ -383,20 +389,22 @@ class BridgeModel:
             vertical positive up) [m]. On a straight deck "radial" is to the right.
         """
         q = self.nodal(state.u if isinstance(state, BridgeState) else np.asarray(state))
-        b, dofs = self._deck_axis(np.asarray(sigma, float))
-        qe = (self.mesh.transformation @ q)[dofs]
-        d = np.einsum("nij,nj->ni", b, qe)
+        d = (self._deck_axis(np.asarray(sigma, float)) @ q).reshape(-1, 3)
         outward = -1.0 if not self.params.radius < 0 else 1.0
         return np.column_stack([d[:, 0], outward * d[:, 1], d[:, 2]])
 
-    def _deck_axis(self, sigma: NDArray) -> tuple[NDArray, NDArray]:
-        """Deck-axis interpolation (n, 3, 12) and element dofs (n, 12) at σ, cached per σ
-        (monitors ask for the same points every step)."""
+    def _deck_axis(self, sigma: NDArray) -> sp.csr_matrix:
+        """Deck-axis interpolation at σ on the independent dofs, sparse (3n, n_dofs): the
+        element interpolation (n, 3, 12) times the rows of T of each element's dofs. Cached
+        per σ (monitors ask for the same points every step)."""
         key = np.ascontiguousarray(sigma).tobytes()
         hit = self._deck_axis_cache.get(key)
         if hit is None:
             b, elem = self._interp.deck_axis_matrices(sigma)
-            hit = (b, self._interp.element_dofs(elem))
+            dofs = self._interp.element_dofs(elem)
+            t = self.mesh.transformation.tocsr()
+            hit = sp.vstack([sp.csr_matrix(b[i]) @ t[dofs[i]] for i in range(len(b))],
+                            format="csr")
             if len(self._deck_axis_cache) > 16:
                 self._deck_axis_cache.clear()
             self._deck_axis_cache[key] = hit

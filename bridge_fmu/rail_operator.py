@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from bridge_fmu.deck_interpolation import DeckInterpolation
+from bridge_fmu.operator_kernel import rail_operator_data
 from vehicle_fmu.contact_data import ContactPoints
 
 __all__ = ["RailOperator", "RailOperatorCache"]
@@ -50,6 +51,8 @@ class RailOperator:
     n0: sp.csr_matrix
     d1: sp.csr_matrix
     d2: sp.csr_matrix
+    stacked: sp.csr_matrix
+    """[N; ∂N/∂s; ∂²N/∂s²] stacked (9n, n_dofs): one sparse product gives all three."""
 
 
 class RailOperatorCache:
@@ -74,6 +77,7 @@ class RailOperatorCache:
         self._interp = interp
         self._t = transformation.tocsr()
         self._elem_cols, self._elem_t = _element_blocks(interp, self._t)
+        self._element_geometry = interp.element_geometry()
         self._length = float(deck_length)
         self._size = int(size)
         self._cache: OrderedDict[bytes, RailOperator] = OrderedDict()
@@ -107,11 +111,9 @@ class RailOperatorCache:
         self._check_on_deck(sigma)
         elem = self._interp.locate(sigma)
         offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
-        stencil, _ = self._interp.rail_matrices(np.tile(tr, 5), np.tile(s, 5) + offsets,
-                                                np.tile(y, 5), np.tile(elem, 5))
-        b0, bp, bpp, bm, bmm = stencil.reshape(5, m, 3, 12)
-        mats = (b0, (8 * (bp - bm) - (bpp - bmm)) / (12 * _DS),
-                (16 * (bp + bm) - (bpp + bmm) - 30 * b0) / (12 * _DS**2))
+        points5 = self._interp.rail_points(np.tile(tr, 5), np.tile(s, 5) + offsets,
+                                           np.tile(y, 5))
+        data = rail_operator_data(elem, *points5, *self._element_geometry, self._elem_t, _DS)
         width = self._elem_cols.shape[1]
         cols = np.repeat(self._elem_cols[elem], 3, axis=0).ravel()
         indptr = np.zeros(3 * len(points) + 1, dtype=np.int64)
@@ -119,11 +121,14 @@ class RailOperatorCache:
         indptr[rows + 1] = width
         np.cumsum(indptr, out=indptr)
         shape = (3 * len(points), self._t.shape[1])
-        blocks = self._elem_t[elem]
-        return RailOperator(*(
-            sp.csr_matrix(((mat @ blocks).ravel(), cols, indptr), shape=shape)
-            for mat in mats
-        ))
+        data = [d.ravel() for d in data]
+        n_nz = indptr[-1]
+        stacked = sp.csr_matrix(
+            (np.concatenate(data), np.tile(cols, 3),
+             np.concatenate([indptr[:-1], indptr[:-1] + n_nz, indptr + 2 * n_nz])),
+            shape=(3 * shape[0], shape[1]))
+        return RailOperator(*(sp.csr_matrix((d, cols, indptr), shape=shape) for d in data),
+                            stacked)
 
 
 def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix

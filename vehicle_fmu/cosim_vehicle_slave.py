@@ -10,13 +10,13 @@ Arc lengths on the interface are measured along the track from the bridge start;
 modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
 ``approach_length`` (reference arc length) after its origin.
 
-FMU state: a deep copy of the vehicle state and every input and output buffer, taken on save
-and again on restore; serialised with pickle.
+FMU state: the vehicle state (a value: the model never changes its arrays in place, a step
+returns a new one) and copies of every input and output buffer; restoring copies the buffers
+back in place, so one saved state can be restored any number of times. Serialised with pickle.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import pickle
 
@@ -32,10 +32,18 @@ from pythonfmu import (
 )
 from pythonfmu.enums import Fmi2Status
 
+try:  # inside an FMU: an identical installed copy of the physics keeps its compiled cache
+    from cosim_fmu_packages import prefer_installed
+except ImportError:  # imported from the source tree
+    pass
+else:
+    prefer_installed(["vehicle_fmu"])
+
 from vehicle_fmu.array_variables import ArrayVariables
-from vehicle_fmu.contact_data import RailKinematics
+from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.state import WheelForces
 from vehicle_fmu.track import Alignment
 
 N_WHEELS = 8
@@ -47,6 +55,8 @@ _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fix
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
 _OUT_C = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
 _OUT_D = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.discrete}
+#: the buffers of the FMU state, attributes ``_<name>`` (never replaced, updated in place)
+_BUFFERS = ("rail", "ground", "out", "track_out", "on_bridge", "monitor", "floor")
 
 
 class CosimVehicle(ArrayVariables, Fmi2Slave):
@@ -71,6 +81,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._on_bridge = np.zeros(N_WHEELS, dtype=bool)
         self._monitor = np.zeros(len(_MONITORS))
         self._floor = np.zeros((_FLOOR_POINTS, 2))
+        self._buffers = {name: getattr(self, f"_{name}") for name in _BUFFERS}
         self._model = self._state = None
         self._s_bridge = 0.0
         self._failure = ""
@@ -108,8 +119,8 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
             lambda v: array.__setitem__(index, v))
         var = kind(name, getter=lambda: array[index], setter=setter, **attrs)
         self.register_variable(var)
-        if kind is Real:
-            self._bind_real(var.value_reference, array, index, setter is not None)
+        self._bind_array({Real: "real", Integer: "integer", Boolean: "boolean"}[kind],
+                         var.value_reference, array, index, setter is not None)
 
     def exit_initialization_mode(self) -> None:
         # An exception escaping into pythonfmu's wrapper takes its fatal path, which can
@@ -140,17 +151,20 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         car = self._model.layout.body_names.index("car")
         self._car_z = self._model.layout.slot_of(car, "z")
         self._state = self._model.equilibrium_state()
-        self._publish(0.0, self._model.wheel_forces(self._state))
+        points = self._model.wheel_points(0.0)
+        self._publish(points, self._on_bridge_of(points.s),
+                      self._model.wheel_forces(self._state))
 
-    def _publish(self, t: float, wheel) -> None:
-        points = self._model.wheel_points(t)
-        s = points.s
-        self._out[:, 0] = s - self._s_bridge
+    def _publish(self, points: ContactPoints, on_bridge: np.ndarray,
+                 wheel: WheelForces) -> None:
+        """Write the outputs of the wheels at ``points`` (and whether each is on the
+        bridge) with their forces ``wheel`` and the current state's monitors."""
+        self._out[:, 0] = points.s - self._s_bridge
         self._out[:, 1] = points.v
         self._out[:, 2] = points.y
         self._out[:, 3:] = wheel.force
         self._track_out[:] = points.track
-        self._on_bridge[:] = (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
+        self._on_bridge[:] = on_bridge
         self._floor[:] = wheel.floor_acceleration
         floor = wheel.floor_acceleration[1]
         z = self._car_z
@@ -168,29 +182,30 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
-        on = self._on_bridge_at(current_time + step_size)[:, None]
-        rail = RailKinematics(*(np.where(on, self._rail[:, 2 * c:2 * c + 2], 0.0)
-                                for c in range(3)))
-        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy())
-        self._publish(current_time + step_size, wheel)
+        points = self._model.wheel_points(current_time + step_size)
+        on = self._on_bridge_of(points.s)
+        # (u, v, a) of the wheels, zero off the bridge: three contiguous (8, 2) blocks
+        rail = np.zeros((3, N_WHEELS, 2))
+        np.copyto(rail, self._rail.reshape(N_WHEELS, 3, 2).transpose(1, 0, 2),
+                  where=on[None, :, None])
+        self._state, wheel = self._model.step(self._state, step_size,
+                                              RailKinematics(rail[0], rail[1], rail[2]),
+                                              self._ground.copy())
+        self._publish(points, on, wheel)
 
-    def _on_bridge_at(self, t: float) -> np.ndarray:
-        s = self._model.wheel_points(t).s
+    def _on_bridge_of(self, s: np.ndarray) -> np.ndarray:
+        """Whether each arc length ``s`` [m] (from the line's origin) lies on the bridge."""
         return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
 
-    def _physical_state(self) -> dict:
-        return {"state": self._state, "rail": self._rail, "ground": self._ground,
-                "out": self._out, "track_out": self._track_out, "on_bridge": self._on_bridge,
-                "monitor": self._monitor, "floor": self._floor}
-
     def _get_fmu_state(self) -> dict:
-        return copy.deepcopy(self._physical_state())
+        state = {name: buffer.copy() for name, buffer in self._buffers.items()}
+        state["state"] = self._state
+        return state
 
     def _set_fmu_state(self, state: dict) -> None:
-        saved = copy.deepcopy(state)
-        self._state = saved.pop("state")
-        for name, value in saved.items():
-            getattr(self, f"_{name}")[...] = value
+        self._state = state["state"]
+        for name, buffer in self._buffers.items():
+            buffer[...] = state[name]
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

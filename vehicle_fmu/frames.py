@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from vehicle_fmu.track import TrackLine
@@ -52,28 +53,33 @@ class TrajectoryFrames:
 def trajectory_frames(track: TrackLine, s: NDArray) -> TrajectoryFrames:
     """Evaluate the trajectory frames of a track at arc lengths ``s`` [m], shape (n,)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
-    kappa = np.atleast_1d(track.curvature(s))
-    phi = np.atleast_1d(track.cant(s))
-    dphi = np.atleast_1d(track.cant_rate(s))
-    sigma = np.atleast_1d(track.sigma(s))
-    scale = 1.0 - track.alignment.curvature(sigma) * track.offset
-    dkappa = np.atleast_1d(track.alignment.curvature_rate(sigma)) / scale**3
-    sn, cs = np.sin(phi), np.cos(phi)
-    omega = np.column_stack([-dphi, -kappa * sn, kappa * cs])
-    # dφ/ds = φ_σ'/(1 − κe) varies with κ on an offset track: (dφ/ds)' = dφ/ds·(1 − κe)·e·κ_t'
-    ddphi = dphi * scale * track.offset * dkappa
-    omega_rate = np.column_stack(
-        [-ddphi, -dkappa * sn - kappa * cs * dphi, dkappa * cs - kappa * sn * dphi]
-    )
+    points = track.points(s)
+    omega, omega_rate = np.empty((len(s), 3)), np.empty((len(s), 3))
+    _angular_rates(points.curvature, points.curvature_rate, points.cant, points.cant_rate,
+                   points.cant_rate_rate, omega, omega_rate)
     return TrajectoryFrames(
         s=s,
-        rotation=track.frame(s),
-        origin=track.position(s),
+        rotation=points.frame,
+        origin=points.position,
         omega=omega,
         omega_rate=omega_rate,
-        curvature=kappa,
-        cant=phi,
+        curvature=points.curvature,
+        cant=points.cant,
     )
+
+
+@njit(cache=True)
+def _angular_rates(kappa, dkappa, phi, dphi, ddphi, omega, omega_rate):
+    """Ω and Ω' from κ, κ', φ, φ', φ'' along s; on an offset track dφ/ds = φ_σ'/(1 − κe)
+    varies with κ, which φ'' carries."""
+    for i in range(kappa.shape[0]):
+        sn, cs = np.sin(phi[i]), np.cos(phi[i])
+        omega[i, 0] = -dphi[i]
+        omega[i, 1] = -kappa[i] * sn
+        omega[i, 2] = kappa[i] * cs
+        omega_rate[i, 0] = -ddphi[i]
+        omega_rate[i, 1] = -dkappa[i] * sn - kappa[i] * cs * dphi[i]
+        omega_rate[i, 2] = dkappa[i] * cs - kappa[i] * sn * dphi[i]
 
 
 def skew(v: NDArray) -> NDArray:

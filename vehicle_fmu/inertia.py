@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from vehicle_fmu.frames import TrajectoryFrames, cross, skew
@@ -68,26 +69,38 @@ class FrameLoads:
               gravity: float) -> FrameLoads:
         """The frame-fixed parts (arguments as for :func:`body_loads`)."""
         nb = layout.n_bodies
-        m = layout.mass
-        om, om_rate = frames.omega, frames.omega_rate
-        w_om, w_rate = skew(om), skew(om_rate)
-        k_tr = speed**2 * (w_rate + w_om @ w_om)
-        height = np.zeros((nb, 3))
-        height[:, 2] = layout.height
-        gamma0 = k_tr @ height[:, :, None]
-        gamma0 = gamma0[:, :, 0] + speed**2 * cross(om, np.array([1.0, 0.0, 0.0]))
-        weight = m[:, None] * np.einsum("nji,j->ni", frames.rotation,
-                                        np.array([0.0, 0.0, -gravity]))
-        inertia = layout.inertia
-        constant = np.concatenate([-m[:, None] * gamma0 + weight,
-                                   -(inertia * speed**2 * om_rate)], axis=1)
-        ground = -m[:, None, None] * np.transpose(frames.rotation, (0, 2, 1))
-        dq = np.zeros((nb, 6, 6))
-        dqd = np.zeros((nb, 6, 6))
-        dq[:, :3, :3] = -m[:, None, None] * k_tr
-        dqd[:, :3, :3] = -2 * speed * m[:, None, None] * w_om
-        return cls(constant, ground, dq, dqd, speed * om, inertia,
+        constant, ground = np.empty((nb, 6)), np.empty((nb, 3, 3))
+        dq, dqd, frame_rate = np.empty((nb, 6, 6)), np.empty((nb, 6, 6)), np.empty((nb, 3))
+        _frame_loads(layout.mass, layout.height, layout.inertia, frames.omega,
+                     frames.omega_rate, frames.rotation, float(speed), float(gravity),
+                     constant, ground, dq, dqd, frame_rate)
+        return cls(constant, ground, dq, dqd, frame_rate, layout.inertia,
                    layout.spin_inertia * spin_rate)
+
+    def on_dof(self, dof: NDArray, stiffness: NDArray, damping: NDArray, force: NDArray
+               ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """These loads added to an affine force f − K·q − C·q̇ on the degrees of freedom.
+
+        Parameters
+        ----------
+        dof
+            Body slot 6·body + slot of each DOF, shape (n_dof,) (``Layout.dof``).
+        stiffness, damping, force
+            K, C (n_dof, n_dof) and f (n_dof,) of the affine force (e.g. the suspension).
+
+        Returns
+        -------
+        force0, ground, stiffness0, damping0
+            f + the constant loads (n_dof,); ∂load/∂a_g (n_dof, 3); K − ∂load/∂q and
+            C − ∂load/∂q̇ without the gyroscopic part (n_dof, n_dof). New arrays.
+        """
+        n = len(dof)
+        force0, ground = np.empty(n), np.empty((n, 3))
+        stiffness0, damping0 = np.empty((n, n)), np.empty((n, n))
+        _loads_on_dof(np.asarray(dof, dtype=np.int64), self.constant, self.ground, self.d_dq,
+                      self.d_dqd, stiffness, damping, force, force0, ground, stiffness0,
+                      damping0)
+        return force0, ground, stiffness0, damping0
 
     def gyroscopic(self, qd_rot: NDArray) -> tuple[NDArray, NDArray]:
         """Gyroscopic moments −ω × (I·ω + h_s) with ω = v·Ω + θ̇ for body rotation rates θ̇
@@ -149,3 +162,62 @@ def body_loads(
     frame_loads = FrameLoads.build(layout, frames, speed, spin_rate, gravity)
     return frame_loads.evaluate(np.asarray(q, dtype=float), np.asarray(qd, dtype=float),
                                 ground_acc)
+
+
+@njit(cache=True)
+def _frame_loads(mass, height, inertia, omega, omega_rate, rotation, speed, gravity,
+                 constant, ground, dq, dqd, frame_rate):
+    """Kernel of :meth:`FrameLoads.build`: with K_tr = v²(Ω̃' + Ω̃Ω̃), the constant loads
+    −m(K_tr·h·e_z + v²Ω×e_x) + m·Rᵀg and −I·v²Ω', ground −m·Rᵀ, ∂/∂q −m·K_tr and
+    ∂/∂q̇ −2v·m·Ω̃ on the translations."""
+    v2 = speed**2
+    w_om = np.empty((3, 3))
+    w_rate = np.empty((3, 3))
+    k_tr = np.empty((3, 3))
+    for n in range(mass.shape[0]):
+        m = mass[n]
+        _skew_into(omega[n], w_om)
+        _skew_into(omega_rate[n], w_rate)
+        dq[n] = 0.0
+        dqd[n] = 0.0
+        for a in range(3):
+            for b in range(3):
+                square = w_om[a, 0] * w_om[0, b] + w_om[a, 1] * w_om[1, b] \
+                    + w_om[a, 2] * w_om[2, b]
+                k_tr[a, b] = v2 * (w_rate[a, b] + square)
+                dq[n, a, b] = -m * k_tr[a, b]
+                dqd[n, a, b] = -2.0 * speed * m * w_om[a, b]
+                ground[n, a, b] = -m * rotation[n, b, a]
+        # gamma0 = K_tr·(0, 0, h) + v²·Ω × e_x, with Ω × e_x = (0, Ω3, −Ω2)
+        gamma = (k_tr[0, 2] * height[n], k_tr[1, 2] * height[n] + v2 * omega[n, 2],
+                 k_tr[2, 2] * height[n] - v2 * omega[n, 1])
+        for a in range(3):
+            constant[n, a] = -m * gamma[a] + m * (rotation[n, 2, a] * -gravity)
+            constant[n, 3 + a] = -(inertia[n, a] * v2 * omega_rate[n, a])
+            frame_rate[n, a] = speed * omega[n, a]
+
+
+@njit(cache=True)
+def _skew_into(v, out):
+    out[0, 0], out[0, 1], out[0, 2] = 0.0, -v[2], v[1]
+    out[1, 0], out[1, 1], out[1, 2] = v[2], 0.0, -v[0]
+    out[2, 0], out[2, 1], out[2, 2] = -v[1], v[0], 0.0
+
+
+@njit(cache=True)
+def _loads_on_dof(dof, constant, ground, dq, dqd, stiffness, damping, force, force0,
+                  ground0, stiffness0, damping0):
+    """Kernel of :meth:`FrameLoads.on_dof` (per-body blocks onto the DOF)."""
+    n = dof.shape[0]
+    for i in range(n):
+        body, slot = dof[i] // 6, dof[i] % 6
+        force0[i] = constant[body, slot] + force[i]
+        for c in range(3):
+            ground0[i, c] = ground[body, slot, c] if slot < 3 else 0.0
+        for j in range(n):
+            if dof[j] // 6 == body:
+                stiffness0[i, j] = stiffness[i, j] - dq[body, slot, dof[j] % 6]
+                damping0[i, j] = damping[i, j] - dqd[body, slot, dof[j] % 6]
+            else:
+                stiffness0[i, j] = stiffness[i, j]
+                damping0[i, j] = damping[i, j]

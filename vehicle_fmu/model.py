@@ -24,7 +24,7 @@ terms exact, creep through the Shen–Hedrick–Elkins derivatives in the creepa
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -36,7 +36,8 @@ from vehicle_fmu.creep import CreepLaw
 from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
 from vehicle_fmu.inertia import FrameLoads, body_loads
 from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
-from vehicle_fmu.outputs import floor_acceleration, wheel_outputs
+from vehicle_fmu.newton_kernel import CreepConstants, bdf2_step, newton_base
+from vehicle_fmu.outputs import FloorPoints, wheel_outputs
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState, WheelForces
 from vehicle_fmu.suspension import SuspensionForces, suspension_forces
@@ -84,10 +85,6 @@ class _Evaluation:
     d_dnormal: NDArray  # ∂F/∂N through the creep forces (n_dof, n_wheels)
     creepage: NDArray
     creep: NDArray
-
-
-def _take(frames: TrajectoryFrames, part: slice) -> TrajectoryFrames:
-    return TrajectoryFrames(*(getattr(frames, f.name)[part] for f in fields(TrajectoryFrames)))
 
 
 class VehicleModel:
@@ -193,7 +190,6 @@ class VehicleModel:
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
         r38, c38 = np.nonzero(same)
-        self._blocks = (slot_body[r38], slot[r38], slot[c38], r38, c38)
         # rotation DOF, their index among the body rates (nb, 3), and the gyroscopic
         # Jacobian's entries: (body, slot pair) of each (row, column) of the DOF matrices
         rot_dof = np.flatnonzero(slot >= 3)
@@ -207,6 +203,48 @@ class VehicleModel:
         red = self._reduction
         self._newton_constants = (red.T @ (self.mass[:, None] * red), self._normal_solve @ red,
                                   self._normal_solve / self.mass[None, :])
+        self.compiled = True
+        self._kernel_data = self._kernel_constants()
+        self._weight = float(self.layout.mass.sum() * self.gravity)
+
+    def _kernel_constants(self) -> dict:
+        """The constant arrays of :func:`vehicle_fmu.newton_kernel.bdf2_step`."""
+        cg, lay = self.geometry, self.layout
+        rot_dof, rot_rate, entry_body, entry_slots, rows, cols = self._rotation_blocks
+        support = []
+        for k in range(cg.n_wheels):
+            used = (np.any(cg.creep_q[k] != 0, axis=0) | np.any(cg.creep_q_kappa[k] != 0, axis=0)
+                    | np.any(cg.creep_v[k] != 0, axis=0) | np.any(cg.creep_map[:, k] != 0, axis=1))
+            support.append(np.flatnonzero(used))
+        width = max((len(d) for d in support), default=0)
+        wheel_dofs = np.zeros((cg.n_wheels, width), dtype=np.int64)
+        for k, dofs in enumerate(support):
+            # pad with coordinates outside the wheel's support: their coefficients are zero
+            spare = np.setdiff1d(np.arange(lay.n_dof), dofs)[: width - len(dofs)]
+            wheel_dofs[k] = np.concatenate([dofs, spare])
+        red = self._reduction
+        t_rows, t_cols = np.nonzero(red)
+        creep = CreepConstants(self.creep_law)
+        _, normal_of_x, normal_scaled = self._newton_constants
+        contiguous = np.ascontiguousarray
+        return dict(
+            rot_dof=rot_dof.astype(np.int64), rot_body=(rot_rate // 3).astype(np.int64),
+            rot_axis=(rot_rate % 3).astype(np.int64), pair_rows=rows.astype(np.int64),
+            pair_cols=cols.astype(np.int64), pair_body=entry_body.astype(np.int64),
+            pair_i=entry_slots[0].astype(np.int64), pair_j=entry_slots[1].astype(np.int64),
+            gap=contiguous(cg.gap), creep_v=contiguous(cg.creep_v), wheel_dofs=wheel_dofs,
+            creep_map_loc=contiguous(np.stack([cg.creep_map[wheel_dofs[k], k]
+                                               for k in range(cg.n_wheels)])),
+            root=float(np.sqrt(1.0 + self.conicity**2)), hertz=self.contact == "hertz",
+            hertz_stiffness=float(self.params.hertz_stiffness), size=creep.size,
+            m_a=creep.semi_axes[0], m_b=creep.semi_axes[1], coef=creep.coefficients,
+            friction=creep.friction, t_rows=t_rows.astype(np.int64),
+            t_cols=t_cols.astype(np.int64), t_vals=contiguous(red[t_rows, t_cols]),
+            rail_map=contiguous(self._rail_map), mass=contiguous(self.mass),
+            normal_solve=contiguous(self._normal_solve),
+            normal_of_x=contiguous(normal_of_x),
+            normal_scaled=contiguous(normal_scaled), rigid=self.contact == "rigid",
+        )
 
     # -- alternative constructors and properties -----------------------------------------
     @classmethod
@@ -242,16 +280,23 @@ class VehicleModel:
         return self.s_front0 + self.speed * t - self.layout.offset
 
     def wheel_points(self, t: float) -> ContactPoints:
-        """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left)."""
-        s_w = self.body_arc_lengths(t)[self.layout.wheelsets]
-        n = self.n_wheels
-        return ContactPoints(
-            track=np.full(n, self.track_index),
-            s=np.repeat(s_w, 2),
-            v=np.full(n, self.speed),
-            y=self.geometry.side * self.params.contact_semi_spacing,
-            active=np.ones(n, dtype=bool),
-        )
+        """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left).
+
+        The fields other than ``s`` are read-only arrays shared by all calls.
+        """
+        fixed = self.__dict__.get("_wheel_point_constants")
+        if fixed is None:  # built on first use: each wheel's offset d_i and the fixed fields
+            n = self.n_wheels
+            fixed = (np.repeat(self.layout.offset[self.layout.wheelsets], 2),
+                     np.full(n, self.track_index, dtype=np.int64), np.full(n, self.speed),
+                     self.geometry.side * self.params.contact_semi_spacing,
+                     np.ones(n, dtype=bool))
+            for array in fixed:
+                array.flags.writeable = False
+            self._wheel_point_constants = fixed
+        offset, track, speed, y, active = fixed
+        return ContactPoints(track=track, s=self.s_front0 + self.speed * t - offset, v=speed,
+                             y=y, active=active)
 
     # -- geometry and loads --------------------------------------------------------------
     def _geometry_at(self, t: float) -> _Geometry:
@@ -259,39 +304,32 @@ class VehicleModel:
         if geo is not None:
             return geo
         s = self.body_arc_lengths(t)
-        nb = len(s)
-        every = trajectory_frames(self.track, np.concatenate([s, s + _DS, s - _DS]))
-        frames, ahead, behind = (_take(every, slice(i * nb, (i + 1) * nb)) for i in range(3))
-        susp = self._suspension(every, frames, ahead, behind)
-        ws = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
+        frames = trajectory_frames(self.track, s)
+        susp = self._suspension(s, frames)
+        cg = self.geometry
+        ws = self.layout.wheelsets[cg.wheelset_of_wheel]
         yaw = frames.curvature[ws] * np.cos(frames.cant[ws])
-        xq = self.geometry.creep_q + yaw[:, None, None] * self.geometry.creep_q_kappa
+        xq = cg.creep_q + yaw[:, None, None] * cg.creep_q_kappa
         loads = FrameLoads.build(self.layout, frames, self.speed, self.spin_rate, self.gravity)
-        d = self.layout.dof
-        body, row, col, r38, c38 = self._blocks
-        stiffness0 = susp.stiffness.copy()
-        damping0 = susp.damping.copy()
-        stiffness0[r38, c38] -= loads.d_dq[body, row, col]
-        damping0[r38, c38] -= loads.d_dqd[body, row, col]
-        ground = np.zeros((nb, 6, 3))
-        ground[:, :3] = loads.ground
-        geo = _Geometry(t, frames, loads, loads.constant.reshape(-1)[d] + susp.force,
-                        ground.reshape(6 * nb, 3)[d], stiffness0, damping0, yaw, xq)
+        force0, ground, stiffness0, damping0 = loads.on_dof(
+            self.layout.dof, susp.stiffness, susp.damping, susp.force)
+        geo = _Geometry(t, frames, loads, force0, ground, stiffness0, damping0, yaw, xq)
         if len(self._cache) > 8:
             self._cache.clear()
         self._cache[t] = geo
         return geo
 
-    def _suspension(self, every: TrajectoryFrames, frames: TrajectoryFrames,
-                    ahead: TrajectoryFrames, behind: TrajectoryFrames) -> SuspensionForces:
-        """Suspension K, C, f on the DOF; reused while every body sees the same constant
-        curvature and cant (a tangent or a circular arc), where they do not depend on the
+    def _suspension(self, s: NDArray, frames: TrajectoryFrames) -> SuspensionForces:
+        """Suspension K, C, f on the DOF for the bodies at arc lengths ``s`` with their
+        ``frames``; reused while the track is uniform from _DS behind the last body to _DS
+        ahead of the first (a tangent or a circular arc), where they do not depend on the
         position."""
-        uniform = (np.ptp(every.curvature) == 0.0 and np.ptp(every.cant) == 0.0
-                   and not np.any(every.omega[:, 0]))
-        key = (float(every.curvature[0]), float(every.cant[0])) if uniform else None
+        uniform = self.track.uniform_around(s, _DS)
+        key = (float(frames.curvature[0]), float(frames.cant[0])) if uniform else None
         if key is not None and key in self._suspension_cache:
             return self._suspension_cache[key]
+        # the frames at s ± _DS give the geometric deformation rates
+        ahead, behind = (trajectory_frames(self.track, s + ds) for ds in (_DS, -_DS))
         susp = self._select(suspension_forces(self.layout, frames, ahead, behind, self.speed,
                                               _DS))
         if key is not None:
@@ -302,8 +340,7 @@ class VehicleModel:
 
     def _select(self, susp: SuspensionForces) -> SuspensionForces:
         d = self.layout.dof
-        return SuspensionForces(susp.stiffness[np.ix_(d, d)], susp.damping[np.ix_(d, d)],
-                                susp.force[d])
+        return SuspensionForces(susp.stiffness[d][:, d], susp.damping[d][:, d], susp.force[d])
 
     def _evaluate(
         self, q: NDArray, qd: NDArray, geo: _Geometry, rail: RailKinematics,
@@ -492,15 +529,104 @@ class VehicleModel:
             a1, a2, beta = (1 + w) ** 2 / (1 + 2 * w), -(w**2) / (1 + 2 * w), (1 + w) / (1 + 2 * w)
         else:
             a1, a2, beta = 1.0, 0.0, 1.0
-        ind = self._ind
         bh = beta * h
+        if self.compiled:
+            q, qd, qdd, normal, creep, creepage = self._step_compiled(
+                state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
+        else:
+            q, qd, qdd, normal, creep, creepage = self._step_numpy(
+                state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
+        lost = state.contact_lost_at.copy()
+        newly = (normal <= 0.0) & np.isnan(lost)
+        if np.any(newly):
+            # debug only: a coupled step repeats this step per iteration, and the runner
+            # reports each loss once (cosim.study.contact_loss)
+            log.debug("loss of contact at t = %.6g s on wheel(s) %s", t_new,
+                      (np.flatnonzero(newly) + 1).tolist())
+        lost[newly] = t_new
+        new_state = VehicleState(
+            t=t_new, q=q, qd=qd, qdd=qdd, normal_force=normal, q_prev=state.q.copy(),
+            qd_prev=state.qd.copy(), h_prev=float(h), t0=t0, k=k, contact_lost_at=lost,
+        )
+        return new_state, self._outputs(new_state, geo, creep, creepage, acc)
+
+    def _step_compiled(self, state: VehicleState, geo: _Geometry, rail: RailKinematics,
+                       acc: NDArray, a1: float, a2: float, bh: float, tol: float,
+                       max_iter: int, t_new: float) -> tuple[NDArray, ...]:
+        """The BDF2 step by :func:`newton_kernel.bdf2_step`: (q, q̇, q̈, N, creep forces,
+        creepages)."""
+        contiguous = np.ascontiguousarray
+        cg = self.geometry
+        # Newton starts from the state's accelerations and normal forces, so that a step's
+        # result depends on its state and inputs only (not on earlier calls)
+        q, qd, qdd, normal, creep, creepage, iterations, increment = bdf2_step(
+            state.q, state.qd, state.q_prev, state.qd_prev, state.qdd[self._ind],
+            state.normal_force, self._ind, a1, a2, float(bh), contiguous(rail.u, dtype=float),
+            contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
+            side=cg.side, conicity=cg.conicity, semi_spacing=cg.semi_spacing,
+            wheel_radius=cg.wheel_radius, speed=cg.speed,
+            ground_acc=contiguous(acc, dtype=float), **self._instant_data(geo, float(bh)),
+            **self._kernel_data, tol=float(tol), max_iter=int(max_iter), weight=self._weight)
+        if not iterations:
+            raise VehicleStepError(t_new, "increment", float(increment))
+        return q, qd, qdd, normal, creep, creepage
+
+    def _step_numpy(self, state: VehicleState, geo: _Geometry, rail: RailKinematics,
+                    acc: NDArray, a1: float, a2: float, bh: float, tol: float, max_iter: int,
+                    t_new: float) -> tuple[NDArray, ...]:
+        """The BDF2 step in NumPy (the reference of the compiled kernel): (q, q̇, q̈, N,
+        creep forces, creepages)."""
+        ind = self._ind
         vel_pred = a1 * state.qd[ind] + a2 * state.qd_prev[ind]
         pos_pred = a1 * state.q[ind] + a2 * state.q_prev[ind] + bh * vel_pred
-        red = self._reduction
         cg = self.geometry
         c_u, c_v, c_a = (cg.rail_offset(x) for x in (rail.u, rail.v, rail.a))
-        x = state.qdd[ind].copy()
-        normal = state.normal_force.copy()
+        x, normal, ev = self._newton_numpy(
+            geo, rail, acc, pos_pred, vel_pred, bh, (c_u, c_v, c_a), state.qdd[ind].copy(),
+            state.normal_force.copy(), tol, max_iter, t_new)
+        # the last evaluation (increment below tol) gives the end-of-step forces
+        q = self._coordinates(pos_pred + bh**2 * x, c_u)
+        qd = self._coordinates(vel_pred + bh * x, c_v)
+        qdd = self._coordinates(x, c_a)
+        return q, qd, qdd, normal, ev.creep, ev.creepage
+
+    def _instant_data(self, geo: _Geometry, bh: float) -> dict:
+        """The kernel's arrays of one instant and step size: the frame-fixed loads and
+        matrices of ``geo`` and the frame-fixed part of the Newton matrix
+        (:func:`newton_kernel.newton_base`), kept for the repeated steps to the same end time
+        of a coupled macro step."""
+        key = (geo.t, bh)
+        cache = self.__dict__.setdefault("_instant_cache", {})
+        entry = cache.get(key)
+        if entry is None or entry[0] is not geo:
+            contiguous = np.ascontiguousarray
+            data, loads = self._kernel_data, geo.loads
+            stiffness0, damping0 = contiguous(geo.stiffness0), contiguous(geo.damping0)
+            base = newton_base(stiffness0, damping0, bh, data["t_rows"], data["t_cols"],
+                               data["t_vals"], contiguous(self._newton_constants[0]),
+                               data["normal_scaled"])
+            entry = (geo, dict(
+                yaw_rate=contiguous(geo.yaw_rate), force0=contiguous(geo.force0),
+                ground=contiguous(geo.ground), stiffness0=stiffness0, damping0=damping0,
+                xq=contiguous(geo.creep_q), frame_rate=contiguous(loads.frame_rate),
+                inertia=contiguous(loads.inertia),
+                spin_momentum=contiguous(loads.spin_momentum, dtype=float),
+                base_d_dx=base[0], base_jac=base[1], base_lower=base[2]))
+            if len(cache) > 8:
+                cache.clear()
+            cache[key] = entry
+        return entry[1]
+
+    def _newton_numpy(self, geo: _Geometry, rail: RailKinematics, acc: NDArray,
+                      pos_pred: NDArray, vel_pred: NDArray, bh: float,
+                      rail_offsets: tuple[NDArray, NDArray, NDArray], x: NDArray,
+                      normal: NDArray, tol: float, max_iter: int,
+                      t_new: float) -> tuple[NDArray, NDArray, _Evaluation]:
+        """The Newton iteration of :meth:`step` in NumPy (the reference of the compiled
+        kernel): (x, N, last evaluation)."""
+        c_u, c_v, c_a = rail_offsets
+        red = self._reduction
+        n_w = self.n_wheels
         weight = self.layout.mass.sum() * self.gravity
         rigid = self.contact == "rigid"
         n_x = len(x)
@@ -536,23 +662,9 @@ class VehicleModel:
                 break
         else:
             raise VehicleStepError(t_new, "increment", float(increment))
-        # the last evaluation (increment below tol) gives the end-of-step forces
-        q = self._coordinates(pos_pred + bh**2 * x, c_u)
-        qd = self._coordinates(vel_pred + bh * x, c_v)
-        qdd = self._coordinates(x, c_a)
         if not rigid:
             normal = ev.normal
-        lost = state.contact_lost_at.copy()
-        newly = (normal <= 0.0) & np.isnan(lost)
-        if np.any(newly):
-            log.warning("loss of contact at t = %.6g s on wheel(s) %s", t_new,
-                        (np.flatnonzero(newly) + 1).tolist())
-        lost[newly] = t_new
-        new_state = VehicleState(
-            t=t_new, q=q, qd=qd, qdd=qdd, normal_force=normal, q_prev=state.q.copy(),
-            qd_prev=state.qd.copy(), h_prev=float(h), t0=t0, k=k, contact_lost_at=lost,
-        )
-        return new_state, self._outputs(new_state, geo, ev, acc)
+        return x, normal, ev
 
     def wheel_forces(self, state: VehicleState, rail: RailKinematics | None = None,
                      ground_acc: ArrayLike | None = None) -> WheelForces:
@@ -561,14 +673,17 @@ class VehicleModel:
         acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
         geo = self._geometry_at(state.t)
         ev = self._evaluate(state.q, state.qd, geo, rail, acc, state.normal_force)
-        return self._outputs(state, geo, ev, acc)
+        return self._outputs(state, geo, ev.creep, ev.creepage, acc)
 
-    def _outputs(self, state: VehicleState, geo: _Geometry, ev: _Evaluation,
+    def _outputs(self, state: VehicleState, geo: _Geometry, creep: NDArray, creepage: NDArray,
                  ground_acc: NDArray) -> WheelForces:
-        p = self.params
-        floor = floor_acceleration(
-            self.layout, geo.frames, state, self.speed, self.gravity, ground_acc,
-            p.bogie_semi_spacing, p.floor_height - p.car_cg_height,
-        )
-        return wheel_outputs(self.geometry, state, ev.creep, ev.creepage, self._static_loads,
-                             floor)
+        """Wheel forces and floor accelerations of an end-of-step state, with the creep forces
+        and creepages (n_wheels, 3) of its last evaluation."""
+        floor_points = self.__dict__.get("_floor_points")
+        if floor_points is None:  # built on first use, a constant of the model
+            p = self.params
+            floor_points = self._floor_points = FloorPoints.build(
+                self.layout, self.speed, self.gravity, p.bogie_semi_spacing,
+                p.floor_height - p.car_cg_height)
+        floor = floor_points.acceleration(geo.frames, state, ground_acc)
+        return wheel_outputs(self.geometry, state, creep, creepage, self._static_loads, floor)

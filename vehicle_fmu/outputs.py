@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from vehicle_fmu.contact import ContactGeometry
-from vehicle_fmu.frames import TrajectoryFrames, cross, skew
+from vehicle_fmu.frames import TrajectoryFrames
 from vehicle_fmu.layout import Layout
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["floor_acceleration", "wheel_outputs"]
+__all__ = ["FloorPoints", "floor_acceleration", "wheel_outputs"]
+
+_CAR_SLOTS = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 def wheel_outputs(
@@ -36,23 +41,99 @@ def wheel_outputs(
     floor
         Car-body floor accelerations, shape (3, 2) (see :func:`floor_acceleration`).
     """
-    on_wheel = geometry.wheel_forces(state.normal_force, creep)
-    p = on_wheel[:, 2]
-    q_lat = geometry.side * on_wheel[:, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        derail = np.where(p > 0, q_lat / p, np.nan)
+    n = len(state.normal_force)
+    force, indices = np.empty((n, 3)), np.empty((4, n))
+    _wheel_indices(state.normal_force, np.asarray(creep, dtype=float), geometry.side,
+                   geometry.conicity, np.asarray(static_loads, dtype=float), force, indices)
     return WheelForces(
         t=state.t,
-        force=-on_wheel,
-        vertical_load=p,
-        lateral_force=q_lat,
-        derailment_factor=derail,
-        offload_factor=(static_loads - p) / static_loads,
+        force=force,
+        vertical_load=indices[0],
+        lateral_force=indices[1],
+        derailment_factor=indices[2],
+        offload_factor=indices[3],
         in_contact=state.normal_force > 0.0,
         contact_lost_at=state.contact_lost_at.copy(),
         creepage=creepage,
         floor_acceleration=floor,
     )
+
+
+@njit(cache=True)
+def _wheel_indices(normal, creep, side, conicity, static_loads, force, out):
+    """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
+    on the wheel: creep Fx; Fy along the contact plane (0, 1, σλ)/√(1 + λ²) plus the normal
+    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (n, 3), and P, Q
+    (positive outwards), Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
+    (4, n)."""
+    root = np.sqrt(1.0 + conicity**2)
+    for k in range(normal.shape[0]):
+        lateral = creep[k, 1] / root - side[k] * conicity * normal[k]
+        p = normal[k] + side[k] * conicity * creep[k, 1] / root
+        force[k, 0] = -creep[k, 0]
+        force[k, 1] = -lateral
+        force[k, 2] = -p
+        q_lat = side[k] * lateral
+        out[0, k] = p
+        out[1, k] = q_lat
+        out[2, k] = q_lat / p if p > 0 else np.nan
+        out[3, k] = (static_loads[k] - p) / static_loads[k]
+
+
+@dataclass(frozen=True)
+class FloorPoints:
+    """The car body's floor points above the front bogie, the centre and the rear bogie.
+
+    Build with :meth:`build`; :meth:`acceleration` evaluates them for one state.
+
+    Attributes
+    ----------
+    dofs
+        DOF indices of the car body's x, y, z, roll, pitch, yaw, shape (6,); empty without
+        a car body.
+    car
+        Body number of the car body (−1 without one).
+    height
+        Static height of the car body's CG above the track plane [m].
+    arms
+        The floor points from the car body's CG in its frame [m], shape (3, 3).
+    speed, gravity
+        v [m/s] and g [m/s²].
+    """
+
+    dofs: NDArray
+    car: int
+    height: float
+    arms: NDArray
+    speed: float
+    gravity: float
+
+    @classmethod
+    def build(cls, layout: Layout, speed: float, gravity: float, bogie_semi_spacing: float,
+              floor_above_cg: float) -> FloorPoints:
+        """Floor points of ``layout`` (arguments as for :func:`floor_acceleration`)."""
+        arms = np.zeros((3, 3))
+        arms[:, 0] = bogie_semi_spacing, 0.0, -bogie_semi_spacing
+        arms[:, 2] = floor_above_cg
+        if "car" not in layout.body_names:
+            return cls(np.zeros(0, dtype=np.int64), -1, 0.0, arms, float(speed), float(gravity))
+        car = layout.body_names.index("car")
+        dofs = np.array([layout.slot_of(car, s) for s in _CAR_SLOTS], dtype=np.int64)
+        return cls(dofs, car, float(layout.height[car]), arms, float(speed), float(gravity))
+
+    def acceleration(self, frames: TrajectoryFrames, state: VehicleState,
+                     ground_acc: NDArray) -> NDArray:
+        """The floor accelerations of :func:`floor_acceleration`, shape (3, 2) ((0, 2)
+        without a car body)."""
+        if self.car < 0:
+            return np.zeros((0, 2))
+        out = np.empty((3, 2))
+        car = self.car
+        _floor_acceleration(state.q, state.qd, state.qdd, self.dofs, frames.omega[car],
+                            frames.omega_rate[car], frames.rotation[car],
+                            np.asarray(ground_acc, dtype=float), self.speed, self.gravity,
+                            self.height, self.arms, out)
+        return out
 
 
 def floor_acceleration(
@@ -71,24 +152,54 @@ def floor_acceleration(
     ground acceleration) minus gravity, in the car body's track frame T, less its value at rest
     on level track: columns (lateral y_T, vertical z_T) [m/s²], shape (3, 2). ``floor_above_cg``
     is the floor height minus the car body's CG height [m]. Empty (0, 2) without a car body.
+    A model evaluating them every step keeps a :class:`FloorPoints` instead.
     """
-    if "car" not in layout.body_names:
-        return np.zeros((0, 2))
-    car = layout.body_names.index("car")
-    idx = [layout.slot_of(car, s) for s in ("x", "y", "z", "roll", "pitch", "yaw")]
-    q, qd, qdd = state.q[idx], state.qd[idx], state.qdd[idx]
-    om, om_rate, rot = frames.omega[car], frames.omega_rate[car], frames.rotation[car]
+    points = FloorPoints.build(layout, speed, gravity, bogie_semi_spacing, floor_above_cg)
+    return points.acceleration(frames, state, ground_acc)
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def _floor_acceleration(q, qd, qdd, dofs, om, om_rate, rot, ground_acc, speed, gravity,
+                        height, arms, out):
+    """Kernel of :meth:`FloorPoints.acceleration`: the CG acceleration in T
+
+        a_cg = q̈ + 2vΩ×q̇ + v²(Ω'×p + Ω×(Ω×p) + Ω×e_x) + Rᵀa_g,   p = q + h·e_z,
+
+    then a = a_cg + α×r + ω×(ω×r) at each arm r with ω = vΩ + θ̇, α = v²Ω' + θ̈, less
+    Rᵀg and the level-track value g·e_z."""
     v = speed
-    p = q[:3] + np.array([0.0, 0.0, layout.height[car]])
-    w_om = skew(om)
-    acc_cg = (qdd[:3] + 2 * v * w_om @ qd[:3] + v**2 * (skew(om_rate) + w_om @ w_om) @ p
-              + v**2 * cross(om, [1.0, 0.0, 0.0]) + rot.T @ ground_acc)
-    gravity_t = rot.T @ np.array([0.0, 0.0, -gravity])
-    omega = v * om + qd[3:]
-    alpha = v**2 * om_rate + qdd[3:]
-    arms = np.zeros((3, 3))
-    arms[:, 0] = bogie_semi_spacing, 0.0, -bogie_semi_spacing
-    arms[:, 2] = floor_above_cg
-    a = acc_cg + cross(alpha, arms) + cross(omega, cross(omega, arms))
-    specific = a - gravity_t
-    return np.column_stack([specific[:, 1], specific[:, 2] - gravity])
+    x = np.empty(3)
+    xd = np.empty(3)
+    xdd = np.empty(3)
+    omega = np.empty(3)
+    alpha = np.empty(3)
+    for c in range(3):
+        x[c] = q[dofs[c]]
+        xd[c] = qd[dofs[c]]
+        xdd[c] = qdd[dofs[c]]
+        omega[c] = v * om[c] + qd[dofs[3 + c]]
+        alpha[c] = v**2 * om_rate[c] + qdd[dofs[3 + c]]
+    x[2] += height
+    coriolis = _cross(om, xd)
+    tangential = _cross(om_rate, x)
+    om_x = _cross(om, x)
+    centripetal = _cross(om, om_x)
+    acc = np.empty(3)
+    for c in range(3):
+        rotated = rot[0, c] * ground_acc[0] + rot[1, c] * ground_acc[1] \
+            + rot[2, c] * ground_acc[2]
+        acc[c] = (xdd[c] + 2 * v * coriolis[c] + v**2 * (tangential[c] + centripetal[c])
+                  + rotated + rot[2, c] * gravity)
+    acc[1] += v**2 * om[2]
+    acc[2] -= v**2 * om[1]
+    for p in range(arms.shape[0]):
+        arm = arms[p]
+        turn = _cross(alpha, arm)
+        whirl = _cross(omega, _cross(omega, arm))
+        out[p, 0] = acc[1] + turn[1] + whirl[1]
+        out[p, 1] = acc[2] + turn[2] + whirl[2] - gravity

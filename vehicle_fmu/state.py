@@ -99,4 +99,6 @@ class WheelForces:
 
     def __post_init__(self) -> None:
         for name in ("force", "vertical_load", "lateral_force", "creepage"):
-            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+            value = getattr(self, name)
+            if type(value) is not np.ndarray or value.dtype != np.float64:
+                object.__setattr__(self, name, np.asarray(value, dtype=float))

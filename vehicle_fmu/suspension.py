@@ -19,9 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
-from vehicle_fmu.frames import TrajectoryFrames, skew
+from vehicle_fmu.frames import TrajectoryFrames
 from vehicle_fmu.layout import Layout
 
 __all__ = ["SuspensionForces", "suspension_forces"]
@@ -42,37 +43,6 @@ class SuspensionForces:
     stiffness: NDArray
     damping: NDArray
     force: NDArray
-
-
-def _offsets(layout: Layout, frames: TrajectoryFrames) -> tuple[NDArray, NDArray, NDArray]:
-    """Element maps G_a, G_b (ne, 3, 6) and geometric deformations c (ne, 3)."""
-    a, b, f = layout.spring_bodies.T
-    rot = frames.rotation
-    r_fa = np.einsum("eji,ejk->eik", rot[f], rot[a])
-    r_fb = np.einsum("eji,ejk->eik", rot[f], rot[b])
-    pa, pb = layout.spring_points[:, 0], layout.spring_points[:, 1]
-    g_a = np.concatenate([r_fa, -r_fa @ skew(pa)], axis=2)
-    g_b = np.concatenate([r_fb, -r_fb @ skew(pb)], axis=2)
-    ez = np.array([0.0, 0.0, 1.0])
-    arm_a = pa + layout.height[a, None] * ez
-    arm_b = pb + layout.height[b, None] * ez
-    c = (
-        np.einsum("eji,ej->ei", rot[f], frames.origin[a] - frames.origin[b])
-        + np.einsum("eij,ej->ei", r_fa, arm_a)
-        - np.einsum("eij,ej->ei", r_fb, arm_b)
-    )
-    return g_a, g_b, c
-
-
-def _relative_rotation(layout: Layout, frames: TrajectoryFrames) -> NDArray:
-    """Small rotation of the frame of a relative to that of b about each spring's axis."""
-    a, b = layout.rot_bodies.T
-    rel = np.einsum("rji,rjk->rik", frames.rotation[b], frames.rotation[a])
-    vee = 0.5 * np.stack(
-        [rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]],
-        axis=1,
-    )
-    return vee[np.arange(len(a)), layout.rot_axis - 3]
 
 
 def suspension_forces(
@@ -96,48 +66,134 @@ def suspension_forces(
     ds
         Arc-length step of the difference [m].
     """
-    nb = layout.n_bodies
-    n = 6 * nb
-    stiffness = np.zeros((n, n))
-    damping = np.zeros((n, n))
-    force = np.zeros(n)
-    a, b, _ = layout.spring_bodies.T
-    ne = len(a)
-    if ne:
-        g_a, g_b, c = _offsets(layout, frames)
-        c_rate = speed * (_offsets(layout, frames_ahead)[2]
-                          - _offsets(layout, frames_behind)[2]) / (2 * ds)
-        big = np.zeros((ne, 3, nb, 6))
-        big[np.arange(ne), :, a, :] += g_a
-        big[np.arange(ne), :, b, :] -= g_b
-        big = big.reshape(ne, 3, n)
-        k_e, c_e = layout.spring_stiffness, layout.spring_damping
-        flat = big.reshape(3 * ne, n)
-        stiffness += flat.T @ (k_e.reshape(-1, 1) * flat)
-        damping += flat.T @ (c_e.reshape(-1, 1) * flat)
-        f_e = layout.spring_preload - k_e * c - c_e * c_rate
-        force += np.einsum("eiq,ei->q", big, f_e)
-        # geometric stiffness of the preload at rotating attachment points
-        pre_a = np.einsum("eji,ej->ei", g_a[:, :, :3], layout.spring_preload)
-        pre_b = np.einsum("eji,ej->ei", g_b[:, :, :3], layout.spring_preload)
-        geo_a = -skew(pre_a) @ skew(layout.spring_points[:, 0])
-        geo_b = skew(pre_b) @ skew(layout.spring_points[:, 1])
-        for e in range(ne):
-            ra, rb = 6 * a[e] + 3, 6 * b[e] + 3
-            stiffness[ra:ra + 3, ra:ra + 3] += geo_a[e]
-            stiffness[rb:rb + 3, rb:rb + 3] += geo_b[e]
-    if len(layout.rot_axis):
-        theta0 = _relative_rotation(layout, frames)
-        ia = 6 * layout.rot_bodies[:, 0] + layout.rot_axis
-        ib = 6 * layout.rot_bodies[:, 1] + layout.rot_axis
-        k_r = layout.rot_stiffness
-        np.add.at(stiffness, (ia, ia), k_r)
-        np.add.at(stiffness, (ib, ib), k_r)
-        np.add.at(stiffness, (ia, ib), -k_r)
-        np.add.at(stiffness, (ib, ia), -k_r)
-        np.add.at(force, ia, -k_r * theta0)
-        np.add.at(force, ib, k_r * theta0)
-    slots = np.arange(n)
-    stiffness[slots, slots] += layout.guide_stiffness.reshape(-1)
-    damping[slots, slots] += layout.guide_damping.reshape(-1)
+    n = 6 * layout.n_bodies
+    stiffness, damping, force = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
+    _assemble(
+        np.asarray(layout.spring_bodies, dtype=np.int64).reshape(-1, 3),
+        np.asarray(layout.spring_points, dtype=float).reshape(-1, 2, 3), layout.height,
+        np.asarray(layout.spring_stiffness, dtype=float).reshape(-1, 3),
+        np.asarray(layout.spring_damping, dtype=float).reshape(-1, 3),
+        np.asarray(layout.spring_preload, dtype=float).reshape(-1, 3),
+        np.asarray(layout.rot_bodies, dtype=np.int64).reshape(-1, 2),
+        np.asarray(layout.rot_axis, dtype=np.int64), np.asarray(layout.rot_stiffness, float),
+        layout.guide_stiffness.reshape(-1), layout.guide_damping.reshape(-1),
+        frames.rotation, frames.origin, frames_ahead.rotation, frames_ahead.origin,
+        frames_behind.rotation, frames_behind.origin, float(speed), float(ds),
+        stiffness, damping, force)
     return SuspensionForces(stiffness=stiffness, damping=damping, force=force)
+
+
+@njit(cache=True)
+def _relative(rot, f, a):
+    """R_fa = R_fᵀ·R_a, the rotation from the frame of body a to that of body f."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = rot[f, 0, i] * rot[a, 0, k] + rot[f, 1, i] * rot[a, 1, k] \
+                + rot[f, 2, i] * rot[a, 2, k]
+    return out
+
+
+@njit(cache=True)
+def _deformation(a, b, f, point_a, point_b, height, rot, origin):
+    """c = R_fᵀ(r_a − r_b) + R_fa·(h_a e_z + a_a) − R_fb·(h_b e_z + a_b), shape (3,)."""
+    r_fa, r_fb = _relative(rot, f, a), _relative(rot, f, b)
+    arm_a, arm_b = point_a.copy(), point_b.copy()
+    arm_a[2] += height[a]
+    arm_b[2] += height[b]
+    c = np.empty(3)
+    for i in range(3):
+        c[i] = (rot[f, 0, i] * (origin[a, 0] - origin[b, 0])
+                + rot[f, 1, i] * (origin[a, 1] - origin[b, 1])
+                + rot[f, 2, i] * (origin[a, 2] - origin[b, 2]))
+        c[i] += r_fa[i, 0] * arm_a[0] + r_fa[i, 1] * arm_a[1] + r_fa[i, 2] * arm_a[2]
+        c[i] -= r_fb[i, 0] * arm_b[0] + r_fb[i, 1] * arm_b[1] + r_fb[i, 2] * arm_b[2]
+    return c
+
+
+@njit(cache=True)
+def _times_skew(m, v):
+    """M·ṽ for a 3 × 3 matrix M (ṽ·w = v × w)."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        out[i, 0] = m[i, 1] * v[2] - m[i, 2] * v[1]
+        out[i, 1] = m[i, 2] * v[0] - m[i, 0] * v[2]
+        out[i, 2] = m[i, 0] * v[1] - m[i, 1] * v[0]
+    return out
+
+
+@njit(cache=True)
+def _assemble(bodies, points, height, k_e, c_e, preload, rot_bodies, rot_axis, k_rot,
+              guide_k, guide_c, rot, origin, rot_ahead, origin_ahead, rot_behind,
+              origin_behind, speed, ds, stiffness, damping, force):
+    """Kernel of :func:`suspension_forces`: per element the 3 × 12 map L = [G_a | −G_b] on
+    the slots of a and b adds Lᵀ·diag(k)·L, Lᵀ·diag(c)·L and Lᵀ·f_e, then the geometric
+    stiffness of the preload, the rotational springs and the guides."""
+    local = np.empty((3, 12))
+    cols = np.empty(12, dtype=np.int64)
+    for e in range(bodies.shape[0]):
+        a, b, f = bodies[e, 0], bodies[e, 1], bodies[e, 2]
+        pa, pb = points[e, 0], points[e, 1]
+        c = _deformation(a, b, f, pa, pb, height, rot, origin)
+        c_rate = speed * (_deformation(a, b, f, pa, pb, height, rot_ahead, origin_ahead)
+                          - _deformation(a, b, f, pa, pb, height, rot_behind, origin_behind)
+                          ) / (2 * ds)
+        r_fa, r_fb = _relative(rot, f, a), _relative(rot, f, b)
+        arm_a, arm_b = _times_skew(r_fa, pa), _times_skew(r_fb, pb)
+        for i in range(3):
+            for j in range(3):
+                local[i, j], local[i, 3 + j] = r_fa[i, j], -arm_a[i, j]
+                local[i, 6 + j], local[i, 9 + j] = -r_fb[i, j], arm_b[i, j]
+        for j in range(6):
+            cols[j], cols[6 + j] = 6 * a + j, 6 * b + j
+        f_e = preload[e] - k_e[e] * c - c_e[e] * c_rate
+        for p in range(12):
+            for q in range(12):
+                k_pq, c_pq = 0.0, 0.0
+                for i in range(3):
+                    k_pq += local[i, p] * k_e[e, i] * local[i, q]
+                    c_pq += local[i, p] * c_e[e, i] * local[i, q]
+                stiffness[cols[p], cols[q]] += k_pq
+                damping[cols[p], cols[q]] += c_pq
+            for i in range(3):
+                force[cols[p]] += local[i, p] * f_e[i]
+        # geometric stiffness of the preload P at rotating attachment points: −P̃_a·ã_a on
+        # body a (P_a = R_faᵀP), +P̃_b·ã_b on body b
+        _add_geometric_stiffness(stiffness, a, r_fa, pa, preload[e], -1.0)
+        _add_geometric_stiffness(stiffness, b, r_fb, pb, preload[e], 1.0)
+    for r in range(rot_bodies.shape[0]):
+        a, b = rot_bodies[r, 0], rot_bodies[r, 1]
+        rel = _relative(rot, b, a)
+        axis = rot_axis[r] - 3
+        vee = 0.5 * (rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1])[axis]
+        ia, ib = 6 * a + rot_axis[r], 6 * b + rot_axis[r]
+        stiffness[ia, ia] += k_rot[r]
+        stiffness[ib, ib] += k_rot[r]
+        stiffness[ia, ib] -= k_rot[r]
+        stiffness[ib, ia] -= k_rot[r]
+        force[ia] -= k_rot[r] * vee
+        force[ib] += k_rot[r] * vee
+    for i in range(guide_k.shape[0]):
+        stiffness[i, i] += guide_k[i]
+        damping[i, i] += guide_c[i]
+
+
+@njit(cache=True)
+def _add_geometric_stiffness(stiffness, body, r_f, point, preload, sign):
+    """Add sign·P̃_i·ã_i, P_i = R_fiᵀP, to the rotation block of ``body``."""
+    load = np.empty(3)
+    for j in range(3):
+        load[j] = r_f[0, j] * preload[0] + r_f[1, j] * preload[1] + r_f[2, j] * preload[2]
+    geo = _times_skew(_skew(load), point)
+    for i in range(3):
+        for j in range(3):
+            stiffness[6 * body + 3 + i, 6 * body + 3 + j] += sign * geo[i, j]
+
+
+@njit(cache=True)
+def _skew(v):
+    out = np.zeros((3, 3))
+    out[0, 1], out[0, 2] = -v[2], v[1]
+    out[1, 0], out[1, 2] = v[2], -v[0]
+    out[2, 0], out[2, 1] = -v[1], v[0]
+    return out

@@ -14,7 +14,9 @@ deck axis and the contact-point positions). Frames and signs follow DEVELOPERS.m
   rail is higher), so that in H, y_T = (0, cos φ, −sin φ) and z_T = (0, sin φ, cos φ).
 
 Curvature and cant vary linearly along a clothoid and are constant on tangents and arcs.
-All evaluations are vectorised over arc lengths.
+All evaluations are vectorised over arc lengths. :meth:`TrackLine.points` returns every
+quantity of a set of points from one lookup (a compiled kernel), for the per-step use of the
+vehicle; the separate methods are the reference it is tested against.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Alignment", "Arc", "Clothoid", "Segment", "Tangent", "TrackLine"]
+__all__ = ["Alignment", "Arc", "Clothoid", "Segment", "Tangent", "TrackLine", "TrackPoints"]
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(12)
 
@@ -216,6 +219,33 @@ class Alignment:
         return TrackLine(self, offset)
 
 
+@dataclass(frozen=True)
+class TrackPoints:
+    """Geometry of a track centre line at n arc lengths s (:meth:`TrackLine.points`).
+
+    Attributes
+    ----------
+    curvature, curvature_rate
+        Curvature of the track centre line κ/(1 − κe) [1/m], positive turning left, and its
+        derivative along s [1/m²], shape (n,).
+    cant, cant_rate, cant_rate_rate
+        Cant angle φ [rad] (positive when the right rail is higher), dφ/ds [rad/m] and
+        d²φ/ds² [rad/m²] (non-zero on an offset track where κ varies), shape (n,).
+    frame
+        Canted track frame T(s) in G, columns x_T, y_T, z_T, shape (n, 3, 3).
+    position
+        Position of the centre line in G [m], z = 0, shape (n, 3).
+    """
+
+    curvature: NDArray
+    curvature_rate: NDArray
+    cant: NDArray
+    cant_rate: NDArray
+    cant_rate_rate: NDArray
+    frame: NDArray
+    position: NDArray
+
+
 class TrackLine:
     """A track centre line parallel to an alignment, parametrised by its own arc length s.
 
@@ -323,3 +353,163 @@ class TrackLine:
         rot[:, 1, 1], rot[:, 2, 1] = c, -sn
         rot[:, 1, 2], rot[:, 2, 2] = sn, c
         return h @ rot
+
+    def points(self, s: ArrayLike) -> TrackPoints:
+        """Every quantity of :class:`TrackPoints` at arc lengths ``s`` [m], shape (n,).
+
+        Equal to round-off to :meth:`curvature`, :meth:`cant`, :meth:`cant_rate`,
+        :meth:`frame` and :meth:`position` (and to the alignment's curvature rate over the
+        scale factor cubed), from one σ(s) lookup and one segment search per point; the
+        positions use the same quadrature summed in the same order. Outside the table, σ(s)
+        is extended linearly as by :meth:`sigma`.
+        """
+        s = np.ascontiguousarray(s, dtype=float).reshape(-1)
+        grid, svals = self._table
+        n = len(s)
+        points = TrackPoints(np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                             np.empty((n, 3, 3)), np.empty((n, 3)))
+        _track_points(s, grid, svals, self.offset, self._segment_table, points.curvature,
+                      points.curvature_rate, points.cant, points.cant_rate,
+                      points.cant_rate_rate, points.frame, points.position)
+        return points
+
+    def uniform_around(self, s: ArrayLike, margin: float) -> bool:
+        """Whether curvature and cant have one constant value over [min(s) − margin,
+        max(s) + margin] [m] (the interval lies on one tangent or arc, or on adjacent ones
+        alike), so that frames in it differ by a rigid motion only."""
+        grid, svals = self._table
+        s = np.asarray(s, dtype=float).reshape(-1)
+        return _uniform_around(s, float(margin), grid, svals, self.offset, self._segment_table)
+
+    @cached_property
+    def _segment_table(self) -> NDArray:
+        """Per segment: start, length, κ0, κ1, φ0, φ1, ψ at the start, east, north (nseg, 9)."""
+        al = self.alignment
+        return np.column_stack([al._starts, al._lengths, al._k0, al._k1, al._c0, al._c1,
+                                al._psi_start, al._pos_start])
+
+
+@njit(cache=True)
+def _bisect_right(a: NDArray, x: float) -> int:
+    """np.searchsorted(a, x, side="right") for increasing ``a``: the number of a[i] ≤ x."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True)
+def _interp(x: float, xp: NDArray, fp: NDArray) -> float:
+    """np.interp on increasing ``xp`` (constant beyond the ends)."""
+    last = xp.shape[0] - 1
+    if x >= xp[last]:
+        return fp[last]
+    if x <= xp[0]:
+        return fp[0]
+    j = _bisect_right(xp, x) - 1
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
+
+
+@njit(cache=True)
+def _segment_of(sigma: float, starts: NDArray) -> int:
+    idx = _bisect_right(starts, sigma) - 1
+    return min(max(idx, 0), starts.shape[0] - 1)
+
+
+@njit(cache=True)
+def _chord(psi0: float, k0: float, k_rate: float, loc: float, nodes: NDArray,
+           weights: NDArray) -> tuple[float, float]:
+    """:meth:`Alignment._chord` of one point: the quadrature summed in NumPy's order for 12
+    terms (pairs of the first eight, then the rest), so that positions agree to the bit."""
+    east, north = np.empty(12), np.empty(12)
+    for g in range(12):
+        node = 0.5 * loc * (nodes[g] + 1.0)
+        w = 0.5 * loc * weights[g]
+        psi = psi0 - (k0 * node + 0.5 * k_rate * node**2)
+        east[g] = w * np.sin(psi)
+        north[g] = w * np.cos(psi)
+    return _sum12(east), _sum12(north)
+
+
+@njit(cache=True)
+def _sum12(a: NDArray) -> float:
+    total = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    for g in range(8, 12):
+        total += a[g]
+    return total
+
+
+@njit(cache=True)
+def _sigma(si, grid, svals, offset, segments):
+    """σ(s) of :meth:`TrackLine.sigma` at one arc length, and its segment."""
+    last = grid.shape[0] - 1
+    starts = segments[:, 0]
+    if np.isnan(si):
+        return np.nan, segments.shape[0] - 1
+    if si < 0.0:
+        j = _segment_of(0.0, starts)
+        k_end = segments[j, 2] + (segments[j, 3] - segments[j, 2]) * (0.0 - starts[j]) \
+            / segments[j, 1]
+        sigma = si / (1.0 - k_end * offset)
+    elif si > svals[last]:
+        j = _segment_of(grid[last], starts)
+        k_end = segments[j, 2] + (segments[j, 3] - segments[j, 2]) \
+            * (grid[last] - starts[j]) / segments[j, 1]
+        sigma = grid[last] + (si - svals[last]) / (1.0 - k_end * offset)
+    else:
+        sigma = _interp(si, svals, grid)
+    return sigma, _segment_of(sigma, starts)
+
+
+@njit(cache=True)
+def _uniform_around(s, margin, grid, svals, offset, segments) -> bool:
+    """Kernel of :meth:`TrackLine.uniform_around`."""
+    low, high = s[0], s[0]
+    for i in range(s.shape[0]):
+        if np.isnan(s[i]):
+            return False
+        low, high = min(low, s[i]), max(high, s[i])
+    low, high = low - margin, high + margin
+    first = _sigma(low, grid, svals, offset, segments)[1]
+    last = _sigma(high, grid, svals, offset, segments)[1]
+    k, c = segments[first, 2], segments[first, 4]
+    for j in range(first, last + 1):
+        if segments[j, 2] != k or segments[j, 3] != k or segments[j, 4] != c \
+                or segments[j, 5] != c:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _track_points(s, grid, svals, offset, segments, kappa, dkappa, phi, dphi, ddphi, frame,
+                  position):
+    """Kernel of :meth:`TrackLine.points`: the separate methods' formulas, written into the
+    arrays of a :class:`TrackPoints`."""
+    nodes, weights = _GAUSS_X, _GAUSS_W
+    for i in range(s.shape[0]):
+        sigma, j = _sigma(s[i], grid, svals, offset, segments)
+        length, k0, k1, c0, c1, psi0 = segments[j, 1:7]
+        loc = sigma - segments[j, 0]
+        k_rate = (k1 - k0) / length
+        k = k0 + (k1 - k0) * loc / length
+        scale = 1.0 - k * offset
+        kappa[i] = k / (1.0 - k * offset)
+        dkappa[i] = k_rate / scale**3
+        phi[i] = c0 + (c1 - c0) * loc / length
+        dphi[i] = (c1 - c0) / length / scale
+        ddphi[i] = dphi[i] * scale * offset * dkappa[i]
+        psi = psi0 - (k0 * loc + 0.5 * k_rate * loc**2)
+        east, north = _chord(psi0, k0, k_rate, loc, nodes, weights)
+        sp, cp = np.sin(psi), np.cos(psi)
+        c, sn = np.cos(phi[i]), np.sin(phi[i])
+        frame[i, 0, 0], frame[i, 0, 1], frame[i, 0, 2] = sp, -cp * c, -cp * sn
+        frame[i, 1, 0], frame[i, 1, 1], frame[i, 1, 2] = cp, sp * c, sp * sn
+        frame[i, 2, 0], frame[i, 2, 1], frame[i, 2, 2] = 0.0, -sn, c
+        position[i, 0] = segments[j, 7] + east + offset * -cp
+        position[i, 1] = segments[j, 8] + north + offset * sp
+        position[i, 2] = 0.0

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cosim.fmu_build.c_vehicle import SOURCE as C_SOURCE
 from cosim.fmu_build.c_vehicle import build_c_vehicle
-from cosim.fmu_build.python_fmus import build_bridge_fmu, build_vehicle_fmu
+from cosim.fmu_build.python_fmus import PACKAGE_CHOOSER, build_bridge_fmu, build_vehicle_fmu
 from cosim.paths import DEFAULT_FMU_DIR, REPO_ROOT
 
 __all__ = ["BuildReport", "build_all"]
@@ -99,11 +99,12 @@ def build_all(out: str | Path | None = None, n_contacts: int = 80,
         raise ValueError(f"n_contacts must be at least 1, got {n_contacts}")
     folder = Path(out) if out is not None else DEFAULT_FMU_DIR
     folder.mkdir(parents=True, exist_ok=True)
-    physics = _package_files("bridge_fmu") + _package_files("vehicle_fmu")
+    physics = [*_package_files("bridge_fmu"), *_package_files("vehicle_fmu"), PACKAGE_CHOOSER]
     return [
         _build_if_needed(folder / "bridge.fmu", physics, f"n_contacts={n_contacts}",
                          lambda p: build_bridge_fmu(p, n_contacts), force),
-        _build_if_needed(folder / "vehicle.fmu", _package_files("vehicle_fmu"), "",
+        _build_if_needed(folder / "vehicle.fmu", [*_package_files("vehicle_fmu"), PACKAGE_CHOOSER],
+                         "",
                          build_vehicle_fmu, force),
         _build_if_needed(folder / "vehicle_c.fmu", [C_SOURCE], "", build_c_vehicle, force),
     ]

@@ -1,7 +1,8 @@
 """Build the pythonfmu bridge and vehicle FMUs with their physics packages bundled.
 
 Each FMU carries, in ``resources/``, its slave module (unique name: ``cosim_bridge_slave``,
-``cosim_vehicle_slave``), the physics packages it imports (``bridge_fmu``, ``vehicle_fmu``)
+``cosim_vehicle_slave``), the physics packages it imports (``bridge_fmu``, ``vehicle_fmu``),
+``cosim_fmu_packages.py`` (which of those copies a slave imports, see that module)
 and, for the bridge, ``cosim_bridge_structure.toml`` holding the structural parameter
 ``n_contacts``: each instance reads it from its own resources folder, so bridge FMUs of
 different slot counts can share a process. The modelDescription is completed afterwards
@@ -30,7 +31,11 @@ from cosim.interface.variables import (
 )
 from cosim.paths import REPO_ROOT
 
-__all__ = ["STRUCTURE_FILE", "build_bridge_fmu", "build_vehicle_fmu"]
+__all__ = ["PACKAGE_CHOOSER", "STRUCTURE_FILE", "build_bridge_fmu", "build_vehicle_fmu"]
+
+PACKAGE_CHOOSER = REPO_ROOT / "fmus" / "python" / "cosim_fmu_packages.py"
+"""Module bundled beside each slave: it imports an installed copy of the physics packages
+when that is identical to the bundled one, so that their compiled kernels' cache persists."""
 
 STRUCTURE_FILE = "cosim_bridge_structure.toml"
 """Resources file of the bridge FMU with its slot count (``n_contacts = N``)."""
@@ -74,6 +79,7 @@ def _build(script: Path, out: Path, packages: list[str], extra: dict[str, str],
     with tempfile.TemporaryDirectory(prefix="cosim_fmu_src_") as tmp:
         tmp_path = Path(tmp)
         project = [_copy_package(_PACKAGES[p], tmp_path / p) for p in packages]
+        project.append(Path(shutil.copy(PACKAGE_CHOOSER, tmp_path / PACKAGE_CHOOSER.name)))
         for name, text in extra.items():
             (tmp_path / name).write_text(text)
             project.append(tmp_path / name)

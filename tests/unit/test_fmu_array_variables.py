@@ -49,3 +49,41 @@ def test_requests_outside_the_arrays_take_the_generic_path(slave):
     assert slave.get_real(some) == Fmi2Slave.get_real(slave, some)
     with pytest.raises(TypeError):
         slave.set_real(_reals(slave, "output")[:1], [1.0])
+
+
+def _of_type(slave: Fmi2Slave, kind: str, causality: str) -> list[int]:
+    return [v.value_reference for v in slave.vars.values()
+            if type(v).__name__ == kind and v.causality.name == causality]
+
+
+def test_bulk_integer_and_boolean_inputs_match_the_per_variable_path():
+    """The bridge's discrete inputs (contact[i].track, contact[i].active) written in bulk,
+    in shuffled order, read back identically through pythonfmu's own getters, and bulk reads
+    equal per-variable reads, with Python int and bool values."""
+    slave = CosimBridge(instance_name="b", n_contacts=6)
+    rng = np.random.default_rng(5)
+    for kind, draw in (("Integer", lambda n: [int(v) for v in rng.integers(1, 3, n)]),
+                       ("Boolean", lambda n: [bool(v) for v in rng.integers(0, 2, n)])):
+        vrs = list(rng.permutation(_of_type(slave, kind, "input")))
+        assert len(vrs) == 6
+        values = draw(len(vrs))
+        setter, getter = (f"set_{kind.lower()}", f"get_{kind.lower()}")
+        getattr(slave, setter)(vrs, values)
+        assert getattr(Fmi2Slave, getter)(slave, vrs) == values
+        bulk = getattr(slave, getter)(vrs)
+        assert bulk == values
+        assert all(type(v) is type(values[0]) for v in bulk)
+
+
+def test_bulk_integer_and_boolean_outputs_of_the_vehicle_match_the_per_variable_path():
+    """The vehicle's discrete outputs (wheel[k].track, wheel[k].on_bridge) read in bulk equal
+    pythonfmu's per-variable reads after the buffers change."""
+    slave = CosimVehicle(instance_name="v")
+    rng = np.random.default_rng(9)
+    slave._track_out[:] = rng.integers(1, 3, slave._track_out.shape)
+    slave._on_bridge[:] = rng.integers(0, 2, slave._on_bridge.shape).astype(bool)
+    for kind in ("Integer", "Boolean"):
+        vrs = list(rng.permutation(_of_type(slave, kind, "output")))
+        assert len(vrs) == 8
+        getter = f"get_{kind.lower()}"
+        assert getattr(slave, getter)(vrs) == getattr(Fmi2Slave, getter)(slave, vrs)

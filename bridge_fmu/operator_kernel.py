@@ -1,0 +1,146 @@
+"""Compiled assembly of the rail interpolation operators of a set of contact points (the
+per-macro-step part of :class:`bridge_fmu.rail_operator.RailOperatorCache`).
+
+The same formulas as :func:`bridge_fmu.deck_interpolation.section_point_matrix`,
+:meth:`DeckInterpolation.point_matrix` and :meth:`DeckInterpolation.rail_matrices`, evaluated
+point by point with numba instead of as some forty NumPy operations on (5m, 3, 12) arrays: for
+each of the five arc-length stencil points of each contact point, the 3 × 12 matrix of the
+rail-head displacement (track-frame components) per global element dof, the central
+differences in s, and the product with the element's rows of T (independent dofs). Agreement
+with the NumPy path is to round-off (``tests/unit/test_bridge_operator_kernel.py``).
+
+Units: lengths [m], arc lengths [m]; matrices are dimensionless (per dof: m/m, m/rad).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["rail_operator_data"]
+
+
+@njit(cache=True)
+def _section_point(x: float, length: float, r: np.ndarray, out: np.ndarray,
+                   trans: np.ndarray, rot: np.ndarray) -> None:
+    """``section_point_matrix`` of one point into ``out`` (3, 12), element frame
+    (``trans``, ``rot``: scratch arrays (3, 12))."""
+    L = length
+    xi = x / L
+    lin = (1.0 - xi, xi)
+    herm = (1 - 3 * xi**2 + 2 * xi**3, L * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3,
+            L * (-(xi**2) + xi**3))
+    dherm = ((-6 * xi + 6 * xi**2) / L, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / L,
+             -2 * xi + 3 * xi**2)
+    sign = (1.0, -1.0, 1.0, -1.0)
+    bend_y = (1, 5, 7, 11)
+    bend_z = (2, 4, 8, 10)
+    trans[:] = 0.0
+    rot[:] = 0.0
+    trans[0, 0], trans[0, 6] = lin[0], lin[1]
+    rot[0, 3], rot[0, 9] = lin[0], lin[1]
+    for j in range(4):
+        trans[1, bend_y[j]] = herm[j]
+        trans[2, bend_z[j]] = herm[j] * sign[j]
+        rot[1, bend_z[j]] = -dherm[j] * sign[j]
+        rot[2, bend_y[j]] = dherm[j]
+    rx, ry, rz = r[0], r[1], r[2]
+    for c in range(12):  # θ × r = −r × θ
+        out[0, c] = trans[0, c] + rot[1, c] * rz - rot[2, c] * ry
+        out[1, c] = trans[1, c] + rot[2, c] * rx - rot[0, c] * rz
+        out[2, c] = trans[2, c] + rot[0, c] * ry - rot[1, c] * rx
+
+
+@njit(cache=True)
+def _rail_point(e: int, sigma: float, position: np.ndarray, frame: np.ndarray,
+                rotations: np.ndarray, lengths: np.ndarray, deck_sigma: np.ndarray,
+                starts: np.ndarray, out: np.ndarray, scratch: np.ndarray) -> None:
+    """Track-frame components of the displacement of one rail point per global dof of its
+    deck element ``e``, into ``out`` (3, 12) (``rail_matrices`` for one point;
+    ``scratch``: (5, 3, 12))."""
+    R = rotations[e]
+    L = lengths[e]
+    x = L * (sigma - deck_sigma[e]) / (deck_sigma[e + 1] - deck_sigma[e])
+    d0, d1, d2 = (position[0] - starts[e, 0], position[1] - starts[e, 1],
+                  position[2] - starts[e, 2])
+    r = scratch[4, 0, :3]
+    for i in range(3):
+        r[i] = R[0, i] * d0 + R[1, i] * d1 + R[2, i] * d2
+    r[0] -= x
+    local = scratch[0]
+    _section_point(x, L, r, local, scratch[2], scratch[3])
+    # global N = R·local_b·Rᵀ per 3 × 3 block b, then the track frame: Fᵀ·N
+    left = scratch[1]
+    for i in range(3):
+        for c in range(12):
+            left[i, c] = R[i, 0] * local[0, c] + R[i, 1] * local[1, c] + R[i, 2] * local[2, c]
+    glob = scratch[2]
+    for i in range(3):
+        for b in range(4):
+            for j in range(3):
+                glob[i, 3 * b + j] = (left[i, 3 * b] * R[j, 0] + left[i, 3 * b + 1] * R[j, 1]
+                                      + left[i, 3 * b + 2] * R[j, 2])
+    for i in range(3):
+        for c in range(12):
+            out[i, c] = frame[0, i] * glob[0, c] + frame[1, i] * glob[1, c] \
+                + frame[2, i] * glob[2, c]
+
+
+@njit(cache=True)
+def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_sigma, starts,
+                       element_t, ds):
+    """CSR data of N, ∂N/∂s and ∂²N/∂s² on the independent dofs for m contact points.
+
+    Parameters
+    ----------
+    elem
+        Deck element of each contact point (m,).
+    sigma, position, frame
+        Deck arc length [m] (5m,), rail-point position in G [m] (5m, 3) and track frame
+        (5m, 3, 3) at the five stencil arc lengths s, s + δ, s + 2δ, s − δ, s − 2δ (blocks of
+        m, in that order).
+    rotations, lengths, deck_sigma, starts
+        Deck element frames (ne, 3, 3), lengths [m] (ne,), node arc lengths [m] (ne + 1,)
+        and start-node positions [m] (ne, 3).
+    element_t
+        Rows of T on each element's independent dofs (ne, 12, w).
+    ds
+        Stencil step δ [m].
+
+    Returns
+    -------
+    data0, data1, data2
+        (m, 3, w): row 3i + c of N, ∂N/∂s and ∂²N/∂s² of point i on the w independent dofs
+        of its element (five-point central differences for the derivatives).
+    """
+    m = elem.shape[0]
+    w = element_t.shape[2]
+    out0 = np.zeros((m, 3, w))
+    out1 = np.zeros((m, 3, w))
+    out2 = np.zeros((m, 3, w))
+    stencil = np.empty((5, 3, 12))
+    scratch = np.empty((5, 3, 12))
+    v = np.empty((3, 3, 12))  # N, ∂N/∂s, ∂²N/∂s² of a point on its element's dofs
+    for p in range(m):
+        e = elem[p]
+        for k in range(5):
+            q = k * m + p
+            _rail_point(e, sigma[q], position[q], frame[q], rotations, lengths, deck_sigma,
+                        starts, stencil[k], scratch)
+        t = element_t[e]  # N, ∂N/∂s, ∂²N/∂s² of the point on its element's dofs
+        for i in range(3):
+            for c in range(12):
+                b0 = stencil[0, i, c]
+                bp, bpp, bm, bmm = stencil[1, i, c], stencil[2, i, c], stencil[3, i, c], \
+                    stencil[4, i, c]
+                v[0, i, c] = b0
+                v[1, i, c] = (8 * (bp - bm) - (bpp - bmm)) / (12 * ds)
+                v[2, i, c] = (16 * (bp + bm) - (bpp + bmm) - 30 * b0) / (12 * ds**2)
+        for d, out in enumerate((out0, out1, out2)):
+            for i in range(3):
+                for j in range(w):
+                    acc = 0.0
+                    for c in range(12):
+                        acc += v[d, i, c] * t[c, j]
+                    out[p, i, j] = acc
+    return out0, out1, out2

@@ -1,0 +1,91 @@
+"""Which copy of the physics packages the pythonfmu slaves import
+(``fmus/python/cosim_fmu_packages.py``, bundled in both FMUs).
+
+An FMU extracted to a fresh folder must import the installed packages when they are
+byte-identical to its bundled copy (their compiled kernels' cache persists beside them), and
+its own copy otherwise. Each case loads the FMU with FMPy in a fresh interpreter, so that no
+package is imported beforehand, and reports the file ``vehicle_fmu`` was imported from.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from cosim.paths import REPO_ROOT
+from cosim.study.fmus import project_fmus
+
+CHOOSER = REPO_ROOT / "fmus" / "python"
+
+_PROBE = """
+import json, sys
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+unzip = sys.argv[1]
+md = read_model_description(unzip + "/modelDescription.xml")
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
+fmu.instantiate()
+print(json.dumps({name: sys.modules[name].__file__ for name in ("vehicle_fmu", "bridge_fmu")
+                  if name in sys.modules}))
+fmu.freeInstance()
+"""
+
+
+def _imported_from(unzip: Path) -> dict[str, str]:
+    out = subprocess.run([sys.executable, "-c", _PROBE, str(unzip)], capture_output=True,
+                         text=True, timeout=120, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def fmus() -> tuple[Path, Path]:
+    return project_fmus(80)
+
+
+def test_digest_ignores_caches_and_slave_modules_but_not_content(tmp_path: Path) -> None:
+    sys.path.insert(0, str(CHOOSER))
+    try:
+        from cosim_fmu_packages import package_digest
+    finally:
+        sys.path.remove(str(CHOOSER))
+    pkg = tmp_path / "pkg"
+    (pkg / "data").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("x = 1\n")
+    (pkg / "data" / "a.toml").write_text("a = 1\n")
+    base = package_digest(pkg)
+    (pkg / "__pycache__").mkdir()
+    (pkg / "__pycache__" / "m.nbi").write_bytes(b"cache")
+    (pkg / "cosim_pkg_slave.py").write_text("slave\n")
+    assert package_digest(pkg) == base
+    (pkg / "data" / "a.toml").write_text("a = 2\n")
+    assert package_digest(pkg) != base
+
+
+@pytest.mark.parametrize("which", ["vehicle", "bridge"])
+def test_identical_installed_packages_are_imported(fmus, tmp_path: Path, which: str) -> None:
+    bridge, vehicle = fmus
+    fmu = vehicle if which == "vehicle" else bridge
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(tmp_path)
+    files = _imported_from(tmp_path)
+    installed = REPO_ROOT / "vehicle_fmu" / "__init__.py"
+    assert Path(files["vehicle_fmu"]).resolve() == installed.resolve()
+    if which == "bridge":
+        assert Path(files["bridge_fmu"]).resolve() == (REPO_ROOT / "bridge_fmu"
+                                                        / "__init__.py").resolve()
+
+
+def test_a_bundled_copy_that_differs_is_used(fmus, tmp_path: Path) -> None:
+    _, vehicle = fmus
+    with zipfile.ZipFile(vehicle) as archive:
+        archive.extractall(tmp_path)
+    changed = tmp_path / "resources" / "vehicle_fmu" / "__init__.py"
+    changed.write_text(changed.read_text() + "\n# a different build\n")
+    files = _imported_from(tmp_path)
+    assert Path(files["vehicle_fmu"]).resolve() == changed.resolve()

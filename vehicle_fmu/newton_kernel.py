@@ -1,0 +1,400 @@
+"""Compiled Newton iteration of one implicit vehicle step (the hot path of
+:meth:`vehicle_fmu.model.VehicleModel.step`).
+
+The equations are those of :meth:`VehicleModel._evaluate` and of the Newton loop in
+``VehicleModel.step`` (see :mod:`vehicle_fmu.model`): the same residual, the same analytic
+Jacobian, the same convergence test, evaluated in the same order, so that the results agree
+with the NumPy formulation to round-off (``tests/unit/test_vehicle_newton_kernel.py``).
+What differs is only how the work is laid out:
+
+- the kernel is compiled with numba, so the ~80 small array operations of an evaluation do
+  not each pay NumPy's per-call overhead;
+- the creep terms touch, for each wheel, only the few coordinates of its wheelset
+  (``wheel_dofs``): the creep Jacobian's outer products are formed on those blocks instead of
+  over all ``n_dof`` × ``n_dof`` entries;
+- the reduction T of rigid contact (one unit entry per column plus the roll-from-lateral
+  entries λ/β) is applied as a list of its non-zero entries.
+
+Units are those of the model: coordinates [m, rad], forces [N, N·m], times [s]. Arrays are
+float64 and C-contiguous; shapes use n (DOF), nx (independent DOF), nw (wheels), nb (bodies).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["CreepConstants", "bdf2_step", "creep_forces", "newton_base", "newton_step"]
+
+#: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (see vehicle_fmu.creep)
+_AREA_POWERS = (1.0, 1.0, 1.5, 2.0)
+
+
+class CreepConstants:
+    """Constants of the creep law of one vehicle, as the kernel takes them.
+
+    ``size`` k with c = (k·N)^(1/3) [m³/N], ``semi_axes`` (m_a, m_b) of the ellipse,
+    ``coefficients`` G·scale·(C11, C22, C23, C33) [Pa], ``friction`` μ (see
+    :class:`vehicle_fmu.creep.CreepLaw`).
+    """
+
+    def __init__(self, law) -> None:
+        size, m_a, m_b, cij = law._ellipse
+        self.size = float(size)
+        self.semi_axes = (float(m_a), float(m_b))
+        self.coefficients = np.ascontiguousarray(
+            np.asarray(cij, dtype=float) * law.shear_modulus * law.scale)
+        self.friction = float(law.friction)
+
+
+@njit(cache=True)
+def creep_forces(xi, magnitude, size, m_a, m_b, coef, friction):
+    """Shen–Hedrick–Elkins creep forces of nw contacts (``CreepLaw.forces``).
+
+    Parameters
+    ----------
+    xi
+        Creepages (ξx, ξy, φ), (nw, 3).
+    magnitude
+        Normal force magnitudes [N], (nw,).
+    size, m_a, m_b, coef, friction
+        See :class:`CreepConstants`.
+
+    Returns
+    -------
+    forces (nw, 3), jacobian ∂F/∂ξ (nw, 3, 3), normal_rate ∂F/∂N (nw, 3).
+    """
+    nw = xi.shape[0]
+    forces = np.zeros((nw, 3))
+    jac = np.zeros((nw, 3, 3))
+    rate = np.zeros((nw, 3))
+    for k in range(nw):
+        n_k = magnitude[k]
+        c = np.cbrt(size * max(n_k, 0.0))
+        ab = (m_a * c) * (m_b * c)
+        f11 = ab ** _AREA_POWERS[0] * coef[0]
+        f22 = ab ** _AREA_POWERS[1] * coef[1]
+        f23 = ab ** _AREA_POWERS[2] * coef[2]
+        f33 = ab ** _AREA_POWERS[3] * coef[3]
+        safe = n_k if n_k > 0 else 1.0
+        r11 = f11 * (_AREA_POWERS[0] * 2.0 / 3.0) / safe
+        r22 = f22 * (_AREA_POWERS[1] * 2.0 / 3.0) / safe
+        r23 = f23 * (_AREA_POWERS[2] * 2.0 / 3.0) / safe
+        r33 = f33 * (_AREA_POWERS[3] * 2.0 / 3.0) / safe
+        xi_x, xi_y, spin = xi[k, 0], xi[k, 1], xi[k, 2]
+        fx = -f11 * xi_x
+        fy = -f22 * xi_y - f23 * spin
+        mz = f23 * xi_y - f33 * spin
+        limit = friction * max(n_k, 0.0)
+        if not limit > 0.0:
+            continue  # no load: no force, zero derivatives
+        resultant = math.hypot(fx, fy)
+        u = resultant / limit
+        if u <= 3.0:
+            eps = 1.0 - u / 3.0 + u**2 / 27.0
+            deps_du = -1.0 / 3.0 + 2.0 * u / 27.0
+        else:
+            eps = 1.0 / u
+            deps_du = -1.0 / u**2
+        inv_res = 1.0 / resultant if resultant > 0.0 else 0.0
+        g = inv_res * (deps_du / limit)
+        d0, d1, d2 = -f11 * fx * g, -f22 * fy * g, -f23 * fy * g
+        f_lin = (fx, fy, mz)
+        lin = ((-f11, 0.0, 0.0), (0.0, -f22, -f23), (0.0, f23, -f33))
+        for i in range(3):
+            forces[k, i] = eps * f_lin[i]
+            jac[k, i, 0] = eps * lin[i][0] + f_lin[i] * d0
+            jac[k, i, 1] = eps * lin[i][1] + f_lin[i] * d1
+            jac[k, i, 2] = eps * lin[i][2] + f_lin[i] * d2
+        lr = (-r11 * xi_x, -r22 * xi_y - r23 * spin, r23 * xi_y - r33 * spin)
+        res_rate = (fx * lr[0] + fy * lr[1]) / resultant if resultant > 0.0 else 0.0
+        u_rate = res_rate / limit - u / n_k
+        for i in range(3):
+            rate[k, i] = eps * lr[i] + f_lin[i] * (deps_du * u_rate)
+    return forces, jac, rate
+
+
+@njit(cache=True)
+def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
+              frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
+              pair_rows, pair_cols, pair_body, pair_i, pair_j,
+              gap, c_u, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
+              normal, size, m_a, m_b, coef, friction):
+    """One evaluation of ``VehicleModel._evaluate``: F, the parts of −∂F/∂q and −∂F/∂q̇ beyond
+    the frame-fixed K0 and C0 (gyroscopic, creep and Hertz terms), N, ∂F/∂N, ξ, creep."""
+    n = q.shape[0]
+    nw = gap.shape[0]
+    nb = frame_rate.shape[0]
+    force = force0 + ground @ ground_acc - stiffness0 @ q - damping0 @ qd
+    kq = np.zeros((n, n))
+    kqd = np.zeros((n, n))
+    # gyroscopic moments −ω × (I·ω + h_s), ω = v·Ω + θ̇, and their θ̇-derivative
+    omega = frame_rate.copy()
+    for r in range(rot_dof.shape[0]):
+        omega[rot_body[r], rot_axis[r]] += qd[rot_dof[r]]
+    moment = np.empty((nb, 3))
+    d_rot = np.empty((nb, 3, 3))
+    for b in range(nb):
+        w0, w1, w2 = omega[b, 0], omega[b, 1], omega[b, 2]
+        i0, i1, i2 = inertia[b, 0], inertia[b, 1], inertia[b, 2]
+        h0, h1, h2 = i0 * w0, i1 * w1 + spin_momentum[b], i2 * w2
+        moment[b, 0] = -(w1 * h2 - w2 * h1)
+        moment[b, 1] = -(w2 * h0 - w0 * h2)
+        moment[b, 2] = -(w0 * h1 - w1 * h0)
+        # −(ω̃·diag(I) − h̃)
+        d_rot[b, 0, 0] = 0.0
+        d_rot[b, 0, 1] = -(-w2 * i1 + h2)
+        d_rot[b, 0, 2] = -(w1 * i2 - h1)
+        d_rot[b, 1, 0] = -(w2 * i0 - h2)
+        d_rot[b, 1, 1] = 0.0
+        d_rot[b, 1, 2] = -(-w0 * i2 + h0)
+        d_rot[b, 2, 0] = -(-w1 * i0 + h1)
+        d_rot[b, 2, 1] = -(w0 * i1 - h0)
+        d_rot[b, 2, 2] = 0.0
+    for r in range(rot_dof.shape[0]):
+        force[rot_dof[r]] += moment[rot_body[r], rot_axis[r]]
+    for e in range(pair_rows.shape[0]):
+        kqd[pair_rows[e], pair_cols[e]] -= d_rot[pair_body[e], pair_i[e], pair_j[e]]
+    stiff = np.zeros(nw)
+    if hertz:
+        normal = np.empty(nw)
+        for k in range(nw):
+            g_k = -c_u[k]
+            for j in range(n):
+                g_k += gap[k, j] * q[j]
+            pen = max(-g_k, 0.0)
+            normal[k] = hertz_stiffness * pen**1.5
+            stiff[k] = 1.5 * hertz_stiffness * math.sqrt(pen)
+        for k in range(nw):
+            for i in range(n):
+                force[i] += gap[k, i] * normal[k]
+                if stiff[k] != 0.0 and gap[k, i] != 0.0:
+                    for j in range(n):
+                        kq[i, j] += gap[k, i] * stiff[k] * gap[k, j]
+    # creepages ξ = X_q·q + X_v·q̇ + ξ0 on each wheel's own coordinates
+    m = wheel_dofs.shape[1]
+    xi = xi0.copy()
+    for k in range(nw):
+        for i in range(3):
+            acc = 0.0
+            for a in range(m):
+                d = wheel_dofs[k, a]
+                acc += xq[k, i, d] * q[d] + creep_v[k, i, d] * qd[d]
+            xi[k, i] += acc
+    magnitude = np.empty(nw)
+    for k in range(nw):
+        magnitude[k] = max(normal[k], 0.0) * root
+    creep, dcreep, dcreep_dn = creep_forces(xi, magnitude, size, m_a, m_b, coef, friction)
+    d_dn = np.zeros((n, nw))
+    for k in range(nw):
+        for a in range(m):
+            d = wheel_dofs[k, a]
+            f_d = 0.0
+            r_d = 0.0
+            for i in range(3):
+                f_d += creep_map_loc[k, a, i] * creep[k, i]
+                r_d += creep_map_loc[k, a, i] * dcreep_dn[k, i] * root
+            force[d] += f_d
+            d_dn[d, k] += r_d
+        # −∂(creep map · F(ξ))/∂q on the wheel's block: cmap · (∂F/∂ξ) · X
+        for a in range(m):
+            row = wheel_dofs[k, a]
+            for c in range(m):
+                col = wheel_dofs[k, c]
+                s_q = 0.0
+                s_v = 0.0
+                for i in range(3):
+                    ci = creep_map_loc[k, a, i]
+                    if ci == 0.0:
+                        continue
+                    for j in range(3):
+                        s_q += ci * dcreep[k, i, j] * xq[k, j, col]
+                        s_v += ci * dcreep[k, i, j] * creep_v[k, j, col]
+                kq[row, col] -= s_q
+                kqd[row, col] -= s_v
+    if hertz:
+        for i in range(n):
+            for k in range(nw):
+                if d_dn[i, k] != 0.0 and stiff[k] != 0.0:
+                    for j in range(n):
+                        kq[i, j] += d_dn[i, k] * stiff[k] * gap[k, j]
+    return force, kq, kqd, normal, d_dn, xi, creep
+
+
+@njit(cache=True)
+def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part, n):
+    """q = T·ind + E·c with T given by its non-zero entries."""
+    out = rail_map @ rail_part
+    for e in range(t_rows.shape[0]):
+        out[t_rows[e]] += t_vals[e] * ind_part[t_cols[e]]
+    return out
+
+
+@njit(cache=True)
+def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
+                normal_scaled):
+    """The frame-fixed part of the Newton matrix for one geometry and step: with
+    B0 = bh·C0 + bh²·K0, returns (B0·T, TᵀMT + Tᵀ·B0·T, S_N·M⁻¹·B0·T); an iteration adds
+    only the sparse state-dependent terms."""
+    n = stiffness0.shape[0]
+    nx = reduced_mass.shape[0]
+    d_dx = np.zeros((n, nx))
+    for e in range(t_rows.shape[0]):
+        r, c, v = t_rows[e], t_cols[e], t_vals[e]
+        for i in range(n):
+            d_dx[i, c] += v * (bh * damping0[i, r] + bh**2 * stiffness0[i, r])
+    jac = reduced_mass.copy()
+    for e in range(t_rows.shape[0]):
+        r, c, v = t_rows[e], t_cols[e], t_vals[e]
+        for j in range(nx):
+            jac[c, j] += v * d_dx[r, j]
+    return d_dx, jac, normal_scaled @ d_dx
+
+
+@njit(cache=True)
+def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_acc,
+                force0, ground, stiffness0, damping0, xq,
+                frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
+                pair_rows, pair_cols, pair_body, pair_i, pair_j,
+                gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
+                size, m_a, m_b, coef, friction,
+                t_rows, t_cols, t_vals, rail_map, mass, normal_solve,
+                base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
+                max_iter, weight):
+    """Newton's method on the end-of-step accelerations (and, rigid, the normal forces).
+
+    Returns ``(x, normal, creep, xi, iterations, increment)``: the independent accelerations
+    x (nx,), the normal forces N (nw,) (Hertz: those of the last evaluation), the creep forces
+    and creepages of the last evaluation (nw, 3), the iterations taken (0 if the increment did
+    not fall below ``tol`` within ``max_iter``), and the last increment [m].
+    """
+    n = mass.shape[0]
+    nx = x0.shape[0]
+    nw = gap.shape[0]
+    x = x0.copy()
+    normal = normal0.copy()
+    full = np.zeros((nx + nw, nx + nw))
+    rhs = np.empty(nx + nw)
+    increment = np.inf
+    creep = np.zeros((nw, 3))
+    xi = np.zeros((nw, 3))
+    ev_normal = normal.copy()
+    iterations = 0
+    for iteration in range(max_iter):
+        q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
+        qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)
+        qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a, n)
+        force, kq, kqd, ev_normal, d_dn, xi, creep = _evaluate(
+            q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0, frame_rate,
+            inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
+            pair_body, pair_i, pair_j, gap, c_u, creep_v, wheel_dofs, creep_map_loc, root,
+            hertz, hertz_stiffness, normal, size, m_a, m_b, coef, friction)
+        # residual Tᵀ(M·q̈ − F), d_dx = (bh·Kqd + bh²·Kq)·T, jac = TᵀMT + Tᵀ·d_dx
+        gen = mass * qdd - force
+        residual = np.zeros(nx)
+        for e in range(t_rows.shape[0]):
+            residual[t_cols[e]] += t_vals[e] * gen[t_rows[e]]
+        blend = bh * kqd + bh**2 * kq
+        d_dx = base_d_dx.copy()
+        for e in range(t_rows.shape[0]):
+            r, c, v = t_rows[e], t_cols[e], t_vals[e]
+            for i in range(n):
+                d_dx[i, c] += v * blend[i, r]
+        jac = base_jac.copy()
+        for e in range(t_rows.shape[0]):
+            r, c, v = t_rows[e], t_cols[e], t_vals[e]
+            for j in range(nx):
+                jac[c, j] += v * (d_dx[r, j] - base_d_dx[r, j])
+        if rigid:
+            # N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
+            acc_free = qdd - force / mass
+            res_n = normal - normal_solve @ acc_free
+            for i in range(nx):
+                for j in range(nx):
+                    full[i, j] = jac[i, j]
+                for k in range(nw):
+                    full[i, nx + k] = 0.0
+            for e in range(t_rows.shape[0]):
+                r, c, v = t_rows[e], t_cols[e], t_vals[e]
+                for k in range(nw):
+                    full[c, nx + k] -= v * d_dn[r, k]
+            lower = base_lower + normal_scaled @ (d_dx - base_d_dx)
+            corner = normal_scaled @ d_dn
+            for k in range(nw):
+                for j in range(nx):
+                    full[nx + k, j] = -normal_of_x[k, j] - lower[k, j]
+                for j in range(nw):
+                    full[nx + k, nx + j] = corner[k, j] + (1.0 if j == k else 0.0)
+            for i in range(nx):
+                rhs[i] = -residual[i]
+            for k in range(nw):
+                rhs[nx + k] = -res_n[k]
+            sol = np.linalg.solve(full, rhs)
+            dx = sol[:nx]
+            dn = sol[nx:]
+            normal = normal + dn
+            change = np.max(np.abs(dn)) if nw else 0.0
+        else:
+            dx = np.linalg.solve(jac, -residual)
+            change = 0.0
+        x = x + dx
+        increment = bh**2 * np.max(np.abs(dx))
+        if increment < tol and change < 1e-8 * weight:
+            iterations = iteration + 1
+            break
+    if not rigid:
+        normal = ev_normal
+    return x, normal, creep, xi, iterations, increment
+
+
+@njit(cache=True)
+def _rail_offset(rail, side, conicity):
+    """c_k = u_z − σλu_y of rail motions (nw, 2) (``ContactGeometry.rail_offset``)."""
+    return rail[:, 1] - side * conicity * rail[:, 0]
+
+
+@njit(cache=True)
+def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
+              rail_a, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed, ground_acc,
+              force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
+              rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j,
+              gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a,
+              m_b, coef, friction, t_rows, t_cols, t_vals, rail_map, mass, normal_solve,
+              base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter,
+              weight):
+    """One variable-step BDF2 step of ``VehicleModel.step`` from its start state.
+
+    ``x0`` and ``normal0`` start Newton's method (the start state's independent
+    accelerations and normal forces, or the solution of a previous call with the same start
+    state and nearly the same inputs). Predictor (coefficients a1, a2 and β·h = ``bh`` of
+    the step), rail offsets of the
+    end-of-step rail motion (nw, 2 each: y, z components), the creepages' constant part,
+    :func:`newton_step`, and the end-of-step coordinates. Returns
+    ``(q, q̇, q̈, N, creep, ξ, iterations, increment)`` (iterations 0: not converged).
+    """
+    vel_pred = a1 * qd0[ind] + a2 * qd_prev[ind]
+    pos_pred = a1 * q0[ind] + a2 * q_prev[ind] + bh * vel_pred
+    c_u = _rail_offset(rail_u, side, conicity)
+    c_v = _rail_offset(rail_v, side, conicity)
+    c_a = _rail_offset(rail_a, side, conicity)
+    nw = side.shape[0]
+    xi0 = np.empty((nw, 3))
+    for k in range(nw):  # ContactGeometry.creepage_constant
+        sl = side[k] * conicity
+        xi0[k, 0] = -yaw_rate[k] * side[k] * semi_spacing + sl * rail_u[k, 0] / wheel_radius
+        xi0[k, 1] = -rail_v[k, 0] / speed
+        xi0[k, 2] = yaw_rate[k] - sl / wheel_radius
+    x, normal, creep, xi, iterations, increment = newton_step(
+        pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_acc, force0,
+        ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum, rot_dof,
+        rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
+        wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
+        friction, t_rows, t_cols, t_vals, rail_map, mass, normal_solve, base_d_dx, base_jac,
+        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+    n = mass.shape[0]
+    q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
+    qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)
+    qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a, n)
+    return q, qd, qdd, normal, creep, xi, iterations, increment

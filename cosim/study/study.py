@@ -77,6 +77,15 @@ def _run_one(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path |
     return run_scenario(sc, out_file, case=run.case, progress=progress, base_dir=base_dir)
 
 
+def single_threaded_blas() -> None:
+    """Limit BLAS and OpenMP to one thread in this process (a study worker): with one run per
+    core, their own thread pools oversubscribe the cores and make the small dense products
+    of the physics several times slower (``docs/performance.md``)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
 def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | None = None,
               workers: int = 1, starts_s: tuple[float, ...] = TIMING_STARTS_S,
               progress: bool = False) -> StudyOutcome:
@@ -111,7 +120,7 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
                 log.error("study run %s failed: %s", path.name, exc)
                 failures.append((path, f"{type(exc).__name__}: {exc}"))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded_blas) as pool:
             futures = [pool.submit(_run_one, scenario, run, path, base, False)
                        for run, path in zip(runs, files, strict=True)]
             for path, future in zip(files, futures, strict=True):

@@ -214,7 +214,8 @@ class VehicleModel:
         support = []
         for k in range(cg.n_wheels):
             used = (np.any(cg.creep_q[k] != 0, axis=0) | np.any(cg.creep_q_kappa[k] != 0, axis=0)
-                    | np.any(cg.creep_v[k] != 0, axis=0) | np.any(cg.creep_map[:, k] != 0, axis=1))
+                    | np.any(cg.creep_v[k] != 0, axis=0) | np.any(cg.creep_map[:, k] != 0, axis=1)
+                    | (cg.gap[k] != 0))
             support.append(np.flatnonzero(used))
         width = max((len(d) for d in support), default=0)
         wheel_dofs = np.zeros((cg.n_wheels, width), dtype=np.int64)
@@ -223,7 +224,8 @@ class VehicleModel:
             spare = np.setdiff1d(np.arange(lay.n_dof), dofs)[: width - len(dofs)]
             wheel_dofs[k] = np.concatenate([dofs, spare])
         red = self._reduction
-        t_rows, t_cols = np.nonzero(red)
+        t_rows, t_cols = np.nonzero(red)  # row-major: sorted by row
+        t_row_start = np.searchsorted(t_rows, np.arange(lay.n_dof + 1)).astype(np.int64)
         creep = CreepConstants(self.creep_law)
         _, normal_of_x, normal_scaled = self._newton_constants
         contiguous = np.ascontiguousarray
@@ -240,6 +242,8 @@ class VehicleModel:
             m_a=creep.semi_axes[0], m_b=creep.semi_axes[1], coef=creep.coefficients,
             friction=creep.friction, t_rows=t_rows.astype(np.int64),
             t_cols=t_cols.astype(np.int64), t_vals=contiguous(red[t_rows, t_cols]),
+            t_row_start=t_row_start, t_row_cols=t_cols.astype(np.int64),
+            t_row_vals=contiguous(red[t_rows, t_cols]),
             rail_map=contiguous(self._rail_map), mass=contiguous(self.mass),
             normal_solve=contiguous(self._normal_solve),
             normal_of_x=contiguous(normal_of_x),

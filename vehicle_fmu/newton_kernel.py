@@ -123,13 +123,20 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
               gap, c_u, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
               normal, size, m_a, m_b, coef, friction):
     """One evaluation of ``VehicleModel._evaluate``: F, the parts of −∂F/∂q and −∂F/∂q̇ beyond
-    the frame-fixed K0 and C0 (gyroscopic, creep and Hertz terms), N, ∂F/∂N, ξ, creep."""
+    the frame-fixed K0 and C0, N, ∂F/∂N, ξ, creep.
+
+    The state-dependent Jacobian parts are sparse and returned so: the creep and Hertz terms
+    of wheel k on its own coordinates ``wheel_dofs[k]`` as blocks (nw, m, m) of −∂F/∂q and
+    −∂F/∂q̇, and the gyroscopic terms of −∂F/∂q̇ at the pairs (``pair_rows``, ``pair_cols``).
+    """
     n = q.shape[0]
     nw = gap.shape[0]
     nb = frame_rate.shape[0]
+    m = wheel_dofs.shape[1]
     force = force0 + ground @ ground_acc - stiffness0 @ q - damping0 @ qd
-    kq = np.zeros((n, n))
-    kqd = np.zeros((n, n))
+    block_q = np.zeros((nw, m, m))
+    block_qd = np.zeros((nw, m, m))
+    gyro = np.empty(pair_rows.shape[0])
     # gyroscopic moments −ω × (I·ω + h_s), ω = v·Ω + θ̇, and their θ̇-derivative
     omega = frame_rate.copy()
     for r in range(rot_dof.shape[0]):
@@ -156,7 +163,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
     for r in range(rot_dof.shape[0]):
         force[rot_dof[r]] += moment[rot_body[r], rot_axis[r]]
     for e in range(pair_rows.shape[0]):
-        kqd[pair_rows[e], pair_cols[e]] -= d_rot[pair_body[e], pair_i[e], pair_j[e]]
+        gyro[e] = -d_rot[pair_body[e], pair_i[e], pair_j[e]]
     stiff = np.zeros(nw)
     if hertz:
         normal = np.empty(nw)
@@ -170,11 +177,12 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
         for k in range(nw):
             for i in range(n):
                 force[i] += gap[k, i] * normal[k]
-                if stiff[k] != 0.0 and gap[k, i] != 0.0:
-                    for j in range(n):
-                        kq[i, j] += gap[k, i] * stiff[k] * gap[k, j]
+            if stiff[k] != 0.0:  # Gᵀ·C_H'·G on the wheel's coordinates
+                for a in range(m):
+                    for c in range(m):
+                        block_q[k, a, c] += (gap[k, wheel_dofs[k, a]] * stiff[k]
+                                             * gap[k, wheel_dofs[k, c]])
     # creepages ξ = X_q·q + X_v·q̇ + ξ0 on each wheel's own coordinates
-    m = wheel_dofs.shape[1]
     xi = xi0.copy()
     for k in range(nw):
         for i in range(3):
@@ -200,7 +208,6 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
             d_dn[d, k] += r_d
         # −∂(creep map · F(ξ))/∂q on the wheel's block: cmap · (∂F/∂ξ) · X
         for a in range(m):
-            row = wheel_dofs[k, a]
             for c in range(m):
                 col = wheel_dofs[k, c]
                 s_q = 0.0
@@ -212,15 +219,17 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
                     for j in range(3):
                         s_q += ci * dcreep[k, i, j] * xq[k, j, col]
                         s_v += ci * dcreep[k, i, j] * creep_v[k, j, col]
-                kq[row, col] -= s_q
-                kqd[row, col] -= s_v
-    if hertz:
-        for i in range(n):
-            for k in range(nw):
-                if d_dn[i, k] != 0.0 and stiff[k] != 0.0:
-                    for j in range(n):
-                        kq[i, j] += d_dn[i, k] * stiff[k] * gap[k, j]
-    return force, kq, kqd, normal, d_dn, xi, creep
+                block_q[k, a, c] -= s_q
+                block_qd[k, a, c] -= s_v
+    if hertz:  # ∂F/∂N · C_H' · G: rows of the wheel's creep map, columns of its gap
+        for k in range(nw):
+            if stiff[k] != 0.0:
+                for a in range(m):
+                    r_k = d_dn[wheel_dofs[k, a], k]
+                    if r_k != 0.0:
+                        for c in range(m):
+                            block_q[k, a, c] += r_k * stiff[k] * gap[k, wheel_dofs[k, c]]
+    return force, block_q, block_qd, gyro, normal, d_dn, xi, creep
 
 
 @njit(cache=True)
@@ -260,9 +269,9 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 pair_rows, pair_cols, pair_body, pair_i, pair_j,
                 gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
                 size, m_a, m_b, coef, friction,
-                t_rows, t_cols, t_vals, rail_map, mass, normal_solve,
-                base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
-                max_iter, weight):
+                t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals, rail_map, mass,
+                normal_solve, base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid,
+                tol, max_iter, weight):
     """Newton's method on the end-of-step accelerations (and, rigid, the normal forces).
 
     Returns ``(x, normal, creep, xi, iterations, increment)``: the independent accelerations
@@ -286,7 +295,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
         q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
         qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)
         qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a, n)
-        force, kq, kqd, ev_normal, d_dn, xi, creep = _evaluate(
+        force, block_q, block_qd, gyro, ev_normal, d_dn, xi, creep = _evaluate(
             q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0, frame_rate,
             inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
             pair_body, pair_i, pair_j, gap, c_u, creep_v, wheel_dofs, creep_map_loc, root,
@@ -296,17 +305,28 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
         residual = np.zeros(nx)
         for e in range(t_rows.shape[0]):
             residual[t_cols[e]] += t_vals[e] * gen[t_rows[e]]
-        blend = bh * kqd + bh**2 * kq
-        d_dx = base_d_dx.copy()
-        for e in range(t_rows.shape[0]):
-            r, c, v = t_rows[e], t_cols[e], t_vals[e]
-            for i in range(n):
-                d_dx[i, c] += v * blend[i, r]
+        # (bh·ΔKqd + bh²·ΔKq)·T of the sparse state-dependent terms, by T's rows
+        delta = np.zeros((n, nx))
+        m = wheel_dofs.shape[1]
+        for k in range(nw):
+            for a in range(m):
+                r = wheel_dofs[k, a]
+                for c in range(m):
+                    b = bh * block_qd[k, a, c] + bh**2 * block_q[k, a, c]
+                    if b != 0.0:
+                        rc = wheel_dofs[k, c]
+                        for p in range(t_row_start[rc], t_row_start[rc + 1]):
+                            delta[r, t_row_cols[p]] += b * t_row_vals[p]
+        for e in range(pair_rows.shape[0]):
+            b = bh * gyro[e]
+            rc = pair_cols[e]
+            for p in range(t_row_start[rc], t_row_start[rc + 1]):
+                delta[pair_rows[e], t_row_cols[p]] += b * t_row_vals[p]
         jac = base_jac.copy()
         for e in range(t_rows.shape[0]):
             r, c, v = t_rows[e], t_cols[e], t_vals[e]
             for j in range(nx):
-                jac[c, j] += v * (d_dx[r, j] - base_d_dx[r, j])
+                jac[c, j] += v * delta[r, j]
         if rigid:
             # N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
             acc_free = qdd - force / mass
@@ -320,7 +340,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 r, c, v = t_rows[e], t_cols[e], t_vals[e]
                 for k in range(nw):
                     full[c, nx + k] -= v * d_dn[r, k]
-            lower = base_lower + normal_scaled @ (d_dx - base_d_dx)
+            lower = base_lower + normal_scaled @ delta
             corner = normal_scaled @ d_dn
             for k in range(nw):
                 for j in range(nx):
@@ -361,9 +381,9 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
               force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
               rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j,
               gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a,
-              m_b, coef, friction, t_rows, t_cols, t_vals, rail_map, mass, normal_solve,
-              base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter,
-              weight):
+              m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals,
+              rail_map, mass, normal_solve, base_d_dx, base_jac, base_lower, normal_of_x,
+              normal_scaled, rigid, tol, max_iter, weight):
     """One variable-step BDF2 step of ``VehicleModel.step`` from its start state.
 
     ``x0`` and ``normal0`` start Newton's method (the start state's independent
@@ -391,8 +411,9 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
         ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum, rot_dof,
         rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
         wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
-        friction, t_rows, t_cols, t_vals, rail_map, mass, normal_solve, base_d_dx, base_jac,
-        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+        friction, t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals, rail_map, mass,
+        normal_solve, base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
+        max_iter, weight)
     n = mass.shape[0]
     q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
     qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)

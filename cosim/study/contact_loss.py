@@ -42,6 +42,10 @@ log = logging.getLogger(__name__)
 POLICIES = ("stop", "warn")
 """Values of ``solver.on_contact_loss``."""
 
+WARNED_EVENTS = 10
+"""Losses of contact logged one warning each per run (policy ``warn``); later ones go to the
+run file's event table only, with one warning saying so."""
+
 
 class ContactLossError(CosimError, RuntimeError):
     """A wheel lost contact under the rigid-contact assumption with policy ``stop``.
@@ -125,8 +129,12 @@ class ContactLossMonitor:
                 self.record(event)
         if self.policy == "stop":
             raise ContactLossError(events)
-        for event in events:
-            log.warning("%s under the rigid-contact assumption", event.describe())
+        for number, event in enumerate(events, start=len(self.events) - len(events) + 1):
+            if number <= WARNED_EVENTS:
+                log.warning("%s under the rigid-contact assumption", event.describe())
+            if number == WARNED_EVENTS:
+                log.warning("further losses of contact are recorded in the run file "
+                            "(/events/contact_loss) without a warning each")
         return events
 
 

@@ -207,12 +207,14 @@ class CosimRecorder(Observer):
             return
         self._count = 0
         nv = self.n_vehicles
-        midpoint, ground, force, floor = np.split(self._rows[:m], self._split, axis=1)
+        # copies: the sink may keep the arrays until the run file's next write, and the block
+        # buffers are reused for the next instants
+        midpoint, ground, force, floor = np.split(self._rows[:m].copy(), self._split, axis=1)
         force = force.reshape(m, nv, WHEELS, 3)
         floor = np.where(self._floor_known, floor.reshape(m, nv, 2, 3), np.nan)
-        on = self._on_rows[:m]
+        on = self._on_rows[:m].copy()
         vehicles = [VehicleSample(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1],
-                                  force=force[:, v], on_bridge=on[:, v].copy(),
+                                  force=force[:, v], on_bridge=on[:, v],
                                   contact=-force[:, v, :, 2] > 0.0)
                     for v in range(nv)]
         self.sink.append_block(self._times[:m].copy(), midpoint, ground, vehicles,

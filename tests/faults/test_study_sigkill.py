@@ -2,14 +2,15 @@
 and holds complete samples up to the last flush: at most one flush interval (``output.flush_s``
 = 1 s, the default) of wall time lost.
 
-The child is the command line itself, running the study fault scenario for 8 s of analysis
-time (about 800 macro steps) with its progress bar on standard error, which reports the
+The child is the command line itself, running the study fault scenario with 2 ms macro steps
+over the whole crossing (about 3400 steps, far more than it can do before the kill on a fast
+machine) with its progress bar on standard error, which reports the
 macro steps recorded; the parent also reads the run file while it is written (SWMR) and kills
 the child about 3 s after its first report. As in ``test_results_crash.py`` and
 ``test_faults_master_sigkill.py``, every step the child reported more than one flush interval
 (plus a margin for the pipe) before the kill must be in the file; its samples must be whole
-rows in every signal and equal a run of the same scenario in this process (to round-off:
-see the test).
+rows in every signal and equal, bit for bit, the first samples of the same run carried to its
+end in this process.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import sys
 import time
 
 import h5py
-from study_fault_scenario import STEP_S, assert_prefix_of, cli_arguments, scenario
+from study_fault_scenario import assert_prefix_of, cli_arguments, scenario
 
 from cosim.results import RunFile, RunFileError
 from cosim.study.run import run_scenario
@@ -31,8 +32,10 @@ MARGIN_S = 0.3
 """Allowance for the pipe and scheduling delay between the child's report and the parent
 reading it (2 cores shared with other work)."""
 RUN_FOR_S = 3.0
-LONG = {"solver__duration_s": 8.0, "earthquake__scale": 1.0}
-"""A run of about 800 steps under the record at its own strength."""
+KILLED_STEP_S = 0.002
+LONG = {"solver__duration_s": 30.0, "solver__step_s": KILLED_STEP_S, "earthquake__scale": 1.0}
+"""A run of about 3400 steps (the crossing ends it at 6.8 s) under the record at its own
+strength: it lasts well beyond the kill (a few milliseconds a step)."""
 
 _STEPS = re.compile(rb"(\d+)/(\d+) \[")
 
@@ -94,11 +97,10 @@ def test_sigkill_of_cosim_run_keeps_every_sample_up_to_the_last_flush(tmp_path):
         f["signals"].visititems(lambda name, ds: lengths.append(ds.shape[0])
                                 if ds.attrs.get("kind") == "series" else None)
         assert lengths and min(lengths) >= f["time"].shape[0] == n
-    # The reference run is cut after n samples, so its modelled line beyond the bridge is
-    # shorter (the plan sizes it to the run): the track geometry's round-off differs, and the
-    # physical signals agree to 1e-13..1e-10 of their peaks (measured), checked at 1e-8. The
-    # coupling residuals, differences of nearly equal iterates, are left out.
+    # The reference is the same run to its end in this process: the samples the killed run
+    # left are its first n, bit for bit (a run cut shorter would model a shorter line beyond
+    # the bridge, whose round-off the coupling iterations carry to the 1e-8 level at 2 ms
+    # steps).
     reference = tmp_path / "reference.h5"
-    run_scenario(scenario(**{**LONG, "solver__duration_s": n * STEP_S}), reference)
-    physical = ("bridge", "ground", "vehicle_01")
-    assert assert_prefix_of(path, reference, of_peak=1e-8, groups=physical) == n
+    run_scenario(scenario(**LONG), reference)
+    assert assert_prefix_of(path, reference) == n

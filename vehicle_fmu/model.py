@@ -242,8 +242,7 @@ class VehicleModel:
             m_a=creep.semi_axes[0], m_b=creep.semi_axes[1], coef=creep.coefficients,
             friction=creep.friction, t_rows=t_rows.astype(np.int64),
             t_cols=t_cols.astype(np.int64), t_vals=contiguous(red[t_rows, t_cols]),
-            t_row_start=t_row_start, t_row_cols=t_cols.astype(np.int64),
-            t_row_vals=contiguous(red[t_rows, t_cols]),
+            t_row_start=t_row_start,
             rail_map=contiguous(self._rail_map), mass=contiguous(self.mass),
             normal_solve=contiguous(self._normal_solve),
             normal_of_x=contiguous(normal_of_x),
@@ -615,7 +614,7 @@ class VehicleModel:
                 xq=contiguous(geo.creep_q), frame_rate=contiguous(loads.frame_rate),
                 inertia=contiguous(loads.inertia),
                 spin_momentum=contiguous(loads.spin_momentum, dtype=float),
-                base_d_dx=base[0], base_jac=base[1], base_lower=base[2]))
+                base_jac=base[0], base_lower=base[1]))
             if len(cache) > 8:
                 cache.clear()
             cache[key] = entry

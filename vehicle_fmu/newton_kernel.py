@@ -13,7 +13,10 @@ What differs is only how the work is laid out:
   (``wheel_dofs``): the creep Jacobian's outer products are formed on those blocks instead of
   over all ``n_dof`` × ``n_dof`` entries;
 - the reduction T of rigid contact (one unit entry per column plus the roll-from-lateral
-  entries λ/β) is applied as a list of its non-zero entries.
+  entries λ/β) is applied as a list of its non-zero entries, sorted by row
+  (``t_rows``, ``t_cols``, ``t_vals``; ``t_row_start`` indexes each row's entries);
+- the state-dependent Jacobian terms (creep and Hertz per wheel block, gyroscopic pairs) are
+  added to a frame-fixed part formed once per instant and step size (:func:`newton_base`).
 
 Units are those of the model: coordinates [m, rad], forces [N, N·m], times [s]. Arrays are
 float64 and C-contiguous; shapes use n (DOF), nx (independent DOF), nw (wheels), nb (bodies).
@@ -233,7 +236,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
 
 
 @njit(cache=True)
-def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part, n):
+def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part):
     """q = T·ind + E·c with T given by its non-zero entries."""
     out = rail_map @ rail_part
     for e in range(t_rows.shape[0]):
@@ -245,8 +248,8 @@ def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part, n):
 def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
                 normal_scaled):
     """The frame-fixed part of the Newton matrix for one geometry and step: with
-    B0 = bh·C0 + bh²·K0, returns (B0·T, TᵀMT + Tᵀ·B0·T, S_N·M⁻¹·B0·T); an iteration adds
-    only the sparse state-dependent terms."""
+    B0 = bh·C0 + bh²·K0, returns (TᵀMT + Tᵀ·B0·T, S_N·M⁻¹·B0·T); an iteration adds only the
+    sparse state-dependent terms."""
     n = stiffness0.shape[0]
     nx = reduced_mass.shape[0]
     d_dx = np.zeros((n, nx))
@@ -259,7 +262,7 @@ def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
         r, c, v = t_rows[e], t_cols[e], t_vals[e]
         for j in range(nx):
             jac[c, j] += v * d_dx[r, j]
-    return d_dx, jac, normal_scaled @ d_dx
+    return jac, normal_scaled @ d_dx
 
 
 @njit(cache=True)
@@ -269,9 +272,8 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 pair_rows, pair_cols, pair_body, pair_i, pair_j,
                 gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
                 size, m_a, m_b, coef, friction,
-                t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals, rail_map, mass,
-                normal_solve, base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid,
-                tol, max_iter, weight):
+                t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
+                base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight):
     """Newton's method on the end-of-step accelerations (and, rigid, the normal forces).
 
     Returns ``(x, normal, creep, xi, iterations, increment)``: the independent accelerations
@@ -292,9 +294,9 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
     ev_normal = normal.copy()
     iterations = 0
     for iteration in range(max_iter):
-        q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
-        qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)
-        qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a, n)
+        q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
+        qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
+        qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)
         force, block_q, block_qd, gyro, ev_normal, d_dn, xi, creep = _evaluate(
             q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0, frame_rate,
             inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
@@ -316,12 +318,12 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                     if b != 0.0:
                         rc = wheel_dofs[k, c]
                         for p in range(t_row_start[rc], t_row_start[rc + 1]):
-                            delta[r, t_row_cols[p]] += b * t_row_vals[p]
+                            delta[r, t_cols[p]] += b * t_vals[p]
         for e in range(pair_rows.shape[0]):
             b = bh * gyro[e]
             rc = pair_cols[e]
             for p in range(t_row_start[rc], t_row_start[rc + 1]):
-                delta[pair_rows[e], t_row_cols[p]] += b * t_row_vals[p]
+                delta[pair_rows[e], t_cols[p]] += b * t_vals[p]
         jac = base_jac.copy()
         for e in range(t_rows.shape[0]):
             r, c, v = t_rows[e], t_cols[e], t_vals[e]
@@ -381,9 +383,9 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
               force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
               rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j,
               gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a,
-              m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals,
-              rail_map, mass, normal_solve, base_d_dx, base_jac, base_lower, normal_of_x,
-              normal_scaled, rigid, tol, max_iter, weight):
+              m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass,
+              normal_solve, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
+              max_iter, weight):
     """One variable-step BDF2 step of ``VehicleModel.step`` from its start state.
 
     ``x0`` and ``normal0`` start Newton's method (the start state's independent
@@ -411,11 +413,9 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
         ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum, rot_dof,
         rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
         wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
-        friction, t_rows, t_cols, t_vals, t_row_start, t_row_cols, t_row_vals, rail_map, mass,
-        normal_solve, base_d_dx, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
-        max_iter, weight)
-    n = mass.shape[0]
-    q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u, n)
-    qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v, n)
-    qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a, n)
+        friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
+        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+    q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
+    qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
+    qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)
     return q, qd, qdd, normal, creep, xi, iterations, increment

@@ -11,13 +11,10 @@ bit for bit.
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import numpy as np
+from sigkill_support import guaranteed_step, kill_after_reports
 
 from cosim.master.execution import Execution
 from cosim.master.hdf5_recorder import read_results
@@ -26,10 +23,6 @@ from cosim.master.schemes import make_scheme
 from cosim.master.testing.systems import oscillator_mocks
 
 H = 0.001
-FLUSH_INTERVAL_S = 1.0
-MARGIN_S = 0.3
-"""Allowance for the pipe and scheduling delay between the child's report and the parent
-reading it (2 cores shared with other work)."""
 
 _CHILD = """
 import sys, time
@@ -51,26 +44,11 @@ Execution(oscillator_mocks(), make_scheme("jacobi"),
 
 def test_sigkill_leaves_every_step_up_to_the_last_flush(tmp_path):
     path = tmp_path / "killed.h5"
-    child = subprocess.Popen([sys.executable, "-c", _CHILD, str(path)],
-                             stdout=subprocess.PIPE, text=True)
-    received = []  # (step, parent clock when its line arrived)
-    try:
-        start = None
-        for line in child.stdout:
-            now = time.monotonic()
-            start = now if start is None else start
-            received.append((int(line), now))
-            if now - start > 3.0:
-                break
-        killed_at = time.monotonic()
-        os.kill(child.pid, signal.SIGKILL)
-    finally:
-        child.wait(timeout=30)
-    assert child.returncode == -signal.SIGKILL
+    received, killed_at = kill_after_reports([sys.executable, "-c", _CHILD, str(path)])
     results = read_results(path)
     assert results["status"] == "running"
     n = len(results["time"])
-    safe = max(step for step, seen in received if seen < killed_at - FLUSH_INTERVAL_S - MARGIN_S)
+    safe = guaranteed_step(received, killed_at)
     assert n - 1 >= safe > 0
     assert np.allclose(results["time"], np.arange(n) * H, rtol=0, atol=1e-12)
     assert len(results["iterations"]) == n - 1

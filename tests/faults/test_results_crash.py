@@ -3,14 +3,11 @@ than one flush interval before the kill, with status ``running``."""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
+from sigkill_support import guaranteed_step, kill_after_reports
 
 from cosim.results import RunFile
 from cosim.results.summary import run_summary
@@ -35,36 +32,17 @@ while True:
     time.sleep(0.002)
 """
 
-FLUSH_INTERVAL_S = 1.0
-MARGIN_S = 0.3
-"""Allowance for the pipe and scheduling delay between the child's append and the parent
-reading its line (2 cores shared with other work)."""
 
 
 def test_sigkill_leaves_samples_up_to_the_last_flush(tmp_path):
     path = tmp_path / "killed.h5"
-    child = subprocess.Popen(
-        [sys.executable, "-c", _CHILD, str(path), repr(STEP_S)], stdout=subprocess.PIPE, text=True
-    )
-    received = []  # (step, parent clock when its line arrived)
-    try:
-        start = None
-        for line in child.stdout:
-            now = time.monotonic()
-            start = now if start is None else start
-            received.append((int(line), now))
-            if now - start > 3.0:
-                break
-        killed_at = time.monotonic()
-        os.kill(child.pid, signal.SIGKILL)
-    finally:
-        child.wait()
-    assert child.returncode == -signal.SIGKILL
+    received, killed_at = kill_after_reports(
+        [sys.executable, "-c", _CHILD, str(path), repr(STEP_S)])
     # Plain h5py opens the killed file in SWMR read mode (the writer's flag is still set).
     with h5py.File(path, "r", swmr=True) as f:
         assert f.attrs["status"] == "running"
         n_on_disk = f["time"].shape[0]
-    must_have = max(k for k, t in received if t <= killed_at - FLUSH_INTERVAL_S - MARGIN_S)
+    must_have = guaranteed_step(received, killed_at)
     assert n_on_disk > must_have
     assert n_on_disk <= received[-1][0] + 1
     with RunFile(path) as run:

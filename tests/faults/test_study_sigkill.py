@@ -22,16 +22,12 @@ import sys
 import time
 
 import h5py
+from sigkill_support import RUN_FOR_S, guaranteed_step
 from study_fault_scenario import assert_prefix_of, cli_arguments, scenario
 
 from cosim.results import RunFile, RunFileError
 from cosim.study.run import run_scenario
 
-FLUSH_INTERVAL_S = 1.0
-MARGIN_S = 0.3
-"""Allowance for the pipe and scheduling delay between the child's report and the parent
-reading it (2 cores shared with other work)."""
-RUN_FOR_S = 3.0
 KILLED_STEP_S = 0.002
 LONG = {"solver__duration_s": 30.0, "solver__step_s": KILLED_STEP_S, "earthquake__scale": 1.0}
 """A run of about 3400 steps (the crossing ends it at 6.8 s) under the record at its own
@@ -88,8 +84,7 @@ def test_sigkill_of_cosim_run_keeps_every_sample_up_to_the_last_flush(tmp_path):
     with RunFile(path) as run:
         assert run.status == "running"
         n = run.samples
-    safe = max(steps for steps, seen in reports
-               if seen < killed_at - FLUSH_INTERVAL_S - MARGIN_S)
+    safe = guaranteed_step(reports, killed_at)
     assert n >= safe + 1 > 1  # steps 0..safe
     assert polls and n >= max(count for count, _ in polls)
     with h5py.File(path, "r", swmr=True) as f:  # whole rows: every signal reached len(time)

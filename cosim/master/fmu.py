@@ -136,6 +136,15 @@ class FmuStateHandling:
         call = self.STATE_CALLS[2]
         self._check(call, self._function(call)(self._c, ctypes.byref(state)))
 
+    def _release_all_states(self) -> None:
+        """Release every saved state before the instance is freed (logging, not raising, a
+        failure: the instance is going away)."""
+        for index in list(self._states):
+            try:
+                self.release_state(index)
+            except SubsystemError:
+                log.warning("%s: could not free FMU state %d", self.name, index)
+
 
 class FmuSubsystem(FmuStateHandling, Subsystem):
     """One instance of an FMI 2.0 co-simulation FMU.
@@ -400,14 +409,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
     def terminate(self) -> None:
         if self._fmu is not None and self._c is not None:
-            for index in list(self._states):
-                if self._failed_status >= fmi2.fmi2Error:  # freeing is not allowed any more
-                    self._states.pop(index)
-                    continue
-                try:
-                    self.release_state(index)
-                except SubsystemError:
-                    log.warning("%s: could not free FMU state %d", self.name, index)
+            self._release_all_states()
             try:
                 # FMI 2.0: after fmi2Error only fmi2FreeInstance (or fmi2Reset) is allowed,
                 # after fmi2Fatal nothing at all

@@ -471,11 +471,7 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
 
     def terminate(self) -> None:
         if self._fmu is not None and self._c is not None:
-            for index in list(self._states):
-                try:
-                    self.release_state(index)
-                except SubsystemError:
-                    log.warning("%s: could not free FMU state %d", self.name, index)
+            self._release_all_states()
             try:
                 # FMI 3.0: after fmi3Error only fmi3FreeInstance (or fmi3Reset) is allowed,
                 # after fmi3Fatal nothing at all

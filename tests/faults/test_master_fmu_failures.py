@@ -21,39 +21,12 @@ from cosim.master.fmu import FmiCallError, FmuSubsystem, StepDiscardedError
 from cosim.master.hdf5_recorder import read_results
 from cosim.master.schemes import make_scheme
 from cosim.master.testing.cfmu import build_mass_spring_fmu
-from cosim.master.testing.systems import OSCILLATOR_CONNECTIONS
+from cosim.master.testing.systems import OSCILLATOR_CONNECTIONS, failing_pair_file
 
 
 @pytest.fixture(scope="module")
 def fmu():
     return build_mass_spring_fmu()
-
-
-def write_system(tmp_path, fmu, fail_status: int) -> str:
-    path = tmp_path / "failing.toml"
-    path.write_text(f"""
-name = "failing"
-[[component]]
-name = "left"
-fmu = "{fmu}"
-[component.start]
-x0 = 1.0
-k_couple = 2.0
-[[component]]
-name = "right"
-fmu = "{fmu}"
-[component.start]
-k_couple = 2.0
-fail_time = 0.35
-fail_status = {fail_status}
-[[connection]]
-from = "left.x"
-to = "right.u"
-[[connection]]
-from = "right.x"
-to = "left.u"
-""")
-    return str(path)
 
 
 @pytest.mark.parametrize(("status", "name"), [(2, "fmi2Discard"), (3, "fmi2Error")])
@@ -63,7 +36,7 @@ def test_failure_mid_run_stops_with_a_named_error_and_a_clean_partial_file(
     the instance, fmi2DoStep, the time and the status; the HDF5 file opens, says 'failed'
     with the same message, and holds the four completed times 0, 0.1, 0.2, 0.3 s."""
     out = tmp_path / "partial.h5"
-    code = main(["simulate", write_system(tmp_path, fmu, status), "--stop", "1", "--step",
+    code = main(["simulate", str(failing_pair_file(tmp_path, fmu, status)), "--stop", "1", "--step",
                  "0.1", "--implicit", "--acceleration", "iqn-ils", "-o", str(out)])
     err = capsys.readouterr().err
     assert code == 2

@@ -48,6 +48,7 @@ from cosim.master.testing.systems import (
     K_MIDDLE,
     K_WALL,
     OSCILLATOR_CONNECTIONS,
+    failing_pair_file,
     oscillator_exact,
 )
 from cosim.master.variables import VariableType
@@ -280,33 +281,6 @@ def test_each_subsystem_class_refuses_the_other_fmi_version(fmus):
     assert type(fmu_subsystem(fmi3, "b")) is Fmu3Subsystem
 
 
-def write_system(tmp_path, fmu, fail_status: int) -> str:
-    path = tmp_path / "failing.toml"
-    path.write_text(f"""
-name = "failing"
-[[component]]
-name = "left"
-fmu = "{fmu}"
-[component.start]
-x0 = 1.0
-k_couple = 2.0
-[[component]]
-name = "right"
-fmu = "{fmu}"
-[component.start]
-k_couple = 2.0
-fail_time = 0.35
-fail_status = {fail_status}
-[[connection]]
-from = "left.x"
-to = "right.u"
-[[connection]]
-from = "right.x"
-to = "left.u"
-""")
-    return str(path)
-
-
 @pytest.mark.parametrize(("status", "name"), [(2, "fmi3Discard"), (3, "fmi3Error")])
 def test_fmi3_failure_mid_run_is_named_like_the_fmi2_case(tmp_path, fmus, capsys, status,
                                                           name):
@@ -314,7 +288,7 @@ def test_fmi3_failure_mid_run_is_named_like_the_fmi2_case(tmp_path, fmus, capsys
     names the instance, fmi3DoStep, the time and the status; the HDF5 file opens, says
     'failed' and holds the completed times 0, 0.1, 0.2, 0.3 s."""
     out = tmp_path / "partial.h5"
-    code = main(["simulate", write_system(tmp_path, fmus[1], status), "--stop", "1",
+    code = main(["simulate", str(failing_pair_file(tmp_path, fmus[1], status)), "--stop", "1",
                  "--step", "0.1", "--implicit", "--acceleration", "iqn-ils", "-o", str(out)])
     err = capsys.readouterr().err
     assert code == 2

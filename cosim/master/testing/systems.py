@@ -92,3 +92,33 @@ def stiff_monolithic_backward_euler(k_penalty: float, h: float, n_steps: int,
         x = x + h * v
         out.append(x.copy())
     return np.array(out)
+
+
+def failing_pair_file(folder: Path, fmu: Path | str, fail_status: int) -> Path:
+    """A ``cosim simulate`` system file (``failing.toml`` in ``folder``) of two mass–spring
+    test FMUs coupled by their displacements, the right one returning ``fail_status`` from
+    its step at t = 0.35 s (the test FMUs' ``fail_time``/``fail_status`` parameters)."""
+    path = Path(folder) / "failing.toml"
+    path.write_text(f"""
+name = "failing"
+[[component]]
+name = "left"
+fmu = "{fmu}"
+[component.start]
+x0 = 1.0
+k_couple = 2.0
+[[component]]
+name = "right"
+fmu = "{fmu}"
+[component.start]
+k_couple = 2.0
+fail_time = 0.35
+fail_status = {int(fail_status)}
+[[connection]]
+from = "left.x"
+to = "right.u"
+[[connection]]
+from = "right.x"
+to = "left.u"
+""")
+    return path

@@ -10,9 +10,11 @@ dotted key, in one :class:`cosim.errors.ConfigurationError`.
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 import types
 import typing
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
 from cosim.errors import ConfigurationError
@@ -166,6 +168,23 @@ def _build(cls: type[T], data: Mapping[str, Any], prefix: str, problems: list[st
             problems.append(f"{key}: required key missing")
             complete = False
     return cls(**values) if complete else None
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The tables of the TOML file ``path`` (a ``what`` file: "scenario", "sweep").
+
+    Raises
+    ------
+    ConfigurationError
+        The file is missing (context ``what``) or is not TOML (context the file).
+    """
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigurationError([f"{path}: no such file"], what) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
 
 
 def load_dataclass(cls: type[T], data: Mapping[str, Any], context: str = "") -> T:

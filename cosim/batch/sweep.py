@@ -30,7 +30,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import tomllib
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -40,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from cosim.batch.case_id import case_id
+from cosim.config_schema import read_toml
 from cosim.errors import ConfigurationError
 from cosim.scenario.config import Scenario, load_scenario
 
@@ -299,10 +299,5 @@ def load_sweep(path: str | Path) -> Sweep:
         The file is missing, not TOML, or has problems (all listed at once).
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigurationError([f"{path}: no such file"], "sweep") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
+    data = read_toml(path, "sweep")
     return parse_sweep(data, path)

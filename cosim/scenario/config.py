@@ -10,12 +10,19 @@ one :class:`cosim.errors.ConfigurationError`.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from cosim.config_schema import field, in_range, load_dataclass, non_negative, one_of, positive
+from cosim.config_schema import (
+    field,
+    in_range,
+    load_dataclass,
+    non_negative,
+    one_of,
+    positive,
+    read_toml,
+)
 from cosim.errors import ConfigurationError
 
 RETRY_STEP_DIVISOR = 8
@@ -188,12 +195,7 @@ def to_dict(scenario: Scenario) -> dict[str, dict[str, Any]]:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigurationError([f"{path}: no such file"], "scenario") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
+    data = read_toml(path, "scenario")
     return load_dataclass(Scenario, data, context=str(path))
 
 

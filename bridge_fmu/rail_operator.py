@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -40,19 +41,29 @@ class RailOperator:
 
     Attributes
     ----------
+    stacked
+        [N; ∂N/∂s; ∂²N/∂s²], sparse (9n, n_dofs): one sparse product gives all three.
     n0
-        N, sparse (3n, n_dofs): row 3i + c is rail displacement component
-        c ∈ (x_T, y_T, z_T) of point i per dof; its transpose maps rail forces to loads.
-        Rows of inactive points are empty.
+        N, its first 3n rows: row 3i + c is rail displacement component c ∈ (x_T, y_T,
+        z_T) of point i per dof; its transpose maps rail forces to loads. Rows of inactive
+        points are empty.
     d1, d2
-        ∂N/∂s and ∂²N/∂s² [1/m, 1/m²], same layout (convective terms of the kinematics).
+        ∂N/∂s and ∂²N/∂s² [1/m, 1/m²], same layout (convective terms of the kinematics),
+        the next 3n rows each (sliced when first asked for).
     """
 
-    n0: sp.csr_matrix
-    d1: sp.csr_matrix
-    d2: sp.csr_matrix
     stacked: sp.csr_matrix
-    """[N; ∂N/∂s; ∂²N/∂s²] stacked (9n, n_dofs): one sparse product gives all three."""
+    n0: sp.csr_matrix
+
+    @cached_property
+    def d1(self) -> sp.csr_matrix:
+        rows = self.n0.shape[0]
+        return self.stacked[rows:2 * rows]
+
+    @cached_property
+    def d2(self) -> sp.csr_matrix:
+        rows = self.n0.shape[0]
+        return self.stacked[2 * rows:]
 
 
 class RailOperatorCache:
@@ -127,8 +138,7 @@ class RailOperatorCache:
             (np.concatenate(data), np.tile(cols, 3),
              np.concatenate([indptr[:-1], indptr[:-1] + n_nz, indptr + 2 * n_nz])),
             shape=(3 * shape[0], shape[1]))
-        return RailOperator(*(sp.csr_matrix((d, cols, indptr), shape=shape) for d in data),
-                            stacked)
+        return RailOperator(stacked, sp.csr_matrix((data[0], cols, indptr), shape=shape))
 
 
 def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix

@@ -186,6 +186,7 @@ class VehicleModel:
         self._ind = np.array([int(np.flatnonzero(self._reduction[:, c] == 1.0)[0])
                               for c in range(self._reduction.shape[1])])
         self._cache: dict[float, _Geometry] = {}
+        self._instant_cache: dict[tuple[float, float], tuple[_Geometry, dict]] = {}
         self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
@@ -599,7 +600,7 @@ class VehicleModel:
         (:func:`newton_kernel.newton_base`), kept for the repeated steps to the same end time
         of a coupled macro step."""
         key = (geo.t, bh)
-        cache = self.__dict__.setdefault("_instant_cache", {})
+        cache = self._instant_cache
         entry = cache.get(key)
         if entry is None or entry[0] is not geo:
             contiguous = np.ascontiguousarray

@@ -128,21 +128,29 @@ def build_mass_spring_fmu(
     can_get_and_set_state, directional_derivatives
         Capability flags written into the model description (the binary supports both).
     """
-    source = FMU_SOURCES / "test_fmus" / "mass_spring.c"
     xml = mass_spring_model_description(can_get_and_set_state, directional_derivatives)
+    return _build_c_fmu("mass_spring", MASS_SPRING_ID, xml, "linux64", out_dir)
+
+
+def _build_c_fmu(stem: str, model_id: str, xml: str, platform: str,
+                 out_dir: Path | None) -> Path:
+    """Compile ``fmus/test_fmus/<stem>.c`` into ``<stem>_<digest>.fmu`` with ``xml`` as its
+    model description and the binary in ``binaries/<platform>/``; reused while the source
+    and the description are unchanged."""
+    source = FMU_SOURCES / "test_fmus" / f"{stem}.c"
     digest = hashlib.sha1(source.read_bytes() + xml.encode()).hexdigest()[:10]
     out_dir = Path(out_dir) if out_dir is not None else DEFAULT_FMU_DIR / "test_fmus"
     out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / f"mass_spring_{digest}.fmu"
+    target = out_dir / f"{stem}_{digest}.fmu"
     if target.exists():
         return target
     with tempfile.TemporaryDirectory(prefix="cosim-cfmu-", dir=out_dir) as tmp:
-        library = Path(tmp) / f"{MASS_SPRING_ID}.so"
+        library = Path(tmp) / f"{model_id}.so"
         _compile(source, library)
         partial = Path(tmp) / target.name
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("modelDescription.xml", xml)
-            archive.write(library, f"binaries/linux64/{MASS_SPRING_ID}.so")
+            archive.write(library, f"binaries/{platform}/{model_id}.so")
         os.replace(partial, target)  # atomic: concurrent builds cannot see a partial file
     return target
 
@@ -214,20 +222,5 @@ def build_mass_spring3_fmu(
     The binary goes to the FMI 3.0 platform folder ``binaries/x86_64-linux``. Parameters as in
     :func:`build_mass_spring_fmu`.
     """
-    source = FMU_SOURCES / "test_fmus" / "mass_spring3.c"
     xml = mass_spring3_model_description(can_get_and_set_state, directional_derivatives)
-    digest = hashlib.sha1(source.read_bytes() + xml.encode()).hexdigest()[:10]
-    out_dir = Path(out_dir) if out_dir is not None else DEFAULT_FMU_DIR / "test_fmus"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / f"mass_spring3_{digest}.fmu"
-    if target.exists():
-        return target
-    with tempfile.TemporaryDirectory(prefix="cosim-cfmu-", dir=out_dir) as tmp:
-        library = Path(tmp) / f"{MASS_SPRING3_ID}.so"
-        _compile(source, library)
-        partial = Path(tmp) / target.name
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("modelDescription.xml", xml)
-            archive.write(library, f"binaries/x86_64-linux/{MASS_SPRING3_ID}.so")
-        os.replace(partial, target)  # atomic: concurrent builds cannot see a partial file
-    return target
+    return _build_c_fmu("mass_spring3", MASS_SPRING3_ID, xml, "x86_64-linux", out_dir)

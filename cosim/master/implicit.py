@@ -7,6 +7,12 @@ The coupling vector ``x`` is every connected Real input; one iteration maps it t
 (in Gauss–Seidel order, inputs fed by subsystems already stepped in the iteration take the
 fresh values). An :class:`~cosim.master.acceleration.Acceleration` proposes the next ``x``;
 :meth:`ImplicitScheme.interface_jacobian` gives ``H'`` to interface Newton.
+
+A subsystem whose inputs (Real, Integer and Boolean) are bitwise those of its last step in
+the current macro step is not restored and stepped again (``skip_unchanged``): its outputs
+and end-of-step state are those of that step. This holds for any FMU that honours state
+restoration (the same state and inputs give the same outputs); in a train–bridge run it is
+every vehicle not yet on the bridge (its rail inputs stay zero) and the ground source.
 """
 
 from __future__ import annotations
@@ -22,11 +28,13 @@ from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
 from cosim.master.coupling import CoupledSystem, gauss_seidel_order
 from cosim.master.rejection import StepRejectedError
 from cosim.master.schemes import POLICIES, Scheme, StepDiagnostics
-from cosim.master.variables import VariableType
+from cosim.master.variables import TYPES, VariableType
 
 log = logging.getLogger(__name__)
 REAL = VariableType.REAL
 DISCRETE = (VariableType.INTEGER, VariableType.BOOLEAN)
+_STALE = b"stepped; inputs not compared"
+"""Marks a subsystem stepped in this macro step that must be restored and stepped again."""
 
 
 class ImplicitScheme(Scheme):
@@ -49,6 +57,10 @@ class ImplicitScheme(Scheme):
         not converge within ``max_iterations``.
     fd_step
         Relative finite-difference step of the interface Jacobian.
+    skip_unchanged
+        Re-iterations leave a subsystem whose inputs did not change since its last step in
+        the macro step at that step's end (no restore, no step); see the module docstring.
+        ``False`` steps every subsystem in every iteration.
     order, extrapolation, interpolate_inputs
         As for the explicit schemes (order: Gauss–Seidel only).
     """
@@ -59,8 +71,8 @@ class ImplicitScheme(Scheme):
                  measures: Sequence[ConvergenceMeasure] = (),
                  default_measure: ConvergenceMeasure | None = None, min_iterations: int = 1,
                  max_iterations: int = 50, policy: str = "raise", fd_step: float = 1e-6,
-                 order: Sequence[str] | None = None, extrapolation: int = 0,
-                 interpolate_inputs: bool = False) -> None:
+                 skip_unchanged: bool = True, order: Sequence[str] | None = None,
+                 extrapolation: int = 0, interpolate_inputs: bool = False) -> None:
         super().__init__(order, extrapolation, interpolate_inputs)
         problems = []
         if policy not in POLICIES:
@@ -78,6 +90,9 @@ class ImplicitScheme(Scheme):
         self.min_iterations, self.max_iterations = min_iterations, max_iterations
         self.policy = policy
         self.fd_step = fd_step
+        self.skip_unchanged = skip_unchanged
+        self.skipped = 0
+        """Subsystem evaluations skipped because their inputs had not changed (whole run)."""
 
     def initialize(self, system: CoupledSystem) -> None:
         refused = [s.name for s in system.subsystems if not s.capabilities.can_get_and_set_state]
@@ -98,7 +113,7 @@ class ImplicitScheme(Scheme):
 
     # -------------------------------------------------------------- one iteration
     def _evaluate(self, x: np.ndarray, t: float, h: float) -> np.ndarray:
-        sys, stepper = self.system, self.stepper
+        sys = self.system
         u, y = sys.inputs[REAL], sys.outputs[REAL]
         if not self.gauss_seidel:
             u[:] = x
@@ -110,9 +125,21 @@ class ImplicitScheme(Scheme):
                 fresh = y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl]
                 u[sl] = np.where(self.forward[sl], fresh, x[sl])
                 sys.transfer_discrete(block)
-            stepper.advance(i, t, h)
+            last = self._stepped[i]
+            if last is not None:
+                if last is not _STALE and last == self._inputs_of(block):
+                    self.skipped += 1
+                    continue
+                sys.subsystems[i].restore_state(self._states[i])
+            self.stepper.advance(i, t, h)
+            self._stepped[i] = self._inputs_of(block) if self.skip_unchanged else _STALE
         self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
+
+    def _inputs_of(self, block) -> bytes:
+        """The bytes of a block's inputs, all types (what decides whether it steps again)."""
+        sys = self.system
+        return b"".join(sys.inputs[k][block.inputs[k]].tobytes() for k in TYPES)
 
     def _discrete_settled(self) -> bool:
         sys = self.system
@@ -124,15 +151,15 @@ class ImplicitScheme(Scheme):
         self._start()
         self._t, self._h = t, h
         self._states = [s.save_state() for s in sys.subsystems]
+        # per subsystem: None (at the step start), else the inputs of its last step in this
+        # macro step (or _STALE: stepped, re-step it whatever its inputs)
+        self._stepped: list[bytes | None] = [None] * len(sys.subsystems)
         try:
             x = self._predictor()
             self.check.start_step()
             self.acceleration.start_step()
             converged, values = False, []
             for k in range(1, self.max_iterations + 1):
-                if k > 1:
-                    for sub, index in zip(sys.subsystems, self._states, strict=True):
-                        sub.restore_state(index)
                 x_tilde = self._evaluate(x, t, h)
                 values = self.check.values(x, x_tilde)
                 converged = self.check.converged(values) and self._discrete_settled()
@@ -192,6 +219,8 @@ class ImplicitScheme(Scheme):
             u[j] += delta
             stepper.advance(i, self._t, self._h)
             jac[:, j] = (y - saved_y) / delta
+        if len(u):  # the subsystem is left at a perturbed step
+            self._stepped[i] = _STALE
         u[:] = saved_u
         y[:] = saved_y
         for k in DISCRETE:

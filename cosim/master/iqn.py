@@ -14,27 +14,33 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
-from scipy.linalg import qr, solve_triangular
+from scipy.linalg import qr_multiply, solve_triangular
 
 from cosim.master.acceleration import Acceleration
 
 
-def qr_filter(V: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Economic QR of ``V`` after dropping near-dependent columns.
+def filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """``c = argmin ‖V[:, kept]·c + r‖`` after dropping near-dependent columns of ``V``.
 
-    Returns ``(Q, R, kept)`` with ``kept`` the indices of the columns kept, in order. At most
-    as many columns as rows are kept (the first ones: the newest).
+    Returns ``(c, kept)``, ``kept`` the indices of the columns kept, in order. A column goes
+    when its ``|R_ii|`` in the economic QR of the kept columns is below ``eps`` times its norm
+    (the first such column, then the QR is redone); at most as many columns as rows are kept
+    (the first ones: the newest). Rows of ``V`` that are zero in every column do not change
+    ``c`` and are left out of the factorisation, and ``Qᵀr`` is applied from the Householder
+    reflectors without forming ``Q``.
     """
+    rows = np.flatnonzero(np.any(V, axis=1))
+    V, r = V[rows], r[rows]
     kept = np.arange(min(V.shape))
-    while True:
-        Q, R = qr(V[:, kept], mode="economic")
-        norms = np.linalg.norm(V[:, kept], axis=0)
-        bad = np.flatnonzero(np.abs(np.diag(R)) < eps * np.maximum(norms, 1e-300))
+    norms = np.linalg.norm(V, axis=0)
+    while len(kept):
+        qtr, R = qr_multiply(V[:, kept], r, mode="right")
+        bad = np.flatnonzero(np.abs(np.diag(R)) < eps * np.maximum(norms[kept], 1e-300))
         if not len(bad):
-            return Q, R, kept
+            return solve_triangular(R, -qtr), kept
         kept = np.delete(kept, bad[0])
-        if not len(kept):
-            return Q[:, :0], R[:0, :0], kept
+    return np.zeros(0), kept
 
 
 class IQNILS(Acceleration):
@@ -84,10 +90,9 @@ class IQNILS(Acceleration):
         V, W = self._columns()
         if not V:
             return x + self.omega_init * (x_tilde - x)
-        Q, R, kept = qr_filter(np.column_stack(V), self.filter_eps)
+        c, kept = filtered_least_squares(np.column_stack(V), r, self.filter_eps)
         if not len(kept):
             return x + self.omega_init * (x_tilde - x)
-        c = solve_triangular(R, -(Q.T @ r))
         return x_tilde + np.column_stack(W)[:, kept] @ c
 
     def end_step(self, iterations: int, converged: bool) -> None:

@@ -18,7 +18,7 @@ from cosim.master.acceleration import (
     NoAcceleration,
     make_acceleration,
 )
-from cosim.master.iqn import IQNILS, qr_filter
+from cosim.master.iqn import IQNILS, filtered_least_squares
 from cosim.master.newton import InterfaceNewton
 
 
@@ -112,13 +112,24 @@ def test_iqn_ils_reuse_makes_the_next_step_converge_at_once():
     assert e[1] < 1e-8 * e[0]
 
 
-def test_qr_filter_drops_a_dependent_column():
-    """Third column = first + second: the filter keeps two columns, R stays well conditioned."""
+def test_least_squares_filter_drops_a_dependent_column():
+    """Third column = first + second: the filter keeps two columns, and c solves the least-
+    squares problem of the kept ones (numpy's lstsq as the reference); zero rows, left out
+    of the factorisation, change nothing."""
     rng = np.random.default_rng(1)
-    v1, v2 = rng.standard_normal(5), rng.standard_normal(5)
-    Q, R, kept = qr_filter(np.column_stack([v1, v2, v1 + v2]), 1e-8)
+    v1, v2, r = rng.standard_normal(5), rng.standard_normal(5), rng.standard_normal(5)
+    V = np.column_stack([v1, v2, v1 + v2])
+    c, kept = filtered_least_squares(V, r, 1e-8)
     assert list(kept) == [0, 1]
-    assert np.allclose(Q @ R, np.column_stack([v1, v2]))
+    reference = np.linalg.lstsq(V[:, :2], -r, rcond=None)[0]
+    np.testing.assert_allclose(c, reference, rtol=1e-12)
+    padded = np.zeros((9, 3))
+    padded[[0, 2, 3, 6, 8]] = V
+    r_padded = rng.standard_normal(9)
+    r_padded[[0, 2, 3, 6, 8]] = r
+    c_padded, kept_padded = filtered_least_squares(padded, r_padded, 1e-8)
+    assert list(kept_padded) == [0, 1]
+    np.testing.assert_allclose(c_padded, reference, rtol=1e-12)
 
 
 def test_newton_with_the_exact_jacobian_converges_in_one_update():

@@ -20,6 +20,7 @@ from cosim.master.extrapolation import OutputHistory
 from cosim.master.mock import LinearMockSubsystem
 from cosim.master.observers import DiagnosticsRecorder, MemoryRecorder
 from cosim.master.schemes import make_scheme
+from cosim.master.subsystem import Capabilities
 from cosim.master.system import ConnectionSpec
 from cosim.master.testing.systems import oscillator_mocks
 
@@ -228,3 +229,75 @@ def test_min_iterations_are_honoured():
     Execution(gain_loop(2.0, 2.0), scheme, [diagnostics]).run(2.0, 1.0)
     assert list(diagnostics.iterations) == [4, 4]
     assert all(d.outcome == "converged" for d in diagnostics.steps)
+
+
+def _loop_with_a_driven_branch() -> CoupledSystem:
+    """The split oscillator (left ⇄ right, re-iterated) and a branch it does not feed: a
+    decaying ``clock`` (its only input unconnected) driving a static ``listener``."""
+    loop = oscillator_mocks()
+    clock = LinearMockSubsystem("clock", [[-1.0]], [[0.0]], [[1.0]], [[0.0]], [1.0], ["u"],
+                                ["y"])
+    listener = static_gain("listener", 3.0)
+    return CoupledSystem([clock, listener, *loop.subsystems],
+                         [ConnectionSpec("clock", "y", "listener", "u"), *loop.connections])
+
+
+@pytest.mark.parametrize("acceleration", ["aitken", "newton"])
+def test_subsystems_with_unchanged_inputs_step_once_per_macro_step(acceleration):
+    """Gauss–Seidel from the clock: the clock's and the listener's inputs are the same in
+    every iteration of a macro step, so they step once per macro step while the loop is
+    re-iterated; every recorded output is bitwise that of stepping everything in every
+    iteration (``skip_unchanged=False``), with Aitken and with interface Newton."""
+    runs = {}
+    for skip in (True, False):
+        system = _loop_with_a_driven_branch()
+        scheme = make_scheme("gauss-seidel", True, order=["clock", "listener", "left", "right"],
+                             acceleration=make_acceleration(acceleration), skip_unchanged=skip,
+                             default_measure=ConvergenceMeasure("absolute", 1e-12))
+        recorder, diagnostics = MemoryRecorder(), DiagnosticsRecorder()
+        Execution(system, scheme, [recorder, diagnostics]).run(0.05, 0.01)
+        steps = {s.name: sum(c[0] == "do_step" for c in s.calls) for s in system.subsystems}
+        runs[skip] = (recorder.table(), steps, int(diagnostics.iterations.sum()), scheme)
+    (table, steps, iterations, scheme), (plain_table, plain_steps, plain_iterations, _) = (
+        runs[True], runs[False])
+    assert iterations == plain_iterations >= 5 * 2
+    assert steps["clock"] == steps["listener"] == 5
+    assert plain_steps["clock"] == plain_steps["listener"] == plain_iterations
+    assert steps["left"] == plain_steps["left"] and steps["right"] == plain_steps["right"]
+    assert scheme.skipped == 2 * (iterations - 5)
+    np.testing.assert_array_equal(table, plain_table)
+    # the listener follows the clock (exact decay): 3·e^(−t) at every recorded instant
+    np.testing.assert_allclose(recorder.values("listener.y")[1:],
+                               3.0 * np.exp(-recorder.time[1:]), rtol=1e-12)
+
+
+def test_a_subsystem_differenced_for_newton_is_stepped_again():
+    """Without directional derivatives, interface Newton differentiates by perturbed steps
+    with rollback; the perturbed subsystem is then stepped again in the next iteration even
+    where its inputs are unchanged (the listener), and the run equals, bitwise, the one
+    that steps every subsystem in every iteration."""
+    tables, steps = {}, {}
+    for skip in (True, False):
+        system = _loop_with_a_driven_branch()
+        for sub in system.subsystems:
+            sub.capabilities = Capabilities(True, True, False)
+        scheme = make_scheme("gauss-seidel", True, order=["clock", "listener", "left", "right"],
+                             acceleration=make_acceleration("newton"), skip_unchanged=skip,
+                             default_measure=ConvergenceMeasure("absolute", 1e-12))
+        jacobians: list[int] = []
+
+        def counted(differentiate=scheme.interface_jacobian, jacobians=jacobians):
+            jacobians.append(1)
+            return differentiate()
+
+        scheme.interface_jacobian = counted
+        recorder = MemoryRecorder()
+        Execution(system, scheme, [recorder]).run(0.05, 0.01)
+        tables[skip] = recorder.table()
+        steps[skip] = {s.name: sum(c[0] == "do_step" for c in s.calls) for s in system.subsystems}
+        if skip:
+            assert jacobians
+            # once per macro step, one perturbed step per Jacobian, one re-step after it
+            assert steps[skip]["listener"] == 5 + 2 * len(jacobians)
+    np.testing.assert_array_equal(tables[True], tables[False])
+    assert steps[True]["clock"] == 5 < steps[False]["clock"]

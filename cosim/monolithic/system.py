@@ -176,18 +176,29 @@ class _ContactSolve:
         self.rows = np.flatnonzero(np.repeat(on, 3))
         self.cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
         self._lu = None
+        self._last_steps: list[tuple[bytes, tuple[VehicleState, WheelForces]] | None] = (
+            [None] * len(system.vehicles))
 
     def _evaluate(self, forces: NDArray) -> tuple[list[tuple[VehicleState, WheelForces]],
                                                   NDArray, NDArray]:
-        """Step every vehicle under the rail motion of ``forces``; (steps, F_v, rail)."""
+        """Step every vehicle under the rail motion of ``forces``; (steps, F_v, rail).
+
+        A vehicle whose rail motion is bitwise that of its last step in this solve (one off
+        the bridge: zeros) keeps that step's result: the step is a function of its start
+        state and inputs only.
+        """
         n = len(self.on)
         rails = (self.condensed.rail(np.where(self.on[:, None], forces, 0.0))
                  if self.condensed is not None else np.zeros((n, RAIL_COMPONENTS)))
         steps = []
         for m, v in enumerate(self.system.vehicles):
-            sl = self.wheels.slots[m]
-            steps.append(v.step(self.state.vehicles[m], self.h, unpack_rail(rails[sl]),
-                                self.acc))
+            rail = rails[self.wheels.slots[m]]
+            key = rail.tobytes()
+            last = self._last_steps[m]
+            if last is None or last[0] != key:
+                last = self._last_steps[m] = (key, v.step(self.state.vehicles[m], self.h,
+                                                          unpack_rail(rail), self.acc))
+            steps.append(last[1])
         f_v = (np.concatenate([wf.force for _, wf in steps]) if steps
                else np.zeros((0, 3)))
         return steps, f_v, rails
@@ -215,9 +226,22 @@ class _ContactSolve:
         return stored.matrix
 
     def _factor(self, blocks: list[NDArray]) -> None:
-        d = scipy.linalg.block_diag(*blocks)
+        """LU factors of I − D·G on the wheels on the bridge, D = diag(blocks) formed one
+        vehicle's rows at a time (D is block diagonal)."""
         g = self.condensed.compliance
-        dg = d[self.rows][:, self.cols] @ g[self.cols][:, self.rows]
+        g_on = g[:, self.rows]
+        dg = np.empty((len(self.rows), len(self.rows)))
+        row = 0
+        for m, block in enumerate(blocks):
+            sl = self.wheels.slots[m]
+            on = self.on[sl]
+            if not on.any():
+                continue
+            local_rows = np.flatnonzero(np.repeat(on, 3))
+            local_cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
+            cols = RAIL_COMPONENTS * sl.start + local_cols
+            dg[row:row + len(local_rows)] = block[local_rows][:, local_cols] @ g_on[cols]
+            row += len(local_rows)
         self._lu = scipy.linalg.lu_factor(np.eye(len(self.rows)) - dg)
 
     def _usable(self) -> bool:

@@ -98,6 +98,37 @@ def test_without_bridge_every_vehicle_runs_on_rigid_track():
     assert not out.vehicles[0].points.active.any()
 
 
+def test_a_vehicle_off_the_bridge_steps_once_per_step(monkeypatch):
+    """Vehicle 2 of a train entering the bridge stays on the approach for the first steps:
+    its rail motion is zero whatever the forces, so the contact solve steps it once per
+    macro step (vehicle 1, on the deck, once per iteration), and its trajectory is bitwise
+    that of the vehicle alone on rigid track."""
+    case = TrainOnBridge(s_front0=20.0, ground_acc=_shake)
+    system = case.monolithic()
+    calls = {id(v): 0 for v in system.vehicles}
+    step = type(system.vehicles[0]).step
+
+    def counted(vehicle, *args, **kwargs):
+        calls[id(vehicle)] += 1
+        return step(vehicle, *args, **kwargs)
+
+    state = system.initial_state()
+    alone = system.vehicles[1].equilibrium_state()
+    monkeypatch.setattr(type(system.vehicles[0]), "step", counted)
+    iterations = 0
+    for _ in range(4):
+        state, out = system.step(state, H)
+        assert out.vehicles[0].points.active.any() and not out.vehicles[1].points.active.any()
+        iterations += out.iterations
+        alone, wheel = step(system.vehicles[1], alone, H, unpack_rail(np.zeros((8, 6))),
+                            _shake(state.t))
+    assert iterations > 4
+    assert calls[id(system.vehicles[1])] == 4
+    assert calls[id(system.vehicles[0])] >= iterations
+    np.testing.assert_array_equal(state.vehicles[1].q, alone.q)
+    np.testing.assert_array_equal(out.vehicles[1].forces.force, wheel.force)
+
+
 def test_time_stays_on_the_integer_grid(system):
     """t_k = k·h exactly after many steps (no accumulation of h)."""
     state = system.initial_state()

@@ -84,6 +84,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._buffers = {name: getattr(self, f"_{name}") for name in _BUFFERS}
         self._model = self._state = None
         self._s_bridge = 0.0
+        self._instant: tuple[float, ContactPoints, np.ndarray] | None = None
         self._failure = ""
         self._register()
 
@@ -182,8 +183,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
-        points = self._model.wheel_points(current_time + step_size)
-        on = self._on_bridge_of(points.s)
+        points, on = self._contact_points(current_time + step_size)
         # (u, v, a) of the wheels, zero off the bridge: three contiguous (8, 2) blocks
         rail = np.zeros((3, N_WHEELS, 2))
         np.copyto(rail, self._rail.reshape(N_WHEELS, 3, 2).transpose(1, 0, 2),
@@ -192,6 +192,15 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
                                               RailKinematics(rail[0], rail[1], rail[2]),
                                               self._ground.copy())
         self._publish(points, on, wheel)
+
+    def _contact_points(self, t: float) -> tuple[ContactPoints, np.ndarray]:
+        """The wheels' contact points at time ``t`` [s] and whether each is on the bridge,
+        kept for the repeated steps to the same end time of a coupled macro step (the
+        running motion is prescribed: they depend on ``t`` only)."""
+        if self._instant is None or self._instant[0] != t:
+            points = self._model.wheel_points(t)
+            self._instant = (t, points, self._on_bridge_of(points.s))
+        return self._instant[1], self._instant[2]
 
     def _on_bridge_of(self, s: np.ndarray) -> np.ndarray:
         """Whether each arc length ``s`` [m] (from the line's origin) lies on the bridge."""

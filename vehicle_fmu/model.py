@@ -542,7 +542,7 @@ class VehicleModel:
                 state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
         lost = state.contact_lost_at.copy()
         newly = (normal <= 0.0) & np.isnan(lost)
-        if np.any(newly):
+        if newly.any():
             # debug only: a coupled step repeats this step per iteration, and the runner
             # reports each loss once (cosim.study.contact_loss)
             log.debug("loss of contact at t = %.6g s on wheel(s) %s", t_new,

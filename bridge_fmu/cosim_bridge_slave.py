@@ -168,10 +168,7 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
                                              t_end=current_time + step_size)
         for c, x in enumerate((rail.u, rail.v, rail.a)):
             self._rail[:, 2 * c:2 * c + 2] = np.where(self._active[:, None], x, 0.0)
-        sigma = np.array([self._model.midpoint_sigma])
-        u = self._model.deck_displacement(self._state, sigma)[0]
-        a = self._model.deck_displacement(self._state.a, sigma)[0]
-        self._monitor[:] = (u[2], u[1], a[2], a[1])
+        self._monitor[:] = self._model.midpoint_motion(self._state)
 
     def _physical_state(self) -> dict:
         return {"state": self._state, "active": self._active, "track": self._track,

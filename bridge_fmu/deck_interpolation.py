@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bridge_fmu.mesh import BridgeMesh
+from vehicle_fmu.track import TrackLine
 
 __all__ = ["DeckInterpolation", "section_point_matrix"]
 
@@ -176,19 +177,28 @@ class DeckInterpolation:
         """Deck arc length σ [m] (n,), position in G [m] (n, 3) and track frame T (n, 3, 3)
         of points at arc length s [m] and lateral position y [m] on tracks j (1-based)."""
         n = len(s)
+        if n and track.min() == track.max():  # one track: no selections to gather, scatter
+            line = self._track_line(track[0])
+            geometry = line.points(s)
+            return (line.sigma(s), geometry.position + y[:, None] * geometry.frame[:, :, 1],
+                    geometry.frame)
         sigma = np.empty(n)
         position = np.empty((n, 3))
         frame = np.empty((n, 3, 3))
         for j in np.unique(track):
-            if not 1 <= j <= len(self.mesh.tracks):
-                raise ValueError(f"track {j} does not exist on the bridge")
             sel = track == j
-            line = self.mesh.tracks[j - 1]
+            line = self._track_line(j)
             sigma[sel] = line.sigma(s[sel])
             geometry = line.points(s[sel])  # frame and position from one compiled lookup
             frame[sel] = geometry.frame
             position[sel] = geometry.position + y[sel, None] * geometry.frame[:, :, 1]
         return sigma, position, frame
+
+    def _track_line(self, j: int) -> TrackLine:
+        """The line of track j (1-based); ValueError for a track the bridge does not carry."""
+        if not 1 <= j <= len(self.mesh.tracks):
+            raise ValueError(f"track {j} does not exist on the bridge")
+        return self.mesh.tracks[j - 1]
 
     def element_geometry(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Deck element frames (ne, 3, 3), lengths [m] (ne,), node arc lengths σ [m]

@@ -24,6 +24,7 @@ from bridge_fmu.mesh import BridgeMesh, build_mesh
 from bridge_fmu.modal import DIRECTIONS, ModalResult, eigen_solve, energy_fractions
 from bridge_fmu.newmark import FullIntegrator, ModalIntegrator, NewmarkCoefficients
 from bridge_fmu.parameters import BridgeParameters
+from bridge_fmu.rail_kernel import rail_load, rail_motion, row_pair_products
 from bridge_fmu.rail_operator import RailOperator, RailOperatorCache
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 
@@ -55,6 +56,20 @@ class BridgeState:
     u: NDArray
     v: NDArray
     a: NDArray
+
+
+def _floats(x: NDArray) -> NDArray:
+    """x as a C-contiguous float array (no copy when it is one)."""
+    return np.ascontiguousarray(x, dtype=float)
+
+
+def _frozen_state(t: float, u: NDArray, v: NDArray, a: NDArray) -> BridgeState:
+    """A state whose arrays own their data and are read-only, so that their identity names
+    the state (the integrator keys the force-independent terms of a step on it)."""
+    arrays = [x if x.base is None else x.copy() for x in (u, v, a)]
+    for x in arrays:
+        x.flags.writeable = False
+    return BridgeState(t, *arrays)
 
 
 class BridgeModel:
@@ -114,6 +129,7 @@ class BridgeModel:
         self.rayleigh = (alpha, beta)
         self.damping = (alpha * self.mass + beta * self.stiffness).tocsc()
         self._deck_axis_cache: dict[bytes, tuple[NDArray, NDArray]] = {}
+        self._midpoint_rows: sp.csr_matrix | None = None
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -162,9 +178,10 @@ class BridgeModel:
         n = self.n_states
         zero = np.zeros(n)
         if points is None and ground_acc is None:
-            return BridgeState(0.0, zero, zero.copy(), zero.copy())
+            return _frozen_state(0.0, zero, zero.copy(), zero.copy())
         load = self._load(points, forces, ground_acc)
-        return BridgeState(0.0, zero, zero.copy(), self._integrator.initial_acceleration(load))
+        return _frozen_state(0.0, zero, zero.copy(),
+                             self._integrator.initial_acceleration(load))
 
     # -- loads and kinematics --------------------------------------------------------------
     def rail_operator(self, points: ContactPoints) -> RailOperator:
@@ -195,7 +212,8 @@ class BridgeModel:
         """
         self._check_forces(points, forces)
         forces = np.where(points.active[:, None], np.asarray(forces, float), 0.0)
-        return self._operator(points).n0.T @ forces.ravel()
+        op = self._operator(points)
+        return rail_load(op.indptr, op.indices, op.data, forces.ravel(), self.n_dofs)
 
     def rail_displacement(self, points: ContactPoints, q: NDArray) -> NDArray:
         """Displacement of the rail head at the points for nodal dofs q.
@@ -213,19 +231,13 @@ class BridgeModel:
         """Rail motion at the points following each point, from nodal dofs and rates.
 
         u = N·q, v = N·q̇ + ṡ·N'·q, a = N·q̈ + 2ṡ·N'·q̇ + ṡ²·N''·q with N' = ∂N/∂s (ṡ
-        constant over the step; ``points.v`` is ṡ). Components (y_T, z_T).
+        constant over the step; ``points.v`` is ṡ). Components (y_T, z_T); the sums of
+        the sparse product ``op.stacked @ [q, q̇, q̈]`` (:mod:`bridge_fmu.rail_kernel`).
         """
         op = self._operator(points)
-        vel = np.repeat(points.v, 3)
-        # one product with [N; N'; N''] for the three rates (the unused N'·q̈, N''·q̇, N''·q̈
-        # cost less than separate sparse calls)
-        n_rows = op.n0.shape[0]
-        prod = op.stacked @ np.column_stack([q, qdot, qddot])
-        n0, d1, d2 = prod[:n_rows], prod[n_rows:2 * n_rows], prod[2 * n_rows:]
-        u = n0[:, 0]
-        v = n0[:, 1] + vel * d1[:, 0]
-        a = n0[:, 2] + 2 * vel * d1[:, 1] + vel**2 * d2[:, 0]
-        return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)))
+        u, v, a = rail_motion(op.indptr, op.indices, op.data, _floats(q), _floats(qdot),
+                              _floats(qddot), points.v)
+        return RailKinematics(u, v, a)
 
     def _load(
         self, points: ContactPoints | None, forces: NDArray | None, ground_acc: NDArray | None
@@ -299,7 +311,7 @@ class BridgeModel:
         u, v, a = self._integrator.step(state.u, state.v, state.a, load, h)
         if not np.all(np.isfinite(u)):
             raise BridgeStepError(t1, "displacements")
-        new = BridgeState(t1, u, v, a)
+        new = _frozen_state(t1, u, v, a)
         rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
         return new, rail
 
@@ -409,6 +421,23 @@ class BridgeModel:
                 self._deck_axis_cache.clear()
             self._deck_axis_cache[key] = hit
         return hit
+
+    def midpoint_motion(self, state: BridgeState) -> tuple[float, float, float, float]:
+        """Vertical and radial displacement [m] and acceleration [m/s²] of the deck axis at
+        mid-length, (u_z, u_r, a_z, a_r); radial positive away from the curve centre.
+
+        The same values as :meth:`deck_displacement` of ``state`` and of ``state.a`` at
+        :attr:`midpoint_sigma`, bit for bit, from one compiled product with the deck-axis rows
+        (:func:`bridge_fmu.rail_kernel.row_pair_products`).
+        """
+        rows = self._midpoint_rows
+        if rows is None:
+            rows = self._midpoint_rows = self._deck_axis(np.array([self.midpoint_sigma]))
+        d = row_pair_products(rows.indptr, rows.indices, rows.data, _floats(self.nodal(state.u)),
+                              _floats(self.nodal(state.a)))
+        outward = -1.0 if not self.params.radius < 0 else 1.0
+        return float(d[2, 0]), float(outward * d[1, 0]), float(d[2, 1]), \
+            float(outward * d[1, 1])
 
     def midpoint_displacement(self, state: BridgeState | NDArray) -> tuple[float, float]:
         """(vertical, radial) displacement of the deck axis at mid-length [m]; radial positive

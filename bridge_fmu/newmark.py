@@ -4,7 +4,9 @@ Unconditionally stable, second-order accurate and free of numerical damping. The
 taken at the end of the step. Two implementations share the formulas:
 
 - :class:`FullIntegrator`: sparse matrices, the effective stiffness K + M/(βh²) + γC/(βh)
-  factorised once per step size (``scipy.sparse.linalg.splu``) and cached;
+  factorised once per step size (``scipy.sparse.linalg.splu``) and cached; the
+  force-independent terms of a step (:class:`StepStart`) are kept for the last start state
+  and step size, since the iterations of a coupled step start from the same state;
 - :class:`ModalIntegrator`: uncoupled modal equations η̈ + c_i·η̇ + ω_i²·η = φ_iᵀ·F, with
   modal damping c_i = α + β·ω_i² (exact for Rayleigh damping), vectorised over modes.
 """
@@ -18,7 +20,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients"]
+__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart"]
 
 GAMMA = 0.5
 BETA = 0.25
@@ -61,6 +63,48 @@ class NewmarkCoefficients:
         return vel, acc
 
 
+@dataclass(frozen=True, eq=False)
+class StepStart:
+    """Force-independent terms of a full Newmark step from one state with one step size.
+
+    Each term is evaluated as in :meth:`NewmarkCoefficients.predictors` and
+    :meth:`NewmarkCoefficients.update` and combined in the same order, so a step through
+    these terms is bitwise identical to the step without them.
+
+    Attributes
+    ----------
+    u, v, a
+        The start state (n,), held so that its identity names it: the arrays must not be
+        changed while they are used as a key (:meth:`FullIntegrator.step` keys only
+        read-only arrays that own their data).
+    h
+        Step size [s].
+    mass_term, damping_term
+        M·pm and C·pc of the right-hand side (n,) [N, N·m].
+    velocity_term, acceleration_term, rate_term
+        v₀/(βh), (1/(2β) − 1)·a₀ and (1 − γ)·a₀ of the end-of-step update (n,).
+    """
+
+    u: NDArray
+    v: NDArray
+    a: NDArray
+    h: float
+    mass_term: NDArray
+    damping_term: NDArray
+    velocity_term: NDArray
+    acceleration_term: NDArray
+    rate_term: NDArray
+
+    def starts(self, u: NDArray, v: NDArray, a: NDArray, h: float) -> bool:
+        """Whether these are the terms of a step of size h from the arrays (u, v, a)."""
+        return self.u is u and self.v is v and self.a is a and self.h == h
+
+
+def _immutable(x: NDArray) -> bool:
+    """Whether x is read-only and owns its data (no writeable base can change it)."""
+    return x.base is None and not x.flags.writeable
+
+
 class FullIntegrator:
     """Newmark on the full sparse system.
 
@@ -76,6 +120,7 @@ class FullIntegrator:
         self.damping = damping.tocsr()
         self._lu: dict[float, spla.SuperLU] = {}
         self._inverse: dict[float, NDArray] = {}
+        self._start: StepStart | None = None
 
     def factor(self, h: float) -> spla.SuperLU:
         """LU factors of the effective stiffness for step h, cached per step size."""
@@ -92,13 +137,31 @@ class FullIntegrator:
     def step(
         self, u: NDArray, v: NDArray, a: NDArray, force: NDArray, h: float
     ) -> tuple[NDArray, NDArray, NDArray]:
-        """One step with the end-of-step load ``force`` (n,); returns (u, v, a) at its end."""
-        c = NewmarkCoefficients(h)
-        pm, pc = c.predictors(u, v, a)
-        rhs = force + self.mass @ pm + self.damping @ pc
+        """One step with the end-of-step load ``force`` (n,); returns (u, v, a) at its end.
+
+        The force-independent terms (:class:`StepStart`) of the last start state are reused
+        when (u, v, a) are the same read-only arrays owning their data and h the same step
+        size (the iterations of a coupled step); other arrays (writeable ones, views) are
+        never taken as a key, since they could have been changed in place since. The
+        result is the same either way, bit for bit.
+        """
+        start = self._start
+        if start is None or not start.starts(u, v, a, h):
+            start = self.step_start(u, v, a, h)
+            if all(_immutable(x) for x in (u, v, a)):
+                self._start = start
+        rhs = force + start.mass_term + start.damping_term
         u1 = self.factor(h).solve(rhs)
-        v1, a1 = c.update(u, v, a, u1)
-        return u1, v1, a1
+        acc = NewmarkCoefficients(h).a0 * (u1 - u) - start.velocity_term \
+            - start.acceleration_term
+        v1 = v + h * (start.rate_term + GAMMA * acc)
+        return u1, v1, acc
+
+    def step_start(self, u: NDArray, v: NDArray, a: NDArray, h: float) -> StepStart:
+        """The force-independent terms of a step of size h [s] from (u, v, a) (n,)."""
+        pm, pc = NewmarkCoefficients(h).predictors(u, v, a)
+        return StepStart(u, v, a, h, self.mass @ pm, self.damping @ pc, v / (BETA * h),
+                         (0.5 / BETA - 1.0) * a, (1.0 - GAMMA) * a)
 
     def solve_load(self, h: float, loads: NDArray) -> NDArray:
         """∂u₁/∂F·loads: response of the end-of-step displacement to load columns (n, k)."""

@@ -6,8 +6,10 @@ The same formulas as :func:`bridge_fmu.deck_interpolation.section_point_matrix`,
 point by point with numba instead of as some forty NumPy operations on (5m, 3, 12) arrays: for
 each of the five arc-length stencil points of each contact point, the 3 × 12 matrix of the
 rail-head displacement (track-frame components) per global element dof, the central
-differences in s, and the product with the element's rows of T (independent dofs). Agreement
-with the NumPy path is to round-off (``tests/unit/test_bridge_operator_kernel.py``).
+differences in s, and the product with the element's rows of T (independent dofs, their
+non-zero entries); and the CSR structure of the operator. Agreement with the NumPy path is
+to round-off (``tests/unit/test_bridge_operator_kernel.py``); leaving out T's zero entries
+changes nothing (``tests/unit/test_bridge_speed_rail.py``: bit for bit).
 
 Units: lengths [m], arc lengths [m]; matrices are dimensionless (per dof: m/m, m/rad).
 """
@@ -17,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rail_operator_data"]
+__all__ = ["rail_operator_data", "rail_operator_indices"]
 
 
 @njit(cache=True)
@@ -88,7 +90,7 @@ def _rail_point(e: int, sigma: float, position: np.ndarray, frame: np.ndarray,
 
 @njit(cache=True)
 def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_sigma, starts,
-                       element_t, ds):
+                       t_ptr, t_rows, t_vals, ds):
     """CSR data of N, ∂N/∂s and ∂²N/∂s² on the independent dofs for m contact points.
 
     Parameters
@@ -102,22 +104,28 @@ def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_si
     rotations, lengths, deck_sigma, starts
         Deck element frames (ne, 3, 3), lengths [m] (ne,), node arc lengths [m] (ne + 1,)
         and start-node positions [m] (ne, 3).
-    element_t
-        Rows of T on each element's independent dofs (ne, 12, w).
+    t_ptr, t_rows, t_vals
+        Rows of T on each element's w independent dofs, by columns without the zero
+        entries: column j of element e has the entries ``t_vals[k]`` in the element dof
+        rows ``t_rows[k]`` (ascending) for k in ``t_ptr[e, j] .. t_ptr[e, j + 1] − 1``;
+        ``t_ptr`` is (ne, w + 1).
     ds
         Stencil step δ [m].
 
     Returns
     -------
-    data0, data1, data2
-        (m, 3, w): row 3i + c of N, ∂N/∂s and ∂²N/∂s² of point i on the w independent dofs
-        of its element (five-point central differences for the derivatives).
+    ndarray, shape (3, m, 3, w)
+        Block d ∈ (N, ∂N/∂s, ∂²N/∂s²), row 3i + c of point i on the w independent dofs of
+        its element (five-point central differences for the derivatives).
+
+    Each entry is the sum over the element dofs, in ascending order, of the element matrix
+    times T. Leaving out T's zero entries (most of T is the identity) leaves every sum as it
+    is, bit for bit, for finite element matrices: a sum started at +0.0 is not changed by a
+    term ±0.0.
     """
     m = elem.shape[0]
-    w = element_t.shape[2]
-    out0 = np.zeros((m, 3, w))
-    out1 = np.zeros((m, 3, w))
-    out2 = np.zeros((m, 3, w))
+    w = t_ptr.shape[1] - 1
+    out = np.empty((3, m, 3, w))
     stencil = np.empty((5, 3, 12))
     scratch = np.empty((5, 3, 12))
     v = np.empty((3, 3, 12))  # N, ∂N/∂s, ∂²N/∂s² of a point on its element's dofs
@@ -127,7 +135,6 @@ def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_si
             q = k * m + p
             _rail_point(e, sigma[q], position[q], frame[q], rotations, lengths, deck_sigma,
                         starts, stencil[k], scratch)
-        t = element_t[e]  # N, ∂N/∂s, ∂²N/∂s² of the point on its element's dofs
         for i in range(3):
             for c in range(12):
                 b0 = stencil[0, i, c]
@@ -136,11 +143,51 @@ def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_si
                 v[0, i, c] = b0
                 v[1, i, c] = (8 * (bp - bm) - (bpp - bmm)) / (12 * ds)
                 v[2, i, c] = (16 * (bp + bm) - (bpp + bmm) - 30 * b0) / (12 * ds**2)
-        for d, out in enumerate((out0, out1, out2)):
+        for d in range(3):
             for i in range(3):
                 for j in range(w):
                     acc = 0.0
-                    for c in range(12):
-                        acc += v[d, i, c] * t[c, j]
-                    out[p, i, j] = acc
-    return out0, out1, out2
+                    for k in range(t_ptr[e, j], t_ptr[e, j + 1]):
+                        acc += v[d, i, t_rows[k]] * t_vals[k]
+                    out[d, p, i, j] = acc
+    return out
+
+
+@njit(cache=True)
+def rail_operator_indices(elem, slots, n_slots, element_cols):
+    """CSR structure (32-bit) of the stacked operator [N; ∂N/∂s; ∂²N/∂s²] whose data
+    :func:`rail_operator_data` returns.
+
+    Parameters
+    ----------
+    elem
+        Deck element of each active contact point (m,).
+    slots
+        Slot index of each active point, ascending (m,).
+    n_slots
+        Number of contact slots n (inactive slots have empty rows).
+    element_cols
+        Independent dofs of each deck element (ne, w).
+
+    Returns
+    -------
+    indptr : ndarray of int32, shape (9n + 1,)
+    indices : ndarray of int32, shape (9mw,)
+        Row 3i + c of each block holds the w dofs of point i's element; the entries follow
+        the data's order (block, point, component, dof).
+    """
+    m = elem.shape[0]
+    w = element_cols.shape[1]
+    rows = 3 * n_slots
+    indptr = np.zeros(3 * rows + 1, dtype=np.int32)
+    indices = np.empty(9 * m * w, dtype=np.int32)
+    for d in range(3):
+        for p in range(m):
+            for c in range(3):
+                indptr[d * rows + 3 * slots[p] + c + 1] = w
+                base = ((d * m + p) * 3 + c) * w
+                for j in range(w):
+                    indices[base + j] = element_cols[elem[p], j]
+    for r in range(3 * rows):
+        indptr[r + 1] += indptr[r]
+    return indptr, indices

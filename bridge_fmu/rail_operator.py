@@ -8,9 +8,10 @@ every iteration.
 
 The points move every macro step, so building an operator is on the hot path. The map T
 from independent to full dofs touches at most 12 independent dofs per deck element; its
-rows of each element are kept as a dense block (12 × 12, padded with zero columns), so
-that an operator is the batched product of the (3 × 12) element interpolations with these
-blocks, written straight into CSR arrays (no sparse–sparse product).
+rows of each element are kept as a block (12 × w, padded with zero columns) stored by
+columns without its zero entries (most of T is the identity), so that an operator is the
+batched product of the (3 × 12) element interpolations with these blocks, written straight
+into CSR arrays (no sparse–sparse product, no SciPy matrix unless one is asked for).
 """
 
 from __future__ import annotations
@@ -24,10 +25,10 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from bridge_fmu.deck_interpolation import DeckInterpolation
-from bridge_fmu.operator_kernel import rail_operator_data
+from bridge_fmu.operator_kernel import rail_operator_data, rail_operator_indices
 from vehicle_fmu.contact_data import ContactPoints
 
-__all__ = ["RailOperator", "RailOperatorCache"]
+__all__ = ["RailOperator", "RailOperatorCache", "element_columns"]
 
 #: Step in arc length [m] of the five-point central differences for ∂N/∂s and ∂²N/∂s². The
 #: element is held fixed, so they act on smooth functions of s, polynomial (of degree ≤ 4)
@@ -35,14 +36,22 @@ __all__ = ["RailOperator", "RailOperatorCache"]
 _DS = 1.0e-2
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RailOperator:
     """Interpolation of one set of contact points on the independent dofs.
 
+    Built as the CSR arrays of the stacked operator, which the compiled products of
+    :mod:`bridge_fmu.rail_kernel` read; the SciPy matrices are made from copies of them when
+    first asked for (a coupled step uses none).
+
     Attributes
     ----------
+    indptr, indices, data
+        CSR arrays (read-only) of the stacked operator [N; ∂N/∂s; ∂²N/∂s²] (9n rows).
+    n_dofs
+        Number of columns (independent dofs).
     stacked
-        [N; ∂N/∂s; ∂²N/∂s²], sparse (9n, n_dofs): one sparse product gives all three.
+        The stacked operator, sparse (9n, n_dofs): one sparse product gives all three.
     n0
         N, its first 3n rows: row 3i + c is rail displacement component c ∈ (x_T, y_T,
         z_T) of point i per dof; its transpose maps rail forces to loads. Rows of inactive
@@ -52,17 +61,36 @@ class RailOperator:
         the next 3n rows each (sliced when first asked for).
     """
 
-    stacked: sp.csr_matrix
-    n0: sp.csr_matrix
+    indptr: NDArray
+    indices: NDArray
+    data: NDArray
+    n_dofs: int
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of N: three per contact point."""
+        return (len(self.indptr) - 1) // 3
+
+    @cached_property
+    def stacked(self) -> sp.csr_matrix:
+        return sp.csr_matrix((self.data.copy(), self.indices.copy(), self.indptr.copy()),
+                             shape=(3 * self.n_rows, self.n_dofs))
+
+    @cached_property
+    def n0(self) -> sp.csr_matrix:
+        rows = self.n_rows
+        nnz = self.indptr[rows]
+        return sp.csr_matrix((self.data[:nnz].copy(), self.indices[:nnz].copy(),
+                              self.indptr[:rows + 1].copy()), shape=(rows, self.n_dofs))
 
     @cached_property
     def d1(self) -> sp.csr_matrix:
-        rows = self.n0.shape[0]
+        rows = self.n_rows
         return self.stacked[rows:2 * rows]
 
     @cached_property
     def d2(self) -> sp.csr_matrix:
-        rows = self.n0.shape[0]
+        rows = self.n_rows
         return self.stacked[2 * rows:]
 
 
@@ -87,7 +115,9 @@ class RailOperatorCache:
     ) -> None:
         self._interp = interp
         self._t = transformation.tocsr()
-        self._elem_cols, self._elem_t = _element_blocks(interp, self._t)
+        self._elem_cols, blocks = _element_blocks(interp, self._t)
+        self._elem_cols = self._elem_cols.astype(np.int32)
+        self._elem_t = element_columns(blocks)
         self._element_geometry = interp.element_geometry()
         self._length = float(deck_length)
         self._size = int(size)
@@ -118,27 +148,20 @@ class RailOperatorCache:
         act = np.flatnonzero(points.active)
         tr, s, y = points.track[act], points.s[act], points.y[act]
         m = len(act)
-        sigma = self._interp.track_sigma(tr, s)
-        self._check_on_deck(sigma)
-        elem = self._interp.locate(sigma)
         offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
         points5 = self._interp.rail_points(np.tile(tr, 5), np.tile(s, 5) + offsets,
                                            np.tile(y, 5))
-        data = rail_operator_data(elem, *points5, *self._element_geometry, self._elem_t, _DS)
-        width = self._elem_cols.shape[1]
-        cols = np.repeat(self._elem_cols[elem], 3, axis=0).ravel()
-        indptr = np.zeros(3 * len(points) + 1, dtype=np.int64)
-        rows = (3 * act[:, None] + np.arange(3)).ravel()
-        indptr[rows + 1] = width
-        np.cumsum(indptr, out=indptr)
-        shape = (3 * len(points), self._t.shape[1])
-        data = [d.ravel() for d in data]
-        n_nz = indptr[-1]
-        stacked = sp.csr_matrix(
-            (np.concatenate(data), np.tile(cols, 3),
-             np.concatenate([indptr[:-1], indptr[:-1] + n_nz, indptr + 2 * n_nz])),
-            shape=(3 * shape[0], shape[1]))
-        return RailOperator(stacked, sp.csr_matrix((data[0], cols, indptr), shape=shape))
+        sigma = points5[0][:m]  # the first stencil block is the points themselves
+        self._check_on_deck(sigma)
+        elem = self._interp.locate(sigma)
+        data = rail_operator_data(elem, *points5, *self._element_geometry, *self._elem_t, _DS)
+        if data.size >= 2**31:
+            raise ValueError(f"too many contact points for one operator: {len(points)}")
+        indptr, indices = rail_operator_indices(elem, act, len(points), self._elem_cols)
+        arrays = (indptr, indices, data.reshape(-1))
+        for x in arrays:
+            x.flags.writeable = False
+        return RailOperator(*arrays, self._t.shape[1])
 
 
 def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
@@ -164,3 +187,34 @@ def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
             cols[e, :len(u)], cols[e, len(u):] = u, u[0]
             blocks[e, :, :len(u)] = rows[:, u].toarray()
     return cols, blocks
+
+
+def element_columns(blocks: NDArray, keep_zeros: bool = False
+                    ) -> tuple[NDArray, NDArray, NDArray]:
+    """The element blocks of T by columns, without their zero entries.
+
+    Parameters
+    ----------
+    blocks
+        T[element dofs, cols] of each element, shape (ne, 12, w) (:func:`_element_blocks`).
+    keep_zeros
+        Keep every entry (the dense blocks in the same layout).
+
+    Returns
+    -------
+    ptr : ndarray of int, shape (ne, w + 1)
+        Column j of element e is entries ``ptr[e, j] .. ptr[e, j + 1] − 1``.
+    rows : ndarray of int
+        Element dof (0..11, ascending within a column) of each entry.
+    values : ndarray
+        The entries.
+    """
+    keep = np.ones(blocks.shape, dtype=bool) if keep_zeros else blocks != 0.0
+    by_column = np.transpose(keep, (0, 2, 1))  # (ne, w, 12): entries in column order
+    counts = by_column.sum(axis=2).ravel()
+    ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    ptr = np.column_stack([ptr[:-1].reshape(blocks.shape[0], -1),
+                           ptr[blocks.shape[2]::blocks.shape[2]]])
+    _, _, rows = np.nonzero(by_column)
+    values = np.transpose(blocks, (0, 2, 1))[by_column]
+    return np.ascontiguousarray(ptr), rows.astype(np.int64), np.ascontiguousarray(values)

@@ -1,0 +1,154 @@
+"""The rail operator's build and products against the formulation they replace.
+
+The operator build leaves out the zero entries of the element blocks of T, assembles the
+CSR structure in a compiled loop and looks up a single track without selections; the rail
+motion, the nodal load and the deck-midpoint monitor are compiled products in SciPy's order
+of summation (``bridge_fmu.rail_kernel``). None of this changes a floating-point operation
+that contributes to a result, so each is compared bit for bit (``assert_array_equal``) with
+the previous implementation, kept here as the reference. (The compiled assembly itself is
+checked against the NumPy formulation to round-off in ``test_bridge_operator_kernel.py``.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from bridge_fmu.model import BridgeModel, BridgeState
+from bridge_fmu.operator_kernel import rail_operator_data
+from bridge_fmu.parameters import BridgeParameters
+from bridge_fmu.rail_operator import _DS, _element_blocks, element_columns
+from vehicle_fmu.contact_data import ContactPoints
+
+
+@pytest.fixture(scope="module")
+def model() -> BridgeModel:
+    return BridgeModel(BridgeParameters.paper())
+
+
+def _points(n: int, tracks: tuple[int, ...], seed: int) -> ContactPoints:
+    rng = np.random.default_rng(seed)
+    s = np.sort(rng.uniform(0.5, 200.0, n))
+    y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+    active = np.ones(n, dtype=bool)
+    active[[1, n - 2]] = False
+    return ContactPoints(rng.choice(tracks, n), s, rng.uniform(20.0, 40.0, n), y, active)
+
+
+def _previous_rail_points(interp, track, s, y):
+    """DeckInterpolation.rail_points as written before: one selection per track."""
+    n = len(s)
+    sigma, position, frame = np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3))
+    for j in np.unique(track):
+        sel = track == j
+        line = interp.mesh.tracks[j - 1]
+        sigma[sel] = line.sigma(s[sel])
+        geometry = line.points(s[sel])
+        frame[sel] = geometry.frame
+        position[sel] = geometry.position + y[sel, None] * geometry.frame[:, :, 1]
+    return sigma, position, frame
+
+
+def _previous_build(model: BridgeModel, points: ContactPoints):
+    """RailOperatorCache._build as written before: σ of the points looked up separately,
+    the dense element blocks of T (every entry, zeros included), the CSR arrays assembled
+    with NumPy and checked by SciPy. Returns (stacked, n0)."""
+    cache = model._operator
+    interp = cache._interp
+    act = np.flatnonzero(points.active)
+    tr, s, y = points.track[act], points.s[act], points.y[act]
+    m = len(act)
+    elem = interp.locate(interp.track_sigma(tr, s))
+    offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
+    points5 = _previous_rail_points(interp, np.tile(tr, 5), np.tile(s, 5) + offsets,
+                                    np.tile(y, 5))
+    elem_cols, blocks = _element_blocks(interp, cache._t)
+    data = rail_operator_data(elem, *points5, *cache._element_geometry,
+                              *element_columns(blocks, keep_zeros=True), _DS)
+    width = elem_cols.shape[1]
+    cols = np.repeat(elem_cols[elem], 3, axis=0).ravel()
+    indptr = np.zeros(3 * len(points) + 1, dtype=np.int64)
+    indptr[(3 * act[:, None] + np.arange(3)).ravel() + 1] = width
+    np.cumsum(indptr, out=indptr)
+    shape = (3 * len(points), cache._t.shape[1])
+    blocks3 = [d.ravel() for d in data]
+    n_nz = indptr[-1]
+    stacked = sp.csr_matrix(
+        (np.concatenate(blocks3), np.tile(cols, 3),
+         np.concatenate([indptr[:-1], indptr[:-1] + n_nz, indptr + 2 * n_nz])),
+        shape=(3 * shape[0], shape[1]))
+    return stacked, sp.csr_matrix((blocks3[0], cols, indptr), shape=shape)
+
+
+@pytest.mark.parametrize("tracks", [(1,), (2,), (1, 2)])
+def test_operator_build_equals_the_previous_assembly(model, tracks):
+    """Stacked operator and N, structure and values, bit for bit, on one track (the path
+    without selections) and on both; the SciPy matrices are copies of the operator's
+    read-only arrays."""
+    points = _points(30, tracks, seed=len(tracks) + tracks[0])
+    op = model._operator._build(points)
+    stacked, n0 = _previous_build(model, points)
+    for got, want in ((op.stacked, stacked), (op.n0, n0)):
+        assert got.shape == want.shape
+        np.testing.assert_array_equal(got.indptr, want.indptr)
+        np.testing.assert_array_equal(got.indices, want.indices)
+        np.testing.assert_array_equal(got.data, want.data)
+    np.testing.assert_array_equal(op.indptr, stacked.indptr)
+    assert not (op.data.flags.writeable or op.indices.flags.writeable)
+    assert not np.shares_memory(op.stacked.data, op.data)
+
+
+def test_single_track_lookup_equals_the_selection_loop(model):
+    """rail_points on one track (no selections) and on mixed tracks equal the per-track
+    loop bit for bit; an unknown track is refused on either path."""
+    interp = model._operator._interp
+    rng = np.random.default_rng(31)
+    s = rng.uniform(-5.0, 210.0, 50)
+    y = rng.uniform(-0.8, 0.8, 50)
+    for track in (np.full(50, 2), rng.integers(1, 3, 50)):
+        got = interp.rail_points(track, s, y)
+        for g, w in zip(got, _previous_rail_points(interp, track, s, y), strict=True):
+            np.testing.assert_array_equal(g, w)
+    for track in (np.full(50, 3), np.r_[np.ones(49, int), 3]):
+        with pytest.raises(ValueError, match="track 3 does not exist"):
+            interp.rail_points(track, s, y)
+
+
+def test_rail_motion_and_load_equal_the_scipy_products(model):
+    """rail_kinematics and nodal_load equal the SciPy products of the stacked operator
+    with [q, q̇, q̈] (then the convective terms) and of Nᵀ with the masked forces, bit for
+    bit, including zeros at inactive slots."""
+    points = _points(40, (1, 2), seed=32)
+    op = model.rail_operator(points)
+    rng = np.random.default_rng(33)
+    q, qdot, qddot = (rng.normal(0, s, model.n_dofs) for s in (1e-3, 1e-2, 1.0))
+    rail = model.rail_kinematics(points, q, qdot, qddot)
+    vel = np.repeat(points.v, 3)
+    rows = op.n0.shape[0]
+    prod = op.stacked @ np.column_stack([q, qdot, qddot])
+    n0, d1, d2 = prod[:rows], prod[rows:2 * rows], prod[2 * rows:]
+    want = (n0[:, 0], n0[:, 1] + vel * d1[:, 0],
+            n0[:, 2] + 2 * vel * d1[:, 1] + vel**2 * d2[:, 0])
+    for got, w in zip((rail.u, rail.v, rail.a), want, strict=True):
+        np.testing.assert_array_equal(got, w.reshape(-1, 3)[:, 1:])
+    np.testing.assert_array_equal(rail.a[~points.active], 0.0)
+    forces = rng.normal(0, 1e5, (len(points), 3))
+    masked = np.where(points.active[:, None], forces, 0.0)
+    np.testing.assert_array_equal(model.nodal_load(points, forces), op.n0.T @ masked.ravel())
+
+
+@pytest.mark.parametrize("integrator", ["full", "modal"])
+def test_midpoint_motion_equals_deck_displacement(model, integrator):
+    """midpoint_motion gives the vertical and radial deck-axis displacement and
+    acceleration at mid-length that deck_displacement gives for u and for a, bit for bit."""
+    bridge = model if integrator == "full" else BridgeModel(
+        BridgeParameters.paper(), integrator="modal", n_modes=12)
+    rng = np.random.default_rng(34)
+    n = bridge.n_states
+    state = BridgeState(0.0, rng.normal(0, 1e-3, n), np.zeros(n), rng.normal(0, 1.0, n))
+    sigma = np.array([bridge.midpoint_sigma])
+    u = bridge.deck_displacement(state, sigma)[0]
+    a = bridge.deck_displacement(state.a, sigma)[0]
+    assert bridge.midpoint_motion(state) == (u[2], u[1], a[2], a[1])
+    assert abs(u[1]) > 0 and abs(a[2]) > 0

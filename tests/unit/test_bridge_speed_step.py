@@ -1,0 +1,195 @@
+"""The bridge step's reuse of its force-independent terms against the uncached formulas.
+
+A coupled macro step evaluates the bridge several times from one start state with new
+forces; :class:`bridge_fmu.newmark.FullIntegrator` keeps M·pm, C·pc and the state terms of
+the update for the last (read-only) start state and step size, and the rail products are
+compiled. Each of these evaluates the same floating-point operations in the same order as
+the formulas they replace, which this file keeps as the reference (the implementation
+before the change): the results must be equal bit for bit, so every comparison is
+``assert_array_equal``, through repeated iterations with different forces, a change of step
+size, a new state, and arrays changed in place (never taken from the cache).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bridge_fmu.cosim_bridge_slave import CosimBridge
+from bridge_fmu.model import BridgeModel, BridgeState
+from bridge_fmu.newmark import FullIntegrator, NewmarkCoefficients
+from bridge_fmu.parameters import BridgeParameters
+from vehicle_fmu.contact_data import ContactPoints, RailKinematics
+
+H = 2e-3
+
+
+@pytest.fixture(scope="module")
+def model() -> BridgeModel:
+    return BridgeModel(BridgeParameters.paper())
+
+
+def _reference_integrator_step(integrator: FullIntegrator, u, v, a, force, h):
+    """The full Newmark step as written before the terms were kept."""
+    c = NewmarkCoefficients(h)
+    pm, pc = c.predictors(u, v, a)
+    rhs = force + integrator.mass @ pm + integrator.damping @ pc
+    u1 = integrator.factor(h).solve(rhs)
+    v1, a1 = c.update(u, v, a, u1)
+    return u1, v1, a1
+
+
+def _reference_rail_kinematics(op, points, q, qdot, qddot) -> RailKinematics:
+    """Rail motion as written before the compiled product: one SciPy product with the
+    stacked operator, then the convective terms."""
+    vel = np.repeat(points.v, 3)
+    n_rows = op.n0.shape[0]
+    prod = op.stacked @ np.column_stack([q, qdot, qddot])
+    n0, d1, d2 = prod[:n_rows], prod[n_rows:2 * n_rows], prod[2 * n_rows:]
+    u = n0[:, 0]
+    v = n0[:, 1] + vel * d1[:, 0]
+    a = n0[:, 2] + 2 * vel * d1[:, 1] + vel**2 * d2[:, 0]
+    return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)))
+
+
+def _reference_model_step(model: BridgeModel, state: BridgeState, h, points, forces, acc):
+    """BridgeModel.step (full integrator) as written before: load through the SciPy
+    transpose, the uncached Newmark step, the rail motion through SciPy."""
+    op = model.rail_operator(points)
+    masked = np.where(points.active[:, None], forces, 0.0)
+    load = np.zeros(model.n_dofs) + op.n0.T @ masked.ravel()
+    load = load + model.ground_load(acc)  # x + (−y) is x − y in IEEE arithmetic
+    u, v, a = _reference_integrator_step(model._integrator, state.u, state.v, state.a, load, h)
+    return BridgeState(state.t + h, u, v, a), _reference_rail_kinematics(op, points, u, v, a)
+
+
+def _points(n: int, shift: float, rng) -> ContactPoints:
+    track = rng.integers(1, 3, n)
+    s = np.sort(rng.uniform(3.0, 190.0, n)) + shift
+    y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+    active = np.ones(n, dtype=bool)
+    active[[2, 7]] = False  # inactive slots: no load, zero motion
+    return ContactPoints(track, s, rng.uniform(20.0, 40.0, n), y, active)
+
+
+def _forces(n: int, rng) -> np.ndarray:
+    return np.column_stack([rng.normal(0, 1e3, n), rng.normal(2e3, 5e2, n),
+                            rng.normal(-7e4, 5e3, n)])
+
+
+def _assert_states_equal(got: BridgeState, want: BridgeState) -> None:
+    for name in ("u", "v", "a"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def _assert_rails_equal(got: RailKinematics, want: RailKinematics) -> None:
+    for name in ("u", "v", "a"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def test_integrator_iterations_from_one_state_equal_the_uncached_step(model):
+    """Three iterations from one read-only state with different forces, then a change of
+    step size from the same state, then a step from the new state: each equals the
+    uncached step bit for bit, and the kept terms are those of the current start."""
+    integ = model._integrator
+    rng = np.random.default_rng(21)
+    n = model.n_dofs
+    state = [rng.normal(0, s, n) for s in (1e-3, 1e-2, 1e-1)]
+    for x in state:
+        x.flags.writeable = False
+    for h in (H, H, H, 0.5 * H):
+        for _ in range(3):
+            force = rng.normal(0, 1e5, n)
+            got = integ.step(*state, force, h)
+            want = _reference_integrator_step(integ, *state, force, h)
+            for g, w in zip(got, want, strict=True):
+                np.testing.assert_array_equal(g, w)
+        assert integ._start.starts(*state, h)
+    new = list(got)
+    for x in new:
+        x.flags.writeable = False
+    force = rng.normal(0, 1e5, n)
+    got = integ.step(*new, force, H)
+    for g, w in zip(got, _reference_integrator_step(integ, *new, force, H), strict=True):
+        np.testing.assert_array_equal(g, w)
+    assert integ._start.starts(*new, H)
+
+
+@pytest.mark.parametrize("kind", ["writeable", "read-only view"])
+def test_changeable_state_arrays_are_never_taken_from_the_cache(model, kind):
+    """Arrays that can be changed in place (writeable ones, read-only views of writeable
+    data) are not a key: after an in-place change the step is that of the changed values
+    (a stale M·pm would differ by 1e-3 relative)."""
+    integ = model._integrator
+    rng = np.random.default_rng(22)
+    data = [rng.normal(0, 1e-3, model.n_dofs) for _ in range(3)]
+    state = data if kind == "writeable" else [x.view() for x in data]
+    for x in state:
+        x.flags.writeable = kind == "writeable"
+    force = rng.normal(0, 1e5, model.n_dofs)
+    first = integ.step(*state, force, H)
+    data[0] *= 1.001
+    got = integ.step(*state, force, H)
+    want = _reference_integrator_step(integ, *state, force, H)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_array_equal(g, w)
+    assert not np.array_equal(got[0], first[0])
+
+
+def test_model_steps_equal_the_previous_implementation(model):
+    """Coupled-step pattern of the model: per macro step new points (one track and two,
+    inactive slots), three iterations from the same state with new forces and ground
+    acceleration, a macro step of a different size; states and rail motion bit for bit
+    equal to the previous formulation, states read-only."""
+    rng = np.random.default_rng(23)
+    n = 24
+    state = ref = model.initial_state()
+    for k, h in enumerate((H, H, 1.5 * H, H)):
+        points = _points(n, 0.06 * k, rng)
+        for _ in range(3):
+            forces, acc = _forces(n, rng), rng.normal(0, 1.0, 3)
+            new, rail = model.step(state, h, points, forces, acc)
+            want, want_rail = _reference_model_step(model, ref, h, points, forces, acc)
+            _assert_states_equal(new, want)
+            _assert_rails_equal(rail, want_rail)
+        assert not any(x.flags.writeable or x.base is not None for x in (new.u, new.v, new.a))
+        state, ref = new, want
+
+
+def test_slave_iterations_with_rollback_equal_the_previous_formulation():
+    """The bridge slave driven as by an implicit master (state saved, three iterations
+    with new forces, restored between them): rail outputs and deck-midpoint monitors equal
+    the previous model step and ``deck_displacement`` of u and a, bit for bit."""
+    n = 16
+    slave = CosimBridge(instance_name="b", n_contacts=n)
+    slave.exit_initialization_mode()
+    model = slave._model
+    rng = np.random.default_rng(24)
+    ref = model.initial_state()
+    sigma = np.array([model.midpoint_sigma])
+    active = np.ones(n, dtype=bool)
+    active[5] = False
+    slave._active[:] = active
+    slave._track[:] = rng.integers(1, 3, n)
+    for k in range(3):
+        s = np.sort(rng.uniform(3.0, 190.0, n))
+        v = rng.uniform(20.0, 40.0, n)
+        y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+        points = ContactPoints(np.where(active, slave._track, 1), np.where(active, s, 0.0), v,
+                               y, active)
+        saved = slave._get_fmu_state()
+        for it in range(3):
+            if it:
+                slave._set_fmu_state(saved)
+            forces, acc = _forces(n, rng), rng.normal(0, 1.0, 3)
+            slave._inputs[:] = np.column_stack([s, v, y, forces])
+            slave._ground[:] = acc
+            assert slave.do_step(k * H, H)
+            want, rail = _reference_model_step(model, ref, H, points, forces, acc)
+            for c, x in enumerate((rail.u, rail.v, rail.a)):
+                np.testing.assert_array_equal(slave._rail[:, 2 * c:2 * c + 2],
+                                              np.where(active[:, None], x, 0.0))
+            u = model.deck_displacement(want.u, sigma)[0]
+            a = model.deck_displacement(want.a, sigma)[0]
+            np.testing.assert_array_equal(slave._monitor, [u[2], u[1], a[2], a[1]])
+        ref = want

@@ -1,4 +1,5 @@
-"""The bridge step condensed onto the contact forces.
+"""The bridge step's compliance at the contact points, and the contact Newton matrix built
+from it.
 
 The bridge step (Newmark, end-of-step loads) is linear in the end-of-step rail forces, so
 the rail motion at the end of the step is exactly
@@ -8,20 +9,30 @@ the rail motion at the end of the step is exactly
 with ``r_free`` the motion under the ground acceleration alone (forces zero) and ``G`` the
 compliance of ``BridgeModel.rail_compliance(..., derivatives=True)`` rearranged per wheel
 into the (u_y, u_z, v_y, v_z, a_y, a_z) order of :func:`cosim.monolithic.sensitivity.pack_rail`.
+
+The monolithic solver evaluates ``r(F)`` by the bridge step itself and uses ``G`` only in
+its Newton matrix ``I − D·G`` (:class:`NewtonMatrix`), where a ``G`` kept from an earlier
+step (contact points some wheel travels back) costs iterations, never accuracy; within a
+step, :class:`SecantCorrection` makes a kept ``G`` exact on the directions of the bridge
+steps taken. :func:`condense_bridge` is the exact affine form of one step, the reference the
+solver's tests compare with.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import NDArray
 
 from bridge_fmu.model import BridgeModel, BridgeState
-from cosim.monolithic.sensitivity import RAIL_COMPONENTS, pack_rail
+from cosim.monolithic.sensitivity import RAIL_COMPONENTS, VehicleSensitivity, pack_rail
 from vehicle_fmu.contact_data import ContactPoints
 
-__all__ = ["CondensedBridge", "condense_bridge"]
+__all__ = ["CondensedBridge", "NewtonMatrix", "RailCompliance", "SecantCorrection",
+           "condense_bridge", "rail_compliance"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +57,49 @@ class CondensedBridge:
         return flat.reshape(self.free.shape)
 
 
+@dataclass(frozen=True)
+class RailCompliance:
+    """A bridge compliance ∂r/∂F with the wheels and the step size it was built for.
+
+    Attributes
+    ----------
+    matrix
+        ∂r/∂F, shape (6n, 3n), as :attr:`CondensedBridge.compliance` (zero rows and columns
+        at the points inactive when it was built).
+    active
+        Mask (n,) of the points active when it was built.
+    h
+        Step size [s] it was built for (the Newmark compliance scales with h²).
+    """
+
+    matrix: NDArray
+    active: NDArray
+    h: float
+
+    def covers(self, active: NDArray, h: float) -> bool:
+        """Whether it holds the rows and columns of every point in ``active`` for step
+        size ``h`` [s]."""
+        return self.h == h and bool(np.all(self.active[np.asarray(active, bool)]))
+
+
+def rail_compliance(bridge: BridgeModel, state: BridgeState, h: float,
+                    points: ContactPoints) -> RailCompliance:
+    """The compliance ∂r/∂F of one bridge step over ``h`` [s] at the end-of-step ``points``.
+
+    Rows and columns of the inactive points are zero. Exact: the step is linear in the
+    forces (``state`` does not enter).
+    """
+    n = len(points)
+    du, dv, da = bridge.rail_compliance(state, h, points, derivatives=True)
+    g = np.empty((n, RAIL_COMPONENTS, 3 * n))
+    for j, block in enumerate((du, dv, da)):
+        g[:, 2 * j:2 * j + 2, :] = block.reshape(n, 2, 3 * n)
+    on = np.asarray(points.active, bool)
+    g[~on] = 0.0
+    g.reshape(n, RAIL_COMPONENTS, n, 3)[:, :, ~on, :] = 0.0
+    return RailCompliance(g.reshape(RAIL_COMPONENTS * n, 3 * n), on.copy(), float(h))
+
+
 def condense_bridge(bridge: BridgeModel, state: BridgeState, h: float, points: ContactPoints,
                     ground_acc: NDArray, t_end: float) -> CondensedBridge:
     """Condense one bridge step from ``state`` over ``h`` [s] onto the forces at ``points``.
@@ -55,12 +109,139 @@ def condense_bridge(bridge: BridgeModel, state: BridgeState, h: float, points: C
     """
     n = len(points)
     _, free = bridge.step(state, h, points, np.zeros((n, 3)), ground_acc, t_end=t_end)
-    du, dv, da = bridge.rail_compliance(state, h, points, derivatives=True)
-    g = np.empty((n, RAIL_COMPONENTS, 3 * n))
-    for j, block in enumerate((du, dv, da)):
-        g[:, 2 * j:2 * j + 2, :] = block.reshape(n, 2, 3 * n)
-    on = points.active
-    g[~on] = 0.0
-    g.reshape(n, RAIL_COMPONENTS, n, 3)[:, :, ~on, :] = 0.0
-    free = np.where(on[:, None], pack_rail(free), 0.0)
-    return CondensedBridge(free, g.reshape(RAIL_COMPONENTS * n, 3 * n))
+    free = np.where(points.active[:, None], pack_rail(free), 0.0)
+    return CondensedBridge(free, rail_compliance(bridge, state, h, points).matrix)
+
+
+@dataclass(frozen=True)
+class NewtonMatrix:
+    """LU factors of the contact Newton matrix ``I − D·G`` on a set of active wheels.
+
+    Attributes
+    ----------
+    compliance
+        The bridge compliance ``G`` it was formed with.
+    sensitivity
+        The vehicles' ∂F/∂r blocks ``D`` it was formed with (None: a vehicle without).
+    active
+        Mask (n,) of the wheels whose force components are its rows and columns.
+    lu
+        :func:`scipy.linalg.lu_factor` of the matrix, size 3·(active wheels).
+    """
+
+    compliance: RailCompliance
+    sensitivity: tuple[VehicleSensitivity | None, ...]
+    active: NDArray
+    lu: tuple[NDArray, NDArray]
+
+    @classmethod
+    def factor(cls, compliance: RailCompliance,
+               sensitivity: Sequence[VehicleSensitivity | None], slots: Sequence[slice],
+               active: NDArray) -> NewtonMatrix:
+        """Form ``I − D·G`` on the ``active`` wheels and factor it.
+
+        ``D`` is block diagonal (vehicle m's block acts on its wheels ``slots[m]``), so
+        ``D·G`` is formed one vehicle's rows at a time; a vehicle without a sensitivity
+        contributes zero rows. ``compliance`` must cover ``active``.
+        """
+        active = np.asarray(active, bool)
+        rows = np.flatnonzero(np.repeat(active, 3))
+        g_on = compliance.matrix[:, rows]
+        dg = np.zeros((len(rows), len(rows)))
+        row = 0
+        for sl, stored in zip(slots, sensitivity, strict=True):
+            on = active[sl]
+            if not on.any():
+                continue
+            local_rows = np.flatnonzero(np.repeat(on, 3))
+            if stored is not None:
+                local_cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
+                cols = RAIL_COMPONENTS * sl.start + local_cols
+                dg[row:row + len(local_rows)] = (
+                    stored.matrix[local_rows][:, local_cols] @ g_on[cols])
+            row += len(local_rows)
+        lu = scipy.linalg.lu_factor(np.eye(len(rows)) - dg)
+        return cls(compliance, tuple(sensitivity), active.copy(), lu)
+
+    def serves(self, active: NDArray, h: float,
+               sensitivity: Sequence[VehicleSensitivity | None]) -> bool:
+        """Whether these factors are those of the wheels ``active``, step size ``h`` [s]
+        and the sensitivities ``sensitivity`` (the same objects)."""
+        return (self.compliance.h == h and np.array_equal(self.active, active)
+                and len(self.sensitivity) == len(sensitivity)
+                and all(a is b for a, b in zip(self.sensitivity, sensitivity, strict=True)))
+
+    def solve(self, residual: NDArray) -> NDArray:
+        """The Newton correction ``(I − D·G)⁻¹·residual`` (residual on the active wheels'
+        force components, shape (3·active,) [N])."""
+        return scipy.linalg.lu_solve(self.lu, residual)
+
+
+MAX_PAIRS = 8
+"""Most recent force/rail differences used by :class:`SecantCorrection`."""
+
+FILTER = 1e-10
+"""Differences whose QR diagonal is below this fraction of the largest are dropped (nearly
+dependent on the others)."""
+
+
+class SecantCorrection:
+    """The exact compliance on the iterates' directions, as a low-rank correction of a kept
+    Newton matrix.
+
+    The bridge step is linear in the forces, so two evaluations of one step with forces
+    F_a, F_b give ``G·(F_b − F_a) = r_b − r_a`` exactly, for the ``G`` of this step's
+    points. With a compliance ``G₀`` kept from earlier points, the matrix
+    ``J_s = I − D·(G₀ + (Y − G₀·S)·S⁺)`` (S, Y: the force and rail differences recorded,
+    ``S⁺`` the pseudo-inverse) equals ``I − D·G`` on the span of S. Its inverse is applied
+    by the Woodbury identity on the kept factors of ``J₀ = I − D·G₀``:
+    ``J_s⁻¹ = J₀⁻¹ + J₀⁻¹·U·(I − S⁺·J₀⁻¹·U)⁻¹·S⁺·J₀⁻¹`` with ``U = D·(Y − G₀·S)``.
+
+    Parameters
+    ----------
+    compliance
+        The kept ``G₀``.
+    rows, cols
+        Indices of the active force components (into the flattened (n, 3) forces) and of
+        the active rail values (into the flattened (n, 6) rail motion).
+    """
+
+    def __init__(self, compliance: RailCompliance, rows: NDArray, cols: NDArray) -> None:
+        self.compliance = compliance
+        self._g = compliance.matrix[np.ix_(cols, rows)]
+        self._s: list[NDArray] = []
+        self._y: list[NDArray] = []
+        self._solved: list[NDArray] = []
+        self._newton: NewtonMatrix | None = None
+
+    def add(self, d_forces: NDArray, d_rails: NDArray) -> None:
+        """Record a difference of two evaluations: forces on the rows [N], rail motion on
+        the cols."""
+        self._s.append(np.asarray(d_forces, float))
+        self._y.append(np.asarray(d_rails, float))
+
+    def solve(self, newton: NewtonMatrix, apply_d: Callable[[NDArray], NDArray],
+              residual: NDArray) -> NDArray:
+        """``J_s⁻¹·residual`` (rows,); ``newton`` holds the factors of ``J₀`` (and the D of
+        ``apply_d``, which maps a rail vector on the cols to D times it on the rows)."""
+        x0 = newton.solve(residual)
+        if not self._s:
+            return x0
+        if newton is not self._newton:
+            self._newton, self._solved = newton, []
+        for s, y in zip(self._s[len(self._solved):], self._y[len(self._solved):],
+                        strict=True):
+            self._solved.append(newton.solve(apply_d(y - self._g @ s)))
+        window = min(len(self._s), len(residual), MAX_PAIRS)
+        s = np.column_stack(self._s[-window:])
+        a = np.column_stack(self._solved[-window:])
+        q, r = np.linalg.qr(s)
+        diagonal = np.abs(np.diag(r))
+        keep = diagonal > FILTER * diagonal.max()
+        if not keep.all():
+            s, a = s[:, keep], a[:, keep]
+            q, r = np.linalg.qr(s)
+        try:
+            return x0 + a @ np.linalg.solve(r - q.T @ a, q.T @ x0)
+        except np.linalg.LinAlgError:
+            return x0

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from numpy.typing import NDArray
 
 from bridge_fmu.model import BridgeState
+from cosim.monolithic.compliance import NewtonMatrix
 from cosim.monolithic.sensitivity import VehicleSensitivity
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.state import VehicleState, WheelForces
@@ -37,6 +38,10 @@ class MonolithicState:
         None before the first evaluation). They
         only speed up Newton's method (the chord iteration reuses them); the converged
         solution does not depend on them beyond the tolerance.
+    newton
+        The factored contact Newton matrix ``I − D·G`` of the last step, with the bridge
+        compliance ``G`` it was formed with (None before the first step with wheels on the
+        bridge). Kept like the sensitivities: it only speeds up Newton's method.
     """
 
     t: float
@@ -47,6 +52,7 @@ class MonolithicState:
     vehicles: tuple[VehicleState, ...]
     forces: NDArray
     sensitivity: tuple[VehicleSensitivity | None, ...]
+    newton: NewtonMatrix | None = None
 
 
 @dataclass(frozen=True)
@@ -88,6 +94,8 @@ class MonolithicOutputs:
         the largest static wheel load (0 when no wheel is on the bridge).
     jacobian_updates
         How many times the vehicle sensitivities were evaluated in this step.
+    compliance_updates
+        How many times the bridge compliance was built in this step.
     """
 
     t: float
@@ -96,3 +104,4 @@ class MonolithicOutputs:
     iterations: int
     residual: float
     jacobian_updates: int
+    compliance_updates: int = 0

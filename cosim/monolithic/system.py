@@ -3,37 +3,50 @@
 One step from t_n to t_{n+1} solves, for the end-of-step states of the bridge and of every
 vehicle and the end-of-step wheel–rail forces F of all wheels on the bridge together,
 
-    bridge:   Newmark step with the rail forces F           →  r(F) = r_free + G·F (exact),
+    bridge:   Newmark step with the rail forces F           →  r(F) (linear in F),
     vehicle:  BDF2 step with the rail motion r under it     →  F_v(r),
     contact:  F = F_v(r(F)).
 
-The bridge is linear, so it is condensed exactly onto F (:mod:`cosim.monolithic.compliance`).
-Each vehicle step enforces the rigid normal contact of its wheels with the rail motion given
-(its normal forces are the Lagrange multipliers of the constraint of zero relative normal
-motion, solved inside the step together with its coordinates) or the Hertz law. What remains
-is the equality of the forces, solved by Newton's method on all vehicles' forces at once
-(one dense linear solve), with the Jacobian ``I − D·G``: ``G`` the bridge compliance,
-``D`` = ∂F_v/∂r of each vehicle by differences (:mod:`cosim.monolithic.sensitivity`), reused
-across iterations and steps and refreshed when the iteration slows. See ``docs/monolithic.md``
-for why this is the constrained solve of the paper's eqs. 8–11 in condensed form.
+Each evaluation of an iterate F takes the bridge step with the forces F (exact) and every
+vehicle step under the rail motion it returns. Each vehicle step enforces the rigid normal
+contact of its wheels with the rail motion given (its normal forces are the Lagrange
+multipliers of the constraint of zero relative normal motion, solved inside the step
+together with its coordinates) or the Hertz law. What remains is the equality of the forces,
+solved by Newton's method on all vehicles' forces at once (one dense linear solve), with the
+Jacobian ``I − D·G``: ``G`` the bridge compliance ∂r/∂F (:mod:`cosim.monolithic.compliance`),
+``D`` = ∂F_v/∂r of each vehicle by differences (:mod:`cosim.monolithic.sensitivity`). Both
+are kept across iterations and steps, with the factors of ``I − D·G``, and refreshed when
+new wheels come onto the bridge, when h changes or when the iteration slows (``G`` first,
+``D`` if it is still slow): only the residual decides convergence, so a stale matrix costs
+iterations, never accuracy. A ``G`` kept from earlier contact points is corrected within the
+step by the exact ``G·ΔF = Δr`` of pairs of bridge steps (the iterates', and one bridge step
+alone at each trial step; :class:`~cosim.monolithic.compliance.SecantCorrection`). The
+end-of-step bridge state is that of the converged evaluation. See ``docs/monolithic.md``
+for why this is the constrained solve of the paper's eqs. 8–11.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
-from bridge_fmu.model import BridgeModel
+from bridge_fmu.model import BridgeModel, BridgeState
 from cosim.errors import ConfigurationError, ConvergenceError
-from cosim.monolithic.compliance import CondensedBridge, condense_bridge
+from cosim.monolithic.compliance import (
+    NewtonMatrix,
+    RailCompliance,
+    SecantCorrection,
+    rail_compliance,
+)
 from cosim.monolithic.contact_map import BridgeContactMap, WheelSet
 from cosim.monolithic.sensitivity import (
     RAIL_COMPONENTS,
     VehicleSensitivity,
+    pack_rail,
     rail_sensitivity,
     unpack_rail,
 )
@@ -47,7 +60,13 @@ __all__ = ["MonolithicSystem"]
 log = logging.getLogger(__name__)
 
 SLOW_RATE = 0.1
-"""Refresh the vehicle sensitivities when the residual falls by less than this factor."""
+"""Refresh the Newton matrix (the compliance first, then the vehicle sensitivities) when the
+residual falls by less than this factor in an iteration."""
+
+BRIDGE_PROBES = 1
+"""Bridge steps alone per Newton step with a kept compliance: each gives the exact G on the
+step's direction (the bridge is linear), which corrects the step before the vehicles are
+stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`)."""
 
 
 class MonolithicSystem:
@@ -135,23 +154,16 @@ class MonolithicSystem:
         t1, t0, k = self._end_time(state, h)
         acc = np.asarray(self.ground_acc(t1), dtype=float)
         wheels = self.contacts.at(t1)
-        bridge_points = _loaded_points(wheels.points)
-        condensed = None
-        if self.bridge is not None and wheels.active.any():
-            condensed = condense_bridge(self.bridge, state.bridge, h, bridge_points, acc, t1)
-        solve = _ContactSolve(self, state, h, acc, wheels, condensed)
-        vehicles, forces, rails, iterations, residual = solve.run(state.forces)
-        loads = np.where(wheels.active[:, None], forces, 0.0)
-        bridge = None
-        if self.bridge is not None:
-            bridge, _ = self.bridge.step(state.bridge, h, bridge_points, loads, acc, t_end=t1)
-        new = MonolithicState(t1, t0, k, float(h), bridge, tuple(s for s, _ in vehicles),
-                              forces, solve.sensitivity)
+        solve = _ContactSolve(self, state, float(h), acc, wheels, t1)
+        found, iterations, residual = solve.run(state.forces)
+        new = MonolithicState(t1, t0, k, float(h), found.bridge,
+                              tuple(s for s, _ in found.steps), found.forces,
+                              tuple(solve.sensitivity), solve.newton)
         outputs = tuple(
-            VehicleOutputs(wheels.of_vehicle(m), wf, unpack_rail(rails[wheels.slots[m]]))
-            for m, (_, wf) in enumerate(vehicles))
-        return new, MonolithicOutputs(t1, outputs, bridge, iterations, residual,
-                                      solve.updates)
+            VehicleOutputs(wheels.of_vehicle(m), wf, unpack_rail(found.rails[wheels.slots[m]]))
+            for m, (_, wf) in enumerate(found.steps))
+        return new, MonolithicOutputs(t1, outputs, found.bridge, iterations, residual,
+                                      solve.updates, solve.compliance_updates)
 
 
 def _loaded_points(points: ContactPoints) -> ContactPoints:
@@ -162,34 +174,57 @@ def _loaded_points(points: ContactPoints) -> ContactPoints:
                          points.v, points.y, on)
 
 
+@dataclass(frozen=True)
+class _Evaluation:
+    """The subsystems' steps at one iterate of the contact forces.
+
+    Attributes
+    ----------
+    bridge
+        End-of-step bridge state with the iterate as loads (None without a bridge).
+    rails
+        Rail motion (n, 6) under every wheel from that step (zeros off the bridge).
+    steps
+        Per vehicle its end-of-step state and wheel forces under that rail motion.
+    forces
+        The vehicles' wheel forces F_v (n, 3) [N], vehicle order.
+    """
+
+    bridge: BridgeState | None
+    rails: NDArray
+    steps: list[tuple[VehicleState, WheelForces]]
+    forces: NDArray
+
+
 class _ContactSolve:
     """Newton's method on the contact forces of one step (see the module docstring)."""
 
     def __init__(self, system: MonolithicSystem, state: MonolithicState, h: float,
-                 acc: NDArray, wheels: WheelSet, condensed: CondensedBridge | None) -> None:
+                 acc: NDArray, wheels: WheelSet, t_end: float) -> None:
         self.system, self.state, self.h, self.acc = system, state, h, acc
-        self.wheels, self.condensed = wheels, condensed
+        self.wheels, self.t_end = wheels, t_end
+        self.points = _loaded_points(wheels.points)
         self.sensitivity = list(state.sensitivity)
+        self.newton = state.newton
         self.updates = 0
-        on = wheels.active if condensed is not None else np.zeros(len(wheels.active), bool)
+        self.compliance_updates = 0
+        self._fresh_compliance = False
+        on = wheels.active if system.bridge is not None else np.zeros(len(wheels.active), bool)
         self.on = on
         self.rows = np.flatnonzero(np.repeat(on, 3))
         self.cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
-        self._lu = None
         self._last_steps: list[tuple[bytes, tuple[VehicleState, WheelForces]] | None] = (
             [None] * len(system.vehicles))
 
-    def _evaluate(self, forces: NDArray) -> tuple[list[tuple[VehicleState, WheelForces]],
-                                                  NDArray, NDArray]:
-        """Step every vehicle under the rail motion of ``forces``; (steps, F_v, rail).
+    def _evaluate(self, forces: NDArray) -> _Evaluation:
+        """The bridge step with ``forces`` (n, 3) on the rails, then every vehicle step under
+        the rail motion it gives.
 
         A vehicle whose rail motion is bitwise that of its last step in this solve (one off
         the bridge: zeros) keeps that step's result: the step is a function of its start
         state and inputs only.
         """
-        n = len(self.on)
-        rails = (self.condensed.rail(np.where(self.on[:, None], forces, 0.0))
-                 if self.condensed is not None else np.zeros((n, RAIL_COMPONENTS)))
+        end, rails = self._bridge_step(forces)
         steps = []
         for m, v in enumerate(self.system.vehicles):
             rail = rails[self.wheels.slots[m]]
@@ -201,81 +236,136 @@ class _ContactSolve:
             steps.append(last[1])
         f_v = (np.concatenate([wf.force for _, wf in steps]) if steps
                else np.zeros((0, 3)))
-        return steps, f_v, rails
+        return _Evaluation(end, rails, steps, f_v)
 
-    def _refresh(self, rails: NDArray, steps) -> None:
-        """Differentiate every vehicle with wheels on the bridge; refactor I − D·G."""
-        sys = self.system
-        blocks = []
-        for m, v in enumerate(sys.vehicles):
+    def _bridge_step(self, forces: NDArray) -> tuple[BridgeState | None, NDArray]:
+        """The bridge step with ``forces`` (n, 3) on the active points: end state and rail
+        motion (n, 6) (zeros off the bridge)."""
+        bridge = self.system.bridge
+        if bridge is None:
+            return None, np.zeros((len(self.on), RAIL_COMPONENTS))
+        loads = np.where(self.on[:, None], forces, 0.0)
+        end, rail = bridge.step(self.state.bridge, self.h, self.points, loads, self.acc,
+                                t_end=self.t_end)
+        return end, np.where(self.on[:, None], pack_rail(rail), 0.0)
+
+    def _build_compliance(self) -> RailCompliance:
+        """The bridge compliance at this step's points."""
+        self.compliance_updates += 1
+        self._fresh_compliance = True
+        return rail_compliance(self.system.bridge, self.state.bridge, self.h, self.points)
+
+    def _differentiate(self, found: _Evaluation, vehicles: Sequence[int]) -> None:
+        """Sensitivities of the ``vehicles`` (indices) at the rail motion of ``found``."""
+        for m in vehicles:
             sl = self.wheels.slots[m]
             on = self.on[sl]
-            if on.any():
-                matrix = rail_sensitivity(v, self.state.vehicles[m], self.h, rails[sl],
-                                          self.acc, on, steps[m][1].force)
-                self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
-            blocks.append(self._matrix(m))
+            matrix = rail_sensitivity(self.system.vehicles[m], self.state.vehicles[m], self.h,
+                                      found.rails[sl], self.acc, on, found.steps[m][1].force)
+            self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
         self.updates += 1
-        self._factor(blocks)
 
-    def _matrix(self, m: int) -> NDArray:
-        v = self.system.vehicles[m]
-        stored = self.sensitivity[m]
-        if stored is None:
-            return np.zeros((3 * v.n_wheels, RAIL_COMPONENTS * v.n_wheels))
-        return stored.matrix
+    def _on_bridge(self) -> list[int]:
+        """Indices of the vehicles with wheels on the bridge."""
+        return [m for m, sl in enumerate(self.wheels.slots) if self.on[sl].any()]
 
-    def _factor(self, blocks: list[NDArray]) -> None:
-        """LU factors of I − D·G on the wheels on the bridge, D = diag(blocks) formed one
-        vehicle's rows at a time (D is block diagonal)."""
-        g = self.condensed.compliance
-        g_on = g[:, self.rows]
-        dg = np.empty((len(self.rows), len(self.rows)))
-        row = 0
-        for m, block in enumerate(blocks):
-            sl = self.wheels.slots[m]
-            on = self.on[sl]
-            if not on.any():
-                continue
-            local_rows = np.flatnonzero(np.repeat(on, 3))
-            local_cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
-            cols = RAIL_COMPONENTS * sl.start + local_cols
-            dg[row:row + len(local_rows)] = block[local_rows][:, local_cols] @ g_on[cols]
-            row += len(local_rows)
-        self._lu = scipy.linalg.lu_factor(np.eye(len(self.rows)) - dg)
+    def _prepare(self, found: _Evaluation) -> None:
+        """Newton factors for this step's wheels: the kept ones when they serve, else the
+        kept compliance and sensitivities where they cover the wheels, built where not."""
+        if self.newton is not None and self.newton.serves(self.on, self.h, self.sensitivity):
+            return
+        kept = self.newton.compliance if self.newton is not None else None
+        compliance = (kept if kept is not None and kept.covers(self.on, self.h)
+                      else self._build_compliance())
+        stale = [m for m in self._on_bridge()
+                 if self.sensitivity[m] is None
+                 or not self.sensitivity[m].covers(self.on[self.wheels.slots[m]], self.h)]
+        if stale:
+            self._differentiate(found, stale)
+        self._factor(compliance)
 
-    def _usable(self) -> bool:
-        """Whether every stored sensitivity covers this step's wheels and step size."""
+    def _speed_up(self, found: _Evaluation) -> None:
+        """The iteration slowed: rebuild the compliance at this step's points, or, if it was
+        built in this step, re-differentiate every vehicle on the bridge at ``found``."""
+        if self._fresh_compliance:
+            self._differentiate(found, self._on_bridge())
+            self._factor(self.newton.compliance)
+        else:
+            self._factor(self._build_compliance())
+
+    def _apply_d(self, rail: NDArray) -> NDArray:
+        """D times a rail-motion vector on the active values (cols,): forces on the rows."""
+        full = np.zeros(len(self.on) * RAIL_COMPONENTS)
+        full[self.cols] = rail
+        out = np.zeros(len(self.on) * 3)
         for m, stored in enumerate(self.sensitivity):
-            on = self.on[self.wheels.slots[m]]
-            if on.any() and (stored is None or not stored.covers(on, self.h)):
-                return False
-        return True
+            sl = self.wheels.slots[m]
+            if stored is None or not self.on[sl].any():
+                continue
+            out[3 * sl.start:3 * sl.stop] = stored.matrix @ full[RAIL_COMPONENTS * sl.start:
+                                                                  RAIL_COMPONENTS * sl.stop]
+        return out[self.rows]
 
-    def run(self, guess: NDArray):
-        """Iterate from the force ``guess`` (n, 3); (steps, forces, rails, iterations,
-        residual) of the converged evaluation."""
+    def _factor(self, compliance: RailCompliance) -> None:
+        self.newton = NewtonMatrix.factor(compliance, self.sensitivity, self.wheels.slots,
+                                          self.on)
+
+    def _moved(self, forces: NDArray, step: NDArray) -> NDArray:
+        """``forces`` (n, 3) minus the Newton ``step`` on the active components."""
+        flat = forces.ravel().copy()
+        flat[self.rows] -= step
+        return flat.reshape(forces.shape)
+
+    def _secant(self, secant: SecantCorrection | None) -> SecantCorrection | None:
+        """The secant correction for the current factors: none on a compliance built in
+        this step (exact already), a new one when the compliance changed."""
+        if self._fresh_compliance:
+            return None
+        if secant is None or secant.compliance is not self.newton.compliance:
+            return SecantCorrection(self.newton.compliance, self.rows, self.cols)
+        return secant
+
+    def _correction(self, forces: NDArray, found: _Evaluation, r: NDArray,
+                    secant: SecantCorrection | None) -> NDArray:
+        """The Newton step for the residual ``r`` (rows,) at ``forces``: with a kept
+        compliance, corrected by bridge steps alone at the trial forces."""
+        if secant is None:
+            return self.newton.solve(r)
+        step = secant.solve(self.newton, self._apply_d, r)
+        for _ in range(BRIDGE_PROBES):
+            _, probe = self._bridge_step(self._moved(forces, step))
+            secant.add(-step, (probe - found.rails).ravel()[self.cols])
+            step = secant.solve(self.newton, self._apply_d, r)
+        return step
+
+    def run(self, guess: NDArray) -> tuple[_Evaluation, int, float]:
+        """Iterate from the force ``guess`` (n, 3); the converged evaluation, the
+        iterations and the final residual."""
         sys = self.system
         forces = np.where(self.on[:, None], guess, 0.0)
+        found = self._evaluate(forces)
         if not len(self.rows):
-            steps, f_v, rails = self._evaluate(forces)
-            return steps, f_v, rails, 1, 0.0
-        if self._usable():
-            self._factor([self._matrix(m) for m in range(len(sys.vehicles))])
+            return found, 1, 0.0
         last = np.inf
+        secant, step = None, None
         for iteration in range(1, sys.max_iterations + 1):
-            steps, f_v, rails = self._evaluate(forces)
-            r = (forces - f_v).ravel()[self.rows]
+            if iteration > 1:
+                previous, found = found, self._evaluate(forces)
+                if secant is not None:
+                    secant.add(-step, (found.rails - previous.rails).ravel()[self.cols])
+            r = (forces - found.forces).ravel()[self.rows]
             residual = float(np.max(np.abs(r))) / sys.force_scale
-            log.debug("t = %.6g s, iteration %d: residual %.3e", self.state.t + self.h,
-                      iteration, residual)
+            log.debug("t = %.6g s, iteration %d: residual %.3e", self.t_end, iteration,
+                      residual)
             if residual <= sys.tolerance:
-                return steps, f_v, rails, iteration, residual
-            if self._lu is None or residual > SLOW_RATE * last:
-                self._refresh(rails, steps)
+                return found, iteration, residual
+            if iteration == 1:
+                self._prepare(found)
+            elif residual > SLOW_RATE * last:
+                self._speed_up(found)
             last = residual
-            flat = forces.ravel().copy()
-            flat[self.rows] -= scipy.linalg.lu_solve(self._lu, r)
-            forces = flat.reshape(forces.shape)
-        raise ConvergenceError(self.state.k + 1, self.state.t + self.h, sys.max_iterations,
+            secant = self._secant(secant)
+            step = self._correction(forces, found, r, secant)
+            forces = self._moved(forces, step)
+        raise ConvergenceError(self.state.k + 1, self.t_end, sys.max_iterations,
                                residual, what="monolithic contact solve")

@@ -144,3 +144,29 @@ def test_bad_arguments_are_reported_as_configuration_errors(files, tmp_path, cap
                  "-o", str(tmp_path / "x.h5")])
     assert code == 2
     assert "not a multiple" in capsys.readouterr().err
+
+
+def test_step_every_iteration_turns_the_skipping_of_unchanged_fmus_off(files, tmp_path, capsys):
+    """``--step-every-iteration`` builds an implicit scheme that steps every FMU in every
+    iteration; the results are bitwise those of the default (these FMUs are functions of
+    their restored state and inputs). Without ``--implicit`` the flag is refused (exit 2)."""
+    import argparse
+
+    from cosim.cli.commands import simulate as command
+
+    parser = argparse.ArgumentParser()
+    command.configure(parser)
+    every = parser.parse_args([str(files / "oscillator.toml"), *ARGS, "--step-every-iteration",
+                               "-o", str(tmp_path / "every.h5")])
+    assert command._scheme(every).skip_unchanged is False
+    default = parser.parse_args([str(files / "oscillator.toml"), *ARGS, "-o", "x.h5"])
+    assert command._scheme(default).skip_unchanged is True
+    assert main(["simulate", str(files / "oscillator.toml"), *ARGS, "--step-every-iteration",
+                 "-o", str(tmp_path / "every.h5")]) == 0
+    simulate(files / "oscillator.toml", tmp_path / "default.h5")
+    a, b = (read_results(tmp_path / f"{n}.h5")["columns"] for n in ("every", "default"))
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    code = main(["simulate", str(files / "oscillator.toml"), "--stop", "1", "--step", "0.01",
+                 "--step-every-iteration", "-o", str(tmp_path / "x.h5")])
+    assert code == 2
+    assert "--step-every-iteration needs --implicit" in capsys.readouterr().err

@@ -57,6 +57,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="order of the input extrapolation (explicit schemes, predictor)")
     parser.add_argument("--interpolate", action="store_true",
                         help="interpolate inputs across the step where FMUs support it")
+    parser.add_argument("--step-every-iteration", action="store_true",
+                        help="implicit: step every FMU in every iteration, also one whose "
+                        "inputs did not change (for FMUs that are not a function of their "
+                        "restored state and inputs)")
     parser.add_argument("--tolerate-warnings", action="store_true",
                         help="log fmi2Warning and go on (default: any status but fmi2OK stops)")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -75,9 +79,10 @@ def _scheme(args: argparse.Namespace):
         options.update(acceleration=make_acceleration(args.acceleration, **acc_options),
                        default_measure=ConvergenceMeasure(args.measure, args.tol),
                        min_iterations=args.min_iter, max_iterations=args.max_iter,
-                       policy=args.policy)
-    elif args.acceleration != "none":
-        raise ConfigurationError(["--acceleration needs --implicit"], "cosim simulate")
+                       policy=args.policy, skip_unchanged=not args.step_every_iteration)
+    elif args.acceleration != "none" or args.step_every_iteration:
+        flag = "--acceleration" if args.acceleration != "none" else "--step-every-iteration"
+        raise ConfigurationError([f"{flag} needs --implicit"], "cosim simulate")
     return make_scheme(args.scheme, args.implicit, **options)
 
 

@@ -7,16 +7,28 @@ iteration of a step, without columns, is a constant relaxation. Columns are buil
 residuals. Near-dependent columns are dropped (QR filter: a column whose ``|R_ii|`` is below
 ``filter_eps`` times its norm goes, newest kept first). Columns of the last ``reuse`` steps are
 kept and used from the first iteration of the next step.
+
+The columns live in preallocated arrays (:class:`ColumnStore`), and the economic QR of the
+columns in use is updated rather than recomputed from one iteration to the next: the newest
+column is inserted in front (``scipy.linalg.qr_insert``) and columns that leave the model at
+the old end are cut off. The factorisation is recomputed (:func:`filtered_least_squares`)
+when the filter drops a column, when columns leave at the new end (a step retried), and every
+``REFACTOR_EVERY`` updates, so that round-off does not accumulate in ``Q``.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
-from scipy.linalg import qr_multiply, solve_triangular
+from scipy.linalg import LinAlgError, qr, qr_insert, qr_multiply, solve_triangular
+from scipy.linalg.lapack import dtrtrs
 
 from cosim.master.acceleration import Acceleration
+
+REFACTOR_EVERY = 128
+"""Updates of the QR factorisation between two factorisations from scratch."""
 
 
 def filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float
@@ -43,6 +55,51 @@ def filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float
     return np.zeros(0), kept
 
 
+class ColumnStore:
+    """The columns ``Δr`` and ``ΔH(x)`` of IQN-ILS in preallocated arrays.
+
+    Column ``p`` (an absolute index counting every column ever added, oldest first) is row
+    ``p − base`` of ``V`` and ``W`` (shape (capacity, n), one column per row, so that a run of
+    columns is one contiguous block). The live columns are ``first ≤ p < stop``; those of the
+    current macro step are ``committed ≤ p < stop``. ``norms`` holds the Euclidean norm and
+    ``nonzeros`` the number of non-zero entries of each ``V`` column.
+    """
+
+    def __init__(self, n: int, capacity: int) -> None:
+        self.n = n
+        self.V = np.empty((capacity, n))
+        self.W = np.empty((capacity, n))
+        self.norms = np.empty(capacity)
+        self.nonzeros = np.empty(capacity, dtype=np.int64)
+        self.base = self.first = self.committed = self.stop = 0
+
+    def append(self, v: np.ndarray, w: np.ndarray) -> None:
+        """Add a column pair at the new end (compacting or growing the arrays when full)."""
+        if self.stop - self.base == len(self.V):
+            self._make_room()
+        i = self.stop - self.base
+        self.V[i] = v
+        self.W[i] = w
+        self.norms[i] = np.sqrt(v @ v)
+        self.nonzeros[i] = np.count_nonzero(v)
+        self.stop += 1
+
+    def _make_room(self) -> None:
+        live = slice(self.first - self.base, self.stop - self.base)
+        size = self.stop - self.first
+        capacity = len(self.V) if size < len(self.V) // 2 else 2 * len(self.V)
+        for name in ("V", "W", "norms", "nonzeros"):
+            old = getattr(self, name)
+            new = old if capacity == len(old) else np.empty((capacity, *old.shape[1:]), old.dtype)
+            new[:size] = old[live]
+            setattr(self, name, new)
+        self.base = self.first
+
+    def rows(self, lo: int, hi: int) -> slice:
+        """Array rows of the columns ``lo ≤ p < hi``."""
+        return slice(lo - self.base, hi - self.base)
+
+
 class IQNILS(Acceleration):
     """IQN-ILS with QR filtering and reuse of columns from earlier steps.
 
@@ -66,35 +123,106 @@ class IQNILS(Acceleration):
         self.reuse = reuse
         self.filter_eps = filter_eps
         self.max_columns = max_columns
-        self._old: deque[tuple[list[np.ndarray], list[np.ndarray]]] = deque(maxlen=max(reuse, 0))
+        # column counts of the earlier steps kept, newest first
+        self._old: deque[int] = deque(maxlen=max(reuse, 0))
+        self._store: ColumnStore | None = None
+        # economic QR (Q (n, k), R (k, k)) of the columns lo ≤ p < hi, all kept, newest first
+        self._qr: tuple[np.ndarray, np.ndarray, int, int] | None = None
+        self._qr_updates = 0
+
+    def initialize(self, n: int, scale: np.ndarray, problem: Any = None) -> None:
+        """Prepare for coupling vectors of length ``n``; columns kept if ``n`` is unchanged."""
+        super().initialize(n, scale, problem)
+        if self._store is None or self._store.n != n:
+            self._store = ColumnStore(n, max(2 * self.max_columns, 16))
+            self._old.clear()
+            self._qr = None
 
     def start_step(self) -> None:
         self._r: np.ndarray | None = None
         self._xt: np.ndarray | None = None
-        self._V: list[np.ndarray] = []
-        self._W: list[np.ndarray] = []
-
-    def _columns(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        V, W = list(self._V), list(self._W)
-        for old_v, old_w in self._old:
-            V += old_v
-            W += old_w
-        return V[: self.max_columns], W[: self.max_columns]
+        store = self._store
+        if store is not None and store.stop != store.committed:  # a step not ended: retried
+            store.stop = store.committed
+            self._qr = None
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
+        store = self._store
         r = (x_tilde - x) / self.scale
         if self._r is not None:
-            self._V.insert(0, r - self._r)
-            self._W.insert(0, x_tilde - self._xt)
+            store.append(r - self._r, x_tilde - self._xt)
         self._r, self._xt = r, x_tilde.copy()
-        V, W = self._columns()
-        if not V:
+        lo = max(store.first, store.stop - self.max_columns)
+        c = self._coefficients(r, lo, store.stop) if lo < store.stop else None
+        if c is None:
             return x + self.omega_init * (x_tilde - x)
-        c, kept = filtered_least_squares(np.column_stack(V), r, self.filter_eps)
+        # c is ordered newest first, the rows of W oldest first
+        return x_tilde + c[::-1] @ store.W[store.rows(lo, store.stop)]
+
+    def _coefficients(self, r: np.ndarray, lo: int, hi: int) -> np.ndarray | None:
+        """Least-squares coefficients of the columns ``lo ≤ p < hi`` (newest first), zero for
+        the columns the filter drops; ``None`` if it drops all of them."""
+        store = self._store
+        rows = store.rows(lo, hi)
+        qr_kept = self._qr_updated(lo, hi)
+        if qr_kept is not None:
+            Q, R = qr_kept
+            bad = np.abs(np.diag(R)) < self.filter_eps * np.maximum(store.norms[rows][::-1],
+                                                                     1e-300)
+            if not bad.any():
+                c, info = dtrtrs(R, -(r @ Q))
+                if info == 0:
+                    self._qr = (Q, R, lo, hi)
+                    self._qr_updates += 1
+                    return c
+        V = store.V[rows][::-1].T
+        c_kept, kept = filtered_least_squares(V, r, self.filter_eps)
+        self._qr = None
+        if len(kept) == hi - lo:
+            self._qr = (*qr(V, mode="economic", check_finite=False), lo, hi)
+            self._qr_updates = 0
         if not len(kept):
-            return x + self.omega_init * (x_tilde - x)
-        return x_tilde + np.column_stack(W)[:, kept] @ c
+            return None
+        c = np.zeros(hi - lo)
+        c[kept] = c_kept
+        return c
+
+    def _qr_updated(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The QR of the columns ``lo ≤ p < hi`` from the kept one, or ``None`` when it must be
+        recomputed: no QR kept, columns gone at the new end, more columns than the support of
+        any one column (the row cap of :func:`filtered_least_squares` might apply), the update
+        count reached, or a new column that ``qr_insert`` finds dependent."""
+        if self._qr is None or self._qr_updates >= REFACTOR_EVERY:
+            return None
+        Q, R, lo_qr, hi_qr = self._qr
+        store = self._store
+        if not (lo_qr <= lo < hi_qr and hi_qr <= hi <= hi_qr + 1):
+            return None
+        if hi - lo > store.nonzeros[store.rows(lo, hi)].max():
+            return None
+        k = hi_qr - lo
+        Q, R = Q[:, :k], R[:k, :k]
+        if hi == hi_qr + 1:
+            try:
+                Q, R = qr_insert(Q, R, store.V[hi - 1 - store.base], 0, which="col",
+                                 check_finite=False)
+            except LinAlgError:
+                return None
+        return Q, R
 
     def end_step(self, iterations: int, converged: bool) -> None:
-        if self.reuse > 0 and self._V:
-            self._old.appendleft((self._V, self._W))
+        store = self._store
+        if store is None:
+            return
+        count = store.stop - store.committed
+        if self.reuse > 0 and count:
+            if len(self._old) == self._old.maxlen:
+                store.first += self._old[-1]
+            self._old.appendleft(count)
+            store.committed = store.stop
+        else:  # the step's columns are not kept
+            store.stop = store.committed
+            if count:
+                self._qr = None
+        if store.first == store.committed:
+            self._qr = None

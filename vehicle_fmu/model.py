@@ -24,6 +24,7 @@ terms exact, creep through the Shen–Hedrick–Elkins derivatives in the creepa
 from __future__ import annotations
 
 import logging
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,13 @@ from vehicle_fmu.creep import CreepLaw
 from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
 from vehicle_fmu.inertia import FrameLoads, body_loads
 from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
-from vehicle_fmu.newton_kernel import CreepConstants, bdf2_step, newton_base
+from vehicle_fmu.newton_kernel import (
+    CONSTANT_ARGS,
+    INSTANT_ARGS,
+    CreepConstants,
+    bdf2_step,
+    newton_base,
+)
 from vehicle_fmu.outputs import FloorPoints, wheel_outputs
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState, WheelForces
@@ -48,7 +55,26 @@ __all__ = ["VehicleModel", "VehicleStepError"]
 log = logging.getLogger(__name__)
 
 CONTACT_MODELS = ("rigid", "hertz")
+_INSTANT_ORDER = operator.itemgetter(*INSTANT_ARGS)
 _DS = 0.05  # arc-length step of the geometric-rate difference [m]
+
+
+def _bdf2_coefficients(h: float, h_prev: float) -> tuple[float, float, float]:
+    """a1, a2 and β·h of variable-step BDF2 (q_new = a1·q + a2·q_prev + β·h·q̇_new) for a step
+    of size ``h`` after one of ``h_prev`` [s]; backward Euler (1, 0, h) without history."""
+    if h_prev > 0:
+        w = h / h_prev
+        a1, a2, beta = (1 + w) ** 2 / (1 + 2 * w), -(w**2) / (1 + 2 * w), (1 + w) / (1 + 2 * w)
+    else:
+        a1, a2, beta = 1.0, 0.0, 1.0
+    return a1, a2, beta * h
+
+
+def _log_contact_loss(t: float, newly: NDArray) -> None:
+    """Debug only: a coupled step repeats a step per iteration, and the runner reports each
+    loss once (cosim.study.contact_loss)."""
+    log.debug("loss of contact at t = %.6g s on wheel(s) %s", t,
+              (np.flatnonzero(newly) + 1).tolist())
 
 
 class VehicleStepError(RuntimeError):
@@ -186,7 +212,8 @@ class VehicleModel:
         self._ind = np.array([int(np.flatnonzero(self._reduction[:, c] == 1.0)[0])
                               for c in range(self._reduction.shape[1])])
         self._cache: dict[float, _Geometry] = {}
-        self._instant_cache: dict[tuple[float, float], tuple[_Geometry, dict]] = {}
+        self._wheel_bodies = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
+        self._instant_cache: dict[tuple[float, float, float], tuple] = {}
         self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
@@ -205,11 +232,18 @@ class VehicleModel:
         self._newton_constants = (red.T @ (self.mass[:, None] * red), self._normal_solve @ red,
                                   self._normal_solve / self.mass[None, :])
         self.compiled = True
-        self._kernel_data = self._kernel_constants()
         self._weight = float(self.layout.mass.sum() * self.gravity)
+        p = params
+        self._floor_points = FloorPoints.build(self.layout, self.speed, self.gravity,
+                                               p.bogie_semi_spacing,
+                                               p.floor_height - p.car_cg_height)
+        self._kernel_data = self._kernel_constants()
+        self._kernel_args = operator.itemgetter(*CONSTANT_ARGS)(self._kernel_data)
 
     def _kernel_constants(self) -> dict:
-        """The constant arrays of :func:`vehicle_fmu.newton_kernel.bdf2_step`."""
+        """The constants of :func:`vehicle_fmu.newton_kernel.bdf2_step` by name (those of
+        :data:`~vehicle_fmu.newton_kernel.CONSTANT_ARGS`), C-contiguous float64 or int64
+        arrays, floats and booleans."""
         cg, lay = self.geometry, self.layout
         rot_dof, rot_rate, entry_body, entry_slots, rows, cols = self._rotation_blocks
         support = []
@@ -230,7 +264,16 @@ class VehicleModel:
         creep = CreepConstants(self.creep_law)
         _, normal_of_x, normal_scaled = self._newton_constants
         contiguous = np.ascontiguousarray
+        floor = self._floor_points
         return dict(
+            ind=contiguous(self._ind, dtype=np.int64), side=contiguous(cg.side, dtype=float),
+            conicity=float(cg.conicity), semi_spacing=float(cg.semi_spacing),
+            wheel_radius=float(cg.wheel_radius), speed=float(cg.speed), weight=self._weight,
+            static_loads=contiguous(self._static_loads, dtype=float),
+            floor_dofs=(contiguous(floor.dofs, dtype=np.int64) if floor.car >= 0
+                        else np.zeros(6, dtype=np.int64)),
+            gravity=float(floor.gravity), car_height=float(floor.height),
+            floor_arms=contiguous(floor.arms if floor.car >= 0 else np.zeros((0, 3))),
             rot_dof=rot_dof.astype(np.int64), rot_body=(rot_rate // 3).astype(np.int64),
             rot_axis=(rot_rate % 3).astype(np.int64), pair_rows=rows.astype(np.int64),
             pair_cols=cols.astype(np.int64), pair_body=entry_body.astype(np.int64),
@@ -311,7 +354,7 @@ class VehicleModel:
         frames = trajectory_frames(self.track, s)
         susp = self._suspension(s, frames)
         cg = self.geometry
-        ws = self.layout.wheelsets[cg.wheelset_of_wheel]
+        ws = self._wheel_bodies
         yaw = frames.curvature[ws] * np.cos(frames.cant[ws])
         xq = cg.creep_q + yaw[:, None, None] * cg.creep_q_kappa
         loads = FrameLoads.build(self.layout, frames, self.speed, self.spin_rate, self.gravity)
@@ -519,34 +562,24 @@ class VehicleModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        n_w = self.n_wheels
-        rail = RailKinematics.zeros(n_w) if rail is None else rail
-        acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
         if h == state.h_prev:
             t0, k = state.t0, state.k + 1
         else:
             t0, k = state.t, 1
         t_new = t0 + k * h
-        geo = self._geometry_at(t_new)
-        if state.h_prev > 0:
-            w = h / state.h_prev
-            a1, a2, beta = (1 + w) ** 2 / (1 + 2 * w), -(w**2) / (1 + 2 * w), (1 + w) / (1 + 2 * w)
-        else:
-            a1, a2, beta = 1.0, 0.0, 1.0
-        bh = beta * h
+        if rail is None:
+            rail = RailKinematics.zeros(self.n_wheels)
         if self.compiled:
-            q, qd, qdd, normal, creep, creepage = self._step_compiled(
-                state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
-        else:
-            q, qd, qdd, normal, creep, creepage = self._step_numpy(
-                state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
+            return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol, max_iter)
+        acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
+        geo = self._geometry_at(t_new)
+        a1, a2, bh = _bdf2_coefficients(h, state.h_prev)
+        q, qd, qdd, normal, creep, creepage = self._step_numpy(
+            state, geo, rail, acc, a1, a2, bh, tol, max_iter, t_new)
         lost = state.contact_lost_at.copy()
         newly = (normal <= 0.0) & np.isnan(lost)
         if newly.any():
-            # debug only: a coupled step repeats this step per iteration, and the runner
-            # reports each loss once (cosim.study.contact_loss)
-            log.debug("loss of contact at t = %.6g s on wheel(s) %s", t_new,
-                      (np.flatnonzero(newly) + 1).tolist())
+            _log_contact_loss(t_new, newly)
         lost[newly] = t_new
         new_state = VehicleState(
             t=t_new, q=q, qd=qd, qdd=qdd, normal_force=normal, q_prev=state.q.copy(),
@@ -554,26 +587,29 @@ class VehicleModel:
         )
         return new_state, self._outputs(new_state, geo, creep, creepage, acc)
 
-    def _step_compiled(self, state: VehicleState, geo: _Geometry, rail: RailKinematics,
-                       acc: NDArray, a1: float, a2: float, bh: float, tol: float,
-                       max_iter: int, t_new: float) -> tuple[NDArray, ...]:
-        """The BDF2 step by :func:`newton_kernel.bdf2_step`: (q, q̇, q̈, N, creep forces,
-        creepages)."""
+    def _step_compiled(self, state: VehicleState, h: float, t0: float, k: int, t_new: float,
+                       rail: RailKinematics, ground_acc: ArrayLike | None, tol: float,
+                       max_iter: int) -> tuple[VehicleState, WheelForces]:
+        """:meth:`step` by one call of :func:`newton_kernel.bdf2_step`, which also forms the
+        end-of-step state's arrays and the outputs (the same values as :meth:`_outputs`)."""
+        a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
         contiguous = np.ascontiguousarray
-        cg = self.geometry
-        # Newton starts from the state's accelerations and normal forces, so that a step's
-        # result depends on its state and inputs only (not on earlier calls)
-        q, qd, qdd, normal, creep, creepage, iterations, increment = bdf2_step(
-            state.q, state.qd, state.q_prev, state.qd_prev, state.qdd[self._ind],
-            state.normal_force, self._ind, a1, a2, float(bh), contiguous(rail.u, dtype=float),
-            contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
-            side=cg.side, conicity=cg.conicity, semi_spacing=cg.semi_spacing,
-            wheel_radius=cg.wheel_radius, speed=cg.speed,
-            ground_acc=contiguous(acc, dtype=float), **self._instant_data(geo, float(bh)),
-            **self._kernel_data, tol=float(tol), max_iter=int(max_iter), weight=self._weight)
+        acc = np.zeros(3) if ground_acc is None else contiguous(ground_acc, dtype=float)
+        (q, qd, qdd, normal, q_prev, qd_prev, lost, lost_out, newly, in_contact, force, indices,
+         creepage, floor, iterations, increment) = bdf2_step(
+            state.q, state.qd, state.q_prev, state.qd_prev, state.qdd, state.normal_force,
+            state.contact_lost_at, contiguous(rail.u, dtype=float),
+            contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float), acc, a1, a2, bh,
+            float(t_new), float(tol), int(max_iter), *instant, *self._kernel_args)
         if not iterations:
             raise VehicleStepError(t_new, "increment", float(increment))
-        return q, qd, qdd, normal, creep, creepage
+        if newly:
+            _log_contact_loss(t_new, (normal <= 0.0) & np.isnan(state.contact_lost_at))
+        new_state = VehicleState.of_arrays(t_new, q, qd, qdd, normal, q_prev, qd_prev, float(h),
+                                           t0, k, lost)
+        return new_state, WheelForces.of_arrays(
+            t_new, force, indices[0], indices[1], indices[2], indices[3], in_contact, lost_out,
+            creepage, floor)
 
     def _step_numpy(self, state: VehicleState, geo: _Geometry, rail: RailKinematics,
                     acc: NDArray, a1: float, a2: float, bh: float, tol: float, max_iter: int,
@@ -594,32 +630,46 @@ class VehicleModel:
         qdd = self._coordinates(x, c_a)
         return q, qd, qdd, normal, ev.creep, ev.creepage
 
-    def _instant_data(self, geo: _Geometry, bh: float) -> dict:
-        """The kernel's arrays of one instant and step size: the frame-fixed loads and
-        matrices of ``geo`` and the frame-fixed part of the Newton matrix
-        (:func:`newton_kernel.newton_base`), kept for the repeated steps to the same end time
-        of a coupled macro step."""
-        key = (geo.t, bh)
+    def _instant_args(self, t_new: float, h: float,
+                      h_prev: float) -> tuple[float, float, float, tuple]:
+        """The BDF2 coefficients a1, a2, β·h of a step of size ``h`` after one of ``h_prev``
+        [s] to the end time ``t_new`` [s], and :func:`newton_kernel.bdf2_step`'s arguments
+        of that instant and step (:data:`~vehicle_fmu.newton_kernel.INSTANT_ARGS`: the
+        frame-fixed loads and matrices of :meth:`_geometry_at`, the frame-fixed part of the
+        Newton matrix of :func:`newton_kernel.newton_base`, the car body's frame), kept for
+        the repeated steps to the same end time of a coupled macro step."""
+        key = (t_new, h, h_prev)
         cache = self._instant_cache
         entry = cache.get(key)
-        if entry is None or entry[0] is not geo:
+        if entry is None:
+            a1, a2, bh = _bdf2_coefficients(h, h_prev)
+            bh = float(bh)
+            geo = self._geometry_at(t_new)
             contiguous = np.ascontiguousarray
-            data, loads = self._kernel_data, geo.loads
+            data, loads, frames = self._kernel_data, geo.loads, geo.frames
             stiffness0, damping0 = contiguous(geo.stiffness0), contiguous(geo.damping0)
-            base = newton_base(stiffness0, damping0, bh, data["t_rows"], data["t_cols"],
-                               data["t_vals"], contiguous(self._newton_constants[0]),
-                               data["normal_scaled"])
-            entry = (geo, dict(
+            base_jac, base_lower = newton_base(
+                stiffness0, damping0, bh, data["t_rows"], data["t_cols"], data["t_vals"],
+                contiguous(self._newton_constants[0]), data["normal_scaled"])
+            car = self._floor_points.car
+            if car >= 0:
+                car_frame = (contiguous(frames.omega[car]), contiguous(frames.omega_rate[car]),
+                             contiguous(frames.rotation[car]))
+            else:  # no floor points: the kernel does not read them
+                car_frame = (np.zeros(3), np.zeros(3), np.eye(3))
+            named = dict(
                 yaw_rate=contiguous(geo.yaw_rate), force0=contiguous(geo.force0),
                 ground=contiguous(geo.ground), stiffness0=stiffness0, damping0=damping0,
                 xq=contiguous(geo.creep_q), frame_rate=contiguous(loads.frame_rate),
                 inertia=contiguous(loads.inertia),
                 spin_momentum=contiguous(loads.spin_momentum, dtype=float),
-                base_jac=base[0], base_lower=base[1]))
+                base_jac=base_jac, base_lower=base_lower, car_omega=car_frame[0],
+                car_omega_rate=car_frame[1], car_rotation=car_frame[2])
+            entry = (a1, a2, bh, _INSTANT_ORDER(named))
             if len(cache) > 8:
                 cache.clear()
             cache[key] = entry
-        return entry[1]
+        return entry
 
     def _newton_numpy(self, geo: _Geometry, rail: RailKinematics, acc: NDArray,
                       pos_pred: NDArray, vel_pred: NDArray, bh: float,
@@ -683,11 +733,5 @@ class VehicleModel:
                  ground_acc: NDArray) -> WheelForces:
         """Wheel forces and floor accelerations of an end-of-step state, with the creep forces
         and creepages (n_wheels, 3) of its last evaluation."""
-        floor_points = self.__dict__.get("_floor_points")
-        if floor_points is None:  # built on first use, a constant of the model
-            p = self.params
-            floor_points = self._floor_points = FloorPoints.build(
-                self.layout, self.speed, self.gravity, p.bogie_semi_spacing,
-                p.floor_height - p.car_cg_height)
-        floor = floor_points.acceleration(geo.frames, state, ground_acc)
+        floor = self._floor_points.acceleration(geo.frames, state, ground_acc)
         return wheel_outputs(self.geometry, state, creep, creepage, self._static_loads, floor)

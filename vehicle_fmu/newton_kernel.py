@@ -18,6 +18,16 @@ What differs is only how the work is laid out:
 - the state-dependent Jacobian terms (creep and Hertz per wheel block, gyroscopic pairs) are
   added to a frame-fixed part formed once per instant and step size (:func:`newton_base`).
 
+:func:`bdf2_step`, the one call a step makes, also forms what ``VehicleModel.step`` returns
+from the solution (:func:`bdf2_solve`): the end-of-step state's arrays with the contact-loss
+times, the forces on the rails and the wheel indices (:func:`wheel_indices`) and the car-body
+floor accelerations (:func:`floor_kinematics`, also used by :mod:`vehicle_fmu.outputs`), by the
+same operations as the NumPy code they replace, so the values are the same bit for bit
+(``tests/unit/test_vehicle_speed_step.py``). Its arguments are positional, in the order of the
+call, :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS`, so that a call passes two prepared
+tuples; the output kernels live in this module because numba's cache of a compiled function
+is not invalidated when a function it calls in another module changes.
+
 Units are those of the model: coordinates [m, rad], forces [N, N·m], times [s]. Arrays are
 float64 and C-contiguous; shapes use n (DOF), nx (independent DOF), nw (wheels), nb (bodies).
 """
@@ -29,7 +39,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["CreepConstants", "bdf2_step", "creep_forces", "newton_base", "newton_step"]
+__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "CreepConstants", "bdf2_solve", "bdf2_step",
+           "creep_forces", "floor_kinematics", "newton_base", "newton_step", "wheel_indices"]
 
 #: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (see vehicle_fmu.creep)
 _AREA_POWERS = (1.0, 1.0, 1.5, 2.0)
@@ -378,7 +389,7 @@ def _rail_offset(rail, side, conicity):
 
 
 @njit(cache=True)
-def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
+def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
               rail_a, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed, ground_acc,
               force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
               rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j,
@@ -386,7 +397,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
               m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass,
               normal_solve, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
               max_iter, weight):
-    """One variable-step BDF2 step of ``VehicleModel.step`` from its start state.
+    """The solution of one variable-step BDF2 step of ``VehicleModel.step`` from its start
+    state (the numerical part of :func:`bdf2_step`).
 
     ``x0`` and ``normal0`` start Newton's method (the start state's independent
     accelerations and normal forces, or the solution of a previous call with the same start
@@ -419,3 +431,151 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, ra
     qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
     qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)
     return q, qd, qdd, normal, creep, xi, iterations, increment
+
+
+@njit(cache=True)
+def wheel_indices(normal, creep, side, conicity, static_loads, force, out):
+    """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
+    on the wheel: creep Fx; Fy along the contact plane (0, 1, σλ)/√(1 + λ²) plus the normal
+    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (nw, 3), and P, Q
+    (positive outwards), Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
+    (4, nw) (:func:`vehicle_fmu.outputs.wheel_outputs`)."""
+    root = np.sqrt(1.0 + conicity**2)
+    for k in range(normal.shape[0]):
+        lateral = creep[k, 1] / root - side[k] * conicity * normal[k]
+        p = normal[k] + side[k] * conicity * creep[k, 1] / root
+        force[k, 0] = -creep[k, 0]
+        force[k, 1] = -lateral
+        force[k, 2] = -p
+        q_lat = side[k] * lateral
+        out[0, k] = p
+        out[1, k] = q_lat
+        out[2, k] = q_lat / p if p > 0 else np.nan
+        out[3, k] = (static_loads[k] - p) / static_loads[k]
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def floor_kinematics(q, qd, qdd, dofs, om, om_rate, rot, ground_acc, speed, gravity, height,
+                     arms, out):
+    """Car-body floor accelerations (:meth:`vehicle_fmu.outputs.FloorPoints.acceleration`)
+    into ``out`` (np, 2): the CG acceleration in T
+
+        a_cg = q̈ + 2vΩ×q̇ + v²(Ω'×p + Ω×(Ω×p) + Ω×e_x) + Rᵀa_g,   p = q + h·e_z,
+
+    then a = a_cg + α×r + ω×(ω×r) at each arm r (``arms`` (np, 3) [m]) with ω = vΩ + θ̇,
+    α = v²Ω' + θ̈, less Rᵀg and the level-track value g·e_z. ``dofs`` (6,) are the car
+    body's x, y, z, roll, pitch, yaw coordinates, ``om``, ``om_rate`` (3,) and ``rot``
+    (3, 3) its trajectory frame's Ω, Ω' and rotation, ``height`` its CG height [m]."""
+    v = speed
+    x = np.empty(3)
+    xd = np.empty(3)
+    xdd = np.empty(3)
+    omega = np.empty(3)
+    alpha = np.empty(3)
+    for c in range(3):
+        x[c] = q[dofs[c]]
+        xd[c] = qd[dofs[c]]
+        xdd[c] = qdd[dofs[c]]
+        omega[c] = v * om[c] + qd[dofs[3 + c]]
+        alpha[c] = v**2 * om_rate[c] + qdd[dofs[3 + c]]
+    x[2] += height
+    coriolis = _cross(om, xd)
+    tangential = _cross(om_rate, x)
+    om_x = _cross(om, x)
+    centripetal = _cross(om, om_x)
+    acc = np.empty(3)
+    for c in range(3):
+        rotated = rot[0, c] * ground_acc[0] + rot[1, c] * ground_acc[1] \
+            + rot[2, c] * ground_acc[2]
+        acc[c] = (xdd[c] + 2 * v * coriolis[c] + v**2 * (tangential[c] + centripetal[c])
+                  + rotated + rot[2, c] * gravity)
+    acc[1] += v**2 * om[2]
+    acc[2] -= v**2 * om[1]
+    for p in range(arms.shape[0]):
+        arm = arms[p]
+        turn = _cross(alpha, arm)
+        whirl = _cross(omega, _cross(omega, arm))
+        out[p, 0] = acc[1] + turn[1] + whirl[1]
+        out[p, 1] = acc[2] + turn[2] + whirl[2] - gravity
+
+
+#: :func:`bdf2_step`'s arguments after the per-call ones: those fixed by the end time and
+#: step size (the frame-fixed loads and matrices of the instant, the frame-fixed part of the
+#: Newton matrix, the car body's frame), then the constants of the model
+INSTANT_ARGS = ("yaw_rate", "force0", "ground", "stiffness0", "damping0", "xq", "frame_rate",
+                "inertia", "spin_momentum", "base_jac", "base_lower", "car_omega",
+                "car_omega_rate", "car_rotation")
+CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "speed",
+                 "rot_dof", "rot_body", "rot_axis", "pair_rows", "pair_cols", "pair_body",
+                 "pair_i", "pair_j", "gap", "creep_v", "wheel_dofs", "creep_map_loc", "root",
+                 "hertz", "hertz_stiffness", "size", "m_a", "m_b", "coef", "friction",
+                 "t_rows", "t_cols", "t_vals", "t_row_start", "rail_map", "mass",
+                 "normal_solve", "normal_of_x", "normal_scaled", "rigid", "weight",
+                 "static_loads", "floor_dofs", "gravity", "car_height", "floor_arms")
+
+
+@njit(cache=True)
+def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a,
+              ground_acc, a1, a2, bh, t_new, tol, max_iter,
+              yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
+              spin_momentum, base_jac, base_lower, car_omega, car_omega_rate, car_rotation,
+              ind, side, conicity, semi_spacing, wheel_radius, speed, rot_dof, rot_body,
+              rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
+              wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
+              friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
+              normal_of_x, normal_scaled, rigid, weight, static_loads, floor_dofs, gravity,
+              car_height, floor_arms):
+    """One step of ``VehicleModel.step`` with its end-of-step state and outputs.
+
+    The arguments are positional, in three groups: those of the call (the start state's
+    q, q̇, q_prev, q̇_prev, q̈ (n,), N (nw,) and contact-loss times (nw,); the end-of-step
+    rail motion (nw, 2 each) and ground acceleration (3,); the BDF2 coefficients a1, a2,
+    β·h; the end time t_new [s]; the Newton tolerance and iteration limit), then
+    :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (see :func:`bdf2_solve`,
+    :func:`wheel_indices`, :func:`floor_kinematics`; ``floor_arms`` (0, 3) for a model
+    without a car body). Newton's method starts from the start state's independent
+    accelerations and normal forces, so that a step's result depends on its state and
+    inputs only.
+
+    Returns
+    -------
+    ``(q, q̇, q̈, N, q_prev, q̇_prev, lost, lost_out, newly_lost, in_contact, force,
+    indices, creepage, floor, iterations, increment)``: the end-of-step state's arrays
+    (q_prev, q̇_prev copies of the start state's q, q̇; ``lost`` the contact-loss times with
+    t_new where N ≤ 0 for the first time, ``lost_out`` a copy of it for the outputs,
+    ``newly_lost`` whether any wheel lost contact in this step), ``in_contact`` N > 0,
+    the forces on the rails (nw, 3) and P, Q, Q/P, ΔP/P_static (4, nw) of
+    :func:`wheel_indices`, the creepages (nw, 3), the floor accelerations (np, 2), the
+    Newton iterations (0: not converged) and the last increment [m].
+    """
+    q, qd, qdd, normal, creep, xi, iterations, increment = bdf2_solve(
+        q0, qd0, q_prev, qd_prev, qdd0[ind], normal0, ind, a1, a2, bh, rail_u, rail_v,
+        rail_a, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed, ground_acc,
+        force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
+        rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap,
+        creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b,
+        coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
+        base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+    nw = normal.shape[0]
+    lost = lost0.copy()
+    in_contact = np.empty(nw, dtype=np.bool_)
+    newly_lost = False
+    for k in range(nw):
+        if normal[k] <= 0.0 and np.isnan(lost[k]):
+            lost[k] = t_new
+            newly_lost = True
+        in_contact[k] = normal[k] > 0.0
+    force = np.empty((nw, 3))
+    indices = np.empty((4, nw))
+    wheel_indices(normal, creep, side, conicity, static_loads, force, indices)
+    floor = np.empty((floor_arms.shape[0], 2))
+    if floor_arms.shape[0] > 0:
+        floor_kinematics(q, qd, qdd, floor_dofs, car_omega, car_omega_rate, car_rotation,
+                         ground_acc, speed, gravity, car_height, floor_arms, floor)
+    return (q, qd, qdd, normal, q0.copy(), qd0.copy(), lost, lost.copy(), newly_lost,
+            in_contact, force, indices, xi, floor, iterations, increment)

@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from vehicle_fmu.contact import ContactGeometry
 from vehicle_fmu.frames import TrajectoryFrames
 from vehicle_fmu.layout import Layout
+from vehicle_fmu.newton_kernel import floor_kinematics, wheel_indices
 from vehicle_fmu.state import VehicleState, WheelForces
 
 __all__ = ["FloorPoints", "floor_acceleration", "wheel_outputs"]
@@ -43,8 +43,8 @@ def wheel_outputs(
     """
     n = len(state.normal_force)
     force, indices = np.empty((n, 3)), np.empty((4, n))
-    _wheel_indices(state.normal_force, np.asarray(creep, dtype=float), geometry.side,
-                   geometry.conicity, np.asarray(static_loads, dtype=float), force, indices)
+    wheel_indices(state.normal_force, np.asarray(creep, dtype=float), geometry.side,
+                  geometry.conicity, np.asarray(static_loads, dtype=float), force, indices)
     return WheelForces(
         t=state.t,
         force=force,
@@ -57,27 +57,6 @@ def wheel_outputs(
         creepage=creepage,
         floor_acceleration=floor,
     )
-
-
-@njit(cache=True)
-def _wheel_indices(normal, creep, side, conicity, static_loads, force, out):
-    """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
-    on the wheel: creep Fx; Fy along the contact plane (0, 1, σλ)/√(1 + λ²) plus the normal
-    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (n, 3), and P, Q
-    (positive outwards), Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
-    (4, n)."""
-    root = np.sqrt(1.0 + conicity**2)
-    for k in range(normal.shape[0]):
-        lateral = creep[k, 1] / root - side[k] * conicity * normal[k]
-        p = normal[k] + side[k] * conicity * creep[k, 1] / root
-        force[k, 0] = -creep[k, 0]
-        force[k, 1] = -lateral
-        force[k, 2] = -p
-        q_lat = side[k] * lateral
-        out[0, k] = p
-        out[1, k] = q_lat
-        out[2, k] = q_lat / p if p > 0 else np.nan
-        out[3, k] = (static_loads[k] - p) / static_loads[k]
 
 
 @dataclass(frozen=True)
@@ -129,10 +108,10 @@ class FloorPoints:
             return np.zeros((0, 2))
         out = np.empty((3, 2))
         car = self.car
-        _floor_acceleration(state.q, state.qd, state.qdd, self.dofs, frames.omega[car],
-                            frames.omega_rate[car], frames.rotation[car],
-                            np.asarray(ground_acc, dtype=float), self.speed, self.gravity,
-                            self.height, self.arms, out)
+        floor_kinematics(state.q, state.qd, state.qdd, self.dofs, frames.omega[car],
+                         frames.omega_rate[car], frames.rotation[car],
+                         np.asarray(ground_acc, dtype=float), self.speed, self.gravity,
+                         self.height, self.arms, out)
         return out
 
 
@@ -156,50 +135,3 @@ def floor_acceleration(
     """
     points = FloorPoints.build(layout, speed, gravity, bogie_semi_spacing, floor_above_cg)
     return points.acceleration(frames, state, ground_acc)
-
-
-@njit(cache=True)
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@njit(cache=True)
-def _floor_acceleration(q, qd, qdd, dofs, om, om_rate, rot, ground_acc, speed, gravity,
-                        height, arms, out):
-    """Kernel of :meth:`FloorPoints.acceleration`: the CG acceleration in T
-
-        a_cg = q̈ + 2vΩ×q̇ + v²(Ω'×p + Ω×(Ω×p) + Ω×e_x) + Rᵀa_g,   p = q + h·e_z,
-
-    then a = a_cg + α×r + ω×(ω×r) at each arm r with ω = vΩ + θ̇, α = v²Ω' + θ̈, less
-    Rᵀg and the level-track value g·e_z."""
-    v = speed
-    x = np.empty(3)
-    xd = np.empty(3)
-    xdd = np.empty(3)
-    omega = np.empty(3)
-    alpha = np.empty(3)
-    for c in range(3):
-        x[c] = q[dofs[c]]
-        xd[c] = qd[dofs[c]]
-        xdd[c] = qdd[dofs[c]]
-        omega[c] = v * om[c] + qd[dofs[3 + c]]
-        alpha[c] = v**2 * om_rate[c] + qdd[dofs[3 + c]]
-    x[2] += height
-    coriolis = _cross(om, xd)
-    tangential = _cross(om_rate, x)
-    om_x = _cross(om, x)
-    centripetal = _cross(om, om_x)
-    acc = np.empty(3)
-    for c in range(3):
-        rotated = rot[0, c] * ground_acc[0] + rot[1, c] * ground_acc[1] \
-            + rot[2, c] * ground_acc[2]
-        acc[c] = (xdd[c] + 2 * v * coriolis[c] + v**2 * (tangential[c] + centripetal[c])
-                  + rotated + rot[2, c] * gravity)
-    acc[1] += v**2 * om[2]
-    acc[2] -= v**2 * om[1]
-    for p in range(arms.shape[0]):
-        arm = arms[p]
-        turn = _cross(alpha, arm)
-        whirl = _cross(omega, _cross(omega, arm))
-        out[p, 0] = acc[1] + turn[1] + whirl[1]
-        out[p, 1] = acc[2] + turn[2] + whirl[2] - gravity

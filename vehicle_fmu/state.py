@@ -46,6 +46,19 @@ class VehicleState:
     k: int
     contact_lost_at: NDArray
 
+    @classmethod
+    def of_arrays(cls, t: float, q: NDArray, qd: NDArray, qdd: NDArray, normal_force: NDArray,
+                  q_prev: NDArray, qd_prev: NDArray, h_prev: float, t0: float, k: int,
+                  contact_lost_at: NDArray) -> VehicleState:
+        """A state from values that already have the fields' types (float64 arrays of the
+        documented shapes, a float ``h_prev``): the same object as the constructor's, set up
+        without the frozen dataclass's per-field assignment (the compiled step's hot path)."""
+        state = object.__new__(cls)
+        state.__dict__.update(t=t, q=q, qd=qd, qdd=qdd, normal_force=normal_force,
+                              q_prev=q_prev, qd_prev=qd_prev, h_prev=h_prev, t0=t0, k=k,
+                              contact_lost_at=contact_lost_at)
+        return state
+
 
 @dataclass(frozen=True)
 class WheelForces:
@@ -91,6 +104,22 @@ class WheelForces:
     contact_lost_at: NDArray
     creepage: NDArray
     floor_acceleration: NDArray
+
+    @classmethod
+    def of_arrays(cls, t: float, force: NDArray, vertical_load: NDArray,
+                  lateral_force: NDArray, derailment_factor: NDArray, offload_factor: NDArray,
+                  in_contact: NDArray, contact_lost_at: NDArray, creepage: NDArray,
+                  floor_acceleration: NDArray) -> WheelForces:
+        """Wheel forces from values that already have the fields' types (float64 arrays, a
+        boolean ``in_contact``): the same object as the constructor's, without its
+        conversions (the compiled step's hot path)."""
+        forces = object.__new__(cls)
+        forces.__dict__.update(
+            t=t, force=force, vertical_load=vertical_load, lateral_force=lateral_force,
+            derailment_factor=derailment_factor, offload_factor=offload_factor,
+            in_contact=in_contact, contact_lost_at=contact_lost_at, creepage=creepage,
+            floor_acceleration=floor_acceleration)
+        return forces
 
     @property
     def total(self) -> NDArray:

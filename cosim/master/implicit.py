@@ -125,14 +125,15 @@ class ImplicitScheme(Scheme):
                 fresh = y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl]
                 u[sl] = np.where(self.forward[sl], fresh, x[sl])
                 sys.transfer_discrete(block)
+            inputs = self._inputs_of(block) if self.skip_unchanged else _STALE
             last = self._stepped[i]
             if last is not None:
-                if last is not _STALE and last == self._inputs_of(block):
+                if last is not _STALE and last == inputs:
                     self.skipped += 1
                     continue
                 sys.subsystems[i].restore_state(self._states[i])
             self.stepper.advance(i, t, h)
-            self._stepped[i] = self._inputs_of(block) if self.skip_unchanged else _STALE
+            self._stepped[i] = inputs
         self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
 

@@ -22,30 +22,17 @@ from collections import deque
 
 import numpy as np
 import pytest
-from scipy.linalg import qr_multiply, solve_triangular
 
-from cosim.master.iqn import IQNILS
+from cosim.master.iqn import IQNILS, filtered_least_squares
 
 N = 993
 
 
-def reference_filtered_least_squares(V, r, eps):
-    """The earlier ``filtered_least_squares`` (copied unchanged)."""
-    rows = np.flatnonzero(np.any(V, axis=1))
-    V, r = V[rows], r[rows]
-    kept = np.arange(min(V.shape))
-    norms = np.linalg.norm(V, axis=0)
-    while len(kept):
-        qtr, R = qr_multiply(V[:, kept], r, mode="right")
-        bad = np.flatnonzero(np.abs(np.diag(R)) < eps * np.maximum(norms[kept], 1e-300))
-        if not len(bad):
-            return solve_triangular(R, -qtr), kept
-        kept = np.delete(kept, bad[0])
-    return np.zeros(0), kept
-
-
 class ReferenceIQNILS:
-    """The earlier ``IQNILS`` (copied unchanged; also records the columns it used)."""
+    """The earlier ``IQNILS`` (copied unchanged; also records the columns it used). Its
+    from-scratch least squares is ``filtered_least_squares``, which the present class keeps
+    for its refactorisations and which ``test_master_accelerations.py`` checks against
+    ``numpy.linalg.lstsq``."""
 
     def __init__(self, omega_init=0.5, reuse=8, filter_eps=1e-8, max_columns=100):
         self.omega_init = omega_init
@@ -81,7 +68,7 @@ class ReferenceIQNILS:
         if not V:
             self.used.append((0, 0))
             return x + self.omega_init * (x_tilde - x)
-        c, kept = reference_filtered_least_squares(np.column_stack(V), r, self.filter_eps)
+        c, kept = filtered_least_squares(np.column_stack(V), r, self.filter_eps)
         self.used.append((len(V), len(kept)))
         if not len(kept):
             return x + self.omega_init * (x_tilde - x)

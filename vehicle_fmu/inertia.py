@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from vehicle_fmu.frames import TrajectoryFrames, cross, skew
 from vehicle_fmu.layout import Layout
 
-__all__ = ["FrameLoads", "body_loads"]
+__all__ = ["FrameLoads", "body_loads", "ground_on_dof"]
 
 
 @dataclass(frozen=True)
@@ -125,6 +125,29 @@ class FrameLoads:
         return load, self.d_dq, dqd
 
 
+def ground_on_dof(dof: NDArray, mass: NDArray, rotation: NDArray) -> NDArray:
+    """∂load/∂a_g on the degrees of freedom alone: the ``ground`` of
+    :meth:`FrameLoads.on_dof` (the same values, bit for bit) without the other loads.
+
+    Parameters
+    ----------
+    dof
+        Body slot 6·body + slot of each DOF, shape (n_dof,) (``Layout.dof``), int64.
+    mass
+        Body masses [kg], shape (nb,).
+    rotation
+        The bodies' trajectory frames in G, shape (nb, 3, 3).
+
+    Returns
+    -------
+    ndarray, shape (n_dof, 3)
+        −m·Rᵀ rows on the translations, zero on the rotations [kg].
+    """
+    out = np.empty((len(dof), 3))
+    _ground_on_dof(dof, mass, rotation, out)
+    return out
+
+
 def body_loads(
     layout: Layout,
     frames: TrajectoryFrames,
@@ -221,3 +244,14 @@ def _loads_on_dof(dof, constant, ground, dq, dqd, stiffness, damping, force, for
             else:
                 stiffness0[i, j] = stiffness[i, j]
                 damping0[i, j] = damping[i, j]
+
+
+@njit(cache=True)
+def _ground_on_dof(dof, mass, rotation, out):
+    """Kernel of :func:`ground_on_dof`: −m·R[:, slot] on the translations, as
+    :func:`_frame_loads` and :func:`_loads_on_dof` form it."""
+    for i in range(dof.shape[0]):
+        body, slot = dof[i] // 6, dof[i] % 6
+        m = mass[body]
+        for c in range(3):
+            out[i, c] = -m * rotation[body, c, slot] if slot < 3 else 0.0

@@ -35,7 +35,7 @@ from vehicle_fmu.contact import ContactGeometry
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.creep import CreepLaw
 from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
-from vehicle_fmu.inertia import FrameLoads, body_loads
+from vehicle_fmu.inertia import FrameLoads, body_loads, ground_on_dof
 from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
 from vehicle_fmu.newton_kernel import (
     CONSTANT_ARGS,
@@ -215,6 +215,8 @@ class VehicleModel:
         self._wheel_bodies = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
         self._instant_cache: dict[tuple[float, float, float], tuple] = {}
         self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
+        self._uniform_cache: dict[tuple[float, float, float], dict[str, NDArray]] = {}
+        self._kernel_dof = np.ascontiguousarray(self.layout.dof, dtype=np.int64)
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
         r38, c38 = np.nonzero(same)
@@ -637,39 +639,79 @@ class VehicleModel:
         of that instant and step (:data:`~vehicle_fmu.newton_kernel.INSTANT_ARGS`: the
         frame-fixed loads and matrices of :meth:`_geometry_at`, the frame-fixed part of the
         Newton matrix of :func:`newton_kernel.newton_base`, the car body's frame), kept for
-        the repeated steps to the same end time of a coupled macro step."""
+        the repeated steps to the same end time of a coupled macro step.
+
+        Where the track is uniform around the bodies (:meth:`_uniform_instant`), only the
+        arguments that depend on the frames' azimuth are formed anew."""
         key = (t_new, h, h_prev)
         cache = self._instant_cache
         entry = cache.get(key)
         if entry is None:
             a1, a2, bh = _bdf2_coefficients(h, h_prev)
             bh = float(bh)
-            geo = self._geometry_at(t_new)
-            contiguous = np.ascontiguousarray
-            data, loads, frames = self._kernel_data, geo.loads, geo.frames
-            stiffness0, damping0 = contiguous(geo.stiffness0), contiguous(geo.damping0)
-            base_jac, base_lower = newton_base(
-                stiffness0, damping0, bh, data["t_rows"], data["t_cols"], data["t_vals"],
-                contiguous(self._newton_constants[0]), data["normal_scaled"])
-            car = self._floor_points.car
-            if car >= 0:
-                car_frame = (contiguous(frames.omega[car]), contiguous(frames.omega_rate[car]),
-                             contiguous(frames.rotation[car]))
-            else:  # no floor points: the kernel does not read them
-                car_frame = (np.zeros(3), np.zeros(3), np.eye(3))
-            named = dict(
-                yaw_rate=contiguous(geo.yaw_rate), force0=contiguous(geo.force0),
-                ground=contiguous(geo.ground), stiffness0=stiffness0, damping0=damping0,
-                xq=contiguous(geo.creep_q), frame_rate=contiguous(loads.frame_rate),
-                inertia=contiguous(loads.inertia),
-                spin_momentum=contiguous(loads.spin_momentum, dtype=float),
-                base_jac=base_jac, base_lower=base_lower, car_omega=car_frame[0],
-                car_omega_rate=car_frame[1], car_rotation=car_frame[2])
+            named = self._uniform_instant(t_new, bh)
+            if named is None:
+                named = self._instant_named(self._geometry_at(t_new), bh)
             entry = (a1, a2, bh, _INSTANT_ORDER(named))
             if len(cache) > 8:
                 cache.clear()
             cache[key] = entry
         return entry
+
+    def _instant_named(self, geo: _Geometry, bh: float) -> dict[str, NDArray]:
+        """:data:`~vehicle_fmu.newton_kernel.INSTANT_ARGS` by name from the geometry of an
+        instant and β·h [s] (C-contiguous arrays)."""
+        contiguous = np.ascontiguousarray
+        data, loads, frames = self._kernel_data, geo.loads, geo.frames
+        stiffness0, damping0 = contiguous(geo.stiffness0), contiguous(geo.damping0)
+        base_jac, base_lower = newton_base(
+            stiffness0, damping0, bh, data["t_rows"], data["t_cols"], data["t_vals"],
+            contiguous(self._newton_constants[0]), data["normal_scaled"])
+        car = self._floor_points.car
+        if car >= 0:
+            car_frame = (contiguous(frames.omega[car]), contiguous(frames.omega_rate[car]),
+                         contiguous(frames.rotation[car]))
+        else:  # no floor points: the kernel does not read them
+            car_frame = (np.zeros(3), np.zeros(3), np.eye(3))
+        return dict(
+            yaw_rate=contiguous(geo.yaw_rate), force0=contiguous(geo.force0),
+            ground=contiguous(geo.ground), stiffness0=stiffness0, damping0=damping0,
+            xq=contiguous(geo.creep_q), frame_rate=contiguous(loads.frame_rate),
+            inertia=contiguous(loads.inertia),
+            spin_momentum=contiguous(loads.spin_momentum, dtype=float),
+            base_jac=base_jac, base_lower=base_lower, car_omega=car_frame[0],
+            car_omega_rate=car_frame[1], car_rotation=car_frame[2])
+
+    def _uniform_instant(self, t_new: float, bh: float) -> dict[str, NDArray] | None:
+        """:meth:`_instant_named` at ``t_new`` [s] while the track is uniform from _DS
+        behind the last body to _DS ahead of the first (``None`` elsewhere).
+
+        On a tangent or a circular arc the bodies' frames at two instants differ by a
+        rotation about the vertical: every argument expressed in them (loads, suspension,
+        Newton matrix, yaw rates, the car body's Ω and Ω') has the same value bit for bit,
+        since curvature and cant are the segment's constants and the gravity terms use
+        only the frames' vertical row (0, −sin φ, cos φ). Only the ground-acceleration
+        coupling −m·Rᵀ and the car body's rotation depend on the azimuth; they are formed
+        from the frames alone (:meth:`TrackLine.frames`, :func:`ground_on_dof`). The other
+        arguments are those of the first instant with the same curvature, cant and β·h."""
+        s = self.body_arc_lengths(t_new)
+        if not self.track.uniform_around(s, _DS):
+            return None
+        rotation, curvature, cant = self.track.frames(s)
+        key = (float(curvature[0]), float(cant[0]), bh)
+        fixed = self._uniform_cache.get(key)
+        if fixed is None:
+            fixed = self._instant_named(self._geometry_at(t_new), bh)
+            if len(self._uniform_cache) > 16:
+                self._uniform_cache.clear()
+            self._uniform_cache[key] = fixed
+            return fixed
+        named = dict(fixed)
+        named["ground"] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
+        car = self._floor_points.car
+        if car >= 0:
+            named["car_rotation"] = rotation[car]
+        return named
 
     def _newton_numpy(self, geo: _Geometry, rail: RailKinematics, acc: NDArray,
                       pos_pred: NDArray, vel_pred: NDArray, bh: float,

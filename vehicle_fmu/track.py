@@ -373,6 +373,17 @@ class TrackLine:
                       points.cant_rate_rate, points.frame, points.position)
         return points
 
+    def frames(self, s: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """The canted frames T(s) (n, 3, 3), curvatures κ (n,) [1/m] and cants φ (n,) [rad]
+        at arc lengths ``s`` [m]: those of :meth:`points`, bit for bit, at a fraction of its
+        cost (no positions, no rates)."""
+        s = np.ascontiguousarray(s, dtype=float).reshape(-1)
+        grid, svals = self._table
+        n = len(s)
+        kappa, phi, frame = np.empty(n), np.empty(n), np.empty((n, 3, 3))
+        _track_frames(s, grid, svals, self.offset, self._segment_table, kappa, phi, frame)
+        return frame, kappa, phi
+
     def uniform_around(self, s: ArrayLike, margin: float) -> bool:
         """Whether curvature and cant have one constant value over [min(s) − margin,
         max(s) + margin] [m] (the interval lies on one tangent or arc, or on adjacent ones
@@ -486,30 +497,58 @@ def _uniform_around(s, margin, grid, svals, offset, segments) -> bool:
 
 
 @njit(cache=True)
+def _frame_into(frame, i, psi, phi):
+    """The canted frame T = H(ψ)·R_x(φ) of :meth:`TrackLine.frame` into ``frame[i]``;
+    returns (sin ψ, cos ψ)."""
+    sp, cp = np.sin(psi), np.cos(psi)
+    c, sn = np.cos(phi), np.sin(phi)
+    frame[i, 0, 0], frame[i, 0, 1], frame[i, 0, 2] = sp, -cp * c, -cp * sn
+    frame[i, 1, 0], frame[i, 1, 1], frame[i, 1, 2] = cp, sp * c, sp * sn
+    frame[i, 2, 0], frame[i, 2, 1], frame[i, 2, 2] = 0.0, -sn, c
+    return sp, cp
+
+
+@njit(cache=True)
+def _point_on_segment(si, grid, svals, offset, segments):
+    """σ(s) at one arc length located on its segment: (segment j, local abscissa, dκ/dσ,
+    κ of the alignment, cant φ, azimuth ψ) by the formulas of :class:`Alignment`."""
+    sigma, j = _sigma(si, grid, svals, offset, segments)
+    length, k0, k1, c0, c1, psi0 = segments[j, 1:7]
+    loc = sigma - segments[j, 0]
+    k_rate = (k1 - k0) / length
+    k = k0 + (k1 - k0) * loc / length
+    phi = c0 + (c1 - c0) * loc / length
+    psi = psi0 - (k0 * loc + 0.5 * k_rate * loc**2)
+    return j, loc, k_rate, k, phi, psi
+
+
+@njit(cache=True)
 def _track_points(s, grid, svals, offset, segments, kappa, dkappa, phi, dphi, ddphi, frame,
                   position):
     """Kernel of :meth:`TrackLine.points`: the separate methods' formulas, written into the
     arrays of a :class:`TrackPoints`."""
     nodes, weights = _GAUSS_X, _GAUSS_W
     for i in range(s.shape[0]):
-        sigma, j = _sigma(s[i], grid, svals, offset, segments)
-        length, k0, k1, c0, c1, psi0 = segments[j, 1:7]
-        loc = sigma - segments[j, 0]
-        k_rate = (k1 - k0) / length
-        k = k0 + (k1 - k0) * loc / length
+        j, loc, k_rate, k, phi[i], psi = _point_on_segment(s[i], grid, svals, offset,
+                                                           segments)
+        length, k0, c0, c1 = segments[j, 1], segments[j, 2], segments[j, 4], segments[j, 5]
         scale = 1.0 - k * offset
         kappa[i] = k / (1.0 - k * offset)
         dkappa[i] = k_rate / scale**3
-        phi[i] = c0 + (c1 - c0) * loc / length
         dphi[i] = (c1 - c0) / length / scale
         ddphi[i] = dphi[i] * scale * offset * dkappa[i]
-        psi = psi0 - (k0 * loc + 0.5 * k_rate * loc**2)
-        east, north = _chord(psi0, k0, k_rate, loc, nodes, weights)
-        sp, cp = np.sin(psi), np.cos(psi)
-        c, sn = np.cos(phi[i]), np.sin(phi[i])
-        frame[i, 0, 0], frame[i, 0, 1], frame[i, 0, 2] = sp, -cp * c, -cp * sn
-        frame[i, 1, 0], frame[i, 1, 1], frame[i, 1, 2] = cp, sp * c, sp * sn
-        frame[i, 2, 0], frame[i, 2, 1], frame[i, 2, 2] = 0.0, -sn, c
+        east, north = _chord(segments[j, 6], k0, k_rate, loc, nodes, weights)
+        sp, cp = _frame_into(frame, i, psi, phi[i])
         position[i, 0] = segments[j, 7] + east + offset * -cp
         position[i, 1] = segments[j, 8] + north + offset * sp
         position[i, 2] = 0.0
+
+
+@njit(cache=True)
+def _track_frames(s, grid, svals, offset, segments, kappa, phi, frame):
+    """Kernel of :meth:`TrackLine.frames`: κ, φ and T of :func:`_track_points` (the same
+    operations), without the positions and rates."""
+    for i in range(s.shape[0]):
+        _, _, _, k, phi[i], psi = _point_on_segment(s[i], grid, svals, offset, segments)
+        kappa[i] = k / (1.0 - k * offset)
+        _frame_into(frame, i, psi, phi[i])

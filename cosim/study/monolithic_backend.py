@@ -28,6 +28,7 @@ from cosim.errors import ConfigurationError, SubsystemError
 from cosim.ground_motion import GroundMotion
 from cosim.results import vehicle_group
 from cosim.results.events import RetryEvent
+from cosim.results.layout import WHEELS_PER_VEHICLE
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import ground_acceleration
 from cosim.study.retries import retry_table, step_in_halves
@@ -146,30 +147,91 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     min_step = s.retry_min_step
     record_retry = None if min_step is None else retry_table(sink.writer)
 
+    recorder = _BlockRecorder(sink, len(vehicles))
+
     def record(t: float, bridge_state, outputs, retries: Sequence[RetryEvent] = ()) -> None:
-        mid = bridge.midpoint_displacement(bridge_state)
         samples = [_vehicle_sample(o) for o in outputs]
-        sink.append(t - offset, mid, ground_acceleration(motion, t), samples)
+        recorder.add(t - offset, bridge.midpoint_displacement(bridge_state),
+                     ground_acceleration(motion, t), samples)
         for event in retries:
             record_retry(event)
         if contact_loss is not None:
             contact_loss.check(t, [v.vertical_load for v in samples],
                                [v.on_bridge for v in samples])
 
-    initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
-               for v, st in zip(vehicles, state.vehicles, strict=True)]
-    record(0.0, state.bridge, initial)
-    steps = range(1, plan.n_steps + 1)
-    if progress:
-        from tqdm import tqdm
+    try:
+        initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
+                   for v, st in zip(vehicles, state.vehicles, strict=True)]
+        record(0.0, state.bridge, initial)
+        steps = range(1, plan.n_steps + 1)
+        if progress:
+            from tqdm import tqdm
 
-        steps = tqdm(steps, desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
-    for n in steps:
-        rejected: list = []
-        state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
-        record(outputs.t, outputs.bridge, outputs.vehicles,
-               [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
-                for t, size, exc in rejected])
+            steps = tqdm(steps, desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
+        for n in steps:
+            rejected: list = []
+            state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
+            record(outputs.t, outputs.bridge, outputs.vehicles,
+                   [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
+                    for t, size, exc in rejected])
+    finally:  # every instant recorded reaches the sink, also when the run fails
+        recorder.hand_over()
+
+
+class _BlockRecorder:
+    """The instants of a monolithic run gathered into blocks, handed to a :class:`RunSink`
+    as one ``append_block`` when the run file is about to write (its flush interval has
+    passed), when the block is full, and at the end (as the co-simulation's recorder):
+    the same samples as one ``append`` per instant, without its per-signal conversions."""
+
+    BLOCK_ROWS = 256
+
+    def __init__(self, sink: RunSink, n_vehicles: int) -> None:
+        rows = self.BLOCK_ROWS
+        self.sink = sink
+        self._times = np.empty(rows)
+        self._midpoint = np.empty((rows, 2))
+        self._ground = np.empty((rows, 3))
+        self._floor = np.empty((rows, n_vehicles, 2, 3))  # (vertical, lateral) × 3 points
+        wheels = WHEELS_PER_VEHICLE
+        self._force = np.empty((rows, n_vehicles, wheels, 3))
+        self._on = np.empty((rows, n_vehicles, wheels), dtype=bool)
+        self._contact = np.empty((rows, n_vehicles, wheels), dtype=bool)
+        self._count = 0
+
+    def add(self, time_s: float, midpoint, ground, samples: Sequence[VehicleSample]) -> None:
+        """One instant: analysis time τ [s], deck-midpoint (vertical, radial) displacement
+        [m], ground acceleration [m/s²] and one sample per vehicle."""
+        k = self._count
+        self._times[k] = time_s
+        self._midpoint[k] = midpoint
+        self._ground[k] = ground
+        for v, sample in enumerate(samples):
+            self._floor[k, v, 0] = sample.carbody_az
+            self._floor[k, v, 1] = sample.carbody_ay
+            self._force[k, v] = sample.force
+            self._on[k, v] = sample.on_bridge
+            self._contact[k, v] = sample.contact
+        self._count = k + 1
+        if self._count == self.BLOCK_ROWS or self.sink.flush_due():
+            self.hand_over()
+
+    def hand_over(self) -> None:
+        """Append the instants gathered so far to the sink (copies: the sink may keep them
+        until the run file's next write, and the buffers are reused)."""
+        m = self._count
+        if not m:
+            return
+        self._count = 0
+        floor, force = self._floor[:m].copy(), self._force[:m].copy()
+        on, contact = self._on[:m].copy(), self._contact[:m].copy()
+        vehicles = [VehicleSample(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1],
+                                  force=force[:, v], on_bridge=on[:, v],
+                                  contact=contact[:, v])
+                    for v in range(floor.shape[1])]
+        self.sink.append_block(self._times[:m].copy(), self._midpoint[:m].copy(),
+                               self._ground[:m].copy(), vehicles, np.ones(m, dtype=int),
+                               np.zeros(m))
 
 
 class _Initial:

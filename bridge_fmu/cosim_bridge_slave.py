@@ -6,9 +6,10 @@ Variables (``docs/interface.md``): per contact slot i = 1..n_contacts the inputs
 Inputs set before ``do_step(t, h)`` are the values at t + h. The slot count is a structural
 parameter read from ``cosim_bridge_structure.toml`` in this instance's resources folder.
 
-FMU state: the bridge state (a value: a step returns a new one) and copies of every input and
-output buffer; restoring copies the buffers back in place, so one saved state can be
-restored any number of times. Serialised with pickle.
+The input and output buffers are views of one contiguous block (:class:`BufferBlock`), so a
+request for variables of one type is one index of one array. FMU state: the bridge state (a
+value: a step returns a new one) and a copy of the block; restoring copies it back in place,
+so one saved state can be restored any number of times. Serialised with pickle.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ else:
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
 from bridge_fmu.parameters import BridgeParameters
-from vehicle_fmu.array_variables import ArrayVariables
+from vehicle_fmu.array_variables import ArrayVariables, BufferBlock
 from vehicle_fmu.contact_data import ContactPoints
 
 DEFAULT_CONTACTS = 80
@@ -52,6 +53,16 @@ _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fix
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
 _IN_DISCRETE = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.discrete}
 _OUT = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
+
+
+def _buffer_layout(n: int) -> dict[str, tuple[tuple[str, tuple[int, ...]], ...]]:
+    """The slave's buffers, attributes ``_<name>`` (never replaced, updated in place), by
+    FMI type, for ``n`` contact slots."""
+    # in the order a master asks for them: the inputs, then the outputs, each one slice
+    return {"real": (("inputs", (n, len(_REAL_IN))), ("ground", (3,)),
+                     ("rail", (n, len(_RAIL_OUT))), ("monitor", (len(_MONITORS),))),
+            "integer": (("track", (n,)),),
+            "boolean": (("active", (n,)),)}
 
 
 def slot_count(resources: str | None) -> int:
@@ -77,12 +88,14 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self.n_modes, self.modal_cutoff, self.ec8_traffic_mass = 0, 0.0, False
         self.damping_ratio, self.damping_f1, self.damping_f2 = 0.02, 1.5, 10.0
         self.azimuth0, self.override_azimuth = 0.0, False
-        self._active = np.zeros(n, dtype=bool)
-        self._track = np.ones(n, dtype=np.int64)
-        self._inputs = np.zeros((n, len(_REAL_IN)))
-        self._rail = np.zeros((n, len(_RAIL_OUT)))
-        self._ground = np.zeros(3)
-        self._monitor = np.zeros(len(_MONITORS))
+        layout = _buffer_layout(n)
+        self._block = BufferBlock(layout)
+        for buffers in layout.values():
+            for name, _ in buffers:
+                setattr(self, f"_{name}", self._block[name])
+        self._track[:] = 1
+        self._buffers = self._block.memory  # the bytes of every buffer
+        self._bind_block(self._block)
         self._model: BridgeModel | None = None
         self._state = None
         self._failure = ""
@@ -146,9 +159,13 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._state = self._model.initial_state()
 
     def _points(self) -> ContactPoints:
-        s, v, y = (self._inputs[:, c] for c in range(3))
-        track = np.where(self._active, self._track, 1)
-        return ContactPoints(track, np.where(self._active, s, 0.0), v, y, self._active)
+        """The contact points of the slots (inactive ones at s = 0 of track 1), built
+        without the validating constructor: the fields are the slave's own arrays of the
+        right dtypes and shapes (``v``, ``y`` and ``active`` views of the input buffers)."""
+        inputs, active = self._inputs, self._active
+        return ContactPoints.trusted(np.where(active, self._track, 1),
+                                     np.where(active, inputs[:, 0], 0.0), inputs[:, 1],
+                                     inputs[:, 2], active)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failure:
@@ -166,27 +183,22 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
                                              self._ground.copy(),
                                              t_end=current_time + step_size)
+        # (u, v, a) side by side per slot, zero for the inactive slots
+        by_derivative = self._rail.reshape(self.n_contacts, 3, 2)
         for c, x in enumerate((rail.u, rail.v, rail.a)):
-            self._rail[:, 2 * c:2 * c + 2] = np.where(self._active[:, None], x, 0.0)
+            by_derivative[:, c] = x
+        if np.count_nonzero(self._active) < self.n_contacts:
+            self._rail[~self._active] = 0.0
         self._monitor[:] = self._model.midpoint_motion(self._state)
-
-    def _physical_state(self) -> dict:
-        return {"state": self._state, "active": self._active, "track": self._track,
-                "inputs": self._inputs, "rail": self._rail, "ground": self._ground,
-                "monitor": self._monitor}
 
     def _get_fmu_state(self) -> dict:
         # the bridge state is a value (a step returns a new one, its arrays are never
-        # changed in place); the buffers are updated in place, so they are copied
-        saved = self._physical_state()
-        return {name: value if name == "state" else value.copy()
-                for name, value in saved.items()}
+        # changed in place); the buffers are updated in place, so the block is copied
+        return {"state": self._state, "buffers": self._buffers.copy()}
 
     def _set_fmu_state(self, state: dict) -> None:
         self._state = state["state"]
-        for name, value in state.items():
-            if name != "state":
-                getattr(self, f"_{name}")[...] = value
+        self._buffers[...] = state["buffers"]
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

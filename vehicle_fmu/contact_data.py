@@ -13,6 +13,11 @@ from numpy.typing import NDArray
 
 __all__ = ["ContactPoints", "RailKinematics"]
 
+#: the fields of :class:`ContactPoints` and the dtype each is converted to
+_FIELD_DTYPES = (("track", np.dtype(np.int64)), ("s", np.dtype(np.float64)),
+                 ("v", np.dtype(np.float64)), ("y", np.dtype(np.float64)),
+                 ("active", np.dtype(bool)))
+
 
 @dataclass(frozen=True)
 class ContactPoints:
@@ -40,11 +45,27 @@ class ContactPoints:
     active: NDArray
 
     def __post_init__(self) -> None:
-        n = len(np.atleast_1d(self.s))
-        object.__setattr__(self, "track", np.asarray(self.track, dtype=np.int64).reshape(n))
-        for name in ("s", "v", "y"):
-            object.__setattr__(self, name, np.asarray(getattr(self, name), float).reshape(n))
-        object.__setattr__(self, "active", np.asarray(self.active, dtype=bool).reshape(n))
+        s = self.s
+        n = s.shape[0] if type(s) is np.ndarray and s.ndim == 1 else len(np.atleast_1d(s))
+        for name, dtype in _FIELD_DTYPES:
+            value = getattr(self, name)
+            # an array that already is what the conversion would give is kept as it is
+            if not (type(value) is np.ndarray and value.dtype == dtype and value.shape == (n,)):
+                object.__setattr__(self, name, np.asarray(value, dtype=dtype).reshape(n))
+
+    @classmethod
+    def trusted(cls, track: NDArray, s: NDArray, v: NDArray, y: NDArray,
+                active: NDArray) -> ContactPoints:
+        """Contact points from arrays that are already what the constructor makes of its
+        arguments: numpy arrays of shape (n,), int64 ``track``, float64 ``s``, ``v``, ``y``,
+        bool ``active``. Nothing is checked or converted (the fields are the arrays given):
+        for callers that build these arrays themselves; everyone else uses the constructor.
+        """
+        points = object.__new__(cls)
+        fields = points.__dict__
+        fields["track"], fields["s"], fields["v"], fields["y"] = track, s, v, y
+        fields["active"] = active
+        return points
 
     def __len__(self) -> int:
         return len(self.s)
@@ -67,6 +88,15 @@ class RailKinematics:
     u: NDArray
     v: NDArray
     a: NDArray
+
+    @classmethod
+    def trusted(cls, u: NDArray, v: NDArray, a: NDArray) -> RailKinematics:
+        """Rail kinematics from float64 arrays of shape (n, 2) the caller built itself, set
+        as they are without the dataclass constructor (the same object it would make)."""
+        kinematics = object.__new__(cls)
+        fields = kinematics.__dict__
+        fields["u"], fields["v"], fields["a"] = u, v, a
+        return kinematics
 
     @classmethod
     def zeros(cls, n: int) -> RailKinematics:

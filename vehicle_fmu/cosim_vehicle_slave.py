@@ -10,9 +10,11 @@ Arc lengths on the interface are measured along the track from the bridge start;
 modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
 ``approach_length`` (reference arc length) after its origin.
 
-FMU state: the vehicle state (a value: the model never changes its arrays in place, a step
-returns a new one) and copies of every input and output buffer; restoring copies the buffers
-back in place, so one saved state can be restored any number of times. Serialised with pickle.
+The input and output buffers are views of one contiguous block (:class:`BufferBlock`), so a
+request for variables of one type is one index of one array. FMU state: the vehicle state (a
+value: the model never changes its arrays in place, a step returns a new one) and a copy of
+the block; restoring copies it back in place, so one saved state can be restored any number
+of times. Serialised with pickle.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ except ImportError:  # imported from the source tree
 else:
     prefer_installed(["vehicle_fmu"])
 
-from vehicle_fmu.array_variables import ArrayVariables
+from vehicle_fmu.array_variables import ArrayVariables, BufferBlock
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
@@ -55,8 +57,55 @@ _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fix
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
 _OUT_C = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
 _OUT_D = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.discrete}
-#: the buffers of the FMU state, attributes ``_<name>`` (never replaced, updated in place)
-_BUFFERS = ("rail", "ground", "out", "track_out", "on_bridge", "monitor", "floor")
+#: the buffers, attributes ``_<name>`` (never replaced, updated in place), by FMI type; in
+#: the order a master asks for them, so that the outputs and the inputs are one slice each
+_BUFFERS = {
+    "real": (("out", (N_WHEELS, len(_OUT))), ("monitor", (len(_MONITORS),)),
+             ("floor", (_FLOOR_POINTS, 2)), ("rail", (N_WHEELS, len(_RAIL))), ("ground", (3,))),
+    "integer": (("track_out", (N_WHEELS,)),),
+    "boolean": (("on_bridge", (N_WHEELS,)),),
+}
+
+
+class _Instant:
+    """What the slave derives from the wheels' contact points at one end time ``t`` [s].
+
+    Attributes
+    ----------
+    points : ContactPoints
+        The contact points (arc lengths from the line's origin).
+    on_bridge : ndarray of bool, shape (8,)
+        Whether each wheel is on the bridge (its rail motion is taken from the inputs).
+    outputs : ndarray, shape (8, 3)
+        The outputs ``wheel[k].s`` (from the bridge start), ``.v``, ``.y`` [m, m/s, m].
+    track : ndarray of int64, shape (8,)
+        The outputs ``wheel[k].track``.
+    """
+
+    __slots__ = ("_mode", "on_bridge", "outputs", "points", "t", "track")
+
+    def __init__(self, t: float, points: ContactPoints, on_bridge: np.ndarray,
+                 s_bridge: float) -> None:
+        self.t, self.points, self.on_bridge, self.track = t, points, on_bridge, points.track
+        self.outputs = np.empty((N_WHEELS, 3))
+        np.subtract(points.s, s_bridge, out=self.outputs[:, 0])
+        self.outputs[:, 1] = points.v
+        self.outputs[:, 2] = points.y
+        count = np.count_nonzero(on_bridge)
+        self._mode = "all" if count == N_WHEELS else "mixed" if count else "none"
+
+    def rail_kinematics(self, rail: np.ndarray) -> RailKinematics:
+        """The rail motion under the wheels from the input buffer ``rail`` (8, 6) (columns
+        uy, uz, vy, vz, ay, az), zero for the wheels off the bridge; new arrays, three
+        contiguous (8, 2) blocks of one (3, 8, 2) array."""
+        by_derivative = rail.reshape(N_WHEELS, 3, 2).transpose(1, 0, 2)
+        if self._mode == "all":
+            motion = by_derivative.copy()
+        else:
+            motion = np.zeros((3, N_WHEELS, 2))
+            if self._mode == "mixed":
+                np.copyto(motion, by_derivative, where=self.on_bridge[None, :, None])
+        return RailKinematics.trusted(motion[0], motion[1], motion[2])
 
 
 class CosimVehicle(ArrayVariables, Fmi2Slave):
@@ -74,17 +123,16 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self.friction, self.radius, self.cant, self.track_offset = 0.3, 750.0, 0.105, 0.0
         self.approach_length, self.bridge_length, self.line_length = 100.0, 207.0, 1000.0
         self.azimuth_bridge_start = 0.0
-        self._rail = np.zeros((N_WHEELS, len(_RAIL)))
-        self._ground = np.zeros(3)
-        self._out = np.zeros((N_WHEELS, len(_OUT)))
-        self._track_out = np.ones(N_WHEELS, dtype=np.int64)
-        self._on_bridge = np.zeros(N_WHEELS, dtype=bool)
-        self._monitor = np.zeros(len(_MONITORS))
-        self._floor = np.zeros((_FLOOR_POINTS, 2))
-        self._buffers = {name: getattr(self, f"_{name}") for name in _BUFFERS}
+        self._block = BufferBlock(_BUFFERS)
+        for buffers in _BUFFERS.values():
+            for name, _ in buffers:
+                setattr(self, f"_{name}", self._block[name])
+        self._track_out[:] = 1
+        self._buffers = self._block.memory  # the bytes of every buffer
+        self._bind_block(self._block)
         self._model = self._state = None
         self._s_bridge = 0.0
-        self._instant: tuple[float, ContactPoints, np.ndarray] | None = None
+        self._instant: _Instant | None = None
         self._failure = ""
         self._register()
 
@@ -152,24 +200,22 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         car = self._model.layout.body_names.index("car")
         self._car_z = self._model.layout.slot_of(car, "z")
         self._state = self._model.equilibrium_state()
-        points = self._model.wheel_points(0.0)
-        self._publish(points, self._on_bridge_of(points.s),
-                      self._model.wheel_forces(self._state))
+        self._publish(self._instant_at(0.0), self._model.wheel_forces(self._state))
 
-    def _publish(self, points: ContactPoints, on_bridge: np.ndarray,
-                 wheel: WheelForces) -> None:
-        """Write the outputs of the wheels at ``points`` (and whether each is on the
-        bridge) with their forces ``wheel`` and the current state's monitors."""
-        self._out[:, 0] = points.s - self._s_bridge
-        self._out[:, 1] = points.v
-        self._out[:, 2] = points.y
-        self._out[:, 3:] = wheel.force
-        self._track_out[:] = points.track
-        self._on_bridge[:] = on_bridge
-        self._floor[:] = wheel.floor_acceleration
-        floor = wheel.floor_acceleration[1]
-        z = self._car_z
-        self._monitor[:] = (self._state.q[z], self._state.qdd[z], floor[0], floor[1])
+    def _publish(self, instant: _Instant, wheel: WheelForces) -> None:
+        """Write the outputs of the wheels at ``instant`` with their forces ``wheel`` and the
+        current state's monitors."""
+        out = self._out
+        out[:, :3] = instant.outputs
+        out[:, 3:] = wheel.force
+        self._track_out[:] = instant.track
+        self._on_bridge[:] = instant.on_bridge
+        floor = wheel.floor_acceleration
+        self._floor[...] = floor
+        monitor, z = self._monitor, self._car_z
+        monitor[0] = self._state.q[z]
+        monitor[1] = self._state.qdd[z]
+        monitor[2:] = floor[1]
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failure:
@@ -183,38 +229,36 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
-        points, on = self._contact_points(current_time + step_size)
-        # (u, v, a) of the wheels, zero off the bridge: three contiguous (8, 2) blocks
-        rail = np.zeros((3, N_WHEELS, 2))
-        np.copyto(rail, self._rail.reshape(N_WHEELS, 3, 2).transpose(1, 0, 2),
-                  where=on[None, :, None])
+        t = current_time + step_size
+        instant = self._instant
+        if instant is None or instant.t != t:
+            instant = self._instant_at(t)
         self._state, wheel = self._model.step(self._state, step_size,
-                                              RailKinematics(rail[0], rail[1], rail[2]),
+                                              instant.rail_kinematics(self._rail),
                                               self._ground.copy())
-        self._publish(points, on, wheel)
+        self._publish(instant, wheel)
 
-    def _contact_points(self, t: float) -> tuple[ContactPoints, np.ndarray]:
-        """The wheels' contact points at time ``t`` [s] and whether each is on the bridge,
-        kept for the repeated steps to the same end time of a coupled macro step (the
-        running motion is prescribed: they depend on ``t`` only)."""
-        if self._instant is None or self._instant[0] != t:
+    def _instant_at(self, t: float) -> _Instant:
+        """The wheels' contact points at time ``t`` [s] and what follows from them, kept for
+        the repeated steps to the same end time of a coupled macro step (the running motion
+        is prescribed: they depend on ``t`` only)."""
+        instant = self._instant
+        if instant is None or instant.t != t:
             points = self._model.wheel_points(t)
-            self._instant = (t, points, self._on_bridge_of(points.s))
-        return self._instant[1], self._instant[2]
+            instant = self._instant = _Instant(t, points, self._on_bridge_of(points.s),
+                                               self._s_bridge)
+        return instant
 
     def _on_bridge_of(self, s: np.ndarray) -> np.ndarray:
         """Whether each arc length ``s`` [m] (from the line's origin) lies on the bridge."""
         return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
 
     def _get_fmu_state(self) -> dict:
-        state = {name: buffer.copy() for name, buffer in self._buffers.items()}
-        state["state"] = self._state
-        return state
+        return {"state": self._state, "buffers": self._buffers.copy()}
 
     def _set_fmu_state(self, state: dict) -> None:
         self._state = state["state"]
-        for name, buffer in self._buffers.items():
-            buffer[...] = state[name]
+        self._buffers[...] = state["buffers"]
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

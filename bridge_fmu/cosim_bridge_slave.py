@@ -42,7 +42,7 @@ else:
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
 from bridge_fmu.parameters import BridgeParameters
-from vehicle_fmu.array_variables import ArrayVariables, BufferBlock
+from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints
 
 DEFAULT_CONTACTS = 80
@@ -88,14 +88,9 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self.n_modes, self.modal_cutoff, self.ec8_traffic_mass = 0, 0.0, False
         self.damping_ratio, self.damping_f1, self.damping_f2 = 0.02, 1.5, 10.0
         self.azimuth0, self.override_azimuth = 0.0, False
-        layout = _buffer_layout(n)
-        self._block = BufferBlock(layout)
-        for buffers in layout.values():
-            for name, _ in buffers:
-                setattr(self, f"_{name}", self._block[name])
+        self._block = self._use_block(_buffer_layout(n))
         self._track[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
-        self._bind_block(self._block)
         self._model: BridgeModel | None = None
         self._state = None
         self._failure = ""

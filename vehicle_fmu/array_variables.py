@@ -142,8 +142,7 @@ class _Channel:
     def read(self, vrs: Sequence[int]) -> list | None:
         last, plan = self.last_read
         if not (type(vrs) is list and vrs == last):
-            plan = self._plan(vrs, writing=False)
-            self.last_read = (list(vrs), plan)
+            plan = self._remember(vrs, writing=False)
         if plan is None:
             return None
         if plan.storage is not None:  # the usual case, inline: one index of one array
@@ -153,8 +152,7 @@ class _Channel:
     def write(self, vrs: Sequence[int], values: Sequence) -> bool:
         last, plan = self.last_write
         if not (type(vrs) is list and vrs == last):
-            plan = self._plan(vrs, writing=True)
-            self.last_write = (list(vrs), plan)
+            plan = self._remember(vrs, writing=True)
         if plan is None:
             return False
         if plan.storage is not None:  # the usual case, inline: one index of one array
@@ -162,6 +160,15 @@ class _Channel:
         else:
             plan.scatter(values)
         return True
+
+    def _remember(self, vrs: Sequence[int], writing: bool) -> _Plan | None:
+        """The plan of a request, kept as the last one of its direction."""
+        plan = self._plan(vrs, writing)
+        if writing:
+            self.last_write = (list(vrs), plan)
+        else:
+            self.last_read = (list(vrs), plan)
+        return plan
 
     def _plan(self, vrs: Sequence[int], writing: bool) -> _Plan | None:
         key = (tuple(vrs), writing)
@@ -208,6 +215,17 @@ class ArrayVariables:
         if kind not in channels:
             channels[kind] = _Channel(kind)
         return channels[kind]
+
+    def _use_block(self, layout: Mapping[str, Sequence[tuple[str, tuple[int, ...]]]]
+                   ) -> BufferBlock:
+        """A :class:`BufferBlock` of ``layout``, each buffer set as the attribute
+        ``_<name>`` and the block declared (:meth:`_bind_block`)."""
+        block = BufferBlock(layout)
+        for buffers in layout.values():
+            for name, _ in buffers:
+                setattr(self, f"_{name}", block[name])
+        self._bind_block(block)
+        return block
 
     def _bind_block(self, block: BufferBlock) -> None:
         """Declare the buffers of ``block``: variables bound to elements of its arrays are

@@ -41,7 +41,7 @@ except ImportError:  # imported from the source tree
 else:
     prefer_installed(["vehicle_fmu"])
 
-from vehicle_fmu.array_variables import ArrayVariables, BufferBlock
+from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
@@ -123,13 +123,9 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self.friction, self.radius, self.cant, self.track_offset = 0.3, 750.0, 0.105, 0.0
         self.approach_length, self.bridge_length, self.line_length = 100.0, 207.0, 1000.0
         self.azimuth_bridge_start = 0.0
-        self._block = BufferBlock(_BUFFERS)
-        for buffers in _BUFFERS.values():
-            for name, _ in buffers:
-                setattr(self, f"_{name}", self._block[name])
+        self._block = self._use_block(_BUFFERS)
         self._track_out[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
-        self._bind_block(self._block)
         self._model = self._state = None
         self._s_bridge = 0.0
         self._instant: _Instant | None = None

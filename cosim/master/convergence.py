@@ -14,6 +14,7 @@ Norms are Euclidean. An iteration has converged when every measure holds.
 from __future__ import annotations
 
 import fnmatch
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -76,6 +77,8 @@ class ConvergenceCheck:
         self.scale = np.ones(len(names))
         for m, idx in zip(self.measures, self.indices, strict=True):
             self.scale[idx] = m.scale
+        self._kinds = [m.kind for m in self.measures]
+        self._any_relative = "relative" in self._kinds
         self._first: list[float] | None = None
 
     def start_step(self) -> None:
@@ -83,19 +86,30 @@ class ConvergenceCheck:
         self._first = None
 
     def values(self, x: np.ndarray, x_tilde: np.ndarray) -> list[float]:
-        """Return each measure's value for an iteration from ``x`` giving ``x_tilde``."""
-        r = (x_tilde - x) / self.scale
-        out = []
-        norms = [float(np.linalg.norm(r[idx])) for idx in self.indices]
+        """Return each measure's value for an iteration from ``x`` giving ``x_tilde``.
+
+        ``x`` and ``x_tilde`` have shape (n_coupled,). The scaled residual is
+        ``(x_tilde − x) / scale``, each measure's norm ``sqrt(v·v)`` of its entries gathered
+        into a new array: the operations of ``numpy.linalg.norm`` on the same values.
+        """
+        r = x_tilde - x
+        np.divide(r, self.scale, out=r)
+        scaled = np.divide(x_tilde, self.scale) if self._any_relative else None
+        norms = []
+        for idx in self.indices:
+            v = r[idx]
+            norms.append(math.sqrt(v.dot(v)))
         if self._first is None:
             self._first = norms
-        for m, idx, norm, first in zip(self.measures, self.indices, norms, self._first,
-                                       strict=True):
-            if m.kind == "absolute":
+        out = []
+        for kind, idx, norm, first in zip(self._kinds, self.indices, norms, self._first,
+                                          strict=True):
+            if kind == "absolute":
                 out.append(norm)
-            elif m.kind == "relative":
-                ref = float(np.linalg.norm(x_tilde[idx] / self.scale[idx]))
-                out.append(norm / ref if ref > 0 else (0.0 if norm == 0 else np.inf))
+            elif kind == "relative":
+                v = scaled[idx]
+                ref = math.sqrt(v.dot(v))
+                out.append(norm / ref if ref > 0 else (0.0 if norm == 0 else math.inf))
             else:
                 out.append(norm / first if first > 0 else 0.0)
         return out

@@ -9,6 +9,9 @@ Buffers, per type (Real float64, Integer and Boolean int32):
 Each subsystem is bound to contiguous views of both, so FMUs read and write the buffers in
 place. A connection is one entry of index arrays: ``inputs[t] = scale · outputs[t][source]
 + offset`` is one vectorised operation for all connections of a type.
+
+The buffers are allocated once, at construction, and never replaced: views of them (the
+subsystems' bindings, :class:`SweepInputs`) stay valid for the life of the system.
 """
 
 from __future__ import annotations
@@ -138,9 +141,16 @@ class CoupledSystem:
         return len(self.inputs[VariableType.REAL])
 
     def coupled_inputs(self, outputs: np.ndarray | None = None) -> np.ndarray:
-        """Real input values the connections give for ``outputs`` (the current ones by default)."""
+        """Real input values the connections give for ``outputs`` (the current ones by default).
+
+        Returns a new array of shape (n_coupled,): ``scale · outputs[source] + offset``, the
+        product and the sum rounded separately (one array, no other temporaries).
+        """
         y = self.outputs[VariableType.REAL] if outputs is None else outputs
-        return y[self.source[VariableType.REAL]] * self.scale + self.offset
+        values = y.take(self.source[VariableType.REAL]).astype(np.float64, copy=False)
+        np.multiply(values, self.scale, out=values)
+        np.add(values, self.offset, out=values)
+        return values
 
     def transfer_discrete(self, block: Block | None = None) -> None:
         """Copy Integer and Boolean outputs to the connected inputs (of one block, or all)."""
@@ -154,3 +164,87 @@ class CoupledSystem:
         rank[list(order)] = np.arange(len(order))
         t = VariableType.REAL
         return rank[self.source_subsystem[t]] < rank[self.target_subsystem[t]]
+
+
+def as_slice(positions: np.ndarray) -> slice | np.ndarray:
+    """``positions`` (ascending buffer indices) as a slice when they are consecutive, else as
+    they are: indexing with the slice gives the same entries as a view, without a gather."""
+    n = len(positions)
+    if n and positions[-1] - positions[0] == n - 1 and np.all(np.diff(positions) == 1):
+        return slice(int(positions[0]), int(positions[0]) + n)
+    return positions
+
+
+class SweepInputs:
+    """The inputs of one block in a Gauss–Seidel sweep, with every index prepared once.
+
+    A Real input whose source comes earlier in the sweep (``forward``) takes the fresh output,
+    ``scale · outputs[source] + offset`` (product and sum rounded separately, as in
+    :meth:`CoupledSystem.coupled_inputs`); the others take the iterate ``x``. Integer and
+    Boolean inputs take the current outputs. :meth:`apply` writes exactly the values of
+    ``where(forward, scale · outputs[source] + offset, x)`` and of
+    :meth:`CoupledSystem.transfer_discrete` for the block.
+
+    Parameters
+    ----------
+    system
+        The coupled system; its buffers are used in place (they are never reallocated).
+    block
+        The block (one subsystem's slices).
+    forward
+        Per connected Real input of the system, shape (n_coupled,): True where it takes the
+        fresh output in the sweep.
+    """
+
+    __slots__ = ("_discrete", "_fresh", "_fresh_offset", "_fresh_scale", "_fresh_scatter",
+                 "_fresh_source", "_held", "_key_views", "_outputs", "_u")
+
+    def __init__(self, system: CoupledSystem, block: Block, forward: np.ndarray) -> None:
+        real = VariableType.REAL
+        sl = block.inputs[real]
+        positions = np.arange(sl.start, sl.stop, dtype=np.intp)
+        fresh = positions[np.asarray(forward, dtype=bool)[sl]]
+        held = positions[~np.asarray(forward, dtype=bool)[sl]]
+        self._u = system.inputs[real]
+        self._outputs = system.outputs[real]
+        self._fresh_source = system.source[real][fresh]
+        self._fresh_scale = system.scale[fresh]
+        self._fresh_offset = system.offset[fresh]
+        # fresh values are formed in place where their inputs are consecutive (a view of the
+        # input buffer), else in a buffer scattered to them
+        target = as_slice(fresh) if len(fresh) else None
+        self._fresh = self._u[target] if isinstance(target, slice) else np.empty(len(fresh))
+        self._fresh_scatter = target if isinstance(target, np.ndarray) else None
+        self._held = as_slice(held) if len(held) else None
+        self._discrete = [(system.outputs[t], system.source[t][block.inputs[t]],
+                           system.inputs[t][block.inputs[t]])
+                          for t in (VariableType.INTEGER, VariableType.BOOLEAN)
+                          if block.inputs[t].stop > block.inputs[t].start]
+        self._key_views = [system.inputs[t][block.inputs[t]] for t in TYPES
+                           if block.inputs[t].stop > block.inputs[t].start]
+
+    def apply(self, x: np.ndarray) -> None:
+        """Write the block's inputs: fresh outputs, the iterate ``x`` (n_coupled,), discrete."""
+        fresh = self._fresh
+        if len(fresh):
+            self._outputs.take(self._fresh_source, out=fresh, mode="clip")
+            np.multiply(fresh, self._fresh_scale, out=fresh)
+            np.add(fresh, self._fresh_offset, out=fresh)
+            if self._fresh_scatter is not None:
+                self._u[self._fresh_scatter] = fresh
+        held = self._held
+        if held is not None:
+            self._u[held] = x[held]
+        for outputs, source, inputs in self._discrete:
+            outputs.take(source, out=inputs, mode="clip")
+
+    def key(self) -> bytes:
+        """The bytes of the block's inputs, Real then Integer then Boolean.
+
+        Equal keys mean bitwise equal inputs of every type (NaN equals the same NaN, -0.0
+        differs from 0.0).
+        """
+        views = self._key_views
+        if len(views) == 1:
+            return views[0].tobytes()
+        return b"".join([v.tobytes() for v in views])

@@ -108,6 +108,9 @@ class FmuStateHandling:
     status)``, ``_refuse_if_failed(call)``, ``_failed_status``, ``_states`` (index → state
     pointer) and ``_next_state``; ``STATE_CALLS`` names its get, set and free functions.
     After an error status the standard allows no further free: a state is then dropped.
+    ``_refuse_if_failed`` is called only when the instance is missing (``_c`` is None) or
+    has failed, and ``_check`` only for a status other than OK (0): on the hot path a save,
+    restore or release is the FMI call alone.
     """
 
     STATE_CALLS: tuple[str, str, str] = ("fmi2GetFMUstate", "fmi2SetFMUstate",
@@ -116,9 +119,12 @@ class FmuStateHandling:
 
     def save_state(self) -> int:
         call = self.STATE_CALLS[0]
-        self._refuse_if_failed(call)
+        if self._c is None or self._failed_status >= self._ERROR_STATUS:
+            self._refuse_if_failed(call)
         state = ctypes.c_void_p()
-        self._check(call, self._function(call)(self._c, ctypes.byref(state)))
+        status = self._function(call)(self._c, ctypes.byref(state))
+        if status:
+            self._check(call, status)
         index = self._next_state
         self._next_state += 1
         self._states[index] = state
@@ -126,15 +132,20 @@ class FmuStateHandling:
 
     def restore_state(self, index: int) -> None:
         call = self.STATE_CALLS[1]
-        self._refuse_if_failed(call)
-        self._check(call, self._function(call)(self._c, self._states[index]))
+        if self._c is None or self._failed_status >= self._ERROR_STATUS:
+            self._refuse_if_failed(call)
+        status = self._function(call)(self._c, self._states[index])
+        if status:
+            self._check(call, status)
 
     def release_state(self, index: int) -> None:
         state = self._states.pop(index)
         if self._failed_status >= self._ERROR_STATUS:  # freeing is not allowed any more
             return
         call = self.STATE_CALLS[2]
-        self._check(call, self._function(call)(self._c, ctypes.byref(state)))
+        status = self._function(call)(self._c, ctypes.byref(state))
+        if status:
+            self._check(call, status)
 
     def _release_all_states(self) -> None:
         """Release every saved state before the instance is freed (logging, not raising, a
@@ -275,20 +286,24 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._do_step = self._function("fmi2DoStep")
 
     def _make_advance(self):
-        """Build the hot-path closure: set inputs, step, get outputs, with cached arguments."""
+        """Build the hot-path closure: set inputs, step, get outputs, with cached arguments.
+
+        The get and set functions are fresh ctypes function objects of the same library
+        symbols without declared argument types, called with arguments that are ctypes
+        objects already (instance pointer, value-reference array, ``size_t`` count, buffer
+        pointer), so no argument is converted per call; the C functions and what they
+        receive are those of FMPy's typed functions.
+        """
         c, do_step, check = self._c, self._function("fmi2DoStep"), self._check
         no_set_prior = fmi2.fmi2False if self.rollback else fmi2.fmi2True
-        sets = [(tr.function, tr.vrs, tr.count, tr.pointer, call)
-                for tr, call in self._set_active]
-        gets = [(tr.function, tr.vrs, tr.count, tr.pointer, call)
-                for tr, call in self._get_active]
+        sets = [self._unconverted_call(tr, call) for tr, call in self._set_active]
+        gets = [self._unconverted_call(tr, call) for tr, call in self._get_active]
 
         if len(sets) == 1 and len(gets) == 1:
-            (f_set, vr_set, n_set, p_set, c_set), (f_get, vr_get, n_get, p_get, c_get) = (
-                sets[0], gets[0])
+            (f_set, a_set, c_set), (f_get, a_get, c_get) = sets[0], gets[0]
 
             def advance_one(t: float, h: float) -> None:
-                status = f_set(c, vr_set, n_set, p_set)
+                status = f_set(*a_set)
                 if status:
                     self._time = t
                     check(c_set, status)
@@ -297,15 +312,15 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                     self._time = t
                     check("fmi2DoStep", status)
                 self._time = t + h
-                status = f_get(c, vr_get, n_get, p_get)
+                status = f_get(*a_get)
                 if status:
                     check(c_get, status)
 
             return advance_one
 
         def advance(t: float, h: float) -> None:
-            for function, vrs, count, pointer, call in sets:
-                status = function(c, vrs, count, pointer)
+            for function, arguments, call in sets:
+                status = function(*arguments)
                 if status:
                     self._time = t
                     check(call, status)
@@ -314,12 +329,22 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                 self._time = t
                 check("fmi2DoStep", status)
             self._time = t + h
-            for function, vrs, count, pointer, call in gets:
-                status = function(c, vrs, count, pointer)
+            for function, arguments, call in gets:
+                status = function(*arguments)
                 if status:
                     check(call, status)
 
         return advance
+
+    def _unconverted_call(self, transfer: _Transfer, call: str) -> tuple:
+        """``(function, arguments, call)`` of a get/set transfer for :meth:`_make_advance`:
+        the symbol ``call`` without argument types (``CDLL[name]`` gives a new function
+        object; its result is a C int, the FMI status) and its ctypes arguments."""
+        function = self._fmu.dll[call]
+        function.restype = ctypes.c_int
+        arguments = (ctypes.c_void_p(self._c), transfer.vrs, ctypes.c_size_t(transfer.count),
+                     transfer.pointer)
+        return function, arguments, call
 
     def _apply_start_values(self, start_values: Mapping[str, float | int | bool | str]
                             ) -> None:

@@ -25,10 +25,10 @@ import numpy as np
 from cosim.errors import ConfigurationError, ConvergenceError
 from cosim.master.acceleration import Acceleration, NoAcceleration
 from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
-from cosim.master.coupling import CoupledSystem, gauss_seidel_order
+from cosim.master.coupling import CoupledSystem, SweepInputs, gauss_seidel_order
 from cosim.master.rejection import StepRejectedError
 from cosim.master.schemes import POLICIES, Scheme, StepDiagnostics
-from cosim.master.variables import TYPES, VariableType
+from cosim.master.variables import VariableType
 
 log = logging.getLogger(__name__)
 REAL = VariableType.REAL
@@ -109,43 +109,41 @@ class ImplicitScheme(Scheme):
                         else np.zeros(system.n_coupled, dtype=bool))
         self.check = ConvergenceCheck(self.measures, system.input_names[REAL],
                                       self.default_measure)
+        # per subsystem: its inputs in a sweep (gathered, compared) with the indices prepared
+        self._sweep = [SweepInputs(system, block, self.forward) for block in system.blocks]
+        self._discrete = [(system.inputs[k], system.outputs[k], system.source[k])
+                          for k in DISCRETE if len(system.inputs[k])]
         self.acceleration.initialize(system.n_coupled, self.check.scale, self)
 
     # -------------------------------------------------------------- one iteration
     def _evaluate(self, x: np.ndarray, t: float, h: float) -> np.ndarray:
         sys = self.system
-        u, y = sys.inputs[REAL], sys.outputs[REAL]
-        if not self.gauss_seidel:
-            u[:] = x
+        gauss_seidel, skip_unchanged = self.gauss_seidel, self.skip_unchanged
+        if not gauss_seidel:
+            sys.inputs[REAL][:] = x
             sys.transfer_discrete()
+        sweep, stepped, states = self._sweep, self._stepped, self._states
+        subsystems, advance = sys.subsystems, self.stepper.advance
         for i in self.order:
-            block = sys.blocks[i]
-            if self.gauss_seidel:
-                sl = block.inputs[REAL]
-                fresh = y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl]
-                u[sl] = np.where(self.forward[sl], fresh, x[sl])
-                sys.transfer_discrete(block)
-            inputs = self._inputs_of(block) if self.skip_unchanged else _STALE
-            last = self._stepped[i]
+            block_inputs = sweep[i]
+            if gauss_seidel:
+                block_inputs.apply(x)
+            inputs = block_inputs.key() if skip_unchanged else _STALE
+            last = stepped[i]
             if last is not None:
                 if last is not _STALE and last == inputs:
                     self.skipped += 1
                     continue
-                sys.subsystems[i].restore_state(self._states[i])
-            self.stepper.advance(i, t, h)
-            self._stepped[i] = inputs
+                subsystems[i].restore_state(states[i])
+            advance(i, t, h)
+            stepped[i] = inputs
         self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
 
-    def _inputs_of(self, block) -> bytes:
-        """The bytes of a block's inputs, all types (what decides whether it steps again)."""
-        sys = self.system
-        return b"".join(sys.inputs[k][block.inputs[k]].tobytes() for k in TYPES)
-
     def _discrete_settled(self) -> bool:
-        sys = self.system
-        return all(np.array_equal(sys.inputs[k], sys.outputs[k][sys.source[k]])
-                   for k in DISCRETE)
+        """True when every Integer and Boolean input equals its source's current output."""
+        return all(inputs.tobytes() == outputs.take(source).tobytes()
+                   for inputs, outputs, source in self._discrete)
 
     def step(self, n: int, t: float, h: float) -> StepDiagnostics:
         sys = self.system

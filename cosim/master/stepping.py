@@ -31,21 +31,24 @@ class SubsystemStepper:
 
     def advance(self, i: int, t: float, h: float) -> None:
         """Set inputs of subsystem ``i``, step it from ``t`` over ``h`` and read its outputs."""
-        sub = self.system.subsystems[i]
         begin = perf_counter()
         if self.interpolating[i]:
-            sl = self.system.blocks[i].inputs[REAL]
-            view = self.system.inputs[REAL][sl]
-            end_values = view.copy()
-            view[:] = self.start_inputs[sl]
-            sub.set_inputs()
-            view[:] = end_values
-            sub.set_input_slopes((end_values - self.start_inputs[sl]) / h)
-            sub.do_step(t, h)
-            sub.get_outputs()
+            self._advance_interpolated(i, t, h)
         else:
-            sub.advance(t, h)
+            self.system.subsystems[i].advance(t, h)
         self.seconds[i] += perf_counter() - begin
+
+    def _advance_interpolated(self, i: int, t: float, h: float) -> None:
+        sub = self.system.subsystems[i]
+        sl = self.system.blocks[i].inputs[REAL]
+        view = self.system.inputs[REAL][sl]
+        end_values = view.copy()
+        view[:] = self.start_inputs[sl]
+        sub.set_inputs()
+        view[:] = end_values
+        sub.set_input_slopes((end_values - self.start_inputs[sl]) / h)
+        sub.do_step(t, h)
+        sub.get_outputs()
 
     def advancers(self, order) -> list[tuple[int, object]]:
         """``(index, advance)`` pairs of the subsystems in ``order``, for :meth:`advance_all`.

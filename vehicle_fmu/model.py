@@ -40,6 +40,7 @@ from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
 from vehicle_fmu.newton_kernel import (
     CONSTANT_ARGS,
     INSTANT_ARGS,
+    REFRESH_RATE,
     CreepConstants,
     bdf2_step,
     newton_base,
@@ -719,7 +720,9 @@ class VehicleModel:
                       normal: NDArray, tol: float, max_iter: int,
                       t_new: float) -> tuple[NDArray, NDArray, _Evaluation]:
         """The Newton iteration of :meth:`step` in NumPy (the reference of the compiled
-        kernel): (x, N, last evaluation)."""
+        kernel, :func:`newton_kernel.newton_step`: the matrix kept while the increments fall
+        by :data:`~vehicle_fmu.newton_kernel.REFRESH_RATE` or more): (x, N, last
+        evaluation)."""
         c_u, c_v, c_a = rail_offsets
         red = self._reduction
         n_w = self.n_wheels
@@ -728,27 +731,31 @@ class VehicleModel:
         n_x = len(x)
         reduced_mass, normal_of_x, normal_scaled = self._newton_constants
         full = np.empty((n_x + n_w, n_x + n_w))
+        factors, last = None, np.inf  # Newton's matrix kept while it serves (REFRESH_RATE)
         for iteration in range(max_iter):
             q = self._coordinates(pos_pred + bh**2 * x, c_u)
             qd = self._coordinates(vel_pred + bh * x, c_v)
             qdd = self._coordinates(x, c_a)
             ev = self._evaluate(q, qd, geo, rail, acc, normal)
             residual = red.T @ (self.mass * qdd - ev.force)
-            d_dx = (bh * ev.d_dqd + bh**2 * ev.d_dq) @ red
-            jac = reduced_mass + red.T @ d_dx
+            if factors is None:
+                d_dx = (bh * ev.d_dqd + bh**2 * ev.d_dq) @ red
+                jac = reduced_mass + red.T @ d_dx
+                if rigid:
+                    full[:n_x, :n_x] = jac
+                    full[:n_x, n_x:] = -red.T @ ev.d_dnormal
+                    full[n_x:, :n_x] = -normal_of_x - normal_scaled @ d_dx
+                    full[n_x:, n_x:] = np.eye(n_w) + normal_scaled @ ev.d_dnormal
+                factors = scipy.linalg.lu_factor(full if rigid else jac)
             if rigid:
                 # unknowns (x, N): N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
                 res_n = normal - self._multipliers(qdd, ev.force)
-                full[:n_x, :n_x] = jac
-                full[:n_x, n_x:] = -red.T @ ev.d_dnormal
-                full[n_x:, :n_x] = -normal_of_x - normal_scaled @ d_dx
-                full[n_x:, n_x:] = np.eye(n_w) + normal_scaled @ ev.d_dnormal
-                sol = np.linalg.solve(full, -np.concatenate([residual, res_n]))
+                sol = scipy.linalg.lu_solve(factors, -np.concatenate([residual, res_n]))
                 dx, dn = sol[:n_x], sol[n_x:]
                 normal = normal + dn
                 change = np.max(np.abs(dn)) if n_w else 0.0
             else:
-                dx = np.linalg.solve(jac, -residual)
+                dx = scipy.linalg.lu_solve(factors, -residual)
                 change = 0.0
             x = x + dx
             increment = bh**2 * np.max(np.abs(dx))
@@ -756,6 +763,9 @@ class VehicleModel:
                       change)
             if increment < tol and change < 1e-8 * weight:
                 break
+            if increment > REFRESH_RATE * last:
+                factors = None
+            last = increment
         else:
             raise VehicleStepError(t_new, "increment", float(increment))
         if not rigid:

@@ -39,8 +39,14 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "CreepConstants", "bdf2_solve", "bdf2_step",
-           "creep_forces", "floor_kinematics", "newton_base", "newton_step", "wheel_indices"]
+__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "REFRESH_RATE", "CreepConstants", "bdf2_solve",
+           "bdf2_step", "creep_forces", "floor_kinematics", "lu_factor", "lu_solve",
+           "newton_base", "newton_step", "wheel_indices"]
+
+#: Newton's matrix is formed anew when an increment falls by less than this ratio of the one
+#: before (:func:`newton_step`); with 0.25 the paper case takes 3.5 iterations a step
+#: instead of the full method's 3.0, mostly with one factorisation (docs/vehicle.md)
+REFRESH_RATE = 0.25
 
 #: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (see vehicle_fmu.creep)
 _AREA_POWERS = (1.0, 1.0, 1.5, 2.0)
@@ -285,7 +291,16 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 size, m_a, m_b, coef, friction,
                 t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
                 base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight):
-    """Newton's method on the end-of-step accelerations (and, rigid, the normal forces).
+    """Newton's method on the end-of-step accelerations (and, rigid, the normal forces),
+    with the matrix kept while it serves.
+
+    The Newton matrix is assembled and factored (:func:`lu_factor`) at the first iteration
+    and kept for the next ones (each then costs an evaluation of the residual and two
+    triangular solves); it is formed anew at the state of the next iteration when an
+    increment falls by less than :data:`REFRESH_RATE` of the one before (the iteration
+    slowed). The convergence test is that of the full Newton method: the last increment
+    below ``tol`` and the normal-force change below 1e-8 of the weight, so the solution is
+    the same to that tolerance; the result depends on the arguments only.
 
     Returns ``(x, normal, creep, xi, iterations, increment)``: the independent accelerations
     x (nx,), the normal forces N (nw,) (Hertz: those of the last evaluation), the creep forces
@@ -304,6 +319,10 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
     xi = np.zeros((nw, 3))
     ev_normal = normal.copy()
     iterations = 0
+    piv = np.empty(nx + nw, dtype=np.int64)
+    matrix = full  # the factors kept: of `full` (rigid) or of the reduced Jacobian
+    refresh = True
+    last = np.inf
     for iteration in range(max_iter):
         q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
         qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
@@ -318,68 +337,134 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
         residual = np.zeros(nx)
         for e in range(t_rows.shape[0]):
             residual[t_cols[e]] += t_vals[e] * gen[t_rows[e]]
-        # (bh·ΔKqd + bh²·ΔKq)·T of the sparse state-dependent terms, by T's rows
-        delta = np.zeros((n, nx))
-        m = wheel_dofs.shape[1]
-        for k in range(nw):
-            for a in range(m):
-                r = wheel_dofs[k, a]
-                for c in range(m):
-                    b = bh * block_qd[k, a, c] + bh**2 * block_q[k, a, c]
-                    if b != 0.0:
-                        rc = wheel_dofs[k, c]
-                        for p in range(t_row_start[rc], t_row_start[rc + 1]):
-                            delta[r, t_cols[p]] += b * t_vals[p]
-        for e in range(pair_rows.shape[0]):
-            b = bh * gyro[e]
-            rc = pair_cols[e]
-            for p in range(t_row_start[rc], t_row_start[rc + 1]):
-                delta[pair_rows[e], t_cols[p]] += b * t_vals[p]
-        jac = base_jac.copy()
-        for e in range(t_rows.shape[0]):
-            r, c, v = t_rows[e], t_cols[e], t_vals[e]
-            for j in range(nx):
-                jac[c, j] += v * delta[r, j]
-        if rigid:
-            # N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
+        if rigid:  # N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
             acc_free = qdd - force / mass
             res_n = normal - normal_solve @ acc_free
-            for i in range(nx):
-                for j in range(nx):
-                    full[i, j] = jac[i, j]
-                for k in range(nw):
-                    full[i, nx + k] = 0.0
-            for e in range(t_rows.shape[0]):
-                r, c, v = t_rows[e], t_cols[e], t_vals[e]
-                for k in range(nw):
-                    full[c, nx + k] -= v * d_dn[r, k]
-            lower = base_lower + normal_scaled @ delta
-            corner = normal_scaled @ d_dn
-            for k in range(nw):
-                for j in range(nx):
-                    full[nx + k, j] = -normal_of_x[k, j] - lower[k, j]
-                for j in range(nw):
-                    full[nx + k, nx + j] = corner[k, j] + (1.0 if j == k else 0.0)
             for i in range(nx):
                 rhs[i] = -residual[i]
             for k in range(nw):
                 rhs[nx + k] = -res_n[k]
-            sol = np.linalg.solve(full, rhs)
+        if refresh:
+            # (bh·ΔKqd + bh²·ΔKq)·T of the sparse state-dependent terms, by T's rows
+            delta = np.zeros((n, nx))
+            m = wheel_dofs.shape[1]
+            for k in range(nw):
+                for a in range(m):
+                    r = wheel_dofs[k, a]
+                    for c in range(m):
+                        b = bh * block_qd[k, a, c] + bh**2 * block_q[k, a, c]
+                        if b != 0.0:
+                            rc = wheel_dofs[k, c]
+                            for p in range(t_row_start[rc], t_row_start[rc + 1]):
+                                delta[r, t_cols[p]] += b * t_vals[p]
+            for e in range(pair_rows.shape[0]):
+                b = bh * gyro[e]
+                rc = pair_cols[e]
+                for p in range(t_row_start[rc], t_row_start[rc + 1]):
+                    delta[pair_rows[e], t_cols[p]] += b * t_vals[p]
+            jac = base_jac.copy()
+            for e in range(t_rows.shape[0]):
+                r, c, v = t_rows[e], t_cols[e], t_vals[e]
+                for j in range(nx):
+                    jac[c, j] += v * delta[r, j]
+            if rigid:
+                for i in range(nx):
+                    for j in range(nx):
+                        full[i, j] = jac[i, j]
+                    for k in range(nw):
+                        full[i, nx + k] = 0.0
+                for e in range(t_rows.shape[0]):
+                    r, c, v = t_rows[e], t_cols[e], t_vals[e]
+                    for k in range(nw):
+                        full[c, nx + k] -= v * d_dn[r, k]
+                lower = base_lower + normal_scaled @ delta
+                corner = normal_scaled @ d_dn
+                for k in range(nw):
+                    for j in range(nx):
+                        full[nx + k, j] = -normal_of_x[k, j] - lower[k, j]
+                    for j in range(nw):
+                        full[nx + k, nx + j] = corner[k, j] + (1.0 if j == k else 0.0)
+            matrix = full if rigid else jac
+            lu_factor(matrix, piv)
+            refresh = False
+        if rigid:
+            sol = lu_solve(matrix, piv, rhs)
             dx = sol[:nx]
             dn = sol[nx:]
             normal = normal + dn
             change = np.max(np.abs(dn)) if nw else 0.0
         else:
-            dx = np.linalg.solve(jac, -residual)
+            dx = lu_solve(matrix, piv, -residual)
             change = 0.0
         x = x + dx
         increment = bh**2 * np.max(np.abs(dx))
         if increment < tol and change < 1e-8 * weight:
             iterations = iteration + 1
             break
+        if increment > REFRESH_RATE * last:
+            refresh = True
+        last = increment
     if not rigid:
         normal = ev_normal
     return x, normal, creep, xi, iterations, increment
+
+
+@njit(cache=True)
+def lu_factor(a, piv):
+    """LU factorisation with partial pivoting in place: ``a`` (n, n) becomes L (unit lower,
+    below the diagonal) and U (upper), ``piv`` (n,) the row swapped with row k at step k
+    (the largest magnitude of the column; the first of equal ones), as LAPACK's getrf.
+    Raises ``numpy.linalg.LinAlgError`` for a singular matrix (a zero pivot), as
+    ``numpy.linalg.solve``."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            v = abs(a[i, k])
+            if v > big:
+                big = v
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                t = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = t
+        if a[k, k] == 0.0:
+            raise np.linalg.LinAlgError("Matrix is singular.")
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            f = a[i, k] * inv
+            a[i, k] = f
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+
+
+@njit(cache=True)
+def lu_solve(lu, piv, b):
+    """The solution x of A·x = b from :func:`lu_factor`'s ``lu`` and ``piv`` (a new
+    array)."""
+    n = b.shape[0]
+    x = b.copy()
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            t = x[k]
+            x[k] = x[p]
+            x[p] = t
+    for i in range(n):
+        s = x[i]
+        for j in range(i):
+            s -= lu[i, j] * x[j]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * x[j]
+        x[i] = s / lu[i, i]
+    return x
 
 
 @njit(cache=True)

@@ -4,7 +4,8 @@ Unconditionally stable, second-order accurate and free of numerical damping. The
 taken at the end of the step. Two implementations share the formulas:
 
 - :class:`FullIntegrator`: sparse matrices, the effective stiffness K + M/(βh²) + γC/(βh)
-  factorised once per step size (``scipy.sparse.linalg.splu``) and cached; the
+  factorised once per step size (``scipy.sparse.linalg.splu``) and cached, a step solving
+  with those factors by compiled triangular solves (:mod:`bridge_fmu.sparse_solve`); the
   force-independent terms of a step (:class:`StepStart`) are kept for the last start state
   and step size, since the iterations of a coupled step start from the same state;
 - :class:`ModalIntegrator`: uncoupled modal equations η̈ + c_i·η̇ + ω_i²·η = φ_iᵀ·F, with
@@ -19,6 +20,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
+
+from bridge_fmu.sparse_solve import FactorSolve
 
 __all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart"]
 
@@ -119,6 +122,7 @@ class FullIntegrator:
         self.mass = mass.tocsr()
         self.damping = damping.tocsr()
         self._lu: dict[float, spla.SuperLU] = {}
+        self._solvers: dict[float, FactorSolve] = {}
         self._inverse: dict[float, NDArray] = {}
         self._start: StepStart | None = None
 
@@ -131,8 +135,16 @@ class FullIntegrator:
             lu = spla.splu(k_eff)
             if len(self._lu) > 8:
                 self._lu.clear()
+                self._solvers.clear()
             self._lu[h] = lu
         return lu
+
+    def solver(self, h: float) -> FactorSolve:
+        """One-right-hand-side solves with :meth:`factor`'s factors, cached per step size."""
+        solver = self._solvers.get(h)
+        if solver is None:
+            solver = self._solvers[h] = FactorSolve(self.factor(h))
+        return solver
 
     def step(
         self, u: NDArray, v: NDArray, a: NDArray, force: NDArray, h: float
@@ -151,7 +163,7 @@ class FullIntegrator:
             if all(_immutable(x) for x in (u, v, a)):
                 self._start = start
         rhs = force + start.mass_term + start.damping_term
-        u1 = self.factor(h).solve(rhs)
+        u1 = self.solver(h).solve(rhs)
         acc = NewmarkCoefficients(h).a0 * (u1 - u) - start.velocity_term \
             - start.acceleration_term
         v1 = v + h * (start.rate_term + GAMMA * acc)

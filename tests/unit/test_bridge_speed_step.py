@@ -30,11 +30,13 @@ def model() -> BridgeModel:
 
 
 def _reference_integrator_step(integrator: FullIntegrator, u, v, a, force, h):
-    """The full Newmark step as written before the terms were kept."""
+    """The full Newmark step as written before the terms were kept (with the integrator's
+    linear solve, ``solver(h)``, itself checked against SuperLU in
+    ``test_bridge_speed_solve.py``)."""
     c = NewmarkCoefficients(h)
     pm, pc = c.predictors(u, v, a)
     rhs = force + integrator.mass @ pm + integrator.damping @ pc
-    u1 = integrator.factor(h).solve(rhs)
+    u1 = integrator.solver(h).solve(rhs)
     v1, a1 = c.update(u, v, a, u1)
     return u1, v1, a1
 

@@ -1,0 +1,84 @@
+"""Solves with the sparse LU factors of SuperLU by compiled triangular solves.
+
+``scipy.sparse.linalg.SuperLU.solve`` costs 50–80 µs for one right-hand side of the paper
+bridge's effective stiffness (834 dofs, 12 000 non-zeros in L and U), most of it outside the
+arithmetic; the two triangular solves over the same factors, compiled, take a fraction of
+that. :class:`FactorSolve` keeps SuperLU's factors and permutations and solves with them:
+with ``Pr·A·Pc = L·U`` (SuperLU's ``perm_r``, ``perm_c``), ``A·x = b`` is ``L·U·y = Pr·b``,
+``x = Pc·y``. The result equals SuperLU's to round-off (the same factors, another summation
+order inside the supernodes; ``tests/unit/test_bridge_speed_solve.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = ["FactorSolve"]
+
+
+class FactorSolve:
+    """One-right-hand-side solves with the factors of ``lu`` (a ``SuperLU`` object).
+
+    Parameters
+    ----------
+    lu
+        Factors of a square matrix A (n, n).
+    """
+
+    def __init__(self, lu: spla.SuperLU) -> None:
+        lower, upper = lu.L.tocsc(), lu.U.tocsc()
+        n = lu.shape[0]
+        self.n = n
+        self._lower = _csc_parts(lower)
+        self._upper = _csc_parts(upper)
+        self._lower_diag = np.ascontiguousarray(lower.diagonal(), dtype=float)
+        self._upper_diag = np.ascontiguousarray(upper.diagonal(), dtype=float)
+        self._perm_r = np.ascontiguousarray(lu.perm_r, dtype=np.int64)
+        self._perm_c = np.ascontiguousarray(lu.perm_c, dtype=np.int64)
+
+    def solve(self, b: NDArray) -> NDArray:
+        """x with A·x = b, for b of shape (n,) (a new array owning its data)."""
+        b = np.ascontiguousarray(b, dtype=float)
+        if b.shape != (self.n,):
+            raise ValueError(f"right-hand side must have shape ({self.n},), got {b.shape}")
+        x = np.empty(self.n)
+        _solve(b, *self._lower, self._lower_diag, *self._upper, self._upper_diag,
+               self._perm_r, self._perm_c, x)
+        return x
+
+
+def _csc_parts(matrix) -> tuple[NDArray, NDArray, NDArray]:
+    return (np.ascontiguousarray(matrix.indptr, dtype=np.int64),
+            np.ascontiguousarray(matrix.indices, dtype=np.int64),
+            np.ascontiguousarray(matrix.data, dtype=float))
+
+
+@njit(cache=True)
+def _solve(b, l_ptr, l_idx, l_val, l_diag, u_ptr, u_idx, u_val, u_diag, perm_r, perm_c, x):
+    """x = Pc·U⁻¹·L⁻¹·Pr·b into ``x`` with L (lower) and U (upper) in CSC (indices in any
+    order)."""
+    n = b.shape[0]
+    z = np.empty(n)
+    for i in range(n):
+        z[perm_r[i]] = b[i]
+    for j in range(n):  # L·w = Pr·b, column by column
+        w = z[j] / l_diag[j]
+        z[j] = w
+        if w != 0.0:
+            for p in range(l_ptr[j], l_ptr[j + 1]):
+                i = l_idx[p]
+                if i > j:
+                    z[i] -= l_val[p] * w
+    for j in range(n - 1, -1, -1):  # U·y = w
+        y = z[j] / u_diag[j]
+        z[j] = y
+        if y != 0.0:
+            for p in range(u_ptr[j], u_ptr[j + 1]):
+                i = u_idx[p]
+                if i < j:
+                    z[i] -= u_val[p] * y
+    for i in range(n):
+        x[i] = z[perm_c[i]]

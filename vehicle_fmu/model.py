@@ -57,6 +57,7 @@ log = logging.getLogger(__name__)
 
 CONTACT_MODELS = ("rigid", "hertz")
 _INSTANT_ORDER = operator.itemgetter(*INSTANT_ARGS)
+_GROUND_ARG, _CAR_ROTATION_ARG = INSTANT_ARGS.index("ground"), INSTANT_ARGS.index("car_rotation")
 _DS = 0.05  # arc-length step of the geometric-rate difference [m]
 
 
@@ -216,7 +217,7 @@ class VehicleModel:
         self._wheel_bodies = self.layout.wheelsets[self.geometry.wheelset_of_wheel]
         self._instant_cache: dict[tuple[float, float, float], tuple] = {}
         self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
-        self._uniform_cache: dict[tuple[float, float, float], dict[str, NDArray]] = {}
+        self._uniform_cache: dict[tuple[float, float, float], list] = {}
         self._kernel_dof = np.ascontiguousarray(self.layout.dof, dtype=np.int64)
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
@@ -650,10 +651,10 @@ class VehicleModel:
         if entry is None:
             a1, a2, bh = _bdf2_coefficients(h, h_prev)
             bh = float(bh)
-            named = self._uniform_instant(t_new, bh)
-            if named is None:
-                named = self._instant_named(self._geometry_at(t_new), bh)
-            entry = (a1, a2, bh, _INSTANT_ORDER(named))
+            instant = self._uniform_instant(t_new, bh)
+            if instant is None:
+                instant = _INSTANT_ORDER(self._instant_named(self._geometry_at(t_new), bh))
+            entry = (a1, a2, bh, instant)
             if len(cache) > 8:
                 cache.clear()
             cache[key] = entry
@@ -683,9 +684,10 @@ class VehicleModel:
             base_jac=base_jac, base_lower=base_lower, car_omega=car_frame[0],
             car_omega_rate=car_frame[1], car_rotation=car_frame[2])
 
-    def _uniform_instant(self, t_new: float, bh: float) -> dict[str, NDArray] | None:
-        """:meth:`_instant_named` at ``t_new`` [s] while the track is uniform from _DS
-        behind the last body to _DS ahead of the first (``None`` elsewhere).
+    def _uniform_instant(self, t_new: float, bh: float) -> tuple | None:
+        """:data:`~vehicle_fmu.newton_kernel.INSTANT_ARGS` (in order) at ``t_new`` [s] while
+        the track is uniform from _DS behind the last body to _DS ahead of the first
+        (``None`` elsewhere).
 
         On a tangent or a circular arc the bodies' frames at two instants differ by a
         rotation about the vertical: every argument expressed in them (loads, suspension,
@@ -693,26 +695,25 @@ class VehicleModel:
         since curvature and cant are the segment's constants and the gravity terms use
         only the frames' vertical row (0, −sin φ, cos φ). Only the ground-acceleration
         coupling −m·Rᵀ and the car body's rotation depend on the azimuth; they are formed
-        from the frames alone (:meth:`TrackLine.frames`, :func:`ground_on_dof`). The other
-        arguments are those of the first instant with the same curvature, cant and β·h."""
-        s = self.body_arc_lengths(t_new)
-        if not self.track.uniform_around(s, _DS):
+        from the frames alone (:meth:`TrackLine.uniform_frames`, :func:`ground_on_dof`).
+        The other arguments are those of the first instant with the same curvature, cant
+        and β·h."""
+        found = self.track.uniform_frames(self.body_arc_lengths(t_new), _DS)
+        if found is None:
             return None
-        rotation, curvature, cant = self.track.frames(s)
-        key = (float(curvature[0]), float(cant[0]), bh)
+        rotation, curvature, cant = found
+        key = (curvature, cant, bh)
         fixed = self._uniform_cache.get(key)
         if fixed is None:
-            fixed = self._instant_named(self._geometry_at(t_new), bh)
+            fixed = list(_INSTANT_ORDER(self._instant_named(self._geometry_at(t_new), bh)))
             if len(self._uniform_cache) > 16:
                 self._uniform_cache.clear()
             self._uniform_cache[key] = fixed
-            return fixed
-        named = dict(fixed)
-        named["ground"] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
-        car = self._floor_points.car
-        if car >= 0:
-            named["car_rotation"] = rotation[car]
-        return named
+        args = fixed.copy()
+        args[_GROUND_ARG] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
+        if self._floor_points.car >= 0:
+            args[_CAR_ROTATION_ARG] = rotation[self._floor_points.car]
+        return tuple(args)
 
     def _newton_numpy(self, geo: _Geometry, rail: RailKinematics, acc: NDArray,
                       pos_pred: NDArray, vel_pred: NDArray, bh: float,

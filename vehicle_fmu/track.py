@@ -384,6 +384,21 @@ class TrackLine:
         _track_frames(s, grid, svals, self.offset, self._segment_table, kappa, phi, frame)
         return frame, kappa, phi
 
+    def uniform_frames(self, s: ArrayLike, margin: float
+                       ) -> tuple[NDArray, float, float] | None:
+        """:meth:`frames` at arc lengths ``s`` [m] where :meth:`uniform_around` holds with
+        ``margin`` [m] (``None`` elsewhere), in one compiled call: the frames (n, 3, 3), and
+        the one curvature κ [1/m] and cant φ [rad] of the stretch (those of the first
+        point)."""
+        s = np.ascontiguousarray(s, dtype=float).reshape(-1)
+        grid, svals = self._table
+        n = len(s)
+        kappa, phi, frame = np.empty(n), np.empty(n), np.empty((n, 3, 3))
+        if not _uniform_frames(s, float(margin), grid, svals, self.offset,
+                               self._segment_table, kappa, phi, frame):
+            return None
+        return frame, float(kappa[0]), float(phi[0])
+
     def uniform_around(self, s: ArrayLike, margin: float) -> bool:
         """Whether curvature and cant have one constant value over [min(s) − margin,
         max(s) + margin] [m] (the interval lies on one tangent or arc, or on adjacent ones
@@ -552,3 +567,13 @@ def _track_frames(s, grid, svals, offset, segments, kappa, phi, frame):
         _, _, _, k, phi[i], psi = _point_on_segment(s[i], grid, svals, offset, segments)
         kappa[i] = k / (1.0 - k * offset)
         _frame_into(frame, i, psi, phi[i])
+
+
+@njit(cache=True)
+def _uniform_frames(s, margin, grid, svals, offset, segments, kappa, phi, frame):
+    """Kernel of :meth:`TrackLine.uniform_frames`: :func:`_uniform_around`, then (if it
+    holds) :func:`_track_frames`; whether it held."""
+    if not _uniform_around(s, margin, grid, svals, offset, segments):
+        return False
+    _track_frames(s, grid, svals, offset, segments, kappa, phi, frame)
+    return True

@@ -144,3 +144,22 @@ def test_runs_equal_with_and_without_the_uniform_path(line, monkeypatch):
     for got, want in zip(fast, run(general), strict=True):
         for a, b in zip(got, want, strict=True):
             np.testing.assert_array_equal(a, b)
+
+
+def test_uniform_frames_is_uniform_around_and_frames_in_one():
+    """``TrackLine.uniform_frames`` is ``None`` exactly where ``uniform_around`` fails, and
+    elsewhere the frames of ``frames`` with the first point's curvature and cant."""
+    line = _transition_line()
+    rng = np.random.default_rng(4)
+    seen = set()
+    for start in rng.uniform(-10.0, 360.0, 300):
+        s = start + np.array([0.0, 2.5, 17.5, 20.0, 10.0])
+        found = line.uniform_frames(s, 0.05)
+        uniform = line.uniform_around(s, 0.05)
+        seen.add(uniform)
+        assert (found is not None) == uniform
+        if uniform:
+            frames, curvature, cant = line.frames(s)
+            np.testing.assert_array_equal(found[0], frames)
+            assert (found[1], found[2]) == (curvature[0], cant[0])
+    assert seen == {True, False}

@@ -13,7 +13,10 @@ columns in use is updated rather than recomputed from one iteration to the next:
 column is inserted in front (``scipy.linalg.qr_insert``) and columns that leave the model at
 the old end are cut off. The factorisation is recomputed (:func:`filtered_least_squares`)
 when the filter drops a column, when columns leave at the new end (a step retried), and every
-``REFACTOR_EVERY`` updates, so that round-off does not accumulate in ``Q``.
+``REFACTOR_EVERY`` updates, so that round-off does not accumulate in ``Q``. The scaled
+residual, the new column pair and the copy of ``H(x)`` kept for the next column are formed in
+buffers allocated once per :meth:`IQNILS.initialize`; an iterate returned is always a new array
+(the caller may keep it), and the caller may change its ``x`` and ``H(x)`` after the call.
 """
 
 from __future__ import annotations
@@ -29,6 +32,11 @@ from cosim.master.acceleration import Acceleration
 
 REFACTOR_EVERY = 128
 """Updates of the QR factorisation between two factorisations from scratch."""
+
+# ``scipy.linalg.qr_insert`` is the compiled update behind a wrapper that broadcasts over
+# stacks of matrices (recent scipy); the factorisation here is never a stack, so the update
+# itself is called where the wrapper exposes it (the same routine: the same results)
+_qr_insert = getattr(qr_insert, "__wrapped__", qr_insert)
 
 
 def filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float
@@ -137,6 +145,9 @@ class IQNILS(Acceleration):
             self._store = ColumnStore(n, max(2 * self.max_columns, 16))
             self._old.clear()
             self._qr = None
+        self._r_buffers = (np.empty(n), np.empty(n))
+        self._difference = (np.empty(n), np.empty(n))
+        self._xt_buffer = np.empty(n)
 
     def start_step(self) -> None:
         self._r: np.ndarray | None = None
@@ -148,10 +159,20 @@ class IQNILS(Acceleration):
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
         store = self._store
-        r = (x_tilde - x) / self.scale
+        # r and the previous r alternate between two preallocated buffers, the column pair is
+        # formed in two more and copied into the store: the operations and operands of
+        # temporaries, so the same bits
+        r = self._r_buffers[self._r is self._r_buffers[0]]
+        np.subtract(x_tilde, x, out=r)
+        np.divide(r, self.scale, out=r)
         if self._r is not None:
-            store.append(r - self._r, x_tilde - self._xt)
-        self._r, self._xt = r, x_tilde.copy()
+            dr, dxt = self._difference
+            np.subtract(r, self._r, out=dr)
+            np.subtract(x_tilde, self._xt, out=dxt)
+            store.append(dr, dxt)
+        self._r = r
+        self._xt = self._xt_buffer
+        np.copyto(self._xt, x_tilde)
         lo = max(store.first, store.stop - self.max_columns)
         c = self._coefficients(r, lo, store.stop) if lo < store.stop else None
         if c is None:
@@ -167,8 +188,8 @@ class IQNILS(Acceleration):
         qr_kept = self._qr_updated(lo, hi)
         if qr_kept is not None:
             Q, R = qr_kept
-            bad = np.abs(np.diag(R)) < self.filter_eps * np.maximum(store.norms[rows][::-1],
-                                                                     1e-300)
+            bad = np.abs(R.diagonal()) < self.filter_eps * np.maximum(store.norms[rows][::-1],
+                                                                      1e-300)
             if not bad.any():
                 c, info = dtrtrs(R, -(r @ Q))
                 if info == 0:
@@ -204,8 +225,8 @@ class IQNILS(Acceleration):
         Q, R = Q[:, :k], R[:k, :k]
         if hi == hi_qr + 1:
             try:
-                Q, R = qr_insert(Q, R, store.V[hi - 1 - store.base], 0, which="col",
-                                 check_finite=False)
+                Q, R = _qr_insert(Q, R, store.V[hi - 1 - store.base], 0, which="col",
+                                  check_finite=False)
             except LinAlgError:
                 return None
         return Q, R

@@ -144,6 +144,11 @@ class ContactLossObserver(Observer):
     macro step). Place it after the run file's recorder, so that the sample where contact
     is lost is in the file when policy ``stop`` ends the run.
 
+    Per instant it gathers the ``Fz`` and forms the set of wheels with ``Fz ≥ 0`` (the same
+    as ``P ≤ 0``, for ±0 as well; NaN is in neither); the monitor is told only the samples
+    where that set differs from the previous sample's, the others having no new event and
+    leaving the monitor as it is.
+
     Parameters
     ----------
     monitor
@@ -168,4 +173,12 @@ class ContactLossObserver(Observer):
                              for v in self.vehicles], dtype=int)
 
     def recorded(self, step, time, system, diagnostics) -> None:
-        self.monitor.check(time, -self._real[self._fz], self._bool[self._on].astype(bool))
+        # P = −Fz ≤ 0 exactly when Fz ≥ 0 (for ±0 as well; NaN is neither): a sample whose
+        # lost wheels are those of the previous sample has no new event and leaves the
+        # monitor as it is, so only a sample where some wheel changes goes to the monitor
+        fz = self._real[self._fz]
+        lost = fz >= 0.0
+        previous = self.monitor._lost
+        if previous.shape == lost.shape and not (lost ^ previous).any():
+            return
+        self.monitor.check(time, -fz, self._bool[self._on].astype(bool))

@@ -84,10 +84,11 @@ def coupling_sequence(seed: int, steps: int = 14, retried: int = 6, dependent: i
     return scale, events
 
 
-def replay(acceleration: IQNILS, scale: np.ndarray, events, mutate_inputs: bool = False
-           ) -> list[np.ndarray]:
+def replay(acceleration: IQNILS, scale: np.ndarray, events, mutate_inputs: bool = False,
+           copies: list | None = None) -> list[np.ndarray]:
     """The iterates of ``acceleration`` over ``events``; with ``mutate_inputs`` the caller
-    overwrites its ``x`` and ``H(x)`` arrays right after every call (copies are passed)."""
+    overwrites its ``x`` and ``H(x)`` arrays right after every call (copies are passed);
+    ``copies`` receives a copy of each iterate taken at once."""
     acceleration.initialize(N, scale)
     out = []
     for event in events:
@@ -98,6 +99,8 @@ def replay(acceleration: IQNILS, scale: np.ndarray, events, mutate_inputs: bool 
         else:
             x, x_tilde = event[1].copy(), event[2].copy()
             out.append(acceleration.update(x, x_tilde))
+            if copies is not None:
+                copies.append(out[-1].copy())
             if mutate_inputs:
                 x.fill(np.nan)
                 x_tilde.fill(-1e300)
@@ -133,18 +136,8 @@ def test_returned_iterates_and_model_do_not_alias_the_buffers() -> None:
     and inputs overwritten after each call do not change later iterates (bitwise against a
     replay that leaves them alone)."""
     scale, events = coupling_sequence(3)
-    acceleration = IQNILS()
-    acceleration.initialize(N, scale)
-    kept, copies = [], []
-    for event in events:
-        if event[0] == "start":
-            acceleration.start_step()
-        elif event[0] == "end":
-            acceleration.end_step(event[1], False)
-        else:
-            x = acceleration.update(event[1], event[2])
-            kept.append(x)
-            copies.append(x.copy())
+    copies: list[np.ndarray] = []
+    kept = replay(IQNILS(), scale, events, copies=copies)
     for a, b in zip(kept, copies, strict=True):
         assert np.array_equal(a, b)
     mutated = replay(IQNILS(), scale, events, mutate_inputs=True)

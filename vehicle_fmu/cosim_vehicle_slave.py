@@ -225,10 +225,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
-        t = current_time + step_size
-        instant = self._instant
-        if instant is None or instant.t != t:
-            instant = self._instant_at(t)
+        instant = self._instant_at(current_time + step_size)
         self._state, wheel = self._model.step(self._state, step_size,
                                               instant.rail_kinematics(self._rail),
                                               self._ground.copy())

@@ -373,23 +373,13 @@ class TrackLine:
                       points.cant_rate_rate, points.frame, points.position)
         return points
 
-    def frames(self, s: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        """The canted frames T(s) (n, 3, 3), curvatures κ (n,) [1/m] and cants φ (n,) [rad]
-        at arc lengths ``s`` [m]: those of :meth:`points`, bit for bit, at a fraction of its
-        cost (no positions, no rates)."""
-        s = np.ascontiguousarray(s, dtype=float).reshape(-1)
-        grid, svals = self._table
-        n = len(s)
-        kappa, phi, frame = np.empty(n), np.empty(n), np.empty((n, 3, 3))
-        _track_frames(s, grid, svals, self.offset, self._segment_table, kappa, phi, frame)
-        return frame, kappa, phi
-
     def uniform_frames(self, s: ArrayLike, margin: float
                        ) -> tuple[NDArray, float, float] | None:
-        """:meth:`frames` at arc lengths ``s`` [m] where :meth:`uniform_around` holds with
-        ``margin`` [m] (``None`` elsewhere), in one compiled call: the frames (n, 3, 3), and
-        the one curvature κ [1/m] and cant φ [rad] of the stretch (those of the first
-        point)."""
+        """The canted frames T(s) (n, 3, 3) at arc lengths ``s`` [m] where
+        :meth:`uniform_around` holds with ``margin`` [m] (``None`` elsewhere), in one compiled
+        call, and the one curvature κ [1/m] and cant φ [rad] of the stretch (those of the
+        first point): the frames, curvature and cant of :meth:`points`, bit for bit, without
+        its positions and rates."""
         s = np.ascontiguousarray(s, dtype=float).reshape(-1)
         grid, svals = self._table
         n = len(s)
@@ -561,8 +551,8 @@ def _track_points(s, grid, svals, offset, segments, kappa, dkappa, phi, dphi, dd
 
 @njit(cache=True)
 def _track_frames(s, grid, svals, offset, segments, kappa, phi, frame):
-    """Kernel of :meth:`TrackLine.frames`: κ, φ and T of :func:`_track_points` (the same
-    operations), without the positions and rates."""
+    """κ, φ and T of :func:`_track_points` (the same operations), without the positions and
+    rates."""
     for i in range(s.shape[0]):
         _, _, _, k, phi[i], psi = _point_on_segment(s[i], grid, svals, offset, segments)
         kappa[i] = k / (1.0 - k * offset)

@@ -100,7 +100,7 @@ def test_ground_on_dof_equals_the_frame_loads():
     model = _model(_transition_line())
     for t in np.linspace(0.0, 8.0, 41):
         geo = model._geometry_at(float(t))
-        rotation = model.track.frames(model.body_arc_lengths(float(t)))[0]
+        rotation = model.track.points(model.body_arc_lengths(float(t))).frame
         got = ground_on_dof(np.asarray(model.layout.dof, dtype=np.int64), model.layout.mass,
                             rotation)
         np.testing.assert_array_equal(got, geo.ground)
@@ -148,7 +148,8 @@ def test_runs_equal_with_and_without_the_uniform_path(line, monkeypatch):
 
 def test_uniform_frames_is_uniform_around_and_frames_in_one():
     """``TrackLine.uniform_frames`` is ``None`` exactly where ``uniform_around`` fails, and
-    elsewhere the frames of ``frames`` with the first point's curvature and cant."""
+    elsewhere the frames of ``points`` (bit for bit) with the first point's curvature and
+    cant."""
     line = _transition_line()
     rng = np.random.default_rng(4)
     seen = set()
@@ -159,7 +160,7 @@ def test_uniform_frames_is_uniform_around_and_frames_in_one():
         seen.add(uniform)
         assert (found is not None) == uniform
         if uniform:
-            frames, curvature, cant = line.frames(s)
-            np.testing.assert_array_equal(found[0], frames)
-            assert (found[1], found[2]) == (curvature[0], cant[0])
+            points = line.points(s)
+            np.testing.assert_array_equal(found[0], points.frame)
+            assert (found[1], found[2]) == (points.curvature[0], points.cant[0])
     assert seen == {True, False}

@@ -152,11 +152,11 @@ class CoupledSystem:
         np.add(values, self.offset, out=values)
         return values
 
-    def transfer_discrete(self, block: Block | None = None) -> None:
-        """Copy Integer and Boolean outputs to the connected inputs (of one block, or all)."""
+    def transfer_discrete(self) -> None:
+        """Copy Integer and Boolean outputs to the connected inputs (a block's alone:
+        :meth:`SweepInputs.apply`)."""
         for t in self._discrete_types:
-            sl = slice(None) if block is None else block.inputs[t]
-            self.inputs[t][sl] = self.outputs[t][self.source[t][sl]]
+            self.inputs[t][:] = self.outputs[t][self.source[t]]
 
     def forward_mask(self, order: Sequence[int]) -> np.ndarray:
         """Per Real input: True where its source subsystem comes earlier in ``order``."""
@@ -182,8 +182,8 @@ class SweepInputs:
     ``scale · outputs[source] + offset`` (product and sum rounded separately, as in
     :meth:`CoupledSystem.coupled_inputs`); the others take the iterate ``x``. Integer and
     Boolean inputs take the current outputs. :meth:`apply` writes exactly the values of
-    ``where(forward, scale · outputs[source] + offset, x)`` and of
-    :meth:`CoupledSystem.transfer_discrete` for the block.
+    ``where(forward, scale · outputs[source] + offset, x)`` and, for the discrete inputs,
+    ``inputs = outputs[source]`` of the block.
 
     Parameters
     ----------
@@ -223,8 +223,10 @@ class SweepInputs:
         self._key_views = [system.inputs[t][block.inputs[t]] for t in TYPES
                            if block.inputs[t].stop > block.inputs[t].start]
 
-    def apply(self, x: np.ndarray) -> None:
-        """Write the block's inputs: fresh outputs, the iterate ``x`` (n_coupled,), discrete."""
+    def apply(self, x: np.ndarray | None = None) -> None:
+        """Write the block's inputs: fresh outputs, the iterate ``x`` (n_coupled,), discrete.
+        ``x`` is read only for the inputs that are not forward (none when every input is:
+        an explicit sweep)."""
         fresh = self._fresh
         if len(fresh):
             self._outputs.take(self._fresh_source, out=fresh, mode="clip")

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.errors import ConfigurationError
-from cosim.master.coupling import CoupledSystem, gauss_seidel_order
+from cosim.master.coupling import CoupledSystem, SweepInputs, gauss_seidel_order
 from cosim.master.extrapolation import OutputHistory
 from cosim.master.finiteness import output_screen
 from cosim.master.stepping import SubsystemStepper
@@ -150,6 +150,9 @@ class ExplicitGaussSeidel(Scheme):
         names = self.order_names or gauss_seidel_order(
             [s.name for s in system.subsystems], system.connections)
         self.order = [system.index[n] for n in names]
+        # every input takes the latest output of its source (all of them forward)
+        every = np.ones(system.n_coupled, dtype=bool)
+        self._sweep = [SweepInputs(system, block, every) for block in system.blocks]
 
     def step(self, n: int, t: float, h: float) -> StepDiagnostics:
         sys, stepper = self.system, self.stepper
@@ -157,10 +160,7 @@ class ExplicitGaussSeidel(Scheme):
         y = sys.outputs[REAL]
         y[:] = self.history.extrapolate()
         for i in self.order:
-            block = sys.blocks[i]
-            sl = block.inputs[REAL]
-            sys.inputs[REAL][sl] = (y[sys.source[REAL][sl]] * sys.scale[sl] + sys.offset[sl])
-            sys.transfer_discrete(block)
+            self._sweep[i].apply()
             stepper.advance(i, t, h)
         self._check_outputs(t + h, self.order)
         self.history.push(y)

@@ -143,11 +143,7 @@ class _Channel:
         last, plan = self.last_read
         if not (type(vrs) is list and vrs == last):
             plan = self._remember(vrs, writing=False)
-        if plan is None:
-            return None
-        if plan.storage is not None:  # the usual case, inline: one index of one array
-            return plan.storage[plan.index].tolist()
-        return plan.gather(len(vrs))
+        return None if plan is None else plan.gather(len(vrs))
 
     def write(self, vrs: Sequence[int], values: Sequence) -> bool:
         last, plan = self.last_write
@@ -155,10 +151,7 @@ class _Channel:
             plan = self._remember(vrs, writing=True)
         if plan is None:
             return False
-        if plan.storage is not None:  # the usual case, inline: one index of one array
-            plan.storage[plan.index] = values
-        else:
-            plan.scatter(values)
+        plan.scatter(values)
         return True
 
     def _remember(self, vrs: Sequence[int], writing: bool) -> _Plan | None:

@@ -115,10 +115,11 @@ class ContactLossMonitor:
         """
         p = np.asarray(loads, dtype=float).reshape(self._lost.shape)
         lost = p <= 0.0
-        new = np.argwhere(lost & ~self._lost)
+        newly = lost & ~self._lost
         self._lost = lost
-        if not len(new):
+        if not newly.any():  # the usual sample: nothing new, nothing more to form
             return []
+        new = np.argwhere(newly)
         on = np.asarray(on_bridge, dtype=bool).reshape(self._lost.shape)
         tau = run_time_s - self.time_offset_s
         events = [ContactLossEvent(int(m) + 1, int(k) + 1, tau, float(run_time_s),
@@ -144,11 +145,6 @@ class ContactLossObserver(Observer):
     macro step). Place it after the run file's recorder, so that the sample where contact
     is lost is in the file when policy ``stop`` ends the run.
 
-    Per instant it gathers the ``Fz`` and forms the set of wheels with ``Fz ≥ 0`` (the same
-    as ``P ≤ 0``, for ±0 as well; NaN is in neither); the monitor is told only the samples
-    where that set differs from the previous sample's, the others having no new event and
-    leaving the monitor as it is.
-
     Parameters
     ----------
     monitor
@@ -173,12 +169,4 @@ class ContactLossObserver(Observer):
                              for v in self.vehicles], dtype=int)
 
     def recorded(self, step, time, system, diagnostics) -> None:
-        # P = −Fz ≤ 0 exactly when Fz ≥ 0 (for ±0 as well; NaN is neither): a sample whose
-        # lost wheels are those of the previous sample has no new event and leaves the
-        # monitor as it is, so only a sample where some wheel changes goes to the monitor
-        fz = self._real[self._fz]
-        lost = fz >= 0.0
-        previous = self.monitor._lost
-        if previous.shape == lost.shape and not (lost ^ previous).any():
-            return
-        self.monitor.check(time, -fz, self._bool[self._on].astype(bool))
+        self.monitor.check(time, -self._real[self._fz], self._bool[self._on])

@@ -1,10 +1,10 @@
 """The study's per-instant observers, made cheaper, against what they did before.
 
-``ContactLossObserver`` gathers the wheels' ``Fz`` and tests ``Fz ≥ 0`` (the same set as
-``P = −Fz ≤ 0``, for ±0 as well, NaN in neither); the monitor is called only at samples whose
-set of lost wheels differs from the previous sample's. A sample with the same set has no new
-event and leaves the monitor unchanged, so the events, their order, the records and the
-``stop`` error must be exactly those of a monitor told every sample (the previous observer).
+``ContactLossObserver`` gathers the wheels' ``Fz`` from the output buffer and tells its
+monitor P = −Fz with the on-bridge flags as the master keeps them (C ints); the monitor
+returns early on a sample with no new loss. The events, their order (P with its sign of
+zero), the records and the ``stop`` error must be exactly those of a monitor told every
+sample from the per-vehicle arrays.
 ``CosimRecorder`` gathers each instant into a reused block; the blocks it hands over must hold
 exactly the outputs at each instant.
 """

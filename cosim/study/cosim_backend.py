@@ -213,10 +213,7 @@ class CosimRecorder(Observer):
         force = force.reshape(m, nv, WHEELS, 3)
         floor = np.where(self._floor_known, floor.reshape(m, nv, 2, 3), np.nan)
         on = self._on_rows[:m].copy()
-        vehicles = [VehicleSample(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1],
-                                  force=force[:, v], on_bridge=on[:, v],
-                                  contact=-force[:, v, :, 2] > 0.0)
-                    for v in range(nv)]
+        vehicles = VehicleSample.of_block(floor, force, on, -force[..., 2] > 0.0)
         self.sink.append_block(self._times[:m].copy(), midpoint, ground, vehicles,
                                self._coupling[:m, 0].astype(int), self._coupling[:m, 1].copy())
 

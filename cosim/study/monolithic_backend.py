@@ -225,10 +225,7 @@ class _BlockRecorder:
         self._count = 0
         floor, force = self._floor[:m].copy(), self._force[:m].copy()
         on, contact = self._on[:m].copy(), self._contact[:m].copy()
-        vehicles = [VehicleSample(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1],
-                                  force=force[:, v], on_bridge=on[:, v],
-                                  contact=contact[:, v])
-                    for v in range(floor.shape[1])]
+        vehicles = VehicleSample.of_block(floor, force, on, contact)
         self.sink.append_block(self._times[:m].copy(), self._midpoint[:m].copy(),
                                self._ground[:m].copy(), vehicles, np.ones(m, dtype=int),
                                np.zeros(m))

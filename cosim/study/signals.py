@@ -39,6 +39,16 @@ class VehicleSample:
     on_bridge: np.ndarray
     contact: np.ndarray
 
+    @classmethod
+    def of_block(cls, floor: np.ndarray, force: np.ndarray, on_bridge: np.ndarray,
+                 contact: np.ndarray) -> list[VehicleSample]:
+        """One block sample per vehicle from arrays over (instant, vehicle, ...): floor
+        accelerations (m, nv, 2, 3) (vertical, lateral × the three points) [m/s²], forces
+        (m, nv, 8, 3) [N], on-bridge and contact flags (m, nv, 8); the samples are views."""
+        return [cls(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1], force=force[:, v],
+                    on_bridge=on_bridge[:, v], contact=contact[:, v])
+                for v in range(force.shape[1])]
+
     @property
     def vertical_load(self) -> np.ndarray:
         """P = −Fz [N], positive in compression, shape (8,) (or (m, 8) for a block)."""

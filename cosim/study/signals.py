@@ -1,8 +1,8 @@
 """The run file's signals for a run plan, shared by the co-simulation and the monolithic run.
 
-Both solvers hand one sample at a time as plain arrays; :class:`RunSink` turns them into the
-standard signals of ``docs/results.md`` (layout version 1) and appends them to a
-:class:`~cosim.results.RunWriter`, which writes them to the file as the run goes.
+Both solvers gather their instants into blocks of plain arrays; :class:`RunSink` turns a
+block into the standard signals of ``docs/results.md`` (layout version 1) and appends it to
+a :class:`~cosim.results.RunWriter`, which writes them to the file as the run goes.
 """
 
 from __future__ import annotations
@@ -100,33 +100,25 @@ class RunSink:
         """Add one loss of contact to the run file's ``/events/contact_loss`` table."""
         self.writer.append_event(CONTACT_LOSS, event.row())
 
-    def append(self, time_s: float, midpoint: tuple[float, float], ground: np.ndarray,
-               vehicles: Sequence[VehicleSample], iterations: int = 1,
-               residual: float = 0.0) -> None:
-        """Append one sample.
-
-        Parameters
-        ----------
-        time_s
-            Analysis time τ [s].
-        midpoint
-            Deck-midpoint (vertical, radial) displacement [m].
-        ground
-            Ground acceleration (east, north, up) [m/s²].
-        vehicles
-            One :class:`VehicleSample` per vehicle, from the front of the train.
-        iterations, residual
-            Coupling iterations and final residual of the step (co-simulation only).
-        """
-        self.writer.append(time_s, self._values(np.asarray(midpoint), np.asarray(ground),
-                                                vehicles, iterations, residual))
-
     def append_block(self, times_s: np.ndarray, midpoint: np.ndarray, ground: np.ndarray,
                      vehicles: Sequence[VehicleSample], iterations: np.ndarray,
                      residual: np.ndarray) -> None:
-        """Append m samples at once: as :meth:`append` with a leading axis of length m on
-        every array (``midpoint`` (m, 2), ``ground`` (m, 3), each vehicle's fields (m, ...),
-        ``iterations`` and ``residual`` (m,))."""
+        """Append m samples at once.
+
+        Parameters
+        ----------
+        times_s
+            Analysis times τ [s], (m,).
+        midpoint
+            Deck-midpoint (vertical, radial) displacement [m], (m, 2).
+        ground
+            Ground acceleration (east, north, up) [m/s²], (m, 3).
+        vehicles
+            One :class:`VehicleSample` per vehicle, from the front of the train, each field
+            with a leading axis of length m (:meth:`VehicleSample.of_block`).
+        iterations, residual
+            Coupling iterations and final residual of each step, (m,) (co-simulation only).
+        """
         self.writer.append_block(times_s, self._values(midpoint.T, ground.T, vehicles,
                                                        iterations, residual))
 

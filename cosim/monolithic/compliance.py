@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from bridge_fmu.model import BridgeModel, BridgeState
 from cosim.monolithic.sensitivity import RAIL_COMPONENTS, VehicleSensitivity, pack_rail
@@ -173,8 +174,17 @@ class NewtonMatrix:
 
     def solve(self, residual: NDArray) -> NDArray:
         """The Newton correction ``(I − D·G)⁻¹·residual`` (residual on the active wheels'
-        force components, shape (3·active,) [N])."""
-        return scipy.linalg.lu_solve(self.lu, residual)
+        force components, shape (3·active,) [N]).
+
+        LAPACK's ``getrs`` on the factors, as :func:`scipy.linalg.lu_solve` calls it (the
+        same result, bit for bit), without that wrapper's checks of finite values and
+        shapes: the factors are finite and the shape is the caller's (a few µs of arithmetic
+        against 25–60 µs through the wrapper, several calls per monolithic step).
+        """
+        x, info = lapack.dgetrs(self.lu[0], self.lu[1], residual)
+        if info:
+            raise ValueError(f"LAPACK getrs: illegal argument {-info}")
+        return x
 
 
 MAX_PAIRS = 8
@@ -235,13 +245,28 @@ class SecantCorrection:
         window = min(len(self._s), len(residual), MAX_PAIRS)
         s = np.column_stack(self._s[-window:])
         a = np.column_stack(self._solved[-window:])
-        q, r = np.linalg.qr(s)
+        q, r = _reduced_qr(s)
         diagonal = np.abs(np.diag(r))
         keep = diagonal > FILTER * diagonal.max()
         if not keep.all():
             s, a = s[:, keep], a[:, keep]
-            q, r = np.linalg.qr(s)
+            q, r = _reduced_qr(s)
         try:
             return x0 + a @ np.linalg.solve(r - q.T @ a, q.T @ x0)
         except np.linalg.LinAlgError:
             return x0
+
+
+def _reduced_qr(s: NDArray) -> tuple[NDArray, NDArray]:
+    """Reduced QR factors ``(q, r)`` of ``s`` (m, k), m ≥ k: LAPACK's ``geqrf`` and
+    ``orgqr``, the routines of ``numpy.linalg.qr(s)``, at a third of its cost for the few
+    columns of a secant correction."""
+    k = s.shape[1]
+    packed, tau, _, info = lapack.dgeqrf(s)
+    if info:
+        raise ValueError(f"LAPACK geqrf: illegal argument {-info}")
+    r = np.triu(packed[:k])
+    q, _, info = lapack.dorgqr(packed, tau)
+    if info:
+        raise ValueError(f"LAPACK orgqr: illegal argument {-info}")
+    return q, r

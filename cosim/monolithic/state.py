@@ -32,7 +32,7 @@ class MonolithicState:
         One state per vehicle, in the order of the solver's vehicle list.
     forces
         Last wheel forces on the rails of all wheels in vehicle order, components in T [N],
-        shape (n_wheels_total, 3): the predictor of the next step.
+        shape (n_wheels_total, 3): with ``force_history``, the predictor of the next step.
     sensitivity
         The vehicles' last interface sensitivities ∂F/∂(rail motion), one per vehicle (or
         None before the first evaluation). They
@@ -42,6 +42,11 @@ class MonolithicState:
         The factored contact Newton matrix ``I − D·G`` of the last step, with the bridge
         compliance ``G`` it was formed with (None before the first step with wheels on the
         bridge). Kept like the sensitivities: it only speeds up Newton's method.
+    force_history
+        The converged wheel forces of the steps before, newest first, at most two, of the
+        same shape as ``forces`` and each one step ``h`` earlier than the one before it
+        (empty before the second step and after a change of step size). Kept like the
+        sensitivities: the predictor extrapolates from them.
     """
 
     t: float
@@ -53,6 +58,7 @@ class MonolithicState:
     forces: NDArray
     sensitivity: tuple[VehicleSensitivity | None, ...]
     newton: NewtonMatrix | None = None
+    force_history: tuple[NDArray, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ from vehicle_fmu.contact_data import ContactPoints
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["MonolithicSystem"]
+__all__ = ["MonolithicSystem", "predicted_forces"]
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +67,12 @@ BRIDGE_PROBES = 1
 """Bridge steps alone per Newton step with a kept compliance: each gives the exact G on the
 step's direction (the bridge is linear), which corrects the step before the vehicles are
 stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`)."""
+
+PREDICTOR_ORDER = 2
+"""Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial
+through the last forces that starts a step's Newton iteration, lower after a change of step
+size. Quadratic: 3.72 → 3.34 iterations a step on the paper case against the last forces
+alone (``docs/monolithic.md``)."""
 
 
 class MonolithicSystem:
@@ -155,15 +161,34 @@ class MonolithicSystem:
         acc = np.asarray(self.ground_acc(t1), dtype=float)
         wheels = self.contacts.at(t1)
         solve = _ContactSolve(self, state, float(h), acc, wheels, t1)
-        found, iterations, residual = solve.run(state.forces)
+        found, iterations, residual = solve.run(predicted_forces(state, h))
+        history = (state.forces,) + (state.force_history if h == state.h else ())
         new = MonolithicState(t1, t0, k, float(h), found.bridge,
                               tuple(s for s, _ in found.steps), found.forces,
-                              tuple(solve.sensitivity), solve.newton)
+                              tuple(solve.sensitivity), solve.newton,
+                              history[:PREDICTOR_ORDER])
         outputs = tuple(
             VehicleOutputs(wheels.of_vehicle(m), wf, unpack_rail(found.rails[wheels.slots[m]]))
             for m, (_, wf) in enumerate(found.steps))
         return new, MonolithicOutputs(t1, outputs, found.bridge, iterations, residual,
                                       solve.updates, solve.compliance_updates)
+
+
+def predicted_forces(state: MonolithicState, h: float) -> NDArray:
+    """The start of the contact solve of a step of size ``h`` [s] from ``state``: the
+    wheel forces [N] (n_wheels_total, 3) extrapolated to the end of the step by the
+    polynomial through ``state.forces`` and ``state.force_history`` (equally spaced by
+    ``h``: quadratic with two earlier forces, linear with one), or ``state.forces`` alone when
+    the step size changes. Only the iteration count depends on it: the residual decides
+    convergence.
+    """
+    history = state.force_history if h == state.h else ()
+    f = state.forces
+    if len(history) >= 2:
+        return 3.0 * f - 3.0 * history[0] + history[1]
+    if len(history) == 1:
+        return 2.0 * f - history[0]
+    return f
 
 
 def _loaded_points(points: ContactPoints) -> ContactPoints:

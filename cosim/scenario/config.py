@@ -95,6 +95,12 @@ class SolverSection:
     )
     tolerance: float = field(1e-6, check=positive)
     max_iterations: int = field(20, check=positive)
+    extrapolation: int = field(
+        0, check=in_range(0, 2),
+        doc="polynomial order (0, 1, 2) of the coupled outputs extrapolated from the last "
+        "macro steps: the start of the coupling iterations (implicit) or the inputs held "
+        "over the step (explicit)",
+    )
     on_nonconvergence: str = field("warn", check=one_of("raise", "warn", "accept"))
     on_contact_loss: str = field(
         "warn", check=one_of("stop", "warn"),

@@ -120,12 +120,13 @@ def scheme(plan: RunPlan) -> Scheme:
     s = plan.scenario.solver
     order = ["ground"] + [vehicle_name(m) for m in range(1, plan.n_vehicles + 1)] + ["bridge"]
     if not s.implicit:
-        return make_scheme(s.scheme, False, order=order)
+        return make_scheme(s.scheme, False, order=order, extrapolation=s.extrapolation)
     return make_scheme(
         s.scheme, True, acceleration=make_acceleration(s.acceleration),
         measures=measures(s.tolerance),
         default_measure=ConvergenceMeasure("absolute", s.tolerance),
-        max_iterations=s.max_iterations, policy=s.on_nonconvergence, order=order)
+        max_iterations=s.max_iterations, policy=s.on_nonconvergence, order=order,
+        extrapolation=s.extrapolation)
 
 
 class CosimRecorder(Observer):

@@ -12,8 +12,9 @@ from cosim.ground_motion import default_motion
 from cosim.paths import REPO_ROOT
 from cosim.scenario import load_scenario
 from cosim.study.bridge_data import bridge_data, write_bridge_file
-from cosim.study.cosim_backend import connections, slot
+from cosim.study.cosim_backend import connections, scheme, slot
 from cosim.study.ground import GroundSource
+from cosim.study.setup import plan_run
 
 
 def test_ground_source_gives_the_motion_at_the_end_of_each_step():
@@ -55,6 +56,20 @@ def test_connections_follow_the_interface_slot_rule():
     assert ("vehicle_01", "wheel[8].on_bridge", "bridge", "contact[8].active") in pairs
 
 
+def test_solver_extrapolation_reaches_the_coupling_scheme():
+    """``solver.extrapolation`` is the order of the scheme's predictor (implicit) or of its
+    held inputs (explicit); the paper case uses 1, the default is 0, and an order the
+    master does not have is a configuration error naming the key."""
+    paper = load_scenario(REPO_ROOT / "examples" / "paper.toml")
+    assert scheme(plan_run(paper)).extrapolation == 1
+    explicit = paper.with_overrides({"solver.implicit": False, "solver.extrapolation": 2})
+    assert scheme(plan_run(explicit)).extrapolation == 2
+    quick = load_scenario(REPO_ROOT / "examples" / "quick.toml")
+    assert quick.solver.extrapolation == 0
+    with pytest.raises(ConfigurationError, match=r"solver\.extrapolation"):
+        paper.with_overrides({"solver.extrapolation": 3})
+
+
 def test_overrides_parse_toml_values():
     assert parse_override("train.vehicles=5") == ("train.vehicles", 5)
     assert parse_override("earthquake.start_s = 3.11") == ("earthquake.start_s", 3.11)
@@ -87,7 +102,6 @@ def test_monolithic_vehicles_start_where_the_fmus_start():
     """Vehicle m's front end starts (m − 1)·spacing behind the first one's, which is the
     overhang plus the approach before the bridge start, on the plan's line."""
     from cosim.study.monolithic_backend import vehicle_models
-    from cosim.study.setup import plan_run
 
     sc = load_scenario(REPO_ROOT / "examples" / "quick.toml")
     plan = plan_run(sc)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +27,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from cosim.batch.record import STATUSES, CaseRecord
+from cosim.batch.record import STATUSES, CaseRecord, replacing
 
 LAYOUT = "cosim-sweep-summary"
 VERSION = 1
@@ -80,8 +79,7 @@ def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequenc
     metrics = metric_names(records)
     header = ["case_id", *parameter_keys, "status", "error", "wall_time_s", *metrics,
               "traceback"]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as stream:
+    with replacing(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(header)
         for r in records:
@@ -92,7 +90,6 @@ def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequenc
                 *(_cell(r.metrics.get(m)) for m in metrics),
                 r.traceback,
             ])
-    os.replace(tmp, path)
 
 
 def _column(values: Sequence[Any]) -> np.ndarray:
@@ -116,9 +113,8 @@ def _write_column(group: h5py.Group, name: str, values: Sequence[Any]) -> None:
 def write_hdf5(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequence[str],
                attrs: dict[str, Any]) -> None:
     """Write the summary table as HDF5 (see the module docstring for the layout)."""
-    tmp = path.with_name(f".{path.name}.tmp")
     strings = h5py.string_dtype("utf-8")
-    with h5py.File(tmp, "w") as h5:
+    with replacing(path) as tmp, h5py.File(tmp, "w") as h5:
         h5.attrs["layout"] = LAYOUT
         h5.attrs["version"] = VERSION
         for key, value in attrs.items():
@@ -136,7 +132,6 @@ def write_hdf5(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequen
         metrics = h5.create_group("metrics", track_order=True)
         for name in metric_names(records):
             _write_column(metrics, name, [r.metrics.get(name) for r in records])
-    os.replace(tmp, path)
 
 
 def write_summary(out_dir: str | Path, records: Sequence[CaseRecord],

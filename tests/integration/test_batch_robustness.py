@@ -47,6 +47,14 @@ def _wait_for(condition, timeout_s: float) -> bool:
     return False
 
 
+def _interruptible() -> None:
+    """In the child before it runs: Ctrl-C at its default. A test run started in the
+    background by a shell without job control (``make test &`` in a script) inherits SIGINT
+    ignored, and Python then never raises KeyboardInterrupt, as a program started that way
+    should not."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_a_worker_killed_in_the_middle_of_a_case_has_the_case_rerun(tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, [0.54, 3.11, 5.67]))
     out = tmp_path / "out"
@@ -109,6 +117,7 @@ def test_an_interrupted_sweep_keeps_its_finished_cases_and_a_rerun_runs_only_the
         [sys.executable, "-m", "cosim", "batch", str(path), "--workers", "2", "--out",
          str(out), "--no-progress"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=_interruptible,
     )
     try:
         assert _wait_for(lambda: len(finished()) >= 2, 60.0), proc.stderr.read()

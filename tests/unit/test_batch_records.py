@@ -98,6 +98,42 @@ def test_summary_round_trips_through_hdf5_and_csv(tmp_path):
     assert rows[2]["wall_time_s"] == ""
 
 
+def test_a_summary_write_interrupted_with_its_file_open_does_not_block_the_next(
+        tmp_path, monkeypatch):
+    """Ctrl-C in the middle of writing summary.h5 that leaves the half-written file open (as
+    h5py can while objects of it live on in the traceback being handled; here a second
+    handle keeps it open): the summary of before stays as it was, no temporary file is
+    left, and the next write, made while handling the interrupt as the sweep runner does,
+    succeeds (with one temporary name for all writes it failed: "unable to truncate a file
+    which is already open")."""
+    import cosim.batch.summary as summary_module
+
+    keys = ["train.speed_kmh", "earthquake.record"]
+    records = _records()
+    _, h5_path = write_summary(tmp_path, records[:1], keys, {"sweep": "s"})
+    real = summary_module._write_column
+    still_open = []
+
+    def interrupted(group, name, values):
+        real(group, name, values)
+        still_open.append(h5py.File(group.file.filename, "r"))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(summary_module, "_write_column", interrupted)
+    try:
+        write_summary(tmp_path, records, keys, {"sweep": "s"})
+    except KeyboardInterrupt:
+        assert read_summary(h5_path).case_id == ["a-1"]
+        monkeypatch.setattr(summary_module, "_write_column", real)
+        write_summary(tmp_path, records, keys, {"sweep": "s"})
+    else:
+        pytest.fail("the write was not interrupted")
+    assert read_summary(h5_path).case_id == ["a-1", "b-2", "c-3"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.csv", "summary.h5"]
+    for handle in still_open:
+        handle.close()
+
+
 def test_reading_something_else_as_a_summary_is_refused(tmp_path):
     path = tmp_path / "other.h5"
     write_metrics_file(path, {"m": 1.0})

@@ -45,8 +45,8 @@ class MonolithicState:
     force_history
         The converged wheel forces of the steps before, newest first, at most two, of the
         same shape as ``forces`` and each one step ``h`` earlier than the one before it
-        (empty before the second step and after a change of step size). Kept like the
-        sensitivities: the predictor extrapolates from them.
+        (empty in the initial state; after a step of a new size only the forces at its
+        start). Kept like the sensitivities: the predictor extrapolates from them.
     """
 
     t: float

@@ -12,7 +12,8 @@ from the file layout, not from a task queue of our own:
   workers in a row is recorded as failed with Dask's ``KilledWorker`` error;
 - results are renamed into place and records written atomically by the worker that ran the
   case, so an interrupted sweep (Ctrl-C) leaves every finished case intact; the summary is
-  written after each case and once more on the way out, from the records on disk;
+  written after each case and once more on the way out, from the records on disk; Ctrl-C
+  is taken between cases (:mod:`cosim.batch.interrupts`), never lost in Dask's clean-up;
 - running the same sweep again skips the cases that are done and runs only the others.
 """
 
@@ -30,10 +31,11 @@ from pathlib import Path
 from typing import Any
 
 import dask
-from distributed import Client, Future, LocalCluster, WorkerPlugin, as_completed
+from distributed import Client, Future, LocalCluster, WorkerPlugin
 from tqdm import tqdm
 
 from cosim.batch.case import failed_record, run_case
+from cosim.batch.interrupts import DeferredInterrupt, finished_in_turn
 from cosim.batch.record import COMPLETED, FAILED, PENDING, CaseRecord, write_atomic
 from cosim.batch.references import resolve
 from cosim.batch.store import SweepStore
@@ -244,10 +246,11 @@ def run_sweep(
         bar = tqdm(total=len(sweep.cases), initial=len(skipped), unit="case", desc=sweep.name,
                    disable=not progress, dynamic_ncols=True)
         try:
-            with _client_for(client, workers, scheduler) as cluster_client:
+            with DeferredInterrupt() as interrupt, \
+                    _client_for(client, workers, scheduler) as cluster_client:
                 futures = _submit(cluster_client, sweep, store, todo)
                 try:
-                    for future in as_completed(futures):
+                    for future in finished_in_turn(futures, interrupt):
                         case = futures[future]
                         records[case.case_id] = _collect(future, case, store)
                         ran.append(case.case_id)

@@ -13,7 +13,9 @@ targets:
    step, since the longer train also takes longer to cross);
 5. peak memory (resident set) of the co-simulation process (target ≤ 1 GB);
 
-plus the macro steps, coupling iterations per step, and a profile summary per run: the
+plus the macro steps, the iterations per step with their tolerance (the co-simulation's
+coupling iterations from its run file; the monolithic solver's Newton iterations of the
+contact solve, counted on ``MonolithicSystem.step``), and a profile summary per run: the
 process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
 slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
 entries. Profiling slows a run down; the wall times are from runs without the profiler,
@@ -94,18 +96,48 @@ def _iterations(path: Path) -> float | None:
     return float(run.signal("coupling/iterations").mean())
 
 
+class _NewtonCount:
+    """Counts the monolithic solver's contact-solve iterations (its run file keeps none):
+    wraps ``MonolithicSystem.step`` while inside."""
+
+    def __enter__(self) -> _NewtonCount:
+        from cosim.monolithic import system
+
+        self.steps, self.iterations = 0, 0
+        self._owner, self._step = system.MonolithicSystem, system.MonolithicSystem.step
+
+        def counted(inner, state, h):
+            new, outputs = self._step(inner, state, h)
+            self.steps += 1
+            self.iterations += outputs.iterations
+            return new, outputs
+
+        self._owner.step = counted
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._owner.step = self._step
+
+    def per_step(self) -> float | None:
+        return self.iterations / self.steps if self.steps else None
+
+
 def one_run(solver: str, n_vehicles: int, duration: float | None, profile_duration: float,
             top: int, out: Path) -> None:
     """Run one case in this process and write its figures as JSON to ``out``."""
     from cosim.study.run import run_plan
 
     plan = _plan(n_vehicles, duration, solver)
+    monolithic = solver == "monolithic"
+    tolerance = plan.scenario.solver.contact_tolerance if monolithic \
+        else plan.scenario.solver.tolerance
     with tempfile.TemporaryDirectory() as tmp:
         run_file = Path(tmp) / "run.h5"
-        begin = time.perf_counter()
-        run_plan(plan, run_file, solver=solver, base_dir=SCENARIO.parent)
-        wall = time.perf_counter() - begin
-        iterations = _iterations(run_file)
+        with _NewtonCount() as newton:
+            begin = time.perf_counter()
+            run_plan(plan, run_file, solver=solver, base_dir=SCENARIO.parent)
+            wall = time.perf_counter() - begin
+        iterations = newton.per_step() if monolithic else _iterations(run_file)
         summary = None
         if profile_duration > 0:
             short = _plan(n_vehicles, min(profile_duration, plan.n_steps * plan.step_s), solver)
@@ -118,7 +150,8 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
     out.write_text(json.dumps({
         "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
         "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,
-        "step_s": plan.step_s, "iterations_per_step": iterations, "peak_bytes": peak,
+        "step_s": plan.step_s, "iterations_per_step": iterations, "tolerance": tolerance,
+        "peak_bytes": peak,
         "profile": summary,
     }))
 
@@ -138,7 +171,10 @@ def _report(run: dict) -> None:
           f"{run['wall_s']:.1f} s wall, {run['wall_s'] / run['macro_steps'] * 1e3:.2f} ms per "
           f"step, peak memory {run['peak_bytes'] / 2**20:.0f} MiB")
     if run["iterations_per_step"] is not None:
-        print(f"  coupling iterations per step: {run['iterations_per_step']:.2f}")
+        what = ("Newton iterations of the contact solve" if run["solver"] == "monolithic"
+                else "coupling iterations")
+        print(f"  {what} per step: {run['iterations_per_step']:.2f} (tolerance "
+              f"{run['tolerance']:g})")
     profile = run["profile"]
     if profile:
         total = sum(profile["categories"].values())

@@ -28,6 +28,10 @@ from cosim.errors import ConfigurationError
 RETRY_STEP_DIVISOR = 8
 """``solver.retry_min_step_s`` defaults to ``step_s`` over this (three halvings)."""
 
+MONOLITHIC_DEFAULT_TOLERANCE = 1e-8
+"""The monolithic contact solve's tolerance when ``solver.monolithic_tolerance`` is not given
+(or ``solver.tolerance`` if that is smaller): tight enough for a reference solution."""
+
 CASES = ("train-only", "ec8-mass", "coupled")
 """The paper's analysis cases: (i) train, no earthquake; (ii) bridge alone with 0.3·Qk
 traffic mass under the earthquake; (iii) train and bridge coupled under the earthquake."""
@@ -94,6 +98,12 @@ class SolverSection:
         "iqn-ils", check=one_of("none", "constant", "aitken", "iqn-ils", "newton")
     )
     tolerance: float = field(1e-6, check=positive)
+    monolithic_tolerance: float | None = field(
+        None, check=positive,
+        doc="Newton tolerance of the monolithic solver's contact solve: max |F - F_vehicle| "
+        "over the wheel forces, relative to the largest static wheel load (default "
+        "min(tolerance, 1e-8), a tight reference)",
+    )
     max_iterations: int = field(20, check=positive)
     extrapolation: int = field(
         0, check=in_range(0, 2),
@@ -117,6 +127,14 @@ class SolverSection:
         doc="a macro step an FMU rejects (fmi2Discard) is retried in halves down to this "
         "step size (default step_s/8: up to three halvings; 0: no retry, the run stops)",
     )
+
+    @property
+    def contact_tolerance(self) -> float:
+        """Tolerance of the monolithic contact solve: ``monolithic_tolerance``, by default
+        ``min(tolerance, 1e-8)``."""
+        if self.monolithic_tolerance is None:
+            return min(self.tolerance, MONOLITHIC_DEFAULT_TOLERANCE)
+        return self.monolithic_tolerance
 
     @property
     def retry_min_step(self) -> float | None:

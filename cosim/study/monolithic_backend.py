@@ -137,7 +137,7 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     spans = [(start, start + plan.bridge_track_length_m)] * len(vehicles)
     s = plan.scenario.solver
     system = mono.MonolithicSystem(bridge, vehicles, lambda t: ground_acceleration(motion, t),
-                                   tolerance=min(s.tolerance, 1e-8),
+                                   tolerance=s.contact_tolerance,
                                    max_iterations=max(s.max_iterations, 50),
                                    bridge_spans=spans)
     state = system.initial_state()

@@ -70,6 +70,40 @@ def test_solver_extrapolation_reaches_the_coupling_scheme():
         paper.with_overrides({"solver.extrapolation": 3})
 
 
+def test_monolithic_tolerance_is_the_key_or_a_tight_default():
+    """``solver.monolithic_tolerance`` is the monolithic contact solve's tolerance; without
+    it the tighter of ``solver.tolerance`` and 1e-8 (a reference solution)."""
+    paper = load_scenario(REPO_ROOT / "examples" / "paper.toml")
+    assert paper.solver.contact_tolerance == 1e-5
+    unset = paper.with_overrides({"solver.monolithic_tolerance": None})
+    assert unset.solver.contact_tolerance == 1e-8
+    assert unset.with_overrides({"solver.tolerance": 1e-10}).solver.contact_tolerance == 1e-10
+    with pytest.raises(ConfigurationError, match=r"solver\.monolithic_tolerance"):
+        paper.with_overrides({"solver.monolithic_tolerance": 0.0})
+
+
+def test_the_monolithic_run_solves_the_contact_to_that_tolerance(monkeypatch):
+    """``run_monolithic`` builds its system with ``solver.contact_tolerance``."""
+    import cosim.monolithic
+    from cosim.study import monolithic_backend
+
+    built = {}
+
+    class Stop(Exception):
+        pass
+
+    def record(*args, **kwargs):
+        built.update(kwargs)
+        raise Stop
+
+    monkeypatch.setattr(cosim.monolithic, "MonolithicSystem", record)
+    paper = load_scenario(REPO_ROOT / "examples" / "paper.toml").with_overrides(
+        {"solver.monolithic_tolerance": 3e-6, "train.vehicles": 1})
+    with pytest.raises(Stop):
+        monolithic_backend.run_monolithic(plan_run(paper), None, sink=None)
+    assert built["tolerance"] == 3e-6
+
+
 def test_overrides_parse_toml_values():
     assert parse_override("train.vehicles=5") == ("train.vehicles", 5)
     assert parse_override("earthquake.start_s = 3.11") == ("earthquake.start_s", 3.11)

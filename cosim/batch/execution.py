@@ -13,7 +13,7 @@ from the file layout, not from a task queue of our own:
 - results are renamed into place and records written atomically by the worker that ran the
   case, so an interrupted sweep (Ctrl-C) leaves every finished case intact; the summary is
   written after each case and once more on the way out, from the records on disk; Ctrl-C
-  is taken between cases (:mod:`cosim.batch.interrupts`), never lost in Dask's clean-up;
+  is taken between cases (:mod:`cosim.interrupts`), never lost in Dask's clean-up;
 - running the same sweep again skips the cases that are done and runs only the others.
 """
 
@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import time
 import uuid
 from asyncio import CancelledError
 from collections.abc import Iterator
@@ -31,16 +32,16 @@ from pathlib import Path
 from typing import Any
 
 import dask
-from distributed import Client, Future, LocalCluster, WorkerPlugin
+from distributed import Client, Future, LocalCluster, WorkerPlugin, as_completed
 from tqdm import tqdm
 
 from cosim.batch.case import failed_record, run_case
-from cosim.batch.interrupts import DeferredInterrupt, finished_in_turn
 from cosim.batch.record import COMPLETED, FAILED, PENDING, CaseRecord, write_atomic
 from cosim.batch.references import resolve
 from cosim.batch.store import SweepStore
 from cosim.batch.summary import write_summary
 from cosim.batch.sweep import Case, Sweep
+from cosim.interrupts import DeferredInterrupt
 
 logger = logging.getLogger(__name__)
 
@@ -250,7 +251,7 @@ def run_sweep(
                     _client_for(client, workers, scheduler) as cluster_client:
                 futures = _submit(cluster_client, sweep, store, todo)
                 try:
-                    for future in finished_in_turn(futures, interrupt):
+                    for future in _finished_in_turn(futures, interrupt):
                         case = futures[future]
                         records[case.case_id] = _collect(future, case, store)
                         ran.append(case.case_id)
@@ -266,6 +267,26 @@ def run_sweep(
             summary.pick_up_finished(todo)
             paths = summary.write()
     return SweepOutcome(summary.rows(), skipped, tuple(ran), *paths)
+
+
+POLL_S = 0.05
+"""Seconds between looks for a finished case or a noted Ctrl-C while a sweep waits [s]."""
+
+
+def _finished_in_turn(futures: dict[Future, Case], interrupt: DeferredInterrupt
+                      ) -> Iterator[Future]:
+    """The futures as they finish, like :class:`distributed.as_completed`, with
+    ``interrupt`` checked at least every :data:`POLL_S` seconds while waiting and before
+    each future is handed out."""
+    pending = as_completed(futures)
+    while True:
+        interrupt.check()
+        if pending.has_ready():
+            yield next(pending)
+        elif pending.is_empty():
+            return
+        else:
+            time.sleep(POLL_S)
 
 
 def _split_done(sweep: Sweep, store: SweepStore) -> tuple[dict[str, CaseRecord], list[Case]]:

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from cosim.errors import ConfigurationError
+from cosim.interrupts import DeferredInterrupt
 from cosim.master.coupling import CoupledSystem
 from cosim.master.finiteness import check_finite_outputs
 from cosim.master.observers import Observer
@@ -52,8 +53,10 @@ class Execution:
 
     Time is ``t_k = t0 + k·H``. Subsystems are set up and initialized by :meth:`run` and
     terminated at its end, also when a subsystem fails; observers are then told the error, so
-    recorders can mark their files. Every Real output received is checked to be finite
-    (:mod:`cosim.master.finiteness`).
+    recorders can mark their files. Ctrl-C is taken before the next macro step
+    (:class:`~cosim.interrupts.DeferredInterrupt`: an interrupt raised inside a Python FMU
+    would become an FMI error status), as a :class:`KeyboardInterrupt` from :meth:`run`.
+    Every Real output received is checked to be finite (:mod:`cosim.master.finiteness`).
 
     Parameters
     ----------
@@ -76,6 +79,11 @@ class Execution:
     def run(self, stop_time: float, step_size: float, start_time: float = 0.0) -> RunSummary:
         """Simulate from ``start_time`` to ``stop_time`` [s] with macro step ``step_size`` [s]."""
         n_steps = step_count(start_time, stop_time, step_size)
+        with DeferredInterrupt() as interrupt:
+            return self._run(n_steps, stop_time, step_size, start_time, interrupt)
+
+    def _run(self, n_steps: int, stop_time: float, step_size: float, start_time: float,
+             interrupt: DeferredInterrupt) -> RunSummary:
         system, error = self.system, None
         started = []
         try:
@@ -93,6 +101,7 @@ class Execution:
                 started.append(obs)
             self._notify(0, start_time, None)
             for k in range(n_steps):
+                interrupt.check()
                 t = start_time + k * step_size
                 diagnostics = advance(k + 1, t, step_size)
                 self._notify(k + 1, start_time + (k + 1) * step_size, diagnostics)

@@ -26,6 +26,7 @@ from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
 from cosim.errors import ConfigurationError, SubsystemError
 from cosim.ground_motion import GroundMotion
+from cosim.interrupts import DeferredInterrupt
 from cosim.results import vehicle_group
 from cosim.results.events import RetryEvent
 from cosim.results.layout import WHEELS_PER_VEHICLE
@@ -159,23 +160,26 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
             contact_loss.check(t, [v.vertical_load for v in samples],
                                [v.on_bridge for v in samples])
 
-    try:
-        initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
-                   for v, st in zip(vehicles, state.vehicles, strict=True)]
-        record(0.0, state.bridge, initial)
-        steps = range(1, plan.n_steps + 1)
-        if progress:
-            from tqdm import tqdm
+    with DeferredInterrupt() as interrupt:
+        try:
+            initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
+                       for v, st in zip(vehicles, state.vehicles, strict=True)]
+            record(0.0, state.bridge, initial)
+            steps = range(1, plan.n_steps + 1)
+            if progress:
+                from tqdm import tqdm
 
-            steps = tqdm(steps, desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
-        for n in steps:
-            rejected: list = []
-            state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
-            record(outputs.t, outputs.bridge, outputs.vehicles,
-                   [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
-                    for t, size, exc in rejected])
-    finally:  # every instant recorded reaches the sink, also when the run fails
-        recorder.hand_over()
+                steps = tqdm(steps,
+                             desc=f"{plan.scenario.scenario.name} {plan.case} (monolithic)")
+            for n in steps:
+                interrupt.check()  # Ctrl-C taken between steps
+                rejected: list = []
+                state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
+                record(outputs.t, outputs.bridge, outputs.vehicles,
+                       [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
+                        for t, size, exc in rejected])
+        finally:  # every instant recorded reaches the sink, also when the run fails
+            recorder.hand_over()
 
 
 class _BlockRecorder:

@@ -1,4 +1,4 @@
-"""Ctrl-C during a sweep: noted by the handler, raised between cases, never lost."""
+"""Ctrl-C noted by the handler, raised at the next check, never lost."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from cosim.batch.interrupts import DeferredInterrupt
+from cosim.interrupts import DeferredInterrupt
 
 
 class _InterruptsWhenCollected:
@@ -57,3 +57,19 @@ def test_an_ignored_sigint_stays_ignored():
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_an_inner_context_sees_the_outer_note_and_leaves_its_handler():
+    """A run inside a sweep's process: the inner context installs nothing, its check raises
+    on the outer one's note, and leaving it keeps the outer handler in place."""
+    with DeferredInterrupt() as outer:
+        handler = signal.getsignal(signal.SIGINT)
+        with DeferredInterrupt() as inner:
+            assert signal.getsignal(signal.SIGINT) is handler
+            signal.raise_signal(signal.SIGINT)
+            with pytest.raises(KeyboardInterrupt, match="Ctrl-C"):
+                inner.check()
+        assert signal.getsignal(signal.SIGINT) is handler
+        assert outer.noted
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert not DeferredInterrupt().noted

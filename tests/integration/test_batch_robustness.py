@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
+
+from interrupt_support import interrupted_cosim, wait_for
 
 from cosim.batch import load_sweep, read_summary, run_sweep
 from cosim.batch.execution import ALLOWED_WORKER_DEATHS
@@ -38,30 +38,13 @@ def write_sweep(folder: Path, starts: list[float], runner: str = "slow_passage_r
     return path
 
 
-def _wait_for(condition, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.05)
-    return False
-
-
-def _interruptible() -> None:
-    """In the child before it runs: Ctrl-C at its default. A test run started in the
-    background by a shell without job control (``make test &`` in a script) inherits SIGINT
-    ignored, and Python then never raises KeyboardInterrupt, as a program started that way
-    should not."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def test_a_worker_killed_in_the_middle_of_a_case_has_the_case_rerun(tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, [0.54, 3.11, 5.67]))
     out = tmp_path / "out"
     killed: list[tuple[str, int, bool]] = []
 
     def kill_first_worker() -> None:
-        if _wait_for(lambda: read_runs_log(out), 60.0):
+        if wait_for(lambda: read_runs_log(out), 60.0):
             case, pid = read_runs_log(out)[0]
             time.sleep(SLOW_CASE_S / 4)  # well inside the case
             unfinished = not SweepStore(out).record_path(case).exists()
@@ -113,20 +96,10 @@ def test_an_interrupted_sweep_keeps_its_finished_cases_and_a_rerun_runs_only_the
     def finished() -> list[str]:
         return [c.case_id for c in sweep.cases if store.completed_record(c.case_id)]
 
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim", "batch", str(path), "--workers", "2", "--out",
-         str(out), "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-        preexec_fn=_interruptible,
-    )
-    try:
-        assert _wait_for(lambda: len(finished()) >= 2, 60.0), proc.stderr.read()
-        os.killpg(proc.pid, signal.SIGINT)
-        _, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 130, stderr
+    returncode, stderr = interrupted_cosim(
+        ["batch", str(path), "--workers", "2", "--out", str(out), "--no-progress"],
+        ready=lambda: len(finished()) >= 2)
+    assert returncode == 130, stderr
     done = finished()
     assert 2 <= len(done) < 6
     table = read_summary(out / "summary.h5")

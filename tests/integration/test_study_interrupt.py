@@ -9,46 +9,24 @@ the end with exit status 0 (``cosim.interrupts``).
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
-import time
-
 import h5py
 import pytest
+from interrupt_support import interrupted_cosim
 
 from cosim.paths import REPO_ROOT
 
 PAPER = REPO_ROOT / "examples" / "paper.toml"
 
 
-def _interruptible() -> None:
-    """Ctrl-C at its default in the child (a test run started in the background by a shell
-    without job control has it ignored)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 @pytest.mark.parametrize("solver", ["cosim", "monolithic"])
 def test_ctrl_c_stops_a_run_between_steps_and_leaves_a_readable_file(tmp_path, solver):
     out = tmp_path / "run.h5"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim", "run", str(PAPER), "--solver", solver, "-o", str(out),
-         "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-        preexec_fn=_interruptible,
-    )
-    try:
-        deadline = time.monotonic() + 60.0
-        while not out.exists() and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.05)
-        time.sleep(2.0)  # well into the crossing (13.7 s simulated, about as long in wall time)
-        os.killpg(proc.pid, signal.SIGINT)
-        _, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 130, stderr
+    # SIGINT two seconds into the steps: well into the crossing (13.7 s simulated, about as
+    # long in wall time)
+    returncode, stderr = interrupted_cosim(
+        ["run", str(PAPER), "--solver", solver, "-o", str(out), "--no-progress"],
+        ready=out.exists, settle_s=2.0)
+    assert returncode == 130, stderr
     assert "interrupted" in stderr
     with h5py.File(out, "r") as run:
         assert run.attrs["status"] == "failed"

@@ -10,6 +10,7 @@ it is interpolated linearly. Processing methods return new objects; a motion is 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -217,8 +218,20 @@ class GroundMotion:
         return values
 
     def acceleration(self, time_s: float) -> np.ndarray:
-        """Acceleration (east, north, up) [m/s²] at one analysis time, shape (3,)."""
-        return self.sample(np.array([time_s]))[0]
+        """Acceleration (east, north, up) [m/s²] at one analysis time, shape (3,).
+
+        :meth:`sample` of one time, bit for bit, in scalar arithmetic (the solvers ask for
+        one time every step: about 3 µs against 40 µs through the vectorised path).
+        """
+        n = self.npts
+        tau = (float(time_s) - self.start_time_s) / self.dt_s
+        if not -1e-9 <= tau <= n - 1 + 1e-9:
+            return np.zeros(3)
+        tau = min(max(tau, 0.0), n - 1.0)
+        k0 = min(math.floor(tau), n - 2)
+        w = tau - k0
+        acc = self.acceleration_enu
+        return (1.0 - w) * acc[k0] + w * acc[k0 + 1]
 
     def sample_on_bridge_axes(
         self, times_s: np.ndarray | Sequence[float], azimuth_rad: float

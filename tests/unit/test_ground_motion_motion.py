@@ -100,6 +100,19 @@ def test_sample_interpolates_linearly_and_is_zero_outside_the_record():
     np.testing.assert_allclose(motion.acceleration(times[500]), got[500], atol=0)
 
 
+def test_acceleration_at_one_time_is_the_vectorised_sample_bit_for_bit():
+    """The scalar path the solvers call every step against :meth:`sample`: inside, on the
+    grid, at both ends (within the 1e-9 round-off allowance) and outside the record."""
+    motion = make_motion(start=1.5)
+    end = 1.5 + (N - 1) * DT
+    times = np.concatenate([np.linspace(0.0, end + 1.0, 2001), motion.times_s[:50],
+                            [1.5, 1.5 - 1e-12, 1.5 - 1e-6, end, end + 1e-12, end + 1e-6]])
+    expected = motion.sample(times)
+    got = np.array([motion.acceleration(t) for t in times])
+    assert np.array_equal(got, expected)
+    assert np.any(got != 0.0) and np.all(got[-1] == 0.0)
+
+
 def test_processing_returns_new_motions_and_keeps_the_label():
     """Scaling multiplies every sample; start time shifts the evaluation; resampling to the
     same grid is the identity; the original is unchanged (samples are read-only)."""

@@ -21,7 +21,7 @@ solver's tests compare with.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -34,6 +34,9 @@ from vehicle_fmu.contact_data import ContactPoints
 
 __all__ = ["CondensedBridge", "NewtonMatrix", "RailCompliance", "SecantCorrection",
            "condense_bridge", "rail_compliance"]
+
+BLOCKS_KEPT = 8
+"""Index pairs whose block :meth:`RailCompliance.block` keeps per compliance."""
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,23 @@ class RailCompliance:
     matrix: NDArray
     active: NDArray
     h: float
+    _blocks: dict[tuple[bytes, bytes], NDArray] = field(
+        default_factory=dict, init=False, repr=False, compare=False)
+
+    def block(self, cols: NDArray, rows: NDArray) -> NDArray:
+        """``matrix[np.ix_(cols, rows)]``, read-only: G from the force components ``rows``
+        to the rail values ``cols`` (indices into the flattened (n, 3) and (n, 6) arrays).
+        Cached per index pair, since a kept compliance serves many steps with the same
+        wheels on the bridge (the gather costs about 0.1 ms at 80 wheels)."""
+        key = (cols.tobytes(), rows.tobytes())
+        hit = self._blocks.get(key)
+        if hit is None:
+            if len(self._blocks) >= BLOCKS_KEPT:
+                self._blocks.clear()
+            hit = self.matrix[np.ix_(cols, rows)]
+            hit.flags.writeable = False
+            self._blocks[key] = hit
+        return hit
 
     def covers(self, active: NDArray, h: float) -> bool:
         """Whether it holds the rows and columns of every point in ``active`` for step
@@ -218,7 +238,7 @@ class SecantCorrection:
 
     def __init__(self, compliance: RailCompliance, rows: NDArray, cols: NDArray) -> None:
         self.compliance = compliance
-        self._g = compliance.matrix[np.ix_(cols, rows)]
+        self._g = compliance.block(cols, rows)
         self._s: list[NDArray] = []
         self._y: list[NDArray] = []
         self._solved: list[NDArray] = []

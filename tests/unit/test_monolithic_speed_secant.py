@@ -106,3 +106,21 @@ def test_secant_correction_drops_dependent_and_old_differences():
     true = np.eye(len(rows)) - d[np.ix_(rows, cols)] @ g
     np.testing.assert_allclose(secant.solve(newton, _apply_d(d, rows, cols), r),
                                np.linalg.solve(true, r), rtol=1e-8)
+
+
+def test_a_compliance_block_is_the_gather_kept_per_index_pair():
+    """``RailCompliance.block`` equals ``matrix[np.ix_(cols, rows)]``, is read-only, and is
+    the same array for the same indices (a kept compliance's steps share it); other
+    indices get their own, and the cache holds at most BLOCKS_KEPT pairs."""
+    from cosim.monolithic.compliance import BLOCKS_KEPT
+
+    _, compliance, _, _, rows, cols = _problem(5)
+    block = compliance.block(cols, rows)
+    assert np.array_equal(block, compliance.matrix[np.ix_(cols, rows)])
+    assert not block.flags.writeable
+    assert compliance.block(cols.copy(), rows.copy()) is block
+    fewer = compliance.block(cols[:-6], rows[:-3])
+    assert np.array_equal(fewer, compliance.matrix[np.ix_(cols[:-6], rows[:-3])])
+    for k in range(BLOCKS_KEPT + 1):
+        compliance.block(cols[k:], rows)
+    assert len(compliance._blocks) <= BLOCKS_KEPT

@@ -45,8 +45,8 @@ class WheelSet:
 
     def of_vehicle(self, m: int) -> ContactPoints:
         """Vehicle m's wheels."""
-        p, sl = self.points, self.slots[m]
-        return ContactPoints(p.track[sl], p.s[sl], p.v[sl], p.y[sl], p.active[sl])
+        p, sl = self.points, self.slots[m]  # slices of checked arrays
+        return ContactPoints.trusted(p.track[sl], p.s[sl], p.v[sl], p.y[sl], p.active[sl])
 
 
 class BridgeContactMap:
@@ -90,12 +90,13 @@ class BridgeContactMap:
         """All wheels' contact points at time ``t`` [s]."""
         parts = []
         for v, (start, end) in zip(self.vehicles, self.spans, strict=True):
-            p = v.wheel_points(t)
+            p = v.wheel_points(t)  # checked arrays (int64, float64, bool; shape (n,))
             on = (p.s >= start) & (p.s <= end)
-            parts.append(ContactPoints(p.track, p.s - start, p.v, p.y, on))
+            parts.append((p.track, p.s - start, p.v, p.y, on))
         if not parts:
             empty = np.zeros(0)
             return WheelSet(ContactPoints(empty, empty, empty, empty, empty), self.slots)
-        joined = ContactPoints(*(np.concatenate([getattr(p, f) for p in parts])
-                                 for f in ("track", "s", "v", "y", "active")))
+        # concatenations of such arrays are such arrays: nothing to check again
+        columns = zip(*parts, strict=True)
+        joined = ContactPoints.trusted(*(np.concatenate(column) for column in columns))
         return WheelSet(joined, self.slots)

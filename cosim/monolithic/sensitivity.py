@@ -34,7 +34,8 @@ def pack_rail(rail: RailKinematics) -> NDArray:
 def unpack_rail(values: NDArray) -> RailKinematics:
     """Inverse of :func:`pack_rail` for an array (n, 6)."""
     values = np.asarray(values, dtype=float)
-    return RailKinematics(values[:, 0:2].copy(), values[:, 2:4].copy(), values[:, 4:6].copy())
+    return RailKinematics.trusted(values[:, 0:2].copy(), values[:, 2:4].copy(),
+                                  values[:, 4:6].copy())
 
 
 def rail_sensitivity(

@@ -194,9 +194,9 @@ def predicted_forces(state: MonolithicState, h: float) -> NDArray:
 def _loaded_points(points: ContactPoints) -> ContactPoints:
     """The bridge's view of the points: inactive slots parked at s = 0 on track 1 (as the
     bridge FMU treats inactive slots)."""
-    on = points.active
-    return ContactPoints(np.where(on, points.track, 1), np.where(on, points.s, 0.0),
-                         points.v, points.y, on)
+    on = points.active  # the points' own checked arrays, and np.where of them
+    return ContactPoints.trusted(np.where(on, points.track, 1), np.where(on, points.s, 0.0),
+                                 points.v, points.y, on)
 
 
 @dataclass(frozen=True)

@@ -221,7 +221,7 @@ class GroundMotion:
         """Acceleration (east, north, up) [m/s²] at one analysis time, shape (3,).
 
         :meth:`sample` of one time, bit for bit, in scalar arithmetic (the solvers ask for
-        one time every step: about 3 µs against 40 µs through the vectorised path).
+        one time every step: about 5 µs against 25 µs through the vectorised path).
         """
         n = self.npts
         tau = (float(time_s) - self.start_time_s) / self.dt_s

@@ -4,7 +4,7 @@ HTML report and run-to-run comparison. The layout is specified in ``docs/results
 from cosim.results.errors import RunFileError
 from cosim.results.layout import LAYOUT_VERSION, SignalSpec, standard_signals, vehicle_group
 from cosim.results.metadata import RunMetadata
-from cosim.results.reader import RunFile
+from cosim.results.reader import RunFile, samples_written
 from cosim.results.summary import summary_metrics
 from cosim.results.writer import RunWriter
 
@@ -15,6 +15,7 @@ __all__ = [
     "RunMetadata",
     "RunWriter",
     "SignalSpec",
+    "samples_written",
     "standard_signals",
     "summary_metrics",
     "vehicle_group",

@@ -239,3 +239,14 @@ class RunFile:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+def samples_written(path: str | Path) -> int | None:
+    """Samples a reader sees in the run file at ``path`` now (up to the writer's last
+    flush), or ``None`` while it is not readable as a run file (not created yet, or being
+    created): for watching a run as it goes."""
+    try:
+        with RunFile(path) as run:
+            return run.samples
+    except RunFileError:
+        return None

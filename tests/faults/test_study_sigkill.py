@@ -25,7 +25,7 @@ import h5py
 from sigkill_support import RUN_FOR_S, guaranteed_step
 from study_fault_scenario import assert_prefix_of, cli_arguments, scenario
 
-from cosim.results import RunFile, RunFileError
+from cosim.results import RunFile, samples_written
 from cosim.study.run import run_scenario
 
 KILLED_STEP_S = 0.002
@@ -34,15 +34,6 @@ LONG = {"solver__duration_s": 30.0, "solver__step_s": KILLED_STEP_S, "earthquake
 strength: it lasts well beyond the kill (a few milliseconds a step)."""
 
 _STEPS = re.compile(rb"(\d+)/(\d+) \[")
-
-
-def _samples_in_file(path) -> int | None:
-    """Samples a reader sees in the run file now, or ``None`` before it is readable."""
-    try:
-        with RunFile(path) as run:
-            return run.samples
-    except RunFileError:
-        return None
 
 
 def _watch(child: subprocess.Popen, path) -> tuple[list, list]:
@@ -56,7 +47,7 @@ def _watch(child: subprocess.Popen, path) -> tuple[list, list]:
         counts = [int(done) for done, _ in _STEPS.findall(chunk)]
         if counts and counts[-1] > 0:
             reports.append((counts[-1], now))
-            seen = _samples_in_file(path)
+            seen = samples_written(path)
             if seen is not None:
                 polls.append((seen, now))
     return reports, polls

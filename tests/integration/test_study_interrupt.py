@@ -14,6 +14,7 @@ import pytest
 from interrupt_support import interrupted_cosim
 
 from cosim.paths import REPO_ROOT
+from cosim.results import samples_written
 
 PAPER = REPO_ROOT / "examples" / "paper.toml"
 
@@ -21,17 +22,17 @@ PAPER = REPO_ROOT / "examples" / "paper.toml"
 @pytest.mark.parametrize("solver", ["cosim", "monolithic"])
 def test_ctrl_c_stops_a_run_between_steps_and_leaves_a_readable_file(tmp_path, solver):
     out = tmp_path / "run.h5"
-    # SIGINT two seconds into the steps: well into the crossing (13.7 s simulated, about as
-    # long in wall time)
+    # SIGINT once a reader sees samples in the file (after the first flush, a second or so
+    # into the steps): well into the crossing, whatever the set-up took
     returncode, stderr = interrupted_cosim(
         ["run", str(PAPER), "--solver", solver, "-o", str(out), "--no-progress"],
-        ready=out.exists, settle_s=2.0)
+        ready=lambda: (samples_written(out) or 0) > 0)
     assert returncode == 130, stderr
     assert "interrupted" in stderr
     with h5py.File(out, "r") as run:
         assert run.attrs["status"] == "failed"
         assert "Ctrl-C" in run.attrs["error"]
         steps = run["time"].shape[0]
-        assert 0 < steps < 2741  # stopped in the middle of the crossing
+        assert 0 < steps < 2741  # stopped in the middle of the crossing (2741 steps)
         if "retries" in run["events"]:
             assert run["events/retries"].shape[0] == 0  # no step rejected on the way

@@ -16,7 +16,6 @@ from pathlib import Path
 
 from cosim.ground_motion.at2 import read_at2
 from cosim.ground_motion.components import orientation_from_label
-from cosim.ground_motion.figure import PlottedComponent, plot_ground_motion
 from cosim.ground_motion.intensity import IntensityMeasures, intensity_measures
 from cosim.ground_motion.synthetic import SyntheticParameters, synthetic_motion
 
@@ -141,10 +140,13 @@ def _figure_order(row: _Row) -> int:
 
 
 def _plot(rows: list[_Row], path: Path) -> None:
+    from cosim.results.figures.ground import PlottedComponent, plot_components
+
     ordered = sorted(rows, key=_figure_order)
     components = [
         PlottedComponent(f"{row.name} ({row.source})", row.samples, row.dt_s) for row in ordered
     ]
     synthetic = any(row.synthetic for row in rows)
-    title = "Ground motion" + (" - SYNTHETIC (generated, not recorded)" if synthetic else "")
-    plot_ground_motion(components, path, title)
+    detail = ("Record: SYNTHETIC (generated, not recorded)" if synthetic
+              else "Record: " + ", ".join(dict.fromkeys(Path(row.source).name for row in rows)))
+    plot_components(components, path, "Ground acceleration and Fourier spectra", detail)

@@ -18,6 +18,10 @@ DIRECTIONS = ("longitudinal", "lateral", "vertical", "torsional")
 
 _DENSE_LIMIT = 400
 
+START_SEED = 0
+"""Seed of ARPACK's start vector: with it fixed, ``eigsh`` (whose default start is random)
+gives the same modes in every process, so runs of the modal integrator repeat bit for bit."""
+
 
 def eigen_solve(
     stiffness: sp.spmatrix,
@@ -48,7 +52,8 @@ def eigen_solve(
     if want < 1:
         raise ValueError("n_modes must be at least 1")
     if cutoff_hz is None and want < n - 1 and n > _DENSE_LIMIT:
-        lam, phi = spla.eigsh(stiffness.tocsc(), k=want, M=mass.tocsc(), sigma=0.0, which="LM")
+        lam, phi = spla.eigsh(stiffness.tocsc(), k=want, M=mass.tocsc(), sigma=0.0, which="LM",
+                              v0=_start_vector(n))
     elif cutoff_hz is not None and n > _DENSE_LIMIT:
         lam, phi = _eigsh_below(stiffness, mass, (2 * np.pi * cutoff_hz) ** 2, want)
     else:
@@ -65,6 +70,12 @@ def eigen_solve(
     return np.sqrt(lam), phi / norms
 
 
+def _start_vector(n: int) -> NDArray:
+    """ARPACK's start vector for n dofs: normal deviates of the fixed :data:`START_SEED`
+    (generic, so no mode is missed the way a structured vector could miss it)."""
+    return np.random.default_rng(START_SEED).standard_normal(n)
+
+
 def _eigsh_below(
     stiffness: sp.spmatrix, mass: sp.spmatrix, lam_max: float, limit: int
 ) -> tuple[NDArray, NDArray]:
@@ -72,7 +83,8 @@ def _eigsh_below(
     n = stiffness.shape[0]
     k = min(20, limit, n - 2)
     while True:
-        lam, phi = spla.eigsh(stiffness.tocsc(), k=k, M=mass.tocsc(), sigma=0.0, which="LM")
+        lam, phi = spla.eigsh(stiffness.tocsc(), k=k, M=mass.tocsc(), sigma=0.0, which="LM",
+                              v0=_start_vector(n))
         if lam.max() > lam_max or k >= min(limit, n - 2):
             return lam, phi
         k = min(2 * k, limit, n - 2)

@@ -24,7 +24,9 @@ the profile from a second, shorter run (``--profile-duration``).
 The study runner is resolved when the benchmark runs (``cosim.study.run``), so that this file
 does not depend on the runner's internals beyond ``plan_run`` / ``run_plan``.
 
-Run: ``.venv/bin/python benchmarks/paper_case.py [--duration S] [--vehicles-scaling 20]``.
+Run: ``.venv/bin/python benchmarks/paper_case.py [--duration S] [--vehicles-scaling 20]
+[--repeat N]``. This machine is shared and its speed scatters from run to run; ``--repeat N``
+runs the whole set N times in turn and prints every round's figures and their median.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ import cProfile
 import json
 import pstats
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -186,6 +189,22 @@ def _report(run: dict) -> None:
             print(f"    {own:8.2f} {cumulative:8.2f}  {name}")
 
 
+def _figures(cosim: dict, mono: dict, longer: dict | None, n_long: int
+             ) -> list[tuple[str, float, str]]:
+    """The five target figures of one round: (label, value, target)."""
+    rows = [
+        ("co-simulation real-time factor", cosim["simulated_s"] / cosim["wall_s"], ">= 1"),
+        ("monolithic wall / simulated time", mono["wall_s"] / mono["simulated_s"], "<= 0.333"),
+        ("co-simulation / monolithic wall time", cosim["wall_s"] / mono["wall_s"], "<= 2"),
+    ]
+    if longer is not None:
+        ratio = ((longer["wall_s"] / longer["macro_steps"])
+                 / (cosim["wall_s"] / cosim["macro_steps"]))
+        rows.append((f"{n_long} / 10 vehicles, cost per step", ratio, "<= 2.1"))
+    rows.append(("co-simulation peak memory [GB]", cosim["peak_bytes"] / 1e9, "<= 1"))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, help="simulate only this long [s]")
@@ -194,6 +213,9 @@ def main() -> None:
     parser.add_argument("--vehicles-scaling", type=int, default=20,
                         help="train length of the scaling run (0: skip it)")
     parser.add_argument("--top", type=int, default=12, help="profile entries shown")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="rounds of the runs, one after the other (the figures of each "
+                             "round and their median; the profile in the first round only)")
     parser.add_argument("--one", nargs=3, metavar=("SOLVER", "VEHICLES", "OUT"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -201,28 +223,34 @@ def main() -> None:
         solver, n, out = args.one
         one_run(solver, int(n), args.duration, args.profile_duration, args.top, Path(out))
         return
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
+    rounds = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        cosim = _spawn(args, "cosim", 10, tmp / "cosim.json")
-        mono = _spawn(args, "monolithic", 10, tmp / "mono.json")
-        longer = (_spawn(args, "cosim", args.vehicles_scaling, tmp / "long.json")
-                  if args.vehicles_scaling else None)
-    for run in (cosim, mono, longer):
-        if run is not None:
-            _report(run)
+        for k in range(args.repeat):
+            if k:
+                args.profile_duration = 0.0
+            cosim = _spawn(args, "cosim", 10, tmp / f"cosim{k}.json")
+            mono = _spawn(args, "monolithic", 10, tmp / f"mono{k}.json")
+            longer = (_spawn(args, "cosim", args.vehicles_scaling, tmp / f"long{k}.json")
+                      if args.vehicles_scaling else None)
+            rounds.append((cosim, mono, longer))
+            if args.repeat > 1:
+                print(f"round {k + 1} of {args.repeat} done", file=sys.stderr)
+    for k, runs in enumerate(rounds):
+        if args.repeat > 1:
+            print(f"\nround {k + 1}")
+        for run in runs:
+            if run is not None:
+                _report(run)
+    table = [_figures(*runs, args.vehicles_scaling) for runs in rounds]
     print("\nfigures (targets in brackets)")
-    print(f"  co-simulation real-time factor        {cosim['simulated_s'] / cosim['wall_s']:7.3f}"
-          "  (>= 1)")
-    print(f"  monolithic wall / simulated time      {mono['wall_s'] / mono['simulated_s']:7.3f}"
-          "  (<= 0.333)")
-    print(f"  co-simulation / monolithic wall time  {cosim['wall_s'] / mono['wall_s']:7.3f}"
-          "  (<= 2)")
-    if longer is not None:
-        ratio = ((longer["wall_s"] / longer["macro_steps"])
-                 / (cosim["wall_s"] / cosim["macro_steps"]))
-        print(f"  {args.vehicles_scaling} / 10 vehicles, cost per step     {ratio:7.3f}"
-              "  (<= 2.1)")
-    print(f"  co-simulation peak memory [GB]        {cosim['peak_bytes'] / 1e9:7.3f}  (<= 1)")
+    for row, (label, _, target) in enumerate(table[0]):
+        values = [figures[row][1] for figures in table]
+        shown = f"{values[0]:7.3f}" if len(values) == 1 else (
+            "  ".join(f"{v:6.3f}" for v in values) + f"   median {statistics.median(values):.3f}")
+        print(f"  {label:38s}{shown}  ({target})")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ and ``r = H(x) − x`` the residual, restricted to the inputs a measure selects 
 the measure's ``scale`` (so forces and displacements can be mixed), a measure holds when
 
 - ``absolute``:          ‖r‖ / scale < tol,
-- ``relative``:          ‖r‖ / ‖H(x)‖ < tol,
+- ``relative``:          ‖r‖ / max(‖H(x)‖, floor) < tol (``floor`` 0 unless given: with it,
+  a quantity whose norm lies below ``floor`` typical magnitudes is converged absolutely,
+  to tol·floor·scale, instead of relative to a small value of itself),
 - ``residual-relative``: ‖r‖ / ‖r_first‖ < tol (``r_first``: the first residual of the step).
 
 Norms are Euclidean. An iteration has converged when every measure holds.
@@ -39,12 +41,16 @@ class ConvergenceMeasure:
         Glob pattern on target input names ``instance.variable`` (``"*"``: all).
     scale
         Typical magnitude of the selected quantity, in its unit; residuals are divided by it.
+    floor
+        ``relative`` only: the smallest reference norm ‖H(x)‖ (of the scaled selection, so in
+        units of ``scale``), ≥ 0.
     """
 
     kind: str = "relative"
     tolerance: float = 1e-6
     inputs: str = "*"
     scale: float = 1.0
+    floor: float = 0.0
 
 
 class ConvergenceCheck:
@@ -59,6 +65,8 @@ class ConvergenceCheck:
                     for m in measures if m.kind not in KINDS]
         problems += [f"convergence measure on {m.inputs!r}: scale must be positive"
                      for m in measures if not m.scale > 0]
+        problems += [f"convergence measure on {m.inputs!r}: floor must not be negative"
+                     for m in measures if not m.floor >= 0]
         if problems:
             raise ConfigurationError(problems, "convergence")
         names = list(input_names)
@@ -78,6 +86,7 @@ class ConvergenceCheck:
         for m, idx in zip(self.measures, self.indices, strict=True):
             self.scale[idx] = m.scale
         self._kinds = [m.kind for m in self.measures]
+        self._floors = [float(m.floor) for m in self.measures]
         self._any_relative = "relative" in self._kinds
         self._first: list[float] | None = None
 
@@ -102,13 +111,13 @@ class ConvergenceCheck:
         if self._first is None:
             self._first = norms
         out = []
-        for kind, idx, norm, first in zip(self._kinds, self.indices, norms, self._first,
-                                          strict=True):
+        for kind, idx, norm, first, floor in zip(self._kinds, self.indices, norms,
+                                                 self._first, self._floors, strict=True):
             if kind == "absolute":
                 out.append(norm)
             elif kind == "relative":
                 v = scaled[idx]
-                ref = math.sqrt(v.dot(v))
+                ref = max(math.sqrt(v.dot(v)), floor)
                 out.append(norm / ref if ref > 0 else (0.0 if norm == 0 else math.inf))
             else:
                 out.append(norm / first if first > 0 else 0.0)

@@ -55,6 +55,11 @@ FORCE_SCALE_N = 1.0e5
 """Typical wheel force [N] (a static wheel load is 60–90 kN)."""
 RAIL_SCALES = {"u": 1.0e-3, "v": 1.0e-2, "a": 1.0}
 """Typical rail displacement [m], velocity [m/s] and acceleration [m/s²] under a train."""
+RELATIVE_FLOOR = 1.0
+"""Floor of the relative measures' reference norm, in typical magnitudes: a quantity whose
+norm over all wheels lies below its scale (rail accelerations of 0.1 m/s² in the train-only
+case, against 2.5–44 m/s² under the earthquake) is converged to tolerance × scale instead
+of relative to itself (``docs/study.md``)."""
 
 
 def vehicle_name(number: int) -> str:
@@ -108,10 +113,11 @@ def bridge_start_values(plan: RunPlan) -> dict[str, float | int | bool]:
 
 def measures(tolerance: float) -> list[ConvergenceMeasure]:
     """Relative convergence measures per coupled quantity (see the module docstring)."""
-    out = [ConvergenceMeasure("relative", tolerance, "bridge.contact[[]*].F?", FORCE_SCALE_N)]
+    out = [ConvergenceMeasure("relative", tolerance, "bridge.contact[[]*].F?", FORCE_SCALE_N,
+                              RELATIVE_FLOOR)]
     for prefix, scale in RAIL_SCALES.items():
         out.append(ConvergenceMeasure("relative", tolerance, f"vehicle_*.wheel[[]*].{prefix}?",
-                                      scale))
+                                      scale, RELATIVE_FLOOR))
     return out
 
 

@@ -162,6 +162,26 @@ def test_convergence_measures_closed_form():
     assert rr.values(x, x + 0.5 * (x_tilde - x)) == [pytest.approx(0.5)]
 
 
+def test_a_relative_measure_with_a_floor_is_absolute_below_it():
+    """H(x) = (6, 8) (norm 10) on scale 2 is 5 scaled; r = (0.3, 0.4) is 0.25 scaled. Floor 1
+    (below 5): relative as without, 0.05. Floor 20: 0.25 / 20. A small quantity, H = (0.6,
+    0.8) scaled 0.5, r the same: relative 0.5 without a floor, 0.25 with floor 1. A negative
+    floor is a configuration error."""
+    names = ["a.u", "b.u"]
+    x = np.array([5.7, 7.6])
+    plain = ConvergenceCheck([ConvergenceMeasure("relative", 1.0, scale=2.0)], names)
+    floored = ConvergenceCheck([ConvergenceMeasure("relative", 1.0, scale=2.0, floor=1.0)], names)
+    high = ConvergenceCheck([ConvergenceMeasure("relative", 1.0, scale=2.0, floor=20.0)], names)
+    big = np.array([6.0, 8.0])
+    assert plain.values(x, big) == floored.values(x, big) == [pytest.approx(0.05)]
+    assert high.values(x, big) == [pytest.approx(0.25 / 20.0)]
+    small, x_small = np.array([0.6, 0.8]), np.array([0.3, 0.4])
+    assert plain.values(x_small, small) == [pytest.approx(0.5)]
+    assert floored.values(x_small, small) == [pytest.approx(0.25)]
+    with pytest.raises(ConfigurationError, match="floor"):
+        ConvergenceCheck([ConvergenceMeasure("relative", 1.0, floor=-1.0)], names)
+
+
 def test_convergence_scale_mixes_quantities():
     """A force residual of 1e3 N on a 1e4 N scale weighs as 0.1; every measure must hold."""
     check = ConvergenceCheck([ConvergenceMeasure("absolute", 0.2, "a.*", 1e4),

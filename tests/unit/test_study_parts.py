@@ -12,7 +12,15 @@ from cosim.ground_motion import default_motion
 from cosim.paths import REPO_ROOT
 from cosim.scenario import load_scenario
 from cosim.study.bridge_data import bridge_data, write_bridge_file
-from cosim.study.cosim_backend import connections, scheme, slot
+from cosim.study.cosim_backend import (
+    FORCE_SCALE_N,
+    RAIL_SCALES,
+    RELATIVE_FLOOR,
+    connections,
+    measures,
+    scheme,
+    slot,
+)
 from cosim.study.ground import GroundSource
 from cosim.study.setup import plan_run
 
@@ -68,6 +76,20 @@ def test_solver_extrapolation_reaches_the_coupling_scheme():
     assert quick.solver.extrapolation == 0
     with pytest.raises(ConfigurationError, match=r"solver\.extrapolation"):
         paper.with_overrides({"solver.extrapolation": 3})
+
+
+def test_the_coupled_quantities_are_measured_relative_with_a_floor_of_their_scale():
+    """Wheel forces and the three rail quantities: relative measures at the scenario's
+    tolerance, each on its typical magnitude, with the reference norm floored at one such
+    magnitude (rail accelerations of the train-only case are 0.1 of theirs)."""
+    found = {m.inputs: m for m in measures(3e-5)}
+    assert set(found) == {"bridge.contact[[]*].F?", *(f"vehicle_*.wheel[[]*].{p}?"
+                                                      for p in RAIL_SCALES)}
+    assert found["bridge.contact[[]*].F?"].scale == FORCE_SCALE_N
+    for prefix, scale in RAIL_SCALES.items():
+        assert found[f"vehicle_*.wheel[[]*].{prefix}?"].scale == scale
+    assert all(m.kind == "relative" and m.tolerance == 3e-5 and m.floor == RELATIVE_FLOOR == 1.0
+               for m in found.values())
 
 
 def test_monolithic_tolerance_is_the_key_or_a_tight_default():

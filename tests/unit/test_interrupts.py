@@ -10,6 +10,15 @@ import pytest
 from cosim.interrupts import DeferredInterrupt
 
 
+@pytest.fixture(autouse=True)
+def _default_sigint():
+    """Python's default SIGINT handler for each test, whatever the test run inherited (a run
+    started in the background by a shell without job control has SIGINT ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 class _InterruptsWhenCollected:
     """Sends SIGINT from its ``__del__``, where the garbage collector runs it."""
 

@@ -9,10 +9,21 @@ history allows.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 
 _WEIGHTS = {0: (1.0,), 1: (2.0, -1.0), 2: (3.0, -3.0, 1.0)}
+
+
+def extrapolated(values: Sequence[np.ndarray]) -> np.ndarray:
+    """One grid step beyond the newest of ``values`` (newest first, one to three of them,
+    equally spaced) by the polynomial through them, as a new array."""
+    weights = _WEIGHTS[len(values) - 1]
+    out = weights[0] * values[0]
+    for w, v in zip(weights[1:], values[1:], strict=True):
+        out = out + w * v
+    return out
 
 
 class OutputHistory:
@@ -30,8 +41,4 @@ class OutputHistory:
 
     def extrapolate(self) -> np.ndarray:
         """Estimate the values one step after the newest recorded point."""
-        weights = _WEIGHTS[min(self.order, len(self._values) - 1)]
-        out = weights[0] * self._values[0]
-        for w, v in zip(weights[1:], list(self._values)[1:], strict=False):
-            out = out + w * v
-        return out
+        return extrapolated(list(self._values))

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from bridge_fmu.model import BridgeModel, BridgeState
 from cosim.errors import ConfigurationError, ConvergenceError
+from cosim.master.extrapolation import extrapolated
 from cosim.monolithic.compliance import (
     NewtonMatrix,
     RailCompliance,
@@ -178,17 +179,13 @@ def predicted_forces(state: MonolithicState, h: float) -> NDArray:
     """The start of the contact solve of a step of size ``h`` [s] from ``state``: the
     wheel forces [N] (n_wheels_total, 3) extrapolated to the end of the step by the
     polynomial through ``state.forces`` and ``state.force_history`` (equally spaced by
-    ``h``: quadratic with two earlier forces, linear with one), or ``state.forces`` alone when
-    the step size changes. Only the iteration count depends on it: the residual decides
+    ``h``: quadratic with two earlier forces, linear with one;
+    :func:`cosim.master.extrapolation.extrapolated`), or ``state.forces`` alone when the step
+    size changes. Only the iteration count depends on it: the residual decides
     convergence.
     """
     history = state.force_history if h == state.h else ()
-    f = state.forces
-    if len(history) >= 2:
-        return 3.0 * f - 3.0 * history[0] + history[1]
-    if len(history) == 1:
-        return 2.0 * f - history[0]
-    return f
+    return extrapolated((state.forces, *history)) if history else state.forces
 
 
 def _loaded_points(points: ContactPoints) -> ContactPoints:

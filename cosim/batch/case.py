@@ -27,8 +27,8 @@ from cosim.batch.record import COMPLETED, FAILED, CaseRecord, flatten_metrics, w
 from cosim.batch.references import resolve
 from cosim.batch.store import SweepStore, verify_result
 from cosim.batch.sweep import Case
-from cosim.batch.toml_writer import dumps_tables
 from cosim.scenario.config import Scenario, to_dict
+from cosim.scenario.toml_writer import dumps_tables
 
 logger = logging.getLogger(__name__)
 

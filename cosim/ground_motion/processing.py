@@ -11,14 +11,14 @@ from typing import Literal
 
 import numpy as np
 from numpy.polynomial import polynomial as P
-from scipy import signal
-from scipy.integrate import cumulative_trapezoid
 
 BaselineTarget = Literal["acceleration", "velocity", "displacement"]
 
 
 def integrate(acc: np.ndarray, dt_s: float) -> np.ndarray:
     """Running trapezoidal integral from zero at t = 0, along axis 0 (same shape)."""
+    from scipy.integrate import cumulative_trapezoid  # on first use: slow to import
+
     return cumulative_trapezoid(np.asarray(acc, dtype=float), dx=dt_s, axis=0, initial=0.0)
 
 
@@ -75,6 +75,8 @@ def bandpass_sos(
     ``low_hz`` None gives a low-pass at ``high_hz``, ``high_hz`` None a high-pass at ``low_hz``.
     Corner frequencies [Hz] must lie in (0, Nyquist).
     """
+    from scipy import signal  # on first use: slow to import (about 1 s)
+
     nyquist = 0.5 / dt_s
     corners = [f for f in (low_hz, high_hz) if f is not None]
     if not corners:
@@ -104,6 +106,8 @@ def bandpass(
     Butterworth design of :func:`bandpass_sos` and has zero phase, so peaks do not shift in
     time. Filtering is along axis 0.
     """
+    from scipy import signal  # on first use: slow to import (about 1 s)
+
     sos = bandpass_sos(dt_s, low_hz, high_hz, order)
     return signal.sosfiltfilt(sos, np.asarray(acc, dtype=float), axis=0)
 
@@ -145,6 +149,8 @@ def resample(
             return np.interp(t_new, t_old, acc)
         return np.column_stack([np.interp(t_new, t_old, col) for col in acc.T])
     if method == "polyphase":
+        from scipy import signal  # on first use: slow to import (about 1 s)
+
         ratio = Fraction(dt_s / step_s).limit_denominator(1000)
         out = signal.resample_poly(acc, ratio.numerator, ratio.denominator, axis=0)
         return out[:count]

@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, signal, stats
 
 from cosim.ground_motion.motion import GroundMotion
 from cosim.ground_motion.processing import baseline_correct
@@ -109,6 +108,8 @@ def clough_penzien_tf(
 
 def filter_peak_frequency(ground_frequency_hz: float, damping_ratio: float) -> float:
     """Frequency [Hz] of the maximum of |H_KT H_CP| for a ground frequency f_g [Hz]."""
+    from scipy import optimize  # on first use: slow to import
+
     num, den = clough_penzien_tf(2 * np.pi * ground_frequency_hz, damping_ratio)
 
     def negative_gain(f_hz: float) -> float:
@@ -132,6 +133,8 @@ def ground_frequency_for_peak(peak_hz: float, damping_ratio: float) -> float:
 
 def envelope_peak_time(arias_duration_s: float, exponent: float = ENVELOPE_EXPONENT) -> float:
     """Peak time t_p [s] of the envelope giving the expected 5–95 % Arias duration."""
+    from scipy import stats  # on first use: slow to import
+
     shape = 2 * exponent + 1
     spread = stats.gamma.ppf(0.95, shape) - stats.gamma.ppf(0.05, shape)
     rate = spread / arias_duration_s  # rate of e² in time, = 2b/t_p
@@ -149,6 +152,8 @@ def envelope(
 def synthetic_component(noise: np.ndarray, dt_s: float, target: SyntheticComponent) -> np.ndarray:
     """One component [m/s²] from unit white noise ``noise`` (n,): filter, envelope,
     baseline correction, scaling to the target |PGA|."""
+    from scipy import signal  # on first use: slow to import (about 1 s)
+
     f_g = ground_frequency_for_peak(target.dominant_frequency_hz, target.damping_ratio)
     num, den = clough_penzien_tf(2 * np.pi * f_g, target.damping_ratio)
     b, a = signal.bilinear(num, den, fs=1.0 / dt_s)

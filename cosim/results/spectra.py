@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft, signal
+from scipy import fft
 
 DEFAULT_F_MIN_HZ = 0.5
 """Lowest frequency [Hz] of the peak search (above the quasi-static train passage)."""
@@ -80,6 +80,8 @@ def amplitude_spectrum(
         raise ValueError(f"dt_s must be positive, not {dt_s}")
     if pad_factor < 1:
         raise ValueError(f"pad_factor must be at least 1, not {pad_factor}")
+    from scipy import signal  # on first use: slow to import (about 1 s)
+
     if detrend is not None:
         x = signal.detrend(x, type=detrend)
     if window is not None:

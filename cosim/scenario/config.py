@@ -36,6 +36,13 @@ CASES = ("train-only", "ec8-mass", "coupled")
 """The paper's analysis cases: (i) train, no earthquake; (ii) bridge alone with 0.3·Qk
 traffic mass under the earthquake; (iii) train and bridge coupled under the earthquake."""
 
+TIMING_STARTS_S = (0.54, 3.11, 5.67)
+"""Earthquake start times [s] after the first vehicle enters that put it at the midpoints of
+spans 1, 3 and 5 at 120 km/h (Zeng & Dimitrakopoulos)."""
+
+SOLVERS = ("cosim", "monolithic")
+"""The solvers of a run: the co-simulation of the FMUs, or the monolithic reference."""
+
 
 @dataclass(frozen=True)
 class ScenarioSection:
@@ -90,7 +97,7 @@ class EarthquakeSection:
 
 @dataclass(frozen=True)
 class SolverSection:
-    kind: str = field("cosim", check=one_of("cosim", "monolithic"))
+    kind: str = field("cosim", check=one_of(*SOLVERS))
     step_s: float = field(0.002, check=in_range(1e-5, 0.05))
     scheme: str = field("gauss-seidel", check=one_of("jacobi", "gauss-seidel"))
     implicit: bool = field(True)

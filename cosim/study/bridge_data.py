@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from bridge_fmu.parameters import BridgeParameters
-from cosim.batch.toml_writer import toml_value
 from cosim.errors import ConfigurationError
 from cosim.scenario.config import Scenario
+from cosim.scenario.toml_writer import toml_value
 
 
 def paper_bridge_data() -> dict[str, Any]:

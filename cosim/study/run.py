@@ -9,19 +9,17 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from cosim.batch.toml_writer import dumps_tables
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
-from cosim.scenario.config import Scenario, load_scenario, to_dict
+from cosim.scenario.config import SOLVERS, Scenario, load_scenario, to_dict
+from cosim.scenario.toml_writer import dumps_tables
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
 from cosim.study.setup import RunPlan, plan_run
 from cosim.study.signals import RunSink
 
 log = logging.getLogger(__name__)
-
-SOLVERS = ("cosim", "monolithic")
 
 
 def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMetadata:

@@ -21,15 +21,10 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.results.report import write_report
-from cosim.scenario.config import Scenario
+from cosim.scenario.config import TIMING_STARTS_S, Scenario
 from cosim.study.run import run_scenario
 
 log = logging.getLogger(__name__)
-
-TIMING_STARTS_S = (0.54, 3.11, 5.67)
-"""Earthquake start times [s] after the first vehicle enters that put it at the midpoints of
-spans 1, 3 and 5 at 120 km/h (Zeng & Dimitrakopoulos)."""
 
 
 @dataclass(frozen=True)
@@ -131,5 +126,7 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
                     failures.append((path, f"{type(exc).__name__}: {exc}"))
     failed = {p for p, _ in failures}
     done = [p for p in files if p not in failed]
+    from cosim.results.report import write_report  # matplotlib, slow to import: here
+
     report = write_report(done, out) if done else None
     return StudyOutcome(tuple(files), report, tuple(failures))

@@ -10,10 +10,10 @@ import pytest
 
 from cosim.batch.case_id import case_id, slug
 from cosim.batch.sweep import expand_range, load_sweep, parse_sweep
-from cosim.batch.toml_writer import dumps_tables
 from cosim.errors import ConfigurationError
 from cosim.paths import REPO_ROOT
 from cosim.scenario.config import load_scenario, to_dict
+from cosim.scenario.toml_writer import dumps_tables
 
 EXAMPLES = REPO_ROOT / "examples"
 PAPER = EXAMPLES / "paper.toml"

@@ -7,10 +7,6 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.results.compare import compare_runs, format_comparison
-from cosim.results.metrics_store import metrics_json
-from cosim.results.reader import RunFile
-
 COMMAND = "compare"
 HELP = "compare the signals of two run files"
 
@@ -22,6 +18,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.results.compare import compare_runs, format_comparison
+    from cosim.results.metrics_store import metrics_json
+    from cosim.results.reader import RunFile
+
     with RunFile(args.reference) as a, RunFile(args.other) as b:
         result = compare_runs(a, b)
     print(metrics_json(result, indent=2) if args.json else format_comparison(result))

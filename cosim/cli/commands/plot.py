@@ -10,11 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 
-import h5py
-
 from cosim.errors import ConfigurationError
-from cosim.results.figures import plot_runs
-from cosim.results.reader import RunFile
 
 COMMAND = "plot"
 HELP = "write the figures of one or more run files"
@@ -27,6 +23,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _is_sweep_summary(path: str) -> bool:
+    import h5py
+
     from cosim.batch.summary import LAYOUT
 
     try:
@@ -37,6 +35,9 @@ def _is_sweep_summary(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.results.figures import plot_runs  # here: matplotlib is slow to import
+    from cosim.results.reader import RunFile
+
     summaries = [p for p in args.run_files if _is_sweep_summary(p)]
     if summaries:
         from cosim.batch import plot_summary

@@ -13,11 +13,12 @@ import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from cosim.ground_motion.at2 import read_at2
 from cosim.ground_motion.components import orientation_from_label
-from cosim.ground_motion.intensity import IntensityMeasures, intensity_measures
-from cosim.ground_motion.synthetic import SyntheticParameters, synthetic_motion
+
+if TYPE_CHECKING:
+    from cosim.ground_motion.intensity import IntensityMeasures
 
 COMMAND = "record"
 HELP = "intensity measures (PGA, PGV, Arias duration, spectra) of AT2 records"
@@ -61,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _file_row(path: Path) -> _Row:
+    from cosim.ground_motion.at2 import read_at2  # here: scipy is slow to import
+    from cosim.ground_motion.intensity import intensity_measures
+
     record = read_at2(path)
     name = f"{record.component}" if record.component else path.stem
     return _Row(
@@ -74,6 +78,9 @@ def _file_row(path: Path) -> _Row:
 
 
 def _synthetic_rows(seed: int | None) -> list[_Row]:
+    from cosim.ground_motion.intensity import intensity_measures  # here: slow imports
+    from cosim.ground_motion.synthetic import SyntheticParameters, synthetic_motion
+
     parameters = SyntheticParameters() if seed is None else SyntheticParameters(seed=seed)
     motion = synthetic_motion(parameters)
     rows = []

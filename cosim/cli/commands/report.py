@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.results.report import write_report
-
 COMMAND = "report"
 HELP = "write an HTML report (figures and summary table) of run files"
 
@@ -17,5 +15,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.results.report import write_report  # here: matplotlib is slow to import
+
     print(write_report(args.run_files, args.output))
     return 0

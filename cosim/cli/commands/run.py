@@ -17,8 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import ConfigurationError
-from cosim.scenario.config import CASES, load_scenario
-from cosim.study.run import SOLVERS, run_scenario
+from cosim.scenario.config import CASES, SOLVERS, load_scenario
 
 COMMAND = "run"
 HELP = "run one case of a scenario file (co-simulation or monolithic) into an HDF5 run file"
@@ -56,6 +55,8 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Load the scenario, apply the overrides, run the case, print where the file is."""
+    from cosim.study.run import run_scenario  # here: the solvers take a second to import
+
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(text) for text in args.overrides)
     if overrides:

@@ -16,8 +16,7 @@ import time
 from pathlib import Path
 
 from cosim.cli.commands.run import parse_override
-from cosim.scenario.config import load_scenario
-from cosim.study.study import TIMING_STARTS_S, run_study
+from cosim.scenario.config import TIMING_STARTS_S, load_scenario
 
 COMMAND = "study"
 HELP = "run cases i-iii and the earthquake-timing study of a scenario, write figures and report"
@@ -38,6 +37,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.study.study import run_study  # here: the solvers take a second to import
+
     """Run the study and print where the results are."""
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(text) for text in args.overrides)

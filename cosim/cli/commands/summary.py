@@ -6,10 +6,6 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.results.metrics_store import metrics_json
-from cosim.results.reader import RunFile
-from cosim.results.summary import format_summary, run_summary
-
 COMMAND = "summary"
 HELP = "print the peak metrics of a run file"
 
@@ -20,6 +16,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.results.metrics_store import metrics_json
+    from cosim.results.reader import RunFile
+    from cosim.results.summary import format_summary, run_summary
+
     with RunFile(args.run_file) as run_file:
         summary = run_summary(run_file)
     if args.json:

@@ -522,9 +522,13 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
 def wheel_indices(normal, creep, side, conicity, static_loads, force, out):
     """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
     on the wheel: creep Fx; Fy along the contact plane (0, 1, σλ)/√(1 + λ²) plus the normal
-    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (nw, 3), and P, Q
-    (positive outwards), Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
-    (4, nw) (:func:`vehicle_fmu.outputs.wheel_outputs`)."""
+    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (nw, 3) [N, T
+    components], and P, Q, Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
+    (4, nw) (:func:`vehicle_fmu.outputs.wheel_outputs`).
+
+    P = −F_z and Q = σ·F_y of the force F on the rail: Q [N] is the lateral force on the
+    rail, positive towards its field side (pushing the rail outwards: +y_T for a left
+    wheel, σ = +1, −y_T for a right one), so that Q/P > 0 is the derailment direction."""
     root = np.sqrt(1.0 + conicity**2)
     for k in range(normal.shape[0]):
         lateral = creep[k, 1] / root - side[k] * conicity * normal[k]
@@ -532,7 +536,7 @@ def wheel_indices(normal, creep, side, conicity, static_loads, force, out):
         force[k, 0] = -creep[k, 0]
         force[k, 1] = -lateral
         force[k, 2] = -p
-        q_lat = side[k] * lateral
+        q_lat = -side[k] * lateral
         out[0, k] = p
         out[1, k] = q_lat
         out[2, k] = q_lat / p if p > 0 else np.nan

@@ -75,7 +75,8 @@ class WheelForces:
         P = −Fz [N] (positive in compression), shape (n,).
     lateral_force
         Q [N], the lateral force on the rail, positive towards the field side (outwards:
-        +y_T for a left wheel, −y_T for a right one), shape (n,).
+        +y_T for a left wheel, −y_T for a right one), i.e. Q = σ·Fy of ``force`` with σ = +1
+        for a left wheel, −1 for a right one, shape (n,).
     derailment_factor
         Q/P, shape (n,) (NaN where P ≤ 0).
     offload_factor

@@ -3,7 +3,8 @@
 The signals are those the coupling-accuracy evidence is stated in: the deck-midpoint
 vertical and radial displacement and every wheel's vertical load P and lateral force Q. From
 a co-simulation they are read from the interface outputs (``deck_mid.uz``, ``deck_mid.ur``;
-P = −F_z, Q = −sign(y)·F_y, the sign that makes Q positive towards the flange of the wheel's
+P = −F_z, Q = sign(y)·F_y with F the wheel's force on the rail in T and y ≈ ±b the contact
+point's lateral position, so that Q is positive pushing the rail outwards, towards its field
 side, as :func:`vehicle_fmu.outputs.wheel_outputs` defines it).
 """
 
@@ -130,7 +131,7 @@ def cosimulate(case: TrainOnBridge, scheme: Scheme, h: float, n_steps: int,
         for k in range(1, 9):
             wheel = f"veh{m}.wheel[{k}]"
             p.append(-recorder.values(f"{wheel}.Fz"))
-            q.append(-np.sign(recorder.values(f"{wheel}.y")) * recorder.values(f"{wheel}.Fy"))
+            q.append(np.sign(recorder.values(f"{wheel}.y")) * recorder.values(f"{wheel}.Fy"))
     return TrainHistory(np.arange(n_steps + 1) * h, recorder.values("bridge.deck_mid.uz"),
                         recorder.values("bridge.deck_mid.ur"), np.column_stack(p),
                         np.column_stack(q), np.asarray(diagnostics.iterations),

@@ -67,11 +67,14 @@ def test_fryba_series_reproduces_published_amplification():
 @pytest.mark.parametrize("integrator", ["full", "modal"])
 @pytest.mark.parametrize("alpha", [0.1, 0.5, 1.0])
 def test_fryba_moving_force(integrator, alpha):
-    """Midspan deflection history within 2 % of the series (peak-normalised).
+    """Midspan deflection history within 0.3 % of the series (peak-normalised).
 
     Newmark average acceleration with h = T1/200 elongates the first period by
     (ω1·h)²/12 ≈ 0.01 %; 20 Hermitian elements and 30 modes (10 vertical, to 250 Hz)
-    resolve the static part to well under 1 %, so 2 % is a strict bound.
+    resolve the static part and the higher modes the series sums. Measured: 0.06–0.11 %
+    (docs/bridge.md), so 0.3 % leaves a margin of three for other platforms while a
+    regression to the percent level (e.g. a wrong load interpolation or a lost mode)
+    fails.
     """
     model = BridgeModel(_ss_beam(20), integrator=integrator, n_modes=30, damping=None)
     omega1 = (np.pi / L) ** 2 * np.sqrt(E * I / MU)
@@ -90,7 +93,7 @@ def test_fryba_moving_force(integrator, alpha):
         times.append(t)
     exact = fryba_midspan(np.array(times), alpha, force)
     err = np.max(np.abs(np.array(mid) - exact)) / np.max(np.abs(exact))
-    assert err < 0.02
+    assert err < 3e-3
 
 
 def _two_span(n_per_span: int = 12) -> BridgeModel:

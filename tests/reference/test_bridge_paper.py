@@ -55,6 +55,20 @@ def test_traffic_mass_total_equals_line_load_over_track_lengths(paper):
     np.testing.assert_allclose(loaded - base, expected, rtol=1e-9)
 
 
+@pytest.mark.parametrize("track", [1, 2])
+def test_traffic_mass_of_one_track_follows_its_length_on_the_arc(paper, track):
+    """Each track alone: track 1 (e = +2.25 m, inside the left-hand curve) is L·(1 − e/R)
+    = 0.3 % shorter than the axis and track 2 (e = −2.25 m, outside) 0.3 % longer, so each
+    carries ψ2·Qk/g·L·(1 − e_j/R) to quadrature round-off (1e-9). The sum of both tracks
+    cannot tell 1 − κe from 1 + κe (symmetric offsets); one track alone does (6e-3 apart)."""
+    base = BridgeModel(paper).total_mass
+    alone = replace(paper, traffic_tracks=(track,))
+    loaded = BridgeModel(alone, ec8_traffic_mass=True).total_mass
+    offset = paper.track_offsets[track - 1]
+    expected = paper.traffic_mass_per_track * paper.length * (1 - offset / paper.radius)
+    np.testing.assert_allclose(loaded - base, expected, rtol=1e-9)
+
+
 def test_effective_masses_of_first_lateral_and_longitudinal_modes(modes, paper):
     """The dominant modes carry most of the mass in their direction: the longitudinal mode
     mobilises the deck along its chord (North, azimuth of the chord 0), the lateral one

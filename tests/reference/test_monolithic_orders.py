@@ -13,7 +13,9 @@ error Newmark average acceleration (free of numerical damping) carries along at 
 the same for every solver (``docs/coupling-accuracy.md``). Explicit Gauss–Seidel
 passes the bridge the vehicles' forces computed with the rail motion of the previous step:
 a lag of one step, first order. Its wheel-force errors are larger than implicit coupling's at
-every step, and the fitted slope of its Q error is at most 1.3 (measured about 0.9).
+every step, and the fitted slope of its Q error lies between 0.6 and 1.3 (first order,
+measured about 0.9; a Q of the wrong sign on one side gives errors of about 2 at every step
+and a slope near 0).
 """
 
 from __future__ import annotations
@@ -65,8 +67,8 @@ def test_implicit_coupling_converges_at_second_order(errors, signal):
 
 def test_explicit_coupling_has_the_larger_first_order_force_error(errors):
     """Explicit wheel-force errors exceed implicit ones at every step; its Q error falls
-    with a fitted slope of at most 1.3 (module docstring)."""
+    with a fitted slope between 0.6 and 1.3 (module docstring)."""
     for imp, exp in zip(errors["implicit"], errors["explicit"], strict=True):
         assert exp["wheel_p"] > imp["wheel_p"] and exp["wheel_q"] > imp["wheel_q"]
     slope = _slope([e["wheel_q"] for e in errors["explicit"]])
-    assert slope <= 1.3, (slope, errors["explicit"])
+    assert 0.6 <= slope <= 1.3, (slope, errors["explicit"])

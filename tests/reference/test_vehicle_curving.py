@@ -31,20 +31,23 @@ def _equilibrium(params, curve, speed):
 
 def test_lateral_wheel_forces_balance_the_uncompensated_acceleration(params, curve):
     """Acceptance: at 120 km/h the wheels push the rails outwards (−y_T) with
-    m·(v²/R·cos θ − g·sin θ) in total, within 2 % (Newton's second law for the whole vehicle in
-    the track plane; the bodies' frames differ by at most 0.015 rad along the car)."""
+    m·(v²/R·cos θ − g·sin θ) in total, within 0.1 % (Newton's second law for the whole
+    vehicle in the track plane; the bodies' frames differ in heading by at most 0.015 rad
+    along the car, 1 − cos 0.015 = 1.1e-4: measured 1.3e-4)."""
     v = 120 / 3.6
     _, _, forces = _equilibrium(params, curve, v)
     a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
-    assert -forces.total[1] == pytest.approx(params.total_mass * a_unc, rel=0.02)
+    assert -forces.total[1] == pytest.approx(params.total_mass * a_unc, rel=1e-3)
 
 
 def test_normal_wheel_forces_balance_gravity_and_centrifugal_force(params, curve):
-    """The z_T balance: Σ P = m·(g·cos θ + v²/R·sin θ) within 0.1 %."""
+    """The z_T balance: Σ P = m·(g·cos θ + v²/R·sin θ) within 1e-5 (measured 6e-7: the
+    bodies' frames differ in heading only, the cant is uniform, so no force tips out of the
+    track plane to first order)."""
     v = 120 / 3.6
     _, _, forces = _equilibrium(params, curve, v)
     expected = params.total_mass * (G * np.cos(CANT) + v**2 / RADIUS * np.sin(CANT))
-    assert forces.vertical_load.sum() == pytest.approx(expected, rel=1e-3)
+    assert forces.vertical_load.sum() == pytest.approx(expected, rel=1e-5)
 
 
 def test_balance_speed_leaves_no_net_lateral_force(params, curve):
@@ -67,6 +70,37 @@ def test_wheelsets_run_outwards_and_outer_wheels_carry_more(params, curve):
         assert state.q[model.dof_names.index(f"wheelset{w}.y")] < 0
     a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
     np.testing.assert_allclose(forces.floor_acceleration[:, 0], a_unc, rtol=0.05)
+
+
+def test_bogies_steer_the_rails_as_rigid_bogie_curving_predicts(params, curve):
+    """Signs of Q (the lateral force on the rail, positive pushing it outwards, towards its
+    field side) in steady curving on the left-hand curve (outer rail right, σ = −1).
+
+    At the balance speed only curving creep forces remain. A bogie tangent to the curve at
+    its centre yaws its leading wheelset by −κl relative to the local track (pointing
+    outwards) and its trailing one by +κl; rolling forward, each wheelset's lateral
+    creepage −ψ makes the rails push it the way it points, so the leading wheelset pushes
+    the rails inwards (+y_T: its inner wheel pushes the inner rail to its field side,
+    Q > 0, its outer wheel the outer rail to the gauge side, Q < 0) and the trailing one
+    outwards (outer Q > 0, inner Q < 0). This steering force (≈ 19 kN a wheelset) dwarfs
+    the gauge spreading (0.8 kN a wheel, see the straight-track test). At 120 km/h the cant
+    deficiency adds m·a_unc outwards, Σ_outer Q − Σ_inner Q = −ΣFy = m·a_unc (0.1 %, as the
+    force balance test), and the trailing outer wheels, where gauge spreading, steering and
+    cant deficiency all push the outer rail outwards, carry the largest Q and Q/P."""
+    _, _, balanced = _equilibrium(params, curve, BALANCE_SPEED)
+    q = balanced.lateral_force.reshape(4, 2)  # wheelsets from the front × (left, right)
+    lead, trail = q[0::2], q[1::2]
+    assert np.all(lead[:, 0] > 0) and np.all(lead[:, 1] < 0)
+    assert np.all(trail[:, 0] < 0) and np.all(trail[:, 1] > 0)
+    v = 120 / 3.6
+    _, _, forces = _equilibrium(params, curve, v)
+    q = forces.lateral_force
+    a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
+    assert q[1::2].sum() - q[0::2].sum() == pytest.approx(params.total_mass * a_unc, rel=1e-3)
+    trailing_outer = (3, 7)
+    assert int(np.argmax(q)) in trailing_outer
+    assert int(np.argmax(forces.derailment_factor)) in trailing_outer
+    assert np.all(forces.derailment_factor[list(trailing_outer)] > 0)
 
 
 def test_quasi_static_state_is_steady(params, curve):

@@ -18,7 +18,10 @@ def model() -> VehicleModel:
 
 def test_no_drift_over_ten_seconds(model):
     """Acceptance: 10 s at 120 km/h (h = 5 ms, 2 000 BDF2 steps): every coordinate stays
-    within 1e-6 m (or rad) of the static equilibrium."""
+    within 1e-10 m (or rad) of the static equilibrium. Measured: 2e-18 m, the round-off of
+    the equilibrium; the bound is the largest offset the equilibrium's remaining force
+    residual (1e-5 N, its convergence tolerance) could produce on the softest suspension
+    stiffness (secondary 160 kN/m: 6e-11 m), so a drift of any physical origin fails."""
     state = model.equilibrium_state()
     start = state.q.copy()
     worst = 0.0
@@ -26,7 +29,7 @@ def test_no_drift_over_ten_seconds(model):
         state, _ = model.step(state, 0.005)
         worst = max(worst, float(np.max(np.abs(state.q - start))))
     assert state.t == pytest.approx(10.0)
-    assert worst < 1e-6
+    assert worst < 1e-10
 
 
 def test_seismic_load_is_carried_by_the_rails(model):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from vehicle_fmu.creep import CreepLaw, hertz_semi_axes, kalker_coefficients, shen_hedrick_elkins
+from vehicle_fmu.newton_kernel import CreepConstants, creep_forces
 from vehicle_fmu.parameters import VehicleParameters
 
 # a few rows of Kalker's table (shared reference kalker-coefficients.csv), written out here
@@ -44,6 +45,20 @@ def test_circular_hertz_contact_matches_the_sphere_formula():
     np.testing.assert_allclose([a[0], b[0]], [expected, expected], rtol=1e-12)
 
 
+def test_elliptic_hertz_contact_uses_the_tabulated_m_n():
+    """B = 3A gives cos θ = (B − A)/(A + B) = 0.5, θ = 60°, a tabulated angle (reference
+    README §3: m = 1.486, n = 0.717, written out here): a = m·c along the direction of the
+    smaller curvature A, b = n·c, c = [1.5·N(1 − ν²)/(E(A + B))]^(1/3); only the round-off
+    of arccos at 60° separates them (1e-12). Swapping A and B swaps the semi-axes."""
+    e, nu, force, curv_a = 2.1e11, 0.3, 8e4, 0.5 / 0.46
+    curv_b = 3.0 * curv_a
+    c = (1.5 * force * (1 - nu**2) / (e * (curv_a + curv_b))) ** (1 / 3)
+    a, b = hertz_semi_axes([force], curv_a, curv_b, e, nu)
+    np.testing.assert_allclose([a[0], b[0]], [1.486 * c, 0.717 * c], rtol=1e-12)
+    a, b = hertz_semi_axes([force], curv_b, curv_a, e, nu)
+    np.testing.assert_allclose([a[0], b[0]], [0.717 * c, 1.486 * c], rtol=1e-12)
+
+
 def test_small_creepages_give_kalker_linear_forces(law):
     """Creepages of 2e-5 give u = F′/(μN) ≈ 0.01: the saturation factor 1 − u/3 + u²/27
     differs from 1 by about 0.4 %, so the forces equal the linear Kalker values within 0.5 %
@@ -71,6 +86,58 @@ def test_large_creepages_saturate_at_the_friction_limit(law, direction):
     xi = 0.05 * np.array([direction])
     forces = law.forces(xi, normal)[0]
     np.testing.assert_allclose(np.hypot(forces[0, 0], forces[0, 1]), 0.3 * 7e4, rtol=5e-3)
+
+
+MU, LOAD = 0.3, 7e4
+#: creepage directions (ξx, ξy, φ [1/m]): longitudinal, lateral, and a mix with spin
+DIRECTIONS = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.6, -0.8, 2.0)]
+
+
+def _numpy_law(law, xi, normal):
+    return shen_hedrick_elkins(xi, law.coefficients(normal), normal, MU)[0]
+
+
+def _kernel_law(law, xi, normal):
+    c = CreepConstants(law)
+    return creep_forces(xi, normal, c.size, *c.semi_axes, c.coefficients, MU)[0]
+
+
+def _creepage_at(law, direction, u):
+    """Creepages along ``direction`` whose linear resultant F′ is u·μN at N = LOAD, with the
+    linear (Kalker) forces there, from the README §3 formulas written out here."""
+    f11, f22, f23, f33 = law.coefficients(np.array([LOAD]))[0]
+    xi_x, xi_y, spin = direction
+    fx, fy, mz = -f11 * xi_x, -f22 * xi_y - f23 * spin, f23 * xi_y - f33 * spin
+    scale = u * MU * LOAD / np.hypot(fx, fy)
+    return scale * np.array([direction]), scale * np.array([fx, fy, mz])
+
+
+@pytest.mark.parametrize("evaluate", [_numpy_law, _kernel_law], ids=["numpy", "kernel"])
+@pytest.mark.parametrize("direction", DIRECTIONS)
+@pytest.mark.parametrize("u", [0.5, 1.0, 2.0, 2.9])
+def test_saturation_follows_the_shen_hedrick_elkins_polynomial(law, evaluate, direction, u):
+    """At u = F′/(μN) in {0.5, 1, 2, 2.9} the resultant is F_R = μN·(u − u²/3 + u³/27)
+    (reference README §3: 0.4213, 0.7037, 0.9630, 0.99996 of μN) and Fx, Fy and Mz are the
+    linear forces scaled by ε = F_R/F′, for the NumPy law and the compiled kernel; round-off
+    only (1e-12). A wrong cubic (u²/9 for u²/27) is 10 % off at u = 1."""
+    xi, linear = _creepage_at(law, direction, u)
+    forces = evaluate(law, xi, np.array([LOAD]))[0]
+    resultant = MU * LOAD * (u - u**2 / 3 + u**3 / 27)
+    assert np.hypot(forces[0], forces[1]) == pytest.approx(resultant, rel=1e-12)
+    np.testing.assert_allclose(forces, resultant / (u * MU * LOAD) * linear, rtol=1e-12,
+                               atol=1e-12 * np.abs(linear).max())
+
+
+@pytest.mark.parametrize("evaluate", [_numpy_law, _kernel_law], ids=["numpy", "kernel"])
+def test_saturation_is_continuous_at_u_3(law, evaluate):
+    """The polynomial u − u²/3 + u³/27 = 1 − (1 − u/3)³ reaches μN with zero slope at u = 3
+    and the law is μN beyond: F_R/(μN) at u = 3 ∓ 1e-6 is 1 within 1e-11 on both sides (the
+    cubic approach (δ/3)³ ≈ 4e-20, plus round-off), and the limit at u = 3.5."""
+    direction = DIRECTIONS[2]
+    for u in (3.0 - 1e-6, 3.0, 3.0 + 1e-6, 3.5):
+        xi, _ = _creepage_at(law, direction, u)
+        forces = evaluate(law, xi, np.array([LOAD]))[0]
+        assert np.hypot(forces[0], forces[1]) / (MU * LOAD) == pytest.approx(1.0, abs=1e-11)
 
 
 def test_creep_jacobian_matches_finite_differences():

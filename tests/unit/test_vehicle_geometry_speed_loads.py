@@ -141,8 +141,10 @@ def test_floor_acceleration_at_rest_on_level_track_is_zero(params):
 
 def test_wheel_outputs_are_the_contact_geometry_forces_and_indices(params, line):
     """The forces on the rails are minus ContactGeometry.wheel_forces (same expressions,
-    1e-15 of the largest); P = −Fz, Q = σ·(−Fy), Q/P only where P > 0 (NaN for the wheel
-    with a negative normal force), ΔP/P_static."""
+    1e-15 of the largest); P = −Fz and Q = σ·Fy of the force on the rail (the definition of
+    ``WheelForces``: the lateral force on the rail, positive towards its field side), Q/P
+    only where P > 0 (NaN for the wheel with a negative normal force), ΔP/P_static. The sign
+    of Q is checked physically in :func:`test_conical_wheels_spread_the_gauge_at_rest`."""
     model = VehicleModel(params, line, SPEED, 150.0)
     rng = np.random.default_rng(11)
     static = model.static_wheel_loads
@@ -156,8 +158,8 @@ def test_wheel_outputs_are_the_contact_geometry_forces_and_indices(params, line)
     on_wheel = model.geometry.wheel_forces(normal, creep)
     np.testing.assert_allclose(out.force, -on_wheel, rtol=0,
                                atol=1e-15 * np.abs(on_wheel).max())
-    p = on_wheel[:, 2]
-    q_lat = model.geometry.side * on_wheel[:, 1]
+    p = -out.force[:, 2]
+    q_lat = model.geometry.side * out.force[:, 1]
     np.testing.assert_allclose(out.vertical_load, p, rtol=1e-15)
     np.testing.assert_allclose(out.lateral_force, q_lat, rtol=1e-15)
     assert np.isnan(out.derailment_factor[5]) and p[5] < 0
@@ -166,6 +168,36 @@ def test_wheel_outputs_are_the_contact_geometry_forces_and_indices(params, line)
     np.testing.assert_allclose(out.offload_factor, (static - p) / static, rtol=1e-15,
                                atol=1e-16)
     np.testing.assert_array_equal(out.in_contact, normal > 0)
+
+
+@pytest.mark.parametrize("friction", [0.3, 1e3])
+def test_conical_wheels_spread_the_gauge_at_rest(params, friction):
+    """Straight track, equilibrium at 33.33 m/s: each conical wheel's normal force is tilted
+    towards the track centre by the contact angle λ, so every wheel pushes its rail outwards
+    (gauge spreading): Q > 0 and Q/P > 0 on all eight wheels, equal by symmetry (1e-12).
+    The spin creepage φ = −σλ/r0 of a cone gives the lateral creep force Fy = σλ·f23/r0 on
+    the wheel, which reduces Q: Q = λN − λ·f23/(r0·√(1 + λ²)) (N the vertical component,
+    f23 of the normal force's magnitude N·√(1 + λ²)), so 0 < Q < λN; with linear creep
+    (μ = 1e3) Q equals it within 2e-4 (the remaining saturation, u = F′/(μN) ≈ 4e-5, weakens
+    the spin force by u/3 and so raises Q by 5e-5 of it); with μ = 0.3 (u ≈ 0.13) Q is
+    larger, below λN."""
+    model = VehicleModel(params, Alignment.circular(np.inf, 500.0).track(0.0), SPEED,
+                         100.0, friction=friction)
+    state = model.equilibrium_state()
+    forces = model.wheel_forces(state)
+    q, normal = forces.lateral_force, state.normal_force
+    lam, r0 = model.geometry.conicity, params.wheel_radius
+    assert np.all(q > 0) and np.all(forces.derailment_factor > 0)
+    np.testing.assert_allclose(q, q[0], rtol=1e-12)
+    # the left wheels (σ = +1) push their rail to +y_T, the right ones to −y_T
+    np.testing.assert_array_less(0.0, model.geometry.side * forces.force[:, 1])
+    assert np.all(q < lam * normal)
+    root = np.sqrt(1.0 + lam**2)
+    linear = lam * normal - lam * model.creep_law.coefficients(normal * root)[:, 2] / (r0 * root)
+    if friction > 1.0:
+        np.testing.assert_allclose(q, linear, rtol=2e-4)
+    else:
+        assert np.all(q > linear)
 
 
 def test_geometry_reuses_the_suspension_only_on_uniform_track(params, line):

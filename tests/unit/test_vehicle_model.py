@@ -44,13 +44,16 @@ def test_vehicle_has_38_dof_and_numbered_wheels(params, straight):
 @pytest.mark.parametrize("contact", ["rigid", "hertz"])
 def test_static_equilibrium_wheel_loads(params, straight, contact):
     """Acceptance: on straight rigid track the eight vertical wheel loads sum to the vehicle
-    weight within 0.1 % and each is weight/8 within 0.5 % (symmetric vehicle)."""
+    weight and each is weight/8 (symmetric vehicle): within 1e-9, the equilibrium
+    iteration's convergence (measured 1.3e-11, the same on every wheel); the eight loads
+    are equal to round-off of sums of symmetric terms (1e-14; measured 4e-16)."""
     model = VehicleModel(params, straight, 33.33, 100.0, contact=contact)
     state = model.equilibrium_state()
     p = model.wheel_forces(state).vertical_load
     weight = params.total_mass * G
-    assert p.sum() == pytest.approx(weight, rel=1e-3)
-    np.testing.assert_allclose(p, weight / 8, rtol=5e-3)
+    assert p.sum() == pytest.approx(weight, rel=1e-9)
+    np.testing.assert_allclose(p, weight / 8, rtol=1e-9)
+    np.testing.assert_allclose(p, p[0], rtol=1e-14)
 
 
 def test_hertz_static_approach(params, straight):

@@ -1,7 +1,8 @@
 """Checking an FMU's modelDescription against the contact interface.
 
 Every problem is collected (missing variable, wrong causality, wrong type, wrong or
-inconvertible unit, missing rollback capability) and reported in one
+inconvertible unit or scale, missing state handling: ``canGetAndSetFMUstate`` or
+``canSerializeFMUstate`` not true) and reported in one
 :class:`cosim.errors.ConfigurationError`, so a third party sees the whole list at once.
 """
 
@@ -81,7 +82,8 @@ def interface_problems(
         Names and units of the FMU's variables; identity when ``None``.
     require_rollback
         Report a co-simulation FMU that cannot get and set its state (implicit coupling
-        restores states to iterate a macro step).
+        restores states to iterate a macro step) or cannot serialise it
+        (``docs/interface.md`` §5 requires both).
 
     Returns
     -------
@@ -93,8 +95,12 @@ def interface_problems(
     cs = model_description.coSimulation
     if cs is None:
         problems.append("the FMU does not support co-simulation")
-    elif require_rollback and not cs.canGetAndSetFMUstate:
-        problems.append("canGetAndSetFMUstate is not 'true' (rollback is required)")
+    elif require_rollback:
+        if not cs.canGetAndSetFMUstate:
+            problems.append("canGetAndSetFMUstate is not 'true' (rollback is required)")
+        if not cs.canSerializeFMUstate:
+            problems.append("canSerializeFMUstate is not 'true' (state serialisation is "
+                            "required)")
     by_name = {v.name: v for v in model_description.modelVariables}
     for var in expected:
         entry = mapping[var.name]

@@ -234,14 +234,21 @@ class InterfaceFMU:
     def close(self) -> None:
         """Terminate and free the instance, and remove the unzip folder if it was ours.
 
-        After an fmi2Fatal status no FMI function may be called: the instance is abandoned.
+        The instance is freed (``fmi2FreeInstance``, which also unloads the library) also
+        when ``fmi2Terminate`` fails; that failure is then raised as a
+        :class:`SubsystemError`. After an fmi2Fatal status, from any call including
+        ``fmi2Terminate``, no FMI function may be called: the instance is abandoned. A
+        second call does nothing.
         """
         try:
             if self._instantiated and not self._fatal:
                 self._instantiated = False
-                if self._initialized:
-                    self._call("fmi2Terminate", self._slave.terminate)
-                self._slave.freeInstance()
+                try:
+                    if self._initialized:
+                        self._call("fmi2Terminate", self._slave.terminate)
+                finally:
+                    if not self._fatal:
+                        self._slave.freeInstance()
         finally:
             _MESSAGES.pop(self.name, None)
             fmi_logging.unregister(self.name)

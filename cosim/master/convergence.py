@@ -11,11 +11,18 @@ the measure's ``scale`` (so forces and displacements can be mixed), a measure ho
 - ``residual-relative``: ‖r‖ / ‖r_first‖ < tol (``r_first``: the first residual of the step).
 
 Norms are Euclidean. An iteration has converged when every measure holds.
+
+Each coupled input has exactly one measure, and so one scale (which the accelerations and
+the finite-difference steps use too): measures whose patterns select the same input are
+refused; inputs no measure selects take the default measure. A measure that selects no
+input (as the vehicle measures of a run without vehicles) is logged as a warning and
+always holds.
 """
 
 from __future__ import annotations
 
 import fnmatch
+import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -23,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ConfigurationError
+
+log = logging.getLogger(__name__)
 
 KINDS = ("absolute", "relative", "residual-relative")
 
@@ -38,7 +47,8 @@ class ConvergenceMeasure:
     tolerance
         Threshold of the (dimensionless after scaling) measure.
     inputs
-        Glob pattern on target input names ``instance.variable`` (``"*"``: all).
+        Glob pattern on target input names ``instance.variable`` (``"*"``: all); it must
+        select no input another measure of the same check selects.
     scale
         Typical magnitude of the selected quantity, in its unit; residuals are divided by it.
     floor
@@ -56,7 +66,9 @@ class ConvergenceMeasure:
 class ConvergenceCheck:
     """The measures of a system resolved to index arrays of the coupling vector.
 
-    Inputs no measure selects are checked by ``default`` (every input is checked).
+    Inputs no measure selects are checked by ``default`` (every input is checked). Two
+    measures selecting the same input are refused with a :class:`ConfigurationError` naming
+    both patterns and the inputs; a measure selecting nothing is logged as a warning.
     """
 
     def __init__(self, measures: Sequence[ConvergenceMeasure], input_names: Sequence[str],
@@ -71,14 +83,31 @@ class ConvergenceCheck:
             raise ConfigurationError(problems, "convergence")
         names = list(input_names)
         covered = np.zeros(len(names), dtype=bool)
+        owner = np.full(len(names), -1, dtype=np.intp)
+        overlaps: dict[tuple[int, int], list[str]] = {}
         self.measures: list[ConvergenceMeasure] = []
         self.indices: list[np.ndarray] = []
-        for m in measures:
+        for j, m in enumerate(measures):
             idx = np.array([k for k, n in enumerate(names) if fnmatch.fnmatchcase(n, m.inputs)],
                            dtype=np.intp)
+            for k in idx[owner[idx] >= 0]:
+                overlaps.setdefault((int(owner[k]), j), []).append(names[k])
+            owner[idx[owner[idx] < 0]] = j
             covered[idx] = True
             self.measures.append(m)
             self.indices.append(idx)
+        if overlaps:
+            raise ConfigurationError(
+                [f"convergence measures {a + 1} on {measures[a].inputs!r} and {b + 1} on "
+                 f"{measures[b].inputs!r} both select {_listed(shared)}: every input takes "
+                 "one measure (one scale)" for (a, b), shared in overlaps.items()],
+                "convergence")
+        empty = [m.inputs for m, idx in zip(self.measures, self.indices, strict=True)
+                 if not len(idx)]
+        if empty:
+            log.warning("convergence measure%s on %s select%s no coupled Real input (always "
+                        "holds)", "s" if len(empty) > 1 else "", ", ".join(map(repr, empty)),
+                        "" if len(empty) > 1 else "s")
         if not covered.all():
             self.measures.append(default or ConvergenceMeasure())
             self.indices.append(np.flatnonzero(~covered))
@@ -126,3 +155,9 @@ class ConvergenceCheck:
     def converged(self, values: Sequence[float]) -> bool:
         """True when every measure's value is below its tolerance."""
         return all(v < m.tolerance for v, m in zip(values, self.measures, strict=True))
+
+
+def _listed(names: Sequence[str], shown: int = 3) -> str:
+    """``'a', 'b', 'c' and 2 more``: the first ``shown`` of ``names`` and how many else."""
+    text = ", ".join(map(repr, names[:shown]))
+    return text + (f" and {len(names) - shown} more" if len(names) > shown else "")

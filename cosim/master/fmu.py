@@ -108,8 +108,9 @@ class FmuStateHandling:
     status)``, ``_refuse_if_failed(call)``, ``_failed_status``, ``_states`` (index → state
     pointer) and ``_next_state``; ``STATE_CALLS`` names its get, set and free functions.
     After an error status the standard allows no further free: a state is then dropped.
-    ``_refuse_if_failed`` is called only when the instance is missing (``_c`` is None) or
-    has failed, and ``_check`` only for a status other than OK (0): on the hot path a save,
+    ``_refuse_if_failed`` is called only when the instance is missing (``_c`` is None: not
+    set up, or terminated) or has failed, and raises a :class:`SubsystemError` in both
+    cases; ``_check`` is called only for a status other than OK (0): on the hot path a save,
     restore or release is the FMI call alone.
     """
 
@@ -223,7 +224,11 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         return getattr(self._fmu.dll, name)
 
     def _refuse_if_failed(self, call: str) -> None:
-        """Raise instead of calling ``call`` on an instance that returned fmi2Error/Fatal."""
+        """Raise instead of calling ``call`` on an instance that returned fmi2Error/Fatal, or
+        that is not set up or was terminated."""
+        if self._c is None:
+            raise SubsystemError(self.name, call, self._time,
+                                 "not called: the instance is not set up or was terminated")
         if self._failed_status >= fmi2.fmi2Error:
             status = STATUS_NAMES[min(self._failed_status, 5)]
             raise SubsystemError(self.name, call, self._time,
@@ -433,6 +438,9 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         return jac
 
     def terminate(self) -> None:
+        """Free the saved states and the instance (as far as FMI 2.0 still allows after an
+        error), unload the library, also when ``fmi2Instantiate`` failed, drop the hot-path
+        closure and remove the unzip folder. Safe to call more than once."""
         if self._fmu is not None and self._c is not None:
             self._release_all_states()
             try:
@@ -445,6 +453,9 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             except Exception:  # free what can be freed
                 log.warning("%s: terminating after an error", self.name, exc_info=True)
             self._c = None
+        elif self._fmu is not None:  # the library loaded but fmi2Instantiate failed
+            self._fmu.freeLibrary()
+        self.__dict__.pop("advance", None)  # the closure calls into the library
         fmi_logging.unregister(self.name, self._on_message)
         self._fmu = None
         if self._unzip is not None:

@@ -157,15 +157,32 @@ class HDF5Recorder(Observer):
         self.file.flush()
         self._last_flush = wallclock.monotonic()
 
-    def finished(self, error) -> None:
+    def finished(self, error: BaseException | None) -> None:
+        """Write the buffered rows, close the file and stamp its final ``status``.
+
+        ``completed`` only when the run ended without ``error`` and the final flush worked;
+        otherwise ``failed``, with ``error`` as the message and, when the final flush failed
+        too, ``final flush failed: …`` after it. A flush error is raised after the stamp.
+        """
+        flush_error = None
         try:
             self.flush()
+        except BaseException as exc:
+            flush_error = exc
+            raise
         finally:
             self.file.close()
+            messages = [_message(error)] if error is not None else []
+            if flush_error is not None:
+                messages.append(f"final flush failed: {_message(flush_error)}")
             with h5py.File(self.path, "r+", libver="latest") as f:
-                f.attrs["status"] = "completed" if error is None else "failed"
-                f.attrs["error"] = "" if error is None else (str(error)
-                                                             or type(error).__name__)
+                f.attrs["status"] = "failed" if messages else "completed"
+                f.attrs["error"] = "; ".join(messages)
+
+
+def _message(error: BaseException) -> str:
+    """The text of ``error``, or its type name when it has none."""
+    return str(error) or type(error).__name__
 
 
 def open_results(path: str | Path) -> h5py.File:

@@ -76,16 +76,25 @@ class Scheme:
         self.interpolate_inputs = interpolate_inputs
 
     def initialize(self, system: CoupledSystem) -> None:
-        """Bind to ``system`` (outputs at the start time are in its buffers)."""
+        """Bind to ``system`` (outputs at the start time are in its buffers).
+
+        A given order must name every instance exactly once: unknown, missing and repeated
+        names are refused together with a :class:`ConfigurationError`.
+        """
         self.system = system
         names = [s.name for s in system.subsystems]
         if self.order_names is not None:
-            unknown = [n for n in self.order_names if n not in system.index]
-            missing = [n for n in names if n not in self.order_names]
-            if unknown or missing:
+            order = self.order_names
+            unknown = [n for n in order if n not in system.index]
+            missing = [n for n in names if n not in order]
+            repeated = [n for k, n in enumerate(order) if order.index(n) == k
+                        and order.count(n) > 1]
+            if unknown or missing or repeated:
                 raise ConfigurationError(
                     [f"unknown instance {n!r} in the order" for n in unknown]
-                    + [f"instance {n!r} missing from the order" for n in missing], "scheme")
+                    + [f"instance {n!r} missing from the order" for n in missing]
+                    + [f"instance {n!r} appears {order.count(n)} times in the order"
+                       for n in repeated], "scheme")
         for sub in system.subsystems:
             sub.expect_rollback(self.implicit)
         self.stepper = SubsystemStepper(system, self.interpolate_inputs)
@@ -118,7 +127,6 @@ class ExplicitJacobi(Scheme):
         self._plain = (self.extrapolation == 0 and not self.stepper.any_interpolating
                        and np.all(sys.scale == 1.0) and np.all(sys.offset == 0.0))
         self._order = range(len(sys.subsystems))
-        self._advancers = self.stepper.advancers(self._order)
 
     def step(self, n: int, t: float, h: float) -> StepDiagnostics:
         sys, stepper = self.system, self.stepper
@@ -133,7 +141,7 @@ class ExplicitJacobi(Scheme):
             for i in self._order:
                 stepper.advance(i, t, h)
         else:
-            stepper.advance_all(self._advancers, t, h)
+            stepper.advance_all(self._order, t, h)
         self._check_outputs(t + h)
         if not self._plain:
             self.history.push(sys.outputs[REAL])

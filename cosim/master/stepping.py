@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from time import perf_counter
 
 import numpy as np
@@ -50,19 +51,18 @@ class SubsystemStepper:
         sub.do_step(t, h)
         sub.get_outputs()
 
-    def advancers(self, order) -> list[tuple[int, object]]:
-        """``(index, advance)`` pairs of the subsystems in ``order``, for :meth:`advance_all`.
+    def advance_all(self, order: Iterable[int], t: float, h: float) -> None:
+        """Advance the subsystems with the indices in ``order`` without interpolation, timing
+        each.
 
-        Build them after the subsystems are set up (FMUs bind their fast path in ``setup``).
+        Each subsystem's ``advance`` is looked up at the call, so a closure an FMU rebuilds
+        (after ``expect_rollback``, say) is the one used.
         """
-        return [(i, self.system.subsystems[i].advance) for i in order]
-
-    def advance_all(self, advancers, t: float, h: float) -> None:
-        """Advance the subsystems of ``advancers`` without interpolation, timing each."""
         seconds = self.seconds
+        subsystems = self.system.subsystems
         before = perf_counter()
-        for i, advance in advancers:
-            advance(t, h)
+        for i in order:
+            subsystems[i].advance(t, h)
             after = perf_counter()
             seconds[i] += after - before
             before = after

@@ -130,8 +130,10 @@ class Subsystem(ABC):
     def expect_rollback(self, rollback: bool) -> None:
         """Tell the subsystem whether it may be restored to a state before the current step.
 
-        Called by the scheme after ``initialize``; FMUs pass it on as
-        ``noSetFMUStatePriorToCurrentPoint = not rollback`` in ``fmi2DoStep``.
+        Called by the scheme after ``initialize`` and, for an explicit scheme that retries
+        rejected steps, again by :class:`~cosim.master.retry.RetryingStepper`; FMUs pass it
+        on as ``noSetFMUStatePriorToCurrentPoint = not rollback`` in ``fmi2DoStep`` from the
+        next step on (a scheme must not keep an ``advance`` bound before this call).
         """
         self.rollback = rollback
 

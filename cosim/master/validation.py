@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
+
+import numpy as np
 
 from cosim.errors import ConfigurationError
 from cosim.master.subsystem import Subsystem
@@ -10,6 +13,29 @@ from cosim.master.system import ConnectionSpec
 from cosim.master.variables import VariableType
 
 _SETTABLE = ("parameter", "input")
+
+
+def _start_type_problem(ref: str, kind: VariableType, value: object) -> str | None:
+    """Why ``value`` cannot be the start value of the ``kind`` variable ``ref``, or None.
+
+    A Real takes a number (not a bool or a string), an Integer an integral number (2 or 2.0,
+    not 2.7 or a bool), a Boolean a bool (not 0, 1 or "false").
+    """
+    if kind is VariableType.STRING:
+        ok, needs = isinstance(value, str), "a string"
+    elif kind is VariableType.BOOLEAN:
+        ok, needs = isinstance(value, (bool, np.bool_)), "true or false"
+    elif isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        ok, needs = False, "a number" if kind is VariableType.REAL else "an integer"
+    elif kind is VariableType.INTEGER:
+        ok = isinstance(value, numbers.Integral) or float(value).is_integer()
+        needs = "an integer"
+    else:
+        ok, needs = True, ""
+    if ok:
+        return None
+    article = "an" if kind is VariableType.INTEGER else "a"
+    return f"{ref}: {article} {kind.value} needs {needs} as start value, not {value!r}"
 
 
 def _check_connection(conn: ConnectionSpec, by_name: Mapping[str, Subsystem]) -> list[str]:
@@ -55,8 +81,10 @@ def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[Conne
     Checked: duplicate instance names; connections to unknown components or variables, from
     a non-output or to a non-input, between different types, with scale/offset on non-Real
     variables, between different declared units (unless a scale converts them); inputs
-    connected more than once; start values for unknown or non-settable variables; inputs that
-    are neither connected nor have a start value.
+    connected more than once; start values for unknown or non-settable variables or of the
+    wrong type (a bool or string for a Real, a non-integral number for an Integer, anything
+    but a bool for a Boolean, a non-string for a String); inputs that are neither connected
+    nor have a start value.
     """
     problems: list[str] = []
     by_name: dict[str, Subsystem] = {}
@@ -80,11 +108,12 @@ def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[Conne
             variable = sub.variables.get(var) or sub.string_variables.get(var)
             if variable is None:
                 problems.append(f"{comp}: start value for unknown variable {var!r}")
-            elif variable.type is VariableType.STRING and not isinstance(values[var], str):
-                problems.append(f"{comp}.{var}: a String needs a string start value")
             elif variable.causality not in _SETTABLE:
                 problems.append(f"{comp}.{var}: a {variable.causality} cannot be given a "
                                 "start value")
+            elif (problem := _start_type_problem(f"{comp}.{var}", variable.type,
+                                                  values[var])) is not None:
+                problems.append(problem)
     for sub in subsystems:
         given = start_values.get(sub.name, {})
         for variable in sub.variables.values():

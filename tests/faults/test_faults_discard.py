@@ -137,15 +137,44 @@ def oscillator(subs, faults) -> CoupledSystem:
                          {"left": {**common, "x0": 1.0}, "right": {**common, **faults}})
 
 
-def test_explicit_retry_with_rollback_matches_jacobi_written_out(fmu):
-    """Explicit Jacobi, both FMUs able to roll back: the retried run equals explicit Jacobi
-    written out by hand on the retried grid (the same FMU arithmetic, so to 1e-14 m) at the
-    macro times; the FMUs are told that states before the current step may be restored."""
-    subs = [FmuSubsystem(fmu, "left"), FmuSubsystem(fmu, "right")]
+class FlagRecordingFmu(FmuSubsystem):
+    """An FMU subsystem that records the ``noSetFMUStatePriorToCurrentPoint`` argument of
+    every ``fmi2DoStep`` call it makes (through the hot-path closure or ``do_step``)."""
+
+    def __init__(self, path, name: str) -> None:
+        super().__init__(path, name)
+        self.no_set_prior: list[int] = []
+
+    def _function(self, name: str):
+        function = super()._function(name)
+        if name != "fmi2DoStep":
+            return function
+
+        def do_step(c, t, h, no_set_prior):
+            self.no_set_prior.append(int(no_set_prior))
+            return function(c, t, h, no_set_prior)
+
+        return do_step
+
+
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
+def test_explicit_retry_with_rollback_matches_jacobi_written_out(fmu, scheme):
+    """Explicit Jacobi (Gauss–Seidel: only the flags), both FMUs able to roll back: the
+    retried run equals explicit Jacobi written out by hand on the retried grid (the same FMU
+    arithmetic, so to 1e-14 m) at the macro times; every fmi2DoStep of either FMU, the
+    retried pieces included, receives noSetFMUStatePriorToCurrentPoint = fmi2False (states
+    before the current step may be restored)."""
+    subs = [FlagRecordingFmu(fmu, "left"), FlagRecordingFmu(fmu, "right")]
     memory, diagnostics = MemoryRecorder(), DiagnosticsRecorder()
-    Execution(oscillator(subs, WINDOW), make_scheme("jacobi"), [memory, diagnostics],
+    Execution(oscillator(subs, WINDOW), make_scheme(scheme), [memory, diagnostics],
               discard=DiscardRetry(min_step_size=0.01)).run(STOP, H)
-    assert all(sub.rollback for sub in subs)
+    # per FMU (left is stepped before right rejects): 2 steps, then step 3 as the rejected
+    # 0.1 s, the accepted first half, the rejected second half and its two quarters, then 2
+    for sub in subs:
+        assert len(sub.no_set_prior) == 9
+        assert set(sub.no_set_prior) == {0}, (sub.name, sub.no_set_prior)
+    if scheme != "jacobi":
+        return
     reference = reference_explicit_jacobi(fmu, RETRIED_GRID)[[0, 1, 2, 5, 6, 7]]
     cosim = np.column_stack([memory.values("left.x"), memory.values("right.x")])
     assert np.max(np.abs(cosim - reference)) < 1e-14

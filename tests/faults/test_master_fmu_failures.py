@@ -136,3 +136,59 @@ def test_warnings_can_be_tolerated(fmu, caplog):
         summary = Execution(system, make_scheme("jacobi")).run(0.5, 0.1)
     assert summary.n_steps == 5
     assert caplog.text.count("right: fmi2DoStep returned fmi2Warning") == 4
+
+
+def test_failed_instantiation_still_unloads_the_library(fmu, monkeypatch):
+    """fmi2Instantiate fails (FMPy raises, as for a NULL instance): setup raises the
+    SubsystemError naming fmi2Instantiate, and terminate unloads the library FMU2Slave had
+    loaded (once, also when called twice) and removes the unzip folder."""
+    from fmpy.fmi2 import FMU2Slave
+
+    from cosim.errors import SubsystemError
+
+    unloaded: list[object] = []
+    free_library = FMU2Slave.freeLibrary
+
+    def failing_instantiate(self, *args, **kwargs):
+        raise Exception("Failed to instantiate model")
+
+    def counted_free_library(self):
+        unloaded.append(self)
+        free_library(self)
+
+    monkeypatch.setattr(FMU2Slave, "instantiate", failing_instantiate)
+    monkeypatch.setattr(FMU2Slave, "freeLibrary", counted_free_library)
+    sub = FmuSubsystem(fmu, "broken")
+    CoupledSystem([sub], [])
+    with pytest.raises(SubsystemError, match="broken: fmi2Instantiate failed"):
+        sub.setup(0.0, None, {})
+    folder = sub._unzip
+    sub.terminate()
+    sub.terminate()
+    assert len(unloaded) == 1
+    assert not folder.exists()
+
+
+def test_a_terminated_or_unset_instance_refuses_every_call(fmu):
+    """Before setup and after terminate, save/restore and the hot-path advance raise the
+    SubsystemError 'not called: the instance is not set up or was terminated' instead of
+    calling into a missing instance or an unloaded library; terminate drops the closure."""
+    from cosim.errors import SubsystemError
+
+    refused = "not called: the instance is not set up or was terminated"
+    sub = FmuSubsystem(fmu, "gone")
+    CoupledSystem([sub], [])
+    with pytest.raises(SubsystemError, match=f"gone: fmi2GetFMUstate failed: {refused}"):
+        sub.save_state()
+    sub.setup(0.0, None, {})
+    sub.initialize()
+    index = sub.save_state()
+    sub.advance(0.0, 0.1)
+    sub.terminate()
+    assert "advance" not in vars(sub)  # no closure over the unloaded library is left
+    with pytest.raises(SubsystemError, match=refused):
+        sub.restore_state(index)
+    with pytest.raises(SubsystemError, match=refused):
+        sub.advance(0.1, 0.1)
+    with pytest.raises(SubsystemError, match=refused):
+        sub.do_step(0.1, 0.1)

@@ -43,6 +43,43 @@ def test_hdf5_file_is_readable_while_the_run_goes(tmp_path):
     assert final["status"] == "completed" and len(final["time"]) == 11
 
 
+class FailingFinalFlush(HDF5Recorder):
+    """A recorder whose flush at the end of the run fails, as on a full disk."""
+
+    def finished(self, error) -> None:
+        def flush() -> None:
+            raise OSError("disk full (simulated)")
+
+        self.flush = flush
+        super().finished(error)
+
+
+def test_hdf5_file_is_marked_failed_when_the_final_flush_fails(tmp_path):
+    """A clean run whose last flush fails (rows still buffered): the flush's error reaches
+    the caller and the file says 'failed' with that error, not 'completed'."""
+    out = tmp_path / "r.h5"
+    with pytest.raises(OSError, match="disk full"):
+        Execution(oscillator_mocks(), make_scheme("jacobi"),
+                  [FailingFinalFlush(out, flush_interval=1e9)]).run(0.1, 0.01)
+    results = read_results(out)
+    assert results["status"] == "failed"
+    assert results["error"] == "final flush failed: disk full (simulated)"
+
+
+def test_hdf5_file_keeps_the_run_error_when_the_final_flush_fails_too(tmp_path):
+    """A run that failed and whose final flush fails too: 'failed', with the run's error
+    first and the flush's after it."""
+    out = tmp_path / "r.h5"
+    recorder = FailingFinalFlush(out, flush_interval=1e9)
+    recorder.started(oscillator_mocks(), 0.0, 0.01, 10)
+    with pytest.raises(OSError, match="disk full"):
+        recorder.finished(RuntimeError("the bridge diverged"))
+    results = read_results(out)
+    assert results["status"] == "failed"
+    assert results["error"] == ("the bridge diverged; final flush failed: disk full "
+                                "(simulated)")
+
+
 def test_hdf5_matches_memory_and_records_diagnostics(tmp_path):
     """The HDF5 file holds the same values as memory (bit-identical) and one diagnostics row
     per step."""

@@ -241,6 +241,19 @@ def test_unknown_instances_in_a_gauss_seidel_order_are_refused():
             1.0, 1.0)
 
 
+@pytest.mark.parametrize("implicit", [False, True])
+def test_duplicate_instances_in_a_gauss_seidel_order_are_refused(implicit):
+    """An order naming an instance twice is refused before any step, naming it; explicit
+    Gauss–Seidel would otherwise step it twice per macro step."""
+    system = gain_loop(0.5, 0.5)
+    with pytest.raises(ConfigurationError,
+                       match="instance 'a' appears 2 times in the order") as info:
+        Execution(system, make_scheme("gauss-seidel", implicit,
+                                      order=["a", "a", "b"])).run(1.0, 1.0)
+    assert "'b'" not in str(info.value)
+    assert not any(c[0] == "do_step" for sub in system.subsystems for c in sub.calls)
+
+
 def test_min_iterations_are_honoured():
     """Newton solves the gain loop in two iterations; min_iterations = 4 makes it do four."""
     diagnostics = DiagnosticsRecorder()

@@ -238,8 +238,8 @@ def _norm_reference(check: ConvergenceCheck, x, x_tilde, first):
 
 
 def test_convergence_values_equal_numpy_norms_of_the_scaled_residuals():
-    """Overlapping, interleaved and consecutive selections, every kind, a measure selecting
-    nothing and the unselected rest: over a macro step of five iterations each value equals
+    """Interleaved and consecutive selections, every kind, two measures selecting nothing
+    and the unselected rest: over a macro step of five iterations each value equals
     the ``numpy.linalg.norm`` formulation exactly (the same subtraction, division, dot
     product and square root), including zero references and zero first residuals."""
     names = [f"s{k // 4}.{'uvwz'[k % 4]}" for k in range(40)]

@@ -103,3 +103,32 @@ def test_description_roundtrip_keeps_types(tmp_path):
     values = load_ssd(tmp_path / "s.ssd").components[0].start_values
     assert values == {"b": False, "i": 3, "r": 0.25}
     assert [type(v) for v in values.values()] == [bool, int, float]
+
+
+def test_start_values_of_the_wrong_type_are_listed(fmu):
+    """A non-integral Integer (2.7, would run as 2), a bool for an Integer, a non-bool
+    Boolean (5 and "false", would be passed as 5 and true), a bool and a string for a Real:
+    each is refused, naming the variable and the value, in the one error."""
+    a = FmuSubsystem(fmu, "a")
+    bad = {"n_substeps": 2.7, "method": True, "flag_in": 5, "x0": True, "v0": "0.5"}
+    with pytest.raises(ConfigurationError) as info:
+        CoupledSystem([a], [], {"a": {**bad, "u": 0.0, "f_in": 0.0}})
+    assert sorted(info.value.problems) == sorted([
+        "a.n_substeps: an Integer needs an integer as start value, not 2.7",
+        "a.method: an Integer needs an integer as start value, not True",
+        "a.flag_in: a Boolean needs true or false as start value, not 5",
+        "a.x0: a Real needs a number as start value, not True",
+        "a.v0: a Real needs a number as start value, not '0.5'",
+    ])
+    with pytest.raises(ConfigurationError, match="not 'false'"):
+        CoupledSystem([FmuSubsystem(fmu, "b")], [], {"b": {"flag_in": "false"}})
+
+
+def test_start_values_of_the_right_type_are_accepted(fmu):
+    """Integral floats for an Integer, ints and numpy floats for a Real, numpy bools for a
+    Boolean pass."""
+    import numpy as np
+
+    CoupledSystem([FmuSubsystem(fmu, "a")], [],
+                  {"a": {"n_substeps": 4.0, "method": np.int64(1), "x0": 1, "v0": np.float64(0.5),
+                         "flag_in": np.bool_(True)}})

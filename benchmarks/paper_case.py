@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import importlib
 import json
 import pstats
 import resource
@@ -99,6 +100,12 @@ def _iterations(path: Path) -> float | None:
     return float(run.signal("coupling/iterations").mean())
 
 
+LIBRARIES_OF_THE_RUN = ("scipy.signal", "scipy.stats", "scipy.optimize", "scipy.integrate")
+"""Imported before the clock starts: the ground-motion functions import them on first use
+(so that the command line starts without them, ``benchmarks/startup.py``), and the wall
+time measured here is the run's, not Python's imports, as before that change."""
+
+
 class _NewtonCount:
     """Counts the monolithic solver's contact-solve iterations (its run file keeps none):
     wraps ``MonolithicSystem.step`` while inside."""
@@ -129,6 +136,9 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
             top: int, out: Path) -> None:
     """Run one case in this process and write its figures as JSON to ``out``."""
     from cosim.study.run import run_plan
+
+    for name in LIBRARIES_OF_THE_RUN:
+        importlib.import_module(name)
 
     plan = _plan(n_vehicles, duration, solver)
     monolithic = solver == "monolithic"

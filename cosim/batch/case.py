@@ -27,14 +27,56 @@ from cosim.batch.record import COMPLETED, FAILED, CaseRecord, flatten_metrics, w
 from cosim.batch.references import resolve
 from cosim.batch.store import SweepStore, verify_result
 from cosim.batch.sweep import Case
+from cosim.errors import RecordError
 from cosim.scenario.config import Scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
 
 logger = logging.getLogger(__name__)
 
 
-def write_case_scenario(case: Case, base: Scenario, store: SweepStore) -> Path:
+def anchored_record_files(scenario: Scenario, base_dir: str | Path | None) -> Scenario:
+    """``scenario`` with its relative record files fixed to the files ``cosim run`` of a
+    scenario file in ``base_dir`` would read, so that the scenario can be written elsewhere.
+
+    Only ``earthquake.record = "files"`` is touched. Each relative entry of
+    ``earthquake.files`` is looked up as ``cosim run`` does
+    (:func:`cosim.ground_motion.builder.resolve_record_path`: as given, then in ``base_dir``,
+    then in the shared ground-motion folder by its bare name). A file found in the shared
+    folder keeps its name (it is found there from anywhere); a file found otherwise is
+    replaced by its absolute path. A file found nowhere becomes ``base_dir / name``
+    (absolute), so the run's error names the base scenario's folder. Absolute entries (after
+    ``~`` expansion), and every entry when ``base_dir`` is ``None``, stay as they are.
+    """
+    eq = scenario.earthquake
+    if eq.record != "files" or base_dir is None:
+        return scenario
+    from cosim.ground_motion.builder import resolve_record_path  # here: numpy, scipy
+
+    base = Path(base_dir).resolve()
+    files: list[str] = []
+    for name in eq.files:
+        path = Path(name).expanduser()
+        if path.is_absolute():
+            files.append(str(path))
+            continue
+        try:
+            found = resolve_record_path(path, base)
+        except RecordError:  # found nowhere: the run's error will name the base folder
+            found = base / path
+        in_shared = found.is_file() and not (path.is_file() or (base / path).is_file())
+        files.append(str(name) if in_shared else str(found.resolve()))
+    if files == list(eq.files):
+        return scenario
+    return scenario.with_overrides({"earthquake.files": files})
+
+
+def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
+                        base_dir: str | Path | None = None) -> Path:
     """Write the case's complete scenario file (results directed into the case folder).
+
+    ``base_dir`` is the base scenario file's folder: relative record files are fixed to the
+    files a run of the base scenario file finds (:func:`anchored_record_files`), so the batch
+    run and a later ``cosim run OUT/cases/<id>.toml`` read them wherever ``OUT`` is.
 
     Raises
     ------
@@ -42,6 +84,7 @@ def write_case_scenario(case: Case, base: Scenario, store: SweepStore) -> Path:
         The overrides make an invalid scenario (the case's "broken parameter").
     """
     scenario = base.with_overrides({**case.overrides, "output.directory": str(store.cases)})
+    scenario = anchored_record_files(scenario, base_dir)
     path = store.scenario_path(case.case_id)
     header = f"Case {case.case_id}: base scenario with overrides\n" + "\n".join(
         f"  {key} = {value!r}" for key, value in case.overrides.items()
@@ -51,9 +94,9 @@ def write_case_scenario(case: Case, base: Scenario, store: SweepStore) -> Path:
 
 
 def _execute(case: Case, base: Scenario, store: SweepStore, runner_ref: str,
-             metrics_ref: str) -> dict[str, Any]:
+             metrics_ref: str, base_dir: str | Path | None) -> dict[str, Any]:
     store.result_path(case.case_id).unlink(missing_ok=True)  # of an earlier attempt
-    scenario_path = write_case_scenario(case, base, store)
+    scenario_path = write_case_scenario(case, base, store, base_dir)
     partial = store.partial_path(case.case_id)
     partial.unlink(missing_ok=True)
     runner = resolve(runner_ref, "case runner")
@@ -72,7 +115,7 @@ def _execute(case: Case, base: Scenario, store: SweepStore, runner_ref: str,
 
 
 def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
-             metrics_ref: str) -> CaseRecord:
+             metrics_ref: str, base_dir: str | Path | None = None) -> CaseRecord:
     """Run one case and write its record; the task a sweep submits for each case.
 
     Parameters
@@ -86,6 +129,9 @@ def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
     runner_ref, metrics_ref
         ``"module:function"`` of the case runner and of the metrics reader, imported here,
         in the worker.
+    base_dir
+        The base scenario file's folder, against which relative record files are resolved
+        (:func:`write_case_scenario`); ``None``: they are written as they are.
 
     Returns
     -------
@@ -97,7 +143,7 @@ def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
     store.create()
     start = time.perf_counter()
     try:
-        metrics = _execute(case, base, store, runner_ref, metrics_ref)
+        metrics = _execute(case, base, store, runner_ref, metrics_ref, base_dir)
     except Exception as exc:
         logger.info("case %s failed: %s", case.case_id, exc)
         record = failed_record(case, exc, time.perf_counter() - start)

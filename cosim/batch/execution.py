@@ -308,6 +308,7 @@ def _submit(client: Client, sweep: Sweep, store: SweepStore, cases: list[Case],
     """One task per case; unique keys, so a scheduler never returns an older run's result."""
     return {
         client.submit(run_case, case, sweep.base, str(store.root), sweep.runner, sweep.metrics,
+                      str(sweep.base_path.parent),
                       key=f"case-{case.case_id}-{uuid.uuid4().hex[:8]}", pure=False): case
         for case in cases
     }

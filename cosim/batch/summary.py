@@ -6,11 +6,19 @@ metrics reader gives them, nested names joined with dots) and ``traceback``. Cas
 not run (yet) are listed with status ``pending``; a metric a case lacks is empty in CSV and
 NaN in HDF5.
 
+``status``, ``error`` and ``wall_time_s`` are the case's (its record: ``wall_time_s`` is the
+whole case on its worker). A metric whose name is already a column (the run file's own
+``status`` and ``wall_time_s``, which the default metrics reader returns) is given the
+prefix :data:`METRIC_PREFIX` in the flat table, ``run_status`` and ``run_wall_time_s``
+(repeated until the name is free): see :func:`metric_columns`. So no CSV column name
+appears twice and :meth:`SummaryTable.row` loses no value.
+
 HDF5 layout (``layout = "cosim-sweep-summary"``, ``version = 1`` as root attributes, with
 ``sweep``, ``base``, ``mode`` and the counts of each status): string datasets ``case_id``,
 ``status``, ``error``, ``traceback``; float dataset ``wall_time_s`` (unit attribute ``s``);
 groups ``parameters`` and ``metrics`` with one dataset per column, float64 when every value
-is a number (NaN where missing), UTF-8 strings otherwise. Both files are replaced
+is a number (NaN where missing), UTF-8 strings otherwise; the datasets of ``metrics`` keep the
+metrics' own names (no prefix: the group keeps them apart). Both files are replaced
 atomically, so a summary on disk is always whole.
 """
 
@@ -34,6 +42,35 @@ VERSION = 1
 CSV_NAME = "summary.csv"
 HDF5_NAME = "summary.h5"
 
+CASE_COLUMNS = ("case_id", "status", "error", "wall_time_s", "traceback")
+"""The columns of the case's own record in the flat table (CSV, :meth:`SummaryTable.row`)."""
+
+METRIC_PREFIX = "run_"
+"""Prefix of a metric whose name is already a column of the flat table (``run_status``)."""
+
+
+def metric_columns(metrics: Sequence[str], parameter_keys: Sequence[str] = ()) -> dict[str, str]:
+    """The flat-table column of each metric name, in the order of ``metrics``.
+
+    A metric keeps its name unless that name is one of :data:`CASE_COLUMNS`, a parameter
+    key or the column of another metric; then it gets :data:`METRIC_PREFIX` in front, as
+    often as needed to be unique (``status`` → ``run_status``). The result is the same for
+    the same names, so the CSV header and :meth:`SummaryTable.row` agree.
+    """
+    reserved = set(CASE_COLUMNS) | set(parameter_keys)
+    kept = {name for name in metrics if name not in reserved}
+    taken = reserved | kept
+    out: dict[str, str] = {}
+    for name in metrics:
+        column = name
+        if name not in kept:
+            column = METRIC_PREFIX + name
+            while column in taken:
+                column = METRIC_PREFIX + column
+            taken.add(column)
+        out[name] = column
+    return out
+
 
 @dataclass(frozen=True)
 class SummaryTable:
@@ -49,12 +86,16 @@ class SummaryTable:
     metrics: dict[str, np.ndarray]
 
     def row(self, case_id: str) -> dict[str, Any]:
-        """One case's row as a flat mapping."""
+        """One case's row as a flat mapping, keyed as the CSV columns: the case's
+        ``status``, ``error``, ``wall_time_s`` [s] and ``traceback``, the parameters, and the
+        metrics under :func:`metric_columns` (a run's own ``status`` as ``run_status``)."""
         i = self.case_id.index(case_id)
         out: dict[str, Any] = {"case_id": case_id, "status": self.status[i],
-                               "error": self.error[i], "wall_time_s": self.wall_time_s[i]}
+                               "error": self.error[i], "wall_time_s": self.wall_time_s[i],
+                               "traceback": self.traceback[i]}
         out.update({k: v[i] for k, v in self.parameters.items()})
-        out.update({k: v[i] for k, v in self.metrics.items()})
+        columns = metric_columns(list(self.metrics), list(self.parameters))
+        out.update({columns[k]: v[i] for k, v in self.metrics.items()})
         return out
 
 
@@ -75,10 +116,12 @@ def _cell(value: Any) -> Any:
 
 
 def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequence[str]) -> None:
-    """Write the summary table as CSV (see the module docstring for the columns)."""
+    """Write the summary table as CSV (see the module docstring for the columns; metric
+    columns named by :func:`metric_columns`, so no name appears twice)."""
     metrics = metric_names(records)
-    header = ["case_id", *parameter_keys, "status", "error", "wall_time_s", *metrics,
-              "traceback"]
+    columns = metric_columns(metrics, parameter_keys)
+    header = ["case_id", *parameter_keys, "status", "error", "wall_time_s",
+              *(columns[m] for m in metrics), "traceback"]
     with replacing(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(header)

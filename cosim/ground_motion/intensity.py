@@ -146,7 +146,13 @@ class IntensityMeasures:
 
 
 def intensity_measures(acc: np.ndarray, dt_s: float) -> IntensityMeasures:
-    """All measures of one component (see the module docstring for the definitions)."""
+    """All measures of one component (see the module docstring for the definitions).
+
+    Raises
+    ------
+    ValueError
+        Every sample is zero: the significant duration is undefined.
+    """
     acc = np.asarray(acc, dtype=float)
     pga, t_pga = peak_ground_acceleration(acc, dt_s)
     start, end = significant_duration(acc, dt_s)

@@ -137,8 +137,9 @@ def vehicle_signals(number: int) -> list[SignalSpec]:
         SignalSpec(
             f"{g}/carbody_ay",
             "m/s^2",
-            f"car-body floor lateral acceleration at ({points}), horizontal track frame H, "
-            "positive to the left",
+            f"car-body floor lateral acceleration at ({points}), canted track frame T "
+            "(y_T, in the track plane, positive to the left; includes the steady "
+            "uncompensated part in curves)",
             columns=3,
         ),
         SignalSpec(
@@ -173,8 +174,12 @@ def vehicle_signals(number: int) -> list[SignalSpec]:
 def coupling_signals() -> list[SignalSpec]:
     """Co-simulation coupling diagnostics per macro step."""
     return [
-        SignalSpec("coupling/iterations", "1", "coupling iterations of the macro step", dtype="i4"),
-        SignalSpec("coupling/residual", "1", "final coupling residual of the macro step"),
+        SignalSpec("coupling/iterations", "1",
+                   "coupling iterations of the macro step ending at this sample "
+                   "(0 at the initial sample, which ends no step)", dtype="i4"),
+        SignalSpec("coupling/residual", "1",
+                   "final coupling residual of the macro step ending at this sample "
+                   "(0 at the initial sample)"),
     ]
 
 

@@ -269,15 +269,20 @@ def bridge_metrics(run: RunFile) -> dict | None:
 
 
 def coupling_metrics(run: RunFile) -> dict | None:
-    """Mean and largest coupling iterations per macro step and the largest final residual."""
+    """Mean and largest coupling iterations per macro step and the largest final residual.
+
+    Sample k ≥ 1 holds the macro step that ends at t_k; sample 0 is the initial state, no
+    macro step (its entries are 0), and is left out: the mean is over the n macro steps.
+    ``None`` without coupling signals or without a macro step.
+    """
     if not run.has("coupling/iterations"):
         return None
-    iterations = run.signal("coupling/iterations")
+    iterations = run.signal("coupling/iterations")[1:]
     if iterations.size == 0:
         return None
     out = {"mean_iterations": float(np.mean(iterations)), "max_iterations": int(iterations.max())}
     if run.has("coupling/residual"):
-        out["max_residual"] = float(np.nanmax(run.signal("coupling/residual")))
+        out["max_residual"] = float(np.nanmax(run.signal("coupling/residual")[1:]))
     return out
 
 

@@ -138,6 +138,8 @@ def write_synthetic_run(path: str | Path, spec: SyntheticRun | None = None) -> P
         values[key] = sign * spec.static_deflection_m[i] * load_shape + seismic
     values["coupling/iterations"] = 2 + (np.arange(n) % 3)
     values["coupling/residual"] = np.full(n, 1e-7)
+    values["coupling/iterations"][0] = 0  # the initial sample ends no macro step
+    values["coupling/residual"][0] = 0.0
     with RunWriter(path, meta) as writer:
         writer.define_all(layout.standard_signals(n_vehicles, coupling=True))
         for m in range(1, n_vehicles + 1):

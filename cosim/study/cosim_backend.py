@@ -129,7 +129,7 @@ def scheme(plan: RunPlan) -> Scheme:
         return make_scheme(s.scheme, False, order=order, extrapolation=s.extrapolation)
     return make_scheme(
         s.scheme, True, acceleration=make_acceleration(s.acceleration),
-        measures=measures(s.tolerance),
+        measures=measures(s.tolerance) if plan.n_vehicles else [],  # (ii): nothing to measure
         default_measure=ConvergenceMeasure("absolute", s.tolerance),
         max_iterations=s.max_iterations, policy=s.on_nonconvergence, order=order,
         extrapolation=s.extrapolation)

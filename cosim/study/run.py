@@ -34,7 +34,7 @@ def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMet
         earthquake_start_s=plan.earthquake_start_s if motion is not None else None,
         name=sc.scenario.name,
         extra={"window_start_s": 0.0,
-               "window_end_s": plan.exit_time_s - plan.entry_time_s,
+               "window_end_s": plan.window_end_s,
                "run_start_s": -plan.entry_time_s,
                "n_vehicles": plan.n_vehicles,
                "speed_mps": plan.speed_mps,

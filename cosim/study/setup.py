@@ -97,6 +97,22 @@ class RunPlan:
         return self.n_steps * self.step_s
 
     @property
+    def cut_by_duration(self) -> bool:
+        """True when ``solver.duration_s`` ends the run before the last wheel leaves."""
+        duration = self.scenario.solver.duration_s
+        return duration is not None and self.entry_time_s + duration < self.exit_time_s
+
+    @property
+    def window_end_s(self) -> float:
+        """End of the analysis window actually run, on the analysis clock τ = t − t_in [s]:
+        the last wheel leaving the bridge, t_out − t_in (the run's last instant lies less
+        than one step before it), or, when ``solver.duration_s`` cuts the run, the run's
+        last instant n·h − t_in."""
+        if self.cut_by_duration:
+            return self.stop_time_s - self.entry_time_s
+        return self.exit_time_s - self.entry_time_s
+
+    @property
     def earthquake_time_s(self) -> float:
         """Earthquake start on the run's clock [s]."""
         return self.entry_time_s + self.earthquake_start_s
@@ -162,7 +178,7 @@ def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
     exit_ = (approach + on_bridge + rear_wheel - first) / v
     h = scenario.solver.step_s
     duration = scenario.solver.duration_s
-    if duration is not None and entry + duration < exit_:
+    if duration is not None and entry + duration < exit_:  # RunPlan.cut_by_duration
         n_steps = math.ceil((entry + duration) / h - 1e-9)
     else:
         # the last grid instant with the last wheel still on the bridge: one step later

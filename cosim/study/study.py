@@ -8,7 +8,9 @@ Runs (one run file each, in ``<out>/runs/``):
   earthquake, started at the scenario's ``earthquake.start_s``;
 - ``<name>_coupled.h5``: (iii) train and bridge under the earthquake, same start;
 - ``<name>_coupled_eq<start>s.h5``: (iii) with the earthquake starting when the first
-  vehicle is at the midpoints of spans 1, 3 and 5 (:data:`TIMING_STARTS_S`).
+  vehicle is at the midpoints of spans 1, 3 and 5 (:data:`TIMING_STARTS_S`); ``<start>``
+  with two decimals when they give the start exactly (``eq0.54s``), else its shortest exact
+  form (``eq0.541s``), so two starts never share a file. The same start twice is refused.
 
 Runs are independent; with ``workers > 1`` they run in that many processes (each process
 loads its own FMUs).
@@ -17,10 +19,12 @@ loads its own FMUs).
 from __future__ import annotations
 
 import logging
+import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosim.errors import ConfigurationError
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
 from cosim.study.run import run_scenario
 
@@ -55,13 +59,42 @@ class StudyOutcome:
         return tuple(p for p in self.run_files if p not in failed)
 
 
+def start_label(start_s: float) -> str:
+    """The earthquake start [s] as it appears in a timing run's file name: two decimals
+    when they give ``start_s`` exactly (``0.54``, ``3.00``), else the shortest text that
+    reads back as ``start_s`` (``0.541``, ``1e-05``). Distinct starts get distinct labels."""
+    start = float(start_s)
+    fixed = f"{start:.2f}"
+    return fixed if float(fixed) == start and fixed != "-0.00" else repr(start)
+
+
 def study_runs(scenario: Scenario, starts_s: tuple[float, ...] = TIMING_STARTS_S
                ) -> list[StudyRun]:
-    """The runs of the study of ``scenario``."""
+    """The runs of the study of ``scenario``.
+
+    Raises
+    ------
+    ConfigurationError
+        Two timing starts are the same (``0.0`` and ``-0.0`` included: their runs would
+        be one result), or a start is not finite.
+    """
     name = scenario.scenario.name
     runs = [StudyRun(f"{name}_{case}.h5", case) for case in ("train-only", "ec8-mass",
                                                               "coupled")]
-    runs += [StudyRun(f"{name}_coupled_eq{start:.2f}s.h5", "coupled",
+    seen: dict[float, float] = {}  # start -> the first value given equal to it
+    problems = []
+    for start in map(float, starts_s):
+        if not math.isfinite(start):
+            problems.append(f"timing starts (--starts): {start!r} s is not a finite number")
+        elif start in seen:
+            same = "" if repr(seen[start]) == repr(start) else f" (equal to {seen[start]!r})"
+            problems.append(f"timing starts (--starts): {start!r} s is given twice{same}: "
+                            "the two runs would be the same run")
+        else:
+            seen[start] = start
+    if problems:
+        raise ConfigurationError(problems, f"study of {name}")
+    runs += [StudyRun(f"{name}_coupled_eq{start_label(start)}s.h5", "coupled",
                       (("earthquake.start_s", float(start)),)) for start in starts_s]
     return runs
 

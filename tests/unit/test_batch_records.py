@@ -139,3 +139,38 @@ def test_reading_something_else_as_a_summary_is_refused(tmp_path):
     write_metrics_file(path, {"m": 1.0})
     with pytest.raises(ValueError, match="not a sweep summary"):
         read_summary(path)
+
+
+def test_run_metrics_named_like_case_columns_get_their_own_columns(tmp_path):
+    """The default metrics reader returns the run file's own ``status`` and ``wall_time_s``:
+    in the flat table they are ``run_status`` and ``run_wall_time_s``, so no CSV column name
+    appears twice and the case's worker wall time (30 s) is not replaced by the run's
+    (12.5 s), neither in CSV nor in ``SummaryTable.row``; HDF5 keeps the metric names."""
+    metrics = {"bridge.vertical.peak_m": 0.008, "status": "completed", "wall_time_s": 12.5,
+               "macro_steps": 315, "run_status": "odd"}
+    records = [CaseRecord("a-1", {"train.speed_kmh": 100.0}, COMPLETED, wall_time_s=30.0,
+                          metrics=metrics, result="a-1.h5"),
+               CaseRecord("b-2", {"train.speed_kmh": 0.0}, FAILED, error="E: bad",
+                          wall_time_s=0.5)]
+    csv_path, h5_path = write_summary(tmp_path, records, ["train.speed_kmh"])
+    with csv_path.open(newline="") as stream:
+        header = next(csv.reader(stream))
+    assert len(header) == len(set(header)), header
+    assert header == ["case_id", "train.speed_kmh", "status", "error", "wall_time_s",
+                      "bridge.vertical.peak_m", "run_run_status", "run_wall_time_s",
+                      "macro_steps", "run_status", "traceback"]
+    with csv_path.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert rows[0]["wall_time_s"] == "30.0" and rows[0]["run_wall_time_s"] == "12.5"
+    assert rows[0]["status"] == COMPLETED and rows[0]["run_run_status"] == "completed"
+    assert rows[0]["run_status"] == "odd"
+    assert rows[1]["status"] == FAILED and rows[1]["run_wall_time_s"] == ""
+    table = read_summary(h5_path)
+    assert sorted(table.metrics) == sorted(metrics)
+    row = table.row("a-1")
+    assert row["wall_time_s"] == 30.0 and row["run_wall_time_s"] == 12.5
+    assert row["status"] == COMPLETED and row["run_run_status"] == "completed"
+    assert row["run_status"] == "odd" and row["macro_steps"] == 315.0
+    assert set(row) == set(header)
+    failed = table.row("b-2")
+    assert failed["status"] == FAILED and failed["wall_time_s"] == 0.5

@@ -52,3 +52,23 @@ def test_table_and_plot_of_a_written_file(tmp_path, capsys):
     assert row[2] == str(n) and row[4] == "0.1000" and row[8] == "2.00"
     assert "SYNTHETIC" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_all_zero_component_is_a_named_error_not_a_traceback(tmp_path, capsys):
+    """An AT2 file of zeros reads, but its Arias duration is undefined: the command names the
+    file and the reason and exits with status 2 (a RecordError, printed as a message)."""
+    n = 100
+    lines = [
+        "PEER NGA STRONG MOTION DATABASE RECORD",
+        "Zero, 1/1/2000, Lab, 90",
+        "ACCELERATION TIME SERIES IN UNITS OF G",
+        f"NPTS=   {n}, DT=   .0100 SEC,",
+    ]
+    lines += ["".join(f"{0.0:15.7E}" for _ in range(5)) for _ in range(0, n, 5)]
+    path = tmp_path / "ZERO-LAB090.AT2"
+    path.write_text("\n".join(lines) + "\n")
+    assert main(["record", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.startswith(f"cosim record: error: {path}: intensity measures undefined")
+    assert "zero record" in captured.err and "Traceback" not in captured.err

@@ -4,6 +4,7 @@ selections warned about; the project's own measure sets fit these rules."""
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,11 @@ from cosim.errors import ConfigurationError
 from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
 from cosim.monolithic.comparison import coupling_measures
 from cosim.monolithic.train_setup import train_connections
-from cosim.study.cosim_backend import connections, measures
+from cosim.scenario.config import load_scenario
+from cosim.study.cosim_backend import connections, measures, scheme
+from cosim.study.setup import plan_run
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_overlapping_measures_are_refused_naming_both_and_the_inputs():
@@ -64,11 +69,16 @@ def test_project_measure_sets_select_disjoint_non_empty_inputs(n_vehicles, caplo
     assert all(len(idx) for idx in comparison.indices[:4])
 
 
-def test_study_measures_without_vehicles_only_warn(caplog):
-    """The study's ec8-mass case has no vehicle: its four measures select nothing, which must
-    not stop the run (a warning; the ground inputs take the default measure)."""
+def test_the_study_measures_nothing_it_does_not_couple(caplog):
+    """The study's ec8-mass case has no vehicle: its scheme carries none of the four
+    measures (which would select nothing and each run would log a warning); the ground
+    inputs take the default measure."""
+    scenario = load_scenario(ROOT / "examples" / "quick.toml")
+    ec8 = scheme(plan_run(scenario, "ec8-mass"))
+    coupled = scheme(plan_run(scenario, "coupled"))
+    assert ec8.measures == [] and len(coupled.measures) == 4
     with caplog.at_level(logging.WARNING, logger="cosim.master.convergence"):
-        check = ConvergenceCheck(measures(1e-6), _targets(connections(0)),
+        check = ConvergenceCheck(ec8.measures, _targets(connections(0)),
                                  ConvergenceMeasure("absolute", 1e-6))
-    assert "select no coupled Real input" in caplog.text
-    assert [len(idx) for idx in check.indices] == [0, 0, 0, 0, 3]
+    assert caplog.text == ""
+    assert [len(idx) for idx in check.indices] == [3]

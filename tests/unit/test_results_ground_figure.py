@@ -32,3 +32,20 @@ def test_a_sinusoid_is_drawn_with_its_peak_and_its_frequency(tmp_path, monkeypat
     labels = spectrum.get_legend_handles_labels()[1]
     assert "peak 3.00 Hz" in labels
     assert fig.get_suptitle() == "Title\nRecord: test"
+
+
+def test_the_marked_peak_lies_in_the_plotted_band(tmp_path, monkeypatch):
+    """A 20 Hz sine of 3 m/s² over a 2 Hz one of 1 m/s²: the spectrum is drawn to 15 Hz,
+    so the marked peak is the largest within it, at 2 Hz, not the 20 Hz one off the axes.
+    (The 0.2 Hz running mean spreads each line over four 0.05 Hz bins, 1.95–2.10 Hz; which
+    one is the maximum is round-off.)"""
+    saved = {}
+    monkeypatch.setattr(style, "save", lambda fig, path: saved.setdefault("fig", fig) and path)
+    dt = 0.005
+    t = np.arange(4000) * dt
+    acc = 3.0 * np.sin(2 * np.pi * 20.0 * t) + np.sin(2 * np.pi * 2.0 * t)
+    ground.plot_components([ground.PlottedComponent("E-W", acc, dt)], tmp_path / "f.png",
+                           "Title", "Record: test", f_max_hz=15.0)
+    spectrum = saved["fig"].axes[1]
+    marker = next(line for line in spectrum.lines if line.get_label().startswith("peak"))
+    assert marker.get_xdata()[0] == pytest.approx(2.0, abs=0.1 + 1e-9)

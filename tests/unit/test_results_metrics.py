@@ -9,6 +9,7 @@ from cosim.results import RunFile, RunMetadata, RunWriter, layout
 from cosim.results.metrics import (
     bridge_metrics,
     contact_losses,
+    coupling_metrics,
     derailment_factor,
     offload_factor,
     peak_abs,
@@ -207,3 +208,28 @@ def test_bridge_metrics_need_both_midpoint_signals(tmp_path):
         writer.append(0.0, {"ground/a_east": 0, "ground/a_north": 0, "ground/a_up": 0})
     with RunFile(tmp_path / "g.h5") as run:
         assert bridge_metrics(run) is None
+
+
+def _coupling_run(path, iterations, residual):
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=DT)
+    with RunWriter(path, meta) as writer:
+        writer.define_all(layout.coupling_signals())
+        writer.append_block(np.arange(len(iterations)) * DT,
+                            {"coupling/iterations": np.asarray(iterations),
+                             "coupling/residual": np.asarray(residual, dtype=float)})
+    return path
+
+
+def test_coupling_means_are_over_the_macro_steps_not_the_initial_sample(tmp_path):
+    """Sample 0 is the initial state and holds 0 iterations: four macro steps of 3, 3, 4, 2
+    iterations average 3.0 (not 12/5 = 2.4 with the initial sample); the largest residual
+    is that of the steps. The stored /metrics agree. A file with only the initial sample
+    has no coupling metrics."""
+    path = _coupling_run(tmp_path / "c.h5", [0, 3, 3, 4, 2], [5.0, 1e-6, 2e-6, 4e-6, 1e-7])
+    with RunFile(path) as run:
+        coupling = coupling_metrics(run)
+        stored = run.metrics()["coupling"]
+    assert coupling == {"mean_iterations": 3.0, "max_iterations": 4, "max_residual": 4e-6}
+    assert stored == coupling
+    with RunFile(_coupling_run(tmp_path / "one.h5", [0], [0.0])) as run:
+        assert coupling_metrics(run) is None

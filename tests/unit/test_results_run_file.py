@@ -92,10 +92,11 @@ def test_round_trip_of_signals_units_and_attributes(tmp_path):
         assert run.vehicle_groups() == ["vehicle_01", "vehicle_02"]
         assert "vehicle_01/P_static" not in run.signal_keys()
         coupling = run.metrics()["coupling"]
-        expected_iterations = [1 + k % 4 for k in range(50)]
+        # over the macro steps k = 1..49 (sample 0 is the initial state): 1 + k % 4 sums to
+        # 13·2 + 12·3 + 12·4 + 12·1 = 122
         assert coupling["max_iterations"] == 4
-        assert coupling["mean_iterations"] == pytest.approx(np.mean(expected_iterations))
-        assert coupling["max_residual"] == 1.0
+        assert coupling["mean_iterations"] == pytest.approx(122 / 49, rel=1e-15)
+        assert coupling["max_residual"] == 1.0  # k = 7
 
 
 def test_block_append_equals_step_append(tmp_path):
@@ -193,3 +194,13 @@ def test_samples_reach_the_file_once_the_flush_interval_has_passed(tmp_path):
     assert _rows_on_disk(path) == (4, "running")
     writer.close()
     assert _rows_on_disk(path) == (4, "completed")
+
+
+def test_signal_descriptions_name_the_frames_the_values_are_in():
+    """The car-body lateral acceleration is the vehicle FMU's floor[p].ay, y_T of the canted
+    track frame T (``vehicle_fmu.outputs.floor_acceleration``), as docs/results.md says; the
+    coupling rows hold the macro step ending at the sample."""
+    specs = {spec.key: spec for spec in layout.vehicle_signals(1) + layout.coupling_signals()}
+    ay = specs["vehicle_01/carbody_ay"].description
+    assert "canted track frame T" in ay and "frame H" not in ay
+    assert "0 at the initial sample" in specs["coupling/iterations"].description

@@ -45,9 +45,10 @@ def test_paper_window_matches_the_paper_timings(paper):
     """First wheel 5 m before the bridge at t = 0: it enters at 5/v = 0.15 s. Track 1 lies
     2.25 m inside the deck axis, so its length on the bridge is 207·(1 − 2.25/750) m. The
     Pioneer vehicle's axles span 20.5 m behind a 2.25 m overhang, so the first vehicle is on
-    the bridge for (206.379 + 20.5)/v = 6.806 s (the paper: 0–6.82 s on the deck axis) and
-    the last wheel of the tenth vehicle (225 + 20.5 m behind the first wheel) leaves at
-    0.15 + (206.379 + 245.5)/v."""
+    the bridge for (206.379 + 20.5)/v = 6.806 s (the paper: 0–6.82 s on the deck axis): the
+    window of a one-vehicle train. The last wheel of the tenth vehicle (225 + 20.5 m behind
+    the first wheel) leaves at 0.15 + (206.379 + 245.5)/v = 13.706 s; at h = 5 ms the run
+    ends on the last grid instant before, step 2741 (13.705 s)."""
     plan = plan_run(paper)
     v = 120 / 3.6
     assert plan.entry_time_s == pytest.approx(5.0 / v, rel=1e-12)
@@ -55,9 +56,12 @@ def test_paper_window_matches_the_paper_timings(paper):
     assert plan.s_front0_m == pytest.approx(-5.0 + 2.25, rel=1e-12)
     assert plan.exit_time_s - plan.entry_time_s == pytest.approx((206.379 + 245.5) / v,
                                                                  rel=1e-12)
-    assert (206.379 + 20.5) / v == pytest.approx(6.82, abs=0.02)
-    assert (plan.n_steps + 1) * plan.step_s >= plan.exit_time_s > plan.n_steps * plan.step_s
+    assert plan.exit_time_s == pytest.approx(13.70637, abs=1e-5)
+    assert (plan.step_s, plan.n_steps) == (0.005, 2741)
     assert plan.earthquake_time_s == pytest.approx(plan.entry_time_s)
+    first = plan_run(paper.with_overrides({"train.vehicles": 1}))
+    assert first.exit_time_s - first.entry_time_s == pytest.approx(6.80637, abs=1e-5)
+    assert first.exit_time_s - first.entry_time_s == pytest.approx(6.82, abs=0.02)
 
 
 def test_vehicle_line_is_the_bridge_track_line(paper):
@@ -85,13 +89,36 @@ def test_cases_differ_in_vehicles_and_earthquake(paper):
 
 
 def test_duration_cuts_the_run_and_start_time_counts_from_entry(paper):
-    """With duration_s the run ends on the first grid instant ≥ entry + duration; the
-    earthquake start counts from the first vehicle entering."""
+    """With duration_s the run ends on the first grid instant ≥ entry + duration: entry at
+    0.15 s, 1 s later is 1.15 s, step 115 of 10 ms; the earthquake start counts from the
+    first vehicle entering. The analysis window stored is the one run, τ = 0 to 1.0 s."""
     sc = paper.with_overrides({"solver.duration_s": 1.0, "solver.step_s": 0.01,
                                "earthquake.start_s": 3.11})
     plan = plan_run(sc)
-    assert plan.n_steps == math.ceil((plan.entry_time_s + 1.0) / 0.01 - 1e-9)
-    assert plan.earthquake_time_s == pytest.approx(plan.entry_time_s + 3.11)
+    assert plan.n_steps == 115
+    assert plan.stop_time_s == pytest.approx(1.15, abs=1e-12)
+    assert plan.earthquake_time_s == pytest.approx(0.15 + 3.11, abs=1e-12)
+    assert plan.cut_by_duration and plan.window_end_s == pytest.approx(1.0, abs=1e-12)
+    # 0.1 s after entry is 0.25 s: not on the 20 ms grid, so the next instant, step 13
+    plan = plan_run(paper.with_overrides({"solver.duration_s": 0.1, "solver.step_s": 0.02}))
+    assert plan.n_steps == 13 and plan.window_end_s == pytest.approx(0.11, abs=1e-12)
+
+
+def test_window_end_stored_in_the_run_file_is_the_window_run(paper):
+    """``window_end_s`` of the run file: 3.0 s for examples/quick.toml (duration_s = 3, its
+    last sample at τ = 3.0 s), not the 7.556 s the two vehicles would take to leave; the
+    whole passage for the paper case (the last wheel leaving at τ = 13.556 s)."""
+    from cosim.study.run import _metadata
+
+    quick = plan_run(load_scenario(REPO_ROOT / "examples" / "quick.toml"))
+    extra = _metadata(quick, None, "cosim").extra
+    assert extra["window_start_s"] == 0.0
+    assert extra["window_end_s"] == pytest.approx(3.0, abs=1e-12)
+    assert extra["window_end_s"] == pytest.approx(quick.stop_time_s - quick.entry_time_s)
+    full = plan_run(paper)
+    assert not full.cut_by_duration
+    assert _metadata(full, None, "cosim").extra["window_end_s"] == pytest.approx(13.55637,
+                                                                                abs=1e-5)
 
 
 def test_unknown_case_and_span_count_are_refused(paper):

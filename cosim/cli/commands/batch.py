@@ -14,21 +14,16 @@ import logging
 import sys
 from pathlib import Path
 
+from cosim.cli.commands import positive_int
+
 COMMAND = "batch"
 HELP = "run a parameter sweep on a local or remote Dask cluster"
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="sweep file")
-    parser.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    parser.add_argument("--workers", type=positive_int, default=None, metavar="N",
                         help="worker processes of the local cluster (default: one per core)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="address of a running Dask scheduler, e.g. tcp://host:8786")

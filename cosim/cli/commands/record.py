@@ -4,7 +4,8 @@ For each PEER AT2 file given, or for the embedded synthetic default record (``--
 also when no file is given), prints NPTS, DT, PGA [g] and its time, PGV, the 5–95 % Arias
 duration, the smoothed Fourier peak frequency and the mean period. ``--plot PNG`` draws the
 layout of the paper's figure 3 (acceleration histories and Fourier spectra). Every file is
-read and checked before anything is printed or drawn.
+read and checked before anything is printed or drawn: a file that cannot be read, or whose
+measures are undefined (every sample zero), is reported with its name (exit status 2).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from cosim.errors import RecordError
 from cosim.ground_motion.components import orientation_from_label
 
 if TYPE_CHECKING:
@@ -67,13 +69,17 @@ def _file_row(path: Path) -> _Row:
 
     record = read_at2(path)
     name = f"{record.component}" if record.component else path.stem
+    try:
+        measures = intensity_measures(record.acceleration_mps2, record.dt_s)
+    except ValueError as exc:  # e.g. the Arias duration of an all-zero record
+        raise RecordError(str(path), f"intensity measures undefined: {exc}") from exc
     return _Row(
         name=name,
         source=path.name,
         synthetic=False,
         samples=record.acceleration_mps2,
         dt_s=record.dt_s,
-        measures=intensity_measures(record.acceleration_mps2, record.dt_s),
+        measures=measures,
     )
 
 

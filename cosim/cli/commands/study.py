@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+from cosim.cli.commands import positive_int
 from cosim.cli.commands.run import parse_override
 from cosim.scenario.config import TIMING_STARTS_S, load_scenario
 
@@ -26,8 +27,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``cosim study``."""
     parser.add_argument("scenario", type=Path, help="scenario TOML file (e.g. examples/paper.toml)")
     parser.add_argument("--out", type=Path, help="results folder (default: results/<name>)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="runs in parallel processes (default 1)")
+    parser.add_argument("--workers", type=positive_int, default=1, metavar="N",
+                        help="runs in parallel processes, at least 1 (default 1)")
     parser.add_argument("--starts", type=float, nargs="+", default=list(TIMING_STARTS_S),
                         metavar="S", help="earthquake start times of the timing study [s]")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
@@ -37,9 +38,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the study and print where the results are."""
     from cosim.study.study import run_study  # here: the solvers take a second to import
 
-    """Run the study and print where the results are."""
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(text) for text in args.overrides)
     if overrides:

@@ -25,7 +25,8 @@ COMPONENTS = (("ground/a_up", "U-D"), ("ground/a_north", "N-S"), ("ground/a_east
 """Panel order of the paper: up–down, north–south, east–west."""
 
 PEAK_FROM_HZ = 0.1
-"""The marked spectral peak is the largest of the smoothed spectrum above this [Hz]."""
+"""The marked spectral peak is the largest of the smoothed spectrum from this [Hz] up to the
+plotted limit ``f_max_hz``."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,9 @@ def plot_components(components: Sequence[PlottedComponent], path: str | Path, ti
     """Write the figure-3 layout of ``components`` (rows, top to bottom) to a PNG file.
 
     ``title`` and ``detail`` (the record, which must say SYNTHETIC for a synthetic motion)
-    head the figure; the spectra are drawn up to ``f_max_hz`` [Hz]. Returns the path.
+    head the figure; the spectra are drawn up to ``f_max_hz`` [Hz], and the marked peak is
+    the smoothed spectrum's largest value between :data:`PEAK_FROM_HZ` and ``f_max_hz``, so
+    it always lies on the axes drawn. Returns the path.
     """
     fig, axes = style.new_figure(len(components), 2, row_in=2.3)
     letters = iter("abcdefghijklmnopqrstuvwxyz")
@@ -79,9 +82,9 @@ def plot_components(components: Sequence[PlottedComponent], path: str | Path, ti
         ax = axes[row, 1]
         ax.plot(freqs[band], amplitude[band], color="0.6", linewidth=0.5, label="raw")
         ax.plot(freqs[band], smooth[band], color="black", linewidth=1.0, label="smoothed")
-        above = freqs >= PEAK_FROM_HZ
-        if np.any(above & band):
-            f_peak = float(freqs[above][np.argmax(smooth[above])])
+        searched = (freqs >= PEAK_FROM_HZ) & band  # the peak is marked on the axes drawn
+        if np.any(searched):
+            f_peak = float(freqs[searched][np.argmax(smooth[searched])])
             ax.axvline(f_peak, color="tab:blue", linestyle=":", linewidth=1.0,
                        label=f"peak {f_peak:.2f} Hz")
         ax.legend(loc="upper right", fontsize=8)

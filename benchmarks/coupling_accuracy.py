@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.errors import CosimError
 from cosim.master import make_scheme
 from cosim.monolithic.comparison import (
     TrainHistory,
@@ -100,6 +101,11 @@ def stable(history: TrainHistory) -> bool:
 
 
 def try_run(case: TrainOnBridge, name: str, h: float, n: int) -> TrainHistory | None:
+    """The run of scheme ``name``, or None when the explicit scheme is unstable at ``h``
+    (a physics step fails, or the wheel loads leave (0, 3·static)). An implicit scheme's
+    failure is an error, not instability: it propagates."""
+    if name != "explicit GS":
+        return cosimulate(case, scheme(name), h, n)
     try:
         history = cosimulate(case, scheme(name), h, n)
     except Exception as exc:  # a diverging explicit run fails inside a physics step
@@ -144,7 +150,8 @@ def accuracy(case: TrainOnBridge, duration: float) -> tuple[dict, dict]:
 
 
 def explicit_limit(case: TrainOnBridge, duration: float) -> dict:
-    """Largest stable explicit macro step (doubling from 0.5 ms) and its error there."""
+    """Largest stable explicit macro step (doubling from 0.5 ms) and its error there against
+    implicit Gauss–Seidel (IQN-ILS) at the same step, or why that implicit run failed."""
     best = None
     h_ms = 0.5
     while h_ms <= 64.0:
@@ -158,9 +165,12 @@ def explicit_limit(case: TrainOnBridge, duration: float) -> dict:
     if best is None:
         return {"largest_stable_ms": None}
     h_ms, explicit, n = best
-    implicit = cosimulate(case, scheme("implicit GS + IQN-ILS"), h_ms * 1e-3, n)
-    return {"largest_stable_ms": h_ms, "first_unstable_ms": h_ms * 2 if h_ms < 64 else None,
-            "error_vs_implicit": relative_error(explicit, implicit)}
+    out = {"largest_stable_ms": h_ms, "first_unstable_ms": h_ms * 2 if h_ms < 64 else None}
+    try:
+        implicit = cosimulate(case, scheme("implicit GS + IQN-ILS"), h_ms * 1e-3, n)
+    except CosimError as exc:  # e.g. a vehicle step failing on an iterate at so long a step
+        return {**out, "implicit_failed": f"{type(exc).__name__}: {exc}"}
+    return {**out, "error_vs_implicit": relative_error(explicit, implicit)}
 
 
 def markdown(rows: dict) -> str:

@@ -132,7 +132,7 @@ def cosimulate(case: TrainOnBridge, scheme: Scheme, h: float, n_steps: int,
             wheel = f"veh{m}.wheel[{k}]"
             p.append(-recorder.values(f"{wheel}.Fz"))
             q.append(np.sign(recorder.values(f"{wheel}.y")) * recorder.values(f"{wheel}.Fy"))
-    return TrainHistory(np.arange(n_steps + 1) * h, recorder.values("bridge.deck_mid.uz"),
+    return TrainHistory(recorder.time, recorder.values("bridge.deck_mid.uz"),
                         recorder.values("bridge.deck_mid.ur"), np.column_stack(p),
                         np.column_stack(q), np.asarray(diagnostics.iterations),
                         time.perf_counter() - started)

@@ -22,8 +22,12 @@ RAIL_COMPONENTS = 6
 """Rail-motion values per wheel: (u_y, u_z, v_y, v_z, a_y, a_z)."""
 
 _STEPS = np.array([1e-7, 1e-7, 1e-5, 1e-5, 1e-3, 1e-3])
-"""Difference steps [m, m, m/s, m/s, m/s², m/s²]: force changes of order 10–100 N at the
-macro steps used (≥ 0.1 ms), far above the vehicle step's convergence level."""
+"""Difference steps [m, m, m/s, m/s, m/s², m/s²]. The largest force change they cause is
+0.04–1.9 N (Pioneer vehicle on the curved track, steps of 0.0625–5 ms): steps ten times
+smaller change the u_y and a_y columns by 20–40 %, ten times larger ones change D by at most
+3e-4, so they lie about a decade above the vehicle step's convergence noise. D only steers
+the iteration (the residual decides convergence): its error costs iterations, not
+accuracy."""
 
 
 def pack_rail(rail: RailKinematics) -> NDArray:
@@ -87,7 +91,7 @@ class VehicleSensitivity:
     wheels
         Mask (n_wheels,) of the wheels whose columns were differentiated.
     h
-        Step size [s] of the step it was taken for (the derivative scales with h).
+        Step size [s] of the step it was taken for (the derivative depends on h).
     """
 
     __slots__ = ("h", "matrix", "wheels")

@@ -161,7 +161,7 @@ class MonolithicSystem:
         t1, t0, k = self._end_time(state, h)
         acc = np.asarray(self.ground_acc(t1), dtype=float)
         wheels = self.contacts.at(t1)
-        solve = _ContactSolve(self, state, float(h), acc, wheels, t1)
+        solve = _ContactSolve(self, state, float(h), acc, wheels, t1, k)
         found, iterations, residual = solve.run(predicted_forces(state, h))
         history = (state.forces,) + (state.force_history if h == state.h else ())
         new = MonolithicState(t1, t0, k, float(h), found.bridge,
@@ -222,9 +222,9 @@ class _ContactSolve:
     """Newton's method on the contact forces of one step (see the module docstring)."""
 
     def __init__(self, system: MonolithicSystem, state: MonolithicState, h: float,
-                 acc: NDArray, wheels: WheelSet, t_end: float) -> None:
+                 acc: NDArray, wheels: WheelSet, t_end: float, k: int) -> None:
         self.system, self.state, self.h, self.acc = system, state, h, acc
-        self.wheels, self.t_end = wheels, t_end
+        self.wheels, self.t_end, self.k = wheels, t_end, k
         self.points = _loaded_points(wheels.points)
         self.sensitivity = list(state.sensitivity)
         self.newton = state.newton
@@ -389,5 +389,5 @@ class _ContactSolve:
             secant = self._secant(secant)
             step = self._correction(forces, found, r, secant)
             forces = self._moved(forces, step)
-        raise ConvergenceError(self.state.k + 1, self.t_end, sys.max_iterations,
+        raise ConvergenceError(self.k, self.t_end, sys.max_iterations,
                                residual, what="monolithic contact solve")

@@ -204,15 +204,16 @@ class TrainOnBridge:
                                 tolerance, max_iterations, bridge_spans=spans)
 
     def coupled_system(self) -> CoupledSystem:
-        """The co-simulation of this setup: in-process slaves ``bridge``, ``veh1..``,
-        ``ground``."""
+        """The co-simulation of this setup: in-process slaves ``ground``, ``veh1..``,
+        ``bridge``, declared in that order, which is the order a Gauss–Seidel scheme without
+        an order of its own steps them in (:func:`~cosim.master.coupling.gauss_seidel_order`
+        breaks the bridge–vehicle cycle by declaration order): the study's order."""
         params = self.bridge_parameters()
         bridge = CosimBridge(instance_name="bridge", n_contacts=8 * self.n_vehicles)
         # String parameters are not master variables: set on the slave before it starts
         bridge.parameter_file = str(self.bridge_parameter_file())
         bridge.integrator = self.integrator
-        subsystems = [InProcessSubsystem(GroundMotionSource(self.ground_acc), "ground"),
-                      InProcessSubsystem(SlaveProcess(bridge), "bridge")]
+        subsystems = [InProcessSubsystem(GroundMotionSource(self.ground_acc), "ground")]
         start = {"bridge": self.bridge_start_values()}
         for m in range(self.n_vehicles):
             name = f"veh{m + 1}"
@@ -220,16 +221,17 @@ class TrainOnBridge:
             vehicle.vehicle, vehicle.contact = self.vehicle, self.contact
             subsystems.append(InProcessSubsystem(SlaveProcess(vehicle), name))
             start[name] = self.vehicle_start_values(m, params)
+        subsystems.append(InProcessSubsystem(SlaveProcess(bridge), "bridge"))
         return CoupledSystem(subsystems, train_connections(self.n_vehicles), start)
 
     def coupled_fmus(self, bridge_fmu: Path, vehicle_fmu: Path) -> CoupledSystem:
         """The co-simulation of this setup with the bridge and vehicle FMUs (the bridge FMU
-        built with at least 8·n_vehicles slots) and the in-process ground source."""
+        built with at least 8·n_vehicles slots) and the in-process ground source, declared
+        as in :meth:`coupled_system`."""
         from cosim.master.fmu import FmuSubsystem
 
         params = self.bridge_parameters()
-        subsystems = [InProcessSubsystem(GroundMotionSource(self.ground_acc), "ground"),
-                      FmuSubsystem(bridge_fmu, "bridge")]
+        subsystems = [InProcessSubsystem(GroundMotionSource(self.ground_acc), "ground")]
         start = {"bridge": {**self.bridge_start_values(),
                             "parameter_file": str(self.bridge_parameter_file()),
                             "integrator": self.integrator}}
@@ -238,4 +240,5 @@ class TrainOnBridge:
             subsystems.append(FmuSubsystem(vehicle_fmu, name))
             start[name] = {**self.vehicle_start_values(m, params), "vehicle": self.vehicle,
                            "contact": self.contact}
+        subsystems.append(FmuSubsystem(bridge_fmu, "bridge"))
         return CoupledSystem(subsystems, train_connections(self.n_vehicles), start)

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from cosim.errors import ConfigurationError, ConvergenceError
+from cosim.master.coupling import gauss_seidel_order
 from cosim.monolithic import MonolithicSystem
 from cosim.monolithic.compliance import condense_bridge
 from cosim.monolithic.sensitivity import pack_rail, unpack_rail
-from cosim.monolithic.train_setup import TrainOnBridge, no_ground_motion
+from cosim.monolithic.train_setup import TrainOnBridge, no_ground_motion, train_connections
 
 H = 5e-3
 
@@ -54,7 +55,8 @@ def test_converged_step_satisfies_bridge_and_vehicles(system):
     """After a step, the forces and rail motions satisfy each subsystem: every vehicle step
     with the reported rail motion gives the reported forces (to the tolerance, 1e-10 of the
     static wheel load, times 10 for the vehicles' own convergence), and the bridge step with
-    the reported forces gives the reported rail motion (to G·ΔF: ≤ 1e-9 of its peak)."""
+    the reported forces gives the reported rail motion and the state's bridge (to G·ΔF: ≤
+    1e-9 of their peaks)."""
     state = system.initial_state()
     for _ in range(4):
         previous = state
@@ -70,13 +72,15 @@ def test_converged_step_satisfies_bridge_and_vehicles(system):
     active = points.active
     bridge_points = type(points)(points.track, np.where(active, points.s, 0.0), points.v,
                                  points.y, active)
-    _, rail = system.bridge.step(previous.bridge, H, bridge_points,
-                                 np.where(active[:, None], forces, 0.0), _shake(out.t))
+    bridge_end, rail = system.bridge.step(previous.bridge, H, bridge_points,
+                                          np.where(active[:, None], forces, 0.0), _shake(out.t))
     reported = np.concatenate([pack_rail(v.rail) for v in out.vehicles])
     expected = np.where(active[:, None], pack_rail(rail), 0.0)
     peak = np.abs(expected).max(axis=0)
     assert np.all(np.abs(reported - expected).max(axis=0) <= 1e-9 * peak)
-    np.testing.assert_array_equal(out.bridge.u, state.bridge.u)
+    # the state's bridge is the bridge step under the reported forces (to G·ΔF)
+    u_peak = np.abs(bridge_end.u).max()
+    assert np.abs(state.bridge.u - bridge_end.u).max() <= 1e-9 * u_peak
 
 
 def test_without_bridge_every_vehicle_runs_on_rigid_track():
@@ -144,6 +148,32 @@ def test_too_few_iterations_raise_a_convergence_error():
         max_iterations=1)
     with pytest.raises(ConvergenceError, match="step 1"):
         system.step(system.initial_state(), H)
+
+
+def test_a_convergence_error_after_a_change_of_step_names_the_step_of_the_new_grid():
+    """After two steps of H a step of H/2 is step 1 of its own grid t0 + k·h (the state's
+    k), at t = 2H + H/2: the error names that step and time (not step 3)."""
+    case = TrainOnBridge(n_vehicles=1, ground_acc=no_ground_motion)
+    state = case.monolithic().initial_state()
+    steady = case.monolithic()
+    for _ in range(2):
+        state, _ = steady.step(state, H)
+    strict = case.monolithic(max_iterations=1)
+    with pytest.raises(ConvergenceError, match=r"at step 1 \(t = ") as info:
+        strict.step(state, H / 2)
+    assert info.value.time == pytest.approx(2.5 * H, rel=1e-12)
+
+
+def test_the_co_simulation_steps_vehicles_then_the_bridge():
+    """The in-process and FMU systems declare ground, vehicles, bridge, so a Gauss–Seidel
+    scheme without an order of its own (the comparison's, the benchmark's) steps them in
+    the study's order: each vehicle with the rail motion of the last iterate, the bridge
+    with the vehicles' fresh forces."""
+    for n in (1, 3):
+        system = TrainOnBridge(n_vehicles=n, ground_acc=no_ground_motion).coupled_system()
+        names = [s.name for s in system.subsystems]
+        order = gauss_seidel_order(names, train_connections(n))
+        assert order == ["ground", *(f"veh{m}" for m in range(1, n + 1)), "bridge"]
 
 
 def test_bad_settings_are_reported_together():

@@ -127,6 +127,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._track_out[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model = self._state = None
+        self._start_time = 0.0  # fmi2SetupExperiment's startTime: the model clock's origin
         self._s_bridge = 0.0
         self._instant: _Instant | None = None
         self._failure = ""
@@ -164,8 +165,18 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
             lambda v: array.__setitem__(index, v))
         var = kind(name, getter=lambda: array[index], setter=setter, **attrs)
         self.register_variable(var)
+        # pythonfmu adds a setter writing the attribute named like the variable's last name
+        # part when there is one (``wheel[k].track`` would set the parameter ``track``): an
+        # output keeps none, so that fmi2Set* on it is refused
+        var.setter = setter
         self._bind_array({Real: "real", Integer: "integer", Boolean: "boolean"}[kind],
                          var.value_reference, array, index, setter is not None)
+
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        """Keep the start time: the outputs after initialisation are those at ``start_time``
+        and the model's clock starts there (docs/interface.md §5)."""
+        self._start_time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
         # An exception escaping into pythonfmu's wrapper takes its fatal path, which can
@@ -195,8 +206,8 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
             track_index=self.track)
         car = self._model.layout.body_names.index("car")
         self._car_z = self._model.layout.slot_of(car, "z")
-        self._state = self._model.equilibrium_state()
-        self._publish(self._instant_at(0.0), self._model.wheel_forces(self._state))
+        self._state = self._model.equilibrium_state(self._start_time)
+        self._publish(self._instant_at(self._start_time), self._model.wheel_forces(self._state))
 
     def _publish(self, instant: _Instant, wheel: WheelForces) -> None:
         """Write the outputs of the wheels at ``instant`` with their forces ``wheel`` and the

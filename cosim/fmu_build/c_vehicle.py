@@ -132,6 +132,7 @@ def _header(variables: list[FmuVariable], guid: str, force_unit: str) -> str:
         f"#define VR_GROUND_A_NORTH {ground + 1}",
         f"#define VR_GROUND_A_UP {ground + 2}",
         f"#define VR_WHEEL_OUT(k, q) ({wheel_out} + 6 * ((k) - 1) + (q))",
+        f"#define VR_FIRST_REAL_OUTPUT {wheel_out}",
         f"#define VR_BODY_Z {monitors}",
         f"#define VR_BODY_AZ {monitors + 1}",
         "#define VR_TRACK 0",

@@ -1,9 +1,19 @@
 """Checking an FMU's modelDescription against the contact interface.
 
-Every problem is collected (missing variable, wrong causality, wrong type, wrong or
-inconvertible unit or scale, missing state handling: ``canGetAndSetFMUstate`` or
-``canSerializeFMUstate`` not true) and reported in one
-:class:`cosim.errors.ConfigurationError`, so a third party sees the whole list at once.
+Every problem is collected and reported in one :class:`cosim.errors.ConfigurationError`, so
+a third party sees the whole list at once:
+
+- a missing variable, a wrong causality, variability or type, a vehicle input whose start
+  value is not 0, a vehicle running-position output (``s``, ``v``, ``track``,
+  ``on_bridge``) that does not declare ``dependencies=""``;
+- a wrong unit, a unit that cannot be converted to the interface unit, a mapping scale or
+  offset that does not convert the FMU's unit (the unit's ``BaseUnit`` ``factor`` and
+  ``offset`` from the FMU's own ``UnitDefinitions``, else the built-in table; a unit known
+  to neither is refused), a scale, offset or unit on a Boolean or Integer entry;
+- several interface names mapped onto one FMU variable; mapping entries that name no
+  variable of the interface being checked;
+- missing capabilities: ``canHandleVariableCommunicationStepSize`` (the study halves a
+  refused step), ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``.
 """
 
 from __future__ import annotations
@@ -11,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
@@ -30,6 +40,16 @@ __all__ = ["check_fmu", "check_model_description", "interface_problems"]
 
 Kind = Literal["vehicle", "bridge"]
 
+_BASE_NAMES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+class _UnitDef(NamedTuple):
+    """A unit in SI: value_SI = factor * value + offset, of dimension ``base``."""
+
+    base: dict[str, int]
+    factor: float
+    offset: float
+
 
 def _declared_unit(variable) -> str | None:
     if variable.unit is not None:
@@ -39,29 +59,85 @@ def _declared_unit(variable) -> str | None:
     return None
 
 
-def _unit_problem(expected: InterfaceVariable, entry: VariableMap, declared: str | None) -> str:
-    """Return a problem text for the unit of one variable, or ``""`` when it is right."""
+def _fmu_units(md: ModelDescription) -> dict[str, _UnitDef]:
+    """The units of the FMU's UnitDefinitions that have a BaseUnit."""
+    out = {}
+    for unit in md.unitDefinitions or ():
+        base = unit.baseUnit
+        if base is None:
+            continue
+        exponents = {name: int(getattr(base, name)) for name in _BASE_NAMES
+                     if getattr(base, name)}
+        out[unit.name] = _UnitDef(exponents, float(base.factor), float(base.offset))
+    return out
+
+
+def _builtin_unit(name: str | None) -> _UnitDef | None:
+    if name is None or name not in UNIT_BASE:
+        return None
+    return _UnitDef(UNIT_BASE[name], UNIT_FACTOR.get(name, 1.0), 0.0)
+
+
+def _unit_problem(expected: InterfaceVariable, entry: VariableMap, declared: str | None,
+                  fmu_units: dict[str, _UnitDef]) -> str:
+    """Return a problem text for the unit, scale and offset of one Real variable, or ``""``
+    when they are right."""
+    label = f"{entry.fmu_name!r} ({expected.name})"
     wanted = entry.unit if entry.unit is not None else expected.unit
     if declared != wanted:
         got = f"unit {declared!r}" if declared else "no unit"
-        return f"{entry.fmu_name!r} ({expected.name}): {got}, expected {wanted!r}"
-    if entry.unit is None or entry.unit == expected.unit:
-        return ""
-    base_from, base_to = UNIT_BASE.get(entry.unit), UNIT_BASE.get(expected.unit or "")
-    if base_from is None or base_to is None:
-        return ""
-    if base_from != base_to:
-        return (
-            f"{entry.fmu_name!r} ({expected.name}): unit {entry.unit!r} cannot be converted "
-            f"to {expected.unit!r}"
-        )
-    factor = UNIT_FACTOR.get(entry.unit, 1.0) / UNIT_FACTOR.get(expected.unit or "", 1.0)
-    if not math.isclose(entry.scale, factor, rel_tol=1e-12):
-        return (
-            f"{entry.fmu_name!r} ({expected.name}): scale {entry.scale:g} does not convert "
-            f"{entry.unit!r} to {expected.unit!r} (expected {factor:g})"
-        )
+        return f"{label}: {got}, expected {wanted!r}"
+    source = fmu_units.get(declared) or _builtin_unit(declared)
+    target = _builtin_unit(expected.unit)  # the interface's own SI unit
+    if source is None:
+        return (f"{label}: unit {declared!r} has no BaseUnit in the FMU's UnitDefinitions "
+                "and is not a known unit: its conversion cannot be checked")
+    if source.base != target.base:
+        return f"{label}: unit {declared!r} cannot be converted to {expected.unit!r}"
+    scale = source.factor / target.factor
+    offset = (source.offset - target.offset) / target.factor
+    if declared == expected.unit:
+        where = f"on a variable in the interface unit {expected.unit!r} (no conversion: "
+    else:
+        where = f"does not convert {declared!r} to {expected.unit!r} ("
+    if not math.isclose(entry.scale, scale, rel_tol=1e-12):
+        return f"{label}: scale {entry.scale:g} {where}expected {scale:g})"
+    if not math.isclose(entry.offset, offset, rel_tol=1e-12, abs_tol=1e-12 * abs(scale)):
+        return f"{label}: offset {entry.offset:g} {where}expected {offset:g})"
     return ""
+
+
+def _start_problem(expected: InterfaceVariable, entry: VariableMap, found, label: str) -> str:
+    """A required start value (vehicle inputs: 0 in the interface unit) that is missing
+    or different."""
+    if expected.start is None:
+        return ""
+    try:
+        start = float(found.start)
+    except (TypeError, ValueError):
+        return f"{label}: no start value, expected start=\"{expected.start:g}\""
+    value = entry.to_interface(start) if expected.type == "Real" else start
+    if not math.isclose(value, expected.start, abs_tol=1e-12 * (1.0 + abs(entry.offset))):
+        return f"{label}: start {found.start}, expected start=\"{expected.start:g}\""
+    return ""
+
+
+def _capability_problems(model_description: ModelDescription, require_rollback: bool
+                         ) -> list[str]:
+    cs = model_description.coSimulation
+    if cs is None:
+        return ["the FMU does not support co-simulation"]
+    problems = []
+    if not cs.canHandleVariableCommunicationStepSize:
+        problems.append("canHandleVariableCommunicationStepSize is not 'true' (a refused "
+                        "step is retried with smaller steps)")
+    if require_rollback:
+        if not cs.canGetAndSetFMUstate:
+            problems.append("canGetAndSetFMUstate is not 'true' (rollback is required)")
+        if not cs.canSerializeFMUstate:
+            problems.append("canSerializeFMUstate is not 'true' (state serialisation is "
+                            "required)")
+    return problems
 
 
 def interface_problems(
@@ -91,34 +167,57 @@ def interface_problems(
         One line per problem; empty when the FMU conforms.
     """
     mapping = mapping or InterfaceMapping()
-    problems: list[str] = []
-    cs = model_description.coSimulation
-    if cs is None:
-        problems.append("the FMU does not support co-simulation")
-    elif require_rollback:
-        if not cs.canGetAndSetFMUstate:
-            problems.append("canGetAndSetFMUstate is not 'true' (rollback is required)")
-        if not cs.canSerializeFMUstate:
-            problems.append("canSerializeFMUstate is not 'true' (state serialisation is "
-                            "required)")
+    problems = _capability_problems(model_description, require_rollback)
     by_name = {v.name: v for v in model_description.modelVariables}
+    fmu_units = _fmu_units(model_description)
+    dependencies = {u.variable.name: u.dependencies for u in model_description.outputs}
+    users: dict[tuple[str, int], list[str]] = {}
+    known = {var.name for var in expected}
+    problems += [f"mapping entry {name!r} is not a variable of this interface"
+                 for name in mapping.entries if name not in known]
     for var in expected:
         entry = mapping[var.name]
         found = by_name.get(entry.fmu_name)
         label = (
             f"{entry.fmu_name!r} ({var.name})" if entry.fmu_name != var.name else repr(var.name)
         )
+        if var.type != "Real" and (entry.scale != 1.0 or entry.offset != 0.0
+                                   or entry.unit is not None):
+            problems.append(f"{label}: {var.type} variables take no unit, scale or offset "
+                            f"(got unit {entry.unit!r}, scale {entry.scale:g}, offset "
+                            f"{entry.offset:g})")
         if found is None:
             problems.append(f"missing variable {label} ({var.causality} {var.type})")
             continue
-        if found.causality != var.causality:
+        users.setdefault((found.type, found.valueReference), []).append(var.name)
+        causality_ok = found.causality == var.causality
+        if not causality_ok:
             problems.append(f"{label}: causality {found.causality!r}, expected {var.causality!r}")
         if found.type != var.type:
             problems.append(f"{label}: type {found.type}, expected {var.type}")
-        elif var.type == "Real":
-            text = _unit_problem(var, entry, _declared_unit(found))
-            if text:
-                problems.append(text)
+            continue
+        if found.variability != var.variability:
+            problems.append(f"{label}: variability {found.variability!r}, expected "
+                            f"{var.variability!r}")
+        unit_text = ""
+        if var.type == "Real":
+            unit_text = _unit_problem(var, entry, _declared_unit(found), fmu_units)
+            if unit_text:
+                problems.append(unit_text)
+        if not causality_ok:
+            continue
+        start_text = "" if unit_text else _start_problem(var, entry, found, label)
+        if start_text:
+            problems.append(start_text)
+        if var.independent and dependencies.get(found.name) != []:
+            problems.append(f"{label}: must declare dependencies=\"\" in "
+                            "ModelStructure/Outputs (the running motion depends on no input)")
+    for (typ, vr), names in users.items():
+        if len(names) > 1:
+            fmu_names = sorted({mapping.fmu_name(n) for n in names})
+            problems.append(f"{len(names)} interface variables map onto one FMU variable "
+                            f"({typ} {', '.join(map(repr, fmu_names))}, valueReference "
+                            f"{vr}): {', '.join(names)}")
     return problems
 
 
@@ -180,7 +279,7 @@ def check_fmu(
         expected = vehicle_variables()
     elif kind == "bridge":
         if n_contacts is None:
-            n_contacts = _structural_slot_count(md)
+            n_contacts = _structural_slot_count(md, str(path))
         if n_contacts is None:
             raise ConfigurationError(["no Integer structural parameter 'n_contacts'"], str(path))
         expected = bridge_variables(n_contacts)
@@ -190,8 +289,24 @@ def check_fmu(
     return md
 
 
-def _structural_slot_count(md: ModelDescription) -> int | None:
+def _structural_slot_count(md: ModelDescription, where: str) -> int | None:
+    """The bridge's slot count from its ``n_contacts`` variable (Integer, causality local,
+    variability constant, with a start value: docs/interface.md §3); ``None`` without one.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``n_contacts`` is declared otherwise.
+    """
     for v in md.modelVariables:
-        if v.name == "n_contacts" and v.type == "Integer" and v.start is not None:
-            return int(v.start)
+        if v.name != "n_contacts":
+            continue
+        wrong = [f"'n_contacts': {what} {got!r}, expected {want!r}" for what, got, want in (
+            ("type", v.type, "Integer"), ("causality", v.causality, "local"),
+            ("variability", v.variability, "constant")) if got != want]
+        if v.start is None:
+            wrong.append("'n_contacts': no start value (the slot count)")
+        if wrong:
+            raise ConfigurationError(wrong, where)
+        return int(v.start)
     return None

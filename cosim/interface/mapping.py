@@ -13,6 +13,8 @@ FMU's name, the unit the FMU declares and the linear conversion to the interface
 Keys may use the placeholders ``{k}`` (wheel 1..8), which expands the entry for every wheel;
 the FMU name may then use ``{k}``, ``{w}`` (wheelset 1..4) and ``{side}`` (``L``/``R``) and
 ``{side_lower}`` (``l``/``r``). Interface names without an entry keep their own name and unit.
+Keys must be interface names (of a vehicle or a bridge), and entries have only the keys
+``name``, ``unit``, ``scale`` and ``offset``: anything else is reported as malformed.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import ConfigurationError
-from cosim.interface.variables import WHEELS_PER_VEHICLE
+from cosim.interface.variables import WHEELS_PER_VEHICLE, is_interface_name
 
 __all__ = ["InterfaceMapping", "VariableMap"]
 
@@ -118,7 +120,8 @@ class InterfaceMapping:
             entry = _parse_entry(key, value, problems)
             if entry is None:
                 continue
-            for name, mapped in _expand(key, entry):
+            expanded = _expand(key, entry, problems)
+            for name, mapped in expanded:
                 if name in entries:
                     problems.append(f"{name!r} is mapped twice")
                 entries[name] = mapped
@@ -157,13 +160,49 @@ def _parse_entry(key: str, value: Any, problems: list[str]) -> VariableMap | Non
     return VariableMap(name, unit, numbers["scale"], numbers["offset"])
 
 
-def _expand(key: str, entry: VariableMap) -> list[tuple[str, VariableMap]]:
+_FIELDS = ("k", "w", "side", "side_lower")
+"""The placeholders an FMU name may use in an entry whose key has ``{k}``."""
+
+
+def _wheel_fields(k: int) -> dict[str, int | str]:
+    side = "L" if k % 2 else "R"
+    return {"k": k, "w": (k + 1) // 2, "side": side, "side_lower": side.lower()}
+
+
+def _expand(key: str, entry: VariableMap, problems: list[str]) -> list[tuple[str, VariableMap]]:
+    """The entries of ``key`` (eight for a ``{k}`` key); a malformed key or FMU name adds a
+    problem naming the entry and gives none."""
     if "{k}" not in key:
+        if not is_interface_name(key):
+            problems.append(f"{key!r} is not an interface variable name")
+            return []
+        used = [f"{{{f}}}" for f in _FIELDS if f"{{{f}}}" in entry.fmu_name]
+        if used:
+            problems.append(f"{key!r}: FMU name {entry.fmu_name!r} uses {', '.join(used)} but "
+                            "the key has no {k}")
+            return []
         return [(key, entry)]
     out = []
     for k in range(1, WHEELS_PER_VEHICLE + 1):
-        side = "L" if k % 2 else "R"
-        fields = {"k": k, "w": (k + 1) // 2, "side": side, "side_lower": side.lower()}
-        name = entry.fmu_name.format(**fields)
-        out.append((key.format(k=k), VariableMap(name, entry.unit, entry.scale, entry.offset)))
+        fields = _wheel_fields(k)
+        try:
+            name = entry.fmu_name.format(**fields)
+        except (KeyError, IndexError, ValueError, AttributeError, TypeError) as exc:
+            problems.append(f"{key!r}: malformed FMU name {entry.fmu_name!r} ({_why(exc)}; "
+                            f"placeholders: {', '.join('{' + f + '}' for f in _FIELDS)})")
+            return []
+        interface_name = key.replace("{k}", str(k))
+        if not is_interface_name(interface_name):
+            problems.append(f"{key!r} is not an interface variable name (with {{k}} = {k}: "
+                            f"{interface_name!r})")
+            return []
+        out.append((interface_name, VariableMap(name, entry.unit, entry.scale, entry.offset)))
     return out
+
+
+def _why(exc: Exception) -> str:
+    if isinstance(exc, KeyError):
+        return f"unknown placeholder {{{exc.args[0]}}}"
+    if isinstance(exc, IndexError):
+        return "positional placeholder {} or {0}"
+    return str(exc)

@@ -11,7 +11,8 @@ up); ground accelerations are components in the global frame G (East, North, Up)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 from typing import Literal
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "InterfaceVariable",
     "bridge_variables",
     "contact_name",
+    "is_interface_name",
     "vehicle_variables",
     "wheel_name",
 ]
@@ -69,6 +71,13 @@ class InterfaceVariable:
         Unit name (``"m"``, ``"m/s"``, ``"m/s2"``, ``"N"``), ``None`` for non-Real variables.
     description
         Meaning, frame and sign convention, as in ``docs/interface.md``.
+    start
+        The start value the interface requires (in ``unit``), ``None`` when it requires none
+        (vehicle inputs: 0).
+    independent
+        An output that must declare ``dependencies=""`` in ModelStructure/Outputs (the
+        vehicle's running positions, which the master treats as final after the first
+        attempt at a step).
     """
 
     name: str
@@ -76,6 +85,14 @@ class InterfaceVariable:
     type: VariableType
     unit: str | None
     description: str
+    start: float | None = None
+    independent: bool = False
+
+    @property
+    def variability(self) -> str:
+        """The variability the interface requires: ``continuous`` for a Real, else
+        ``discrete``."""
+        return "continuous" if self.type == "Real" else "discrete"
 
 
 def wheel_name(k: int, quantity: str) -> str:
@@ -98,6 +115,9 @@ _WHEEL_OUTPUTS: tuple[tuple[str, VariableType, str | None, str], ...] = (
     ("Fz", "Real", "N", "force of the wheel on the rail, z_T component (up; weight < 0)"),
     ("on_bridge", "Boolean", None, "the contact point lies on the bridge"),
 )
+
+_PRESCRIBED = frozenset({"s", "v", "track", "on_bridge"})
+"""Vehicle outputs prescribed by the running motion: ``dependencies=""`` (§5)."""
 
 _RAIL_QUANTITIES: tuple[tuple[str, str, str], ...] = (
     ("uy", "m", "rail-head displacement at the contact point, y_T component"),
@@ -142,10 +162,12 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
     out: list[InterfaceVariable] = []
     for k in range(1, n_wheels + 1):
         for q, typ, unit, text in _WHEEL_OUTPUTS:
-            out.append(InterfaceVariable(wheel_name(k, q), "output", typ, unit, text))
+            out.append(InterfaceVariable(wheel_name(k, q), "output", typ, unit, text,
+                                         independent=q in _PRESCRIBED))
         for q, unit, text in _RAIL_QUANTITIES:
-            out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text))
-    return (*out, *GROUND_INPUTS)
+            out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text,
+                                         start=0.0))
+    return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS))
 
 
 def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
@@ -180,3 +202,19 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
         for q, unit, text in _RAIL_QUANTITIES:
             out.append(InterfaceVariable(contact_name(i, q), "output", "Real", unit, text))
     return (*out, *GROUND_INPUTS, *DECK_MONITORS)
+
+
+def _name_patterns() -> frozenset[str]:
+    """Every interface name with its wheel or slot index replaced by ``[#]``."""
+    names = {v.name for v in (*vehicle_variables(1), *bridge_variables(1))}
+    return frozenset(n.replace("[1]", "[#]") for n in names)
+
+
+_INDEX = re.compile(r"\[([1-9][0-9]*)\]")
+_PATTERNS = _name_patterns()
+
+
+def is_interface_name(name: str) -> bool:
+    """Whether ``name`` is a variable of the vehicle or the bridge interface (any wheel or
+    slot index ≥ 1), e.g. ``wheel[3].Fz``, ``contact[12].active``, ``ground.a_up``."""
+    return _INDEX.sub("[#]", name, count=1) in _PATTERNS

@@ -18,6 +18,10 @@
  *
  * The value references are generated with the model description (vehicle_c_vrs.h) by
  * cosim.fmu_build.c_vehicle, the single source of the variable layout.
+ *
+ * Outputs are never settable (fmi2Set* on one is an fmi2Error that changes nothing). A
+ * serialised state carries the build's GUID and is refused by another build; a state taken
+ * before initialisation is refused by an initialised instance.
  */
 
 #include <math.h>
@@ -32,7 +36,15 @@
 #define NDOF 6
 #define NWS 4
 #define NWHEEL 8
-#define STATE_MAGIC 0x56434631u /* "VCF1" */
+#define STATE_MAGIC 0x56434632u /* "VCF2" */
+#define GUID_BYTES 64             /* room for MODEL_GUID in a serialised state's header */
+
+/* Serialised state: the magic, this build's GUID (a state of another build, even of the same
+ * size, is refused) and the physical state. */
+typedef struct {
+    unsigned magic;
+    char guid[GUID_BYTES];
+} StateHeader;
 
 typedef struct {
     fmi2Real r[N_REAL];
@@ -372,17 +384,24 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return fmi2Error;
 }
 
+/* Real variables: parameters (fixed: only before fmi2ExitInitializationMode), inputs,
+ * outputs (never settable: docs/interface.md §5). The whole call is checked before any value
+ * is written, so a refused call changes nothing. */
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real v[]) {
     Instance *inst = (Instance *)c;
     for (size_t k = 0; k < n; k++) {
         CHECK_VR(vr[k], N_REAL);
+        if (vr[k] >= VR_FIRST_REAL_OUTPUT) {
+            log_error(inst, "Real %u is an output and cannot be set", (unsigned)vr[k]);
+            return fmi2Error;
+        }
         if (inst->s.initialized && vr[k] < N_REAL_PARAMETERS) {
             log_error(inst, "parameter %u cannot change after initialisation", (unsigned)vr[k]);
             return fmi2Error;
         }
-        inst->s.r[vr[k]] = v[k];
     }
+    for (size_t k = 0; k < n; k++) inst->s.r[vr[k]] = v[k];
     return fmi2OK;
 }
 
@@ -391,12 +410,16 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     Instance *inst = (Instance *)c;
     for (size_t k = 0; k < n; k++) {
         CHECK_VR(vr[k], N_INTEGER);
-        if (inst->s.initialized || vr[k] != VR_TRACK) {
-            log_error(inst, "Integer %u cannot be set now", (unsigned)vr[k]);
+        if (vr[k] != VR_TRACK) {
+            log_error(inst, "Integer %u is an output and cannot be set", (unsigned)vr[k]);
             return fmi2Error;
         }
-        inst->s.i[vr[k]] = v[k];
+        if (inst->s.initialized) {
+            log_error(inst, "parameter %u cannot change after initialisation", (unsigned)vr[k]);
+            return fmi2Error;
+        }
     }
+    for (size_t k = 0; k < n; k++) inst->s.i[vr[k]] = v[k];
     return fmi2OK;
 }
 
@@ -405,7 +428,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     (void)v;
     Instance *inst = (Instance *)c;
     if (n == 0) return fmi2OK;
-    log_error(inst, "Boolean %u is an output", (unsigned)vr[0]);
+    log_error(inst, "Boolean %u is an output and cannot be set", (unsigned)vr[0]);
     return fmi2Error;
 }
 
@@ -423,9 +446,17 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     return fmi2OK;
 }
 
+/* A state taken before fmi2ExitInitializationMode is refused by an initialised instance: it
+ * holds no equilibrium and would re-open the parameters. */
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    Instance *inst = (Instance *)c;
     if (!state) return fmi2Error;
-    ((Instance *)c)->s = *(PhysicalState *)state;
+    if (inst->s.initialized && !((const PhysicalState *)state)->initialized) {
+        log_error(inst, "a state taken before initialisation cannot be restored after "
+                        "fmi2ExitInitializationMode");
+        return fmi2Error;
+    }
+    inst->s = *(PhysicalState *)state;
     return fmi2OK;
 }
 
@@ -438,43 +469,58 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     return fmi2OK;
 }
 
+#define SERIALIZED_SIZE (sizeof(StateHeader) + sizeof(PhysicalState))
+
+static void state_header(StateHeader *h) {
+    memset(h, 0, sizeof *h);
+    h->magic = STATE_MAGIC;
+    snprintf(h->guid, sizeof h->guid, "%s", MODEL_GUID);
+}
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     (void)c;
     (void)state;
-    *size = sizeof(unsigned) + sizeof(PhysicalState);
+    *size = SERIALIZED_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
                                  size_t size) {
     Instance *inst = (Instance *)c;
-    unsigned magic = STATE_MAGIC;
-    if (size < sizeof magic + sizeof(PhysicalState)) {
+    StateHeader header;
+    if (size < SERIALIZED_SIZE) {
         log_error(inst, "serialisation buffer too small");
         return fmi2Error;
     }
-    memcpy(bytes, &magic, sizeof magic);
-    memcpy(bytes + sizeof magic, state, sizeof(PhysicalState));
+    state_header(&header);
+    memcpy(bytes, &header, sizeof header);
+    memcpy(bytes + sizeof header, state, sizeof(PhysicalState));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
                                    fmi2FMUstate *state) {
     Instance *inst = (Instance *)c;
-    unsigned magic;
-    if (size != sizeof magic + sizeof(PhysicalState)) {
-        log_error(inst, "serialised state of %zu bytes, expected %zu", size,
-                  sizeof magic + sizeof(PhysicalState));
+    StateHeader header, mine;
+    if (size != SERIALIZED_SIZE) {
+        log_error(inst, "serialised state of %zu bytes, expected %zu", size, SERIALIZED_SIZE);
         return fmi2Error;
     }
-    memcpy(&magic, bytes, sizeof magic);
-    if (magic != STATE_MAGIC) {
+    memcpy(&header, bytes, sizeof header);
+    state_header(&mine);
+    if (header.magic != STATE_MAGIC) {
         log_error(inst, "not a serialised state of this FMU");
+        return fmi2Error;
+    }
+    if (memcmp(header.guid, mine.guid, sizeof mine.guid) != 0) {
+        header.guid[GUID_BYTES - 1] = '\0';
+        log_error(inst, "serialised state of another build of this FMU (GUID %s, this FMU %s)",
+                  header.guid, MODEL_GUID);
         return fmi2Error;
     }
     PhysicalState *copy = (PhysicalState *)(*state ? *state : malloc(sizeof(PhysicalState)));
     if (!copy) return fmi2Error;
-    memcpy(copy, bytes + sizeof magic, sizeof(PhysicalState));
+    memcpy(copy, bytes + sizeof header, sizeof(PhysicalState));
     *state = copy;
     return fmi2OK;
 }

@@ -73,7 +73,8 @@ def test_loading_the_mismatched_fmu_is_refused(mismatched_fmu):
 
 def test_mapping_unit_and_type_errors_are_listed(mismatched_fmu):
     """A mapping that says kN for a force the FMU declares in N, and maps a Real onto the
-    Integer track output, adds those two problems to the same list (five in all)."""
+    Integer track output (which wheel[2].track then shares), adds those three problems to
+    the same list (six in all)."""
     mapping = InterfaceMapping.from_dict({"variables": {
         "wheel[1].Fz": {"name": "wheel[1].Fz", "unit": "kN", "scale": 1.0},
         "wheel[2].s": "wheel[2].track",
@@ -81,9 +82,11 @@ def test_mapping_unit_and_type_errors_are_listed(mismatched_fmu):
     with pytest.raises(ConfigurationError) as info:
         check_fmu(mismatched_fmu, "vehicle", mapping)
     text = str(info.value)
-    assert len(info.value.problems) == 5, info.value.problems
+    assert len(info.value.problems) == 6, info.value.problems
     assert "'wheel[1].Fz' (wheel[1].Fz): unit 'N', expected 'kN'" in text
     assert "'wheel[2].track' (wheel[2].s): type Integer, expected Real" in text
+    assert ("2 interface variables map onto one FMU variable (Integer 'wheel[2].track', "
+            "valueReference 2): wheel[2].s, wheel[2].track") in text
 
 
 def _unit_mapping(wheel_1_scale: float) -> InterfaceMapping:

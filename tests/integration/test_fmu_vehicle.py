@@ -114,3 +114,39 @@ def test_vehicle_fmu_refuses_bad_parameters(bad):
 
     with pytest.raises(SubsystemError, match="veh"):
         InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters=bad)
+
+
+def test_vehicle_fmu_starts_at_the_experiment_start_time():
+    """fmi2SetupExperiment(startTime=1) through FMPy: after initialisation the contact
+    points are those of t = 1 (as the C vehicle's: 10 m/s for 1 s), and the first step to
+    1.01 moves them by v·h (no jump back to the t = 0 clock)."""
+    params = {"speed": 10.0, "s_front0": 0.0}
+    s_names = [wheel_name(k, "s") for k in WHEELS]
+    late = InterfaceFMU(vehicle_fmu(), "vehicle", "late", parameters=params, start_time=1.0)
+    try:
+        s0 = late.get_array(s_names)
+        assert s0[0] == pytest.approx(7.75, abs=1e-9)
+        assert late.get([wheel_name(1, "on_bridge")])[wheel_name(1, "on_bridge")]
+        fz0 = late.get_array([wheel_name(k, "Fz") for k in WHEELS])
+        late.do_step(1.0, 0.01)
+        np.testing.assert_allclose(late.get_array(s_names) - s0, 0.1, rtol=1e-9)
+        fz1 = late.get_array([wheel_name(k, "Fz") for k in WHEELS])
+        assert np.max(np.abs(fz1 - fz0)) < 1e-3 * np.max(np.abs(fz0))
+    finally:
+        late.close()
+
+
+def test_vehicle_fmu_refuses_to_set_the_wheel_track_output():
+    """fmi2SetInteger on the output wheel[3].track fails and leaves the track parameter
+    (and so every wheel's track output) as it was."""
+    from cosim.errors import SubsystemError
+
+    fmu = InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters={**STRAIGHT, "track": 2})
+    try:
+        with pytest.raises(SubsystemError, match="fmi2SetInteger"):
+            fmu.set({wheel_name(3, "track"): 7})
+        fmu.do_step(0.0, 0.01)
+        tracks = fmu.get([wheel_name(k, "track") for k in WHEELS])
+        assert list(tracks.values()) == [2] * 8
+    finally:
+        fmu.close()

@@ -8,7 +8,7 @@ import pytest
 from fmpy.validation import validate_fmu
 from fmu_support import vehicle_c_fmu
 
-from cosim.errors import ConfigurationError
+from cosim.errors import ConfigurationError, SubsystemError
 from cosim.fmu_build.c_vehicle import C_VEHICLE_PARAMETERS, build_c_vehicle
 from cosim.interface import InterfaceMapping, check_fmu, wheel_name
 from cosim.interface.connected_fmu import InterfaceFMU
@@ -174,3 +174,95 @@ def test_renamed_vehicle_connects_through_mapping(tmp_path):
     finally:
         mapped.close()
         plain.close()
+
+
+def test_vehicle_c_refuses_to_set_outputs():
+    """fmi2Set* on an output (a wheel output, a monitor, wheel[k].track, on_bridge) is an
+    fmi2Error with the reason logged, and changes nothing: also not the inputs named before
+    the output in the same call."""
+    fmu = InterfaceFMU(vehicle_c_fmu(), "vehicle", "veh")
+    try:
+        names = [*FZ, "body.z", wheel_name(1, "uz")]
+        before = fmu.get_array(names)
+        for name, value in ((wheel_name(1, "Fz"), 123.0), ("body.z", 1.0),
+                            (wheel_name(3, "track"), 7), (wheel_name(2, "on_bridge"), True)):
+            with pytest.raises(SubsystemError, match="is an output and cannot be set"):
+                fmu.set({name: value})
+        with pytest.raises(SubsystemError, match="is an output"):
+            fmu.set({wheel_name(1, "uz"): 0.5, wheel_name(2, "Fz"): 1.0})
+        np.testing.assert_array_equal(fmu.get_array(names), before)
+        assert fmu.get([wheel_name(3, "track"), wheel_name(2, "on_bridge")]) == {
+            wheel_name(3, "track"): 1, wheel_name(2, "on_bridge"): False}
+        fmu.set({wheel_name(1, "uz"): 0.5})  # inputs stay settable
+        assert fmu.get([wheel_name(1, "uz")]) == {wheel_name(1, "uz"): 0.5}
+    finally:
+        fmu.close()
+
+
+def test_vehicle_c_refuses_a_serialised_state_of_another_build(tmp_path):
+    """Two builds (here the kN variant and the N build) have the same state layout but
+    different GUIDs: a serialised state of one is refused by the other, naming both GUIDs
+    (it would report forces in the other build's unit); the same build accepts it."""
+    other = build_c_vehicle(tmp_path / "other.fmu", force_unit="kN")
+    mine = InterfaceFMU(vehicle_c_fmu(), "vehicle", "mine")
+    kn = InterfaceMapping.from_dict({"variables": {
+        f"wheel[{{k}}].F{c}": {"name": f"wheel[{{k}}].F{c}", "unit": "kN", "scale": 1000.0}
+        for c in "xyz"}})
+    theirs = InterfaceFMU(other, "vehicle", "theirs", mapping=kn)
+    try:
+        state = theirs.save_state()
+        blob = theirs.serialize_state(state)
+        theirs.free_state(state)
+        with pytest.raises(SubsystemError, match="another build of this FMU") as info:
+            mine.deserialize_state(blob)
+        assert theirs.model_description.guid in str(info.value)
+        assert mine.model_description.guid in str(info.value)
+        again = theirs.deserialize_state(blob)
+        theirs.restore_state(again)
+        theirs.free_state(again)
+    finally:
+        mine.close()
+        theirs.close()
+
+
+def test_vehicle_c_refuses_a_pre_initialisation_state_after_initialisation():
+    """A state taken in initialisation mode (no equilibrium, parameters still open) cannot
+    be restored into the initialised instance: fmi2Error, logged, and the instance goes
+    on as before (parameters still refused, the same step as an untouched instance)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from cosim.master import fmi_logging
+
+    path = vehicle_c_fmu()
+    md = read_model_description(str(path))
+    messages: list[str] = []
+    fmi_logging.register("pre_init", lambda status, text: messages.append(text))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="pre_init")
+    reference = InterfaceFMU(path, "vehicle", "reference")
+    try:
+        slave.instantiate(callbacks=fmi_logging.shared_callbacks(), loggingOn=True)
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        early = slave.getFMUstate()
+        slave.exitInitializationMode()
+        with pytest.raises(Exception, match="fmi2SetFMUstate") as info:
+            slave.setFMUstate(early)
+        assert getattr(info.value, "status", None) == 3  # fmi2Error
+        assert messages[-1] == ("a state taken before initialisation cannot be restored after "
+                                "fmi2ExitInitializationMode")
+        vrs = {v.name: v.valueReference for v in md.modelVariables}
+        with pytest.raises(Exception, match="fmi2SetReal"):
+            slave.setReal([vrs["mass_body"]], [1.0])
+        assert messages[-1] == f"parameter {vrs['mass_body']} cannot change after initialisation"
+        slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+        reference.do_step(0.0, 1e-3)
+        np.testing.assert_array_equal(slave.getReal([vrs[n] for n in FZ]),
+                                      reference.get_array(FZ))
+        slave.freeFMUstate(early)
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+        fmi_logging.unregister("pre_init")
+        reference.close()

@@ -72,3 +72,77 @@ def test_outputs_are_not_settable():
     assert fz.setter is None and uz.setter is not None
     uz.setter(0.25)
     assert slave._rail[0, 1] == pytest.approx(0.25)
+
+
+def _causality(var) -> str:
+    return var.causality.name
+
+
+def test_no_output_has_a_setter_even_when_named_like_a_parameter():
+    """pythonfmu gives a variable a setter of the slave attribute named like its last name
+    part: ``wheel[k].track`` would write the parameter ``track``. No output of either slave
+    has a setter (all outputs whose last name part is a parameter or attribute are
+    covered, ``wheel[k].track`` among them), and setting ``wheel[3].track`` through the
+    FMI Integer setter raises and leaves the parameter alone."""
+    vehicle = CosimVehicle(instance_name="v")
+    bridge = CosimBridge(instance_name="b")
+    for slave in (vehicle, bridge):
+        parameters = {v.name for v in slave.vars.values() if _causality(v) == "parameter"}
+        outputs = [v for v in slave.vars.values() if _causality(v) == "output"]
+        clashing = [v.name for v in outputs if v.local_name in parameters
+                    or hasattr(slave, v.local_name)]
+        if slave is vehicle:
+            assert {f"wheel[{k}].track" for k in range(1, 9)} <= set(clashing)
+        assert [v.name for v in outputs if v.setter is not None] == []
+    track = next(v for v in vehicle.vars.values() if v.name == "wheel[3].track")
+    with pytest.raises(TypeError):
+        vehicle.set_integer([track.value_reference], [7])
+    assert vehicle.track == 1
+    vehicle.exit_initialization_mode()
+    assert vehicle._model.track_index == 1 and vehicle._track_out.tolist() == [1] * 8
+
+
+def _started(start_time: float | None) -> CosimVehicle:
+    slave = CosimVehicle(instance_name="v")
+    slave.speed, slave.s_front0 = 10.0, 0.0
+    if start_time is not None:
+        slave.setup_experiment(start_time, None, None)
+    slave.exit_initialization_mode()
+    assert not slave._failure
+    return slave
+
+
+def test_the_model_clock_starts_at_the_experiment_start_time():
+    """With fmi2SetupExperiment(startTime=1) the outputs after initialisation are those of
+    t = 1 (contact points at s(1), the equilibrium there), and the first step to 1.01 is
+    the model's step from that state: positions advance by v·h, forces stay continuous."""
+    t0, h = 1.0, 0.01
+    slave = _started(t0)
+    model = slave._model
+    points = model.wheel_points(t0)
+    s_bridge = slave._s_bridge
+    np.testing.assert_array_equal(slave._out[:, 0], points.s - s_bridge)
+    assert slave._out[0, 0] == pytest.approx(7.75)  # 10 m/s for 1 s, front wheel 2.25 m in
+    assert slave._on_bridge[0] and not slave._on_bridge[-1]  # at t = 0 all are off it
+    equilibrium = model.equilibrium_state(t0)
+    np.testing.assert_array_equal(slave._out[:, 3:], model.wheel_forces(equilibrium).force)
+    assert slave._state.t == t0
+    before = slave._out.copy()
+    assert slave.do_step(t0, h)
+    np.testing.assert_allclose(slave._out[:, 0] - before[:, 0], 10.0 * h, rtol=1e-12)
+    assert slave._state.t == pytest.approx(t0 + h, abs=1e-15)
+    _, wheel = model.step(equilibrium, h)
+    np.testing.assert_array_equal(slave._out[:, 3:], wheel.force)
+    fz = before[:, 5]
+    assert np.max(np.abs(slave._out[:, 5] - fz)) < 1e-3 * np.max(np.abs(fz))
+
+
+def test_start_time_zero_is_the_default():
+    """An explicit start time 0 gives bit for bit the outputs and state of no
+    fmi2SetupExperiment call (the former behaviour), also after a step."""
+    plain, zero = _started(None), _started(0.0)
+    np.testing.assert_array_equal(zero._buffers, plain._buffers)
+    for slave in (plain, zero):
+        assert slave.do_step(0.0, 5e-3)
+    np.testing.assert_array_equal(zero._buffers, plain._buffers)
+    np.testing.assert_array_equal(zero._state.q, plain._state.q)

@@ -3,6 +3,12 @@
 pythonfmu-built FMUs crash in ``fmi2Instantiate`` when the unzip folder's path contains ``#``,
 ``%`` or non-ASCII characters, so FMUs are extracted below a temporary folder whose path has
 none of them. Archive entries that would land outside that folder are refused.
+
+The instances of one FMU file in a process share what can be shared: the checked model
+description (:func:`inspect_fmu` reads each file once while it is unchanged) and, for FMUs
+that may be instantiated more than once per process, one unzip folder and so one loaded
+library (:func:`acquire_unzip_folder`, :func:`release_unzip_folder`). A train of ten vehicle
+FMUs is then one extraction and one library instead of ten.
 """
 
 from __future__ import annotations
@@ -11,9 +17,11 @@ import platform
 import re
 import shutil
 import tempfile
+import threading
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path, PurePosixPath
 
 from fmpy.model_description import ModelDescription, read_model_description
@@ -94,7 +102,9 @@ def fmi_release(version: str) -> str | None:
 
 def inspect_fmu(path: str | Path, versions: tuple[str, ...] = ("2.0",)) -> FmuArchive:
     """Check that ``path`` is a usable co-simulation FMU of one of ``versions`` for this
-    platform.
+    platform. The result for a file is kept while the file is unchanged (same inode, size
+    and modification time), so the instances of one FMU share its model description: read
+    it, do not modify it.
 
     Parameters
     ----------
@@ -118,6 +128,19 @@ def inspect_fmu(path: str | Path, versions: tuple[str, ...] = ("2.0",)) -> FmuAr
     path = Path(path)
     if not path.is_file():
         raise FmuRefusedError(path, "no such file")
+    return _inspected(path, _file_identity(path), tuple(versions))
+
+
+def _file_identity(path: Path) -> tuple:
+    """What tells one state of a file from another: its resolved path, device, inode, size
+    and modification time [ns] (a rebuilt FMU has a new one)."""
+    stat = path.stat()
+    return (str(path.resolve()), stat.st_dev, stat.st_ino, stat.st_size, stat.st_mtime_ns)
+
+
+@lru_cache(maxsize=64)
+def _inspected(path: Path, identity: tuple, versions: tuple[str, ...]) -> FmuArchive:
+    """:func:`inspect_fmu` of one state of a file (``identity``; refusals are not kept)."""
     if not zipfile.is_zipfile(path):
         raise FmuRefusedError(path, "not an FMU: the file is not a zip archive")
     with zipfile.ZipFile(path) as archive:
@@ -149,6 +172,43 @@ def inspect_fmu(path: str | Path, versions: tuple[str, ...] = ("2.0",)) -> FmuAr
             path, f"no binary for this platform ({folder}): {binary}.* is not in the archive"
         )
     return FmuArchive(path=path, model_description=md)
+
+
+_SHARED_LOCK = threading.Lock()
+_SHARED_FOLDERS: dict[tuple, list] = {}
+"""File identity → [unzip folder, instances using it]."""
+
+
+def acquire_unzip_folder(path: str | Path) -> Path:
+    """The unzip folder of the FMU file ``path`` shared by its instances in this process:
+    extracted (:func:`extract_fmu`) for the first, the same folder for the next ones while
+    the file is unchanged. Each call is matched by one :func:`release_unzip_folder`.
+
+    Only for FMUs that may be instantiated more than once per process
+    (``canBeInstantiatedOnlyOncePerProcess`` false): their instances then load one library.
+    """
+    path = Path(path)
+    identity = _file_identity(path)
+    with _SHARED_LOCK:
+        entry = _SHARED_FOLDERS.get(identity)
+        if entry is None or not entry[0].is_dir():
+            entry = _SHARED_FOLDERS[identity] = [extract_fmu(path), 0]
+        entry[1] += 1
+        return entry[0]
+
+
+def release_unzip_folder(folder: Path) -> None:
+    """Give back a folder of :func:`acquire_unzip_folder`; the last user's release removes
+    it. A folder that is not shared (one of :func:`extract_fmu`) is removed at once."""
+    with _SHARED_LOCK:
+        for identity, entry in _SHARED_FOLDERS.items():
+            if entry[0] == folder:
+                entry[1] -= 1
+                if entry[1] > 0:
+                    return
+                del _SHARED_FOLDERS[identity]
+                break
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 def extract_fmu(path: str | Path, folder: Path | None = None) -> Path:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import ctypes
 import logging
-import shutil
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -27,7 +26,12 @@ from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SubsystemError
 from cosim.master import fmi_logging
-from cosim.master.extraction import extract_fmu, inspect_fmu
+from cosim.master.extraction import (
+    acquire_unzip_folder,
+    extract_fmu,
+    inspect_fmu,
+    release_unzip_folder,
+)
 from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
@@ -165,7 +169,10 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
     ----------
     path
         The ``.fmu`` file; checked with :func:`~cosim.master.extraction.inspect_fmu` and
-        extracted to a safe temporary folder (removed by :meth:`terminate`).
+        extracted to a safe temporary folder, which the instances of one file in a process
+        share unless its model description says ``canBeInstantiatedOnlyOncePerProcess``
+        (:func:`~cosim.master.extraction.acquire_unzip_folder`; removed by the last
+        instance's :meth:`terminate`).
     name
         Instance name.
     tolerate_warnings
@@ -191,6 +198,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             can_interpolate_inputs=bool(cs.canInterpolateInputs),
             provides_directional_derivatives=bool(cs.providesDirectionalDerivative),
         )
+        self._once_per_process = bool(cs.canBeInstantiatedOnlyOncePerProcess)
         self._unzip: Path | None = None
         self._fmu: FMU2Slave | None = None
         self._c = None
@@ -250,7 +258,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
     def setup(self, start_time: float, stop_time: float | None,
               start_values: Mapping[str, float | int | bool]) -> None:
         md = self.model_description
-        self._unzip = extract_fmu(self.path)
+        self._unzip = (extract_fmu(self.path) if self._once_per_process
+                       else acquire_unzip_folder(self.path))
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(self._unzip),
                               modelIdentifier=md.coSimulation.modelIdentifier,
                               instanceName=self.name)
@@ -440,7 +449,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
     def terminate(self) -> None:
         """Free the saved states and the instance (as far as FMI 2.0 still allows after an
         error), unload the library, also when ``fmi2Instantiate`` failed, drop the hot-path
-        closure and remove the unzip folder. Safe to call more than once."""
+        closure and give back the unzip folder (removed with its last user). Safe to call more
+        than once."""
         if self._fmu is not None and self._c is not None:
             self._release_all_states()
             try:
@@ -459,5 +469,5 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         fmi_logging.unregister(self.name, self._on_message)
         self._fmu = None
         if self._unzip is not None:
-            shutil.rmtree(self._unzip, ignore_errors=True)
+            release_unzip_folder(self._unzip)
             self._unzip = None

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import ctypes
 import logging
-import shutil
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping
@@ -42,7 +41,12 @@ from fmpy import fmi3
 from fmpy.fmi3 import FMU3Slave
 
 from cosim.errors import SubsystemError
-from cosim.master.extraction import extract_fmu, inspect_fmu
+from cosim.master.extraction import (
+    acquire_unzip_folder,
+    extract_fmu,
+    inspect_fmu,
+    release_unzip_folder,
+)
 from cosim.master.fmu import FmiCallError, FmuStateHandling, StepDiscardedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
@@ -205,7 +209,8 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
     path
         The ``.fmu`` file (``fmiVersion="3.0"``); checked with
         :func:`~cosim.master.extraction.inspect_fmu` (FMI 3.0 only) and extracted to a safe
-        temporary folder (removed by :meth:`terminate`).
+        temporary folder, shared by the instances of one file as for
+        :class:`~cosim.master.fmu.FmuSubsystem` (removed by the last one's :meth:`terminate`).
     name
         Instance name.
     tolerate_warnings
@@ -232,6 +237,8 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
             provides_directional_derivatives=(
                 flags.get("providesDirectionalDerivatives") in ("true", "1")),
         )
+        self._once_per_process = (flags.get("canBeInstantiatedOnlyOncePerProcess")
+                                  in ("true", "1"))
         self._unzip: Path | None = None
         self._fmu: FMU3Slave | None = None
         self._c = None
@@ -310,7 +317,8 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
               start_values: Mapping[str, float | int | bool | str]) -> None:
         md = self.model_description
         self._time = start_time
-        self._unzip = extract_fmu(self.path)
+        self._unzip = (extract_fmu(self.path) if self._once_per_process
+                       else acquire_unzip_folder(self.path))
         try:
             self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(self._unzip),
                                   modelIdentifier=md.coSimulation.modelIdentifier,
@@ -487,5 +495,5 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
         self.__dict__.pop("advance", None)  # the closure holds addresses in the library
         self._fmu = None
         if self._unzip is not None:
-            shutil.rmtree(self._unzip, ignore_errors=True)
+            release_unzip_folder(self._unzip)
             self._unzip = None

@@ -5,12 +5,17 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup fmus run test test-all lint clean
+.PHONY: setup fmus run test test-all lint clean distclean
 
-setup: $(STAMP)
+# A .venv whose interpreter no longer runs or that does not import this checkout's cosim
+# (a removed Python, a copied or moved checkout) is made again.
+setup:
+	@if ! $(BIN)/python -c 'import cosim, pathlib, sys; sys.exit(pathlib.Path(cosim.__file__).resolve().parents[1] != pathlib.Path.cwd().resolve())' >/dev/null 2>&1; then rm -f $(STAMP); fi
+	@$(MAKE) --no-print-directory $(STAMP)
 
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "cosim needs Python >= 3.11, $(PYTHON) is " + sys.version.split()[0] + ": make PYTHON=python3.11 ...")'
+	@if ! $(BIN)/python -c 'import sys' >/dev/null 2>&1; then echo "creating $(VENV)"; $(PYTHON) -m venv --clear $(VENV); fi
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
@@ -35,5 +40,9 @@ test-all: fmus
 lint: setup
 	$(BIN)/ruff check .
 
+# The environment and the built FMUs; results/ (the runs' output) is left alone.
 clean:
-	rm -rf $(VENV) fmus/build results
+	rm -rf $(VENV) fmus/build
+
+distclean: clean
+	rm -rf results

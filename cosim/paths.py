@@ -1,7 +1,8 @@
 """Where the project finds its files: repository root, FMU build output, shared data.
 
 The shared reference data (ground-motion records) are not part of the project; they are
-looked up in ``$COSIM_SHARED`` or in ``../shared`` beside the repository.
+looked up in ``$COSIM_SHARED`` when it is set (an empty value, or a folder that is not
+there, means there are none), else in ``../shared`` beside the repository.
 """
 
 from __future__ import annotations
@@ -22,12 +23,8 @@ DEFAULT_FMU_DIR = REPO_ROOT / "fmus" / "build"
 def shared_dir() -> Path | None:
     """Return the shared data folder, or ``None`` when it is not there."""
     env = os.environ.get("COSIM_SHARED")
-    candidates = [Path(env)] if env else []
-    candidates.append(REPO_ROOT.parent / "shared")
-    for path in candidates:
-        if path.is_dir():
-            return path
-    return None
+    path = (Path(env) if env else None) if env is not None else REPO_ROOT.parent / "shared"
+    return path if path is not None and path.is_dir() else None
 
 
 def ground_motion_dir() -> Path | None:

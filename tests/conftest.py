@@ -17,11 +17,14 @@ _LAYERS = ("unit", "reference", "integration", "faults")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    tests = Path(__file__).resolve().parent
     for item in items:
-        parts = Path(str(item.fspath)).parts
-        for layer in _LAYERS:
-            if layer in parts:
-                item.add_marker(getattr(pytest.mark, layer))
+        path = Path(str(item.fspath)).resolve()
+        if not path.is_relative_to(tests):
+            continue
+        layer = path.relative_to(tests).parts[0]  # the folder below tests/, not any above it
+        if layer in _LAYERS:
+            item.add_marker(getattr(pytest.mark, layer))
 
 
 @pytest.fixture(scope="session")
@@ -29,5 +32,6 @@ def managua_dir() -> Path:
     """Folder of the shared Managua ESSO records; skips the test when it is not there."""
     path = ground_motion_dir()
     if path is None:
-        pytest.skip("shared ground motions (../shared/ground-motions) not available")
+        pytest.skip("shared ground motions not available ($COSIM_SHARED/ground-motions, or "
+                    "../shared/ground-motions beside the repository)")
     return path

@@ -15,7 +15,7 @@ import pytest
 
 from cosim.batch import load_sweep, read_summary, run_sweep
 from cosim.batch.record import COMPLETED, flatten_metrics
-from cosim.batch.references import MissingFunctionError, resolve
+from cosim.batch.references import resolve
 from cosim.batch.store import SweepStore
 from cosim.batch.sweep import DEFAULT_METRICS, DEFAULT_RUNNER
 from cosim.paths import REPO_ROOT
@@ -25,17 +25,10 @@ QUICK = REPO_ROOT / "examples" / "quick.toml"
 pytestmark = pytest.mark.slow
 
 
-def _functions():
-    try:
-        return resolve(DEFAULT_RUNNER), resolve(DEFAULT_METRICS)
-    except MissingFunctionError as exc:
-        pytest.skip(str(exc))
-
-
 def test_four_real_cases_on_two_workers_equal_the_cases_run_one_by_one(tmp_path: Path):
-    runner, summary_metrics = _functions()
-    if not QUICK.exists():
-        pytest.skip(f"{QUICK} not there")
+    # a broken install (the runner not importable) or a missing example fails, not skips
+    runner, summary_metrics = resolve(DEFAULT_RUNNER), resolve(DEFAULT_METRICS)
+    assert QUICK.is_file(), QUICK
     sweep_path = tmp_path / "sweep.toml"
     sweep_path.write_text(
         f'[sweep]\nname = "real"\nbase = "{QUICK}"\n'

@@ -40,11 +40,28 @@ def legend_labels(runs: list[RunFile]) -> list[str]:
     ]
 
 
+def has_earthquake(case: str | None, earthquake_start_s: float | None) -> bool:
+    """True for a run under an earthquake: not case (i), with a start time. The rule by
+    which fig. 4 draws a run's spectra and the summary gives its spectral peaks."""
+    return case != "train-only" and earthquake_start_s is not None
+
+
+NO_RECORD_LABEL = "none"
+"""``record_label`` of a run without earthquake."""
+
+
 def record_caption(runs: list[RunFile]) -> str:
-    """``"Record: ..."`` naming the distinct record labels of the runs (synthetic marked)."""
+    """``"Record: ..."`` naming the distinct record labels of the runs with an earthquake
+    (synthetic marked); runs without one (label ``none``) are left out."""
     labels = []
     for run in runs:
         label = run.record_label
+        if not has_earthquake(run.case, run.earthquake_start_s) or label == NO_RECORD_LABEL:
+            continue
         if label and label not in labels:
             labels.append(label)
-    return "Record: " + ("; ".join(labels) if labels else "not recorded")
+    if labels:
+        return "Record: " + "; ".join(labels)
+    if runs and not any(has_earthquake(r.case, r.earthquake_start_s) for r in runs):
+        return "Record: none (no earthquake)"
+    return "Record: not recorded"

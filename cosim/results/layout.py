@@ -131,7 +131,10 @@ def vehicle_signals(number: int) -> list[SignalSpec]:
         SignalSpec(
             f"{g}/carbody_az",
             "m/s^2",
-            f"car-body floor vertical acceleration at ({points}), positive up",
+            f"car-body floor vertical acceleration at ({points}), canted track frame T "
+            "(z_T, normal to the track plane, positive up; includes the steady part in "
+            "curves, v^2/R*sin(phi) - g*(1 - cos(phi)), about 0.10 m/s^2 at the paper's speed and "
+            "cant)",
             columns=3,
         ),
         SignalSpec(

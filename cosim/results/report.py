@@ -6,22 +6,12 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-from cosim.results.figures import plot_runs
-from cosim.results.labels import legend_labels
+from cosim.results.figures import figure_captions, plot_runs
+from cosim.results.labels import legend_labels, record_caption
 from cosim.results.reader import RunFile
 from cosim.results.summary import run_summary, summary_rows
 
 REPORT_FILE = "report.html"
-
-FIGURE_CAPTIONS = {
-    "fig3": "Ground acceleration components (U-D, N-S, E-W) and their Fourier spectra.",
-    "fig4": "Bridge midpoint vertical and radial displacement for the analysis cases, with "
-    "Fourier spectra of the runs under the earthquake.",
-    "fig5": "Earthquake-timing study: bridge midpoint displacements for different earthquake "
-    "start times.",
-    "fig6": "Car-body accelerations of the first and fifth vehicles and the derailment and "
-    "offload factors, with the comfort limits and safety thresholds.",
-}
 
 _STYLE = """
 body { font-family: sans-serif; margin: 2em; max-width: 80em; color: #222; }
@@ -59,7 +49,8 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     try:
         figures = plot_runs(runs, out)
         summaries = [run_summary(r) for r in runs]
-        records = sorted({r.record_label for r in runs})
+        captions = figure_captions(runs)  # what the figures drew (window, vehicles)
+        record = record_caption(runs)  # runs without earthquake left out
         synthetic = any(r.attr("record_synthetic", False) for r in runs)
         notes = []
         if synthetic:
@@ -72,14 +63,14 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
             '<html lang="en"><head><meta charset="utf-8"><title>cosim report</title>',
             f"<style>{_STYLE}</style></head><body>",
             "<h1>Seismic train–bridge runs</h1>",
-            f"<p>Record: {html.escape('; '.join(records))}</p>",
+            f"<p>{html.escape(record)}</p>",
             *notes,
             "<h2>Summary</h2>",
             _table(runs, summaries),
             "<h2>Figures</h2>",
         ]
         for key, path in figures.items():
-            caption = html.escape(FIGURE_CAPTIONS[key])
+            caption = html.escape(captions[key])
             parts.append(
                 f'<figure><img src="{html.escape(path.name)}" alt="{caption}">'
                 f"<figcaption>{html.escape(path.name)}: {caption}</figcaption></figure>"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from cosim.results.labels import has_earthquake
 from cosim.results.metrics import run_metrics
 from cosim.results.reader import RunFile
 
@@ -17,13 +18,17 @@ def _macro_steps(run: RunFile) -> int:
 
 
 def _vehicle_peaks(vehicle: dict) -> dict:
-    """Per-vehicle peaks: car-body |a| [m/s²], max Q/P and ΔP/P [-] with wheel and time."""
+    """Per-vehicle peaks: car-body |a| [m/s²] with its signed value, max Q/P and ΔP/P [-],
+    with point or wheel and time."""
 
     def pick(section: str, value: str, where: str) -> dict | None:
         entry = vehicle.get(section)
         if not entry or entry.get(value) is None:
             return None
-        return {"max": entry[value], where: entry[where], "time_s": entry["time_s"]}
+        out = {"max": entry[value], where: entry[where], "time_s": entry["time_s"]}
+        if "value" in entry:  # a car-body peak: the signed acceleration at that sample
+            out["value"] = entry["value"]
+        return out
 
     return {
         "on_bridge_s": vehicle.get("on_bridge_s"),
@@ -95,14 +100,22 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
         ("earthquake start", _num(summary["earthquake_start_s"], ".3g", "s")),
     ]
     bridge = summary["bridge"] or {}
+    # the spectral peak only under an earthquake, as fig. 4 draws spectra: without one the
+    # deck deflects quasi-statically and the peak is the first bin above the search limit
+    quake = has_earthquake(summary.get("case"), summary.get("earthquake_start_s"))
     for direction in ("vertical", "radial"):
         entry = bridge.get(direction)
         if entry:
+            signed = entry.get("value_m", entry["peak_m"])
+            spectral = (
+                _num(entry["spectral_peak_hz"], ".3g", "Hz") if quake else "– (no earthquake)"
+            )
             rows.append(
                 (
                     f"bridge midpoint {direction} peak",
-                    f"{_num(entry['peak_m'], '.4g', 'm')} at {_num(entry['time_s'], '.3f', 's')}"
-                    f"; spectral peak {_num(entry['spectral_peak_hz'], '.3g', 'Hz')}",
+                    f"{_num(signed, '+.4g', 'm')} at {_num(entry['time_s'], '.3f', 's')}"
+                    f" (mean {_num(entry.get('mean_m'), '+.3g', 'm')})"
+                    f"; spectral peak {spectral}",
                 )
             )
     for key, name in (("carbody_vertical", "vertical"), ("carbody_lateral", "lateral")):
@@ -111,8 +124,9 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             rows.append(
                 (
                     f"car-body {name} acceleration peak",
-                    f"{entry['abs']:.3g} m/s² ({entry['vehicle']}, {entry['point']}, "
-                    f"t = {entry['time_s']:.3f} s; {_limit_note(entry, 'limit_mps2')})",
+                    f"{entry.get('value', entry['abs']):+.3g} m/s² ({entry['vehicle']}, "
+                    f"{entry['point']}, t = {entry['time_s']:.3f} s; "
+                    f"|a| {_limit_note(entry, 'limit_mps2')})",
                 )
             )
     for key, name in (("derailment", "max Q/P"), ("offload", "max ΔP/P")):
@@ -126,15 +140,19 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                 )
             )
     for group, peaks in summary.get("vehicles", {}).items():
-        values = [
-            f"{label} {_num(peaks[key]['max'] if peaks[key] else None, '.3g')}"
-            for key, label in (
-                ("carbody_vertical", "az"),
-                ("carbody_lateral", "ay"),
-                ("derailment", "Q/P"),
-                ("offload", "ΔP/P"),
-            )
-        ]
+        values = []
+        for key, label, unit in (
+            ("carbody_vertical", "az", "m/s²"),
+            ("carbody_lateral", "ay", "m/s²"),
+            ("derailment", "Q/P", ""),
+            ("offload", "ΔP/P", ""),
+        ):
+            peak = peaks[key]
+            if peak is None:
+                number = None
+            else:
+                number = peak.get("value", peak["max"]) if unit else peak["max"]
+            values.append(f"{label} {_num(number, '+.3g' if unit else '.3g', unit)}")
         rows.append((f"{group} peaks", ", ".join(values)))
     contact = summary["contact"]
     if contact is not None:

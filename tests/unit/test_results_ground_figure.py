@@ -13,7 +13,8 @@ from cosim.results.figures import ground, style
 def test_a_sinusoid_is_drawn_with_its_peak_and_its_frequency(tmp_path, monkeypatch):
     """2 m/s² at 3 Hz over 20 s sampled at 100 Hz: the history is drawn from the start time
     given, the panel names the peak in m/s² and g, the marked spectral peak is 3.00 Hz
-    (a bin of the 0.05 Hz grid), and the figure says what the record is."""
+    (a bin of the 0.05 Hz grid, the resolution given with it), and the figure says what
+    the record is."""
     saved = {}
     monkeypatch.setattr(style, "save", lambda fig, path: saved.setdefault("fig", fig) and path)
     dt, f0 = 0.01, 3.0
@@ -30,7 +31,7 @@ def test_a_sinusoid_is_drawn_with_its_peak_and_its_frequency(tmp_path, monkeypat
     title = history.get_title(loc="left")
     assert f"peak {peak:.2f} m/s² ({peak / STANDARD_GRAVITY_MPS2:.3f} g)" in title
     labels = spectrum.get_legend_handles_labels()[1]
-    assert "peak 3.00 Hz" in labels
+    assert "peak 3.00 Hz (smoothed, Δf = 0.05 Hz)" in labels
     assert fig.get_suptitle() == "Title\nRecord: test"
 
 

@@ -1,9 +1,11 @@
-"""Fig. 6: car-body accelerations of the first and fifth vehicles and their derailment and
-offload factors, with the comfort limits and safety thresholds drawn."""
+"""Fig. 6: car-body accelerations of the first and fifth vehicles (the last one of a shorter
+train, see :func:`chosen_vehicles`) and their derailment and offload factors, with the
+comfort limits and safety thresholds drawn. Panels are lettered across the rows, as the
+paper's caption reads: (a) first vehicle vertical, (b) second column vertical, (c) first
+vehicle lateral, ..."""
 
 from __future__ import annotations
 
-import itertools
 import warnings
 from pathlib import Path
 
@@ -25,6 +27,26 @@ def chosen_vehicles(runs: list[RunFile]) -> list[str]:
     return [groups[0]] if second == groups[0] else [groups[0], second]
 
 
+def vehicle_number(group: str) -> int:
+    """``vehicle_05`` → 5."""
+    return int(group.split("_")[1])
+
+
+def vehicles_text(groups: list[str]) -> str:
+    """``"vehicles 1 and 2"`` / ``"vehicle 1"``: the vehicles of :func:`chosen_vehicles`."""
+    numbers = [str(vehicle_number(g)) for g in groups]
+    if not numbers:
+        return "no vehicle"
+    if len(numbers) == 1:
+        return f"vehicle {numbers[0]}"
+    return "vehicles " + ", ".join(numbers[:-1]) + " and " + numbers[-1]
+
+
+def panel_letter(row: int, col: int, columns: int) -> str:
+    """Letter of the panel at (row, col), counted across the rows (a b / c d / ...)."""
+    return "abcdefghijklmnopqrstuvwxyz"[row * columns + col]
+
+
 def _max_over_wheels(factor: np.ndarray, on_bridge: np.ndarray) -> np.ndarray:
     """Largest factor over the wheels on the bridge per sample; NaN when none is on it."""
     masked = np.where(on_bridge, factor, np.nan)
@@ -41,23 +63,16 @@ def peak_point_history(time_s: np.ndarray, values: np.ndarray, on: np.ndarray) -
     return np.where(on, values[:, column], np.nan)
 
 
-def plot_vehicle_response(runs: list[RunFile], path: Path) -> Path:
-    """Fig. 6: rows vertical / lateral car-body acceleration [m/s²], derailment factor Q/P and
-    offload factor ΔP/P_static (largest over the wheels on the bridge); columns the first and
-    fifth vehicles; one line per run, drawn while the vehicle is on the bridge."""
+def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None = None) -> Path:
+    """Fig. 6: rows vertical (normal to the canted track plane) / lateral car-body
+    acceleration [m/s²], derailment factor Q/P and offload factor ΔP/P_static (largest over
+    the wheels on the bridge); columns the vehicles of :func:`chosen_vehicles`; one line per
+    run, drawn while the vehicle is on the bridge; panels lettered across the rows. The
+    limit lines always lie inside the axes. ``styles``: a :func:`style.run_styles` mapping
+    shared with figs. 4 and 5."""
     groups = chosen_vehicles(runs)
     fig, axes = style.new_figure(4, len(groups), row_in=2.4)
-    colors = ["black", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
-    lines = list(
-        zip(
-            runs,
-            itertools.cycle(style.TIMING_STYLES),
-            itertools.cycle(colors),
-            legend_labels(runs),
-            strict=False,
-        )
-    )
-    letters = iter("abcdefghijklmnop")
+    lines = list(zip(runs, style.styles_for(runs, styles), legend_labels(runs), strict=True))
     rows = (
         ("carbody_az", "vertical acceleration [m/s²]", metrics.VERTICAL_COMFORT_LIMIT_MPS2),
         ("carbody_ay", "lateral acceleration [m/s²]", metrics.LATERAL_COMFORT_LIMIT_MPS2),
@@ -67,7 +82,7 @@ def plot_vehicle_response(runs: list[RunFile], path: Path) -> Path:
     for col, group in enumerate(groups):
         for row, (what, ylabel, limit) in enumerate(rows):
             ax = axes[row, col]
-            for run, linestyle, color, label in lines:
+            for run, line, label in lines:
                 if group not in run.vehicle_groups():
                     continue
                 on = run.signal(f"{group}/on_bridge").astype(bool)
@@ -85,20 +100,22 @@ def plot_vehicle_response(runs: list[RunFile], path: Path) -> Path:
                     y = _max_over_wheels(
                         metrics.offload_factor(run.signal(f"{group}/P"), P_static), on
                     )
-                ax.plot(run.time, y, linestyle=linestyle, color=color, linewidth=0.8, label=label)
+                ax.plot(run.time, y, linewidth=0.8, label=label, **line)
             symmetric = what.startswith("carbody")
             style.limit_lines(
                 ax, (limit, -limit) if symmetric else (limit,), "comfort limit / safety threshold"
             )
             ax.set_ylabel(ylabel)
-            number = int(group.split("_")[1])
-            style.panel(ax, next(letters), f"vehicle {number}")
+            letter = panel_letter(row, col, len(groups))
+            style.panel(ax, letter, f"vehicle {vehicle_number(group)}")
         axes[-1, col].set_xlabel("time [s] (0: first vehicle enters the bridge)")
     style.figure_legend(fig, axes[0, 0], columns=len(runs) + 1)
     style.caption(
         fig,
-        "Car-body accelerations (floor point with the peak) and running-safety factors "
-        "(largest over the wheels on the bridge)",
+        f"Car-body accelerations of {vehicles_text(groups)} (floor point with the peak) and "
+        "running-safety factors (largest over the wheels on the bridge)\n"
+        "vertical: normal to the canted track plane, lateral: in it, both with their steady "
+        "part in the curve",
         record_caption(runs),
     )
     return style.save(fig, path)

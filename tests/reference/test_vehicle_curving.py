@@ -60,8 +60,10 @@ def test_balance_speed_leaves_no_net_lateral_force(params, curve):
 def test_wheelsets_run_outwards_and_outer_wheels_carry_more(params, curve):
     """Above the balance speed the outer (right) wheels are loaded more than the inner ones
     and the wheelsets shift outwards (y < 0) to roll on larger outer radii; the floor feels the
-    uncompensated lateral acceleration (within 5 %: the car body rolls outwards on its
-    suspension, which adds g·roll)."""
+    uncompensated lateral acceleration v²/R·cos θ − g·sin θ, measured along the canted track
+    frame T (so the car body's roll on its suspension does not enter), within 2e-3: a floor
+    point lies above the rails, on a radius shorter by about its height times sin θ (5.1e-4
+    of the value measured)."""
     v = 120 / 3.6
     model, state, forces = _equilibrium(params, curve, v)
     p = forces.vertical_load
@@ -69,7 +71,7 @@ def test_wheelsets_run_outwards_and_outer_wheels_carry_more(params, curve):
     for w in range(1, 5):
         assert state.q[model.dof_names.index(f"wheelset{w}.y")] < 0
     a_unc = v**2 / RADIUS * np.cos(CANT) - G * np.sin(CANT)
-    np.testing.assert_allclose(forces.floor_acceleration[:, 0], a_unc, rtol=0.05)
+    np.testing.assert_allclose(forces.floor_acceleration[:, 0], a_unc, rtol=2e-3)
 
 
 def test_bogies_steer_the_rails_as_rigid_bogie_curving_predicts(params, curve):

@@ -64,10 +64,13 @@ def _load(fmu: InterfaceFMU, s: float, speed: float, fz: float) -> None:
     (0.3, {}), (0.5, {}), (0.5, {"integrator": "modal", "n_modes": 30})])
 def test_bridge_fmu_reproduces_fryba(beam_file, alpha, options):
     """A constant force crossing the undamped beam: the peak midspan deflection over the
-    crossing matches Frýba's series within 2 % (the acceptance bound; the 1 m mesh and
-    h = L/(c·400) Newmark steps give errors near 0.1 %), and so does the whole history
-    (largest difference within 2 % of the peak). Also with the modal integrator on 30
-    modes (the omitted vertical modes contribute below 1/n⁴ ≈ 1e-4 of the first)."""
+    crossing matches Frýba's series, and so does the whole history. Also with the modal
+    integrator on 30 modes (the omitted vertical modes contribute below 1/n⁴ ≈ 1e-4 of the
+    first). The acceptance bound is 2 %; the 1 m mesh and h = L/(c·400) Newmark steps give
+    far less. Measured: peak 0.6e-4, 1.5e-4 and 0.2e-4 low, history within 5.5e-4, 2.5e-4
+    and 4.4e-4 of the peak (α = 0.3, 0.5, 0.5 modal). Asserted: peak within 1e-3, history
+    within 2e-3, as in tests/reference/test_bridge_beams.py (0.3 %), so that a percent-level
+    regression through the FMU (a wrong load position or time of the inputs) fails."""
     speed = alpha * OMEGA1 * SPAN / np.pi
     steps = 400
     h = SPAN / speed / steps
@@ -84,8 +87,8 @@ def test_bridge_fmu_reproduces_fryba(beam_file, alpha, options):
     t = np.arange(1, steps + 1) * h
     static = FORCE * SPAN**3 / (48 * EI)
     exact = fryba_midspan(t, alpha, speed)
-    assert -mid.min() / static == pytest.approx(exact.max() / static, rel=0.02)
-    assert np.max(np.abs(-mid - exact)) < 0.02 * exact.max()
+    assert -mid.min() / static == pytest.approx(exact.max() / static, rel=1e-3)
+    assert np.max(np.abs(-mid - exact)) < 2e-3 * exact.max()
 
 
 def _outputs(fmu: InterfaceFMU) -> np.ndarray:

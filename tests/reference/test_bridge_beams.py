@@ -24,15 +24,21 @@ def _ss_beam(n_elements: int = 15) -> BridgeParameters:
 
 
 def test_simply_supported_frequencies_match_closed_form():
-    """First five vertical bending frequencies within 0.5 % (15 Hermitian elements with
-    consistent mass converge from above as h⁴; mode 5 is then about 0.1 % high)."""
+    """First five vertical bending frequencies: 15 Hermitian elements with consistent mass
+    converge from above as (n·h/L)⁴, so the relative error of mode n is c·n⁴ with one
+    constant c. Measured: 1.33e-6, 2.13e-5, 1.07e-4, 3.35e-4, 8.10e-4 for n = 1…5, i.e.
+    c = 1.33e-6…1.30e-6. Asserted: every error positive (from above) and below 2e-6·n⁴ (a
+    margin of 1.5 on c), which holds mode 1 to 2e-6 where a flat 0.5 % would not notice a
+    wrong mass or stiffness of a few per mille."""
     model = BridgeModel(_ss_beam(), damping=None)
     modes = model.modes(20)
     vertical = [f for f, d in zip(modes.frequencies_hz, modes.directions, strict=True)
                 if d == "vertical"][:5]
     n = np.arange(1, 6)
     exact = n**2 * np.pi / (2 * L**2) * np.sqrt(E * I / MU)
-    np.testing.assert_allclose(vertical, exact, rtol=5e-3)
+    error = np.asarray(vertical) / exact - 1.0
+    assert np.all(error > 0.0), error
+    np.testing.assert_array_less(error, 2e-6 * n**4)
 
 
 def fryba_midspan(t: np.ndarray, alpha: float, force: float, n_terms: int = 60) -> np.ndarray:
@@ -103,8 +109,14 @@ def _two_span(n_per_span: int = 12) -> BridgeModel:
 
 def test_two_span_uniform_load_deflection_and_reactions():
     """Uniform load from a uniform vertical ground acceleration (q = μ·a_g): Hermitian
-    elements reproduce the quartic deflection at the nodes exactly for consistent loads, so
-    0.5 % is generous; reactions from K_full·u − f_full at the supports."""
+    elements reproduce the quartic deflection at the nodes exactly for consistent loads;
+    between them (most of the 31 points are not nodes of the 2.5 m mesh) the cubic Hermite
+    interpolant of the quartic misses it by (q/EI)·ξ²(h − ξ)²/24 ≤ q·h⁴/(384·EI) (at an
+    element's middle), 3.3e-7 m or 2.3e-5 of the peak. Measured: 0.99964 of that bound,
+    which is the factor (1 − (2d/h)²)² of x = 8.733 m, d = 0.017 m off an element's middle;
+    asserted below the bound: the 1.2e-10 m left is 1e-8 of the peak.
+    Reactions from K_full·u − f_full at the supports are statically exact for consistent
+    loads: measured 7e-14 relative, asserted 1e-9."""
     model = _two_span()
     a_up = 9.81
     q = MU * a_up  # downward load per length [N/m] for an upward ground acceleration
@@ -113,7 +125,9 @@ def test_two_span_uniform_load_deflection_and_reactions():
     w = model.deck_displacement(u, x)[:, 2]
     xs = np.where(x <= L, x, 2 * L - x)
     exact = -q * xs * (L**3 - 3 * L * xs**2 + 2 * xs**3) / (48 * E * I)
-    np.testing.assert_allclose(w, exact, rtol=5e-3, atol=5e-3 * np.abs(exact).max())
+    h = L / 12  # element length of _two_span()
+    assert np.allclose(np.diff(model.mesh.deck_sigma), h)
+    assert np.max(np.abs(w - exact)) <= (1 + 1e-6) * q * h**4 / (384 * E * I)
 
     k_full, m_full = assemble_full(model.mesh)
     u_full = model.mesh.transformation @ u
@@ -124,7 +138,7 @@ def test_two_span_uniform_load_deflection_and_reactions():
     supports = [node for node, _ in model.mesh.restraints]
     reactions = residual[supports, 2]  # K·u = f + R: the support reactions R, up
     np.testing.assert_allclose(reactions, [3 * q * L / 8, 10 * q * L / 8, 3 * q * L / 8],
-                               rtol=5e-3)
+                               rtol=1e-9)
 
 
 def test_two_span_point_loads_on_the_rail_match_ground_load():

@@ -125,8 +125,11 @@ def test_midpoint_signs_follow_the_conventions(paper):
 
 def test_modal_integrator_with_many_modes_matches_full_under_ground_motion(paper):
     """Under a smooth three-component ground acceleration pulse the deck midpoint response
-    of the modal integrator with all modes below 30 Hz agrees with the full integrator to
-    1 % of the peak (higher modes carry negligible seismic mass at these frequencies)."""
+    of the modal integrator with all modes below 30 Hz agrees with the full integrator
+    (higher modes carry little seismic mass at these frequencies). Measured: vertical
+    2.8e-3 of its peak (the vertical ground motion keeps some mass in modes above 30 Hz),
+    radial 1.4e-6. Asserted: 5e-3 and 1e-5 of the peaks, where a single 1 % bound for both
+    would not notice a lost or mis-scaled lateral mode."""
     full = BridgeModel(paper)
     modal = BridgeModel(paper, integrator="modal", cutoff_hz=30.0)
     h = 0.01
@@ -141,5 +144,5 @@ def test_modal_integrator_with_many_modes_matches_full_under_ground_motion(paper
         rf.append(full.midpoint_displacement(sf))
         rm.append(modal.midpoint_displacement(sm))
     rf, rm = np.array(rf), np.array(rm)
-    for c in range(2):
-        assert np.max(np.abs(rf[:, c] - rm[:, c])) < 0.01 * np.max(np.abs(rf[:, c]))
+    for c, bound in ((0, 5e-3), (1, 1e-5)):  # midpoint_displacement: vertical, radial
+        assert np.max(np.abs(rf[:, c] - rm[:, c])) < bound * np.max(np.abs(rf[:, c])), c

@@ -72,7 +72,10 @@ def test_hertz_contact_follows_rigid_contact(params, straight, h):
     hertz = _rail_response(VehicleModel(params, straight, 120 / 3.6, 100.0, contact="hertz"), h)
     offset = np.mean(hertz[:, 0] - rigid[:, 0])
     approach = params.hertz_coefficient * (params.total_mass * 9.81 / 8) ** (2 / 3)
-    assert offset == pytest.approx(-approach, rel=0.05)  # the static Hertz approach
+    # the static Hertz approach G·P^(2/3): the mean over the window differs from it by the
+    # curvature of P^(2/3) under the 5 Hz load swing, measured 0.10 % (h = 1 ms) and 0.15 %
+    # (5 ms); 0.5 % holds while a wrong exponent or coefficient (percent level) fails
+    assert offset == pytest.approx(-approach, rel=5e-3)
     hertz[:, 0] -= offset
     for col in range(2):
         span = np.ptp(rigid[:, col])

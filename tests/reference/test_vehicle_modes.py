@@ -49,9 +49,14 @@ def _mode(params, name):
 
 def test_bounce_and_pitch_match_the_hand_calculation(params):
     """Acceptance: bounce = two-stage model (car body, both bogies, secondary 4·k2, primary
-    8·k1); pitch = car-body pitch I_y with the bogies' antisymmetric bounce (arm 9 m). Within
-    2 % (the 18-DOF model adds the weak pitch–longitudinal coupling of the secondary springs'
-    height and the preload's geometric stiffness, both ~0.3 %)."""
+    8·k1); pitch = car-body pitch I_y with the bogies' antisymmetric bounce (arm 9 m).
+
+    Bounce is decoupled from every other coordinate by the fore–aft and left–right symmetry
+    of the level vehicle, so the 18-DOF eigenvalue equals the two-stage root to round-off
+    (measured 1e-13 relative; asserted 1e-9). Pitch carries the weak pitch–longitudinal
+    coupling of the secondary springs' height and the preload's geometric stiffness, which
+    the hand model leaves out: measured +0.155 %, asserted within 0.5 % (a wrong arm, spring
+    count or inertia moves it by several per cent)."""
     m, k, _ = _hand_bounce(params)
     bounce = _lowest_frequency(m, k)
     a = params.bogie_semi_spacing
@@ -59,8 +64,8 @@ def test_bounce_and_pitch_match_the_hand_calculation(params):
     m_p = np.diag([params.car_inertia_y, 2 * params.bogie_mass])
     k_p = np.array([[k2 * a * a, -k2 * a], [-k2 * a, k1 + k2]])
     pitch = _lowest_frequency(m_p, k_p)
-    assert _mode(params, "car-body bounce").frequency_hz == pytest.approx(bounce, rel=0.02)
-    assert _mode(params, "car-body pitch").frequency_hz == pytest.approx(pitch, rel=0.02)
+    assert _mode(params, "car-body bounce").frequency_hz == pytest.approx(bounce, rel=1e-9)
+    assert _mode(params, "car-body pitch").frequency_hz == pytest.approx(pitch, rel=5e-3)
 
 
 def _car_bounce_amplitude(model, frequency, amplitude=1e-3, h=0.01, duration=8.0):
@@ -88,8 +93,9 @@ def _car_bounce_amplitude(model, frequency, amplitude=1e-3, h=0.01, duration=8.0
 def test_harmonic_rail_motion_resonates_at_the_bounce_frequency(params):
     """Rail motion of 1 mm at 0.6, 1 and 1.6 × the bounce frequency (8 s, h = 10 ms, rigid
     contact with the rail's displacement, velocity and acceleration as inputs): the car body's
-    amplitude ratio equals the damped two-stage transmissibility within 2 % (BDF2 at
-    ωh ≤ 0.09 loses < 1 % amplitude) and peaks at the bounce frequency."""
+    amplitude ratio equals the damped two-stage transmissibility within 1 % (BDF2 at
+    ωh ≤ 0.09 loses < 1 % amplitude: its amplitude error grows as (ωh)², measured +0.07 %,
+    −0.12 % and −0.72 % at the three frequencies) and peaks at the bounce frequency."""
     line = Alignment.circular(np.inf, 3000.0).track(0.0)
     model = VehicleModel(params, line, 120 / 3.6, 100.0)
     f_b = _mode(params, "car-body bounce").frequency_hz
@@ -100,7 +106,7 @@ def test_harmonic_rail_motion_resonates_at_the_bounce_frequency(params):
         base = np.array([0.0, k[1, 1] - k[0, 0] + 1j * w * (c[1, 1] - c[0, 0])])
         expected = abs(np.linalg.solve(-w * w * m + 1j * w * c + k, base)[0])
         got = _car_bounce_amplitude(model, factor * f_b) / 1e-3
-        assert got == pytest.approx(expected, rel=0.02)
+        assert got == pytest.approx(expected, rel=0.01)
         ratios.append(got)
     assert ratios[1] > ratios[0] and ratios[1] > ratios[2]
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -80,11 +83,19 @@ def test_missing_runner_is_named_in_the_error():
 
 
 def test_default_runner_is_resolved_only_when_asked(tmp_path):
-    """Importing cosim.batch does not need the study package; asking for it names it."""
-    try:
-        resolve(DEFAULT_RUNNER)
-    except MissingFunctionError as exc:
-        assert DEFAULT_RUNNER in str(exc)
+    """Importing cosim.batch (its package, sweep, case and references) does not import the
+    study package: checked in a fresh interpreter, since this one may have imported it for
+    other tests. Asked for, the default runner is the study's run_scenario_file; a runner
+    whose module is missing fails the case and is named in its error."""
+    code = ("import sys, cosim.batch, cosim.batch.sweep, cosim.batch.case, "
+            "cosim.batch.references; "
+            "print(sorted(m for m in sys.modules if m.startswith('cosim.study')))")
+    fresh = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True, timeout=120)
+    assert fresh.stdout.strip() == "[]", fresh.stdout
+    from cosim.study.run import run_scenario_file
+
+    assert resolve(DEFAULT_RUNNER) is run_scenario_file
     record = run_case(_case(**{"train.speed_kmh": 120}), PAPER, str(tmp_path),
                       "cosim.no_such_study.run:run_scenario_file", METRICS)
     assert record.status == FAILED and "MissingFunctionError" in record.error

@@ -82,12 +82,30 @@ def test_method_is_unbiased_over_seeds():
     np.testing.assert_allclose(np.median(frequencies, axis=0), FREQUENCY_HZ, rtol=0.06)
 
 
+def _clough_penzien_gain(f_hz: np.ndarray, f_g: float, zeta_g: float) -> np.ndarray:
+    """|H_KT·H_CP| at f [Hz], written out from the formulas of the synthetic module's
+    docstring (not through its code): r = f/f_g, r_f = f/(0.1·f_g), ζ_f = 0.7,
+    |H_KT|² = (1 + (2ζ_g r)²)/((1 − r²)² + (2ζ_g r)²), |H_CP| = r_f²/|1 − r_f² + 2iζ_f r_f|."""
+    r, r_f = f_hz / f_g, f_hz / (0.1 * f_g)
+    kanai_tajimi = np.sqrt((1 + (2 * zeta_g * r) ** 2)
+                           / ((1 - r**2) ** 2 + (2 * zeta_g * r) ** 2))
+    high_pass = r_f**2 / np.sqrt((1 - r_f**2) ** 2 + (2 * 0.7 * r_f) ** 2)
+    return kanai_tajimi * high_pass
+
+
 def test_filter_peak_is_placed_at_the_target():
-    """The Kanai–Tajimi frequency is chosen so that |H_KT·H_CP| peaks at the target
-    (bounded scalar search, xatol 1e-6 Hz)."""
+    """The Kanai–Tajimi frequency is chosen so that |H_KT·H_CP| peaks at the target. The
+    gain is evaluated independently (closed form above) on a grid of 1e-6 relative spacing
+    over 0.5–1.5 × the target: its maximum lies at the target to the grid (measured: on the
+    grid point of the target itself; f_g = 1.02135 × the target). The peak moves with f_g
+    (the filter depends on f/f_g only), so 2e-6 holds f_g to 2e-6; the module's own search
+    (filter_peak_frequency, xatol 1e-6 Hz) agrees to 1e-7."""
     for target in (2.3, 5.8):
         f_g = ground_frequency_for_peak(target, 0.15)
-        assert filter_peak_frequency(f_g, 0.15) == pytest.approx(target, rel=1e-4)
+        f = target * np.linspace(0.5, 1.5, 1_000_001)
+        peak = f[np.argmax(_clough_penzien_gain(f, f_g, 0.15))]
+        assert peak == pytest.approx(target, rel=2e-6)
+        assert filter_peak_frequency(f_g, 0.15) == pytest.approx(target, rel=1e-6)
 
 
 def test_envelope_gives_the_expected_arias_duration():

@@ -96,6 +96,7 @@ def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
 def _execute(case: Case, base: Scenario, store: SweepStore, runner_ref: str,
              metrics_ref: str, base_dir: str | Path | None) -> dict[str, Any]:
     store.result_path(case.case_id).unlink(missing_ok=True)  # of an earlier attempt
+    store.record_path(case.case_id).unlink(missing_ok=True)  # its failure, now re-run
     scenario_path = write_case_scenario(case, base, store, base_dir)
     partial = store.partial_path(case.case_id)
     partial.unlink(missing_ok=True)

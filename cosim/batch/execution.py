@@ -187,14 +187,20 @@ class _Summary:
         return write_summary(self.store.root, self.rows(), self.sweep.parameter_keys,
                              self.attrs)
 
-    def pick_up_finished(self, cases: list[Case]) -> None:
-        """Add records that workers wrote but that were not collected (after an interrupt)."""
+    def pick_up_finished(self, cases: list[Case], collected: set[str]) -> None:
+        """For the ``cases`` of this run not ``collected`` (after an interrupt or a failure
+        to start), what their record files say now: a record a worker wrote, an earlier
+        run's failure when the case did not start again (a worker removes it when it
+        starts the case), else pending."""
         for case in cases:
-            if case.case_id not in self.records:
-                record = self.store.read_record(case.case_id)
-                if record is not None and record.status in (COMPLETED, FAILED) and (
-                        record.status == FAILED or self.store.completed_record(case.case_id)):
-                    self.records[case.case_id] = record
+            if case.case_id in collected:
+                continue
+            record = self.store.read_record(case.case_id)
+            if record is not None and record.status in (COMPLETED, FAILED) and (
+                    record.status == FAILED or self.store.completed_record(case.case_id)):
+                self.records[case.case_id] = record
+            else:
+                self.records.pop(case.case_id, None)
 
 
 def run_sweep(
@@ -236,9 +242,10 @@ def run_sweep(
     resolve(sweep.runner, "case runner")
     store = SweepStore(Path(out_dir).resolve())
     store.create()
-    records, todo = _split_done(sweep, store)
+    records, earlier, todo = _split_done(sweep, store)
     skipped = tuple(records)
-    summary = _Summary(sweep, store, records)
+    summary = _Summary(sweep, store, {**earlier, **records})
+    records = summary.records
     paths = summary.write()
     ran: list[str] = []
     logger.info("sweep %s: %d cases, %d done, %d to run", sweep.name, len(sweep.cases),
@@ -256,7 +263,7 @@ def run_sweep(
                         records[case.case_id] = _collect(future, case, store)
                         ran.append(case.case_id)
                         bar.update(1)
-                        failed = sum(r.status == FAILED for r in records.values())
+                        failed = sum(records[c].status == FAILED for c in ran)
                         bar.set_postfix_str(f"failed {failed}")
                         summary.write()
                 except BaseException:
@@ -264,7 +271,7 @@ def run_sweep(
                     raise
         finally:
             bar.close()
-            summary.pick_up_finished(todo)
+            summary.pick_up_finished(todo, set(ran))
             paths = summary.write()
     return SweepOutcome(summary.rows(), skipped, tuple(ran), *paths)
 
@@ -289,18 +296,24 @@ def _finished_in_turn(futures: dict[Future, Case], interrupt: DeferredInterrupt
             time.sleep(POLL_S)
 
 
-def _split_done(sweep: Sweep, store: SweepStore) -> tuple[dict[str, CaseRecord], list[Case]]:
-    """Records of the cases that are done, and the cases to run (their stale records gone)."""
+def _split_done(sweep: Sweep, store: SweepStore
+                ) -> tuple[dict[str, CaseRecord], dict[str, CaseRecord], list[Case]]:
+    """Records of the cases that are done, the earlier failures of the others (kept, and
+    shown in the summary, until a worker starts the case again and removes them), and the
+    cases to run."""
     records: dict[str, CaseRecord] = {}
+    earlier: dict[str, CaseRecord] = {}
     todo: list[Case] = []
     for case in sweep.cases:
         done = store.completed_record(case.case_id)
         if done is not None:
             records[case.case_id] = done
-        else:
-            store.record_path(case.case_id).unlink(missing_ok=True)
-            todo.append(case)
-    return records, todo
+            continue
+        previous = store.read_record(case.case_id)
+        if previous is not None and previous.status == FAILED:
+            earlier[case.case_id] = previous
+        todo.append(case)
+    return records, earlier, todo
 
 
 def _submit(client: Client, sweep: Sweep, store: SweepStore, cases: list[Case],

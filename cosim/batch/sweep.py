@@ -141,7 +141,9 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
     Returns
     -------
     list
-        Python ints when start, stop and step are all integers, floats otherwise.
+        Python ints when start, stop and step are all integers, or with ``num`` when start
+        and stop are integers and every value is a whole number (``{start = 1, stop = 9,
+        num = 5}``: 1, 3, 5, 7, 9); floats otherwise.
     """
     allowed = {"start", "stop", "step", "num"}
     unknown = sorted(set(spec) - allowed)
@@ -161,7 +163,11 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
         if not isinstance(num, int) or isinstance(num, bool) or num < 1:
             problems.append(f"parameters.{key}: num must be a positive integer, got {num!r}")
             return []
-        return [float(v) for v in np.linspace(start, stop, num)]
+        values = [float(v) for v in np.linspace(start, stop, num)]
+        whole = all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop))
+        if whole and all(v == round(v) for v in values):
+            return [round(v) for v in values]
+        return values
     step = spec["step"]
     if not _number(step) or step == 0 or (stop - start) * step < 0:
         problems.append(f"parameters.{key}: step {step!r} does not lead from {start} to {stop}")

@@ -178,13 +178,15 @@ def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
     exit_ = (approach + on_bridge + rear_wheel - first) / v
     h = scenario.solver.step_s
     duration = scenario.solver.duration_s
+    # the last grid instant with the last wheel still on the bridge: one step later no
+    # wheel is on it and the rail inputs of every vehicle drop to zero, which a relative
+    # convergence measure cannot judge
+    whole = math.ceil(exit_ / h - 1e-9) - 1
     if duration is not None and entry + duration < exit_:  # RunPlan.cut_by_duration
-        n_steps = math.ceil((entry + duration) / h - 1e-9)
+        # never past the whole passage's last step (a cut just short of the exit time)
+        n_steps = min(math.ceil((entry + duration) / h - 1e-9), whole)
     else:
-        # the last grid instant with the last wheel still on the bridge: one step later
-        # no wheel is on it and the rail inputs of every vehicle drop to zero, which a
-        # relative convergence measure cannot judge
-        n_steps = math.ceil(exit_ / h - 1e-9) - 1
+        n_steps = whole
     n_steps = max(1, n_steps)
     train_length = (train.vehicles - 1) * train.spacing_m + vehicle.vehicle_length
     approach_sigma = (approach - first + train_length) / scale + LINE_MARGIN_M

@@ -137,3 +137,32 @@ def test_the_local_workers_run_blas_on_one_thread(client):
     per_worker = client.run(_blas_threads)
     assert len(per_worker) == 2
     assert all(threads and set(threads) == {1} for threads in per_worker.values())
+
+
+def test_earlier_failures_survive_a_rerun_that_starts_no_case(tmp_path, client, monkeypatch):
+    """A failed case's record (error, traceback) stays, in its file and in the summary, when
+    the next run cannot start (here: the cluster cannot be made); only a worker starting the
+    case again removes it. Before, every record not completed was deleted first."""
+    from cosim.batch import execution
+
+    sweep = load_sweep(write_sweep(tmp_path, '"train.speed_kmh" = [120, -80]\n'))
+    run_sweep(sweep, tmp_path / "out", client=client)
+    broken = sweep.cases[1].case_id
+    store = SweepStore(tmp_path / "out")
+    assert store.read_record(broken).status == FAILED
+
+    def no_cluster(*args, **kwargs):
+        raise OSError("no scheduler at tcp://nowhere:8786")
+
+    monkeypatch.setattr(execution, "_client_for", no_cluster)
+    with pytest.raises(OSError, match="no scheduler"):
+        run_sweep(sweep, tmp_path / "out")
+    record = store.read_record(broken)
+    assert record.status == FAILED and "must be positive" in record.error
+    table = read_summary(tmp_path / "out" / "summary.h5")
+    assert table.row(broken)["status"] == FAILED
+    assert "must be positive" in table.row(broken)["error"]
+    monkeypatch.undo()
+    again = run_sweep(sweep, tmp_path / "out", client=client)  # re-run: the case runs again
+    assert again.ran == (broken,)
+    assert store.read_record(broken).status == FAILED

@@ -69,6 +69,25 @@ def test_linspace_range_matches_numpy():
     assert problems == []
 
 
+def test_a_whole_number_linspace_of_integers_stays_integer(tmp_path):
+    """{start = 1, stop = 9, num = 5} is 1, 3, 5, 7, 9 as ints, so an integer key such as
+    train.vehicles takes it (as floats every case failed: "expected an integer, got float");
+    integers that do not divide evenly stay floats."""
+    problems: list[str] = []
+    got = expand_range({"start": 1, "stop": 9, "num": 5}, "k", problems)
+    assert got == [1, 3, 5, 7, 9] and all(type(v) is int for v in got)
+    assert expand_range({"start": 1, "stop": 2, "num": 3}, "k", problems) == [1.0, 1.5, 2.0]
+    assert problems == []
+    path = tmp_path / "sweep.toml"
+    path.write_text(f'[sweep]\nname = "n"\nbase = "{PAPER}"\n'
+                    '[parameters]\n"train.vehicles" = {start = 1, stop = 3, num = 3}\n',
+                    encoding="utf-8")
+    sweep = load_sweep(path)
+    for case in sweep.cases:
+        load_scenario(PAPER).with_overrides(case.overrides)  # an int: accepted
+    assert [c.overrides["train.vehicles"] for c in sweep.cases] == [1, 2, 3]
+
+
 def test_every_problem_of_a_sweep_file_is_reported_at_once(tmp_path):
     data = {
         "sweep": {"name": "s", "base": str(PAPER), "mode": "diagonal", "colour": "red",

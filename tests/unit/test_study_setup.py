@@ -104,6 +104,18 @@ def test_duration_cuts_the_run_and_start_time_counts_from_entry(paper):
     assert plan.n_steps == 13 and plan.window_end_s == pytest.approx(0.11, abs=1e-12)
 
 
+def test_a_cut_just_short_of_the_exit_stops_on_the_whole_passage_last_step(paper):
+    """The whole paper passage (5 ms) is 2741 steps, the last instant before the last wheel
+    leaves at 13.706 s. A duration ending 1 ms before that exit would round up to step 2742,
+    past the exit; the run stops at 2741 like the whole passage."""
+    whole = plan_run(paper.with_overrides({"solver.step_s": 0.005}))
+    assert whole.n_steps == 2741
+    short = whole.exit_time_s - whole.entry_time_s - 0.001
+    cut = plan_run(paper.with_overrides({"solver.step_s": 0.005, "solver.duration_s": short}))
+    assert cut.n_steps == 2741
+    assert cut.stop_time_s < cut.exit_time_s
+
+
 def test_window_end_stored_in_the_run_file_is_the_window_run(paper):
     """``window_end_s`` of the run file: 3.0 s for examples/quick.toml (duration_s = 3, its
     last sample at τ = 3.0 s), not the 7.556 s the two vehicles would take to leave; the

@@ -206,6 +206,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._states: dict[int, ctypes.c_void_p] = {}
         self._next_state = 0
         self._last_message = ""
+        self._errors_logged: list[str] = []
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
         self._get: list[_Transfer] = []
@@ -224,6 +225,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
     def _on_message(self, status: int, text: str) -> None:
         self._last_message = text
+        if status >= fmi2.fmi2Error:
+            self._errors_logged.append(text)
         level = (logging.INFO if status <= fmi2.fmi2Warning
                  else logging.WARNING if status == fmi2.fmi2Discard else logging.ERROR)
         log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES[min(status, 5)], text)
@@ -380,8 +383,16 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             self._check(_SET[t], self._function(_SET[t])(self._c, vrs, len(items), vals))
 
     def initialize(self) -> None:
+        """Leave initialisation mode. An FMU that logs an error while initialising fails
+        here even when ``fmi2ExitInitializationMode`` returns fmi2OK: pythonfmu slaves
+        cannot return an error from initialisation, so they log it (and would refuse every
+        step, which a retry policy would halve in vain)."""
+        self._errors_logged.clear()
         self._check("fmi2ExitInitializationMode",
                     self._function("fmi2ExitInitializationMode")(self._c))
+        if self._errors_logged:
+            raise SubsystemError(self.name, "fmi2ExitInitializationMode", self._time,
+                                 "; ".join(self._errors_logged))
 
     def set_inputs(self) -> None:
         self._refuse_if_failed("fmi2SetReal")

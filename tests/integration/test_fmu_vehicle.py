@@ -116,6 +116,29 @@ def test_vehicle_fmu_refuses_bad_parameters(bad):
         InterfaceFMU(vehicle_fmu(), "vehicle", "veh", parameters=bad)
 
 
+@pytest.mark.parametrize("bad", [{"contact": "glue"}, {"speed": -1.0}])
+def test_the_master_stops_at_initialisation_when_the_slave_logs_its_failure(bad):
+    """pythonfmu slaves cannot return an error from initialisation; they log it and refuse
+    every step. The master's FMU subsystem stops at fmi2ExitInitializationMode with the
+    logged reason, not at the first step as a discard (which a retry policy would halve
+    in vain); no step is attempted."""
+    from cosim.errors import SubsystemError
+    from cosim.master.fmu import FmuSubsystem, StepDiscardedError
+
+    sub = FmuSubsystem(vehicle_fmu(), "veh")
+    from cosim.master.coupling import CoupledSystem
+
+    CoupledSystem([sub], [], {})
+    sub.setup(0.0, None, bad)
+    try:
+        with pytest.raises(SubsystemError, match="fmi2ExitInitializationMode") as info:
+            sub.initialize()
+        assert not isinstance(info.value, StepDiscardedError)
+        assert "initialisation failed" in str(info.value)
+    finally:
+        sub.terminate()
+
+
 def test_vehicle_fmu_starts_at_the_experiment_start_time():
     """fmi2SetupExperiment(startTime=1) through FMPy: after initialisation the contact
     points are those of t = 1 (as the C vehicle's: 10 m/s for 1 s), and the first step to

@@ -19,6 +19,7 @@ import logging
 import os
 import time
 import traceback
+import uuid
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -98,8 +99,7 @@ def _execute(case: Case, base: Scenario, store: SweepStore, runner_ref: str,
     store.result_path(case.case_id).unlink(missing_ok=True)  # of an earlier attempt
     store.record_path(case.case_id).unlink(missing_ok=True)  # its failure, now re-run
     scenario_path = write_case_scenario(case, base, store, base_dir)
-    partial = store.partial_path(case.case_id)
-    partial.unlink(missing_ok=True)
+    partial = store.partial_path(case.case_id, uuid.uuid4().hex[:12])
     runner = resolve(runner_ref, "case runner")
     returned = runner(scenario_path, partial)
     if not partial.is_file():

@@ -7,7 +7,7 @@ Layout of a sweep's output folder::
       cases/<id>.toml              the case's complete scenario (re-run it with `cosim run`)
       cases/<id>.h5                its result, renamed into place only when the case completed
       cases/<id>.json              its record (cosim.batch.record.CaseRecord)
-      cases/<id>.partial.h5        a result being written; never counted as done
+      cases/<id>.<attempt>.partial.h5  a result being written; never counted as done
 
 A case is done when its record says ``completed`` and its result file verifies: it opens as
 HDF5, every object in it can be visited, and its root ``status`` attribute, when it has one,
@@ -49,9 +49,11 @@ class SweepStore:
         """The case's completed result file."""
         return self.cases / f"{case_id}.h5"
 
-    def partial_path(self, case_id: str) -> Path:
-        """Where the case's result is written before it is renamed into place."""
-        return self.cases / f"{case_id}.partial.h5"
+    def partial_path(self, case_id: str, attempt: str) -> Path:
+        """Where one attempt of the case writes its result before it is renamed into place:
+        each attempt its own file, so that an attempt still running (a remote worker after
+        Ctrl-C) and a new one never write, or stamp, the same file."""
+        return self.cases / f"{case_id}.{attempt}.partial.h5"
 
     def record_path(self, case_id: str) -> Path:
         """The case's record."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,7 +51,7 @@ def test_a_completed_case_leaves_scenario_result_and_record(tmp_path):
     assert scenario.train.speed_kmh == 160.0
     assert scenario.output.directory == str(store.cases)
     assert read_metrics_file(store.result_path(case.case_id)) == record.metrics
-    assert not store.partial_path(case.case_id).exists()
+    assert not list(store.cases.glob("*.partial.h5"))
     assert CaseRecord.from_json(store.record_path(case.case_id).read_text()) == record
     assert record.wall_time_s > 0
 
@@ -134,3 +135,28 @@ def test_oscillator_runner_matches_an_independent_ode_solution():
     assert np.max(np.abs(history - exact)) < 1e-3 * peak
     assert metrics["peak_top_displacement_m"] == pytest.approx(peak, rel=1e-3)
     assert metrics["steps"] == len(history) - 1
+
+
+def test_each_attempt_writes_its_own_partial_file(tmp_path, monkeypatch):
+    """Two attempts of one case (a remote worker still running after Ctrl-C, and the re-run)
+    write different partial files, so neither can write into or stamp the other's file; the
+    finished one is renamed into place."""
+    from cosim.batch import case as case_module
+
+    given: list[Path] = []
+    runner = case_module.resolve(RUNNER, "case runner")
+
+    def noting(scenario_path, out):
+        given.append(Path(out))
+        return runner(scenario_path, out)
+
+    monkeypatch.setattr(case_module, "resolve",
+                        lambda ref, what: noting if what == "case runner"
+                        else resolve(ref, what))
+    case = _case(**{"train.speed_kmh": 160})
+    for _ in range(2):
+        assert run_case(case, PAPER, str(tmp_path), RUNNER, METRICS).status == COMPLETED
+    assert len(given) == 2 and given[0] != given[1]
+    assert all(p.name.startswith(case.case_id) and p.name.endswith(".partial.h5")
+               for p in given)
+    assert SweepStore(tmp_path).result_path(case.case_id).is_file()

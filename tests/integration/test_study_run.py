@@ -58,8 +58,10 @@ def test_run_file_is_complete_and_summary_reads_it(cosim_file, capsys):
 def test_static_wheel_loads_carry_the_weight_on_the_canted_curve(cosim_file):
     """On the circular approach at speed, the normal loads of the eight wheels balance
     m·(g·cos φ + v²/R·sin φ) (weight and centripetal force projected on the track normal,
-    R = 750 − 2.25 m at track 1); each is the weight/8 within the cant deficiency's
-    left/right shift. 0.1 % covers the small differences of the bodies' radii and heights."""
+    R = 750 − 2.25 m at track 1), within 0.1 % (the small differences of the bodies' radii
+    and heights). Each is weight/8 within 25 %: the cant deficiency's left/right shift plus,
+    on the trailing wheelsets, the couple of the rails' lateral force at rail level (up to
+    19 %; the roll balance is checked in tests/reference/test_vehicle_curving.py)."""
     p = VehicleParameters.load("pioneer")
     with RunFile(cosim_file) as run:
         p_static = run.constant("vehicle_01/P_static")

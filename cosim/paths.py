@@ -23,8 +23,13 @@ DEFAULT_FMU_DIR = REPO_ROOT / "fmus" / "build"
 def shared_dir() -> Path | None:
     """Return the shared data folder, or ``None`` when it is not there."""
     env = os.environ.get("COSIM_SHARED")
-    path = (Path(env) if env else None) if env is not None else REPO_ROOT.parent / "shared"
-    return path if path is not None and path.is_dir() else None
+    if env is None:
+        path = REPO_ROOT.parent / "shared"
+    elif env:
+        path = Path(env)
+    else:  # set and empty: no shared data
+        return None
+    return path if path.is_dir() else None
 
 
 def ground_motion_dir() -> Path | None:

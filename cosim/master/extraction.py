@@ -179,15 +179,18 @@ _SHARED_FOLDERS: dict[tuple, list] = {}
 """File identity → [unzip folder, instances using it]."""
 
 
-def acquire_unzip_folder(path: str | Path) -> Path:
-    """The unzip folder of the FMU file ``path`` shared by its instances in this process:
-    extracted (:func:`extract_fmu`) for the first, the same folder for the next ones while
-    the file is unchanged. Each call is matched by one :func:`release_unzip_folder`.
+def acquire_unzip_folder(path: str | Path, shared: bool = True) -> Path:
+    """The unzip folder of the FMU file ``path`` for one instance, shared by its instances
+    in this process: extracted (:func:`extract_fmu`) for the first, the same folder for the
+    next ones while the file is unchanged. Each call is matched by one
+    :func:`release_unzip_folder`.
 
-    Only for FMUs that may be instantiated more than once per process
-    (``canBeInstantiatedOnlyOncePerProcess`` false): their instances then load one library.
+    ``shared`` false (an FMU with ``canBeInstantiatedOnlyOncePerProcess``, whose instances
+    must not load one library) gives a folder of its own.
     """
     path = Path(path)
+    if not shared:
+        return extract_fmu(path)
     identity = _file_identity(path)
     with _SHARED_LOCK:
         entry = _SHARED_FOLDERS.get(identity)

@@ -28,7 +28,6 @@ from cosim.errors import SubsystemError
 from cosim.master import fmi_logging
 from cosim.master.extraction import (
     acquire_unzip_folder,
-    extract_fmu,
     inspect_fmu,
     release_unzip_folder,
 )
@@ -261,8 +260,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
     def setup(self, start_time: float, stop_time: float | None,
               start_values: Mapping[str, float | int | bool]) -> None:
         md = self.model_description
-        self._unzip = (extract_fmu(self.path) if self._once_per_process
-                       else acquire_unzip_folder(self.path))
+        self._unzip = acquire_unzip_folder(self.path, shared=not self._once_per_process)
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(self._unzip),
                               modelIdentifier=md.coSimulation.modelIdentifier,
                               instanceName=self.name)

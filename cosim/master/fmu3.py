@@ -43,7 +43,6 @@ from fmpy.fmi3 import FMU3Slave
 from cosim.errors import SubsystemError
 from cosim.master.extraction import (
     acquire_unzip_folder,
-    extract_fmu,
     inspect_fmu,
     release_unzip_folder,
 )
@@ -317,8 +316,7 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
               start_values: Mapping[str, float | int | bool | str]) -> None:
         md = self.model_description
         self._time = start_time
-        self._unzip = (extract_fmu(self.path) if self._once_per_process
-                       else acquire_unzip_folder(self.path))
+        self._unzip = acquire_unzip_folder(self.path, shared=not self._once_per_process)
         try:
             self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(self._unzip),
                                   modelIdentifier=md.coSimulation.modelIdentifier,

@@ -99,8 +99,7 @@ class RunPlan:
     @property
     def cut_by_duration(self) -> bool:
         """True when ``solver.duration_s`` ends the run before the last wheel leaves."""
-        duration = self.scenario.solver.duration_s
-        return duration is not None and self.entry_time_s + duration < self.exit_time_s
+        return _cut_by(self.scenario.solver.duration_s, self.entry_time_s, self.exit_time_s)
 
     @property
     def window_end_s(self) -> float:
@@ -146,6 +145,11 @@ def _wheelset_span(vehicle: VehicleParameters) -> tuple[float, float]:
     return float(offsets.min()), float(offsets.max())
 
 
+def _cut_by(duration_s: float | None, entry_s: float, exit_s: float) -> bool:
+    """Whether a run of ``duration_s`` [s] from the entry ends before the exit time [s]."""
+    return duration_s is not None and entry_s + duration_s < exit_s
+
+
 def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
     """The run plan of ``scenario`` for ``case`` (default: the scenario's own case).
 
@@ -182,7 +186,7 @@ def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
     # wheel is on it and the rail inputs of every vehicle drop to zero, which a relative
     # convergence measure cannot judge
     whole = math.ceil(exit_ / h - 1e-9) - 1
-    if duration is not None and entry + duration < exit_:  # RunPlan.cut_by_duration
+    if _cut_by(duration, entry, exit_):
         # never past the whole passage's last step (a cut just short of the exit time)
         n_steps = min(math.ceil((entry + duration) / h - 1e-9), whole)
     else:

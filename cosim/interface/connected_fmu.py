@@ -33,7 +33,7 @@ from fmpy.fmi2 import (
 from cosim.errors import SubsystemError
 from cosim.interface.checking import Kind, check_fmu
 from cosim.interface.mapping import InterfaceMapping, VariableMap
-from cosim.master import fmi_logging
+from cosim.master import fmi_logging, pythonfmu_exit
 
 __all__ = ["InterfaceFMU"]
 
@@ -126,8 +126,9 @@ class InterfaceFMU:
         )
         callbacks = fmi_logging.shared_callbacks()
         fmi_logging.register(self.name, _record(self.name))
-        self._call("fmi2Instantiate", self._slave.instantiate, callbacks=callbacks,
-                   loggingOn=True)
+        with pythonfmu_exit.instantiating(self._slave, md.generationTool):
+            self._call("fmi2Instantiate", self._slave.instantiate, callbacks=callbacks,
+                       loggingOn=True)
         self._instantiated = True
         self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
         self._call("fmi2EnterInitializationMode", self._slave.enterInitializationMode)

@@ -25,7 +25,7 @@ from fmpy import fmi2
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SubsystemError
-from cosim.master import fmi_logging
+from cosim.master import fmi_logging, pythonfmu_exit
 from cosim.master.extraction import (
     acquire_unzip_folder,
     inspect_fmu,
@@ -271,7 +271,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         try:
             # logging on: pythonfmu slaves pass on no message otherwise, not even the
             # exception that failed their step
-            self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
+            with pythonfmu_exit.instantiating(self._fmu, md.generationTool):
+                self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
         except Exception as exc:
             raise SubsystemError(self.name, "fmi2Instantiate", start_time, str(exc)) from exc
         self._c = self._fmu.component

@@ -41,6 +41,7 @@ from fmpy import fmi3
 from fmpy.fmi3 import FMU3Slave
 
 from cosim.errors import SubsystemError
+from cosim.master import pythonfmu_exit
 from cosim.master.extraction import (
     acquire_unzip_folder,
     inspect_fmu,
@@ -322,7 +323,8 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
                                   modelIdentifier=md.coSimulation.modelIdentifier,
                                   instanceName=self.name)
             # logging on: the FMU's messages explain its failures in the errors raised here
-            self._fmu.instantiate(loggingOn=True, logMessage=self._on_message)
+            with pythonfmu_exit.instantiating(self._fmu, md.generationTool):
+                self._fmu.instantiate(loggingOn=True, logMessage=self._on_message)
         except Exception as exc:  # FMPy raises plain exceptions (missing symbol, NULL)
             raise SubsystemError(self.name, "fmi3InstantiateCoSimulation", start_time,
                                  str(exc)) from exc

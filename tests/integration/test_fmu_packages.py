@@ -4,7 +4,9 @@
 An FMU extracted to a fresh folder must import the installed packages when they are
 byte-identical to its bundled copy (their compiled kernels' cache persists beside them), and
 its own copy otherwise. Each case loads the FMU with FMPy in a fresh interpreter, so that no
-package is imported beforehand, and reports the file ``vehicle_fmu`` was imported from.
+package is imported beforehand, and reports the file ``vehicle_fmu`` was imported from. It
+instantiates as the master does (:mod:`cosim.master.pythonfmu_exit`): without that, some of
+these processes abort at exit (SIGABRT, "corrupted double-linked list").
 """
 
 from __future__ import annotations
@@ -26,11 +28,13 @@ _PROBE = """
 import json, sys
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
+from cosim.master.pythonfmu_exit import instantiating
 unzip = sys.argv[1]
 md = read_model_description(unzip + "/modelDescription.xml")
 fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
-fmu.instantiate()
+with instantiating(fmu, md.generationTool):  # as the master does; no physics imported
+    fmu.instantiate()
 print(json.dumps({name: sys.modules[name].__file__ for name in ("vehicle_fmu", "bridge_fmu")
                   if name in sys.modules}))
 fmu.freeInstance()
@@ -39,7 +43,8 @@ fmu.freeInstance()
 
 def _imported_from(unzip: Path) -> dict[str, str]:
     out = subprocess.run([sys.executable, "-c", _PROBE, str(unzip)], capture_output=True,
-                         text=True, timeout=120, check=True)
+                         text=True, timeout=120)
+    assert out.returncode == 0, (out.returncode, out.stdout, out.stderr[-4000:])
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

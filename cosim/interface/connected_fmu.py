@@ -107,7 +107,8 @@ class InterfaceFMU:
         self._unzip_dir = extract(str(path), unzipdir=str(unzip_dir))
         self.time = start_time
         self._messages = _MESSAGES.setdefault(instance_name, [])
-        self._fatal = False
+        self._fatal = self._errored = False
+        self._slave: FMU2Slave | None = None
         self._instantiated = self._initialized = False
         try:
             self._start(start_time, parameters or {})
@@ -146,7 +147,9 @@ class InterfaceFMU:
         try:
             return func(*args, **kwargs)
         except Exception as exc:  # FMPy raises FMICallException; pythonfmu adds others
-            self._fatal = self._fatal or getattr(exc, "status", None) == _FATAL
+            status = getattr(exc, "status", None)
+            self._fatal = self._fatal or status == _FATAL
+            self._errored = self._errored or status == _ERROR
             reason = "; ".join([str(exc), *(text for _, text in self._messages)])
             raise SubsystemError(self.name, what, self.time, reason) from exc
 
@@ -237,19 +240,24 @@ class InterfaceFMU:
 
         The instance is freed (``fmi2FreeInstance``, which also unloads the library) also
         when ``fmi2Terminate`` fails; that failure is then raised as a
-        :class:`SubsystemError`. After an fmi2Fatal status, from any call including
-        ``fmi2Terminate``, no FMI function may be called: the instance is abandoned. A
-        second call does nothing.
+        :class:`SubsystemError`. After an fmi2Error status only ``fmi2FreeInstance`` is
+        called, and after an fmi2Fatal status, from any call including ``fmi2Terminate``,
+        none: the instance is abandoned (FMI 2.0, section 2.1.3). When
+        ``fmi2Instantiate`` failed, the library is unloaded. A second call does nothing.
         """
         try:
-            if self._instantiated and not self._fatal:
+            slave, self._slave = self._slave, None
+            if self._instantiated:
                 self._instantiated = False
-                try:
-                    if self._initialized:
-                        self._call("fmi2Terminate", self._slave.terminate)
-                finally:
-                    if not self._fatal:
-                        self._slave.freeInstance()
+                if not self._fatal:
+                    try:
+                        if self._initialized and not self._errored:
+                            self._call("fmi2Terminate", slave.terminate)
+                    finally:
+                        if not self._fatal:
+                            slave.freeInstance()
+            elif slave is not None:  # the library loaded, but fmi2Instantiate failed
+                slave.freeLibrary()
         finally:
             _MESSAGES.pop(self.name, None)
             fmi_logging.unregister(self.name)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SubsystemError
 from cosim.fmu_build.c_vehicle import build_c_vehicle
@@ -60,3 +61,38 @@ def test_close_abandons_the_instance_when_terminate_returns_fatal(vehicle):
     assert calls == ["fmi2Terminate"]
     fmu.close()
     assert calls == ["fmi2Terminate"]
+
+
+def test_close_after_an_error_only_frees_the_instance(vehicle):
+    """A step returned fmi2Error: close calls fmi2FreeInstance and not fmi2Terminate."""
+    fmu = InterfaceFMU(vehicle, "vehicle", "veh_step_error")
+    calls = _failing_terminate(fmu, 3)
+
+    def do_step(**_) -> None:
+        raise FMICallException("fmi2DoStep", 3)
+
+    fmu._slave.doStep = do_step
+    with pytest.raises(SubsystemError, match="veh_step_error: fmi2DoStep failed"):
+        fmu.do_step(0.0, 0.001)
+    fmu.close()
+    assert calls == ["fmi2FreeInstance"]
+
+
+def test_a_failed_instantiation_unloads_the_library(vehicle, monkeypatch):
+    """fmi2Instantiate fails (FMPy raises): the constructor raises the SubsystemError naming
+    it, and the library FMU2Slave loaded is unloaded once."""
+    freed = []
+    free_library = FMU2Slave.freeLibrary
+
+    def instantiate(self, **_) -> None:
+        raise Exception("Failed to instantiate model")
+
+    def counted_free_library(self) -> None:
+        freed.append(self.instanceName)
+        free_library(self)
+
+    monkeypatch.setattr(FMU2Slave, "instantiate", instantiate)
+    monkeypatch.setattr(FMU2Slave, "freeLibrary", counted_free_library)
+    with pytest.raises(SubsystemError, match="veh_refused: fmi2Instantiate failed"):
+        InterfaceFMU(vehicle, "vehicle", "veh_refused")
+    assert freed == ["veh_refused"]

@@ -173,10 +173,15 @@ class GroundMotion:
 
     @property
     def display_label(self) -> str:
-        """The label, prefixed with ``"SYNTHETIC"`` for a synthetic motion."""
-        if self.synthetic and "SYNTHETIC" not in self.label.upper():
-            return f"SYNTHETIC {self.label}"
-        return self.label
+        """The label, prefixed with ``"SYNTHETIC"`` for a synthetic motion and followed by
+        the scale factor when it is not 1 (``"…, scaled ×2"``), so that motions differing
+        only in their scale are told apart on figures and in summaries."""
+        label = self.label
+        if self.synthetic and "SYNTHETIC" not in label.upper():
+            label = f"SYNTHETIC {label}"
+        if self.scale != 1.0:
+            label = f"{label}, scaled ×{self.scale:g}"
+        return label
 
     def metadata(self) -> dict[str, object]:
         """What every output derived from this motion records about it (plain types)."""

@@ -188,7 +188,7 @@ def synthetic_motion(parameters: SyntheticParameters | None = None) -> GroundMot
     return GroundMotion(
         dt_s=p.dt_s,
         acceleration_enu=np.column_stack(columns),
-        label=p.label,
+        label=f"{p.label}, seed {p.seed}",
         sources=sources,
         synthetic=True,
         processing_log=(

@@ -38,9 +38,9 @@ class RunMetadata:
         Ground-motion record shown on every figure and summary: the motion's
         :attr:`~cosim.ground_motion.GroundMotion.display_label`, i.e. the event line of the
         first AT2 file without its component (``"Managua Nicaragua-02, 12/23/1972, Managua
-        ESSO"``) or the synthetic motion's label (``"SYNTHETIC Managua-like M5.2 motion
-        (Clough-Penzien filtered noise)"``); it names neither the seed nor the scale.
-        ``"none"`` for a run without earthquake.
+        ESSO"``) or the synthetic motion's label with its seed (``"SYNTHETIC Managua-like
+        M5.2 motion (Clough-Penzien filtered noise), seed 1972"``), followed by
+        ``", scaled ×F"`` for a scale factor F ≠ 1. ``"none"`` for a run without earthquake.
     solver
         ``"cosim"`` or ``"monolithic"``.
     step_s

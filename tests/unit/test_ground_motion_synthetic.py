@@ -11,6 +11,7 @@ from cosim.ground_motion.intensity import (
     peak_ground_acceleration,
 )
 from cosim.ground_motion.synthetic import (
+    DEFAULT_SEED,
     SyntheticParameters,
     default_motion,
     envelope,
@@ -36,6 +37,15 @@ def test_default_record_is_labelled_synthetic(motion):
     assert motion.synthetic
     assert "SYNTHETIC" in motion.display_label
     assert all("synthetic" in source for source in motion.sources)
+
+
+def test_the_label_names_the_seed_and_the_scale(motion):
+    """Motions differing only in their seed or their scale have different labels."""
+    assert motion.display_label.endswith(f", seed {DEFAULT_SEED}")
+    other = synthetic_motion(SyntheticParameters(seed=DEFAULT_SEED + 1, duration_s=2.0))
+    assert other.display_label.endswith(f", seed {DEFAULT_SEED + 1}")
+    assert motion.scaled(2.0).display_label == motion.display_label + ", scaled ×2"
+    assert motion.scaled(2.0).scaled(0.5).display_label == motion.display_label
 
 
 def test_default_record_pga_is_the_target(motion):

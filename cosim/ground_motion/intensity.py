@@ -15,6 +15,7 @@ All take the samples of one component at t_k = k·dt [m/s²], shape (n,), and re
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -112,11 +113,16 @@ def fourier_peak_frequency(
 
 
 def mean_period(acc: np.ndarray, dt_s: float, f_min: float = 0.25, f_max: float = 20.0) -> float:
-    """Mean period T_m [s] (Rathje et al. 1998) over f_min ≤ f ≤ f_max [Hz]."""
+    """Mean period T_m [s] (Rathje et al. 1998) over f_min ≤ f ≤ f_max [Hz]; NaN when the
+    record has no Fourier amplitude in that band (too short: no frequency of its grid lies
+    there, or zero there)."""
     freqs, amplitude = fourier_amplitude(acc, dt_s)
     band = (freqs >= f_min) & (freqs <= f_max)
     power = amplitude[band] ** 2
-    return float(np.sum(power / freqs[band]) / np.sum(power))
+    total = float(np.sum(power))
+    if total == 0.0:
+        return math.nan
+    return float(np.sum(power / freqs[band]) / total)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -72,3 +73,33 @@ def test_an_all_zero_component_is_a_named_error_not_a_traceback(tmp_path, capsys
     assert captured.out == ""
     assert captured.err.startswith(f"cosim record: error: {path}: intensity measures undefined")
     assert "zero record" in captured.err and "Traceback" not in captured.err
+
+
+def test_a_record_too_short_for_a_mean_period_shows_a_dash(tmp_path, capsys):
+    """Ten samples 2 ms apart: the first frequency of their grid is 50 Hz, so no Fourier
+    amplitude lies in T_m's band of 0.25–20 Hz. The table shows a dash and says why; the
+    JSON holds null (it has no NaN), and the other measures are numbers."""
+    dt, n = 0.002, 10
+    values = 0.1 * np.sin(2 * np.pi * 60.0 * np.arange(n) * dt + 0.3)
+    fields = [f"{v:15.7E}" for v in values]
+    lines = ["PEER NGA STRONG MOTION DATABASE RECORD", "Short, 1/1/2000, Lab, 90",
+             "ACCELERATION TIME SERIES IN UNITS OF G", f"NPTS=   {n}, DT=   .0020 SEC,"]
+    lines += ["".join(fields[i : i + 5]) for i in range(0, n, 5)]
+    path = tmp_path / "SHORT-LAB090.AT2"
+    path.write_text("\n".join(lines) + "\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no 0/0 on the way
+        assert main(["record", str(path)]) == 0
+        out = capsys.readouterr().out
+        assert main(["record", str(path), "--json"]) == 0
+        text = capsys.readouterr().out
+
+    row = next(line for line in out.splitlines() if "SHORT-LAB090.AT2" in line).split()
+    assert row[-1] == "–" and row[-2] == "50.00"
+    assert "Tm –" in out
+
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"JSON holds {constant}")
+
+    (entry,) = json.loads(text, parse_constant=refuse)
+    assert entry["mean_period_s"] is None and entry["fourier_peak_hz"] == 50.0

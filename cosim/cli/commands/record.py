@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -105,9 +106,14 @@ def _synthetic_rows(seed: int | None) -> list[_Row]:
     return rows
 
 
+def _finite_or_none(value: object) -> object:
+    """``None`` for a non-finite float (JSON has no NaN), the value otherwise."""
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
 def _as_json(row: _Row) -> dict[str, object]:
     m = row.measures
-    return {
+    return {key: _finite_or_none(value) for key, value in {
         "component": row.name,
         "source": row.source,
         "synthetic": row.synthetic,
@@ -120,7 +126,15 @@ def _as_json(row: _Row) -> dict[str, object]:
         "arias_duration_5_95_s": m.arias_duration_s,
         "fourier_peak_hz": m.fourier_peak_hz,
         "mean_period_s": m.mean_period_s,
-    }
+    }.items()}
+
+
+def _cell(value: float, spec: str) -> str:
+    """``value`` formatted by ``spec`` (width included), or a dash of that width when it is
+    not finite (a measure the record is too short or too weak to have)."""
+    text = format(value, spec)
+    width = spec.lstrip("<>^").split(".")[0]
+    return text if math.isfinite(value) else format("–", f">{width}")
 
 
 def _table(rows: list[_Row]) -> str:
@@ -134,8 +148,11 @@ def _table(rows: list[_Row]) -> str:
         lines.append(
             f"{row.name:<14} {row.source:<32} {m.npts:>6d} {m.dt_s:>7.4f} {m.pga_g:>8.4f} "
             f"{m.pga_time_s:>7.3f} {100 * m.pgv_mps:>10.1f} {m.arias_duration_s:>9.2f} "
-            f"{m.fourier_peak_hz:>11.2f} {m.mean_period_s:>7.3f}"
+            f"{_cell(m.fourier_peak_hz, '>11.2f')} {_cell(m.mean_period_s, '>7.3f')}"
         )
+    if any(not math.isfinite(row.measures.mean_period_s) for row in rows):
+        lines.append("Tm –: the record has no Fourier amplitude in 0.25–20 Hz to average "
+                     "(too short).")
     if any(row.synthetic for row in rows):
         lines.append("SYNTHETIC rows: generated motion, not a recorded earthquake.")
     return "\n".join(lines)

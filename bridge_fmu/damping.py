@@ -12,7 +12,9 @@ __all__ = ["DEFAULT_DAMPING", "RayleighDamping"]
 class RayleighDamping:
     """Damping ratios ζ1, ζ2 reached exactly at the frequencies f1, f2 [Hz].
 
-    Between f1 and f2 the modal damping is a little below the targets, outside it grows.
+    Between f1 and f2 the modal damping is below the targets, least at √(f1·f2), where it is
+    2ζ√(f1·f2)/(f1 + f2) for equal targets ζ (1.35 % for the default 2 % at 1.5 and 10 Hz);
+    outside it grows.
     """
 
     ratios: tuple[float, float] = (0.02, 0.02)

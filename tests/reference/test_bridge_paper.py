@@ -38,10 +38,12 @@ def test_first_lateral_mode_with_ec8_traffic_mass(paper):
 
 def test_first_ten_frequencies_converge_with_element_length(paper, modes):
     """Halving the element length (deck and piers) changes the first ten frequencies by
-    less than 0.5 % (issue acceptance)."""
+    less than 0.5 % (issue acceptance); measured 1.1e-5, as cubic Hermite elements converge
+    with the fourth power of the element length for these global modes, so the bound is
+    1e-4."""
     fine = BridgeModel(paper.with_element_length(0.5 * paper.max_element_length)).modes(10)
     change = np.abs(fine.frequencies_hz / modes.frequencies_hz - 1.0)
-    assert change.max() < 5e-3
+    assert change.max() < 1e-4
 
 
 def test_traffic_mass_total_equals_line_load_over_track_lengths(paper):

@@ -53,7 +53,9 @@ def test_load_resultant_includes_eccentricity_moment(full, paper):
     """A rail force normal to the canted track plane at offset e and height h does the work
     F·(e·cos φ − h·sin φ) in a unit rotation of the cross-sections about the deck tangent
     (nodal field θ = tangent at every deck node, u = 0). The nodal tangents differ from the
-    element chords by up to L_e/(2R) ≈ 1.3e-3 rad, which bounds the relative error."""
+    element chords by up to L_e/(2R) ≈ 1.3e-3 rad; the work differs from the expected one in
+    the second order of that angle, (L_e/(2R))² ≈ 1.7e-6 (measured 4e-7 here, up to 8e-7 at
+    other positions), which bounds the relative error."""
     s_mid = 100.0
     pts = ContactPoints([1], [s_mid], [0.0], [0.0], [True])
     force = np.array([[0.0, 0.0, -1.0e5]])
@@ -70,14 +72,17 @@ def test_load_resultant_includes_eccentricity_moment(full, paper):
     y_h = e  # lateral position of the track centre line
     h = paper.rail_height
     expected = -1.0e5 * (z_t[2] * y_h - z_t[1] * h)
-    assert full.nodal_load(pts, force) @ q == pytest.approx(expected, rel=2e-3)
+    assert full.nodal_load(pts, force) @ q == pytest.approx(expected, rel=2e-6)
 
 
 def test_rail_kinematics_are_total_time_derivatives(full):
     """v_rail and a_rail equal five-point central differences of u_rail(t) = N(s(t))·q(t)
     along points moving at 33 m/s with q(t) quadratic in t. dt = 1e-4 s keeps every point in
-    its element; u_rail(t) is then a polynomial of degree ≤ 5 in t up to the frame rotation,
-    so the truncation is ~dt⁴ and round-off (~1e-19/dt² for a) sets the tolerances."""
+    its element (with this seed: a point crossing a node meets the jump of the twist's slope,
+    docs/bridge.md); u_rail(t) is then a polynomial of degree ≤ 5 in t up to the frame
+    rotation, so the truncation is ~dt⁴ and round-off (~1e-19/dt² for a) sets the
+    tolerances: measured 1.7e-12 (v) and 9e-10 (a) of the largest value, bounded at 1e-10
+    and 1e-7."""
     rng = np.random.default_rng(2)
     pts0 = _points(rng, n=8)
     q0, q1, q2 = (rng.normal(size=full.n_dofs) * 1e-3 for _ in range(3))
@@ -95,8 +100,8 @@ def test_rail_kinematics_are_total_time_derivatives(full):
     v_fd = (8 * (up - um) - (upp - umm)) / (12 * dt)
     a_fd = (16 * (up + um) - (upp + umm) - 30 * u0) / (12 * dt**2)
     np.testing.assert_allclose(rail.u, u_at(0.0), rtol=1e-14, atol=1e-18)
-    np.testing.assert_allclose(rail.v, v_fd, rtol=1e-6, atol=1e-9 * np.abs(v_fd).max())
-    np.testing.assert_allclose(rail.a, a_fd, rtol=1e-4, atol=1e-5 * np.abs(a_fd).max())
+    np.testing.assert_allclose(rail.v, v_fd, rtol=0, atol=1e-10 * np.abs(v_fd).max())
+    np.testing.assert_allclose(rail.a, a_fd, rtol=0, atol=1e-7 * np.abs(a_fd).max())
     # the convective terms matter: without them the velocity would be off by far more
     assert np.abs(full.rail_kinematics(pts0, q0, q1 * 0, q2).v).max() > 1e-3 * np.abs(v_fd).max()
 

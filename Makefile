@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 # A .venv whose interpreter no longer runs or that does not import this checkout's cosim
 # (a removed Python, a copied or moved checkout) is made again.
 setup:
-	@if ! (cd / && $(CURDIR)/$(BIN)/python -c 'import cosim, pathlib, sys; sys.exit(pathlib.Path(cosim.__file__).resolve().parents[1] != pathlib.Path("$(CURDIR)").resolve())') >/dev/null 2>&1; then rm -f $(STAMP); fi
+	@if ! (cd / && "$(CURDIR)/$(BIN)/python" -c 'import cosim, pathlib, sys; sys.exit(pathlib.Path(cosim.__file__).resolve().parents[1] != pathlib.Path("$(CURDIR)").resolve())') >/dev/null 2>&1; then rm -f $(STAMP); fi
 	@$(MAKE) --no-print-directory $(STAMP)
 
 $(STAMP): pyproject.toml

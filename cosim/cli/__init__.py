@@ -67,8 +67,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _tolerate_unencodable_output() -> None:
+    """Print what the terminal's encoding cannot show as "?" rather than fail: the messages,
+    tables and help use characters such as "–", "Δ", "²" and "τ", which a Latin-1 or ASCII
+    locale cannot encode (Python's UTF-8 mode covers only the C locale)."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None and (stream.encoding or "").lower().replace("-", "") != "utf8":
+            reconfigure(errors="replace")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cosim`` console script; returns the exit status."""
+    _tolerate_unencodable_output()
     parser = build_parser()
     args = parser.parse_args(argv)
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import shutil
-import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -34,6 +33,7 @@ from cosim.errors import SubsystemError
 from cosim.interface.checking import Kind, check_fmu
 from cosim.interface.mapping import InterfaceMapping, VariableMap
 from cosim.master import fmi_logging, pythonfmu_exit
+from cosim.master.extraction import safe_temporary_folder
 
 __all__ = ["InterfaceFMU"]
 
@@ -101,7 +101,7 @@ class InterfaceFMU:
         self._variables = {v.name: v for v in self.model_description.modelVariables}
         self._own_dir = unzip_dir is None
         if unzip_dir is None:
-            unzip_dir = tempfile.mkdtemp(prefix="cosim_fmu_")
+            unzip_dir = safe_temporary_folder(prefix="cosim_fmu_")  # no '#', '%', non-ASCII
         if _UNSAFE_PATH_CHARS & set(str(unzip_dir)) or not str(unzip_dir).isascii():
             raise SubsystemError(instance_name, "extract", None, f"unsafe path {unzip_dir}")
         self._unzip_dir = extract(str(path), unzipdir=str(unzip_dir))

@@ -12,13 +12,16 @@ these processes abort at exit (SIGABRT, "corrupted double-linked list").
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from cosim.master.extraction import safe_temporary_folder
 from cosim.paths import REPO_ROOT
 from cosim.study.fmus import project_fmus
 
@@ -53,6 +56,15 @@ def fmus() -> tuple[Path, Path]:
     return project_fmus(80)
 
 
+@pytest.fixture
+def unzip() -> Iterator[Path]:
+    """A fresh folder to extract into, outside pytest's temporary folder when that one's
+    path has characters pythonfmu cannot load from ('#', '%', non-ASCII)."""
+    folder = safe_temporary_folder(prefix="cosim-packages-")
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
+
+
 def test_digest_ignores_caches_and_slave_modules_but_not_content(tmp_path: Path) -> None:
     sys.path.insert(0, str(CHOOSER))
     try:
@@ -73,12 +85,12 @@ def test_digest_ignores_caches_and_slave_modules_but_not_content(tmp_path: Path)
 
 
 @pytest.mark.parametrize("which", ["vehicle", "bridge"])
-def test_identical_installed_packages_are_imported(fmus, tmp_path: Path, which: str) -> None:
+def test_identical_installed_packages_are_imported(fmus, unzip: Path, which: str) -> None:
     bridge, vehicle = fmus
     fmu = vehicle if which == "vehicle" else bridge
     with zipfile.ZipFile(fmu) as archive:
-        archive.extractall(tmp_path)
-    files = _imported_from(tmp_path)
+        archive.extractall(unzip)
+    files = _imported_from(unzip)
     installed = REPO_ROOT / "vehicle_fmu" / "__init__.py"
     assert Path(files["vehicle_fmu"]).resolve() == installed.resolve()
     if which == "bridge":
@@ -86,11 +98,11 @@ def test_identical_installed_packages_are_imported(fmus, tmp_path: Path, which: 
                                                         / "__init__.py").resolve()
 
 
-def test_a_bundled_copy_that_differs_is_used(fmus, tmp_path: Path) -> None:
+def test_a_bundled_copy_that_differs_is_used(fmus, unzip: Path) -> None:
     _, vehicle = fmus
     with zipfile.ZipFile(vehicle) as archive:
-        archive.extractall(tmp_path)
-    changed = tmp_path / "resources" / "vehicle_fmu" / "__init__.py"
+        archive.extractall(unzip)
+    changed = unzip / "resources" / "vehicle_fmu" / "__init__.py"
     changed.write_text(changed.read_text() + "\n# a different build\n")
-    files = _imported_from(tmp_path)
+    files = _imported_from(unzip)
     assert Path(files["vehicle_fmu"]).resolve() == changed.resolve()

@@ -13,10 +13,12 @@ in process.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -31,15 +33,19 @@ pytestmark = pytest.mark.skipif(shutil.which("valgrind") is None,
                                 reason="valgrind is not installed")
 
 _PLAIN_FMPY = """
+import shutil
 import sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+from cosim.master.extraction import safe_temporary_folder
 path = sys.argv[1]
 md = read_model_description(path)
-fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
+unzip = extract(path, unzipdir=str(safe_temporary_folder()))
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plain")
 fmu.instantiate()
 fmu.freeInstance()
+shutil.rmtree(unzip)
 print("done")
 """
 
@@ -75,9 +81,11 @@ def _library_errors(log: str) -> list[str]:
 
 
 def _start(script: str, fmu: Path, log: Path) -> subprocess.Popen:
+    # valgrind needs a writable TMPDIR; Python's choice is one (it falls back to /tmp)
     return subprocess.Popen(
         ["valgrind", "--undef-value-errors=no", f"--log-file={log}", sys.executable, "-c",
-         script, str(fmu)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         script, str(fmu)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "TMPDIR": tempfile.gettempdir()})
 
 
 def test_master_instantiation_leaves_no_use_after_free_at_exit(tmp_path: Path) -> None:

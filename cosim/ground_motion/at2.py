@@ -31,6 +31,8 @@ HEADER_LINES = 4
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[EeDd][-+]?\d+)?"
 _WEST2 = re.compile(rf"NPTS\s*=\s*(?P<npts>{_NUMBER})(?:.*?DT\s*=\s*(?P<dt>{_NUMBER}))?", re.I)
 _WEST2_DT_ONLY = re.compile(rf"DT\s*=\s*(?P<dt>{_NUMBER})", re.I)
+_WEST2_DT_FIRST = re.compile(rf"DT\s*=\s*(?P<dt>{_NUMBER}).*?NPTS\s*=\s*(?P<npts>{_NUMBER})",
+                             re.I)
 _WEST1 = re.compile(rf"^\s*(?P<npts>{_NUMBER})\s+(?P<dt>{_NUMBER})\s+NPTS\s*,\s*DT", re.I)
 _WEST1_NPTS_ONLY = re.compile(rf"^\s*(?P<npts>{_NUMBER})\s+NPTS\b", re.I)
 _VALUE = re.compile(rf"{_NUMBER}|[-+]?(?:nan|inf|infinity)", re.I)
@@ -149,6 +151,8 @@ def _parse_count_and_step(path: Path, line: str) -> tuple[int, float, str]:
     if match is None:
         match = _WEST2.search(line)
         style = "NGA-West2"
+        if match is None or match.group("dt") is None:  # keywords the other way round
+            match = _WEST2_DT_FIRST.search(line) or match
     if match is None or match.group("dt") is None:
         if match is not None or _WEST1_NPTS_ONLY.search(line):
             raise RecordError(str(path), f"DT missing in {text!r}", 4)

@@ -105,11 +105,24 @@ def bandpass(
     The forward–backward pass squares the magnitude response, |H(f)|², of the order-``order``
     Butterworth design of :func:`bandpass_sos` and has zero phase, so peaks do not shift in
     time. Filtering is along axis 0.
+
+    With a high-pass corner the record is padded with zeros of 1.5·order/low_hz seconds at
+    both ends before filtering, the time the filter's transient needs to decay (Boore 2005),
+    and cut back to its own samples afterwards. Without the padding the filter's start-up at
+    the record's ends leaves a displacement drift: 37 cm at the end of the RSN 96 E–W
+    component at 0.1–25 Hz (its peak displacement is 9.8 cm), against 0.9 cm with it; a
+    baseline correction after filtering removes what the cut leaves.
     """
     from scipy import signal  # on first use: slow to import (about 1 s)
 
     sos = bandpass_sos(dt_s, low_hz, high_hz, order)
-    return signal.sosfiltfilt(sos, np.asarray(acc, dtype=float), axis=0)
+    acc = np.asarray(acc, dtype=float)
+    if not low_hz:
+        return signal.sosfiltfilt(sos, acc, axis=0)
+    pad = int(np.ceil(1.5 * order / low_hz / dt_s))
+    zeros = np.zeros((pad, *acc.shape[1:]))
+    padded = np.concatenate([zeros, acc, zeros], axis=0)
+    return signal.sosfiltfilt(sos, padded, axis=0, padlen=0)[pad:pad + acc.shape[0]]
 
 
 def resample(

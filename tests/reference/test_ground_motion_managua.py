@@ -81,3 +81,24 @@ def test_rsn96_three_components_on_east_north_up(managua_dir):
     np.testing.assert_array_equal(motion.acceleration_enu[:, 2], -raw[2])
     assert motion.sources == tuple(row[0] for row in RSN96)
     assert motion.label == "Managua Nicaragua-02, 12/23/1972, Managua ESSO"
+
+
+def test_band_pass_of_rsn96_east_west_leaves_no_displacement_drift(managua_dir):
+    """The raw E–W record ends at rest (0.00 cm) with a peak displacement of 9.8 cm. Filtered
+    at 0.1–25 Hz with the record padded by zeros first, its displacement ends within 2 cm of
+    rest (measured 0.94 cm) and peaks within 10 % of the raw one (10.44 cm). Without the
+    padding it ended at −37.5 cm."""
+    from cosim.ground_motion.processing import bandpass
+
+    record = read_at2(managua_dir / "RSN96_MANAGUA_B-ESO090.AT2")
+    dt = record.dt_s
+
+    def displacement(acc: np.ndarray) -> np.ndarray:
+        velocity = np.concatenate([[0.0], np.cumsum((acc[1:] + acc[:-1]) / 2 * dt)])
+        return np.concatenate([[0.0], np.cumsum((velocity[1:] + velocity[:-1]) / 2 * dt)])
+
+    raw = displacement(record.acceleration_mps2)
+    filtered = displacement(bandpass(record.acceleration_mps2, dt, 0.1, 25.0))
+    assert abs(raw[-1]) < 1e-3
+    assert abs(filtered[-1]) < 0.02
+    assert np.abs(filtered).max() == pytest.approx(np.abs(raw).max(), rel=0.10)

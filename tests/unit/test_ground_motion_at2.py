@@ -82,3 +82,16 @@ def test_fortran_d_exponent_and_leading_zero_dt_are_accepted(tmp_path):
     np.testing.assert_allclose(
         record.acceleration_mps2, VALUES_G * STANDARD_GRAVITY_MPS2, rtol=1e-12, atol=0
     )
+
+
+def test_dt_before_npts_on_line_4_is_read(tmp_path):
+    """``DT= .0050 SEC, NPTS= 7``, the keywords the other way round: the same record (it
+    was refused as "DT missing")."""
+    lines = west2_text(VALUES_G).split("\r\n")
+    lines[3] = f"DT=   .0050 SEC, NPTS=   {VALUES_G.size},"
+    path = tmp_path / "swapped.AT2"
+    path.write_text("\r\n".join(lines), newline="")
+    record = read_at2(path)
+    assert record.npts == VALUES_G.size and record.dt_s == pytest.approx(0.005, rel=1e-12)
+    np.testing.assert_allclose(record.acceleration_mps2, VALUES_G * STANDARD_GRAVITY_MPS2,
+                               rtol=1e-12, atol=0)

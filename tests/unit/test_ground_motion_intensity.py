@@ -41,11 +41,13 @@ def test_pgv_of_a_cosine_is_a_over_omega():
 
 def test_arias_intensity_and_duration_of_a_stationary_sine():
     """I_A = π/(2g)·A²·T/2 for whole cycles; a constant-amplitude Husid curve is a straight
-    line, so D5-95 = 0.9·T; the oscillation of a² about its mean moves each crossing by
-    less than a quarter period, 1/(4F)."""
+    line, so D5-95 = 0.9·T. The oscillation of a² about its mean moves a crossing t_p by
+    −sin(2ωt_p)/(2ω), which is zero at 1 s and 19 s (whole cycles), so the duration is 18 s
+    to the sample grid (the crossings are taken on samples): within one step DT (measured
+    4.5e-3 s)."""
     expected = np.pi / (2 * STANDARD_GRAVITY_MPS2) * A**2 * DURATION / 2
     assert arias_intensity(WAVE, DT) == pytest.approx(expected, rel=1e-3)
-    assert arias_duration(WAVE, DT) == pytest.approx(0.9 * DURATION, abs=1 / (4 * F))
+    assert arias_duration(WAVE, DT) == pytest.approx(0.9 * DURATION, abs=DT)
 
 
 def test_fourier_amplitude_of_a_sinusoid_and_its_peak():

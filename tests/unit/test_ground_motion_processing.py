@@ -58,21 +58,23 @@ def test_bandpass_rejects_corners_outside_nyquist():
 
 
 @pytest.mark.parametrize(
-    "target, order", [("acceleration", 1), ("velocity", 2), ("displacement", 3)]
+    "target, order, tolerance",
+    [("acceleration", 1, 1e-2), ("velocity", 2, 1e-5), ("displacement", 3, 1e-5)],
 )
-def test_baseline_correction_removes_a_polynomial_drift(target, order):
-    """A 3 Hz unit oscillation (120 whole cycles) plus an acceleration drift a0 + a1·t.
-    The oscillation's projection on low-degree polynomials over the window is of order
-    1/(ωT) ≈ 1e-3, so after the correction the acceleration equals the oscillation within
-    0.02 and the velocity drift left is below a fifth of the oscillation's velocity
-    amplitude; without correction the velocity would drift by a0·T + a1·T²/2 = 3.6 m/s."""
+def test_baseline_correction_removes_a_polynomial_drift(target, order, tolerance):
+    """A 3 Hz unit oscillation (120 whole cycles) plus an acceleration drift a0 + a1·t;
+    without correction the velocity would drift by a0·T + a1·T²/2 = 3.6 m/s. A fit on the
+    acceleration also takes the oscillation's own projection on a line over the window, of
+    order 1/(ωT) ≈ 1.3e-3 of its amplitude and largest at the ends (measured 8e-3); a fit
+    on the velocity or displacement sees the oscillation integrated, 1/ω and 1/ω² smaller,
+    and the drift's polynomial exactly (measured 1.8e-6). The velocity drift left is
+    measured 2.4e-4 m/s, bounded at 1e-3 (the oscillation's velocity amplitude is 0.053)."""
     oscillation = np.sin(2 * np.pi * 3.0 * T)
     drift = 0.05 + 0.002 * T
     corrected = baseline_correct(oscillation + drift, DT, order=order, target=target)
     velocity = integrate(corrected, DT)
-    np.testing.assert_allclose(corrected, oscillation, atol=0.02)
-    # the residual velocity drift is below the oscillation's own velocity amplitude 1/(2π·3)
-    assert abs(velocity[-1] - velocity[0]) < 0.2 / (2 * np.pi * 3.0)
+    np.testing.assert_allclose(corrected, oscillation, atol=tolerance)
+    assert abs(velocity[-1] - velocity[0]) < 1e-3
 
 
 def test_baseline_correction_of_acceleration_is_least_squares_detrend():
@@ -97,11 +99,12 @@ def test_baseline_correction_works_column_wise():
 def test_resampling_a_slow_sinusoid(method, step):
     """A 1 Hz sinusoid sampled at 200 Hz: linear interpolation errs by at most
     (2π f dt)²/8 ≈ 1.2e-3 of the amplitude; the polyphase filter is band-limited and
-    exact to its filter ripple (< 1e-2, ends excluded where it has edge effects)."""
+    exact to its filter ripple (measured up to 6.5e-4, bounded at 2e-3; ends excluded, where
+    it has edge effects)."""
     f = 1.0
     out = resample(np.sin(2 * np.pi * f * T), DT, step, method)
     t_new = np.arange(out.size) * step
     assert t_new[-1] <= T[-1] + 1e-12 and T[-1] - t_new[-1] < step
     inner = slice(int(1.0 / step), -int(1.0 / step))
-    tolerance = (2 * np.pi * f * DT) ** 2 / 8 + 1e-12 if method == "linear" else 1e-2
+    tolerance = (2 * np.pi * f * DT) ** 2 / 8 + 1e-12 if method == "linear" else 2e-3
     np.testing.assert_allclose(out[inner], np.sin(2 * np.pi * f * t_new[inner]), atol=tolerance)

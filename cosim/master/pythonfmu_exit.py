@@ -36,7 +36,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["GUARD_RELEASE_SYMBOL", "instantiating", "release_interpreter_guard"]
+__all__ = [
+    "GUARD_RELEASE_SYMBOL", "built_by_pythonfmu", "instantiating", "release_interpreter_guard",
+]
 
 #: the exported function that empties the library's static pointer to its interpreter guard
 GUARD_RELEASE_SYMBOL = "finalizePythonInterpreter"

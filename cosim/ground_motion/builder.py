@@ -48,6 +48,7 @@ def load_ground_motion(
     *,
     seed: int = DEFAULT_SEED,
     scale: float = 1.0,
+    component_scale: Sequence[float] = (1.0, 1.0, 1.0),
     start_time_s: float = 0.0,
     base_dir: str | Path | None = None,
     baseline_order: int | None = None,
@@ -70,6 +71,9 @@ def load_ground_motion(
         Seed of the synthetic motion.
     scale
         Factor applied to all three components.
+    component_scale
+        Factors on the east, north and up components, applied with ``scale``: −1 turns a
+        component's sign (another reading of a record's vertical polarity), 0 leaves it out.
     start_time_s
         Earthquake start on the analysis clock [s] (zero acceleration before it).
     base_dir
@@ -110,4 +114,6 @@ def load_ground_motion(
         motion = motion.resampled(step_s, resampling)
     if scale != 1.0:
         motion = motion.scaled(scale)
+    if tuple(float(f) for f in component_scale) != (1.0, 1.0, 1.0):
+        motion = motion.scaled_components(component_scale)
     return motion.starting_at(start_time_s)

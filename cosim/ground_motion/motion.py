@@ -48,6 +48,9 @@ class GroundMotion:
         Earthquake start on the analysis clock [s]; zero acceleration before it.
     scale
         Scaling factor already applied to the samples (for the record of outputs).
+    component_scale
+        Factors already applied to the east, north and up components on top of ``scale``
+        (−1 turns a component's sign, 0 leaves it out); (1, 1, 1) when none were.
     processing_log
         The processing steps applied, in order (for the record of outputs).
     """
@@ -60,6 +63,7 @@ class GroundMotion:
     start_time_s: float = 0.0
     scale: float = 1.0
     processing_log: tuple[str, ...] = ()
+    component_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
         acc = np.asarray(self.acceleration_enu, dtype=float)
@@ -181,6 +185,9 @@ class GroundMotion:
             label = f"SYNTHETIC {label}"
         if self.scale != 1.0:
             label = f"{label}, scaled ×{self.scale:g}"
+        if tuple(self.component_scale) != (1.0, 1.0, 1.0):
+            factors = ", ".join(f"{f:g}" for f in self.component_scale)
+            label = f"{label}, components ×({factors})"
         return label
 
     def metadata(self) -> dict[str, object]:
@@ -193,6 +200,7 @@ class GroundMotion:
             "npts": self.npts,
             "start_time_s": self.start_time_s,
             "scale": self.scale,
+            "component_scale": list(self.component_scale),
             "processing": list(self.processing_log),
         }
 
@@ -287,6 +295,17 @@ class GroundMotion:
         return self._derived(
             self.acceleration_enu * factor, f"scaled by {factor:g}", scale=self.scale * factor
         )
+
+    def scaled_components(self, factors: Sequence[float]) -> GroundMotion:
+        """The east, north and up components multiplied by ``factors`` (three finite
+        numbers; −1 turns a component's sign, 0 leaves it out)."""
+        values = tuple(float(f) for f in factors)
+        if len(values) != 3 or not all(np.isfinite(values)):
+            raise ValueError(f"component factors must be three finite numbers, not {factors}")
+        combined = tuple(a * b for a, b in zip(self.component_scale, values, strict=True))
+        text = ", ".join(f"{f:g}" for f in values)
+        return self._derived(self.acceleration_enu * np.array(values),
+                             f"components scaled by ({text})", component_scale=combined)
 
     def starting_at(self, start_time_s: float) -> GroundMotion:
         """The same motion starting at analysis time ``start_time_s`` [s]."""

@@ -86,12 +86,24 @@ class TrainSection:
     friction: float = field(0.3, check=in_range(0.0, 1.0))
 
 
+def _three_finite(values: tuple[float, ...]) -> str | None:
+    """Check: three finite numbers."""
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        return f"must be three finite numbers (east, north, up), got {list(values)}"
+    return None
+
+
 @dataclass(frozen=True)
 class EarthquakeSection:
     record: str = field("synthetic", doc="'synthetic' or 'files'")
     files: tuple[str, ...] = field((), doc="AT2 files (east, north, up or PEER names)")
     seed: int = field(1972, doc="seed of the synthetic record")
     scale: float = field(1.0, check=non_negative)
+    component_scale: tuple[float, ...] = field(
+        (1.0, 1.0, 1.0), check=_three_finite,
+        doc="factors on the east, north and up components, with scale: -1 turns a "
+        "component's sign (a record's vertical polarity), 0 leaves it out",
+    )
     start_s: float = field(0.0, doc="earthquake start relative to the first vehicle entering")
 
 

@@ -34,6 +34,7 @@ def run_ground_motion(plan: RunPlan, base_dir: str | Path | None = None) -> Grou
         return None
     eq = plan.scenario.earthquake
     return load_ground_motion(eq.record, eq.files, seed=eq.seed, scale=eq.scale,
+                              component_scale=eq.component_scale,
                               start_time_s=plan.earthquake_time_s, base_dir=base_dir)
 
 

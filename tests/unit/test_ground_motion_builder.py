@@ -26,6 +26,25 @@ def test_scale_and_start_time_are_applied():
     assert np.all(motion.sample(np.array([0.0, 3.0])) == 0.0)
 
 
+def test_component_factors_turn_or_drop_components():
+    """component_scale (1, 0, −1) on top of scale 2: east doubled, north left out, up
+    doubled with its sign turned (exact products); the label and the metadata say so, and
+    a second application composes with the first."""
+    base = default_motion()
+    motion = load_ground_motion(scale=2.0, component_scale=(1.0, 0.0, -1.0))
+    np.testing.assert_array_equal(motion.acceleration_enu,
+                                  base.acceleration_enu * np.array([2.0, 0.0, -2.0]))
+    assert motion.display_label.endswith(", scaled ×2, components ×(1, 0, -1)")
+    assert motion.metadata()["component_scale"] == [1.0, 0.0, -1.0]
+    back = motion.scaled_components((1.0, 1.0, -1.0))
+    assert back.component_scale == (1.0, 0.0, 1.0)
+    assert load_ground_motion(component_scale=(1.0, 1.0, 1.0)).display_label == (
+        base.display_label)
+    for bad in ((1.0, 1.0), (1.0, float("nan"), 1.0)):
+        with pytest.raises(ValueError, match="three finite numbers"):
+            base.scaled_components(bad)
+
+
 def test_resampling_to_the_macro_step():
     """Resampled to 0.002 s by linear interpolation the grid values equal the original
     motion's linear interpolant at those times (to round-off)."""

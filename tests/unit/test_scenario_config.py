@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from cosim.errors import ConfigurationError
@@ -87,3 +88,18 @@ def test_field_and_cross_field_problems_come_in_one_list(tmp_path):
     with pytest.raises(ConfigurationError) as err:
         load_scenario(g)
     assert [p.split(":")[0] for p in err.value.problems] == ["bridge.length_m"]
+
+
+def test_component_factors_reach_the_run_motion():
+    """earthquake.component_scale = [1, 1, -1] gives the run the default motion with its up
+    component's sign turned (exact); a list of two is refused naming the key."""
+    from cosim.study.ground import run_ground_motion
+    from cosim.study.setup import plan_run
+
+    base = load_scenario(REPO_ROOT / "examples" / "paper.toml")
+    turned = base.with_overrides({"earthquake.component_scale": [1, 1, -1]})
+    plain = run_ground_motion(plan_run(base, "coupled")).acceleration_enu
+    flipped = run_ground_motion(plan_run(turned, "coupled")).acceleration_enu
+    np.testing.assert_array_equal(flipped, plain * np.array([1.0, 1.0, -1.0]))
+    with pytest.raises(ConfigurationError, match=r"earthquake\.component_scale: must be three"):
+        base.with_overrides({"earthquake.component_scale": [1, 1]})

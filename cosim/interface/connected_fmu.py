@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi2 import (
     FMU2Slave,
 )
@@ -33,7 +32,7 @@ from cosim.errors import SubsystemError
 from cosim.interface.checking import Kind, check_fmu
 from cosim.interface.mapping import InterfaceMapping, VariableMap
 from cosim.master import fmi_logging, pythonfmu_exit
-from cosim.master.extraction import safe_temporary_folder
+from cosim.master.extraction import extract_fmu
 
 __all__ = ["InterfaceFMU"]
 
@@ -100,11 +99,12 @@ class InterfaceFMU:
         self.model_description = check_fmu(path, kind, self.mapping)
         self._variables = {v.name: v for v in self.model_description.modelVariables}
         self._own_dir = unzip_dir is None
-        if unzip_dir is None:
-            unzip_dir = safe_temporary_folder(prefix="cosim_fmu_")  # no '#', '%', non-ASCII
-        if _UNSAFE_PATH_CHARS & set(str(unzip_dir)) or not str(unzip_dir).isascii():
+        if unzip_dir is not None and (_UNSAFE_PATH_CHARS & set(str(unzip_dir))
+                                      or not str(unzip_dir).isascii()):
             raise SubsystemError(instance_name, "extract", None, f"unsafe path {unzip_dir}")
-        self._unzip_dir = extract(str(path), unzipdir=str(unzip_dir))
+        # the master's checked extraction, by default into a folder pythonfmu can load from
+        # (no '#', '%' or non-ASCII characters)
+        self._unzip_dir = str(extract_fmu(path, None if unzip_dir is None else Path(unzip_dir)))
         self.time = start_time
         self._messages = _MESSAGES.setdefault(instance_name, [])
         self._fatal = self._errored = False

@@ -11,7 +11,24 @@ from collections.abc import Iterable
 
 
 class CosimError(Exception):
-    """Base class of every error cosim raises on purpose."""
+    """Base class of every error cosim raises on purpose.
+
+    Errors cross process boundaries (study workers, Dask): a subclass's ``__init__`` takes
+    its own arguments, not its message, so pickling restores the instance from its message
+    and attributes instead of calling ``__init__`` again (which would fail, and a process
+    pool whose result cannot be unpickled breaks, failing every run in it).
+    """
+
+    def __reduce__(self) -> tuple:
+        return _restore_error, (type(self), self.args, self.__dict__.copy())
+
+
+def _restore_error(cls: type[BaseException], args: tuple, state: dict) -> BaseException:
+    """Unpickle an error of :class:`CosimError` (see there): its message and attributes."""
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
 
 
 class ConfigurationError(CosimError, ValueError):

@@ -55,16 +55,20 @@ def test_each_case_has_its_vehicles_and_earthquake(study_dir):
         assert late.earthquake_start_s == pytest.approx(0.1)
 
 
-def test_a_failing_case_does_not_stop_the_others(tmp_path, capsys):
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_failing_case_does_not_stop_the_others(tmp_path, capsys, workers):
     """With record files that do not exist, the earthquake cases fail with the record error
-    while case (i) completes; the report covers it and the exit status is 1."""
+    while case (i) completes; the report covers it and the exit status is 1. With worker
+    processes the error comes back from them as it is (it used to break the process pool,
+    failing case (i) too)."""
     status = main(["study", str(QUICK), "--out", str(tmp_path), "--no-progress",
+                   "--workers", workers,
                    "--set", "solver.duration_s=0.05", "--set", "solver.step_s=0.05",
                    "--set", "earthquake.record=files", "--starts", "0.5",
                    "--set", 'earthquake.files=["no1.AT2", "no2.AT2", "no3.AT2"]'])
     out = capsys.readouterr().out
     assert status == 1
-    assert out.count("FAILED") == 3 and "no1.AT2" in out
+    assert out.count("FAILED") == 3 and out.count("RecordError: no1.AT2") == 3
     with RunFile(tmp_path / "runs" / "quick_train-only.h5") as run:
         assert run.status == "completed"
     assert (tmp_path / "report.html").exists()

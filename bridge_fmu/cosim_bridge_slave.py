@@ -47,7 +47,7 @@ from vehicle_fmu.contact_data import ContactPoints
 
 DEFAULT_CONTACTS = 80
 _REAL_IN = ("s", "v", "y", "Fx", "Fy", "Fz")
-_RAIL_OUT = ("uy", "uz", "vy", "vz", "ay", "az")
+_RAIL_OUT = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
 _MONITORS = ("deck_mid.uz", "deck_mid.ur", "deck_mid.az", "deck_mid.ar")
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
@@ -178,10 +178,9 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
                                              self._ground.copy(),
                                              t_end=current_time + step_size)
-        # (u, v, a) side by side per slot, zero for the inactive slots
-        by_derivative = self._rail.reshape(self.n_contacts, 3, 2)
-        for c, x in enumerate((rail.u, rail.v, rail.a)):
-            by_derivative[:, c] = x
+        # (u, v, a) side by side per slot, then v_x; zero for the inactive slots
+        out = self._rail
+        out[:, 0:2], out[:, 2:4], out[:, 4:6], out[:, 6] = rail.u, rail.v, rail.a, rail.vx
         if np.count_nonzero(self._active) < self.n_contacts:
             self._rail[~self._active] = 0.0
         self._monitor[:] = self._model.midpoint_motion(self._state)

@@ -38,6 +38,11 @@ class BridgeStepError(RuntimeError):
         self.quantity = quantity
         super().__init__(f"bridge step to t = {time:.6g} s gave non-finite {quantity}")
 
+    def __reduce__(self) -> tuple:
+        # rebuilt from its own arguments (the default passes the message to __init__), so
+        # that it crosses process boundaries
+        return type(self), (self.time, self.quantity)
+
 
 @dataclass(frozen=True)
 class BridgeState:
@@ -231,13 +236,14 @@ class BridgeModel:
         """Rail motion at the points following each point, from nodal dofs and rates.
 
         u = N·q, v = N·q̇ + ṡ·N'·q, a = N·q̈ + 2ṡ·N'·q̇ + ṡ²·N''·q with N' = ∂N/∂s (ṡ
-        constant over the step; ``points.v`` is ṡ). Components (y_T, z_T); the sums of
-        the sparse product ``op.stacked @ [q, q̇, q̈]`` (:mod:`bridge_fmu.rail_kernel`).
+        constant over the step; ``points.v`` is ṡ), components (y_T, z_T); and the rail
+        material's velocity along the track, the x_T component of N·q̇. The sums of the
+        sparse product ``op.stacked @ [q, q̇, q̈]`` (:mod:`bridge_fmu.rail_kernel`).
         """
         op = self._operator(points)
-        u, v, a = rail_motion(op.indptr, op.indices, op.data, _floats(q), _floats(qdot),
-                              _floats(qddot), points.v)
-        return RailKinematics(u, v, a)
+        u, v, a, vx = rail_motion(op.indptr, op.indices, op.data, _floats(q), _floats(qdot),
+                                  _floats(qddot), points.v)
+        return RailKinematics(u, v, a, vx)
 
     def _load(
         self, points: ContactPoints | None, forces: NDArray | None, ground_acc: NDArray | None
@@ -317,7 +323,7 @@ class BridgeModel:
 
     def rail_compliance(
         self, state: BridgeState, h: float, points: ContactPoints, derivatives: bool = False
-    ) -> NDArray | tuple[NDArray, NDArray, NDArray]:
+    ) -> NDArray | tuple[NDArray, NDArray, NDArray, NDArray]:
         """Derivative of the end-of-step rail motion with respect to end-of-step forces.
 
         The step is linear in the forces, so this is exact (independent of ``state``).
@@ -327,7 +333,9 @@ class BridgeModel:
         ndarray, shape (2n, 3n)
             ∂u_rail/∂F [m/N]: row 2i + c is component c ∈ (y_T, z_T) of point i, column
             3i' + k is force component k ∈ (x_T, y_T, z_T) at point i'. With
-            ``derivatives`` the tuple (∂u/∂F, ∂v/∂F, ∂a/∂F) of such arrays.
+            ``derivatives`` the tuple (∂u/∂F, ∂v/∂F, ∂a/∂F) of such arrays and ∂v_x/∂F
+            [m/(N·s)], shape (n, 3n), of the velocity along the track
+            (:attr:`RailKinematics.vx`).
         """
         del state
         op = self._operator(points)
@@ -336,18 +344,24 @@ class BridgeModel:
         yz = np.flatnonzero(np.arange(3 * n) % 3 != 0)
         if self._basis is None:
             dq = self._integrator.sparse_load_response(h, op.n0.T)
-            d0, d1, d2 = ((m @ dq)[yz] for m in (op.n0, op.d1, op.d2))
+            n0 = op.n0 @ dq
+            d0, dx = n0[yz], n0[0::3]
+            d1, d2 = ((m @ dq)[yz] for m in (op.d1, op.d2))
         else:
             # rail rows on the modes: (N·Φ)·diag(gain)·(N·Φ)ᵀ, no nodal-size products
             g = self._integrator.gain(h)
-            load_modal = (op.n0 @ self._basis).T * g[:, None]
-            d0, d1, d2 = ((m @ self._basis)[yz] @ load_modal for m in (op.n0, op.d1, op.d2))
+            n0_modal = op.n0 @ self._basis
+            load_modal = n0_modal.T * g[:, None]
+            d0, dx = n0_modal[yz] @ load_modal, n0_modal[0::3] @ load_modal
+            d1, d2 = ((m @ self._basis)[yz] @ load_modal for m in (op.d1, op.d2))
         if not derivatives:
             return d0
         vel = np.repeat(points.v, 3)[yz, None]
         dv = coef.a1 * d0 + vel * d1
         da = coef.a0 * d0 + 2 * vel * coef.a1 * d1 + vel**2 * d2
-        return d0, dv, da
+        # q̇ of the Newmark step depends on the end-of-step load through a1·∂q/∂F only
+        dvx = coef.a1 * dx
+        return d0, dv, da, dvx
 
     def static_displacement(
         self,

@@ -7,8 +7,8 @@ for ``stacked @ [q, q̇, q̈]`` and ``rows @ [x, y]``, ``csc_matvec`` for ``n0.T
 entry is a sum started at 0.0 of its terms in the stored order of the entries (of its row;
 for the load, of the rows of N), so the results are those of the sparse products, bit for bit
 (``tests/unit/test_bridge_speed_rail.py``). What they save is the work on unused products
-(N'·q̈, N''·q̇, N''·q̈, the x_T rows) and the per-call overhead of SciPy and NumPy on arrays
-of a few hundred entries.
+(N'·q̈, N''·q̇, N''·q̈, the x_T rows but for N·q̇) and the per-call overhead of SciPy and
+NumPy on arrays of a few hundred entries.
 
 Units: q [m, rad], q̇ [m/s, rad/s], q̈ [m/s², rad/s²], ṡ [m/s], forces [N].
 """
@@ -55,14 +55,19 @@ def rail_motion(indptr, indices, data, q, qdot, qddot, speed):
     u, v, a : ndarray, shape (n, 2)
         (y_T, z_T) components of u = N·q, v = N·q̇ + ṡ·N'·q and
         a = N·q̈ + 2ṡ·N'·q̇ + ṡ²·N''·q, combined in that order.
+    vx : ndarray, shape (n,)
+        x_T component of N·q̇: the velocity of the rail's material at the point along the
+        track (no convective term).
     """
     n = speed.shape[0]
     rows = 3 * n
     u = np.empty((n, 2))
     v = np.empty((n, 2))
     a = np.empty((n, 2))
+    vx = np.empty(n)
     for p in range(n):
         s_dot = speed[p]
+        _, vx[p], _ = _row_products(indptr, indices, data, 3 * p, q, qdot, qddot)
         for c in range(2):
             r = 3 * p + 1 + c
             n_q, n_qd, n_qdd = _row_products(indptr, indices, data, r, q, qdot, qddot)
@@ -71,7 +76,7 @@ def rail_motion(indptr, indices, data, q, qdot, qddot, speed):
             u[p, c] = n_q
             v[p, c] = n_qd + s_dot * d1_q
             a[p, c] = n_qdd + 2.0 * s_dot * d1_qd + (s_dot * s_dot) * d2_q
-    return u, v, a
+    return u, v, a, vx
 
 
 @njit(cache=True)

@@ -1,7 +1,7 @@
 """Data exchanged at the wheel–rail interface, shared by the bridge and vehicle physics.
 
-Components are in the canted track frame T of the contact point's track (DEVELOPERS.md):
-y_T in the track plane to the left, z_T normal to it, up.
+Components are in the canted track frame T of the contact point's track (docs/interface.md):
+x_T along the track, y_T in the track plane to the left, z_T normal to it, up.
 """
 
 from __future__ import annotations
@@ -73,7 +73,8 @@ class ContactPoints:
 
 @dataclass(frozen=True)
 class RailKinematics:
-    """Motion of the rail head at n contact points, components (y_T, z_T).
+    """Motion of the rail head at n contact points, components (y_T, z_T), and its velocity
+    along the track.
 
     Attributes
     ----------
@@ -83,25 +84,38 @@ class RailKinematics:
         Total time derivative of ``u`` following the moving contact point [m/s], shape (n, 2).
     a
         Second total time derivative of ``u`` following the point [m/s²], shape (n, 2).
+    vx
+        Velocity along x_T of the rail-head material point at the contact point [m/s], shape
+        (n,): ∂u_x/∂t, without the convective term ṡ·∂u_x/∂s (the rail's axial strain times
+        ṡ), since the longitudinal creepage is the slip of the wheel over the rail's material.
+        Zeros when not given (a rail at rest along the track).
     """
 
     u: NDArray
     v: NDArray
     a: NDArray
+    vx: NDArray | None = None
+
+    def __post_init__(self) -> None:
+        if self.vx is None:
+            object.__setattr__(self, "vx", np.zeros(len(self.u)))
 
     @classmethod
-    def trusted(cls, u: NDArray, v: NDArray, a: NDArray) -> RailKinematics:
-        """Rail kinematics from float64 arrays of shape (n, 2) the caller built itself, set
-        as they are without the dataclass constructor (the same object it would make)."""
+    def trusted(cls, u: NDArray, v: NDArray, a: NDArray,
+                vx: NDArray | None = None) -> RailKinematics:
+        """Rail kinematics from float64 arrays of shape (n, 2) (and (n,) for ``vx``) the
+        caller built itself, set as they are without the dataclass constructor (the same
+        object it would make)."""
         kinematics = object.__new__(cls)
         fields = kinematics.__dict__
         fields["u"], fields["v"], fields["a"] = u, v, a
+        fields["vx"] = np.zeros(u.shape[0]) if vx is None else vx
         return kinematics
 
     @classmethod
     def zeros(cls, n: int) -> RailKinematics:
         """Rigid, motionless rails (the embankment) at n points."""
-        return cls(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)))
+        return cls(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
 
     def __len__(self) -> int:
         return len(self.u)

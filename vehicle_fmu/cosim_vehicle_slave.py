@@ -50,7 +50,7 @@ from vehicle_fmu.track import Alignment
 
 N_WHEELS = 8
 _OUT = ("s", "v", "y", "Fx", "Fy", "Fz")
-_RAIL = ("uy", "uz", "vy", "vz", "ay", "az")
+_RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
 _MONITORS = ("body.z", "body.az", "floor.ay", "floor.az")
 _FLOOR_POINTS = 3  # floor[1..3]: above the front bogie, the centre, above the rear bogie
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
@@ -95,17 +95,21 @@ class _Instant:
         self._mode = "all" if count == N_WHEELS else "mixed" if count else "none"
 
     def rail_kinematics(self, rail: np.ndarray) -> RailKinematics:
-        """The rail motion under the wheels from the input buffer ``rail`` (8, 6) (columns
-        uy, uz, vy, vz, ay, az), zero for the wheels off the bridge; new arrays, three
-        contiguous (8, 2) blocks of one (3, 8, 2) array."""
-        by_derivative = rail.reshape(N_WHEELS, 3, 2).transpose(1, 0, 2)
+        """The rail motion under the wheels from the input buffer ``rail`` (8, 7) (columns
+        uy, uz, vy, vz, ay, az, vx), zero for the wheels off the bridge; new arrays, three
+        contiguous (8, 2) blocks of one (3, 8, 2) array and the (8,) velocities along the
+        track."""
+        by_derivative = rail[:, :6].reshape(N_WHEELS, 3, 2).transpose(1, 0, 2)
         if self._mode == "all":
             motion = by_derivative.copy()
+            along = rail[:, 6].copy()
         else:
             motion = np.zeros((3, N_WHEELS, 2))
+            along = np.zeros(N_WHEELS)
             if self._mode == "mixed":
                 np.copyto(motion, by_derivative, where=self.on_bridge[None, :, None])
-        return RailKinematics.trusted(motion[0], motion[1], motion[2])
+                np.copyto(along, rail[:, 6], where=self.on_bridge)
+        return RailKinematics.trusted(motion[0], motion[1], motion[2], along)
 
 
 class CosimVehicle(ArrayVariables, Fmi2Slave):

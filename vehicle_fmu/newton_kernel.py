@@ -475,10 +475,11 @@ def _rail_offset(rail, side, conicity):
 
 @njit(cache=True)
 def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
-              rail_a, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed, ground_acc,
-              force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
-              rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j,
-              gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a,
+              rail_a, rail_vx, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed,
+              ground_acc, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
+              spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body,
+              pair_i, pair_j, gap, creep_v, wheel_dofs, creep_map_loc, root, hertz,
+              hertz_stiffness, size, m_a,
               m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass,
               normal_solve, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
               max_iter, weight):
@@ -488,8 +489,9 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
     ``x0`` and ``normal0`` start Newton's method (the start state's independent
     accelerations and normal forces, or the solution of a previous call with the same start
     state and nearly the same inputs). Predictor (coefficients a1, a2 and β·h = ``bh`` of
-    the step), rail offsets of the
-    end-of-step rail motion (nw, 2 each: y, z components), the creepages' constant part,
+    the step), rail offsets of the end-of-step rail motion (nw, 2 each: y, z components;
+    ``rail_vx`` (nw,) the rail material's velocity along the track), the creepages'
+    constant part,
     :func:`newton_step`, and the end-of-step coordinates. Returns
     ``(q, q̇, q̈, N, creep, ξ, iterations, increment)`` (iterations 0: not converged).
     """
@@ -502,7 +504,8 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
     xi0 = np.empty((nw, 3))
     for k in range(nw):  # ContactGeometry.creepage_constant
         sl = side[k] * conicity
-        xi0[k, 0] = -yaw_rate[k] * side[k] * semi_spacing + sl * rail_u[k, 0] / wheel_radius
+        xi0[k, 0] = (-yaw_rate[k] * side[k] * semi_spacing + sl * rail_u[k, 0] / wheel_radius
+                     - rail_vx[k] / speed)
         xi0[k, 1] = -rail_v[k, 0] / speed
         xi0[k, 2] = yaw_rate[k] - sl / wheel_radius
     x, normal, creep, xi, iterations, increment = newton_step(
@@ -610,7 +613,7 @@ CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "spe
 
 @njit(cache=True)
 def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a,
-              ground_acc, a1, a2, bh, t_new, tol, max_iter,
+              rail_vx, ground_acc, a1, a2, bh, t_new, tol, max_iter,
               yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
               spin_momentum, base_jac, base_lower, car_omega, car_omega_rate, car_rotation,
               ind, side, conicity, semi_spacing, wheel_radius, speed, rot_dof, rot_body,
@@ -623,7 +626,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
 
     The arguments are positional, in three groups: those of the call (the start state's
     q, q̇, q_prev, q̇_prev, q̈ (n,), N (nw,) and contact-loss times (nw,); the end-of-step
-    rail motion (nw, 2 each) and ground acceleration (3,); the BDF2 coefficients a1, a2,
+    rail motion (nw, 2 each, and the rail's velocity along the track, nw) and ground
+    acceleration (3,); the BDF2 coefficients a1, a2,
     β·h; the end time t_new [s]; the Newton tolerance and iteration limit), then
     :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (see :func:`bdf2_solve`,
     :func:`wheel_indices`, :func:`floor_kinematics`; ``floor_arms`` (0, 3) for a model
@@ -644,9 +648,10 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
     """
     q, qd, qdd, normal, creep, xi, iterations, increment = bdf2_solve(
         q0, qd0, q_prev, qd_prev, qdd0[ind], normal0, ind, a1, a2, bh, rail_u, rail_v,
-        rail_a, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed, ground_acc,
-        force0, ground, stiffness0, damping0, xq, frame_rate, inertia, spin_momentum,
-        rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap,
+        rail_a, rail_vx, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed,
+        ground_acc, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
+        spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i,
+        pair_j, gap,
         creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b,
         coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
         base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)

@@ -187,7 +187,9 @@ def interface_problems(
                             f"(got unit {entry.unit!r}, scale {entry.scale:g}, offset "
                             f"{entry.offset:g})")
         if found is None:
-            problems.append(f"missing variable {label} ({var.causality} {var.type})")
+            # an optional variable may be left out, unless the mapping names it
+            if not var.optional or var.name in mapping.entries:
+                problems.append(f"missing variable {label} ({var.causality} {var.type})")
             continue
         users.setdefault((found.type, found.valueReference), []).append(var.name)
         causality_ok = found.causality == var.causality

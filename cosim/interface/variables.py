@@ -78,6 +78,9 @@ class InterfaceVariable:
         An output that must declare ``dependencies=""`` in ModelStructure/Outputs (the
         vehicle's running positions, which the master treats as final after the first
         attempt at a step).
+    optional
+        An FMU may leave it out (the rail's velocity along the track, added in version 1.1
+        of the interface); when declared, it must be declared as the interface says.
     """
 
     name: str
@@ -87,6 +90,7 @@ class InterfaceVariable:
     description: str
     start: float | None = None
     independent: bool = False
+    optional: bool = False
 
     @property
     def variability(self) -> str:
@@ -128,6 +132,13 @@ _RAIL_QUANTITIES: tuple[tuple[str, str, str], ...] = (
     ("az", "m/s2", "second total time derivative of uz following the contact point"),
 )
 
+_RAIL_OPTIONAL: tuple[tuple[str, str, str], ...] = (
+    ("vx", "m/s", "velocity of the rail-head material at the contact point, x_T component "
+     "(along the track; no convective term)"),
+)
+"""Rail quantities an FMU may leave out (interface 1.1): without them the master connects
+nothing and the vehicle sees a rail at rest along the track."""
+
 GROUND_INPUTS: tuple[InterfaceVariable, ...] = (
     InterfaceVariable("ground.a_east", "input", "Real", "m/s2", "free-field ground acc., East"),
     InterfaceVariable("ground.a_north", "input", "Real", "m/s2", "free-field ground acc., North"),
@@ -157,7 +168,8 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
     Returns
     -------
     tuple of InterfaceVariable
-        Per wheel the eight outputs then the six rail inputs, followed by the ground inputs.
+        Per wheel the eight outputs, the six rail inputs and the optional ``vx``, followed
+        by the ground inputs.
     """
     out: list[InterfaceVariable] = []
     for k in range(1, n_wheels + 1):
@@ -167,6 +179,9 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
         for q, unit, text in _RAIL_QUANTITIES:
             out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text,
                                          start=0.0))
+        for q, unit, text in _RAIL_OPTIONAL:
+            out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text,
+                                         start=0.0, optional=True))
     return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS))
 
 
@@ -181,8 +196,8 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
     Returns
     -------
     tuple of InterfaceVariable
-        Per slot the eight inputs then the six rail outputs, the ground inputs and the
-        deck-midpoint monitors.
+        Per slot the eight inputs, the six rail outputs and the optional ``vx``, then the
+        ground inputs and the deck-midpoint monitors.
 
     Raises
     ------
@@ -201,6 +216,9 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
             out.append(InterfaceVariable(contact_name(i, q), "input", typ, unit, text))
         for q, unit, text in _RAIL_QUANTITIES:
             out.append(InterfaceVariable(contact_name(i, q), "output", "Real", unit, text))
+        for q, unit, text in _RAIL_OPTIONAL:
+            out.append(InterfaceVariable(contact_name(i, q), "output", "Real", unit, text,
+                                         optional=True))
     return (*out, *GROUND_INPUTS, *DECK_MONITORS)
 
 

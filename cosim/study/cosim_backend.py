@@ -49,7 +49,7 @@ log = logging.getLogger(__name__)
 
 WHEELS = 8
 WHEEL_TO_SLOT = ("track", "s", "v", "y", "Fx", "Fy", "Fz")
-RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az")
+RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
 
 FORCE_SCALE_N = 1.0e5
 """Typical wheel force [N] (a static wheel load is 60–90 kN)."""

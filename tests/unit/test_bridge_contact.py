@@ -104,6 +104,14 @@ def test_rail_kinematics_are_total_time_derivatives(full):
     np.testing.assert_allclose(rail.a, a_fd, rtol=0, atol=1e-7 * np.abs(a_fd).max())
     # the convective terms matter: without them the velocity would be off by far more
     assert np.abs(full.rail_kinematics(pts0, q0, q1 * 0, q2).v).max() > 1e-3 * np.abs(v_fd).max()
+    # along the track: the rail material's velocity at the point, d/dt of u_x at fixed s
+    # (q linear + quadratic in t: the central difference is exact but for round-off)
+    def ux_at(t):
+        return full.rail_displacement(pts0, q_at(t))[:, 0]
+
+    vx_fd = (8 * (ux_at(dt) - ux_at(-dt)) - (ux_at(2 * dt) - ux_at(-2 * dt))) / (12 * dt)
+    assert np.abs(vx_fd).max() > 1e-4
+    np.testing.assert_allclose(rail.vx, vx_fd, rtol=0, atol=1e-10 * np.abs(vx_fd).max())
 
 
 @pytest.mark.parametrize("which", ["full", "modal"])
@@ -121,14 +129,15 @@ def test_rail_compliance_matches_finite_differences_of_step(which, full, modal):
     base_f = rng.normal(size=(4, 3)) * 1e5
     g = np.array([0.1, 0.2, -0.1])
     _, rail0 = model.step(state, h, pts, base_f, g)
-    cu, cv, ca = model.rail_compliance(state, h, pts, derivatives=True)
+    cu, cv, ca, cvx = model.rail_compliance(state, h, pts, derivatives=True)
+    assert np.abs(cvx).max() > 1e-3 * np.abs(cv).max()  # Fx moves the rail along the track
     eps = 1e3
     for col in range(12):
         f = base_f.copy()
         f.flat[col] += eps
         _, rail = model.step(state, h, pts, f, g)
-        for comp, got in ((cu, rail.u), (cv, rail.v), (ca, rail.a)):
-            fd = (got - getattr(rail0, "u" if comp is cu else "v" if comp is cv else "a"))
+        for comp, name in ((cu, "u"), (cv, "v"), (ca, "a"), (cvx, "vx")):
+            fd = getattr(rail, name) - getattr(rail0, name)
             np.testing.assert_allclose(comp[:, col], fd.ravel() / eps,
                                        atol=1e-7 * np.abs(comp).max())
     assert np.array_equal(model.rail_compliance(state, h, pts), cu)

@@ -247,3 +247,22 @@ def test_bridge_slot_count_must_be_a_local_constant(tmp_path):
         "'n_contacts': causality 'input', expected 'local'",
         "'n_contacts': variability 'discrete', expected 'constant'",
     ]
+
+
+def test_the_optional_rail_velocity_along_the_track(tmp_path, md):
+    """``wheel[k].vx`` (interface 1.1) may be left out, as the C vehicle does; declared, it
+    is checked like any input (here a wrong unit on wheel 2, a start on wheel 3); a mapping
+    entry for one the FMU lacks is a missing variable."""
+    assert not any(v.name.endswith(".vx") for v in md.modelVariables)
+    assert _problems(md, {"wheel[1].vx": {"name": "dvx_1"}}) == [
+        "missing variable 'dvx_1' (wheel[1].vx) (input Real)"]
+    variables = list(c_vehicle_variables())
+    vr = max(v.value_reference for v in variables if v.type == "Real") + 1
+    for k in range(1, 9):
+        unit, start = {2: ("m", 0.0), 3: ("m/s", 0.5)}.get(k, ("m/s", 0.0))
+        variables.append(FmuVariable(wheel_name(k, "vx"), "Real", "input", "continuous",
+                                     vr + k, start, unit))
+    with_vx = read_model_description(str(_write(tmp_path, variables, name="vx.xml")))
+    assert _problems(with_vx) == [
+        "'wheel[2].vx' (wheel[2].vx): unit 'm', expected 'm/s'",
+        "'wheel[3].vx': start 0.5, expected start=\"0\""]

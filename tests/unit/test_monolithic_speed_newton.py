@@ -21,6 +21,7 @@ from cosim.monolithic.compliance import (
     rail_compliance,
 )
 from cosim.monolithic.sensitivity import (
+    RAIL_COMPONENTS,
     VehicleSensitivity,
     pack_rail,
     rail_sensitivity,
@@ -98,7 +99,7 @@ def test_each_step_satisfies_the_bridge_and_every_vehicle_step(run):
         expected = np.where(points.active[:, None], pack_rail(rail), 0.0)
         reported = np.concatenate([pack_rail(v.rail) for v in out.vehicles])
         g = rail_compliance(system.bridge, before.bridge, h, points).matrix
-        bound = (np.abs(g).sum(axis=1).reshape(-1, 6) * tol * scale
+        bound = (np.abs(g).sum(axis=1).reshape(-1, RAIL_COMPONENTS) * tol * scale
                  + 1e-12 * np.abs(expected).max(axis=0))
         assert np.all(np.abs(reported - expected) <= bound)
         np.testing.assert_allclose(after.bridge.u, bridge.u, rtol=0,
@@ -126,9 +127,10 @@ def _condensed_solve(system, state, h, tolerance):
 
     forces = np.where(on[:, None], state.forces, 0.0)
     rails, f_v = vehicle_forces(forces)
-    d = np.zeros((3 * len(on), 6 * len(on)))
+    d = np.zeros((3 * len(on), RAIL_COMPONENTS * len(on)))
     for m, (v, sl) in enumerate(zip(system.vehicles, system.contacts.slots, strict=True)):
-        d[3 * sl.start:3 * sl.stop, 6 * sl.start:6 * sl.stop] = rail_sensitivity(
+        r = RAIL_COMPONENTS
+        d[3 * sl.start:3 * sl.stop, r * sl.start:r * sl.stop] = rail_sensitivity(
             v, state.vehicles[m], h, rails[sl], acc, on[sl])
     jacobian = (np.eye(3 * len(on)) - d @ condensed.compliance)[np.ix_(rows, rows)]
     for _ in range(30):

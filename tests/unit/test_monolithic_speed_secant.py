@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from cosim.monolithic.compliance import NewtonMatrix, RailCompliance, SecantCorrection
+from cosim.monolithic.sensitivity import RAIL_COMPONENTS as R
 from cosim.monolithic.sensitivity import VehicleSensitivity
 
 SLOTS = (slice(0, 8), slice(8, 16))
@@ -18,16 +19,16 @@ def _problem(seed: int):
     active rows/cols and the matching dense D."""
     rng = np.random.default_rng(seed)
     n = len(ACTIVE)
-    g0 = rng.normal(0.0, 0.1, (6 * n, 3 * n))
-    g0.reshape(n, 6, 3 * n)[~ACTIVE] = 0.0
-    g0.reshape(6 * n, n, 3)[:, ~ACTIVE] = 0.0
-    blocks = [VehicleSensitivity(rng.normal(0.0, 0.3, (24, 48)), ACTIVE[sl], 5e-3)
+    g0 = rng.normal(0.0, 0.1, (R * n, 3 * n))
+    g0.reshape(n, R, 3 * n)[~ACTIVE] = 0.0
+    g0.reshape(R * n, n, 3)[:, ~ACTIVE] = 0.0
+    blocks = [VehicleSensitivity(rng.normal(0.0, 0.3, (24, 8 * R)), ACTIVE[sl], 5e-3)
               for sl in SLOTS]
-    d = np.zeros((3 * n, 6 * n))
+    d = np.zeros((3 * n, R * n))
     for sl, b in zip(SLOTS, blocks, strict=True):
-        d[3 * sl.start:3 * sl.stop, 6 * sl.start:6 * sl.stop] = b.matrix
+        d[3 * sl.start:3 * sl.stop, R * sl.start:R * sl.stop] = b.matrix
     rows = np.flatnonzero(np.repeat(ACTIVE, 3))
-    cols = np.flatnonzero(np.repeat(ACTIVE, 6))
+    cols = np.flatnonzero(np.repeat(ACTIVE, R))
     compliance = RailCompliance(g0, ACTIVE.copy(), 5e-3)
     return rng, compliance, blocks, d, rows, cols
 

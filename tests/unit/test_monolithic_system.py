@@ -10,7 +10,7 @@ from cosim.errors import ConfigurationError, ConvergenceError
 from cosim.master.coupling import gauss_seidel_order
 from cosim.monolithic import MonolithicSystem
 from cosim.monolithic.compliance import condense_bridge
-from cosim.monolithic.sensitivity import pack_rail, unpack_rail
+from cosim.monolithic.sensitivity import RAIL_COMPONENTS, pack_rail, unpack_rail
 from cosim.monolithic.train_setup import TrainOnBridge, no_ground_motion, train_connections
 
 H = 5e-3
@@ -94,7 +94,7 @@ def test_without_bridge_every_vehicle_runs_on_rigid_track():
     alone = vehicles[0].equilibrium_state()
     for _ in range(3):
         state, out = system.step(state, H)
-        alone, wheel = vehicles[0].step(alone, H, unpack_rail(np.zeros((8, 6))),
+        alone, wheel = vehicles[0].step(alone, H, unpack_rail(np.zeros((8, RAIL_COMPONENTS))),
                                         _shake(state.t))
         assert (out.iterations, out.residual) == (1, 0.0)
     np.testing.assert_array_equal(state.vehicles[0].q, alone.q)
@@ -124,8 +124,8 @@ def test_a_vehicle_off_the_bridge_steps_once_per_step(monkeypatch):
         state, out = system.step(state, H)
         assert out.vehicles[0].points.active.any() and not out.vehicles[1].points.active.any()
         iterations += out.iterations
-        alone, wheel = step(system.vehicles[1], alone, H, unpack_rail(np.zeros((8, 6))),
-                            _shake(state.t))
+        rigid = unpack_rail(np.zeros((8, RAIL_COMPONENTS)))
+        alone, wheel = step(system.vehicles[1], alone, H, rigid, _shake(state.t))
     assert iterations > 4
     assert calls[id(system.vehicles[1])] == 4
     assert calls[id(system.vehicles[0])] >= iterations

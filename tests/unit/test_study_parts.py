@@ -52,15 +52,16 @@ def test_bridge_file_reads_back_to_the_same_parameters(tmp_path):
 
 def test_connections_follow_the_interface_slot_rule():
     """Wheel k of vehicle m feeds slot 8(m−1)+k (docs/interface.md §4): 15 connections per
-    wheel (8 forward, 6 rail motions back, plus on_bridge→active counted in the 8) and the
-    3 ground components to each FMU."""
+    wheel (8 forward, on_bridge→active counted in them, and 7 rail motions back, v_x with
+    them) and the 3 ground components to each FMU."""
     conns = connections(2)
     assert slot(2, 3) == 11
-    assert len(conns) == 2 * 8 * 14 + 3 * 3
+    assert len(conns) == 2 * 8 * 15 + 3 * 3
     pairs = {(c.source_component, c.source_variable, c.target_component, c.target_variable)
              for c in conns}
     assert ("vehicle_02", "wheel[3].Fz", "bridge", "contact[11].Fz") in pairs
     assert ("bridge", "contact[11].uz", "vehicle_02", "wheel[3].uz") in pairs
+    assert ("bridge", "contact[11].vx", "vehicle_02", "wheel[3].vx") in pairs
     assert ("vehicle_01", "wheel[8].on_bridge", "bridge", "contact[8].active") in pairs
 
 

@@ -1,7 +1,8 @@
 """FMI 2.0 co-simulation slave of the bridge (pythonfmu), delegating to :mod:`bridge_fmu`.
 
 Variables (``docs/interface.md``): per contact slot i = 1..n_contacts the inputs
-``contact[i].active/track/s/v/y/Fx/Fy/Fz`` and outputs ``contact[i].uy/uz/vy/vz/ay/az``;
+``contact[i].active/track/s/v/y/Fx/Fy/Fz`` and outputs ``contact[i].uy/uz/vy/vz/ay/az`` with
+the optional ``contact[i].vx/yaw`` (interface 1.1);
 ``ground.a_east/a_north/a_up``; the deck-midpoint monitors ``deck_mid.uz/ur/az/ar``.
 Inputs set before ``do_step(t, h)`` are the values at t + h. The slot count is a structural
 parameter read from ``cosim_bridge_structure.toml`` in this instance's resources folder.
@@ -47,7 +48,7 @@ from vehicle_fmu.contact_data import ContactPoints
 
 DEFAULT_CONTACTS = 80
 _REAL_IN = ("s", "v", "y", "Fx", "Fy", "Fz")
-_RAIL_OUT = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
+_RAIL_OUT = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 _MONITORS = ("deck_mid.uz", "deck_mid.ur", "deck_mid.az", "deck_mid.ar")
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
@@ -178,9 +179,10 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
                                              self._ground.copy(),
                                              t_end=current_time + step_size)
-        # (u, v, a) side by side per slot, then v_x; zero for the inactive slots
+        # (u, v, a) side by side per slot, then v_x and the yaw; zero for the inactive slots
         out = self._rail
-        out[:, 0:2], out[:, 2:4], out[:, 4:6], out[:, 6] = rail.u, rail.v, rail.a, rail.vx
+        out[:, 0:2], out[:, 2:4], out[:, 4:6] = rail.u, rail.v, rail.a
+        out[:, 6], out[:, 7] = rail.vx, rail.yaw
         if np.count_nonzero(self._active) < self.n_contacts:
             self._rail[~self._active] = 0.0
         self._monitor[:] = self._model.midpoint_motion(self._state)

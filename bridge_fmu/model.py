@@ -236,14 +236,15 @@ class BridgeModel:
         """Rail motion at the points following each point, from nodal dofs and rates.
 
         u = N·q, v = N·q̇ + ṡ·N'·q, a = N·q̈ + 2ṡ·N'·q̇ + ṡ²·N''·q with N' = ∂N/∂s (ṡ
-        constant over the step; ``points.v`` is ṡ), components (y_T, z_T); and the rail
-        material's velocity along the track, the x_T component of N·q̇. The sums of the
-        sparse product ``op.stacked @ [q, q̇, q̈]`` (:mod:`bridge_fmu.rail_kernel`).
+        constant over the step; ``points.v`` is ṡ), components (y_T, z_T); the rail
+        material's velocity along the track, the x_T component of N·q̇; and the rail's yaw,
+        the y_T component of N'·q. The sums of the sparse product ``op.stacked @ [q, q̇, q̈]``
+        (:mod:`bridge_fmu.rail_kernel`).
         """
         op = self._operator(points)
-        u, v, a, vx = rail_motion(op.indptr, op.indices, op.data, _floats(q), _floats(qdot),
-                                  _floats(qddot), points.v)
-        return RailKinematics(u, v, a, vx)
+        u, v, a, vx, yaw = rail_motion(op.indptr, op.indices, op.data, _floats(q),
+                                       _floats(qdot), _floats(qddot), points.v)
+        return RailKinematics.trusted(u, v, a, vx, yaw)
 
     def _load(
         self, points: ContactPoints | None, forces: NDArray | None, ground_acc: NDArray | None
@@ -323,7 +324,7 @@ class BridgeModel:
 
     def rail_compliance(
         self, state: BridgeState, h: float, points: ContactPoints, derivatives: bool = False
-    ) -> NDArray | tuple[NDArray, NDArray, NDArray, NDArray]:
+    ) -> NDArray | tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
         """Derivative of the end-of-step rail motion with respect to end-of-step forces.
 
         The step is linear in the forces, so this is exact (independent of ``state``).
@@ -333,9 +334,9 @@ class BridgeModel:
         ndarray, shape (2n, 3n)
             ∂u_rail/∂F [m/N]: row 2i + c is component c ∈ (y_T, z_T) of point i, column
             3i' + k is force component k ∈ (x_T, y_T, z_T) at point i'. With
-            ``derivatives`` the tuple (∂u/∂F, ∂v/∂F, ∂a/∂F) of such arrays and ∂v_x/∂F
-            [m/(N·s)], shape (n, 3n), of the velocity along the track
-            (:attr:`RailKinematics.vx`).
+            ``derivatives`` the tuple (∂u/∂F, ∂v/∂F, ∂a/∂F) of such arrays, then ∂v_x/∂F
+            [m/(N·s)] of the velocity along the track and ∂θ/∂F [rad/N] of the rail's yaw
+            (:attr:`RailKinematics.vx`, :attr:`RailKinematics.yaw`), shape (n, 3n) each.
         """
         del state
         op = self._operator(points)
@@ -361,7 +362,7 @@ class BridgeModel:
         da = coef.a0 * d0 + 2 * vel * coef.a1 * d1 + vel**2 * d2
         # q̇ of the Newmark step depends on the end-of-step load through a1·∂q/∂F only
         dvx = coef.a1 * dx
-        return d0, dv, da, dvx
+        return d0, dv, da, dvx, d1[0::2]
 
     def static_displacement(
         self,

@@ -58,6 +58,8 @@ def rail_motion(indptr, indices, data, q, qdot, qddot, speed):
     vx : ndarray, shape (n,)
         x_T component of N·q̇: the velocity of the rail's material at the point along the
         track (no convective term).
+    yaw : ndarray, shape (n,)
+        y_T component of N'·q: the rail's yaw ∂u_y/∂s [rad].
     """
     n = speed.shape[0]
     rows = 3 * n
@@ -65,6 +67,7 @@ def rail_motion(indptr, indices, data, q, qdot, qddot, speed):
     v = np.empty((n, 2))
     a = np.empty((n, 2))
     vx = np.empty(n)
+    yaw = np.empty(n)
     for p in range(n):
         s_dot = speed[p]
         _, vx[p], _ = _row_products(indptr, indices, data, 3 * p, q, qdot, qddot)
@@ -76,7 +79,9 @@ def rail_motion(indptr, indices, data, q, qdot, qddot, speed):
             u[p, c] = n_q
             v[p, c] = n_qd + s_dot * d1_q
             a[p, c] = n_qdd + 2.0 * s_dot * d1_qd + (s_dot * s_dot) * d2_q
-    return u, v, a, vx
+            if c == 0:
+                yaw[p] = d1_q
+    return u, v, a, vx, yaw
 
 
 @njit(cache=True)

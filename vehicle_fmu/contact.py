@@ -12,14 +12,16 @@ component N, lateral −σλN, the cone's contact angle, roll moment σ(b − λ
 contact (g ≡ 0) is workless. Creepages of the wheel relative to the rail, linearised:
 
     ξx = (ẋ − v_x)/v − σbψ̇/v − κ·cos φ·(σb + y) − σλ(y − u_y)/r0
-    ξy = (ẏ + r0φ̇ − v_y)/v − ψ + κ·cos φ·x
+    ξy = (ẏ + r0φ̇ − v_y)/v − (ψ − θ) + κ·cos φ·x
     φs = (ψ̇ + vκ·cos φ)/v − σλ/r0
 
-(v_x the velocity of the rail's material along the track, v_y the rail's lateral velocity
-following the contact, which also carries the rail's yaw ∂u_y/∂s; φs the spin about the
-contact normal, κ·cos φ the frame's yaw rate per metre), i.e. ξ = X_q·q + X_v·q̇ + ξ0. The
-creep forces (Fx, Fy, Mz) act at (0, σb, −r0) from the wheelset centre, Fy along the contact plane's
-lateral direction (0, 1, σλ)/√(1 + λ²) and Mz about the normal.
+(v_x the velocity of the rail's material along the track; v_y the rail's lateral velocity
+following the contact, ∂u_y/∂t + v·θ, and θ = ∂u_y/∂s the rail's yaw, so that ξy holds the
+rail material's velocity ∂u_y/∂t: a wheelset following a rail yawed at rest does not slip;
+φs the spin about the contact normal, κ·cos φ the frame's yaw rate per metre), i.e.
+ξ = X_q·q + X_v·q̇ + ξ0. The creep forces (Fx, Fy, Mz) act at (0, σb, −r0) from the
+wheelset centre, Fy along the contact plane's lateral direction (0, 1, σλ)/√(1 + λ²) and
+Mz about the normal.
 """
 
 from __future__ import annotations
@@ -125,16 +127,20 @@ class ContactGeometry:
         return rail_u[:, 1] - self.side * self.conicity * rail_u[:, 0]
 
     def creepage_constant(self, yaw_rate_per_m: NDArray, rail_uy: NDArray,
-                          rail_vy: NDArray, rail_vx: NDArray | None = None) -> NDArray:
+                          rail_vy: NDArray, rail_vx: NDArray | None = None,
+                          rail_yaw: NDArray | None = None) -> NDArray:
         """ξ0 (n, 3) for the frame yaw rates κ·cos φ [1/m] of each wheel's wheelset, the
-        rail's lateral displacement u_y [m] and velocity v_y [m/s] and its material velocity
-        along the track v_x [m/s] (zero when not given) under each wheel."""
+        rail's lateral displacement u_y [m] and velocity v_y [m/s] following the contact,
+        its material velocity along the track v_x [m/s] and its yaw θ [rad] (zero when not
+        given) under each wheel."""
         sg, lam, b, r0 = self.side, self.conicity, self.semi_spacing, self.wheel_radius
         out = np.empty((self.n_wheels, 3))
         out[:, 0] = -yaw_rate_per_m * sg * b + sg * lam * rail_uy / r0
         if rail_vx is not None:
             out[:, 0] -= rail_vx / self.speed
         out[:, 1] = -rail_vy / self.speed
+        if rail_yaw is not None:
+            out[:, 1] += rail_yaw
         out[:, 2] = yaw_rate_per_m - sg * lam / r0
         return out
 

@@ -89,33 +89,46 @@ class RailKinematics:
         (n,): ∂u_x/∂t, without the convective term ṡ·∂u_x/∂s (the rail's axial strain times
         ṡ), since the longitudinal creepage is the slip of the wheel over the rail's material.
         Zeros when not given (a rail at rest along the track).
+    yaw
+        Yaw of the rail head at the contact point [rad], shape (n,): ∂u_y/∂s, the rotation
+        about z_T of the deflected rail (positive turning left). The creepages need the
+        rail material's lateral velocity ∂u_y/∂t = v_y − ṡ·yaw. Zeros when not given.
     """
 
     u: NDArray
     v: NDArray
     a: NDArray
     vx: NDArray | None = None
+    yaw: NDArray | None = None
 
     def __post_init__(self) -> None:
-        if self.vx is None:
-            object.__setattr__(self, "vx", np.zeros(len(self.u)))
+        n = len(self.u)
+        for name in ("vx", "yaw"):
+            value = getattr(self, name)
+            value = np.zeros(n) if value is None else np.asarray(value, dtype=float)
+            if value.shape != (n,):
+                raise ValueError(f"RailKinematics.{name} must have shape ({n},), got "
+                                 f"{value.shape}")
+            object.__setattr__(self, name, value)
 
     @classmethod
-    def trusted(cls, u: NDArray, v: NDArray, a: NDArray,
-                vx: NDArray | None = None) -> RailKinematics:
-        """Rail kinematics from float64 arrays of shape (n, 2) (and (n,) for ``vx``) the
-        caller built itself, set as they are without the dataclass constructor (the same
-        object it would make)."""
+    def trusted(cls, u: NDArray, v: NDArray, a: NDArray, vx: NDArray | None = None,
+                yaw: NDArray | None = None) -> RailKinematics:
+        """Rail kinematics from float64 arrays of shape (n, 2) (and (n,) for ``vx`` and
+        ``yaw``) the caller built itself, set as they are without the dataclass constructor
+        (the same object it would make)."""
         kinematics = object.__new__(cls)
         fields = kinematics.__dict__
         fields["u"], fields["v"], fields["a"] = u, v, a
         fields["vx"] = np.zeros(u.shape[0]) if vx is None else vx
+        fields["yaw"] = np.zeros(u.shape[0]) if yaw is None else yaw
         return kinematics
 
     @classmethod
     def zeros(cls, n: int) -> RailKinematics:
         """Rigid, motionless rails (the embankment) at n points."""
-        return cls(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+        return cls(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n),
+                   np.zeros(n))
 
     def __len__(self) -> int:
         return len(self.u)

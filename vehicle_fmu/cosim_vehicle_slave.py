@@ -2,7 +2,8 @@
 :mod:`vehicle_fmu`.
 
 Variables (``docs/interface.md``): per wheel k = 1..8 the outputs
-``wheel[k].s/v/track/y/Fx/Fy/Fz/on_bridge`` and inputs ``wheel[k].uy/uz/vy/vz/ay/az``;
+``wheel[k].s/v/track/y/Fx/Fy/Fz/on_bridge`` and inputs ``wheel[k].uy/uz/vy/vz/ay/az`` with
+the optional ``wheel[k].vx/yaw`` (interface 1.1);
 ``ground.a_east/a_north/a_up``; monitors ``body.z/az``, ``floor.ay/az`` (floor centre) and
 ``floor[p].ay/az`` (p = 1, 2, 3: above the front bogie, the centre, above the rear bogie;
 lateral y_T and vertical z_T [m/s²]). Inputs set before ``do_step(t, h)`` are the values at t + h.
@@ -50,7 +51,7 @@ from vehicle_fmu.track import Alignment
 
 N_WHEELS = 8
 _OUT = ("s", "v", "y", "Fx", "Fy", "Fz")
-_RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
+_RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 _MONITORS = ("body.z", "body.az", "floor.ay", "floor.az")
 _FLOOR_POINTS = 3  # floor[1..3]: above the front bogie, the centre, above the rear bogie
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
@@ -95,21 +96,21 @@ class _Instant:
         self._mode = "all" if count == N_WHEELS else "mixed" if count else "none"
 
     def rail_kinematics(self, rail: np.ndarray) -> RailKinematics:
-        """The rail motion under the wheels from the input buffer ``rail`` (8, 7) (columns
-        uy, uz, vy, vz, ay, az, vx), zero for the wheels off the bridge; new arrays, three
-        contiguous (8, 2) blocks of one (3, 8, 2) array and the (8,) velocities along the
-        track."""
+        """The rail motion under the wheels from the input buffer ``rail`` (8, 8) (columns
+        uy, uz, vy, vz, ay, az, vx, yaw), zero for the wheels off the bridge; new arrays,
+        three contiguous (8, 2) blocks of one (3, 8, 2) array and the (8,) velocities along
+        the track and yaws, rows of one (2, 8) array."""
         by_derivative = rail[:, :6].reshape(N_WHEELS, 3, 2).transpose(1, 0, 2)
         if self._mode == "all":
             motion = by_derivative.copy()
-            along = rail[:, 6].copy()
+            extra = rail[:, 6:].T.copy()
         else:
             motion = np.zeros((3, N_WHEELS, 2))
-            along = np.zeros(N_WHEELS)
+            extra = np.zeros((2, N_WHEELS))
             if self._mode == "mixed":
                 np.copyto(motion, by_derivative, where=self.on_bridge[None, :, None])
-                np.copyto(along, rail[:, 6], where=self.on_bridge)
-        return RailKinematics.trusted(motion[0], motion[1], motion[2], along)
+                np.copyto(extra, rail[:, 6:].T, where=self.on_bridge[None, :])
+        return RailKinematics.trusted(motion[0], motion[1], motion[2], extra[0], extra[1])
 
 
 class CosimVehicle(ArrayVariables, Fmi2Slave):

@@ -422,7 +422,8 @@ class VehicleModel:
             kq += cg.gap.T @ ((1.5 * c_h * np.sqrt(pen))[:, None] * cg.gap)
         xq = geo.creep_q
         xi = (np.einsum("kij,j->ki", xq, q) + np.einsum("kij,j->ki", cg.creep_v, qd)
-              + cg.creepage_constant(geo.yaw_rate, rail.u[:, 0], rail.v[:, 0], rail.vx))
+              + cg.creepage_constant(geo.yaw_rate, rail.u[:, 0], rail.v[:, 0], rail.vx,
+                                     rail.yaw))
         root = np.sqrt(1.0 + self.conicity**2)
         magnitude = np.clip(normal, 0.0, None) * root
         creep, dcreep, dcreep_dn = self.creep_law.forces(xi, magnitude)
@@ -609,7 +610,8 @@ class VehicleModel:
             state.q, state.qd, state.q_prev, state.qd_prev, state.qdd, state.normal_force,
             state.contact_lost_at, contiguous(rail.u, dtype=float),
             contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
-            contiguous(rail.vx, dtype=float), acc, a1, a2, bh,
+            contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), acc, a1, a2,
+            bh,
             float(t_new), float(tol), int(max_iter), *instant, *self._kernel_args)
         if not iterations:
             raise VehicleStepError(t_new, "increment", float(increment))

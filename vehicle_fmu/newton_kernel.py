@@ -475,14 +475,13 @@ def _rail_offset(rail, side, conicity):
 
 @njit(cache=True)
 def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
-              rail_a, rail_vx, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed,
-              ground_acc, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
-              spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body,
-              pair_i, pair_j, gap, creep_v, wheel_dofs, creep_map_loc, root, hertz,
-              hertz_stiffness, size, m_a,
-              m_b, coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass,
-              normal_solve, base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol,
-              max_iter, weight):
+              rail_a, rail_vx, rail_yaw, yaw_rate, side, conicity, semi_spacing,
+              wheel_radius, speed, ground_acc, force0, ground, stiffness0, damping0, xq,
+              frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows,
+              pair_cols, pair_body, pair_i, pair_j, gap, creep_v, wheel_dofs, creep_map_loc,
+              root, hertz, hertz_stiffness, size, m_a, m_b, coef, friction, t_rows, t_cols,
+              t_vals, t_row_start, rail_map, mass, normal_solve, base_jac, base_lower,
+              normal_of_x, normal_scaled, rigid, tol, max_iter, weight):
     """The solution of one variable-step BDF2 step of ``VehicleModel.step`` from its start
     state (the numerical part of :func:`bdf2_step`).
 
@@ -490,8 +489,8 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
     accelerations and normal forces, or the solution of a previous call with the same start
     state and nearly the same inputs). Predictor (coefficients a1, a2 and β·h = ``bh`` of
     the step), rail offsets of the end-of-step rail motion (nw, 2 each: y, z components;
-    ``rail_vx`` (nw,) the rail material's velocity along the track), the creepages'
-    constant part,
+    ``rail_vx`` (nw,) the rail material's velocity along the track, ``rail_yaw`` (nw,) the
+    rail's yaw ∂u_y/∂s), the creepages' constant part,
     :func:`newton_step`, and the end-of-step coordinates. Returns
     ``(q, q̇, q̈, N, creep, ξ, iterations, increment)`` (iterations 0: not converged).
     """
@@ -506,7 +505,7 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
         sl = side[k] * conicity
         xi0[k, 0] = (-yaw_rate[k] * side[k] * semi_spacing + sl * rail_u[k, 0] / wheel_radius
                      - rail_vx[k] / speed)
-        xi0[k, 1] = -rail_v[k, 0] / speed
+        xi0[k, 1] = -rail_v[k, 0] / speed + rail_yaw[k]
         xi0[k, 2] = yaw_rate[k] - sl / wheel_radius
     x, normal, creep, xi, iterations, increment = newton_step(
         pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_acc, force0,
@@ -613,7 +612,7 @@ CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "spe
 
 @njit(cache=True)
 def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a,
-              rail_vx, ground_acc, a1, a2, bh, t_new, tol, max_iter,
+              rail_vx, rail_yaw, ground_acc, a1, a2, bh, t_new, tol, max_iter,
               yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
               spin_momentum, base_jac, base_lower, car_omega, car_omega_rate, car_rotation,
               ind, side, conicity, semi_spacing, wheel_radius, speed, rot_dof, rot_body,
@@ -626,8 +625,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
 
     The arguments are positional, in three groups: those of the call (the start state's
     q, q̇, q_prev, q̇_prev, q̈ (n,), N (nw,) and contact-loss times (nw,); the end-of-step
-    rail motion (nw, 2 each, and the rail's velocity along the track, nw) and ground
-    acceleration (3,); the BDF2 coefficients a1, a2,
+    rail motion (nw, 2 each, then the rail's velocity along the track and its yaw, nw each)
+    and ground acceleration (3,); the BDF2 coefficients a1, a2,
     β·h; the end time t_new [s]; the Newton tolerance and iteration limit), then
     :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (see :func:`bdf2_solve`,
     :func:`wheel_indices`, :func:`floor_kinematics`; ``floor_arms`` (0, 3) for a model
@@ -648,8 +647,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
     """
     q, qd, qdd, normal, creep, xi, iterations, increment = bdf2_solve(
         q0, qd0, q_prev, qd_prev, qdd0[ind], normal0, ind, a1, a2, bh, rail_u, rail_v,
-        rail_a, rail_vx, yaw_rate, side, conicity, semi_spacing, wheel_radius, speed,
-        ground_acc, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
+        rail_a, rail_vx, rail_yaw, yaw_rate, side, conicity, semi_spacing, wheel_radius,
+        speed, ground_acc, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
         spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i,
         pair_j, gap,
         creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b,

@@ -79,8 +79,9 @@ class InterfaceVariable:
         vehicle's running positions, which the master treats as final after the first
         attempt at a step).
     optional
-        An FMU may leave it out (the rail's velocity along the track, added in version 1.1
-        of the interface); when declared, it must be declared as the interface says.
+        An FMU may leave it out (the rail's velocity along the track and its yaw, added in
+        version 1.1 of the interface); when declared, it must be declared as the interface
+        says.
     """
 
     name: str
@@ -135,9 +136,11 @@ _RAIL_QUANTITIES: tuple[tuple[str, str, str], ...] = (
 _RAIL_OPTIONAL: tuple[tuple[str, str, str], ...] = (
     ("vx", "m/s", "velocity of the rail-head material at the contact point, x_T component "
      "(along the track; no convective term)"),
+    ("yaw", "rad", "yaw of the rail head at the contact point, du_y/ds (rotation about z_T, "
+     "positive turning left)"),
 )
-"""Rail quantities an FMU may leave out (interface 1.1): without them the master connects
-nothing and the vehicle sees a rail at rest along the track."""
+"""Rail quantities an FMU may leave out (interface 1.1). A vehicle without them takes the
+rail at rest along the track and unyawed; connections must then leave them out."""
 
 GROUND_INPUTS: tuple[InterfaceVariable, ...] = (
     InterfaceVariable("ground.a_east", "input", "Real", "m/s2", "free-field ground acc., East"),
@@ -168,8 +171,8 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
     Returns
     -------
     tuple of InterfaceVariable
-        Per wheel the eight outputs, the six rail inputs and the optional ``vx``, followed
-        by the ground inputs.
+        Per wheel the eight outputs, the six rail inputs and the optional ``vx`` and
+        ``yaw``, followed by the ground inputs.
     """
     out: list[InterfaceVariable] = []
     for k in range(1, n_wheels + 1):
@@ -196,8 +199,8 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
     Returns
     -------
     tuple of InterfaceVariable
-        Per slot the eight inputs, the six rail outputs and the optional ``vx``, then the
-        ground inputs and the deck-midpoint monitors.
+        Per slot the eight inputs, the six rail outputs and the optional ``vx`` and ``yaw``,
+        then the ground inputs and the deck-midpoint monitors.
 
     Raises
     ------

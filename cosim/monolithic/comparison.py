@@ -32,11 +32,13 @@ __all__ = ["TrainHistory", "cosimulate", "coupling_measures", "implicit_gauss_se
 def coupling_measures(tolerance: float) -> list[ConvergenceMeasure]:
     """Absolute convergence measures of the train–bridge interface at ``tolerance``, each
     coupled quantity on its own scale: bridge inputs (forces) 100 kN, rail displacement
-    1 mm, rail velocity 0.1 m/s, rail acceleration 10 m/s²."""
+    1 mm, rail velocity (also along the track) 0.1 m/s, rail acceleration 10 m/s², rail yaw
+    1e-4 rad."""
     return [ConvergenceMeasure("absolute", tolerance, "bridge.*", 1e5),
             ConvergenceMeasure("absolute", tolerance, "veh*u[yz]", 1e-3),
-            ConvergenceMeasure("absolute", tolerance, "veh*v[yz]", 1e-1),
-            ConvergenceMeasure("absolute", tolerance, "veh*a[yz]", 10.0)]
+            ConvergenceMeasure("absolute", tolerance, "veh*v[xyz]", 1e-1),
+            ConvergenceMeasure("absolute", tolerance, "veh*a[yz]", 10.0),
+            ConvergenceMeasure("absolute", tolerance, "veh*yaw", 1e-4)]
 
 
 def implicit_gauss_seidel(tolerance: float = 1e-10, acceleration: str = "none",

@@ -8,7 +8,7 @@ the rail motion at the end of the step is exactly
 
 with ``r_free`` the motion under the ground acceleration alone (forces zero) and ``G`` the
 compliance of ``BridgeModel.rail_compliance(..., derivatives=True)`` rearranged per wheel
-into the (u_y, u_z, v_y, v_z, a_y, a_z, v_x) order of
+into the (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) order of
 :func:`cosim.monolithic.sensitivity.pack_rail`.
 
 The monolithic solver evaluates ``r(F)`` by the bridge step itself and uses ``G`` only in
@@ -47,9 +47,9 @@ class CondensedBridge:
     Attributes
     ----------
     free
-        Rail motion with zero forces, shape (n, 7), zeros at inactive points.
+        Rail motion with zero forces, shape (n, 8), zeros at inactive points.
     compliance
-        ∂r/∂F, shape (7n, 3n): row 7i + j is rail value j of point i, column 3i' + c force
+        ∂r/∂F, shape (8n, 3n): row 8i + j is rail value j of point i, column 3i' + c force
         component c (x_T, y_T, z_T) at point i'.
     """
 
@@ -57,7 +57,7 @@ class CondensedBridge:
     compliance: NDArray
 
     def rail(self, forces: NDArray) -> NDArray:
-        """Rail motion (n, 7) under end-of-step forces (n, 3) [N]."""
+        """Rail motion (n, 8) under end-of-step forces (n, 3) [N]."""
         flat = self.free.ravel() + self.compliance @ np.asarray(forces, float).ravel()
         return flat.reshape(self.free.shape)
 
@@ -69,7 +69,7 @@ class RailCompliance:
     Attributes
     ----------
     matrix
-        ∂r/∂F, shape (7n, 3n), as :attr:`CondensedBridge.compliance` (zero rows and columns
+        ∂r/∂F, shape (8n, 3n), as :attr:`CondensedBridge.compliance` (zero rows and columns
         at the points inactive when it was built).
     active
         Mask (n,) of the points active when it was built.
@@ -85,7 +85,7 @@ class RailCompliance:
 
     def block(self, cols: NDArray, rows: NDArray) -> NDArray:
         """``matrix[np.ix_(cols, rows)]``, read-only: G from the force components ``rows``
-        to the rail values ``cols`` (indices into the flattened (n, 3) and (n, 7) arrays).
+        to the rail values ``cols`` (indices into the flattened (n, 3) and (n, 8) arrays).
         Cached per index pair, since a kept compliance serves many steps with the same
         wheels on the bridge (the gather costs about 0.1 ms at 80 wheels)."""
         key = (cols.tobytes(), rows.tobytes())
@@ -112,11 +112,11 @@ def rail_compliance(bridge: BridgeModel, state: BridgeState, h: float,
     forces (``state`` does not enter).
     """
     n = len(points)
-    du, dv, da, dvx = bridge.rail_compliance(state, h, points, derivatives=True)
+    du, dv, da, dvx, dyaw = bridge.rail_compliance(state, h, points, derivatives=True)
     g = np.empty((n, RAIL_COMPONENTS, 3 * n))
     for j, block in enumerate((du, dv, da)):
         g[:, 2 * j:2 * j + 2, :] = block.reshape(n, 2, 3 * n)
-    g[:, 6, :] = dvx
+    g[:, 6, :], g[:, 7, :] = dvx, dyaw
     on = np.asarray(points.active, bool)
     g[~on] = 0.0
     g.reshape(n, RAIL_COMPONENTS, n, 3)[:, :, ~on, :] = 0.0
@@ -235,7 +235,7 @@ class SecantCorrection:
         The kept ``G₀``.
     rows, cols
         Indices of the active force components (into the flattened (n, 3) forces) and of
-        the active rail values (into the flattened (n, 7) rail motion).
+        the active rail values (into the flattened (n, 8) rail motion).
     """
 
     def __init__(self, compliance: RailCompliance, rows: NDArray, cols: NDArray) -> None:

@@ -1,7 +1,7 @@
 """Interface sensitivity of one vehicle step: ∂(wheel forces)/∂(rail motion), by differences.
 
 The vehicle step maps the end-of-step rail motion under its wheels (per wheel u_y, u_z, v_y,
-v_z, a_y, a_z and the velocity along the track v_x) to the end-of-step wheel forces (per
+v_z, a_y, a_z, the velocity along the track v_x and the yaw θ) to the end-of-step wheel forces (per
 wheel F_x, F_y, F_z). Newton's method of the monolithic solver needs the derivative of this
 map; it is taken by forward differences of the vehicle's own step (its internal Newton
 iteration converged far below the perturbations), only for the wheels on the bridge (the
@@ -19,29 +19,31 @@ from vehicle_fmu.state import VehicleState
 
 __all__ = ["RAIL_COMPONENTS", "VehicleSensitivity", "pack_rail", "rail_sensitivity", "unpack_rail"]
 
-RAIL_COMPONENTS = 7
-"""Rail-motion values per wheel: (u_y, u_z, v_y, v_z, a_y, a_z, v_x)."""
+RAIL_COMPONENTS = 8
+"""Rail-motion values per wheel: (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ)."""
 
-_STEPS = np.array([1e-7, 1e-7, 1e-5, 1e-5, 1e-3, 1e-3, 1e-5])
-"""Difference steps [m, m, m/s, m/s, m/s², m/s², m/s]. The largest force change they cause
-is 0.04–1.9 N (Pioneer vehicle on the curved track, steps of 0.0625–5 ms): steps ten times
-smaller change the u_y and a_y columns by 20–40 %, ten times larger ones change D by at most
-3e-4, so they lie about a decade above the vehicle step's convergence noise. The v_x step,
-like v_y's, moves the longitudinal creepage by 3e-7 (a few N of creep force). D only steers
-the iteration (the residual decides convergence): its error costs iterations, not
-accuracy."""
+_STEPS = np.array([1e-7, 1e-7, 1e-5, 1e-5, 1e-3, 1e-3, 1e-5, 1e-7])
+"""Difference steps [m, m, m/s, m/s, m/s², m/s², m/s, rad]. The largest force change they
+cause is 0.04–1.9 N (Pioneer vehicle on the curved track, steps of 0.0625–5 ms): steps ten
+times smaller change the u_y and a_y columns by 20–40 %, ten times larger ones change D by
+at most 3e-4, so they lie about a decade above the vehicle step's convergence noise. The
+v_x step moves the longitudinal creepage by 3e-7 as the v_y step moves the lateral one, and
+the θ step moves the lateral creepage by 1e-7 (about 1 N of creep force). D only steers the
+iteration (the residual decides convergence): its error costs iterations, not accuracy."""
 
 
 def pack_rail(rail: RailKinematics) -> NDArray:
-    """Rail motion as one array (n, 7): (u_y, u_z, v_y, v_z, a_y, a_z, v_x) per wheel."""
-    return np.concatenate([rail.u, rail.v, rail.a, rail.vx[:, None]], axis=1)
+    """Rail motion as one array (n, 8): (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) per wheel."""
+    return np.concatenate([rail.u, rail.v, rail.a, rail.vx[:, None], rail.yaw[:, None]],
+                          axis=1)
 
 
 def unpack_rail(values: NDArray) -> RailKinematics:
-    """Inverse of :func:`pack_rail` for an array (n, 7)."""
+    """Inverse of :func:`pack_rail` for an array (n, 8)."""
     values = np.asarray(values, dtype=float)
     return RailKinematics.trusted(values[:, 0:2].copy(), values[:, 2:4].copy(),
-                                  values[:, 4:6].copy(), values[:, 6].copy())
+                                  values[:, 4:6].copy(), values[:, 6].copy(),
+                                  values[:, 7].copy())
 
 
 def rail_sensitivity(
@@ -56,7 +58,7 @@ def rail_sensitivity(
         The step (model, start state, step size [s], end-of-step ground acceleration in G
         [m/s²]).
     rail
-        Rail motion at which to differentiate, shape (n_wheels, 7) (see :func:`pack_rail`).
+        Rail motion at which to differentiate, shape (n_wheels, 8) (see :func:`pack_rail`).
     wheels
         Boolean mask (n_wheels,): differentiate only with respect to these wheels' rail
         motion (the other columns are zero).
@@ -65,8 +67,8 @@ def rail_sensitivity(
 
     Returns
     -------
-    ndarray, shape (n_wheels·3, n_wheels·7)
-        Row 3k + c: force component c of wheel k; column 7k' + j: rail value j of wheel k'.
+    ndarray, shape (n_wheels·3, n_wheels·8)
+        Row 3k + c: force component c of wheel k; column 8k' + j: rail value j of wheel k'.
     """
     n = vehicle.n_wheels
     if forces is None:
@@ -89,7 +91,7 @@ class VehicleSensitivity:
     Parameters
     ----------
     matrix
-        ∂F/∂r, shape (n_wheels·3, n_wheels·7) (see :func:`rail_sensitivity`).
+        ∂F/∂r, shape (n_wheels·3, n_wheels·8) (see :func:`rail_sensitivity`).
     wheels
         Mask (n_wheels,) of the wheels whose columns were differentiated.
     h

@@ -205,7 +205,7 @@ class _Evaluation:
     bridge
         End-of-step bridge state with the iterate as loads (None without a bridge).
     rails
-        Rail motion (n, 7) under every wheel from that step (zeros off the bridge).
+        Rail motion (n, 8) under every wheel from that step (zeros off the bridge).
     steps
         Per vehicle its end-of-step state and wheel forces under that rail motion.
     forces
@@ -262,7 +262,7 @@ class _ContactSolve:
 
     def _bridge_step(self, forces: NDArray) -> tuple[BridgeState | None, NDArray]:
         """The bridge step with ``forces`` (n, 3) on the active points: end state and rail
-        motion (n, 7) (zeros off the bridge)."""
+        motion (n, 8) (zeros off the bridge)."""
         bridge = self.system.bridge
         if bridge is None:
             return None, np.zeros((len(self.on), RAIL_COMPONENTS))

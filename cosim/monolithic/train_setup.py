@@ -39,7 +39,7 @@ from vehicle_fmu.track import Alignment
 __all__ = ["TrainOnBridge", "harmonic_ground_motion", "no_ground_motion", "train_connections"]
 
 _FORWARD = ("s", "v", "y", "Fx", "Fy", "Fz", "track")
-_RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
+_RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 _PAPER_TOML = Path(str(resources.files("bridge_fmu") / "data" / "paper_bridge.toml"))
 
 

@@ -49,12 +49,15 @@ log = logging.getLogger(__name__)
 
 WHEELS = 8
 WHEEL_TO_SLOT = ("track", "s", "v", "y", "Fx", "Fy", "Fz")
-RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az", "vx")
+RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 
 FORCE_SCALE_N = 1.0e5
 """Typical wheel force [N] (a static wheel load is 60–90 kN)."""
 RAIL_SCALES = {"u": 1.0e-3, "v": 1.0e-2, "a": 1.0}
-"""Typical rail displacement [m], velocity [m/s] and acceleration [m/s²] under a train."""
+"""Typical rail displacement [m], velocity [m/s] and acceleration [m/s²] under a train
+(``v`` covers the velocity along the track ``vx`` too)."""
+RAIL_YAW_SCALE = 1.0e-4
+"""Typical yaw of the rail [rad] (a lateral deflection of millimetres over a span)."""
 RELATIVE_FLOOR = 1.0
 """Floor of the relative measures' reference norm, in typical magnitudes: a quantity whose
 norm over all wheels lies below its scale (rail accelerations of 0.1 m/s² in the train-only
@@ -118,6 +121,8 @@ def measures(tolerance: float) -> list[ConvergenceMeasure]:
     for prefix, scale in RAIL_SCALES.items():
         out.append(ConvergenceMeasure("relative", tolerance, f"vehicle_*.wheel[[]*].{prefix}?",
                                       scale, RELATIVE_FLOOR))
+    out.append(ConvergenceMeasure("relative", tolerance, "vehicle_*.wheel[[]*].yaw",
+                                  RAIL_YAW_SCALE, RELATIVE_FLOOR))
     return out
 
 

@@ -112,6 +112,16 @@ def test_rail_kinematics_are_total_time_derivatives(full):
     vx_fd = (8 * (ux_at(dt) - ux_at(-dt)) - (ux_at(2 * dt) - ux_at(-2 * dt))) / (12 * dt)
     assert np.abs(vx_fd).max() > 1e-4
     np.testing.assert_allclose(rail.vx, vx_fd, rtol=0, atol=1e-10 * np.abs(vx_fd).max())
+    # the rail's yaw: ∂u_y/∂s at fixed t, by the same stencil in s (ds = 1 mm keeps every
+    # point in its element; truncation ~ds⁴·u⁽⁵⁾, round-off ~1e-16·|u|/ds)
+    def uy_at(ds):
+        p = ContactPoints(pts0.track, pts0.s + ds, pts0.v, pts0.y, pts0.active)
+        return full.rail_displacement(p, q0)[:, 1]
+
+    ds = 1e-3
+    yaw_fd = (8 * (uy_at(ds) - uy_at(-ds)) - (uy_at(2 * ds) - uy_at(-2 * ds))) / (12 * ds)
+    assert np.abs(yaw_fd).max() > 1e-5
+    np.testing.assert_allclose(rail.yaw, yaw_fd, rtol=0, atol=1e-8 * np.abs(yaw_fd).max())
 
 
 @pytest.mark.parametrize("which", ["full", "modal"])
@@ -129,14 +139,14 @@ def test_rail_compliance_matches_finite_differences_of_step(which, full, modal):
     base_f = rng.normal(size=(4, 3)) * 1e5
     g = np.array([0.1, 0.2, -0.1])
     _, rail0 = model.step(state, h, pts, base_f, g)
-    cu, cv, ca, cvx = model.rail_compliance(state, h, pts, derivatives=True)
+    cu, cv, ca, cvx, cyaw = model.rail_compliance(state, h, pts, derivatives=True)
     assert np.abs(cvx).max() > 1e-3 * np.abs(cv).max()  # Fx moves the rail along the track
     eps = 1e3
     for col in range(12):
         f = base_f.copy()
         f.flat[col] += eps
         _, rail = model.step(state, h, pts, f, g)
-        for comp, name in ((cu, "u"), (cv, "v"), (ca, "a"), (cvx, "vx")):
+        for comp, name in ((cu, "u"), (cv, "v"), (ca, "a"), (cvx, "vx"), (cyaw, "yaw")):
             fd = getattr(rail, name) - getattr(rail0, name)
             np.testing.assert_allclose(comp[:, col], fd.ravel() / eps,
                                        atol=1e-7 * np.abs(comp).max())

@@ -13,13 +13,15 @@ from cosim.master.system import ConnectionSpec
 
 
 def test_vehicle_variables_follow_the_contact_table():
-    """8 wheels x (8 outputs + 6 inputs + the optional v_x) + 3 ground inputs, unique
+    """8 wheels x (8 outputs + 6 inputs + the optional v_x and yaw) + 3 ground inputs, unique
     names, SI units, and the causalities and types of the docs/interface.md contact table."""
     variables = vehicle_variables()
     by_name = {v.name: v for v in variables}
-    assert len(variables) == len(by_name) == 8 * 15 + 3
-    assert [v.name for v in variables if v.optional] == [f"wheel[{k}].vx" for k in range(1, 9)]
+    assert len(variables) == len(by_name) == 8 * 16 + 3
+    assert [v.name for v in variables if v.optional] == [
+        f"wheel[{k}].{q}" for k in range(1, 9) for q in ("vx", "yaw")]
     assert by_name["wheel[2].vx"].unit == "m/s" and by_name["wheel[2].vx"].start == 0.0
+    assert by_name["wheel[2].yaw"].unit == "rad" and by_name["wheel[2].yaw"].start == 0.0
     assert by_name["wheel[8].Fz"].causality == "output" and by_name["wheel[8].Fz"].unit == "N"
     assert by_name["wheel[1].track"].type == "Integer"
     assert by_name["wheel[1].on_bridge"].type == "Boolean"

@@ -65,18 +65,19 @@ def test_project_measure_sets_select_disjoint_non_empty_inputs(n_vehicles, caplo
         comparison = ConvergenceCheck(coupling_measures(1e-6),
                                       _targets(train_connections(n_vehicles)))
     assert caplog.text == ""
-    assert all(len(idx) for idx in study.indices[:4])
-    assert all(len(idx) for idx in comparison.indices[:4])
+    assert all(len(idx) for idx in study.indices[:5])
+    assert all(len(idx) for idx in comparison.indices[:5])
 
 
 def test_the_study_measures_nothing_it_does_not_couple(caplog):
     """The study's ec8-mass case has no vehicle: its scheme carries none of the four
     measures (which would select nothing and each run would log a warning); the ground
-    inputs take the default measure."""
+    inputs take the default measure. The coupled case has five (forces; rail
+    displacements, velocities, accelerations; the rail's yaw)."""
     scenario = load_scenario(ROOT / "examples" / "quick.toml")
     ec8 = scheme(plan_run(scenario, "ec8-mass"))
     coupled = scheme(plan_run(scenario, "coupled"))
-    assert ec8.measures == [] and len(coupled.measures) == 4
+    assert ec8.measures == [] and len(coupled.measures) == 5
     with caplog.at_level(logging.WARNING, logger="cosim.master.convergence"):
         check = ConvergenceCheck(ec8.measures, _targets(connections(0)),
                                  ConvergenceMeasure("absolute", 1e-6))

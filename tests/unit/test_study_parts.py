@@ -15,6 +15,7 @@ from cosim.study.bridge_data import bridge_data, write_bridge_file
 from cosim.study.cosim_backend import (
     FORCE_SCALE_N,
     RAIL_SCALES,
+    RAIL_YAW_SCALE,
     RELATIVE_FLOOR,
     connections,
     measures,
@@ -52,16 +53,17 @@ def test_bridge_file_reads_back_to_the_same_parameters(tmp_path):
 
 def test_connections_follow_the_interface_slot_rule():
     """Wheel k of vehicle m feeds slot 8(m−1)+k (docs/interface.md §4): 15 connections per
-    wheel (8 forward, on_bridge→active counted in them, and 7 rail motions back, v_x with
-    them) and the 3 ground components to each FMU."""
+    wheel (8 forward, on_bridge→active counted in them, and 8 rail motions back, v_x and the
+    yaw with them) and the 3 ground components to each FMU."""
     conns = connections(2)
     assert slot(2, 3) == 11
-    assert len(conns) == 2 * 8 * 15 + 3 * 3
+    assert len(conns) == 2 * 8 * 16 + 3 * 3
     pairs = {(c.source_component, c.source_variable, c.target_component, c.target_variable)
              for c in conns}
     assert ("vehicle_02", "wheel[3].Fz", "bridge", "contact[11].Fz") in pairs
     assert ("bridge", "contact[11].uz", "vehicle_02", "wheel[3].uz") in pairs
     assert ("bridge", "contact[11].vx", "vehicle_02", "wheel[3].vx") in pairs
+    assert ("bridge", "contact[11].yaw", "vehicle_02", "wheel[3].yaw") in pairs
     assert ("vehicle_01", "wheel[8].on_bridge", "bridge", "contact[8].active") in pairs
 
 
@@ -80,13 +82,14 @@ def test_solver_extrapolation_reaches_the_coupling_scheme():
 
 
 def test_the_coupled_quantities_are_measured_relative_with_a_floor_of_their_scale():
-    """Wheel forces and the three rail quantities: relative measures at the scenario's
-    tolerance, each on its typical magnitude, with the reference norm floored at one such
-    magnitude (rail accelerations of the train-only case are 0.1 of theirs)."""
+    """Wheel forces, the three rail quantities and the rail's yaw: relative measures at the
+    scenario's tolerance, each on its typical magnitude, with the reference norm floored at
+    one such magnitude (rail accelerations of the train-only case are 0.1 of theirs)."""
     found = {m.inputs: m for m in measures(3e-5)}
-    assert set(found) == {"bridge.contact[[]*].F?", *(f"vehicle_*.wheel[[]*].{p}?"
-                                                      for p in RAIL_SCALES)}
+    assert set(found) == {"bridge.contact[[]*].F?", "vehicle_*.wheel[[]*].yaw",
+                          *(f"vehicle_*.wheel[[]*].{p}?" for p in RAIL_SCALES)}
     assert found["bridge.contact[[]*].F?"].scale == FORCE_SCALE_N
+    assert found["vehicle_*.wheel[[]*].yaw"].scale == RAIL_YAW_SCALE
     for prefix, scale in RAIL_SCALES.items():
         assert found[f"vehicle_*.wheel[[]*].{prefix}?"].scale == scale
     assert all(m.kind == "relative" and m.tolerance == 3e-5 and m.floor == RELATIVE_FLOOR == 1.0

@@ -37,7 +37,8 @@ def _inputs(t: float, n_wheels: int) -> tuple[RailKinematics, np.ndarray]:
         np.column_stack([2e-5 * np.sin(40 * phase), -2e-4 * np.sin(30 * phase)]),
         np.column_stack([8e-4 * np.cos(40 * phase), -6e-3 * np.cos(30 * phase)]),
         np.column_stack([-3.2e-2 * np.sin(40 * phase), 0.18 * np.sin(30 * phase)]),
-        0.05 * np.sin(25 * phase))  # along the track: up to 1.5e-3 of creepage
+        0.05 * np.sin(25 * phase),  # along the track: up to 1.5e-3 of creepage
+        3e-4 * np.sin(35 * phase))  # the rail's yaw
     acc = np.array([0.8 * np.sin(9 * t), 0.6 * np.cos(7 * t), 0.3 * np.sin(5 * t)])
     return rail, acc
 

@@ -1,4 +1,4 @@
-"""The rail's velocity along the track in the vehicle's longitudinal creepage.
+"""The rail's velocity along the track and its yaw in the vehicle's creepages.
 
 A rail whose material moves along the track at v_x under a wheel rolling at speed v changes
 the wheel's longitudinal creepage by −v_x/v (docs/interface.md §2): the rail slides forward
@@ -10,6 +10,8 @@ the wheel on the rail by ε(u0)·f11·Δξx, with Kalker's f11 and f23 of the wh
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -79,3 +81,36 @@ def test_a_rail_at_rest_along_the_track_is_the_default() -> None:
                              np.zeros(3))
     assert np.array_equal(implicit.force, explicit.force)
     assert np.array_equal(RailKinematics.trusted(rail.u, rail.v, rail.a).vx, np.zeros(n))
+
+
+def test_a_wheelset_following_a_yawed_rail_does_not_slip() -> None:
+    """A rail turned at rest by a small yaw θ (u_y = θ·s, so that its velocity following the
+    contact is v_y = v·θ while its material does not move), every wheelset on it following
+    it exactly (y = u_y under the wheelset, yaw θ, ẏ = v·θ): the wheels roll along the rail
+    without slipping, so the creepages are those of the unyawed rail. Without the rail's
+    yaw the lateral creepage would be off by −θ. The creepages are linear in the inputs, so
+    the agreement is to round-off (1e-12 of θ). (The creepages of a state are those of
+    the NumPy evaluation; the compiled step forms the same ones, to round-off,
+    ``test_vehicle_newton_kernel.py``, with a yawed rail among its inputs.)"""
+    model = _straight_vehicle(False)
+    state = model.equilibrium_state()
+    n, theta = model.n_wheels, 1.0e-3
+    s = model.wheel_points(state.t).s
+    uy = theta * (s - s[0])
+    q, qd = state.q.copy(), state.qd.copy()
+    for w in range(n // 2):
+        iy = model.dof_names.index(f"wheelset{w + 1}.y")
+        iyaw = model.dof_names.index(f"wheelset{w + 1}.yaw")
+        q[iy] += uy[2 * w]
+        q[iyaw] += theta
+        qd[iy] += SPEED * theta
+    followed = dataclasses.replace(state, q=q, qd=qd)
+    u = np.column_stack([uy, np.zeros(n)])
+    v = np.column_stack([np.full(n, SPEED * theta), np.zeros(n)])
+    yawed = RailKinematics(u, v, np.zeros((n, 2)), np.zeros(n), np.full(n, theta))
+    unyawed = RailKinematics(u, v, np.zeros((n, 2)), np.zeros(n))
+    base = model.wheel_forces(state).creepage
+    change = model.wheel_forces(followed, yawed).creepage - base
+    np.testing.assert_allclose(change, 0.0, rtol=0, atol=1e-12 * theta)
+    without = model.wheel_forces(followed, unyawed).creepage - base
+    np.testing.assert_allclose(without[:, 1], -theta, rtol=1e-9)

@@ -95,14 +95,14 @@ def _previous_step(model: VehicleModel, state: VehicleState, h: float,
         ground_acc=contiguous(acc, dtype=float), tol=1e-10, max_iter=30,
         weight=float(model.layout.mass.sum() * model.gravity))
     first = ("q0", "qd0", "q_prev", "qd_prev", "x0", "normal0", "ind", "a1", "a2", "bh",
-             "rail_u", "rail_v", "rail_a", "rail_vx")
+             "rail_u", "rail_v", "rail_a", "rail_vx", "rail_yaw")
     named = {name: given[name] if name in given else data[name]
              for name in _SOLVE_ARGS if name not in first}
     q, qd, qdd, normal, creep, creepage, iterations, _ = bdf2_solve(
         state.q, state.qd, state.q_prev, state.qd_prev, state.qdd[model._ind],
         state.normal_force, model._ind, a1, a2, bh, contiguous(rail.u, dtype=float),
         contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
-        contiguous(rail.vx, dtype=float), **named)
+        contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), **named)
     assert iterations > 0
     lost = state.contact_lost_at.copy()
     newly = (normal <= 0.0) & np.isnan(lost)

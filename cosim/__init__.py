@@ -6,4 +6,8 @@ The structural and vehicle physics live in the sibling packages ``bridge_fmu`` a
 ``vehicle_fmu``.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+"""The package version (the one source: ``pyproject.toml`` reads it). 0.2.0: contact
+interface 1.1, whose rail velocity along the track and yaw change the vehicles' creepages
+and so every coupled result; run files record it (``version_cosim``) and batch case ids
+hash it."""

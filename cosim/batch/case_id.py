@@ -1,9 +1,10 @@
 """Stable case identifiers: a readable slug of the varied values and a short hash.
 
 The hash covers the base scenario and every override in canonical form (keys sorted, numbers
-as floats, so ``120`` and ``120.0`` are the same case), so the same case of the same sweep has
-the same id in every run, on every machine, and a changed base scenario gives new ids: results
-of an earlier base are never mistaken for the current ones.
+as floats, so ``120`` and ``120.0`` are the same case), and the version of cosim, so the same
+case of the same sweep has the same id in every run, on every machine, and a changed base
+scenario or a new version of the models gives new ids: results of an earlier base or of
+earlier models are never mistaken for the current ones.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
+import cosim
 from cosim.scenario.config import Scenario, to_dict
 
 HASH_LENGTH = 10
@@ -73,7 +75,8 @@ def case_id(base: Scenario, overrides: Mapping[str, Any], parameters: Mapping[st
         ``"<slug>-<hash>"``, e.g. ``"start_s-0.54-3f9a0c21be"``.
     """
     payload = json.dumps(
-        {"base": canonical(to_dict(base)), "overrides": canonical(dict(overrides))},
+        {"base": canonical(to_dict(base)), "overrides": canonical(dict(overrides)),
+         "version": cosim.__version__},
         sort_keys=True,
         separators=(",", ":"),
     )

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import cosim
 from cosim.batch.case_id import case_id, slug
 from cosim.batch.sweep import expand_range, load_sweep, parse_sweep
 from cosim.errors import ConfigurationError
@@ -138,7 +139,7 @@ def test_example_sweeps_hold_the_paper_timings_and_the_speed_range():
     assert speeds[0] == 80 and speeds[-1] == 200 and len(speeds) == 7
 
 
-def test_case_ids_are_stable_readable_and_distinct():
+def test_case_ids_are_stable_readable_and_distinct(monkeypatch):
     base = load_scenario(PAPER)
     a = case_id(base, {"train.speed_kmh": 120}, {"train.speed_kmh": 120})
     assert a == case_id(base, {"train.speed_kmh": 120.0}, {"train.speed_kmh": 120.0})
@@ -147,6 +148,10 @@ def test_case_ids_are_stable_readable_and_distinct():
     other_base = base.with_overrides({"bridge.damping_ratio": 0.05})
     assert a != case_id(other_base, {"train.speed_kmh": 120}, {"train.speed_kmh": 120})
     assert slug({"earthquake.files": ["a/b.AT2", "c d"]}) == "files-a_b.AT2_c_d"
+    # another version of the models: the same case gets another id (results of earlier
+    # models are not taken for current ones when a sweep is run again)
+    monkeypatch.setattr(cosim, "__version__", "0.0.0")
+    assert a != case_id(base, {"train.speed_kmh": 120}, {"train.speed_kmh": 120})
 
 
 def test_case_ids_do_not_change_between_loads(tmp_path):

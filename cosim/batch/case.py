@@ -71,13 +71,27 @@ def anchored_record_files(scenario: Scenario, base_dir: str | Path | None) -> Sc
     return scenario.with_overrides({"earthquake.files": files})
 
 
+def anchored_vehicle_fmu(scenario: Scenario, base_dir: str | Path | None) -> Scenario:
+    """``scenario`` with a relative ``train.vehicle_fmu`` fixed to the file ``cosim run`` of a
+    scenario file in ``base_dir`` would load (as given, then in ``base_dir``; absolute), so
+    that the scenario can be written elsewhere. A file found nowhere becomes
+    ``base_dir / name``, so the run's error names the base scenario's folder."""
+    name = scenario.train.vehicle_fmu
+    if name is None or base_dir is None or Path(name).expanduser().is_absolute():
+        return scenario
+    path = Path(name)
+    found = path if path.is_file() else Path(base_dir) / path
+    return scenario.with_overrides({"train.vehicle_fmu": str(found.resolve())})
+
+
 def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
                         base_dir: str | Path | None = None) -> Path:
     """Write the case's complete scenario file (results directed into the case folder).
 
-    ``base_dir`` is the base scenario file's folder: relative record files are fixed to the
-    files a run of the base scenario file finds (:func:`anchored_record_files`), so the batch
-    run and a later ``cosim run OUT/cases/<id>.toml`` read them wherever ``OUT`` is.
+    ``base_dir`` is the base scenario file's folder: relative record files and a relative
+    vehicle FMU are fixed to the files a run of the base scenario file finds
+    (:func:`anchored_record_files`, :func:`anchored_vehicle_fmu`), so the batch run and a
+    later ``cosim run OUT/cases/<id>.toml`` read them wherever ``OUT`` is.
 
     Raises
     ------
@@ -85,7 +99,7 @@ def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
         The overrides make an invalid scenario (the case's "broken parameter").
     """
     scenario = base.with_overrides({**case.overrides, "output.directory": str(store.cases)})
-    scenario = anchored_record_files(scenario, base_dir)
+    scenario = anchored_vehicle_fmu(anchored_record_files(scenario, base_dir), base_dir)
     path = store.scenario_path(case.case_id)
     header = f"Case {case.case_id}: base scenario with overrides\n" + "\n".join(
         f"  {key} = {value!r}" for key, value in case.overrides.items()

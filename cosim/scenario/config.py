@@ -84,6 +84,11 @@ class TrainSection:
     speed_kmh: float = field(120.0, check=positive)
     contact: str = field("rigid", check=one_of("rigid", "hertz"))
     friction: float = field(0.3, check=in_range(0.0, 1.0))
+    vehicle_fmu: str | None = field(
+        None, doc="a vehicle FMU of the contact interface (docs/interface.md §2, its names and "
+        "SI units) run for every vehicle instead of the project's; as given or relative to "
+        "the scenario file; co-simulation only",
+    )
 
 
 def _three_finite(values: tuple[float, ...]) -> str | None:

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from fmpy.model_description import ModelDescription
 
 from cosim.ground_motion import GroundMotion
 from cosim.master.acceleration import make_acceleration
@@ -75,8 +76,10 @@ def slot(number: int, wheel: int) -> int:
     return WHEELS * (number - 1) + wheel
 
 
-def connections(n_vehicles: int) -> list[ConnectionSpec]:
-    """Connections of a train of ``n_vehicles`` with the bridge and the ground source."""
+def connections(n_vehicles: int, rail: Sequence[str] = RAIL_TO_WHEEL) -> list[ConnectionSpec]:
+    """Connections of a train of ``n_vehicles`` with the bridge and the ground source; the
+    rail quantities ``rail`` go back to the wheels (all of :data:`RAIL_TO_WHEEL` by default;
+    a vehicle FMU without the interface's optional ones gets only those it declares)."""
     out = []
     for m in range(1, n_vehicles + 1):
         veh = vehicle_name(m)
@@ -87,7 +90,7 @@ def connections(n_vehicles: int) -> list[ConnectionSpec]:
             out += [ConnectionSpec(veh, f"wheel[{k}].{q}", "bridge", f"contact[{i}].{q}")
                     for q in WHEEL_TO_SLOT]
             out += [ConnectionSpec("bridge", f"contact[{i}].{q}", veh, f"wheel[{k}].{q}")
-                    for q in RAIL_TO_WHEEL]
+                    for q in rail]
     for target in ["bridge"] + [vehicle_name(m) for m in range(1, n_vehicles + 1)]:
         out += [ConnectionSpec("ground", q, target, f"ground.{q}") for q in GROUND_OUTPUTS]
     return out
@@ -107,6 +110,22 @@ def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int]:
     }
 
 
+def third_party_start_values(plan: RunPlan, number: int,
+                             declared: set[str]) -> dict[str, float | int]:
+    """Parameters of a vehicle FMU of ``train.vehicle_fmu`` (vehicle ``number``, 1-based):
+    those of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares (``declared``: its
+    variable names); ``s_front0`` is this vehicle's own front end."""
+    line = plan.vehicle_line()
+    on_bridge = float(line.s(plan.approach_sigma_m + plan.bridge.length)
+                      - line.s(plan.approach_sigma_m))
+    values: dict[str, float | int] = {
+        "speed": plan.speed_mps,
+        "s_front0": plan.s_front0_m - (number - 1) * plan.scenario.train.spacing_m,
+        "track": plan.track_index, "bridge_length": on_bridge,
+    }
+    return {k: v for k, v in values.items() if k in declared}
+
+
 def bridge_start_values(plan: RunPlan) -> dict[str, float | int | bool]:
     """Parameters of the bridge FMU (Real, Integer and Boolean ones)."""
     b = plan.scenario.bridge
@@ -114,27 +133,30 @@ def bridge_start_values(plan: RunPlan) -> dict[str, float | int | bool]:
             "damping_ratio": b.damping_ratio, "ec8_traffic_mass": plan.case == "ec8-mass"}
 
 
-def measures(tolerance: float) -> list[ConvergenceMeasure]:
-    """Relative convergence measures per coupled quantity (see the module docstring)."""
+def measures(tolerance: float, rail: Sequence[str] = RAIL_TO_WHEEL) -> list[ConvergenceMeasure]:
+    """Relative convergence measures per coupled quantity (see the module docstring), for
+    the rail quantities ``rail`` connected to the vehicles."""
     out = [ConvergenceMeasure("relative", tolerance, "bridge.contact[[]*].F?", FORCE_SCALE_N,
                               RELATIVE_FLOOR)]
     for prefix, scale in RAIL_SCALES.items():
         out.append(ConvergenceMeasure("relative", tolerance, f"vehicle_*.wheel[[]*].{prefix}?",
                                       scale, RELATIVE_FLOOR))
-    out.append(ConvergenceMeasure("relative", tolerance, "vehicle_*.wheel[[]*].yaw",
-                                  RAIL_YAW_SCALE, RELATIVE_FLOOR))
+    if "yaw" in rail:
+        out.append(ConvergenceMeasure("relative", tolerance, "vehicle_*.wheel[[]*].yaw",
+                                      RAIL_YAW_SCALE, RELATIVE_FLOOR))
     return out
 
 
-def scheme(plan: RunPlan) -> Scheme:
-    """The coupling scheme of the scenario's ``[solver]`` table."""
+def scheme(plan: RunPlan, rail: Sequence[str] = RAIL_TO_WHEEL) -> Scheme:
+    """The coupling scheme of the scenario's ``[solver]`` table, for the rail quantities
+    ``rail`` connected to the vehicles."""
     s = plan.scenario.solver
     order = ["ground"] + [vehicle_name(m) for m in range(1, plan.n_vehicles + 1)] + ["bridge"]
     if not s.implicit:
         return make_scheme(s.scheme, False, order=order, extrapolation=s.extrapolation)
     return make_scheme(
         s.scheme, True, acceleration=make_acceleration(s.acceleration),
-        measures=measures(s.tolerance) if plan.n_vehicles else [],  # (ii): nothing to measure
+        measures=measures(s.tolerance, rail) if plan.n_vehicles else [],  # (ii): no vehicle
         default_measure=ConvergenceMeasure("absolute", s.tolerance),
         max_iterations=s.max_iterations, policy=s.on_nonconvergence, order=order,
         extrapolation=s.extrapolation)
@@ -145,7 +167,8 @@ class CosimRecorder(Observer):
 
     Car-body floor accelerations are read from the vehicle FMUs' ``floor.ay``/``floor.az``
     (centre of the floor); the front- and rear-bogie columns are NaN unless the FMU also
-    provides ``floor[1..3].ay``/``.az``.
+    provides ``floor[1..3].ay``/``.az``, and all three are NaN for a vehicle FMU without
+    them (a third-party FMU need not have them, ``docs/interface.md`` §2.1).
 
     Recording is kept off the hot path: each instant costs one gather of the recorded
     outputs into a preallocated block, and the block goes to the sink as one
@@ -180,8 +203,9 @@ class CosimRecorder(Observer):
             for j, q in enumerate(("az", "ay")):
                 if all(f"{p}.{q}" in real for p in points):
                     floor[m - 1, j] = [real[f"{p}.{q}"] for p in points]
-                else:
+                elif f"{v}.floor.{q}" in real:
                     floor[m - 1, j, 1] = real[f"{v}.floor.{q}"]
+                # else: a vehicle FMU without floor accelerations, recorded as NaN
         self._on = np.array([[boolean[f"{vehicle_name(m)}.wheel[{k}].on_bridge"]
                               for k in range(1, WHEELS + 1)] for m in range(1, nv + 1)],
                             dtype=np.intp).reshape(nv, WHEELS)
@@ -232,7 +256,8 @@ class CosimRecorder(Observer):
 
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
               progress: bool = False, observers: Sequence[Observer] = (),
-              contact_loss: ContactLossMonitor | None = None) -> RunSummary:
+              contact_loss: ContactLossMonitor | None = None,
+              vehicle_fmu: tuple[Path, ModelDescription] | None = None) -> RunSummary:
     """Co-simulate ``plan`` with the project's FMUs, recording into ``sink``.
 
     Parameters
@@ -250,6 +275,11 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     contact_loss
         Monitor of contact loss under rigid contact, told the vehicle FMUs' wheel loads
         after every recorded instant (after ``sink``); ``None``: not watched.
+    vehicle_fmu
+        A vehicle FMU and its model description, checked against the interface
+        (:func:`cosim.study.fmus.third_party_vehicle`), run for every vehicle instead of the
+        project's; it gets the parameters of :data:`cosim.study.fmus.STUDY_PARAMETERS` it
+        declares and the interface's optional rail quantities it declares.
 
     A macro step an FMU rejects (fmi2Discard) is retried in halves down to
     ``solver.retry_min_step_s`` (:class:`~cosim.master.retry.DiscardRetry`); each retry is
@@ -267,8 +297,12 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         :class:`~cosim.master.fmu.StepDiscardedError`) or the monitor (policy ``stop``);
         every instant recorded before is in ``sink``.
     """
-    bridge_fmu, vehicle_fmu = project_fmus(WHEELS * plan.n_vehicles)
+    bridge_fmu, project_vehicle = project_fmus(WHEELS * plan.n_vehicles)
     s = plan.scenario
+    rail: Sequence[str] = RAIL_TO_WHEEL
+    if vehicle_fmu is not None:
+        declared = {v.name for v in vehicle_fmu[1].modelVariables}
+        rail = [q for q in RAIL_TO_WHEEL if f"wheel[1].{q}" in declared]
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()
     with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
@@ -279,11 +313,15 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                                         "integrator": s.bridge.integrator}, notes)]
         start = {"bridge": bridge_start_values(plan)}
         for m in range(1, plan.n_vehicles + 1):
-            subsystems.append(DiscardNotingFmu(vehicle_fmu, vehicle_name(m),
-                                               {"vehicle": s.train.vehicle,
-                                                "contact": s.train.contact}, notes))
-            start[vehicle_name(m)] = vehicle_start_values(plan, m)
-        system = CoupledSystem(subsystems, connections(plan.n_vehicles), start,
+            if vehicle_fmu is None:
+                subsystems.append(DiscardNotingFmu(project_vehicle, vehicle_name(m),
+                                                   {"vehicle": s.train.vehicle,
+                                                    "contact": s.train.contact}, notes))
+                start[vehicle_name(m)] = vehicle_start_values(plan, m)
+            else:
+                subsystems.append(DiscardNotingFmu(vehicle_fmu[0], vehicle_name(m), {}, notes))
+                start[vehicle_name(m)] = third_party_start_values(plan, m, declared)
+        system = CoupledSystem(subsystems, connections(plan.n_vehicles, rail), start,
                                context=s.scenario.name)
         recorder = CosimRecorder(sink, plan.n_vehicles, plan.entry_time_s)
         watch = ([] if contact_loss is None else
@@ -292,7 +330,7 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         retries = ([] if min_step is None else
                    [RetryRecorder(retry_table(sink.writer), plan.entry_time_s, notes)])
         extra = [ProgressBar(desc=f"{s.scenario.name} {plan.case}")] if progress else []
-        execution = Execution(system, scheme(plan),
+        execution = Execution(system, scheme(plan, rail),
                               [recorder, *retries, *watch, *extra, *observers],
                               discard=None if min_step is None else DiscardRetry(min_step))
         return execution.run(plan.stop_time_s, plan.step_s)

@@ -13,7 +13,11 @@ import logging
 from collections.abc import Mapping
 from pathlib import Path
 
+from fmpy.model_description import ModelDescription
+
+from cosim.errors import ConfigurationError
 from cosim.fmu_build.build_all import build_all
+from cosim.interface import check_fmu
 from cosim.master.fmu import FmuSubsystem
 from cosim.paths import DEFAULT_FMU_DIR
 
@@ -40,6 +44,43 @@ def project_fmus(n_wheels: int) -> tuple[Path, Path]:
         if report.rebuilt:
             log.info("built %s", report.path)
     return folder / "bridge.fmu", folder / "vehicle.fmu"
+
+
+STUDY_PARAMETERS = {
+    "speed": "running speed [m/s]",
+    "s_front0": "arc length of this vehicle's front end at t = 0 along its track, from the "
+                "bridge start [m] (negative on the approach)",
+    "track": "index j of the track (Integer)",
+    "bridge_length": "arc length of the track on the bridge [m] (on_bridge for 0 <= s <= it)",
+}
+"""The parameters a study sets on a vehicle FMU given by ``train.vehicle_fmu``, each only when
+the FMU declares it (``docs/interface.md`` §2.1); the FMU's other parameters keep their
+start values."""
+
+
+def third_party_vehicle(name: str, base_dir: str | Path | None) -> tuple[Path, ModelDescription]:
+    """The vehicle FMU of ``train.vehicle_fmu``: located (as given, then relative to
+    ``base_dir``) and checked against the contact interface.
+
+    Raises
+    ------
+    ConfigurationError
+        No such file, or every way the FMU departs from the interface, naming the key.
+    """
+    given = Path(name).expanduser()
+    candidates = [given] if given.is_absolute() or base_dir is None else [
+        given, Path(base_dir) / given]
+    path = next((p for p in candidates if p.is_file()), None)
+    if path is None:
+        tried = ", ".join(str(p) for p in candidates)
+        raise ConfigurationError([f"train.vehicle_fmu: no such file {name!r} (tried {tried})"],
+                                 "scenario")
+    try:
+        md = check_fmu(path, "vehicle")
+    except ConfigurationError as exc:
+        raise ConfigurationError(exc.problems, f"train.vehicle_fmu {path}: not a conforming "
+                                 "vehicle FMU") from None
+    return path.resolve(), md
 
 
 class ParameterisedFmu(FmuSubsystem):

@@ -67,6 +67,15 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     if solver not in SOLVERS:
         raise ConfigurationError([f"solver {solver!r} is not one of {', '.join(SOLVERS)}"],
                                  plan.scenario.scenario.name)
+    vehicle_fmu = None
+    if plan.scenario.train.vehicle_fmu is not None and plan.n_vehicles:
+        if solver != "cosim":
+            raise ConfigurationError(
+                ["train.vehicle_fmu: the monolithic solver runs the project's vehicle model; "
+                 "a vehicle FMU runs with solver.kind = 'cosim'"], plan.scenario.scenario.name)
+        from cosim.study.fmus import third_party_vehicle
+
+        vehicle_fmu = third_party_vehicle(plan.scenario.train.vehicle_fmu, base_dir)
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()
@@ -82,7 +91,8 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
         if solver == "cosim":
             from cosim.study.cosim_backend import run_cosim
 
-            run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor)
+            run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor,
+                      vehicle_fmu=vehicle_fmu)
         else:
             from cosim.study.monolithic_backend import run_monolithic
 

@@ -12,7 +12,12 @@ import numpy as np
 import pytest
 
 import cosim.ground_motion.builder as builder
-from cosim.batch.case import anchored_record_files, run_case, write_case_scenario
+from cosim.batch.case import (
+    anchored_record_files,
+    anchored_vehicle_fmu,
+    run_case,
+    write_case_scenario,
+)
 from cosim.batch.execution import _submit
 from cosim.batch.record import COMPLETED
 from cosim.batch.store import SweepStore
@@ -150,3 +155,23 @@ def test_shared_names_stay_bare_and_missing_files_name_the_base_folder(tmp_path,
         load_ground_motion("files", scenario.earthquake.files, base_dir=elsewhere)
     synthetic = load_scenario(QUICK).with_overrides({"earthquake.files": ["records/X.AT2"]})
     assert anchored_record_files(synthetic, base_dir) is synthetic
+
+
+def test_a_relative_vehicle_fmu_is_fixed_to_the_base_scenarios_folder(tmp_path, monkeypatch):
+    """``train.vehicle_fmu`` relative to the base scenario's folder becomes absolute in a
+    case's scenario (which is written to OUT/cases); an absolute one and none stay; a file
+    found nowhere becomes the base folder's, so the run's error names it."""
+    base_dir = tmp_path / "base"
+    base_dir.mkdir()
+    (base_dir / "veh.fmu").write_bytes(b"PK")
+    monkeypatch.chdir(tmp_path)
+    quick = load_scenario(QUICK)
+    fixed = anchored_vehicle_fmu(quick.with_overrides({"train.vehicle_fmu": "veh.fmu"}),
+                                 base_dir)
+    assert fixed.train.vehicle_fmu == str((base_dir / "veh.fmu").resolve())
+    absolute = quick.with_overrides({"train.vehicle_fmu": "/opt/v.fmu"})
+    assert anchored_vehicle_fmu(absolute, base_dir) is absolute
+    assert anchored_vehicle_fmu(quick, base_dir) is quick
+    missing = anchored_vehicle_fmu(quick.with_overrides({"train.vehicle_fmu": "no.fmu"}),
+                                   base_dir)
+    assert missing.train.vehicle_fmu == str((base_dir / "no.fmu").resolve())

@@ -77,9 +77,12 @@ def anchored_vehicle_fmu(scenario: Scenario, base_dir: str | Path | None) -> Sce
     that the scenario can be written elsewhere. A file found nowhere becomes
     ``base_dir / name``, so the run's error names the base scenario's folder."""
     name = scenario.train.vehicle_fmu
-    if name is None or base_dir is None or Path(name).expanduser().is_absolute():
+    if name is None or base_dir is None:
         return scenario
-    path = Path(name)
+    path = Path(name).expanduser()
+    if path.is_absolute():
+        return scenario if str(path) == name else scenario.with_overrides(
+            {"train.vehicle_fmu": str(path)})
     found = path if path.is_file() else Path(base_dir) / path
     return scenario.with_overrides({"train.vehicle_fmu": str(found.resolve())})
 

@@ -39,11 +39,17 @@ def signal_difference(time: np.ndarray, reference: np.ndarray, other: np.ndarray
         Common grid [s], shape (n,).
     reference, other
         Histories on ``time``, shape (n,) or (n, k).
+
+    A signal with no finite difference anywhere (NaN in one run or both: the car-body
+    accelerations of a vehicle FMU that has none) gives ``None`` for every value.
     """
     ref = reference.reshape(reference.shape[0], -1).astype(float)
     diff = np.abs(other.reshape(ref.shape).astype(float) - ref)
+    if not np.isfinite(diff).any():
+        return {"max_abs_diff": None, "reference_peak": None, "relative_to_peak": None,
+                "time_s": None, "column": None}
     index, column = np.unravel_index(int(np.nanargmax(diff)), diff.shape)
-    peak = float(np.nanmax(np.abs(ref)))
+    peak = float(np.nanmax(np.abs(ref))) if np.isfinite(ref).any() else float("nan")
     max_abs = float(diff[index, column])
     return {
         "max_abs_diff": max_abs,
@@ -119,6 +125,10 @@ def format_comparison(result: dict) -> str:
         rel = entry["relative_to_peak"]
         rel_text = "–" if rel is None else f"{rel:.3e}"
         column = f" [{entry['column']}]" if entry["column"] is not None else ""
+        if entry["max_abs_diff"] is None:
+            lines.append(f"{key:<28} {'–':>12} {entry['unit']:<6} {'–':>10} {'–':>10}"
+                         "  (no finite values to compare)")
+            continue
         lines.append(
             f"{key + column:<28} {entry['max_abs_diff']:>12.4e} {entry['unit']:<6} "
             f"{rel_text:>10} {entry['time_s']:>10.4f}"

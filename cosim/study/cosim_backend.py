@@ -59,6 +59,9 @@ RAIL_SCALES = {"u": 1.0e-3, "v": 1.0e-2, "a": 1.0}
 (``v`` covers the velocity along the track ``vx`` too)."""
 RAIL_YAW_SCALE = 1.0e-4
 """Typical yaw of the rail [rad] (a lateral deflection of millimetres over a span)."""
+FIRST_WHEEL_TOLERANCE_M = 1.0e-3
+"""Largest difference [m] between a vehicle FMU's first wheel at the start and the run
+plan's before the recorder warns that the analysis clock is off."""
 RELATIVE_FLOOR = 1.0
 """Floor of the relative measures' reference norm, in typical magnitudes: a quantity whose
 norm over all wheels lies below its scale (rail accelerations of 0.1 m/s² in the train-only
@@ -180,16 +183,29 @@ class CosimRecorder(Observer):
     BLOCK_ROWS = 256
     """Instants gathered before they are handed over at the latest."""
 
-    def __init__(self, sink: RunSink, n_vehicles: int, time_offset_s: float) -> None:
+    def __init__(self, sink: RunSink, n_vehicles: int, time_offset_s: float,
+                 first_wheel_s: float | None = None, vehicle_set: str = "") -> None:
         self.sink = sink
         self.n_vehicles = n_vehicles
         self.time_offset_s = time_offset_s
+        self.first_wheel_s = first_wheel_s  # the run plan's [m]; None: not checked
+        self.vehicle_set = vehicle_set
 
     def started(self, system, start_time, step_size, n_steps) -> None:
         real = {n: k for k, n in enumerate(system.output_names[VariableType.REAL])}
         boolean = {n: k for k, n in enumerate(system.output_names[VariableType.BOOLEAN])}
         self._real = system.outputs[VariableType.REAL]
         self._bool = system.outputs[VariableType.BOOLEAN]
+        if self.first_wheel_s is not None and self.n_vehicles:
+            first = float(self._real[real[f"{vehicle_name(1)}.wheel[1].s"]])
+            if abs(first - self.first_wheel_s) > FIRST_WHEEL_TOLERANCE_M:
+                speed = abs(float(self._real[real[f"{vehicle_name(1)}.wheel[1].v"]]))
+                log.warning(
+                    "%s's first wheel starts at s = %.3f m, the run plan's at %.3f m (from the "
+                    "geometry of train.vehicle = %r): it enters the bridge at analysis time "
+                    "%+.3f s instead of 0, and the run ends as much off the last wheel "
+                    "leaving", vehicle_name(1), first, self.first_wheel_s, self.vehicle_set,
+                    (self.first_wheel_s - first) / max(speed, 1e-9))
         nv = self.n_vehicles
         midpoint = [real[f"bridge.deck_mid.{q}"] for q in ("uz", "ur")]
         ground = [real[f"ground.{q}"] for q in GROUND_OUTPUTS]
@@ -301,8 +317,10 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     s = plan.scenario
     rail: Sequence[str] = RAIL_TO_WHEEL
     if vehicle_fmu is not None:
-        declared = {v.name for v in vehicle_fmu[1].modelVariables}
-        rail = [q for q in RAIL_TO_WHEEL if f"wheel[1].{q}" in declared]
+        variables = vehicle_fmu[1].modelVariables
+        declared = {v.name for v in variables if v.causality == "parameter"}
+        inputs = {v.name for v in variables if v.causality == "input"}
+        rail = [q for q in RAIL_TO_WHEEL if f"wheel[1].{q}" in inputs]
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()
     with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
@@ -323,7 +341,10 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                 start[vehicle_name(m)] = third_party_start_values(plan, m, declared)
         system = CoupledSystem(subsystems, connections(plan.n_vehicles, rail), start,
                                context=s.scenario.name)
-        recorder = CosimRecorder(sink, plan.n_vehicles, plan.entry_time_s)
+        recorder = CosimRecorder(
+            sink, plan.n_vehicles, plan.entry_time_s,
+            None if vehicle_fmu is None else plan.s_front0_m - plan.front_overhang_m,
+            s.train.vehicle)
         watch = ([] if contact_loss is None else
                  [ContactLossObserver(contact_loss, [vehicle_name(m)
                                                      for m in range(1, plan.n_vehicles + 1)])])

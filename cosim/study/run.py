@@ -68,14 +68,17 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
         raise ConfigurationError([f"solver {solver!r} is not one of {', '.join(SOLVERS)}"],
                                  plan.scenario.scenario.name)
     vehicle_fmu = None
-    if plan.scenario.train.vehicle_fmu is not None and plan.n_vehicles:
-        if solver != "cosim":
+    if plan.scenario.train.vehicle_fmu is not None:
+        if solver != "cosim" and plan.n_vehicles:
             raise ConfigurationError(
                 ["train.vehicle_fmu: the monolithic solver runs the project's vehicle model; "
                  "a vehicle FMU runs with solver.kind = 'cosim'"], plan.scenario.scenario.name)
         from cosim.study.fmus import third_party_vehicle
 
+        # checked in the case without vehicles too: a bad key is refused in every case
         vehicle_fmu = third_party_vehicle(plan.scenario.train.vehicle_fmu, base_dir)
+        if not plan.n_vehicles:
+            vehicle_fmu = None
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()

@@ -95,3 +95,41 @@ def test_a_bad_vehicle_fmu_is_refused_before_the_run(c_vehicle, tmp_path, capsys
     assert status == 2
     assert "train.vehicle_fmu: the monolithic solver" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_vehicle_fmu_with_other_geometry_than_the_plan_is_warned_of(c_vehicle, tmp_path,
+                                                                    caplog):
+    """The run plan places the train with the geometry of ``train.vehicle``: with a
+    parameter set whose bogies are 2 m closer to the centre than the C vehicle's (the plan's
+    first wheel 2 m further back), the recorder warns that the first wheel enters the
+    bridge at τ = −2 m / 33.33 m/s = −0.060 s."""
+    text = (REPO_ROOT / "vehicle_fmu" / "data" / "pioneer.toml").read_text(encoding="utf-8")
+    old = 'semi_spacing = { value = 9.0'
+    assert text.count(old) == 1
+    shorter = tmp_path / "shorter.toml"
+    shorter.write_text(text.replace(old, 'semi_spacing = { value = 7.0'), encoding="utf-8")
+    base = load_scenario(QUICK).with_overrides({
+        "solver.duration_s": 0.05, "train.vehicle_fmu": str(c_vehicle),
+        "train.vehicle": str(shorter)})
+    with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):
+        run_scenario(base, tmp_path / "r.h5", case="train-only")
+    assert "enters the bridge at analysis time -0.060 s instead of 0" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):  # the same geometry
+        run_scenario(base.with_overrides({"train.vehicle": "pioneer"}), tmp_path / "s.h5",
+                     case="train-only")
+    assert "enters the bridge" not in caplog.text
+
+
+def test_a_study_refuses_a_bad_vehicle_fmu_before_any_run(tmp_path, capsys):
+    """``cosim study`` and the case without vehicles (ec8-mass) check the key too: exit
+    status 2, the reason printed, no run file, no figure."""
+    out = tmp_path / "study"
+    status = main(["study", str(QUICK), "--out", str(out), "--no-progress",
+                   "--set", "train.vehicle_fmu=missing.fmu"])
+    assert status == 2
+    assert "train.vehicle_fmu: no such file 'missing.fmu'" in capsys.readouterr().err
+    assert not out.exists() or not any(out.rglob("*.h5"))
+    status = main(["run", str(QUICK), "--case", "ec8-mass", "-o", str(tmp_path / "e.h5"),
+                   "--no-progress", "--set", "train.vehicle_fmu=missing.fmu"])
+    assert status == 2 and not (tmp_path / "e.h5").exists()

@@ -66,3 +66,20 @@ def test_grid_identity_tolerates_rounding_only():
     assert same_grid(t, t + 1e-15)
     assert not same_grid(t, t + 1e-6)
     assert not same_grid(t, t[:-1])
+
+
+def test_a_signal_without_finite_values_is_reported_not_compared(tmp_path):
+    """A history that is NaN throughout in one run (the car-body accelerations of a vehicle
+    FMU without floor outputs) is listed without numbers instead of failing the comparison;
+    a partly NaN one compares where both are finite."""
+    t = np.linspace(0.0, 1.0, 11)
+    nan = np.full(t.size, np.nan)
+    partly = np.where(t < 0.5, np.nan, 2e-3)
+    a = _run(tmp_path / "a.h5", t, np.zeros(t.size), partly)
+    b = _run(tmp_path / "b.h5", t, nan, np.full(t.size, 1e-3))
+    with RunFile(a) as ra, RunFile(b) as rb:
+        result = compare_runs(ra, rb)
+    assert result["signals"]["bridge/midpoint_uz"]["max_abs_diff"] is None
+    radial = result["signals"]["bridge/midpoint_ur"]
+    assert radial["max_abs_diff"] == pytest.approx(1e-3) and radial["time_s"] >= 0.5
+    assert "no finite values to compare" in format_comparison(result)

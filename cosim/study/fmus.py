@@ -83,6 +83,30 @@ def third_party_vehicle(name: str, base_dir: str | Path | None) -> tuple[Path, M
     return path.resolve(), md
 
 
+def wheelset_span(path: Path, model_description: ModelDescription) -> tuple[float, float] | None:
+    """(front end → first wheel, front end → last wheel) [m] of a vehicle FMU of
+    ``train.vehicle_fmu``, read from its ``wheel[k].s`` after initialising one instance with
+    ``s_front0 = 0`` (``docs/interface.md`` §2.1: the wheels then sit at s = −offset);
+    ``None`` when the FMU does not declare ``s_front0``.
+
+    Raises
+    ------
+    cosim.errors.SubsystemError
+        The FMU fails to instantiate or initialise.
+    """
+    names = {v.name for v in model_description.modelVariables if v.causality == "parameter"}
+    if "s_front0" not in names:
+        return None
+    from cosim.interface.connected_fmu import InterfaceFMU  # FMPy: here, when needed
+
+    probe = InterfaceFMU(path, "vehicle", "vehicle_geometry", parameters={"s_front0": 0.0})
+    try:
+        s = probe.get_array([f"wheel[{k}].s" for k in range(1, 9)])
+    finally:
+        probe.close()
+    return float(-s.max()), float(-s.min())
+
+
 class ParameterisedFmu(FmuSubsystem):
     """An :class:`~cosim.master.fmu.FmuSubsystem` that also sets String parameters (which
     the master's start values, Real/Integer/Boolean, do not carry) before initialisation.

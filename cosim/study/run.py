@@ -130,8 +130,14 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
     Path
         ``out_file``.
     """
-    plan = plan_run(scenario, case)
-    return run_plan(plan, out_file, solver or scenario.solver.kind, progress, base_dir)
+    solver = solver or scenario.solver.kind
+    span = None
+    if scenario.train.vehicle_fmu is not None and solver == "cosim":
+        from cosim.study.fmus import third_party_vehicle, wheelset_span
+
+        span = wheelset_span(*third_party_vehicle(scenario.train.vehicle_fmu, base_dir))
+    plan = plan_run(scenario, case, span)
+    return run_plan(plan, out_file, solver, progress, base_dir)
 
 
 def run_scenario_file(path_or_scenario: str | Path | Scenario, out_file: str | Path,

@@ -150,8 +150,13 @@ def _cut_by(duration_s: float | None, entry_s: float, exit_s: float) -> bool:
     return duration_s is not None and entry_s + duration_s < exit_s
 
 
-def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
+def plan_run(scenario: Scenario, case: str | None = None,
+             wheelset_span: tuple[float, float] | None = None) -> RunPlan:
     """The run plan of ``scenario`` for ``case`` (default: the scenario's own case).
+
+    ``wheelset_span`` (front end → first wheel, front end → last wheel [m]) replaces the
+    geometry of ``train.vehicle`` in placing the train and timing the run (a vehicle FMU of
+    ``train.vehicle_fmu``, :func:`cosim.study.fmus.wheelset_span`).
 
     Raises
     ------
@@ -172,7 +177,7 @@ def plan_run(scenario: Scenario, case: str | None = None) -> RunPlan:
     kappa = 1.0 / bridge.radius if math.isfinite(bridge.radius) else 0.0
     scale = 1.0 - kappa * offset  # ds/dσ on track j
     v = scenario.speed_mps
-    first, last = _wheelset_span(vehicle)
+    first, last = _wheelset_span(vehicle) if wheelset_span is None else wheelset_span
     train = scenario.train
     rear_wheel = (train.vehicles - 1) * train.spacing_m + last  # front end → last wheelset
     approach = scenario.track.approach_m

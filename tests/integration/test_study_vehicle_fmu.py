@@ -97,28 +97,35 @@ def test_a_bad_vehicle_fmu_is_refused_before_the_run(c_vehicle, tmp_path, capsys
     assert not out.exists()
 
 
-def test_a_vehicle_fmu_with_other_geometry_than_the_plan_is_warned_of(c_vehicle, tmp_path,
-                                                                    caplog):
-    """The run plan places the train with the geometry of ``train.vehicle``: with a
-    parameter set whose bogies are 2 m closer to the centre than the C vehicle's (the plan's
-    first wheel 2 m further back), the recorder warns that the first wheel enters the
-    bridge at τ = −2 m / 33.33 m/s = −0.060 s."""
+def test_the_run_plan_takes_the_geometry_of_the_vehicle_fmu(c_vehicle, tmp_path, caplog,
+                                                            monkeypatch):
+    """The train is placed and the run timed with the FMU's own wheel positions (read after
+    initialising it with s_front0 = 0), not with ``train.vehicle``'s: with a parameter set
+    whose bogies are 2 m closer to the centre than the C vehicle's, the C vehicle's first
+    wheel still enters the bridge at τ = 0 (the first sample on the bridge; one step is
+    10 ms) and its second wheelset 2.5 m (its wheelbase, 0.075 s) later. Without that
+    reading (an FMU without ``s_front0``), the plan would be 2 m off, and the run warns:
+    τ = −2 m / 33.33 m/s = −0.060 s."""
     text = (REPO_ROOT / "vehicle_fmu" / "data" / "pioneer.toml").read_text(encoding="utf-8")
     old = 'semi_spacing = { value = 9.0'
     assert text.count(old) == 1
     shorter = tmp_path / "shorter.toml"
     shorter.write_text(text.replace(old, 'semi_spacing = { value = 7.0'), encoding="utf-8")
     base = load_scenario(QUICK).with_overrides({
-        "solver.duration_s": 0.05, "train.vehicle_fmu": str(c_vehicle),
+        "solver.duration_s": 0.1, "train.vehicle_fmu": str(c_vehicle),
         "train.vehicle": str(shorter)})
     with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):
-        run_scenario(base, tmp_path / "r.h5", case="train-only")
-    assert "enters the bridge at analysis time -0.060 s instead of 0" in caplog.text
-    caplog.clear()
-    with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):  # the same geometry
-        run_scenario(base.with_overrides({"train.vehicle": "pioneer"}), tmp_path / "s.h5",
-                     case="train-only")
+        run = run_scenario(base, tmp_path / "r.h5", case="train-only")
     assert "enters the bridge" not in caplog.text
+    with RunFile(run) as r:
+        t, on = r.time, r.signal("vehicle_01/on_bridge")
+        assert t[np.argmax(on[:, 0])] == pytest.approx(0.0, abs=1e-12)
+        assert t[np.argmax(on[:, 2])] == pytest.approx(0.08, abs=1e-9)  # first sample ≥ 0.075
+    monkeypatch.setattr("cosim.study.fmus.wheelset_span", lambda path, md: None)
+    with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):
+        run_scenario(base.with_overrides({"solver.duration_s": 0.02}), tmp_path / "s.h5",
+                     case="train-only")
+    assert "enters the bridge at analysis time -0.060 s instead of 0" in caplog.text
 
 
 def test_a_study_refuses_a_bad_vehicle_fmu_before_any_run(tmp_path, capsys):

@@ -127,20 +127,15 @@ class ContactGeometry:
         return rail_u[:, 1] - self.side * self.conicity * rail_u[:, 0]
 
     def creepage_constant(self, yaw_rate_per_m: NDArray, rail_uy: NDArray,
-                          rail_vy: NDArray, rail_vx: NDArray | None = None,
-                          rail_yaw: NDArray | None = None) -> NDArray:
+                          rail_vy: NDArray, rail_vx: NDArray, rail_yaw: NDArray) -> NDArray:
         """ξ0 (n, 3) for the frame yaw rates κ·cos φ [1/m] of each wheel's wheelset, the
         rail's lateral displacement u_y [m] and velocity v_y [m/s] following the contact,
-        its material velocity along the track v_x [m/s] and its yaw θ [rad] (zero when not
-        given) under each wheel."""
+        its material velocity along the track v_x [m/s] and its yaw θ [rad] under each
+        wheel."""
         sg, lam, b, r0 = self.side, self.conicity, self.semi_spacing, self.wheel_radius
         out = np.empty((self.n_wheels, 3))
-        out[:, 0] = -yaw_rate_per_m * sg * b + sg * lam * rail_uy / r0
-        if rail_vx is not None:
-            out[:, 0] -= rail_vx / self.speed
-        out[:, 1] = -rail_vy / self.speed
-        if rail_yaw is not None:
-            out[:, 1] += rail_yaw
+        out[:, 0] = -yaw_rate_per_m * sg * b + sg * lam * rail_uy / r0 - rail_vx / self.speed
+        out[:, 1] = -rail_vy / self.speed + rail_yaw
         out[:, 2] = yaw_rate_per_m - sg * lam / r0
         return out
 

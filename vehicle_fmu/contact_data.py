@@ -73,8 +73,8 @@ class ContactPoints:
 
 @dataclass(frozen=True)
 class RailKinematics:
-    """Motion of the rail head at n contact points, components (y_T, z_T), and its velocity
-    along the track.
+    """Motion of the rail head at n contact points, components (y_T, z_T), with the rail
+    material's velocity along the track and the rail's yaw.
 
     Attributes
     ----------

@@ -79,12 +79,14 @@ def anchored_vehicle_fmu(scenario: Scenario, base_dir: str | Path | None) -> Sce
     name = scenario.train.vehicle_fmu
     if name is None or base_dir is None:
         return scenario
-    path = Path(name).expanduser()
-    if path.is_absolute():
-        return scenario if str(path) == name else scenario.with_overrides(
-            {"train.vehicle_fmu": str(path)})
-    found = path if path.is_file() else Path(base_dir) / path
-    return scenario.with_overrides({"train.vehicle_fmu": str(found.resolve())})
+    from cosim.study.fmus import vehicle_fmu_candidates  # here: FMPy
+
+    candidates = vehicle_fmu_candidates(name, base_dir)
+    if candidates[0].is_absolute():
+        fixed = str(candidates[0])
+    else:
+        fixed = str(next((p for p in candidates if p.is_file()), candidates[-1]).resolve())
+    return scenario if fixed == name else scenario.with_overrides({"train.vehicle_fmu": fixed})
 
 
 def write_case_scenario(case: Case, base: Scenario, store: SweepStore,

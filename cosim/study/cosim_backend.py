@@ -118,13 +118,10 @@ def third_party_start_values(plan: RunPlan, number: int,
     """Parameters of a vehicle FMU of ``train.vehicle_fmu`` (vehicle ``number``, 1-based):
     those of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares (``declared``: its
     variable names); ``s_front0`` is this vehicle's own front end."""
-    line = plan.vehicle_line()
-    on_bridge = float(line.s(plan.approach_sigma_m + plan.bridge.length)
-                      - line.s(plan.approach_sigma_m))
     values: dict[str, float | int] = {
         "speed": plan.speed_mps,
         "s_front0": plan.s_front0_m - (number - 1) * plan.scenario.train.spacing_m,
-        "track": plan.track_index, "bridge_length": on_bridge,
+        "track": plan.track_index, "bridge_length": plan.bridge_track_length_m,
     }
     return {k: v for k, v in values.items() if k in declared}
 

@@ -58,18 +58,26 @@ the FMU declares it (``docs/interface.md`` §2.1); the FMU's other parameters ke
 start values."""
 
 
+def vehicle_fmu_candidates(name: str, base_dir: str | Path | None) -> list[Path]:
+    """Where ``train.vehicle_fmu = name`` is looked for, in order: as given (``~``
+    expanded), then relative to ``base_dir`` (the scenario file's folder) for a relative
+    name."""
+    given = Path(name).expanduser()
+    if given.is_absolute() or base_dir is None:
+        return [given]
+    return [given, Path(base_dir) / given]
+
+
 def third_party_vehicle(name: str, base_dir: str | Path | None) -> tuple[Path, ModelDescription]:
-    """The vehicle FMU of ``train.vehicle_fmu``: located (as given, then relative to
-    ``base_dir``) and checked against the contact interface.
+    """The vehicle FMU of ``train.vehicle_fmu``: located (:func:`vehicle_fmu_candidates`)
+    and checked against the contact interface.
 
     Raises
     ------
     ConfigurationError
         No such file, or every way the FMU departs from the interface, naming the key.
     """
-    given = Path(name).expanduser()
-    candidates = [given] if given.is_absolute() or base_dir is None else [
-        given, Path(base_dir) / given]
+    candidates = vehicle_fmu_candidates(name, base_dir)
     path = next((p for p in candidates if p.is_file()), None)
     if path is None:
         tried = ", ".join(str(p) for p in candidates)

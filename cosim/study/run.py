@@ -7,7 +7,7 @@ import logging
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
@@ -18,6 +18,9 @@ from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
 from cosim.study.setup import RunPlan, plan_run
 from cosim.study.signals import RunSink
+
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription
 
 log = logging.getLogger(__name__)
 
@@ -43,8 +46,12 @@ def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMet
 
 
 def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
-             progress: bool = False, base_dir: str | Path | None = None) -> Path:
+             progress: bool = False, base_dir: str | Path | None = None,
+             vehicle_fmu: tuple[Path, ModelDescription] | None = None) -> Path:
     """Run ``plan`` with ``solver`` (``cosim`` or ``monolithic``) into ``out_file``.
+
+    ``vehicle_fmu`` is the located and checked FMU of ``train.vehicle_fmu``
+    (:func:`cosim.study.fmus.third_party_vehicle`), found here when not given.
 
     The file is written as the run goes (``docs/results.md``); a failure closes it with
     ``status = failed`` and re-raises. Under rigid contact the run is watched for loss of
@@ -67,18 +74,17 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     if solver not in SOLVERS:
         raise ConfigurationError([f"solver {solver!r} is not one of {', '.join(SOLVERS)}"],
                                  plan.scenario.scenario.name)
-    vehicle_fmu = None
-    if plan.scenario.train.vehicle_fmu is not None:
+    if plan.scenario.train.vehicle_fmu is None:
+        vehicle_fmu = None
+    else:
         if solver != "cosim" and plan.n_vehicles:
             raise ConfigurationError(
                 ["train.vehicle_fmu: the monolithic solver runs the project's vehicle model; "
                  "a vehicle FMU runs with solver.kind = 'cosim'"], plan.scenario.scenario.name)
-        from cosim.study.fmus import third_party_vehicle
+        if vehicle_fmu is None:  # checked in the case without vehicles too
+            from cosim.study.fmus import third_party_vehicle
 
-        # checked in the case without vehicles too: a bad key is refused in every case
-        vehicle_fmu = third_party_vehicle(plan.scenario.train.vehicle_fmu, base_dir)
-        if not plan.n_vehicles:
-            vehicle_fmu = None
+            vehicle_fmu = third_party_vehicle(plan.scenario.train.vehicle_fmu, base_dir)
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()
@@ -95,7 +101,7 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
             from cosim.study.cosim_backend import run_cosim
 
             run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor,
-                      vehicle_fmu=vehicle_fmu)
+                      vehicle_fmu=vehicle_fmu if plan.n_vehicles else None)
         else:
             from cosim.study.monolithic_backend import run_monolithic
 
@@ -131,13 +137,17 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
         ``out_file``.
     """
     solver = solver or scenario.solver.kind
-    span = None
-    if scenario.train.vehicle_fmu is not None and solver == "cosim":
+    plan = plan_run(scenario, case)
+    located = None
+    if scenario.train.vehicle_fmu is not None:
         from cosim.study.fmus import third_party_vehicle, wheelset_span
 
-        span = wheelset_span(*third_party_vehicle(scenario.train.vehicle_fmu, base_dir))
-    plan = plan_run(scenario, case, span)
-    return run_plan(plan, out_file, solver, progress, base_dir)
+        located = third_party_vehicle(scenario.train.vehicle_fmu, base_dir)
+        # the train placed with the FMU's own wheels, when it runs (not in ec8-mass)
+        span = wheelset_span(*located) if plan.n_vehicles and solver == "cosim" else None
+        if span is not None:
+            plan = plan_run(scenario, plan.case, span)
+    return run_plan(plan, out_file, solver, progress, base_dir, located)
 
 
 def run_scenario_file(path_or_scenario: str | Path | Scenario, out_file: str | Path,

@@ -72,21 +72,28 @@ def anchored_record_files(scenario: Scenario, base_dir: str | Path | None) -> Sc
 
 
 def anchored_vehicle_fmu(scenario: Scenario, base_dir: str | Path | None) -> Scenario:
-    """``scenario`` with a relative ``train.vehicle_fmu`` fixed to the file ``cosim run`` of a
-    scenario file in ``base_dir`` would load (as given, then in ``base_dir``; absolute), so
-    that the scenario can be written elsewhere. A file found nowhere becomes
-    ``base_dir / name``, so the run's error names the base scenario's folder."""
-    name = scenario.train.vehicle_fmu
-    if name is None or base_dir is None:
+    """``scenario`` with a relative ``train.vehicle_fmu`` and ``train.vehicle_mapping``
+    fixed to the files ``cosim run`` of a scenario file in ``base_dir`` would load (as given,
+    then in ``base_dir``; absolute), so that the scenario can be written elsewhere. A file
+    found nowhere becomes ``base_dir / name``, so the run's error names the base scenario's
+    folder."""
+    if base_dir is None:
         return scenario
     from cosim.study.fmus import vehicle_fmu_candidates  # here: FMPy
 
-    candidates = vehicle_fmu_candidates(name, base_dir)
-    if candidates[0].is_absolute():
-        fixed = str(candidates[0])
-    else:
-        fixed = str(next((p for p in candidates if p.is_file()), candidates[-1]).resolve())
-    return scenario if fixed == name else scenario.with_overrides({"train.vehicle_fmu": fixed})
+    fixed: dict[str, str] = {}
+    for key in ("vehicle_fmu", "vehicle_mapping"):
+        name = getattr(scenario.train, key)
+        if name is None:
+            continue
+        candidates = vehicle_fmu_candidates(name, base_dir)
+        if candidates[0].is_absolute():
+            path = str(candidates[0])
+        else:
+            path = str(next((p for p in candidates if p.is_file()), candidates[-1]).resolve())
+        if path != name:
+            fixed[f"train.{key}"] = path
+    return scenario.with_overrides(fixed) if fixed else scenario
 
 
 def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
@@ -94,7 +101,7 @@ def write_case_scenario(case: Case, base: Scenario, store: SweepStore,
     """Write the case's complete scenario file (results directed into the case folder).
 
     ``base_dir`` is the base scenario file's folder: relative record files and a relative
-    vehicle FMU are fixed to the files a run of the base scenario file finds
+    vehicle FMU and its mapping are fixed to the files a run of the base scenario file finds
     (:func:`anchored_record_files`, :func:`anchored_vehicle_fmu`), so the batch run and a
     later ``cosim run OUT/cases/<id>.toml`` read them wherever ``OUT`` is.
 

@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from cosim.errors import ConfigurationError
-from cosim.interface.variables import WHEELS_PER_VEHICLE, is_interface_name
+from cosim.interface.variables import WHEELS_PER_VEHICLE, InterfaceVariable, is_interface_name
+from cosim.master.aliases import VariableAlias
 
 __all__ = ["InterfaceMapping", "VariableMap"]
 
@@ -83,6 +84,21 @@ class InterfaceMapping:
     def fmu_name(self, interface_name: str) -> str:
         """Return the FMU's name of an interface variable."""
         return self[interface_name].fmu_name
+
+    def interface_name(self, fmu_name: str) -> str | None:
+        """The interface name an FMU variable stands for: the entry that names it, else its
+        own name unless an entry maps that interface name elsewhere (``None``)."""
+        for name, entry in self.entries.items():
+            if entry.fmu_name == fmu_name:
+                return name
+        return None if fmu_name in self.entries else fmu_name
+
+    def aliases(self, variables: Iterable[InterfaceVariable]) -> dict[str, VariableAlias]:
+        """The master's aliases (:mod:`cosim.master.aliases`) for an FMU with this mapping:
+        each mapped variable among ``variables`` (the interface's), by interface name, in
+        the interface unit. Unmapped variables need none: the FMU uses their names."""
+        return {v.name: VariableAlias(e.fmu_name, v.unit or "", e.scale, e.offset)
+                for v in variables if (e := self.entries.get(v.name)) is not None}
 
     @classmethod
     def load(cls, path: str | Path) -> InterfaceMapping:

@@ -26,6 +26,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SubsystemError
 from cosim.master import fmi_logging, pythonfmu_exit
+from cosim.master.aliases import Conversion, VariableAlias, aliased_variables
 from cosim.master.extraction import (
     acquire_unzip_folder,
     inspect_fmu,
@@ -209,6 +210,29 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
         self._get: list[_Transfer] = []
+        self._aliases: dict[str, VariableAlias] = {}
+        self._in_conversion: Conversion | None = None
+        self._out_conversion: Conversion | None = None
+
+    def present_as(self, aliases: Mapping[str, VariableAlias]) -> None:
+        """Show the master FMU variables under other names and units
+        (:mod:`cosim.master.aliases`): ``variables`` is keyed by the aliases, and every Real
+        value an alias converts is converted on its way in or out. Call before the
+        subsystem joins a system (before :meth:`bind`).
+
+        Raises
+        ------
+        ValueError
+            Called after :meth:`bind`, or an alias that does not fit the FMU (listing each).
+        """
+        if self._in_conversion is not None:
+            raise ValueError(f"{self.name}: aliases must be given before the subsystem is bound")
+        fmu_variables = variables_from_model_description(self.model_description)
+        try:
+            self.variables = aliased_variables(fmu_variables, aliases)
+        except ValueError as exc:
+            raise ValueError(f"{self.name} ({self.path}): {exc}") from None
+        self._aliases = dict(aliases)
 
     # ----------------------------------------------------------------- FMI plumbing
     def _check(self, call: str, status: int) -> None:
@@ -254,8 +278,15 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
     # ----------------------------------------------------------------- interface
     def bind(self, inputs: IOBinding, outputs: IOBinding) -> None:
+        real = VariableType.REAL
+        self._in_conversion = Conversion(inputs.names[real], self._aliases, inputs.values[real])
+        self._out_conversion = Conversion(outputs.names[real], self._aliases,
+                                          outputs.values[real])
+        # with conversions the FMI calls move the values through buffers of their own
+        inputs = IOBinding(inputs.names, {**inputs.values, real: self._in_conversion.fmu})
+        outputs = IOBinding(outputs.names, {**outputs.values, real: self._out_conversion.fmu})
         super().bind(inputs, outputs)
-        self._slope_names = list(inputs.names[VariableType.REAL])
+        self._slope_names = list(inputs.names[real])
 
     def setup(self, start_time: float, stop_time: float | None,
               start_values: Mapping[str, float | int | bool]) -> None:
@@ -291,7 +322,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                             if tr.count]
         self._get_active = [(tr, _GET[t]) for tr, t in zip(self._get, TYPES, strict=True)
                             if tr.count]
-        self.advance = self._make_advance()
+        self.advance = self._converting(self._make_advance())
         n = len(self._slope_names)
         self._slope_vrs = (ctypes.c_uint * max(n, 1))(*self._by_name(self._slope_names))
         self._slope_order = (ctypes.c_int * max(n, 1))(*([1] * n))
@@ -352,6 +383,20 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
         return advance
 
+    def _converting(self, advance):
+        """``advance`` with the aliases' conversions around it, where any value
+        converts."""
+        into, out = self._in_conversion, self._out_conversion
+        if not (into.active or out.active):
+            return advance
+
+        def converting_advance(t: float, h: float) -> None:
+            into.to_fmu()
+            advance(t, h)
+            out.to_master()
+
+        return converting_advance
+
     def _unconverted_call(self, transfer: _Transfer, call: str) -> tuple:
         """``(function, arguments, call)`` of a get/set transfer for :meth:`_make_advance`:
         the symbol ``call`` without argument types (``CDLL[name]`` gives a new function
@@ -371,8 +416,11 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             vals = (ctypes.c_char_p * len(texts))(*[str(v).encode("utf-8") for _, v in texts])
             self._check("fmi2SetString",
                         self._function("fmi2SetString")(self._c, vrs, len(texts), vals))
+        aliases = self._aliases
         for t in TYPES:
-            items = [(self.variables[k].value_reference, v) for k, v in start_values.items()
+            items = [(self.variables[k].value_reference,
+                      (v - aliases[k].offset) / aliases[k].scale if k in aliases else v)
+                     for k, v in start_values.items()
                      if k in self.variables and self.variables[k].type is t]
             if not items:
                 continue
@@ -395,6 +443,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
     def set_inputs(self) -> None:
         self._refuse_if_failed("fmi2SetReal")
+        self._in_conversion.to_fmu()
         c = self._c
         for transfer, call in self._set_active:
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
@@ -408,7 +457,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         if self._set_slopes is None:
             raise SubsystemError(self.name, "fmi2SetRealInputDerivatives", self._time,
                                  "the FMU cannot interpolate inputs")
-        self._slope_values[:] = slopes
+        self._slope_values[:] = self._in_conversion.rates_to_fmu(slopes)
         status = self._set_slopes(self._c, self._slope_vrs, n, self._slope_order,
                                   self._slope_pointer)
         if status:
@@ -417,7 +466,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
     def expect_rollback(self, rollback: bool) -> None:
         super().expect_rollback(rollback)
         if self._c is not None:
-            self.advance = self._make_advance()
+            self.advance = self._converting(self._make_advance())
 
     def do_step(self, t: float, h: float) -> None:
         self._refuse_if_failed("fmi2DoStep")
@@ -435,6 +484,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
             if status:
                 self._check(call, status)
+        self._out_conversion.to_master()
 
     def output_input_jacobian(self) -> np.ndarray:
         outs = self._by_name(self.outputs.names[VariableType.REAL])
@@ -454,7 +504,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                         function(self._c, v_unknown, n_out, v_known, n_in, seed, column))
             seed[j] = 0.0
             jac[:, j] = column[:]
-        return jac
+        # ∂y/∂u in master units: scale_y · (∂y_fmu/∂u_fmu) / scale_u
+        return self._out_conversion.scale[:, None] * jac / self._in_conversion.scale[None, :]
 
     def terminate(self) -> None:
         """Free the saved states and the instance (as far as FMI 2.0 still allows after an

@@ -89,6 +89,10 @@ class TrainSection:
         "SI units) run for every vehicle instead of the project's; as given or relative to "
         "the scenario file; co-simulation only",
     )
+    vehicle_mapping: str | None = field(
+        None, doc="a mapping file (docs/interface.md §7) for train.vehicle_fmu whose variables "
+        "carry other names or units; as given or relative to the scenario file",
+    )
 
 
 def _three_finite(values: tuple[float, ...]) -> str | None:
@@ -204,6 +208,9 @@ class Scenario:
             out.append(f"earthquake.record: must be 'synthetic' or 'files', got {eq.record!r}")
         elif eq.record == "files" and len(eq.files) != 3:
             out.append("earthquake.files: three component files are needed with record='files'")
+        if self.train.vehicle_mapping is not None and self.train.vehicle_fmu is None:
+            out.append("train.vehicle_mapping: maps the variables of train.vehicle_fmu, which "
+                       "is not given")
         s = self.solver
         if s.retry_min_step_s is not None and s.retry_min_step_s >= s.step_s:
             out.append(f"solver.retry_min_step_s: must be smaller than solver.step_s "

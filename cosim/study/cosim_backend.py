@@ -25,7 +25,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from fmpy.model_description import ModelDescription
 
 from cosim.ground_motion import GroundMotion
 from cosim.master.acceleration import make_acceleration
@@ -40,7 +39,7 @@ from cosim.master.system import ConnectionSpec
 from cosim.master.variables import VariableType
 from cosim.study.bridge_data import bridge_data, write_bridge_file
 from cosim.study.contact_loss import ContactLossMonitor, ContactLossObserver
-from cosim.study.fmus import project_fmus
+from cosim.study.fmus import VehicleFmu, project_fmus
 from cosim.study.ground import GROUND_OUTPUTS, GroundSource
 from cosim.study.retries import DiscardNotingFmu, RejectionNotes, RetryRecorder, retry_table
 from cosim.study.setup import RunPlan
@@ -270,7 +269,7 @@ class CosimRecorder(Observer):
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
               progress: bool = False, observers: Sequence[Observer] = (),
               contact_loss: ContactLossMonitor | None = None,
-              vehicle_fmu: tuple[Path, ModelDescription] | None = None) -> RunSummary:
+              vehicle_fmu: VehicleFmu | None = None) -> RunSummary:
     """Co-simulate ``plan`` with the project's FMUs, recording into ``sink``.
 
     Parameters
@@ -289,10 +288,11 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         Monitor of contact loss under rigid contact, told the vehicle FMUs' wheel loads
         after every recorded instant (after ``sink``); ``None``: not watched.
     vehicle_fmu
-        A vehicle FMU and its model description, checked against the interface
+        A vehicle FMU checked against the interface through its mapping
         (:func:`cosim.study.fmus.third_party_vehicle`), run for every vehicle instead of the
-        project's; it gets the parameters of :data:`cosim.study.fmus.STUDY_PARAMETERS` it
-        declares and the interface's optional rail quantities it declares.
+        project's, its variables presented under interface names and in SI units; it gets
+        the parameters of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares and the
+        interface's optional rail quantities it declares.
 
     A macro step an FMU rejects (fmi2Discard) is retried in halves down to
     ``solver.retry_min_step_s`` (:class:`~cosim.master.retry.DiscardRetry`); each retry is
@@ -314,10 +314,8 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     s = plan.scenario
     rail: Sequence[str] = RAIL_TO_WHEEL
     if vehicle_fmu is not None:
-        variables = vehicle_fmu[1].modelVariables
-        declared = {v.name for v in variables if v.causality == "parameter"}
-        inputs = {v.name for v in variables if v.causality == "input"}
-        rail = [q for q in RAIL_TO_WHEEL if f"wheel[1].{q}" in inputs]
+        declared = vehicle_fmu.parameters()
+        rail = [q for q in RAIL_TO_WHEEL if vehicle_fmu.declares(f"wheel[1].{q}", "input")]
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()
     with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
@@ -334,7 +332,9 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                                                     "contact": s.train.contact}, notes))
                 start[vehicle_name(m)] = vehicle_start_values(plan, m)
             else:
-                subsystems.append(DiscardNotingFmu(vehicle_fmu[0], vehicle_name(m), {}, notes))
+                vehicle = DiscardNotingFmu(vehicle_fmu.path, vehicle_name(m), {}, notes)
+                vehicle.present_as(vehicle_fmu.aliases())
+                subsystems.append(vehicle)
                 start[vehicle_name(m)] = third_party_start_values(plan, m, declared)
         system = CoupledSystem(subsystems, connections(plan.n_vehicles, rail), start,
                                context=s.scenario.name)

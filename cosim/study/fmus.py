@@ -11,15 +11,19 @@ import ctypes
 import fcntl
 import logging
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 from fmpy.model_description import ModelDescription
 
 from cosim.errors import ConfigurationError
 from cosim.fmu_build.build_all import build_all
-from cosim.interface import check_fmu
+from cosim.interface import InterfaceMapping, check_fmu
+from cosim.interface.variables import vehicle_variables
+from cosim.master.aliases import VariableAlias
 from cosim.master.fmu import FmuSubsystem
 from cosim.paths import DEFAULT_FMU_DIR
+from cosim.scenario.config import TrainSection
 
 log = logging.getLogger(__name__)
 
@@ -59,55 +63,106 @@ start values."""
 
 
 def vehicle_fmu_candidates(name: str, base_dir: str | Path | None) -> list[Path]:
-    """Where ``train.vehicle_fmu = name`` is looked for, in order: as given (``~``
-    expanded), then relative to ``base_dir`` (the scenario file's folder) for a relative
-    name."""
+    """Where ``train.vehicle_fmu = name`` (or ``train.vehicle_mapping``) is looked for, in
+    order: as given (``~`` expanded), then relative to ``base_dir`` (the scenario file's
+    folder) for a relative name."""
     given = Path(name).expanduser()
     if given.is_absolute() or base_dir is None:
         return [given]
     return [given, Path(base_dir) / given]
 
 
-def third_party_vehicle(name: str, base_dir: str | Path | None) -> tuple[Path, ModelDescription]:
-    """The vehicle FMU of ``train.vehicle_fmu``: located (:func:`vehicle_fmu_candidates`)
-    and checked against the contact interface.
-
-    Raises
-    ------
-    ConfigurationError
-        No such file, or every way the FMU departs from the interface, naming the key.
-    """
+def _located(key: str, name: str, base_dir: str | Path | None) -> Path:
     candidates = vehicle_fmu_candidates(name, base_dir)
     path = next((p for p in candidates if p.is_file()), None)
     if path is None:
         tried = ", ".join(str(p) for p in candidates)
-        raise ConfigurationError([f"train.vehicle_fmu: no such file {name!r} (tried {tried})"],
-                                 "scenario")
+        raise ConfigurationError([f"{key}: no such file {name!r} (tried {tried})"], "scenario")
+    return path.resolve()
+
+
+@dataclass(frozen=True)
+class VehicleFmu:
+    """The vehicle FMU of ``train.vehicle_fmu``, checked against the contact interface.
+
+    Attributes
+    ----------
+    path
+        The FMU file (absolute).
+    model_description
+        Its model description.
+    mapping
+        How its variables stand for the interface's (``train.vehicle_mapping``; empty: the
+        interface's own names and units).
+    """
+
+    path: Path
+    model_description: ModelDescription
+    mapping: InterfaceMapping
+
+    def declares(self, interface_name: str, causality: str) -> bool:
+        """Whether the FMU has the interface variable (its mapped name) with ``causality``."""
+        fmu_name = self.mapping.fmu_name(interface_name)
+        return any(v.name == fmu_name and v.causality == causality
+                   for v in self.model_description.modelVariables)
+
+    def parameters(self) -> set[str]:
+        """Names of its parameters (causality ``parameter``; parameters are not mapped)."""
+        return {v.name for v in self.model_description.modelVariables
+                if v.causality == "parameter"}
+
+    def aliases(self) -> dict[str, VariableAlias]:
+        """What a master subsystem of it presents under interface names
+        (:meth:`~cosim.master.fmu.FmuSubsystem.present_as`)."""
+        return self.mapping.aliases(vehicle_variables())
+
+
+def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> VehicleFmu:
+    """The vehicle FMU of ``train.vehicle_fmu`` with the mapping of
+    ``train.vehicle_mapping``: located (:func:`vehicle_fmu_candidates`) and checked against
+    the contact interface through the mapping.
+
+    Raises
+    ------
+    ConfigurationError
+        No such file, a malformed mapping file, or every way the FMU departs from the
+        interface, naming the key.
+    """
+    path = _located("train.vehicle_fmu", train.vehicle_fmu, base_dir)
+    mapping = InterfaceMapping()
+    if train.vehicle_mapping is not None:
+        mapping_file = _located("train.vehicle_mapping", train.vehicle_mapping, base_dir)
+        try:
+            mapping = InterfaceMapping.load(mapping_file)
+        except ConfigurationError as exc:
+            raise ConfigurationError(exc.problems, f"train.vehicle_mapping {mapping_file}: "
+                                     "not a mapping file") from None
     try:
-        md = check_fmu(path, "vehicle")
+        md = check_fmu(path, "vehicle", mapping)
     except ConfigurationError as exc:
+        through = "" if train.vehicle_mapping is None else " through train.vehicle_mapping"
         raise ConfigurationError(exc.problems, f"train.vehicle_fmu {path}: not a conforming "
-                                 "vehicle FMU") from None
-    return path.resolve(), md
+                                 f"vehicle FMU{through}") from None
+    return VehicleFmu(path, md, mapping)
 
 
-def wheelset_span(path: Path, model_description: ModelDescription) -> tuple[float, float] | None:
+def wheelset_span(vehicle: VehicleFmu) -> tuple[float, float] | None:
     """(front end → first wheel, front end → last wheel) [m] of a vehicle FMU of
-    ``train.vehicle_fmu``, read from its ``wheel[k].s`` after initialising one instance with
-    ``s_front0 = 0`` (``docs/interface.md`` §2.1: the wheels then sit at s = −offset);
-    ``None`` when the FMU does not declare ``s_front0``.
+    ``train.vehicle_fmu``, read from its ``wheel[k].s`` (through its mapping) after
+    initialising one instance with ``s_front0 = 0`` (``docs/interface.md`` §2.1: the wheels
+    then sit at s = −offset); ``None`` when the FMU does not declare ``s_front0``.
 
     Raises
     ------
     cosim.errors.SubsystemError
         The FMU fails to instantiate or initialise.
     """
-    names = {v.name for v in model_description.modelVariables if v.causality == "parameter"}
-    if "s_front0" not in names:
+    if "s_front0" not in vehicle.parameters():
         return None
     from cosim.interface.connected_fmu import InterfaceFMU  # FMPy: here, when needed
 
-    probe = InterfaceFMU(path, "vehicle", "vehicle_geometry", parameters={"s_front0": 0.0})
+    probe = InterfaceFMU(vehicle.path, "vehicle", "vehicle_geometry", vehicle.mapping,
+                         parameters={"s_front0": 0.0})
     try:
         s = probe.get_array([f"wheel[{k}].s" for k in range(1, 9)])
     finally:

@@ -20,7 +20,7 @@ from cosim.study.setup import RunPlan, plan_run
 from cosim.study.signals import RunSink
 
 if TYPE_CHECKING:
-    from fmpy.model_description import ModelDescription
+    from cosim.study.fmus import VehicleFmu
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +47,7 @@ def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMet
 
 def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
              progress: bool = False, base_dir: str | Path | None = None,
-             vehicle_fmu: tuple[Path, ModelDescription] | None = None) -> Path:
+             vehicle_fmu: VehicleFmu | None = None) -> Path:
     """Run ``plan`` with ``solver`` (``cosim`` or ``monolithic``) into ``out_file``.
 
     ``vehicle_fmu`` is the located and checked FMU of ``train.vehicle_fmu``
@@ -84,7 +84,7 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
         if vehicle_fmu is None:  # checked in the case without vehicles too
             from cosim.study.fmus import third_party_vehicle
 
-            vehicle_fmu = third_party_vehicle(plan.scenario.train.vehicle_fmu, base_dir)
+            vehicle_fmu = third_party_vehicle(plan.scenario.train, base_dir)
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()
@@ -142,9 +142,9 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
     if scenario.train.vehicle_fmu is not None:
         from cosim.study.fmus import third_party_vehicle, wheelset_span
 
-        located = third_party_vehicle(scenario.train.vehicle_fmu, base_dir)
+        located = third_party_vehicle(scenario.train, base_dir)
         # the train placed with the FMU's own wheels, when it runs (not in ec8-mass)
-        span = wheelset_span(*located) if plan.n_vehicles and solver == "cosim" else None
+        span = wheelset_span(located) if plan.n_vehicles and solver == "cosim" else None
         if span is not None:
             plan = plan_run(scenario, plan.case, span)
     return run_plan(plan, out_file, solver, progress, base_dir, located)

@@ -138,7 +138,7 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
     if scenario.train.vehicle_fmu is not None:  # refused before any run: nothing written
         from cosim.study.fmus import third_party_vehicle
 
-        third_party_vehicle(scenario.train.vehicle_fmu, base_dir)
+        third_party_vehicle(scenario.train, base_dir)
     runs = study_runs(scenario, tuple(starts_s))
     files = [out / "runs" / r.file_name for r in runs]
     base = Path(base_dir) if base_dir is not None else None

@@ -37,6 +37,49 @@ def vehicle_c_fmu() -> Path:
     return build_c_vehicle(_BUILD_ROOT / "vehicle_c.fmu")
 
 
+def vendor_name(name: str) -> str:
+    """A third party's naming: ``wheel[3].Fz`` -> ``Fz_2L``, ``ground.a_up`` -> ``AccUp``."""
+    if name.startswith("ground."):
+        return {"a_east": "AccEast", "a_north": "AccNorth", "a_up": "AccUp"}[name[7:]]
+    k = int(name[name.index("[") + 1:name.index("]")])
+    quantity = name.split(".")[1]
+    return f"{quantity}_{(k + 1) // 2}{'L' if k % 2 else 'R'}"
+
+
+VENDOR_MAPPING = """
+description = "vehicle_c with vendor names, forces in kN"
+[variables]
+"ground.a_east" = "AccEast"
+"ground.a_north" = "AccNorth"
+"ground.a_up" = "AccUp"
+"wheel[{k}].s" = "s_{w}{side}"
+"wheel[{k}].v" = "v_{w}{side}"
+"wheel[{k}].y" = "y_{w}{side}"
+"wheel[{k}].track" = "track_{w}{side}"
+"wheel[{k}].on_bridge" = "on_bridge_{w}{side}"
+"wheel[{k}].Fx" = { name = "Fx_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].Fy" = { name = "Fy_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].Fz" = { name = "Fz_{w}{side}", unit = "kN", scale = 1000.0 }
+"wheel[{k}].uy" = "uy_{w}{side}"
+"wheel[{k}].uz" = "uz_{w}{side}"
+"wheel[{k}].vy" = "vy_{w}{side}"
+"wheel[{k}].vz" = "vz_{w}{side}"
+"wheel[{k}].ay" = "ay_{w}{side}"
+"wheel[{k}].az" = "az_{w}{side}"
+"""
+
+
+@functools.cache
+def vendor_c_vehicle() -> tuple[Path, Path]:
+    """The C vehicle with a third party's naming (:func:`vendor_name`) and its forces in kN,
+    and the mapping file (:data:`VENDOR_MAPPING`) that connects it; built once per
+    session."""
+    fmu = build_c_vehicle(_BUILD_ROOT / "vendor.fmu", names=vendor_name, force_unit="kN")
+    mapping = _BUILD_ROOT / "vendor_mapping.toml"
+    mapping.write_text(VENDOR_MAPPING, encoding="utf-8")
+    return fmu, mapping
+
+
 def simply_supported_toml(path: Path, length: float, youngs_modulus: float, second_moment: float,
                           mass_per_length: float, element_length: float) -> Path:
     """Write the parameter file of ``BridgeParameters.simply_supported`` (same arguments).

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
-from fmu_support import vehicle_c_fmu
+from fmu_support import vehicle_c_fmu, vendor_c_vehicle
 
 from cosim.errors import ConfigurationError, SubsystemError
 from cosim.fmu_build.c_vehicle import C_VEHICLE_PARAMETERS, build_c_vehicle
@@ -119,47 +119,13 @@ def test_vehicle_c_rollback_is_bitwise():
         fmu.close()
 
 
-def _vendor_name(name: str) -> str:
-    """A third party's naming: ``wheel[3].Fz`` -> ``Fz_2L``, ``ground.a_up`` -> ``AccUp``."""
-    if name.startswith("ground."):
-        return {"a_east": "AccEast", "a_north": "AccNorth", "a_up": "AccUp"}[name[7:]]
-    k = int(name[name.index("[") + 1:name.index("]")])
-    quantity = name.split(".")[1]
-    return f"{quantity}_{(k + 1) // 2}{'L' if k % 2 else 'R'}"
-
-
-VENDOR_MAPPING = """
-description = "vehicle_c with vendor names, forces in kN"
-[variables]
-"ground.a_east" = "AccEast"
-"ground.a_north" = "AccNorth"
-"ground.a_up" = "AccUp"
-"wheel[{k}].s" = "s_{w}{side}"
-"wheel[{k}].v" = "v_{w}{side}"
-"wheel[{k}].y" = "y_{w}{side}"
-"wheel[{k}].track" = "track_{w}{side}"
-"wheel[{k}].on_bridge" = "on_bridge_{w}{side}"
-"wheel[{k}].Fx" = { name = "Fx_{w}{side}", unit = "kN", scale = 1000.0 }
-"wheel[{k}].Fy" = { name = "Fy_{w}{side}", unit = "kN", scale = 1000.0 }
-"wheel[{k}].Fz" = { name = "Fz_{w}{side}", unit = "kN", scale = 1000.0 }
-"wheel[{k}].uy" = "uy_{w}{side}"
-"wheel[{k}].uz" = "uz_{w}{side}"
-"wheel[{k}].vy" = "vy_{w}{side}"
-"wheel[{k}].vz" = "vz_{w}{side}"
-"wheel[{k}].ay" = "ay_{w}{side}"
-"wheel[{k}].az" = "az_{w}{side}"
-"""
-
-
 def test_renamed_vehicle_connects_through_mapping(tmp_path):
     """A vendor-named FMU reporting forces in kN is refused without a mapping and, with the
     mapping file, gives the canonical FMU's forces in N (to rounding of the kN scaling)."""
-    vendor = build_c_vehicle(tmp_path / "vendor.fmu", names=_vendor_name, force_unit="kN")
+    vendor, mapping_file = vendor_c_vehicle()
     assert validate_fmu(str(vendor)) == []
     with pytest.raises(ConfigurationError):
         check_fmu(vendor, "vehicle")
-    mapping_file = tmp_path / "vendor.toml"
-    mapping_file.write_text(VENDOR_MAPPING)
     mapping = InterfaceMapping.load(mapping_file)
     mapped = InterfaceFMU(vendor, "vehicle", "vendor", mapping=mapping)
     plain = InterfaceFMU(vehicle_c_fmu(), "vehicle", "plain")

@@ -6,6 +6,7 @@ study code as the project's vehicle."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -83,11 +84,12 @@ def test_the_study_sets_the_documented_parameters_only():
 def test_a_bad_vehicle_fmu_is_refused_before_the_run(c_vehicle, tmp_path, capsys):
     """A missing file, an FMU that is not a vehicle of the interface (the bridge FMU) and the
     monolithic solver are refused with the key named, and no run file is written."""
+    train = load_scenario(QUICK).train
     with pytest.raises(ConfigurationError, match="no such file"):
-        third_party_vehicle("missing.fmu", tmp_path)
+        third_party_vehicle(replace(train, vehicle_fmu="missing.fmu"), tmp_path)
     bridge = DEFAULT_FMU_DIR / "bridge.fmu"
     with pytest.raises(ConfigurationError, match="not a conforming vehicle FMU") as info:
-        third_party_vehicle(str(bridge), None)
+        third_party_vehicle(replace(train, vehicle_fmu=str(bridge)), None)
     assert "missing variable 'wheel[1].Fz' (output Real)" in info.value.problems
     out = tmp_path / "mono.h5"
     status = main(["run", str(QUICK), "--solver", "monolithic", "-o", str(out),
@@ -121,7 +123,7 @@ def test_the_run_plan_takes_the_geometry_of_the_vehicle_fmu(c_vehicle, tmp_path,
         t, on = r.time, r.signal("vehicle_01/on_bridge")
         assert t[np.argmax(on[:, 0])] == pytest.approx(0.0, abs=1e-12)
         assert t[np.argmax(on[:, 2])] == pytest.approx(0.08, abs=1e-9)  # first sample ≥ 0.075
-    monkeypatch.setattr("cosim.study.fmus.wheelset_span", lambda path, md: None)
+    monkeypatch.setattr("cosim.study.fmus.wheelset_span", lambda vehicle: None)
     with caplog.at_level("WARNING", logger="cosim.study.cosim_backend"):
         run_scenario(base.with_overrides({"solver.duration_s": 0.02}), tmp_path / "s.h5",
                      case="train-only")

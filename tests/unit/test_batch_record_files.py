@@ -158,9 +158,10 @@ def test_shared_names_stay_bare_and_missing_files_name_the_base_folder(tmp_path,
 
 
 def test_a_relative_vehicle_fmu_is_fixed_to_the_base_scenarios_folder(tmp_path, monkeypatch):
-    """``train.vehicle_fmu`` relative to the base scenario's folder becomes absolute in a
-    case's scenario (which is written to OUT/cases); an absolute one and none stay; a file
-    found nowhere becomes the base folder's, so the run's error names it."""
+    """``train.vehicle_fmu`` (and ``train.vehicle_mapping``) relative to the base scenario's
+    folder becomes absolute in a case's scenario (which is written to OUT/cases); an
+    absolute one and none stay; a file found nowhere becomes the base folder's, so the
+    run's error names it."""
     base_dir = tmp_path / "base"
     base_dir.mkdir()
     (base_dir / "veh.fmu").write_bytes(b"PK")
@@ -175,3 +176,9 @@ def test_a_relative_vehicle_fmu_is_fixed_to_the_base_scenarios_folder(tmp_path, 
     missing = anchored_vehicle_fmu(quick.with_overrides({"train.vehicle_fmu": "no.fmu"}),
                                    base_dir)
     assert missing.train.vehicle_fmu == str((base_dir / "no.fmu").resolve())
+    (base_dir / "names.toml").write_text("[variables]\n", encoding="utf-8")
+    mapped = anchored_vehicle_fmu(quick.with_overrides({"train.vehicle_fmu": "/opt/v.fmu",
+                                                        "train.vehicle_mapping": "names.toml"}),
+                                  base_dir)
+    assert mapped.train.vehicle_fmu == "/opt/v.fmu"
+    assert mapped.train.vehicle_mapping == str((base_dir / "names.toml").resolve())

@@ -1,0 +1,112 @@
+"""A third-party vehicle FMU with its own names and units in a study run
+(``train.vehicle_fmu`` with ``train.vehicle_mapping``): the C vehicle built with a vendor's
+naming (``Fz_2L``, ``AccUp``) and its forces in kN runs the quick scenario through its
+mapping file exactly as the C vehicle with the interface's names does."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmu_support import VENDOR_MAPPING, vendor_c_vehicle
+
+from cosim.cli import main
+from cosim.errors import ConfigurationError
+from cosim.paths import DEFAULT_FMU_DIR, REPO_ROOT
+from cosim.results import RunFile
+from cosim.scenario import load_scenario
+from cosim.study.fmus import project_fmus, third_party_vehicle
+from cosim.study.run import run_scenario
+
+QUICK = REPO_ROOT / "examples" / "quick.toml"
+
+
+@pytest.fixture(scope="module")
+def vendor():
+    """(vendor FMU, its mapping file, the C vehicle with the interface's names)."""
+    project_fmus(16)  # builds the C vehicle too
+    fmu, mapping = vendor_c_vehicle()
+    return fmu, mapping, DEFAULT_FMU_DIR / "vehicle_c.fmu"
+
+
+def test_the_mapped_vehicle_runs_the_study_case_as_the_canonical_one(vendor, tmp_path):
+    """Case (i) of the quick scenario, 1 s: every signal of the run file (wheel loads in N,
+    the bridge's response, the positions) equals that of the C vehicle with the interface's
+    own names to 1e-9 of its peak, with the same coupling iterations and residuals within
+    1e-6 of the tolerance (a residual is a difference of converged values, where the
+    rounding weighs more). Forces cross as kN and back: the values agree to the rounding of
+    the factor 1000, and every other path through the run is the same; a missed conversion
+    would put the forces off by 1000."""
+    fmu, mapping, canonical = vendor
+    base = load_scenario(QUICK).with_overrides({"solver.duration_s": 1.0})
+    mapped = run_scenario(base.with_overrides({"train.vehicle_fmu": str(fmu),
+                                               "train.vehicle_mapping": str(mapping)}),
+                          tmp_path / "mapped.h5", case="train-only")
+    plain = run_scenario(base.with_overrides({"train.vehicle_fmu": str(canonical)}),
+                         tmp_path / "plain.h5", case="train-only")
+    with RunFile(mapped) as a, RunFile(plain) as b:
+        assert a.status == b.status == "completed"
+        keys = b.signal_keys()
+        assert a.signal_keys() == keys and "vehicle_01/P" in keys
+        np.testing.assert_array_equal(a.time, b.time)
+        np.testing.assert_array_equal(a.signal("coupling/iterations"),
+                                      b.signal("coupling/iterations"))
+        tolerance = base.solver.tolerance  # the residuals: below it, differences of ~1e-13
+        np.testing.assert_allclose(a.signal("coupling/residual"), b.signal("coupling/residual"),
+                                   rtol=0, atol=1e-6 * tolerance)
+        compared = 0
+        for key in keys:
+            if key.startswith("coupling/"):
+                continue
+            x, y = a.signal(key), b.signal(key)
+            if not np.isfinite(y).any():
+                assert not np.isfinite(x).any(), key
+                continue
+            peak = np.nanmax(np.abs(y))
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-9 * max(peak, 1e-30),
+                                       err_msg=key)
+            compared += 1
+        assert compared > 10
+        assert np.nanmax(np.abs(a.signal("vehicle_01/P"))) > 1e4  # in N, not kN
+
+
+def test_the_vendor_fmu_is_refused_without_its_mapping_or_with_a_wrong_one(vendor, tmp_path,
+                                                                           capsys):
+    """Without the mapping every missing interface name is listed; a mapping whose scale
+    does not convert kN to N is refused naming the key and the variable; a mapping given
+    without a vehicle FMU is a scenario error. Exit status 2, no run file."""
+    fmu, mapping, _ = vendor
+    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(fmu)}).train
+    with pytest.raises(ConfigurationError, match="not a conforming vehicle FMU") as info:
+        third_party_vehicle(train, None)
+    assert "missing variable 'wheel[1].Fz' (output Real)" in info.value.problems
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text(VENDOR_MAPPING.replace("scale = 1000.0", "scale = 1.0"), encoding="utf-8")
+    out = tmp_path / "r.h5"
+    status = main(["run", str(QUICK), "-o", str(out), "--no-progress",
+                   "--set", f"train.vehicle_fmu={fmu}", "--set", f"train.vehicle_mapping={wrong}"])
+    err = capsys.readouterr().err
+    assert status == 2 and not out.exists()
+    assert "through train.vehicle_mapping" in err
+    assert "scale 1 does not convert 'kN' to 'N' (expected 1000)" in err
+    status = main(["run", str(QUICK), "-o", str(out), "--no-progress",
+                   "--set", f"train.vehicle_mapping={mapping}"])
+    assert status == 2 and not out.exists()
+    assert "train.vehicle_mapping: maps the variables of train.vehicle_fmu" in (
+        capsys.readouterr().err)
+
+
+def test_a_relative_mapping_is_found_beside_the_scenario(vendor, tmp_path, monkeypatch):
+    """``train.vehicle_mapping`` relative to the scenario file's folder, the run started
+    from another working directory, as ``train.vehicle_fmu``."""
+    fmu, mapping, _ = vendor
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    (folder / "m.toml").write_text(mapping.read_text(encoding="utf-8"), encoding="utf-8")
+    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(fmu),
+                                                 "train.vehicle_mapping": "m.toml"}).train
+    monkeypatch.chdir(tmp_path)
+    located = third_party_vehicle(train, folder)
+    assert located.mapping.fmu_name("wheel[3].Fz") == "Fz_2L"
+    assert located.aliases()["wheel[3].Fz"].scale == 1000.0
+    assert located.declares("wheel[1].uz", "input")
+    assert not located.declares("wheel[1].vx", "input")

@@ -11,8 +11,9 @@ Rayleigh damping at those frequencies). `docs/study-results.md` quotes the outpu
 
     .venv/bin/python examples/bridge_alone.py
 
-The Managua RSN 96 record is read from the shared ground motions when they are there
-(``cosim.paths.ground_motion_dir``); the synthetic default always runs.
+The Managua records RSN 96 (the aftershock) and RSN 95 (the mainshock) are read from the
+shared ground motions when they are there (``cosim.paths.ground_motion_dir``); the synthetic
+default always runs.
 """
 
 from __future__ import annotations
@@ -71,11 +72,13 @@ def oscillator_peak(acc: np.ndarray, dt_s: float, f_hz: float, zeta: float) -> f
 
 
 def main() -> None:
-    motions = {"synthetic": default_motion()}
+    motions = {}
     folder = ground_motion_dir()
-    if folder is not None and sorted(folder.glob("RSN96*.AT2")):
-        motions = {"RSN 96": GroundMotion.from_files(sorted(folder.glob("RSN96*.AT2"))),
-                   **motions}
+    for label in ("RSN 96", "RSN 95"):  # the aftershock, then the mainshock
+        files = sorted(folder.glob(f"{label.replace(' ', '')}_*.AT2")) if folder else []
+        if files:
+            motions[label] = GroundMotion.from_files(files)
+    motions["synthetic"] = default_motion()
     for name, motion in motions.items():
         for mass in (True, False):
             radial, vertical, peak_hz = midpoint_peaks(motion, mass)

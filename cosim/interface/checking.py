@@ -51,7 +51,9 @@ class _UnitDef(NamedTuple):
     offset: float
 
 
-def _declared_unit(variable) -> str | None:
+def declared_unit(variable) -> str | None:
+    """The unit an FMPy model variable declares, itself or through its declared type
+    (``None``: none)."""
     if variable.unit is not None:
         return variable.unit
     if variable.declaredType is not None:
@@ -203,7 +205,7 @@ def interface_problems(
                             f"{var.variability!r}")
         unit_text = ""
         if var.type == "Real":
-            unit_text = _unit_problem(var, entry, _declared_unit(found), fmu_units)
+            unit_text = _unit_problem(var, entry, declared_unit(found), fmu_units)
             if unit_text:
                 problems.append(unit_text)
         if not causality_ok:

@@ -85,14 +85,6 @@ class InterfaceMapping:
         """Return the FMU's name of an interface variable."""
         return self[interface_name].fmu_name
 
-    def interface_name(self, fmu_name: str) -> str | None:
-        """The interface name an FMU variable stands for: the entry that names it, else its
-        own name unless an entry maps that interface name elsewhere (``None``)."""
-        for name, entry in self.entries.items():
-            if entry.fmu_name == fmu_name:
-                return name
-        return None if fmu_name in self.entries else fmu_name
-
     def aliases(self, variables: Iterable[InterfaceVariable]) -> dict[str, VariableAlias]:
         """The master's aliases (:mod:`cosim.master.aliases`) for an FMU with this mapping:
         each mapped variable among ``variables`` (the interface's), by interface name, in

@@ -60,32 +60,49 @@ def aliased_variables(variables: Mapping[str, Variable],
     Raises
     ------
     ValueError
-        Listing every alias that names no variable, shares its FMU variable with another
-        alias, converts a non-Real variable, or has scale 0 or a non-finite scale or offset.
+        Listing every alias that names no variable, shares its FMU variable (or its value
+        reference) with another alias, converts a non-Real variable, converts without
+        stating its unit, or has scale 0 or a non-numeric or non-finite scale or offset.
     """
     problems = []
     out: dict[str, Variable] = {}
     taken: dict[str, str] = {}
+    references: dict[tuple[VariableType, int], str] = {}
     for name, alias in aliases.items():
         found = variables.get(alias.fmu_name)
         if found is None:
-            problems.append(f"{name!r}: the FMU has no variable {alias.fmu_name!r}")
-            continue
-        if alias.fmu_name in taken:
-            problems.append(f"{name!r} and {taken[alias.fmu_name]!r} both name "
+            problems.append(f"{name!r}: the FMU has no Real, Integer or Boolean variable "
                             f"{alias.fmu_name!r}")
             continue
-        taken[alias.fmu_name] = name
-        if not (np.isfinite(alias.scale) and np.isfinite(alias.offset) and alias.scale != 0):
+        reference = (found.type, found.value_reference)
+        other = taken.get(alias.fmu_name) or references.get(reference)
+        if other is not None:
+            problems.append(f"{name!r} and {other!r} both name {alias.fmu_name!r} (or a "
+                            "variable of the same value reference)")
+            continue
+        taken[alias.fmu_name] = references[reference] = name
+        try:
+            scale, offset = float(alias.scale), float(alias.offset)
+        except (TypeError, ValueError):
+            problems.append(f"{name!r}: scale {alias.scale!r} and offset {alias.offset!r} must "
+                            "be numbers")
+            continue
+        if not (np.isfinite(scale) and np.isfinite(offset) and scale != 0):
             problems.append(f"{name!r}: scale {alias.scale!r} and offset {alias.offset!r} must "
                             "be finite, the scale non-zero")
             continue
         if found.type is not VariableType.REAL and alias.converts:
-            problems.append(f"{name!r}: a {found.type} variable cannot be scaled or offset")
+            article = "an" if found.type is VariableType.INTEGER else "a"
+            problems.append(f"{name!r}: {article} {found.type} variable cannot be scaled or "
+                            "offset")
+            continue
+        if alias.converts and not alias.unit:
+            problems.append(f"{name!r}: an alias that converts values must state the unit "
+                            f"they are in (the FMU's is {found.unit or 'not given'})")
             continue
         start = found.start
         if start is not None and found.type is VariableType.REAL:
-            start = alias.scale * float(start) + alias.offset
+            start = scale * float(start) + offset
         out[name] = replace(found, name=name, unit=alias.unit or found.unit, start=start)
     if problems:
         raise ValueError("; ".join(problems))

@@ -19,6 +19,7 @@ from fmpy.model_description import ModelDescription
 from cosim.errors import ConfigurationError
 from cosim.fmu_build.build_all import build_all
 from cosim.interface import InterfaceMapping, check_fmu
+from cosim.interface.checking import declared_unit
 from cosim.interface.variables import vehicle_variables
 from cosim.master.aliases import VariableAlias
 from cosim.master.fmu import FmuSubsystem
@@ -60,6 +61,29 @@ STUDY_PARAMETERS = {
 """The parameters a study sets on a vehicle FMU given by ``train.vehicle_fmu``, each only when
 the FMU declares it (``docs/interface.md`` §2.1); the FMU's other parameters keep their
 start values."""
+
+STUDY_PARAMETER_TYPES = {"speed": ("Real", "m/s"), "s_front0": ("Real", "m"),
+                         "track": ("Integer", None), "bridge_length": ("Real", "m")}
+"""FMI type and unit of each of :data:`STUDY_PARAMETERS` (a Real declared without a unit is
+taken to be in this one)."""
+
+
+def _parameter_problems(md: ModelDescription) -> list[str]:
+    """How the FMU's declarations of :data:`STUDY_PARAMETERS` depart from their type and
+    unit (the study would set values it reads otherwise)."""
+    problems = []
+    for v in md.modelVariables:
+        if v.causality != "parameter" or v.name not in STUDY_PARAMETER_TYPES:
+            continue
+        kind, unit = STUDY_PARAMETER_TYPES[v.name]
+        found = declared_unit(v)
+        if v.type != kind:
+            problems.append(f"parameter {v.name!r} is {v.type}, the study sets it as {kind}")
+        elif unit is not None and found not in (None, "", unit):
+            problems.append(f"parameter {v.name!r} is declared in {found!r}; the study sets it "
+                            f"in {unit!r} (docs/interface.md §2.1; a mapping does not convert "
+                            "parameters)")
+    return problems
 
 
 def vehicle_fmu_candidates(name: str, base_dir: str | Path | None) -> list[Path]:
@@ -125,8 +149,9 @@ def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> Veh
     Raises
     ------
     ConfigurationError
-        No such file, a malformed mapping file, or every way the FMU departs from the
-        interface, naming the key.
+        No such file, a malformed mapping file, every way the FMU departs from the
+        interface, or a parameter of :data:`STUDY_PARAMETERS` of another type or unit;
+        naming the key.
     """
     path = _located("train.vehicle_fmu", train.vehicle_fmu, base_dir)
     mapping = InterfaceMapping()
@@ -137,12 +162,16 @@ def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> Veh
         except ConfigurationError as exc:
             raise ConfigurationError(exc.problems, f"train.vehicle_mapping {mapping_file}: "
                                      "not a mapping file") from None
+    through = "" if train.vehicle_mapping is None else " through train.vehicle_mapping"
     try:
         md = check_fmu(path, "vehicle", mapping)
     except ConfigurationError as exc:
-        through = "" if train.vehicle_mapping is None else " through train.vehicle_mapping"
         raise ConfigurationError(exc.problems, f"train.vehicle_fmu {path}: not a conforming "
                                  f"vehicle FMU{through}") from None
+    problems = _parameter_problems(md)
+    if problems:
+        raise ConfigurationError(problems, f"train.vehicle_fmu {path}: not a conforming "
+                                 f"vehicle FMU{through}")
     return VehicleFmu(path, md, mapping)
 
 

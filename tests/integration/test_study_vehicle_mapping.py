@@ -5,12 +5,15 @@ mapping file exactly as the C vehicle with the interface's names does."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from fmu_support import VENDOR_MAPPING, vendor_c_vehicle
+from fmu_support import VENDOR_MAPPING, vendor_c_vehicle, vendor_name
 
 from cosim.cli import main
 from cosim.errors import ConfigurationError
+from cosim.fmu_build.c_vehicle import build_c_vehicle
 from cosim.paths import DEFAULT_FMU_DIR, REPO_ROOT
 from cosim.results import RunFile
 from cosim.scenario import load_scenario
@@ -93,6 +96,24 @@ def test_the_vendor_fmu_is_refused_without_its_mapping_or_with_a_wrong_one(vendo
     assert status == 2 and not out.exists()
     assert "train.vehicle_mapping: maps the variables of train.vehicle_fmu" in (
         capsys.readouterr().err)
+
+
+def test_a_study_parameter_in_another_unit_is_refused(vendor, tmp_path):
+    """A mapping converts the interface's inputs and outputs, not the parameters the study
+    sets: the vendor FMU declaring ``s_front0`` in mm would get metres, so it is refused,
+    naming the parameter and both units."""
+    _, mapping, _ = vendor
+    in_mm = build_c_vehicle(
+        tmp_path / "vendor_mm.fmu", names=vendor_name, force_unit="kN",
+        edit_variables=lambda vs: [replace(v, unit="mm") if v.name == "s_front0" else v
+                                   for v in vs])
+    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(in_mm),
+                                                 "train.vehicle_mapping": str(mapping)}).train
+    with pytest.raises(ConfigurationError, match=r"through train\.vehicle_mapping") as info:
+        third_party_vehicle(train, None)
+    assert info.value.problems == [
+        "parameter 's_front0' is declared in 'mm'; the study sets it in 'm' "
+        "(docs/interface.md §2.1; a mapping does not convert parameters)"]
 
 
 def test_a_relative_mapping_is_found_beside_the_scenario(vendor, tmp_path, monkeypatch):

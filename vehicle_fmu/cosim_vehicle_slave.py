@@ -4,9 +4,12 @@
 Variables (``docs/interface.md``): per wheel k = 1..8 the outputs
 ``wheel[k].s/v/track/y/Fx/Fy/Fz/on_bridge`` and inputs ``wheel[k].uy/uz/vy/vz/ay/az`` with
 the optional ``wheel[k].vx/yaw`` (interface 1.1);
-``ground.a_east/a_north/a_up``; monitors ``body.z/az``, ``floor.ay/az`` (floor centre) and
+``ground.a_east/a_north/a_up``; monitors ``body.z/az``, ``floor.ay/az`` (floor centre),
 ``floor[p].ay/az`` (p = 1, 2, 3: above the front bogie, the centre, above the rear bogie;
-lateral y_T and vertical z_T [m/s²]). Inputs set before ``do_step(t, h)`` are the values at t + h.
+lateral y_T and vertical z_T [m/s²]) and ``wheelset[w].dy`` (w = 1..4 from the front: the
+wheelset's lateral position relative to the rails under it [m],
+:meth:`VehicleModel.wheelset_lateral_position`). Inputs set before ``do_step(t, h)`` are
+the values at t + h.
 Arc lengths on the interface are measured along the track from the bridge start; the
 modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
 ``approach_length`` (reference arc length) after its origin.
@@ -54,6 +57,7 @@ _OUT = ("s", "v", "y", "Fx", "Fy", "Fz")
 _RAIL = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 _MONITORS = ("body.z", "body.az", "floor.ay", "floor.az")
 _FLOOR_POINTS = 3  # floor[1..3]: above the front bogie, the centre, above the rear bogie
+_WHEELSETS = N_WHEELS // 2  # wheelset[1..4].dy
 _PAR = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _IN = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
 _OUT_C = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
@@ -62,7 +66,8 @@ _OUT_D = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.disc
 #: the order a master asks for them, so that the outputs and the inputs are one slice each
 _BUFFERS = {
     "real": (("out", (N_WHEELS, len(_OUT))), ("monitor", (len(_MONITORS),)),
-             ("floor", (_FLOOR_POINTS, 2)), ("rail", (N_WHEELS, len(_RAIL))), ("ground", (3,))),
+             ("floor", (_FLOOR_POINTS, 2)), ("wheelset", (_WHEELSETS,)),
+             ("rail", (N_WHEELS, len(_RAIL))), ("ground", (3,))),
     "integer": (("track_out", (N_WHEELS,)),),
     "boolean": (("on_bridge", (N_WHEELS,)),),
 }
@@ -162,6 +167,8 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         for p in range(_FLOOR_POINTS):
             for c, q in enumerate(("ay", "az")):
                 self._array_var(Real, f"floor[{p + 1}].{q}", self._floor, (p, c), _OUT_C)
+        for w in range(_WHEELSETS):
+            self._array_var(Real, f"wheelset[{w + 1}].dy", self._wheelset, (w,), _OUT_C)
 
     def _array_var(self, kind: type, name: str, array: np.ndarray, index: tuple,
                    attrs: dict) -> None:
@@ -214,9 +221,11 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._state = self._model.equilibrium_state(self._start_time)
         self._publish(self._instant_at(self._start_time), self._model.wheel_forces(self._state))
 
-    def _publish(self, instant: _Instant, wheel: WheelForces) -> None:
+    def _publish(self, instant: _Instant, wheel: WheelForces,
+                 rail: RailKinematics | None = None) -> None:
         """Write the outputs of the wheels at ``instant`` with their forces ``wheel`` and the
-        current state's monitors."""
+        current state's monitors (the wheelsets' positions relative to ``rail``, the rail
+        motion of the step; ``None``: at rest)."""
         out = self._out
         out[:, :3] = instant.outputs
         out[:, 3:] = wheel.force
@@ -228,6 +237,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         monitor[0] = self._state.q[z]
         monitor[1] = self._state.qdd[z]
         monitor[2:] = floor[1]
+        self._wheelset[:] = self._model.wheelset_lateral_position(self._state, rail)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failure:
@@ -242,10 +252,9 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
 
     def _advance(self, current_time: float, step_size: float) -> None:
         instant = self._instant_at(current_time + step_size)
-        self._state, wheel = self._model.step(self._state, step_size,
-                                              instant.rail_kinematics(self._rail),
-                                              self._ground.copy())
-        self._publish(instant, wheel)
+        rail = instant.rail_kinematics(self._rail)
+        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy())
+        self._publish(instant, wheel, rail)
 
     def _instant_at(self, t: float) -> _Instant:
         """The wheels' contact points at time ``t`` [s] and what follows from them, kept for

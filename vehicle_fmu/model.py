@@ -781,6 +781,27 @@ class VehicleModel:
             normal = ev.normal
         return x, normal, ev
 
+    def wheelset_lateral_position(self, state: VehicleState,
+                                  rail: RailKinematics | None = None) -> NDArray:
+        """Lateral position [m] of each wheelset relative to the rails under it, shape
+        (n_wheelsets,), from the front: its y coordinate in T (from the track centre line,
+        positive left) less the mean lateral rail displacement u_y of its two wheels
+        (``rail``, as in :meth:`step`; ``None``: rigid rails).
+
+        The model has no flange (knife-edge rails, pure cones): nothing bounds this value,
+        whereas a real wheel touches the rail with its flange after a flangeway clearance of
+        about 7–10 mm. It measures how far the model runs from the wheel it stands for.
+        """
+        indices = self.__dict__.get("_wheelset_y")
+        if indices is None:  # built on first use
+            indices = self._wheelset_y = np.array(
+                [self.layout.slot_of(int(b), "y") for b in self.layout.wheelsets])
+        y = state.q[indices]
+        if rail is None:
+            return y
+        u_y = np.asarray(rail.u)[:, 0]
+        return y - 0.5 * (u_y[0::2] + u_y[1::2])
+
     def wheel_forces(self, state: VehicleState, rail: RailKinematics | None = None,
                      ground_acc: ArrayLike | None = None) -> WheelForces:
         """The wheel forces of a state (e.g. the equilibrium) with its stored normal forces."""

@@ -12,7 +12,11 @@ Definitions (``../shared/reference/README.md`` §4, Zeng & Dimitrakopoulos):
   against 0.6;
 - both factors only over the samples while that wheel is on the bridge;
 - rigid-contact check: every sample with P < 0 or the contact flag false is a loss of
-  contact; runs of consecutive samples of one wheel are reported as events.
+  contact; runs of consecutive samples of one wheel are reported as events;
+- wheelset lateral position dy [m] relative to the rails (the flangeless model's check):
+  the largest |dy| and the largest change from the first sample (the running position on
+  the approach, before any earthquake), over all samples; the model has no flange, a real
+  wheel touches the rail after a flangeway of about 7–10 mm.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from cosim.results.errors import RunFileError
 from cosim.results.reader import RunFile
 from cosim.results.spectra import amplitude_spectrum, uniform_step
 
-METRICS_VERSION = 1
+METRICS_VERSION = 2
 
 VERTICAL_COMFORT_LIMIT_MPS2 = 2.0
 """Car-body vertical acceleration limit [m/s²] (paper; China Ministry of Railways 1986)."""
@@ -187,6 +191,24 @@ def contact_losses(
     return int(loss.sum()), int(negative.sum()), events
 
 
+def wheelset_lateral(time_s: np.ndarray, dy: np.ndarray) -> dict | None:
+    """The wheelsets' lateral positions dy (n, 4) [m] relative to the rails: ``start_m``
+    (the first sample, per wheelset), the largest |dy| (``max_abs_m``, its signed
+    ``value_m``, ``wheelset`` 1-based, ``time_s``) and the largest change from the start
+    (``max_change_m``, ``change_wheelset``, ``change_time_s``); ``None`` when no sample is
+    finite (a vehicle that does not provide it)."""
+    dy = np.asarray(dy, dtype=float)
+    largest = peak_abs(time_s, dy)
+    if largest is None:
+        return None
+    change = peak_abs(time_s, dy - dy[0])
+    return {"start_m": dy[0].tolist(), "max_abs_m": largest.abs, "value_m": largest.value,
+            "wheelset": largest.column + 1, "time_s": largest.time_s,
+            "max_change_m": None if change is None else change.abs,
+            "change_wheelset": None if change is None else change.column + 1,
+            "change_time_s": None if change is None else change.time_s}
+
+
 def _with_limit(peak: Peak | None, limit: float) -> dict | None:
     if peak is None:
         return None
@@ -222,6 +244,8 @@ def vehicle_metrics(run: RunFile, group: str) -> dict:
     p_static = static_loads(run, group)
     if p_static is not None:
         out["offload"] = wheel_maxima(time, offload_factor(P, p_static), on_bridge, OFFLOAD_LIMIT)
+    if run.has(f"{group}/wheelset_dy"):
+        out["wheelset_lateral"] = wheelset_lateral(time, run.signal(f"{group}/wheelset_dy"))
     contact = run.signal(f"{group}/contact") if run.has(f"{group}/contact") else None
     loss, negative, events = contact_losses(time, P, contact, on_bridge, group)
     out["contact"] = {
@@ -311,6 +335,7 @@ def run_metrics(run: RunFile) -> dict:
             "carbody_lateral": _train_maximum(vehicles, "carbody_lateral", "abs"),
             "derailment": _train_maximum(vehicles, "derailment", "max"),
             "offload": _train_maximum(vehicles, "offload", "max"),
+            "wheelset_lateral": _train_maximum(vehicles, "wheelset_lateral", "max_change_m"),
         },
         "contact": {
             "loss_samples": sum(v["contact"]["loss_samples"] for v in vehicles.values()),

@@ -46,7 +46,9 @@ def run_summary(run: RunFile) -> dict:
     ``earthquake_start_s``, ``step_s``, ``samples``, ``macro_steps``, ``wall_time_s``,
     ``bridge`` (vertical/radial peaks [m] with times [s] and spectral peaks [Hz]),
     ``carbody_vertical``/``carbody_lateral`` (peak [m/s²], vehicle, point, time),
-    ``derailment``/``offload`` (max [-], vehicle, wheel, time), ``vehicles`` (the same peaks
+    ``derailment``/``offload`` (max [-], vehicle, wheel, time), ``wheelset_lateral`` (the
+    largest change of a wheelset's lateral position relative to the rails [m], vehicle,
+    wheelset, time; its largest |value| and the start values), ``vehicles`` (the same peaks
     per vehicle), ``contact`` (loss events),
     ``coupling`` (mean and max iterations).
     """
@@ -73,6 +75,7 @@ def run_summary(run: RunFile) -> dict:
         "carbody_lateral": train.get("carbody_lateral"),
         "derailment": train.get("derailment"),
         "offload": train.get("offload"),
+        "wheelset_lateral": train.get("wheelset_lateral"),
         "vehicles": {g: _vehicle_peaks(v) for g, v in metrics.get("vehicles", {}).items()},
         "contact": metrics.get("contact") if metrics.get("vehicles") else None,
         "coupling": metrics.get("coupling"),
@@ -139,6 +142,19 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                     f"t = {entry['time_s']:.3f} s; {_limit_note(entry, 'limit')})",
                 )
             )
+    lateral = summary.get("wheelset_lateral")
+    if lateral:
+        start = lateral["start_m"]
+        rows.append(
+            (
+                "wheelset lateral position",
+                f"moves up to {lateral['max_change_m'] * 1e3:.3g} mm from its start "
+                f"({lateral['vehicle']}, wheelset {lateral['change_wheelset']}, "
+                f"t = {lateral['change_time_s']:.3f} s); started at "
+                f"{min(start) * 1e3:+.3g} to {max(start) * 1e3:+.3g} mm; no flange in the model "
+                "(a real one touches after 7–10 mm)",
+            )
+        )
     for group, peaks in summary.get("vehicles", {}).items():
         values = []
         for key, label, unit in (
@@ -187,7 +203,8 @@ def format_summary(summary: dict) -> str:
 
 
 _PEAK_KEYS = ("bridge", "carbody_vertical", "carbody_lateral", "derailment", "offload",
-              "contact", "coupling", "wall_time_s", "macro_steps", "status", "record_label")
+              "wheelset_lateral", "contact", "coupling", "wall_time_s", "macro_steps", "status",
+              "record_label")
 
 
 def summary_metrics(path: str | Path) -> dict:

@@ -127,6 +127,9 @@ def write_synthetic_run(path: str | Path, spec: SyntheticRun | None = None) -> P
         Q = spec.static_wheel_load_n * (0.05 + 0.3 * env[:, None] * np.cos(2.0 * wave))
         values[f"{g}/P"], values[f"{g}/Q"] = P, Q
         values[f"{g}/on_bridge"], values[f"{g}/contact"] = on, P > 0
+        # wheelsets 30 mm off the rail centre, moved by up to 12 mm by the earthquake
+        values[f"{g}/wheelset_dy"] = -0.03 + 0.012 * env[:, None] * np.sin(
+            2 * np.pi * 1.6 * tau[:, None] + np.arange(4) * np.pi / 3)
     load_shape = np.clip(on_any / 2.0, 0.0, 1.0)  # deflection grows with the vehicles on
     for i, key in enumerate(("bridge/midpoint_uz", "bridge/midpoint_ur")):
         sign = -1.0 if i == 0 else 1.0

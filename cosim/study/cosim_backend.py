@@ -48,6 +48,7 @@ from cosim.study.signals import RunSink, VehicleSample
 log = logging.getLogger(__name__)
 
 WHEELS = 8
+WHEELSETS = WHEELS // 2
 WHEEL_TO_SLOT = ("track", "s", "v", "y", "Fx", "Fy", "Fz")
 RAIL_TO_WHEEL = ("uy", "uz", "vy", "vz", "ay", "az", "vx", "yaw")
 
@@ -167,7 +168,8 @@ class CosimRecorder(Observer):
     Car-body floor accelerations are read from the vehicle FMUs' ``floor.ay``/``floor.az``
     (centre of the floor); the front- and rear-bogie columns are NaN unless the FMU also
     provides ``floor[1..3].ay``/``.az``, and all three are NaN for a vehicle FMU without
-    them (a third-party FMU need not have them, ``docs/interface.md`` §2.1).
+    them (a third-party FMU need not have them, ``docs/interface.md`` §2.1). The wheelsets'
+    lateral positions relative to the rails come from ``wheelset[1..4].dy`` (NaN without).
 
     Recording is kept off the hot path: each instant costs one gather of the recorded
     outputs into a preallocated block, and the block goes to the sink as one
@@ -218,14 +220,20 @@ class CosimRecorder(Observer):
                 elif f"{v}.floor.{q}" in real:
                     floor[m - 1, j, 1] = real[f"{v}.floor.{q}"]
                 # else: a vehicle FMU without floor accelerations, recorded as NaN
+        lateral = np.array([[real.get(f"{vehicle_name(m)}.wheelset[{w}].dy", -1)
+                             for w in range(1, WHEELSETS + 1)] for m in range(1, nv + 1)],
+                           dtype=np.intp).reshape(nv, WHEELSETS)
         self._on = np.array([[boolean[f"{vehicle_name(m)}.wheel[{k}].on_bridge"]
                               for k in range(1, WHEELS + 1)] for m in range(1, nv + 1)],
                             dtype=np.intp).reshape(nv, WHEELS)
         self._floor_known = floor >= 0
-        # one gather per instant: midpoint (2), ground (3), forces, floor accelerations
+        self._lateral_known = lateral >= 0
+        # one gather per instant: midpoint (2), ground (3), forces, floor accelerations,
+        # wheelset positions
         self._gather = np.concatenate([midpoint, ground, force.ravel(),
-                                       np.where(self._floor_known, floor, 0).ravel()])
-        self._split = np.cumsum([2, 3, force.size])
+                                       np.where(self._floor_known, floor, 0).ravel(),
+                                       np.where(self._lateral_known, lateral, 0).ravel()])
+        self._split = np.cumsum([2, 3, force.size, floor.size])
         self.sink.declare_static_loads([-self._real[f][:, 2] for f in force])
         rows = self.BLOCK_ROWS
         self._times = np.empty(rows)
@@ -257,11 +265,13 @@ class CosimRecorder(Observer):
         nv = self.n_vehicles
         # copies: the sink may keep the arrays until the run file's next write, and the block
         # buffers are reused for the next instants
-        midpoint, ground, force, floor = np.split(self._rows[:m].copy(), self._split, axis=1)
+        midpoint, ground, force, floor, lateral = np.split(self._rows[:m].copy(), self._split,
+                                                           axis=1)
         force = force.reshape(m, nv, WHEELS, 3)
         floor = np.where(self._floor_known, floor.reshape(m, nv, 2, 3), np.nan)
+        lateral = np.where(self._lateral_known, lateral.reshape(m, nv, WHEELSETS), np.nan)
         on = self._on_rows[:m].copy()
-        vehicles = VehicleSample.of_block(floor, force, on, -force[..., 2] > 0.0)
+        vehicles = VehicleSample.of_block(floor, force, on, -force[..., 2] > 0.0, lateral)
         self.sink.append_block(self._times[:m].copy(), midpoint, ground, vehicles,
                                self._coupling[:m, 0].astype(int), self._coupling[:m, 1].copy())
 

@@ -108,12 +108,13 @@ def vehicle_models(plan: RunPlan) -> list[VehicleInstance]:
             for m in range(plan.n_vehicles)]
 
 
-def _vehicle_sample(out) -> VehicleSample:
+def _vehicle_sample(out, vehicle: VehicleModel, state) -> VehicleSample:
     wheel = out.forces
     floor = np.asarray(wheel.floor_acceleration, dtype=float)
     return VehicleSample(carbody_az=floor[:, 1], carbody_ay=floor[:, 0],
                          force=np.asarray(wheel.force), on_bridge=np.asarray(out.points.active),
-                         contact=np.asarray(wheel.in_contact))
+                         contact=np.asarray(wheel.in_contact),
+                         wheelset_dy=vehicle.wheelset_lateral_position(state, out.rail))
 
 
 def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
@@ -150,8 +151,10 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
 
     recorder = _BlockRecorder(sink, len(vehicles))
 
-    def record(t: float, bridge_state, outputs, retries: Sequence[RetryEvent] = ()) -> None:
-        samples = [_vehicle_sample(o) for o in outputs]
+    def record(t: float, bridge_state, outputs, states,
+               retries: Sequence[RetryEvent] = ()) -> None:
+        samples = [_vehicle_sample(o, v, st)
+                   for o, v, st in zip(outputs, vehicles, states, strict=True)]
         recorder.add(t - offset, bridge.midpoint_displacement(bridge_state),
                      ground_acceleration(motion, t), samples)
         for event in retries:
@@ -164,7 +167,7 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         try:
             initial = [_initial_outputs(v, st, start, plan.bridge_track_length_m)
                        for v, st in zip(vehicles, state.vehicles, strict=True)]
-            record(0.0, state.bridge, initial)
+            record(0.0, state.bridge, initial, state.vehicles)
             steps = range(1, plan.n_steps + 1)
             if progress:
                 from tqdm import tqdm
@@ -175,7 +178,7 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                 interrupt.check()  # Ctrl-C taken between steps
                 rejected: list = []
                 state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
-                record(outputs.t, outputs.bridge, outputs.vehicles,
+                record(outputs.t, outputs.bridge, outputs.vehicles, state.vehicles,
                        [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
                         for t, size, exc in rejected])
         finally:  # every instant recorded reaches the sink, also when the run fails
@@ -201,6 +204,7 @@ class _BlockRecorder:
         self._force = np.empty((rows, n_vehicles, wheels, 3))
         self._on = np.empty((rows, n_vehicles, wheels), dtype=bool)
         self._contact = np.empty((rows, n_vehicles, wheels), dtype=bool)
+        self._lateral = np.empty((rows, n_vehicles, wheels // 2))
         self._count = 0
 
     def add(self, time_s: float, midpoint, ground, samples: Sequence[VehicleSample]) -> None:
@@ -216,6 +220,7 @@ class _BlockRecorder:
             self._force[k, v] = sample.force
             self._on[k, v] = sample.on_bridge
             self._contact[k, v] = sample.contact
+            self._lateral[k, v] = sample.wheelset_dy
         self._count = k + 1
         if self._count == self.BLOCK_ROWS or self.sink.flush_due():
             self.hand_over()
@@ -229,7 +234,7 @@ class _BlockRecorder:
         self._count = 0
         floor, force = self._floor[:m].copy(), self._force[:m].copy()
         on, contact = self._on[:m].copy(), self._contact[:m].copy()
-        vehicles = VehicleSample.of_block(floor, force, on, contact)
+        vehicles = VehicleSample.of_block(floor, force, on, contact, self._lateral[:m].copy())
         self.sink.append_block(self._times[:m].copy(), self._midpoint[:m].copy(),
                                self._ground[:m].copy(), vehicles, np.ones(m, dtype=int),
                                np.zeros(m))
@@ -237,6 +242,8 @@ class _BlockRecorder:
 
 class _Initial:
     """Vehicle outputs at t = 0 (equilibrium on rigid track) in the shape of the solver's."""
+
+    rail = None  # rigid track
 
     def __init__(self, points, forces) -> None:
         self.points, self.forces = points, forces

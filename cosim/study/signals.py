@@ -31,6 +31,10 @@ class VehicleSample:
         The wheel's contact point lies on the bridge, shape (8,).
     contact
         The wheel is in contact, shape (8,).
+    wheelset_dy
+        Lateral position of each wheelset relative to the rails under it [m], shape (4,)
+        (:meth:`vehicle_fmu.model.VehicleModel.wheelset_lateral_position`); NaN where the
+        solver has no value.
     """
 
     carbody_az: np.ndarray
@@ -38,15 +42,18 @@ class VehicleSample:
     force: np.ndarray
     on_bridge: np.ndarray
     contact: np.ndarray
+    wheelset_dy: np.ndarray
 
     @classmethod
     def of_block(cls, floor: np.ndarray, force: np.ndarray, on_bridge: np.ndarray,
-                 contact: np.ndarray) -> list[VehicleSample]:
+                 contact: np.ndarray, wheelset_dy: np.ndarray) -> list[VehicleSample]:
         """One block sample per vehicle from arrays over (instant, vehicle, ...): floor
         accelerations (m, nv, 2, 3) (vertical, lateral × the three points) [m/s²], forces
-        (m, nv, 8, 3) [N], on-bridge and contact flags (m, nv, 8); the samples are views."""
+        (m, nv, 8, 3) [N], on-bridge and contact flags (m, nv, 8), wheelset positions
+        (m, nv, 4) [m]; the samples are views."""
         return [cls(carbody_az=floor[:, v, 0], carbody_ay=floor[:, v, 1], force=force[:, v],
-                    on_bridge=on_bridge[:, v], contact=contact[:, v])
+                    on_bridge=on_bridge[:, v], contact=contact[:, v],
+                    wheelset_dy=wheelset_dy[:, v])
                 for v in range(force.shape[1])]
 
     @property
@@ -142,6 +149,7 @@ class RunSink:
                 f"{g}/carbody_az": veh.carbody_az, f"{g}/carbody_ay": veh.carbody_ay,
                 f"{g}/P": veh.vertical_load, f"{g}/Q": veh.lateral_force,
                 f"{g}/on_bridge": veh.on_bridge, f"{g}/contact": veh.contact,
+                f"{g}/wheelset_dy": veh.wheelset_dy,
             })
         if self.coupling:
             values["coupling/iterations"] = iterations

@@ -106,7 +106,7 @@ def test_cosimulation_reproduces_the_monolithic_solution(cosim_file, monolithic_
     with RunFile(cosim_file) as a, RunFile(monolithic_file) as b:
         np.testing.assert_array_equal(a.time, b.time)
         for key in ("bridge/midpoint_uz", "bridge/midpoint_ur", "vehicle_01/P",
-                    "vehicle_01/Q", "vehicle_02/P"):
+                    "vehicle_01/Q", "vehicle_02/P", "vehicle_01/wheelset_dy"):
             x, y = a.signal(key), b.signal(key)
             assert np.abs(x - y).max() <= 1e-5 * np.abs(x).max(), key
         assert b.attr("solver") == "monolithic"

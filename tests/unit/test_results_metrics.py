@@ -144,7 +144,9 @@ def _vehicle_run(path, time, values, p_static):
 
 def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     """Hand-placed extremes: the car-body and wheel peaks off the bridge are ignored, the
-    ones on it are reported with vehicle, point, wheel and time, against the limits."""
+    ones on it are reported with vehicle, point, wheel and time, against the limits; the
+    wheelsets' lateral position gives its largest change from the start and its largest
+    |value|, at different samples."""
     n = 1000
     t = np.arange(n) * DT
     on = np.zeros((n, 8), bool)
@@ -159,6 +161,9 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     Q = np.zeros((n, 8))
     Q[700, 7] = -54e3  # Q/P = 0.9 on wheel 8 at 0.7 s
     Q[50, 0] = 60e3  # Q/P = 1.0 off the bridge
+    dy = np.full((n, 4), -0.03)  # wheelsets 30 mm off the rail centre at the start
+    dy[400, 2] = -0.01  # the largest change, 20 mm, on wheelset 3 at 0.4 s
+    dy[900, 1] = -0.045  # the largest |dy|, 45 mm (a change of 15 mm), wheelset 2 at 0.9 s
     uz = -0.004 + 0.001 * np.sin(2 * np.pi * 2.0 * t)
     ur = 0.002 * np.sin(2 * np.pi * 1.5 * t)
     values = {
@@ -170,6 +175,7 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
         "vehicle_01/Q": Q,
         "vehicle_01/on_bridge": on,
         "vehicle_01/contact": np.ones((n, 8), bool),
+        "vehicle_01/wheelset_dy": dy,
     }
     path = _vehicle_run(tmp_path / "run.h5", t, values, np.full(8, 60e3))
     with RunFile(path) as run:
@@ -188,6 +194,12 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     assert offload["vehicle"] == "vehicle_01" and offload["exceeded"] is True
     assert m["contact"]["rigid_contact_holds"] is True
     assert m["coupling"] is None
+    shift = m["train"]["wheelset_lateral"]
+    assert shift["start_m"] == [-0.03] * 4 and shift["vehicle"] == "vehicle_01"
+    assert (shift["max_change_m"], shift["change_wheelset"]) == (pytest.approx(0.02), 3)
+    assert shift["change_time_s"] == pytest.approx(0.4)
+    assert (shift["max_abs_m"], shift["value_m"], shift["wheelset"]) == (0.045, -0.045, 2)
+    assert shift["time_s"] == pytest.approx(0.9)
     # Bridge: peak of −0.004 + 0.001·sin(4πt) is −0.005 at t = 0.375 s; 1 s holds 2 cycles.
     vz = m["bridge"]["vertical"]
     assert vz["peak_m"] == pytest.approx(0.005) and vz["time_s"] == pytest.approx(0.375)
@@ -199,6 +211,8 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     text = format_summary(summary)
     assert "0.9 (vehicle_01, wheel 8, t = 0.700 s; limit 0.8, EXCEEDED)" in text
     assert "macro steps" in text and "999 (step 0.001 s)" in text
+    assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, t = 0.400 s); started "
+            "at -30 to -30 mm") in text
 
 
 def test_bridge_metrics_need_both_midpoint_signals(tmp_path):

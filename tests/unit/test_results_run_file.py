@@ -50,6 +50,7 @@ def _step_values(k: int, n_vehicles: int) -> dict[str, np.ndarray]:
         values[f"{g}/Q"] = 1e3 - np.arange(8) * k
         values[f"{g}/on_bridge"] = (np.arange(8) + k) % 2 == 0
         values[f"{g}/contact"] = np.ones(8, bool)
+        values[f"{g}/wheelset_dy"] = -0.03 + 1e-4 * k * (np.arange(4) + m)
     return values
 
 

@@ -1,16 +1,17 @@
-"""How far the wheelsets run off the rail centre in the paper case, against a flangeway.
+"""How far the wheelsets run off the rail centre in the paper case, against a flange clearance.
 
 The vehicle model has no flange (knife-edge rails, pure cones, as in the paper): a wheelset
 is held on the rails by its creep forces only, and nothing stops it from running sideways.
-Real wheels touch the rail with the flange after a flangeway clearance of about 7–10 mm
-(a new profile on a standard rail), and the Q/P of the model is only a derailment result
-while the wheelsets stay within it. This script runs case (iii) of `examples/paper.toml`
-with the monolithic solver (the same physics as the co-simulation, `docs/monolithic.md`)
-and prints, for each record, each wheelset's lateral position relative to the rails under
-it, y_ws − (u_y,left + u_y,right)/2 [mm] (T frame, positive to the left): its steady value
-in the curve (the first step, train on the approach) and its largest excursion from
-that value and largest absolute value while rigid contact holds (to the first contact loss,
-after which the model has failed). `docs/study-results.md` quotes the output.
+Real wheels touch the rail with the flange after a flange clearance of a few millimetres
+a side (about 3–5 mm for new profiles on a standard rail, up to about 9 mm worn), and the
+Q/P of the model is only a derailment result while the wheelsets stay within it. This
+script runs case (iii) of `examples/paper.toml` with the monolithic solver (the same
+physics as the co-simulation, `docs/monolithic.md`) and prints, for each record, each
+wheelset's lateral position relative to the rails under it, y_ws − (u_y,left +
+u_y,right)/2 [mm] (T frame, positive to the left): its steady value in the curve (the first
+step, train on the approach) and its largest excursion from that value and largest
+absolute value while rigid contact holds (to the first contact loss, after which the model
+has failed). `docs/study-results.md` quotes the output.
 
     .venv/bin/python examples/wheelset_excursion.py [RECORD ...]
 

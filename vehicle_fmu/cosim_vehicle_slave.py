@@ -219,7 +219,9 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         car = self._model.layout.body_names.index("car")
         self._car_z = self._model.layout.slot_of(car, "z")
         self._state = self._model.equilibrium_state(self._start_time)
-        self._publish(self._instant_at(self._start_time), self._model.wheel_forces(self._state))
+        instant = self._instant_at(self._start_time)
+        self._publish(instant, self._model.wheel_forces(self._state),
+                      instant.rail_kinematics(self._rail))
 
     def _publish(self, instant: _Instant, wheel: WheelForces,
                  rail: RailKinematics | None = None) -> None:

@@ -789,8 +789,9 @@ class VehicleModel:
         (``rail``, as in :meth:`step`; ``None``: rigid rails).
 
         The model has no flange (knife-edge rails, pure cones): nothing bounds this value,
-        whereas a real wheel touches the rail with its flange after a flangeway clearance of
-        about 7–10 mm. It measures how far the model runs from the wheel it stands for.
+        whereas a real wheel touches the rail with its flange after a clearance of a few
+        millimetres a side (about 3–9 mm). It measures how far the model runs from the wheel
+        it stands for.
         """
         indices = self.__dict__.get("_wheelset_y")
         if indices is None:  # built on first use

@@ -177,7 +177,7 @@ def vehicle_signals(number: int) -> list[SignalSpec]:
             "lateral position of wheelsets 1..4 (from the front) relative to the rails under "
             "them: the wheelset's y_T less the mean lateral rail displacement of its wheels "
             "(positive to the left; NaN when the vehicle does not provide it). The model has "
-            "no flange: a real wheel touches the rail after a flangeway of about 7-10 mm",
+            "no flange: a real wheel touches the rail with its flange after 3-9 mm",
             columns=WHEELS_PER_VEHICLE // 2,
         ),
     ]

@@ -16,7 +16,7 @@ Definitions (``../shared/reference/README.md`` §4, Zeng & Dimitrakopoulos):
 - wheelset lateral position dy [m] relative to the rails (the flangeless model's check):
   the largest |dy| and the largest change from the first sample (the running position on
   the approach, before any earthquake), over all samples; the model has no flange, a real
-  wheel touches the rail after a flangeway of about 7–10 mm.
+  wheel touches the rail with its flange after a clearance of about 3–9 mm a side.
 """
 
 from __future__ import annotations
@@ -46,6 +46,10 @@ OFFLOAD_LIMIT = 0.6
 
 MAX_EVENTS = 50
 """Contact-loss events listed in the metrics (all are counted)."""
+
+LATERAL_CHANGES_M = (0.01, 0.05)
+"""Changes of a wheelset's lateral position from the start [m] whose first passing is
+reported (``wheelset_lateral``)."""
 
 
 @dataclass(frozen=True)
@@ -194,19 +198,41 @@ def contact_losses(
 def wheelset_lateral(time_s: np.ndarray, dy: np.ndarray) -> dict | None:
     """The wheelsets' lateral positions dy (n, 4) [m] relative to the rails: ``start_m``
     (the first sample, per wheelset), the largest |dy| (``max_abs_m``, its signed
-    ``value_m``, ``wheelset`` 1-based, ``time_s``) and the largest change from the start
-    (``max_change_m``, ``change_wheelset``, ``change_time_s``); ``None`` when no sample is
-    finite (a vehicle that does not provide it)."""
+    ``value_m``, ``wheelset`` 1-based, ``time_s``), the largest change from the start
+    (``max_change_m``, ``change_wheelset``, ``change_time_s``), and ``first_change_s``:
+    for each of :data:`LATERAL_CHANGES_M` (``change_limits_m``) the first time [s] any
+    wheelset's change exceeded it (``None``: never); ``None`` when no sample is finite (a
+    vehicle that does not provide it)."""
     dy = np.asarray(dy, dtype=float)
     largest = peak_abs(time_s, dy)
     if largest is None:
         return None
-    change = peak_abs(time_s, dy - dy[0])
+    moved = np.abs(dy - dy[0])
+    change = peak_abs(time_s, moved)
+    reached = np.nanmax(np.where(np.isfinite(moved), moved, -np.inf), axis=1)
+    first = [float(time_s[np.argmax(reached > limit)]) if (reached > limit).any() else None
+             for limit in LATERAL_CHANGES_M]
     return {"start_m": dy[0].tolist(), "max_abs_m": largest.abs, "value_m": largest.value,
             "wheelset": largest.column + 1, "time_s": largest.time_s,
             "max_change_m": None if change is None else change.abs,
             "change_wheelset": None if change is None else change.column + 1,
-            "change_time_s": None if change is None else change.time_s}
+            "change_time_s": None if change is None else change.time_s,
+            "change_limits_m": list(LATERAL_CHANGES_M), "first_change_s": first}
+
+
+def _first_lateral_changes(vehicles: dict) -> list[dict | None]:
+    """Train-wide, for each of :data:`LATERAL_CHANGES_M`, the earliest first passing:
+    ``{"time_s", "vehicle"}`` or ``None``."""
+    out: list[dict | None] = []
+    for k in range(len(LATERAL_CHANGES_M)):
+        best = None
+        for group, metrics in vehicles.items():
+            entry = metrics.get("wheelset_lateral")
+            when = entry["first_change_s"][k] if entry else None
+            if when is not None and (best is None or when < best["time_s"]):
+                best = {"time_s": when, "vehicle": group}
+        out.append(best)
+    return out
 
 
 def _with_limit(peak: Peak | None, limit: float) -> dict | None:
@@ -321,6 +347,15 @@ def _train_maximum(vehicles: dict, section: str, field: str) -> dict | None:
     return best
 
 
+def _train_lateral(vehicles: dict) -> dict | None:
+    """The vehicle with the largest change of a wheelset's lateral position, with the
+    train's earliest first passings (``first_change``)."""
+    best = _train_maximum(vehicles, "wheelset_lateral", "max_change_m")
+    if best is not None:
+        best["first_change"] = _first_lateral_changes(vehicles)
+    return best
+
+
 def run_metrics(run: RunFile) -> dict:
     """Every metric of a run, as a nested mapping of plain values (see the module docstring)."""
     vehicles = {group: vehicle_metrics(run, group) for group in run.vehicle_groups()}
@@ -335,7 +370,7 @@ def run_metrics(run: RunFile) -> dict:
             "carbody_lateral": _train_maximum(vehicles, "carbody_lateral", "abs"),
             "derailment": _train_maximum(vehicles, "derailment", "max"),
             "offload": _train_maximum(vehicles, "offload", "max"),
-            "wheelset_lateral": _train_maximum(vehicles, "wheelset_lateral", "max_change_m"),
+            "wheelset_lateral": _train_lateral(vehicles),
         },
         "contact": {
             "loss_samples": sum(v["contact"]["loss_samples"] for v in vehicles.values()),

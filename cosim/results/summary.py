@@ -89,6 +89,11 @@ def _num(value: object, fmt: str = ".4g", unit: str = "") -> str:
     return f"{text} {unit}".rstrip()
 
 
+def _length(metres: float) -> str:
+    """A length [m] in mm below 1 m, else in m."""
+    return f"{metres * 1e3:.3g} mm" if abs(metres) < 1.0 else f"{metres:.3g} m"
+
+
 def _limit_note(entry: dict, limit_key: str) -> str:
     return f"limit {entry[limit_key]:g}, {'EXCEEDED' if entry['exceeded'] else 'not exceeded'}"
 
@@ -144,15 +149,19 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             )
     lateral = summary.get("wheelset_lateral")
     if lateral:
-        start = lateral["start_m"]
+        passings = []
+        for limit, first in zip(lateral.get("change_limits_m", []),
+                                lateral.get("first_change", []), strict=True):
+            passings.append(f"{_length(limit)} at t = {first['time_s']:.3f} s "
+                            f"({first['vehicle']})" if first else f"{_length(limit)} never")
         rows.append(
             (
                 "wheelset lateral position",
-                f"moves up to {lateral['max_change_m'] * 1e3:.3g} mm from its start "
+                f"moves up to {_length(lateral['max_change_m'])} from its start "
                 f"({lateral['vehicle']}, wheelset {lateral['change_wheelset']}, "
-                f"t = {lateral['change_time_s']:.3f} s); started at "
-                f"{min(start) * 1e3:+.3g} to {max(start) * 1e3:+.3g} mm; no flange in the model "
-                "(a real one touches after 7–10 mm)",
+                f"t = {lateral['change_time_s']:.3f} s); first by more than "
+                f"{', '.join(passings)}; no flange in the model (a real wheel touches the rail "
+                "after 3–9 mm)",
             )
         )
     for group, peaks in summary.get("vehicles", {}).items():

@@ -54,6 +54,8 @@ def test_the_c_vehicle_runs_the_study_case_with_its_own_weight(runs):
         assert run.status == "completed"
         np.testing.assert_allclose(run.signal("vehicle_01/P")[0], mass * 9.81 / 8, rtol=1e-9)
         assert np.isnan(run.signal("vehicle_02/carbody_az")).all()
+        assert np.isnan(run.signal("vehicle_02/wheelset_dy")).all()  # no wheelset[w].dy
+        assert run.metrics()["train"]["wheelset_lateral"] is None
 
 
 def test_the_bridge_carries_the_c_train_as_it_carries_the_project_train(runs):

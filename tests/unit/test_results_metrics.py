@@ -200,6 +200,9 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     assert shift["change_time_s"] == pytest.approx(0.4)
     assert (shift["max_abs_m"], shift["value_m"], shift["wheelset"]) == (0.045, -0.045, 2)
     assert shift["time_s"] == pytest.approx(0.9)
+    assert shift["first_change_s"] == [pytest.approx(0.4), None]  # 10 mm passed, 50 mm not
+    assert shift["first_change"] == [{"time_s": pytest.approx(0.4), "vehicle": "vehicle_01"},
+                                     None]
     # Bridge: peak of −0.004 + 0.001·sin(4πt) is −0.005 at t = 0.375 s; 1 s holds 2 cycles.
     vz = m["bridge"]["vertical"]
     assert vz["peak_m"] == pytest.approx(0.005) and vz["time_s"] == pytest.approx(0.375)
@@ -211,8 +214,8 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     text = format_summary(summary)
     assert "0.9 (vehicle_01, wheel 8, t = 0.700 s; limit 0.8, EXCEEDED)" in text
     assert "macro steps" in text and "999 (step 0.001 s)" in text
-    assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, t = 0.400 s); started "
-            "at -30 to -30 mm") in text
+    assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, t = 0.400 s); first "
+            "by more than 10 mm at t = 0.400 s (vehicle_01), 50 mm never") in text
 
 
 def test_bridge_metrics_need_both_midpoint_signals(tmp_path):

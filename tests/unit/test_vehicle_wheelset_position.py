@@ -42,7 +42,7 @@ def test_the_wheelsets_run_outwards_in_the_curve():
     """In quasi-static curving on R = 750 m at 120 km/h (cant 0.105 rad) the flangeless
     wheelsets run 27–37 mm towards the outside of the curve (the rigid-bogie curving offset,
     about 32 mm; tests/reference/test_vehicle_curving.py checks it against the theory),
-    beyond a flangeway of 7–10 mm; the sign is that of the curve's outside (−y_T here)."""
+    beyond a flange clearance of 3–9 mm; the sign is that of the curve's outside (−y_T here)."""
     model = _model()
     position = model.wheelset_lateral_position(model.equilibrium_state())
     assert np.all(position < -0.025) and np.all(position > -0.038)

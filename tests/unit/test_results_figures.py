@@ -179,16 +179,20 @@ def test_record_caption_leaves_out_runs_without_earthquake(opened):
 
 def test_fig6_panels_are_lettered_across_the_rows(opened, drawn, tmp_path):
     """As the paper's caption: (a) vehicle 1 vertical, (b) the second vehicle's vertical,
-    (c) vehicle 1 lateral, ..., (h) the second vehicle's ΔP/P."""
+    (c) vehicle 1 lateral, ..., (h) the second vehicle's ΔP/P, then (i)/(j) the wheelsets'
+    lateral positions."""
     runs = opened("coupled")
     vehicles.plot_vehicle_response(runs, tmp_path / "fig6.png")
     fig = drawn["fig6.png"]
     titles = [ax.get_title(loc="left") for ax in fig.axes]  # row by row
-    assert [t[:3] for t in titles] == [f"({c})" for c in "abcdefgh"]
+    assert [t[:3] for t in titles] == [f"({c})" for c in "abcdefghij"]
     assert titles[0] == "(a) vehicle 1" and titles[1] == "(b) vehicle 2"
     assert titles[2] == "(c) vehicle 1"
     assert fig.axes[0].get_ylabel().startswith("vertical")
     assert fig.axes[2].get_ylabel().startswith("lateral")
+    assert fig.axes[8].get_ylabel() == "wheelset |dy| [mm]"
+    drawn_dy = fig.axes[8].get_lines()[0].get_ydata()
+    assert np.nanmax(drawn_dy) > 30.0  # the synthetic run's wheelsets: 30 mm and more
 
 
 def test_limit_lines_lie_inside_the_axes_with_a_margin():
@@ -211,7 +215,8 @@ def test_fig6_limit_lines_are_inside_every_panel(opened, drawn, tmp_path):
     vehicles.plot_vehicle_response(runs, tmp_path / "fig6.png")
     for ax in drawn["fig6.png"].axes:
         low, high = ax.get_ylim()
-        limits = [line.get_ydata()[0] for line in ax.lines if line.get_color() == "tab:red"]
+        limits = [line.get_ydata()[0] for line in ax.lines
+                  if line.get_color() in ("tab:red", "0.4")]  # limits; the flange clearance
         assert limits
         for value in limits:
             assert low < value < high

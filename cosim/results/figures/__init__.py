@@ -6,7 +6,8 @@
   that run's window (not the whole record);
 - ``fig4_bridge_cases.png``: bridge midpoint displacements, one line per run;
 - ``fig5_timing_study.png``: coupled runs with two or more earthquake start times;
-- ``fig6_vehicles.png``: car-body accelerations and safety factors of runs with vehicles.
+- ``fig6_vehicles.png``: car-body accelerations, safety factors and wheelset positions of
+  runs with vehicles.
 
 A run has one line style in all of figs. 4–6 (:func:`style.run_styles` of all the runs).
 :func:`figure_captions` describes the figures as drawn (the window of fig. 3, the vehicles
@@ -104,8 +105,9 @@ def figure_captions(runs: list[RunFile]) -> dict[str, str]:
         )
         captions["fig6"] = (
             f"Car-body accelerations of {vehicles_text(groups)} ({why}; vertical: normal to "
-            "the canted track plane) and the derailment and offload factors, with the comfort "
-            "limits and safety thresholds."
+            "the canted track plane), the derailment and offload factors, with the comfort "
+            "limits and safety thresholds, and the wheelsets' lateral position relative to "
+            "the rails beside a real wheel's flange clearance (the model has no flange)."
         )
     return captions
 

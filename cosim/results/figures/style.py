@@ -81,6 +81,21 @@ def panel(ax: Axes, letter: str, title: str) -> None:
     ax.grid(True, linewidth=0.4, alpha=0.6)
 
 
+def reference_lines(ax: Axes, values: Sequence[float], label: str) -> None:
+    """Grey dotted horizontal lines at ``values`` (a quantity the model does not have, for
+    comparison), inside the axes as :func:`limit_lines`, one legend entry."""
+    if values:
+        ax.dataLim.update_from_data_y(np.asarray(values, dtype=float), ignore=False)
+        ax.autoscale_view(scalex=False)
+    for i, value in enumerate(values):
+        ax.axhline(value, color="0.4", linestyle=":", linewidth=1.0,
+                   label=label if i == 0 else None)
+    if values:  # named beside the lines: the figure legend shows the first panel's entries
+        ax.annotate(label, xy=(0.99, max(values)), xycoords=("axes fraction", "data"),
+                    xytext=(0, 2), textcoords="offset points", ha="right", va="bottom",
+                    fontsize="small", color="0.3")
+
+
 def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
     """Red dashed horizontal lines at the limit values, one legend entry.
 

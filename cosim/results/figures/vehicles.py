@@ -55,6 +55,19 @@ def _max_over_wheels(factor: np.ndarray, on_bridge: np.ndarray) -> np.ndarray:
         return np.nanmax(masked, axis=1)
 
 
+FLANGE_CLEARANCE_MM = (3.0, 9.0)
+"""A wheel's flange clearance a side [mm], new to worn profiles: fig. 6 draws it beside the
+wheelsets' positions, which the flangeless model does not bound."""
+
+
+def _max_abs(values: np.ndarray) -> np.ndarray:
+    """Largest |value| per sample over the columns; NaN where all are NaN."""
+    magnitude = np.abs(np.asarray(values, dtype=float))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows stay NaN
+        return np.nanmax(magnitude, axis=1)
+
+
 def peak_point_history(time_s: np.ndarray, values: np.ndarray, on: np.ndarray) -> np.ndarray:
     """History of the car-body point (column of ``values`` (n, 3)) holding the peak |value|
     while the vehicle is on the bridge (``on`` (n,)); NaN while it is off the bridge."""
@@ -66,18 +79,21 @@ def peak_point_history(time_s: np.ndarray, values: np.ndarray, on: np.ndarray) -
 def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None = None) -> Path:
     """Fig. 6: rows vertical (normal to the canted track plane) / lateral car-body
     acceleration [m/s²], derailment factor Q/P and offload factor ΔP/P_static (largest over
-    the wheels on the bridge); columns the vehicles of :func:`chosen_vehicles`; one line per
-    run, drawn while the vehicle is on the bridge; panels lettered across the rows. The
-    limit lines always lie inside the axes. ``styles``: a :func:`style.run_styles` mapping
-    shared with figs. 4 and 5."""
+    the wheels on the bridge), and the wheelsets' lateral position relative to the rails
+    (largest |dy| over the wheelsets [mm], with the flange clearance the model leaves out);
+    columns the vehicles of :func:`chosen_vehicles`; one line per run, drawn while the
+    vehicle is on the bridge; panels lettered across the rows. The limit lines always lie
+    inside the axes. ``styles``: a :func:`style.run_styles` mapping shared with figs. 4
+    and 5."""
     groups = chosen_vehicles(runs)
-    fig, axes = style.new_figure(4, len(groups), row_in=2.4)
+    fig, axes = style.new_figure(5, len(groups), row_in=2.3)
     lines = list(zip(runs, style.styles_for(runs, styles), legend_labels(runs), strict=True))
     rows = (
         ("carbody_az", "vertical acceleration [m/s²]", metrics.VERTICAL_COMFORT_LIMIT_MPS2),
         ("carbody_ay", "lateral acceleration [m/s²]", metrics.LATERAL_COMFORT_LIMIT_MPS2),
         ("Q/P", "derailment factor Q/P [-]", metrics.DERAILMENT_LIMIT),
         ("dP/P", "offload factor ΔP/P [-]", metrics.OFFLOAD_LIMIT),
+        ("dy", "wheelset |dy| [mm]", None),
     )
     for col, group in enumerate(groups):
         for row, (what, ylabel, limit) in enumerate(rows):
@@ -88,6 +104,11 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
                 on = run.signal(f"{group}/on_bridge").astype(bool)
                 if what.startswith("carbody"):
                     y = peak_point_history(run.time, run.signal(f"{group}/{what}"), on.any(axis=1))
+                elif what == "dy":
+                    if not run.has(f"{group}/wheelset_dy"):
+                        continue
+                    y = np.where(on.any(axis=1), _max_abs(run.signal(f"{group}/wheelset_dy")),
+                                 np.nan) * 1e3
                 elif what == "Q/P":
                     factor = metrics.derailment_factor(
                         run.signal(f"{group}/P"), run.signal(f"{group}/Q")
@@ -102,9 +123,14 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
                     )
                 ax.plot(run.time, y, linewidth=0.8, label=label, **line)
             symmetric = what.startswith("carbody")
-            style.limit_lines(
-                ax, (limit, -limit) if symmetric else (limit,), "comfort limit / safety threshold"
-            )
+            if limit is None:  # the wheelsets: the flange the model leaves out
+                style.reference_lines(ax, FLANGE_CLEARANCE_MM,
+                                      "flange clearance 3–9 mm (not in the model)")
+            else:
+                style.limit_lines(
+                    ax, (limit, -limit) if symmetric else (limit,),
+                    "comfort limit / safety threshold"
+                )
             ax.set_ylabel(ylabel)
             letter = panel_letter(row, col, len(groups))
             style.panel(ax, letter, f"vehicle {vehicle_number(group)}")
@@ -112,8 +138,10 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
     style.figure_legend(fig, axes[0, 0], columns=len(runs) + 1)
     style.caption(
         fig,
-        f"Car-body accelerations of {vehicles_text(groups)} (floor point with the peak) and "
+        f"Car-body accelerations of {vehicles_text(groups)} (floor point with the peak), "
         "running-safety factors (largest over the wheels on the bridge)\n"
+        "and the wheelsets' lateral position relative to the rails (largest over the "
+        "wheelsets; the model has no flange)\n"
         "vertical: normal to the canted track plane, lateral: in it, both with their steady "
         "part in the curve",
         record_caption(runs),

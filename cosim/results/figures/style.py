@@ -90,10 +90,6 @@ def reference_lines(ax: Axes, values: Sequence[float], label: str) -> None:
     for i, value in enumerate(values):
         ax.axhline(value, color="0.4", linestyle=":", linewidth=1.0,
                    label=label if i == 0 else None)
-    if values:  # named beside the lines: the figure legend shows the first panel's entries
-        ax.annotate(label, xy=(0.99, max(values)), xycoords=("axes fraction", "data"),
-                    xytext=(0, 2), textcoords="offset points", ha="right", va="bottom",
-                    fontsize="small", color="0.3")
 
 
 def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
@@ -112,9 +108,16 @@ def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
         )
 
 
-def figure_legend(fig: Figure, ax: Axes, columns: int = 3) -> None:
-    """One legend for the whole figure, below the panels, from the lines of ``ax``."""
+def figure_legend(fig: Figure, ax: Axes, columns: int = 3,
+                  also: Sequence[Axes] = ()) -> None:
+    """One legend for the whole figure, below the panels, from the lines of ``ax`` and the
+    entries of ``also`` not yet in it (by label)."""
     handles, labels = ax.get_legend_handles_labels()
+    for other in also:
+        for handle, label in zip(*other.get_legend_handles_labels(), strict=True):
+            if label not in labels:
+                handles.append(handle)
+                labels.append(label)
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncols=columns, fontsize=9)
 

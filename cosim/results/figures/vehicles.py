@@ -125,7 +125,7 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
             symmetric = what.startswith("carbody")
             if limit is None:  # the wheelsets: the flange the model leaves out
                 style.reference_lines(ax, FLANGE_CLEARANCE_MM,
-                                      "flange clearance 3–9 mm (not in the model)")
+                                      "flange clearance 3–9 mm (not modelled)")
             else:
                 style.limit_lines(
                     ax, (limit, -limit) if symmetric else (limit,),
@@ -135,7 +135,9 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
             letter = panel_letter(row, col, len(groups))
             style.panel(ax, letter, f"vehicle {vehicle_number(group)}")
         axes[-1, col].set_xlabel("time [s] (0: first vehicle enters the bridge)")
-    style.figure_legend(fig, axes[0, 0], columns=len(runs) + 1)
+    entries = len(runs) + 2  # the runs, the limits, the flange clearance
+    style.figure_legend(fig, axes[0, 0], columns=entries if entries <= 4 else 3,
+                        also=[axes[-1, 0]])
     style.caption(
         fig,
         f"Car-body accelerations of {vehicles_text(groups)} (floor point with the peak), "

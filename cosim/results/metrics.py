@@ -348,10 +348,12 @@ def _train_maximum(vehicles: dict, section: str, field: str) -> dict | None:
 
 
 def _train_lateral(vehicles: dict) -> dict | None:
-    """The vehicle with the largest change of a wheelset's lateral position, with the
-    train's earliest first passings (``first_change``)."""
+    """The vehicle with the largest change of a wheelset's lateral position (its entry:
+    largest change, largest |value| and start values of that vehicle), with the train's
+    earliest first passings (``first_change``) instead of the vehicle's own."""
     best = _train_maximum(vehicles, "wheelset_lateral", "max_change_m")
-    if best is not None:
+    if best is not None:  # the train's first passings in place of that vehicle's own
+        del best["first_change_s"]
         best["first_change"] = _first_lateral_changes(vehicles)
     return best
 

@@ -91,7 +91,7 @@ def _num(value: object, fmt: str = ".4g", unit: str = "") -> str:
 
 def _length(metres: float) -> str:
     """A length [m] in mm below 1 m, else in m."""
-    return f"{metres * 1e3:.3g} mm" if abs(metres) < 1.0 else f"{metres:.3g} m"
+    return f"{metres * 1e3:.3g} mm" if abs(metres) < 0.9995 else f"{metres:.3g} m"
 
 
 def _limit_note(entry: dict, limit_key: str) -> str:
@@ -149,19 +149,20 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             )
     lateral = summary.get("wheelset_lateral")
     if lateral:
-        passings = []
-        for limit, first in zip(lateral.get("change_limits_m", []),
-                                lateral.get("first_change", []), strict=True):
-            passings.append(f"{_length(limit)} at t = {first['time_s']:.3f} s "
-                            f"({first['vehicle']})" if first else f"{_length(limit)} never")
+        limits, firsts = lateral.get("change_limits_m"), lateral.get("first_change")
+        passings = ""
+        if limits and firsts and len(limits) == len(firsts):  # not in files of older code
+            passings = "; first by more than " + ", ".join(
+                f"{_length(limit)} at t = {first['time_s']:.3f} s ({first['vehicle']})"
+                if first else f"{_length(limit)} never"
+                for limit, first in zip(limits, firsts, strict=True))
         rows.append(
             (
                 "wheelset lateral position",
                 f"moves up to {_length(lateral['max_change_m'])} from its start "
                 f"({lateral['vehicle']}, wheelset {lateral['change_wheelset']}, "
-                f"t = {lateral['change_time_s']:.3f} s); first by more than "
-                f"{', '.join(passings)}; no flange in the model (a real wheel touches the rail "
-                "after 3–9 mm)",
+                f"t = {lateral['change_time_s']:.3f} s){passings}; no flange in the model (a "
+                "real wheel touches the rail after 3–9 mm)",
             )
         )
     for group, peaks in summary.get("vehicles", {}).items():

@@ -195,6 +195,22 @@ def test_fig6_panels_are_lettered_across_the_rows(opened, drawn, tmp_path):
     assert np.nanmax(drawn_dy) > 30.0  # the synthetic run's wheelsets: 30 mm and more
 
 
+def test_fig6_without_wheelset_positions_keeps_the_time_axis(drawn, tmp_path):
+    """A run without wheelset positions (a vehicle FMU without ``wheelset[w].dy``: all NaN)
+    leaves the fifth row empty, saying so, on the time axis of the rows above."""
+    path = write_synthetic_run(tmp_path / "run.h5",
+                               SyntheticRun(case="coupled", n_vehicles=2, **BASE))
+    with h5py.File(path, "r+") as f:
+        for group in ("vehicle_01", "vehicle_02"):
+            f[f"signals/{group}/wheelset_dy"][...] = np.nan
+    with RunFile(path) as run:
+        vehicles.plot_vehicle_response([run], tmp_path / "fig6.png")
+    fig = drawn["fig6.png"]
+    top, bottom = fig.axes[0], fig.axes[8]
+    assert bottom.get_xlim() == pytest.approx(top.get_xlim())
+    assert "no wheelset positions in these runs" in [t.get_text() for t in bottom.texts]
+
+
 def test_limit_lines_lie_inside_the_axes_with_a_margin():
     """Data from -1.8 to 2.26 and limits ±2: the -2 line, just beyond the data, would sit on
     the frame with the automatic margins; it is inside by at least 1 % of the span."""

@@ -17,7 +17,7 @@ from cosim.results.metrics import (
     wheel_maxima,
 )
 from cosim.results.spectra import amplitude_spectrum
-from cosim.results.summary import format_summary, run_summary
+from cosim.results.summary import _length, format_summary, run_summary, summary_rows
 
 DT = 0.001
 
@@ -200,7 +200,9 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     assert shift["change_time_s"] == pytest.approx(0.4)
     assert (shift["max_abs_m"], shift["value_m"], shift["wheelset"]) == (0.045, -0.045, 2)
     assert shift["time_s"] == pytest.approx(0.9)
-    assert shift["first_change_s"] == [pytest.approx(0.4), None]  # 10 mm passed, 50 mm not
+    own = m["vehicles"]["vehicle_01"]["wheelset_lateral"]
+    assert own["first_change_s"] == [pytest.approx(0.4), None]  # 10 mm passed, 50 mm not
+    assert "first_change_s" not in shift  # the train entry gives the train's passings
     assert shift["first_change"] == [{"time_s": pytest.approx(0.4), "vehicle": "vehicle_01"},
                                      None]
     # Bridge: peak of −0.004 + 0.001·sin(4πt) is −0.005 at t = 0.375 s; 1 s holds 2 cycles.
@@ -216,6 +218,12 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     assert "macro steps" in text and "999 (step 0.001 s)" in text
     assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, t = 0.400 s); first "
             "by more than 10 mm at t = 0.400 s (vehicle_01), 50 mm never") in text
+    # metrics stored by code that had no passings yet: the line without them
+    older = {**summary, "wheelset_lateral": {
+        k: v for k, v in summary["wheelset_lateral"].items()
+        if k not in ("first_change", "change_limits_m")}}
+    line = dict(summary_rows(older))["wheelset lateral position"]
+    assert line.startswith("moves up to 20 mm from its start") and "first by" not in line
 
 
 def test_bridge_metrics_need_both_midpoint_signals(tmp_path):
@@ -250,3 +258,9 @@ def test_coupling_means_are_over_the_macro_steps_not_the_initial_sample(tmp_path
     assert stored == coupling
     with RunFile(_coupling_run(tmp_path / "one.h5", [0], [0.0])) as run:
         assert coupling_metrics(run) is None
+
+
+def test_lengths_print_in_mm_below_a_metre_and_in_m_from_it():
+    """The summary's lengths: three significant figures, never "1e+03 mm"."""
+    assert _length(0.017) == "17 mm" and _length(0.9994) == "999 mm"
+    assert _length(0.9996) == "1 m" and _length(6.035) == "6.04 m"

@@ -1,6 +1,7 @@
 """Print the peak metrics of a run file: bridge midpoint displacements, car-body
 accelerations, the largest derailment and offload factors (with vehicle, wheel and time),
-contact-loss events, wall time, macro steps and coupling iterations."""
+the wheelsets' lateral position relative to the rails, contact-loss events, wall time,
+macro steps and coupling iterations."""
 
 from __future__ import annotations
 

@@ -1,8 +1,9 @@
 """Fig. 6: car-body accelerations of the first and fifth vehicles (the last one of a shorter
-train, see :func:`chosen_vehicles`) and their derailment and offload factors, with the
-comfort limits and safety thresholds drawn. Panels are lettered across the rows, as the
-paper's caption reads: (a) first vehicle vertical, (b) second column vertical, (c) first
-vehicle lateral, ..."""
+train, see :func:`chosen_vehicles`), their derailment and offload factors, with the
+comfort limits and safety thresholds drawn, and their wheelsets' lateral positions
+relative to the rails beside a real wheel's flange clearance. Panels are lettered across
+the rows, as the paper's caption reads: (a) first vehicle vertical, (b) second column
+vertical, (c) first vehicle lateral, ..."""
 
 from __future__ import annotations
 
@@ -123,6 +124,11 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
                     )
                 ax.plot(run.time, y, linewidth=0.8, label=label, **line)
             symmetric = what.startswith("carbody")
+            if limit is None and not any(np.isfinite(line.get_ydata()).any()
+                                         for line in ax.lines):  # runs without the positions
+                ax.set_xlim(axes[0, col].get_xlim())
+                ax.text(0.5, 0.5, "no wheelset positions in these runs", ha="center",
+                        va="center", transform=ax.transAxes, color="0.4")
             if limit is None:  # the wheelsets: the flange the model leaves out
                 style.reference_lines(ax, FLANGE_CLEARANCE_MM,
                                       "flange clearance 3–9 mm (not modelled)")

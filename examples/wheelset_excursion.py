@@ -6,12 +6,13 @@ Real wheels touch the rail with the flange after a flange clearance of a few mil
 a side (about 3–5 mm for new profiles on a standard rail, up to about 9 mm worn), and the
 Q/P of the model is only a derailment result while the wheelsets stay within it. This
 script runs case (iii) of `examples/paper.toml` with the monolithic solver (the same
-physics as the co-simulation, `docs/monolithic.md`) and prints, for each record, each
-wheelset's lateral position relative to the rails under it, y_ws − (u_y,left +
-u_y,right)/2 [mm] (T frame, positive to the left): its steady value in the curve (the first
-step, train on the approach) and its largest excursion from that value and largest
-absolute value while rigid contact holds (to the first contact loss, after which the model
-has failed). `docs/study-results.md` quotes the output.
+physics as the co-simulation, `docs/monolithic.md`; built as a monolithic study run builds
+it) and prints, for each record, each wheelset's lateral position relative to the rails
+under it, y_ws − (u_y,left + u_y,right)/2 [mm] (T frame, positive to the left;
+``VehicleModel.wheelset_lateral_position``, what run files record as ``wheelset_dy``): its
+steady value in the curve (the first step, train on the approach) and its largest
+excursion from that value and largest absolute value while rigid contact holds (to the
+first contact loss, after which the model has failed). `docs/study-results.md` quotes the output.
 
     .venv/bin/python examples/wheelset_excursion.py [RECORD ...]
 
@@ -26,11 +27,10 @@ import sys
 
 import numpy as np
 
-from cosim.monolithic.system import MonolithicSystem
 from cosim.paths import REPO_ROOT, ground_motion_dir
 from cosim.scenario import load_scenario
 from cosim.study.ground import run_ground_motion
-from cosim.study.monolithic_backend import bridge_model, ground_acceleration, vehicle_models
+from cosim.study.monolithic_backend import monolithic_system
 from cosim.study.setup import plan_run
 
 RECORDS = {"synthetic": None, "RSN96": "RSN96_MANAGUA_B-ESO", "RSN95": "RSN95_MANAGUA_A-ESO"}
@@ -53,15 +53,7 @@ def excursions(record: str) -> dict[str, object]:
             "earthquake.record": "files",
             "earthquake.files": [f"{prefix}{c}.AT2" for c in ("090", "180", "DWN")]})
     plan = plan_run(scenario, "coupled")
-    motion = run_ground_motion(plan, REPO_ROOT / "examples")
-    bridge, vehicles = bridge_model(plan), vehicle_models(plan)
-    start = plan.line_bridge_start_m
-    system = MonolithicSystem(
-        bridge, vehicles, lambda t: ground_acceleration(motion, t),
-        tolerance=scenario.solver.contact_tolerance, max_iterations=50,
-        bridge_spans=[(start, start + plan.bridge_track_length_m)] * len(vehicles))
-    names = vehicles[0].dof_names
-    lateral = [names.index(f"wheelset{w}.y") for w in range(1, 5)]
+    system = monolithic_system(plan, run_ground_motion(plan, REPO_ROOT / "examples"))
     state = system.initial_state()
     steady = None
     largest = {"excursion": (0.0, None), "absolute": (0.0, None)}
@@ -70,9 +62,8 @@ def excursions(record: str) -> dict[str, object]:
     for _ in range(plan.n_steps):
         state, out = system.step(state, plan.step_s)
         tau = out.t - plan.entry_time_s
-        rel = np.array([[v.q[i] - 0.5 * (o.rail.u[2 * w, 0] + o.rail.u[2 * w + 1, 0])
-                         for w, i in enumerate(lateral)]
-                        for v, o in zip(state.vehicles, out.vehicles, strict=True)])
+        rel = np.array([model.wheelset_lateral_position(v, o.rail) for model, v, o
+                        in zip(system.vehicles, state.vehicles, out.vehicles, strict=True)])
         if steady is None:
             steady = rel
         for key, values in (("excursion", rel - steady), ("absolute", rel)):

@@ -117,6 +117,22 @@ def _vehicle_sample(out, vehicle: VehicleModel, state) -> VehicleSample:
                          wheelset_dy=vehicle.wheelset_lateral_position(state, out.rail))
 
 
+def monolithic_system(plan: RunPlan, motion: GroundMotion | None):
+    """The :class:`~cosim.monolithic.MonolithicSystem` of ``plan`` under ``motion`` (its
+    ``bridge`` and ``vehicles`` those of :func:`bridge_model` and :func:`vehicle_models`),
+    the contact solve to ``solver.contact_tolerance`` in at most ``max(solver.max_iterations,
+    50)`` Newton iterations."""
+    mono = _monolithic_module()
+    vehicles = vehicle_models(plan)
+    start = plan.line_bridge_start_m
+    spans = [(start, start + plan.bridge_track_length_m)] * len(vehicles)
+    s = plan.scenario.solver
+    return mono.MonolithicSystem(bridge_model(plan), vehicles,
+                                 lambda t: ground_acceleration(motion, t),
+                                 tolerance=s.contact_tolerance,
+                                 max_iterations=max(s.max_iterations, 50), bridge_spans=spans)
+
+
 def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                    progress: bool = False, contact_loss: ContactLossMonitor | None = None
                    ) -> None:
@@ -132,16 +148,10 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     :class:`~cosim.errors.ConvergenceError` (the contact solve did not converge) or
     :class:`~cosim.study.contact_loss.ContactLossError` (policy ``stop``); every instant
     recorded before is in ``sink``."""
-    mono = _monolithic_module()
-    bridge = bridge_model(plan)
-    vehicles = vehicle_models(plan)
+    system = monolithic_system(plan, motion)
+    bridge, vehicles = system.bridge, system.vehicles
     start = plan.line_bridge_start_m
-    spans = [(start, start + plan.bridge_track_length_m)] * len(vehicles)
     s = plan.scenario.solver
-    system = mono.MonolithicSystem(bridge, vehicles, lambda t: ground_acceleration(motion, t),
-                                   tolerance=s.contact_tolerance,
-                                   max_iterations=max(s.max_iterations, 50),
-                                   bridge_spans=spans)
     state = system.initial_state()
     sink.declare_static_loads([v.wheel_forces(st).vertical_load
                                for v, st in zip(vehicles, state.vehicles, strict=True)])

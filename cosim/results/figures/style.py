@@ -81,21 +81,11 @@ def panel(ax: Axes, letter: str, title: str) -> None:
     ax.grid(True, linewidth=0.4, alpha=0.6)
 
 
-def reference_lines(ax: Axes, values: Sequence[float], label: str) -> None:
-    """Grey dotted horizontal lines at ``values`` (a quantity the model does not have, for
-    comparison), inside the axes as :func:`limit_lines`, one legend entry."""
-    if values:
-        ax.dataLim.update_from_data_y(np.asarray(values, dtype=float), ignore=False)
-        ax.autoscale_view(scalex=False)
-    for i, value in enumerate(values):
-        ax.axhline(value, color="0.4", linestyle=":", linewidth=1.0,
-                   label=label if i == 0 else None)
+def _horizontal_lines(ax: Axes, values: Sequence[float], label: str, color: str,
+                      linestyle: str) -> None:
+    """Horizontal lines at ``values`` inside the axes, one legend entry ``label``.
 
-
-def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
-    """Red dashed horizontal lines at the limit values, one legend entry.
-
-    ``axhline`` takes no part in autoscaling, so a limit just beyond the data would sit on
+    ``axhline`` takes no part in autoscaling, so a line just beyond the data would sit on
     the frame or off the axes: the values are added to the y data limits first, so that the
     margins put every line inside the axes.
     """
@@ -103,9 +93,20 @@ def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
         ax.dataLim.update_from_data_y(np.asarray(values, dtype=float), ignore=False)
         ax.autoscale_view(scalex=False)
     for i, value in enumerate(values):
-        ax.axhline(
-            value, color="tab:red", linestyle="--", linewidth=1.0, label=label if i == 0 else None
-        )
+        ax.axhline(value, color=color, linestyle=linestyle, linewidth=1.0,
+                   label=label if i == 0 else None)
+
+
+def reference_lines(ax: Axes, values: Sequence[float], label: str) -> None:
+    """Grey dotted horizontal lines at ``values`` (a quantity the model does not have, for
+    comparison), inside the axes, one legend entry."""
+    _horizontal_lines(ax, values, label, "0.4", ":")
+
+
+def limit_lines(ax: Axes, values: Sequence[float], label: str) -> None:
+    """Red dashed horizontal lines at the limit values, inside the axes, one legend
+    entry."""
+    _horizontal_lines(ax, values, label, "tab:red", "--")
 
 
 def figure_legend(fig: Figure, ax: Axes, columns: int = 3,

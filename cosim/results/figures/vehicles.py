@@ -49,7 +49,8 @@ def panel_letter(row: int, col: int, columns: int) -> str:
 
 
 def _max_over_wheels(factor: np.ndarray, on_bridge: np.ndarray) -> np.ndarray:
-    """Largest factor over the wheels on the bridge per sample; NaN when none is on it."""
+    """Largest factor over the wheels (columns) on the bridge per sample; NaN when none is
+    on it. ``on_bridge`` broadcasts against ``factor`` (one column: per sample)."""
     masked = np.where(on_bridge, factor, np.nan)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -59,14 +60,6 @@ def _max_over_wheels(factor: np.ndarray, on_bridge: np.ndarray) -> np.ndarray:
 FLANGE_CLEARANCE_MM = (3.0, 9.0)
 """A wheel's flange clearance a side [mm], new to worn profiles: fig. 6 draws it beside the
 wheelsets' positions, which the flangeless model does not bound."""
-
-
-def _max_abs(values: np.ndarray) -> np.ndarray:
-    """Largest |value| per sample over the columns; NaN where all are NaN."""
-    magnitude = np.abs(np.asarray(values, dtype=float))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows stay NaN
-        return np.nanmax(magnitude, axis=1)
 
 
 def peak_point_history(time_s: np.ndarray, values: np.ndarray, on: np.ndarray) -> np.ndarray:
@@ -108,8 +101,8 @@ def plot_vehicle_response(runs: list[RunFile], path: Path, styles: dict | None =
                 elif what == "dy":
                     if not run.has(f"{group}/wheelset_dy"):
                         continue
-                    y = np.where(on.any(axis=1), _max_abs(run.signal(f"{group}/wheelset_dy")),
-                                 np.nan) * 1e3
+                    dy = np.abs(run.signal(f"{group}/wheelset_dy"))
+                    y = _max_over_wheels(dy, on.any(axis=1)[:, None]) * 1e3
                 elif what == "Q/P":
                     factor = metrics.derailment_factor(
                         run.signal(f"{group}/P"), run.signal(f"{group}/Q")

@@ -209,7 +209,7 @@ def wheelset_lateral(time_s: np.ndarray, dy: np.ndarray) -> dict | None:
         return None
     moved = np.abs(dy - dy[0])
     change = peak_abs(time_s, moved)
-    reached = np.nanmax(np.where(np.isfinite(moved), moved, -np.inf), axis=1)
+    reached = np.max(np.where(np.isfinite(moved), moved, -np.inf), axis=1)
     first = [float(time_s[np.argmax(reached > limit)]) if (reached > limit).any() else None
              for limit in LATERAL_CHANGES_M]
     return {"start_m": dy[0].tolist(), "max_abs_m": largest.abs, "value_m": largest.value,

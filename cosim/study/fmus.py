@@ -163,15 +163,14 @@ def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> Veh
             raise ConfigurationError(exc.problems, f"train.vehicle_mapping {mapping_file}: "
                                      "not a mapping file") from None
     through = "" if train.vehicle_mapping is None else " through train.vehicle_mapping"
+    context = f"train.vehicle_fmu {path}: not a conforming vehicle FMU{through}"
     try:
         md = check_fmu(path, "vehicle", mapping)
     except ConfigurationError as exc:
-        raise ConfigurationError(exc.problems, f"train.vehicle_fmu {path}: not a conforming "
-                                 f"vehicle FMU{through}") from None
+        raise ConfigurationError(exc.problems, context) from None
     problems = _parameter_problems(md)
     if problems:
-        raise ConfigurationError(problems, f"train.vehicle_fmu {path}: not a conforming "
-                                 f"vehicle FMU{through}")
+        raise ConfigurationError(problems, context)
     return VehicleFmu(path, md, mapping)
 
 

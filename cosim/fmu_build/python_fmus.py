@@ -56,13 +56,14 @@ PARAMETER_UNITS: dict[str, str] = {
     "conicity": "1", "creep_scale": "1", "radius": "m", "cant": "rad", "track_offset": "m",
     "approach_length": "m", "bridge_length": "m", "line_length": "m",
     "azimuth_bridge_start": "rad",
-    "body.z": "m", "body.az": "m/s2", "floor.ay": "m/s2", "floor.az": "m/s2",
-    **{f"floor[{i}].a{c}": "m/s2" for i in (1, 2, 3) for c in "yz"},
+    "body.z": "m", "body.az": "m/s2",
     # bridge
     "modal_cutoff": "Hz", "damping_ratio": "1", "damping_f1": "Hz", "damping_f2": "Hz",
     "azimuth0": "rad",
 }
-"""Units of the slaves' Real parameters (the interface variables carry their own)."""
+"""Units of the slaves' Real parameters and of the vehicle's car-body monitors ``body.*``
+(the interface variables, the floor accelerations and wheelset positions among them, carry
+their own)."""
 
 
 def _copy_package(src: Path, dst: Path) -> Path:

@@ -18,6 +18,7 @@ from cosim.interface.variables import (
     InterfaceVariable,
     bridge_variables,
     contact_name,
+    vehicle_monitors,
     vehicle_variables,
     wheel_name,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "check_model_description",
     "contact_name",
     "interface_problems",
+    "vehicle_monitors",
     "vehicle_variables",
     "wheel_name",
 ]

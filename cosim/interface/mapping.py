@@ -10,9 +10,11 @@ FMU's name, the unit the FMU declares and the linear conversion to the interface
 
     # interface value [SI] = scale * FMU value + offset
 
-Keys may use the placeholders ``{k}`` (wheel 1..8), which expands the entry for every wheel;
-the FMU name may then use ``{k}``, ``{w}`` (wheelset 1..4) and ``{side}`` (``L``/``R``) and
-``{side_lower}`` (``l``/``r``). Interface names without an entry keep their own name and unit.
+Keys may use one placeholder, which expands the entry: ``{k}`` for every wheel (1..8; the
+FMU name may then use ``{k}``, ``{w}`` (wheelset 1..4), ``{side}`` (``L``/``R``) and
+``{side_lower}`` (``l``/``r``)), ``{w}`` for every wheelset (1..4, in ``wheelset[{w}].dy``;
+the FMU name may use ``{w}``) or ``{p}`` for every floor point (1..3, in ``floor[{p}].ay``;
+the FMU name may use ``{p}``). Interface names without an entry keep their own name and unit.
 Keys must be interface names (of a vehicle or a bridge), and entries have only the keys
 ``name``, ``unit``, ``scale`` and ``offset``: anything else is reported as malformed.
 """
@@ -27,7 +29,12 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import ConfigurationError
-from cosim.interface.variables import WHEELS_PER_VEHICLE, InterfaceVariable, is_interface_name
+from cosim.interface.variables import (
+    FLOOR_POINTS,
+    WHEELS_PER_VEHICLE,
+    InterfaceVariable,
+    is_interface_name,
+)
 from cosim.master.aliases import VariableAlias
 
 __all__ = ["InterfaceMapping", "VariableMap"]
@@ -168,41 +175,67 @@ def _parse_entry(key: str, value: Any, problems: list[str]) -> VariableMap | Non
     return VariableMap(name, unit, numbers["scale"], numbers["offset"])
 
 
-_FIELDS = ("k", "w", "side", "side_lower")
-"""The placeholders an FMU name may use in an entry whose key has ``{k}``."""
+_FIELDS = ("k", "w", "side", "side_lower", "p")
+"""The placeholders an FMU name may use (those of its key's placeholder, :data:`_KEY_FIELDS`)."""
+
+_KEY_FIELDS: dict[str, tuple[int, tuple[str, ...]]] = {
+    "k": (WHEELS_PER_VEHICLE, ("k", "w", "side", "side_lower")),
+    "w": (WHEELS_PER_VEHICLE // 2, ("w",)),
+    "p": (FLOOR_POINTS, ("p",)),
+}
+"""Per key placeholder: how many entries it expands to (1..n) and the FMU-name fields."""
+
+_INDEXED = {"w": "wheelset", "p": "floor"}
+"""The variable group whose index ``{w}`` and ``{p}`` stand for (``{k}`` counts the wheels
+of a vehicle and the contact slots of a bridge mapping alike)."""
 
 
-def _wheel_fields(k: int) -> dict[str, int | str]:
-    side = "L" if k % 2 else "R"
-    return {"k": k, "w": (k + 1) // 2, "side": side, "side_lower": side.lower()}
+def _fields(placeholder: str, i: int) -> dict[str, int | str]:
+    if placeholder != "k":
+        return {placeholder: i}
+    side = "L" if i % 2 else "R"
+    return {"k": i, "w": (i + 1) // 2, "side": side, "side_lower": side.lower()}
 
 
 def _expand(key: str, entry: VariableMap, problems: list[str]) -> list[tuple[str, VariableMap]]:
-    """The entries of ``key`` (eight for a ``{k}`` key); a malformed key or FMU name adds a
-    problem naming the entry and gives none."""
-    if "{k}" not in key:
+    """The entries of ``key`` (one per wheel, wheelset or floor point for a key with
+    ``{k}``, ``{w}`` or ``{p}``); a malformed key or FMU name adds a problem naming the
+    entry and gives none."""
+    placeholders = [p for p in _KEY_FIELDS if f"{{{p}}}" in key]
+    if len(placeholders) > 1:
+        problems.append(f"{key!r}: one placeholder per key, got "
+                        f"{', '.join('{' + p + '}' for p in placeholders)}")
+        return []
+    if not placeholders:
         if not is_interface_name(key):
             problems.append(f"{key!r} is not an interface variable name")
             return []
         used = [f"{{{f}}}" for f in _FIELDS if f"{{{f}}}" in entry.fmu_name]
         if used:
             problems.append(f"{key!r}: FMU name {entry.fmu_name!r} uses {', '.join(used)} but "
-                            "the key has no {k}")
+                            "the key has no {k}, {w} or {p}")
             return []
         return [(key, entry)]
+    placeholder = placeholders[0]
+    count, allowed = _KEY_FIELDS[placeholder]
+    indexed = _INDEXED.get(placeholder)
+    if indexed is not None and f"{indexed}[{{{placeholder}}}]" not in key:
+        problems.append(f"{key!r}: {{{placeholder}}} stands for the index of "
+                        f"{indexed}[{{{placeholder}}}]")
+        return []
     out = []
-    for k in range(1, WHEELS_PER_VEHICLE + 1):
-        fields = _wheel_fields(k)
+    for i in range(1, count + 1):
+        fields = _fields(placeholder, i)
         try:
             name = entry.fmu_name.format(**fields)
         except (KeyError, IndexError, ValueError, AttributeError, TypeError) as exc:
             problems.append(f"{key!r}: malformed FMU name {entry.fmu_name!r} ({_why(exc)}; "
-                            f"placeholders: {', '.join('{' + f + '}' for f in _FIELDS)})")
+                            f"placeholders: {', '.join('{' + f + '}' for f in allowed)})")
             return []
-        interface_name = key.replace("{k}", str(k))
+        interface_name = key.replace(f"{{{placeholder}}}", str(i))
         if not is_interface_name(interface_name):
-            problems.append(f"{key!r} is not an interface variable name (with {{k}} = {k}: "
-                            f"{interface_name!r})")
+            problems.append(f"{key!r} is not an interface variable name (with "
+                            f"{{{placeholder}}} = {i}: {interface_name!r})")
             return []
         out.append((interface_name, VariableMap(name, entry.unit, entry.scale, entry.offset)))
     return out

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 __all__ = [
+    "FLOOR_POINTS",
     "GROUND_INPUTS",
     "UNIT_BASE",
     "WHEELS_PER_VEHICLE",
@@ -23,6 +24,7 @@ __all__ = [
     "bridge_variables",
     "contact_name",
     "is_interface_name",
+    "vehicle_monitors",
     "vehicle_variables",
     "wheel_name",
 ]
@@ -32,6 +34,10 @@ VariableType = Literal["Real", "Integer", "Boolean", "String"]
 
 WHEELS_PER_VEHICLE = 8
 """Wheels of a vehicle: k = 1..8, wheelset (k + 1) // 2 from the front, odd k left."""
+
+FLOOR_POINTS = 3
+"""Car-body floor points of the optional comfort outputs ``floor[1..3]``: above the front
+bogie, the centre, above the rear bogie."""
 
 UNIT_BASE: dict[str, dict[str, int]] = {
     "m": {"m": 1},
@@ -80,8 +86,9 @@ class InterfaceVariable:
         attempt at a step).
     optional
         An FMU may leave it out (the rail's velocity along the track and its yaw, added in
-        version 1.1 of the interface); when declared, it must be declared as the interface
-        says.
+        version 1.1 of the interface, and the vehicle's monitoring outputs that a study
+        records, :func:`vehicle_monitors`); when declared, it must be declared as the
+        interface says.
     """
 
     name: str
@@ -160,8 +167,33 @@ DECK_MONITORS: tuple[InterfaceVariable, ...] = (
 """Monitoring outputs of the bridge FMU at the deck midpoint (relative to the ground)."""
 
 
+def vehicle_monitors(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVariable, ...]:
+    """Return the optional monitoring outputs of a vehicle FMU that a study records
+    (``docs/interface.md`` §2.1): the car-body floor accelerations ``floor.ay``, ``floor.az``
+    at the centre and ``floor[1..3].ay``, ``.az`` (above the front bogie, the centre, above
+    the rear bogie) [m/s², components in T], and each wheelset's lateral position relative to
+    the rails under it ``wheelset[1..n_wheels/2].dy`` [m, y_T].
+
+    They are optional; an FMU that declares one declares it as an output in this unit, or
+    maps it (§7), so that the run file does not record, say, millimetres as metres.
+    """
+    floor = [("floor", "centre")] + [(f"floor[{p}]", where) for p, where in zip(
+        range(1, FLOOR_POINTS + 1), ("above the front bogie", "centre", "above the rear bogie"),
+        strict=True)]
+    out = [InterfaceVariable(f"{point}.a{c}", "output", "Real", "m/s2",
+                             f"car-body floor acceleration {where}, {c}_T component",
+                             optional=True)
+           for point, where in floor for c in "yz"]
+    out += [InterfaceVariable(f"wheelset[{w}].dy", "output", "Real", "m",
+                              "lateral position of the wheelset relative to the rails under it "
+                              "(its lateral coordinate less the mean uy of its two wheels), y_T",
+                              optional=True)
+            for w in range(1, n_wheels // 2 + 1)]
+    return tuple(out)
+
+
 def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVariable, ...]:
-    """Return the interface variables every vehicle FMU must expose.
+    """Return the interface variables of a vehicle FMU.
 
     Parameters
     ----------
@@ -172,7 +204,8 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
     -------
     tuple of InterfaceVariable
         Per wheel the eight outputs, the six rail inputs and the optional ``vx`` and
-        ``yaw``, followed by the ground inputs.
+        ``yaw``, followed by the ground inputs and the optional monitoring outputs
+        (:func:`vehicle_monitors`).
     """
     out: list[InterfaceVariable] = []
     for k in range(1, n_wheels + 1):
@@ -185,7 +218,7 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
         for q, unit, text in _RAIL_OPTIONAL:
             out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text,
                                          start=0.0, optional=True))
-    return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS))
+    return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS), *vehicle_monitors(n_wheels))
 
 
 def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
@@ -226,8 +259,9 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
 
 
 def _name_patterns() -> frozenset[str]:
-    """Every interface name with its wheel or slot index replaced by ``[#]``."""
-    names = {v.name for v in (*vehicle_variables(1), *bridge_variables(1))}
+    """Every interface name with its wheel, slot, wheelset or floor-point index replaced by
+    ``[#]``."""
+    names = {v.name for v in (*vehicle_variables(2), *bridge_variables(1))}
     return frozenset(n.replace("[1]", "[#]") for n in names)
 
 
@@ -236,6 +270,7 @@ _PATTERNS = _name_patterns()
 
 
 def is_interface_name(name: str) -> bool:
-    """Whether ``name`` is a variable of the vehicle or the bridge interface (any wheel or
-    slot index ≥ 1), e.g. ``wheel[3].Fz``, ``contact[12].active``, ``ground.a_up``."""
+    """Whether ``name`` is a variable of the vehicle or the bridge interface (any wheel,
+    slot, wheelset or floor-point index ≥ 1), e.g. ``wheel[3].Fz``, ``contact[12].active``,
+    ``ground.a_up``, ``wheelset[2].dy``."""
     return _INDEX.sub("[#]", name, count=1) in _PATTERNS

@@ -13,13 +13,20 @@ from cosim.master.system import ConnectionSpec
 
 
 def test_vehicle_variables_follow_the_contact_table():
-    """8 wheels x (8 outputs + 6 inputs + the optional v_x and yaw) + 3 ground inputs, unique
-    names, SI units, and the causalities and types of the docs/interface.md contact table."""
+    """8 wheels x (8 outputs + 6 inputs + the optional v_x and yaw) + 3 ground inputs + the
+    optional monitors (2 x 4 floor accelerations, 4 wheelset positions), unique names, SI
+    units, and the causalities and types of the docs/interface.md contact table and §2.1."""
     variables = vehicle_variables()
     by_name = {v.name: v for v in variables}
-    assert len(variables) == len(by_name) == 8 * 16 + 3
+    assert len(variables) == len(by_name) == 8 * 16 + 3 + 8 + 4
+    floor = [f"floor{p}.a{c}" for p in ("", "[1]", "[2]", "[3]") for c in "yz"]
     assert [v.name for v in variables if v.optional] == [
-        f"wheel[{k}].{q}" for k in range(1, 9) for q in ("vx", "yaw")]
+        *(f"wheel[{k}].{q}" for k in range(1, 9) for q in ("vx", "yaw")), *floor,
+        *(f"wheelset[{w}].dy" for w in range(1, 5))]
+    for name in floor:
+        assert by_name[name].causality == "output" and by_name[name].unit == "m/s2"
+    assert by_name["wheelset[4].dy"].causality == "output"
+    assert by_name["wheelset[4].dy"].unit == "m"
     assert by_name["wheel[2].vx"].unit == "m/s" and by_name["wheel[2].vx"].start == 0.0
     assert by_name["wheel[2].yaw"].unit == "rad" and by_name["wheel[2].yaw"].start == 0.0
     assert by_name["wheel[8].Fz"].causality == "output" and by_name["wheel[8].Fz"].unit == "N"

@@ -266,3 +266,43 @@ def test_the_optional_rail_velocity_along_the_track(tmp_path, md):
     assert _problems(with_vx) == [
         "'wheel[2].vx' (wheel[2].vx): unit 'm', expected 'm/s'",
         "'wheel[3].vx': start 0.5, expected start=\"0\""]
+
+
+def _with_monitors(tmp_path, monitors, name):
+    """The C vehicle's description with the monitoring outputs ``monitors`` (name, unit,
+    causality) added."""
+    variables = list(c_vehicle_variables())
+    vr = max(v.value_reference for v in variables if v.type == "Real") + 1
+    for i, (var, unit, causality) in enumerate(monitors):
+        variables.append(FmuVariable(var, "Real", causality, "continuous", vr + i,
+                                     0.0 if causality == "input" else None, unit))
+    return read_model_description(str(_write(tmp_path, variables, name=name)))
+
+
+def test_the_optional_monitoring_outputs(tmp_path, md):
+    """The outputs a study records (floor accelerations, wheelset positions, §2.1) may be
+    left out, as the C vehicle does; declared, each must be an output in the interface unit
+    or be mapped: a wheelset position in mm would otherwise be recorded as metres."""
+    assert not any(v.name.startswith(("floor", "wheelset")) for v in md.modelVariables)
+    declared = _with_monitors(tmp_path, [
+        ("wheelset[1].dy", "m", "output"), ("wheelset[2].dy", "mm", "output"),
+        ("wheelset[3].dy", None, "output"), ("floor.az", "m/s2", "output"),
+        ("floor[2].ay", "m/s2", "input")], "monitors.xml")
+    assert _problems(declared) == [
+        "'floor[2].ay': causality 'input', expected 'output'",
+        "'wheelset[2].dy' (wheelset[2].dy): unit 'mm', expected 'm'",
+        "'wheelset[3].dy' (wheelset[3].dy): no unit, expected 'm'"]
+    # mapped: the millimetres converted, the names of another FMU
+    vendor = _with_monitors(tmp_path, [(f"DY{w}", "mm", "output") for w in range(1, 5)]
+                            + [(f"AZ{p}", "m/s2", "output") for p in range(1, 4)],
+                            "vendor.xml")
+    mapping = {"wheelset[{w}].dy": {"name": "DY{w}", "unit": "mm", "scale": 1e-3},
+               "floor[{p}].az": "AZ{p}"}
+    assert _problems(vendor, mapping) == []
+    assert _problems(vendor, {**mapping, "wheelset[{w}].dy": {"name": "DY{w}", "unit": "mm"}}
+                     ) == [f"'DY{w}' (wheelset[{w}].dy): scale 1 does not convert 'mm' to "
+                           "'m' (expected 0.001)" for w in range(1, 5)]
+    # a mapped monitor the FMU lacks is missing; one past the vehicle's wheelsets is unknown
+    assert _problems(md, {"floor.ay": "AY"}) == ["missing variable 'AY' (floor.ay) (output Real)"]
+    assert _problems(md, {"wheelset[5].dy": "DY5"}) == [
+        "mapping entry 'wheelset[5].dy' is not a variable of this interface"]

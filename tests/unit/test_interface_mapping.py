@@ -8,6 +8,7 @@ import pytest
 
 from cosim.errors import ConfigurationError
 from cosim.interface import InterfaceMapping
+from cosim.interface.mapping import VariableMap
 
 PLACEHOLDERS = "placeholders: {k}, {w}, {side}, {side_lower}"
 
@@ -32,7 +33,7 @@ def test_placeholders_need_a_wheel_key():
     with pytest.raises(ConfigurationError) as info:
         InterfaceMapping.from_dict({"variables": {"ground.a_up": "Acc_{w}"}})
     assert info.value.problems == [
-        "'ground.a_up': FMU name 'Acc_{w}' uses {w} but the key has no {k}"]
+        "'ground.a_up': FMU name 'Acc_{w}' uses {w} but the key has no {k}, {w} or {p}"]
 
 
 @pytest.mark.parametrize("key", ["whee[{k}].Fzz", "wheel[{k}].Fzz", "wheel[1].Fzz",
@@ -79,3 +80,25 @@ def test_valid_mapping_still_expands():
     assert mapping.fmu_name("wheel[8].Fz") == "Fz_4R"
     assert mapping.fmu_name("contact[5].uz") == "u5"
     assert mapping.fmu_name("deck_mid.uz") == "mid"
+
+
+def test_wheelset_and_floor_point_keys_expand():
+    """``{w}`` expands a key over the four wheelsets and ``{p}`` over the three floor
+    points, each with its own field in the FMU name; they stand only for those indices."""
+    mapping = InterfaceMapping.from_dict({"variables": {
+        "wheelset[{w}].dy": {"name": "dy_{w}", "unit": "mm", "scale": 1e-3},
+        "floor[{p}].az": "acc_z_{p}"}})
+    assert sorted(mapping.entries) == [*(f"floor[{p}].az" for p in (1, 2, 3)),
+                                       *(f"wheelset[{w}].dy" for w in (1, 2, 3, 4))]
+    assert mapping["wheelset[3].dy"] == VariableMap("dy_3", "mm", 1e-3)
+    assert mapping.fmu_name("floor[2].az") == "acc_z_2"
+    for key, name, problem in (
+            ("wheel[{w}].Fz", "F{w}", "'wheel[{w}].Fz': {w} stands for the index of "
+                                      "wheelset[{w}]"),
+            ("floor[{p}].a{k}", "A", "'floor[{p}].a{k}': one placeholder per key, got {k}, "
+                                     "{p}"),
+            ("wheelset[{w}].dy", "dy_{k}", "'wheelset[{w}].dy': malformed FMU name 'dy_{k}' "
+                                           "(unknown placeholder {k}; placeholders: {w})")):
+        with pytest.raises(ConfigurationError) as info:
+            InterfaceMapping.from_dict({"variables": {key: name}})
+        assert info.value.problems == [problem]

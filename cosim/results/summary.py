@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from cosim.results.labels import has_earthquake
-from cosim.results.metrics import run_metrics
+from cosim.results.metrics import METRICS_VERSION, run_metrics
 from cosim.results.reader import RunFile
 
 
@@ -56,6 +56,12 @@ def run_summary(run: RunFile) -> dict:
     metrics_source = "stored"
     if metrics is None:
         metrics, metrics_source = run_metrics(run), "computed from the signals"
+    elif (stored := metrics.get("metrics_version")) != METRICS_VERSION:
+        # another version's definitions (fields missing or meaning otherwise): this one's
+        metrics = run_metrics(run)
+        metrics_source = (f"computed from the signals (the stored ones are of metrics version "
+                          f"{stored if stored is not None else 'unknown'}, this is "
+                          f"{METRICS_VERSION})")
     train = metrics.get("train", {})
     return {
         "file": str(run.path),
@@ -107,6 +113,8 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
         ("solver", str(summary["solver"])),
         ("earthquake start", _num(summary["earthquake_start_s"], ".3g", "s")),
     ]
+    if summary.get("metrics", "stored") != "stored":
+        rows.append(("metrics", summary["metrics"]))
     bridge = summary["bridge"] or {}
     # the spectral peak only under an earthquake, as fig. 4 draws spectra: without one the
     # deck deflects quasi-statically and the peak is the first bin above the search limit

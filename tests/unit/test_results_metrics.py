@@ -7,6 +7,7 @@ import pytest
 
 from cosim.results import RunFile, RunMetadata, RunWriter, layout
 from cosim.results.metrics import (
+    METRICS_VERSION,
     bridge_metrics,
     contact_losses,
     coupling_metrics,
@@ -16,6 +17,7 @@ from cosim.results.metrics import (
     run_metrics,
     wheel_maxima,
 )
+from cosim.results.metrics_store import write_metrics
 from cosim.results.spectra import amplitude_spectrum
 from cosim.results.summary import _length, format_summary, run_summary, summary_rows
 
@@ -264,3 +266,36 @@ def test_lengths_print_in_mm_below_a_metre_and_in_m_from_it():
     """The summary's lengths: three significant figures, never "1e+03 mm"."""
     assert _length(0.017) == "17 mm" and _length(0.9994) == "999 mm"
     assert _length(0.9996) == "1 m" and _length(6.035) == "6.04 m"
+
+
+def test_metrics_of_another_version_are_computed_again(tmp_path):
+    """A run file whose stored metrics are of another metrics version (here: an earlier one
+    without the wheelset entry, or none named) is summarised from its signals with this
+    version's definitions, and the summary says so; stored metrics of this version are
+    used as they are."""
+    n = 200
+    t = np.arange(n) * DT
+    dy = np.zeros((n, 4))
+    dy[150, 1] = 0.012  # 12 mm on wheelset 2 at 0.15 s
+    values = {"bridge/midpoint_uz": np.zeros(n), "bridge/midpoint_ur": np.zeros(n),
+              "vehicle_01/carbody_az": np.zeros((n, 3)), "vehicle_01/carbody_ay": np.zeros((n, 3)),
+              "vehicle_01/P": np.full((n, 8), 60e3), "vehicle_01/Q": np.zeros((n, 8)),
+              "vehicle_01/on_bridge": np.ones((n, 8), bool),
+              "vehicle_01/contact": np.ones((n, 8), bool), "vehicle_01/wheelset_dy": dy}
+    path = _vehicle_run(tmp_path / "run.h5", t, values, np.full(8, 60e3))
+    with RunFile(path) as run:
+        current = run_metrics(run)
+        assert run_summary(run)["metrics"] == "stored"
+    older = {**current, "metrics_version": 1,
+             "train": {k: v for k, v in current["train"].items() if k != "wheelset_lateral"}}
+    for stored, named in ((older, "1"), ({k: v for k, v in older.items()
+                                          if k != "metrics_version"}, "unknown")):
+        write_metrics(path, stored)
+        with RunFile(path) as run:
+            assert run.metrics()["train"].get("wheelset_lateral") is None
+            summary = run_summary(run)
+        assert summary["metrics"] == (f"computed from the signals (the stored ones are of "
+                                      f"metrics version {named}, this is {METRICS_VERSION})")
+        shift = summary["wheelset_lateral"]
+        assert (shift["max_change_m"], shift["change_wheelset"]) == (0.012, 2)
+        assert dict(summary_rows(summary))["metrics"] == summary["metrics"]

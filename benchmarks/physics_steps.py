@@ -10,6 +10,15 @@ shared by the iterations, as in the co-simulation. The slaves are driven in-proc
 save/restore per iteration (the rollback of an implicit scheme): the Python side of an FMI
 call.
 
+The vehicle is also timed as in a coupled run of the paper's train (``vehicle step (10,
+cold)``): ten vehicles stepped in turn, three rounds a macro step, with 4 MB of other memory
+traffic after each round, so that each step starts with little of its data in the caches. It
+costs about a third more than the single vehicle's step, whose data stay cached between its
+calls; that, not the warm figure, is what a coupled run pays.
+
+Each case runs once untimed first (numba loads its compiled kernels from the cache on the
+first calls, about 0.3 s for the vehicle).
+
 With ``--baseline REV`` the same measurements run, in the same invocation and interleaved,
 on the physics packages of git revision REV (extracted to a temporary folder), and the
 ratios baseline/current are printed together with the largest relative difference of the
@@ -80,6 +89,68 @@ def _vehicle_case(contact: str, steps: int, iterations: int) -> tuple[Callable, 
                                wheel.floor_acceleration.ravel()])
 
     return run, lambda: steps * iterations
+
+
+FLEET = 10
+"""Vehicles of the fleet case: the paper's train."""
+
+OTHER_TRAFFIC_MB = 4.0
+"""Memory the fleet case streams through after each round of vehicle steps, standing for the
+bridge step and the master's work between two steps of one vehicle in a coupled run."""
+
+
+def _fleet_case(steps: int, iterations: int) -> tuple[Callable, Callable]:
+    """Ten vehicles stepped in turn, ``iterations`` rounds per macro step (each round's rail
+    inputs a little different, as the coupling iterations' are), with other memory traffic
+    after each round: the conditions of a coupled run, where a vehicle's step finds little of
+    its data (and of its arguments' Python objects) still in the caches. The inputs are
+    formed before the clock starts; the traffic's own time is measured alone and taken
+    off."""
+    from bridge_fmu.parameters import BridgeParameters
+    from vehicle_fmu.contact_data import RailKinematics
+    from vehicle_fmu.model import VehicleModel
+    from vehicle_fmu.parameters import VehicleParameters
+    from vehicle_fmu.track import Alignment
+
+    bridge = BridgeParameters.paper()
+    line = Alignment.circular(bridge.radius, 3000.0, cant=bridge.cant).track(0.0)
+    params = VehicleParameters.load("pioneer")
+    models = [VehicleModel(params, line, 33.33, 400.0 - 25.0 * m) for m in range(FLEET)]
+    starts = [m.equilibrium_state() for m in models]
+    traffic = np.zeros(int(OTHER_TRAFFIC_MB * 2**20 / 8))
+    k = np.arange(8)
+
+    def inputs(n: int, it: int, m: int) -> RailKinematics:
+        phase = np.maximum((n + 1) * H - 0.01 * k - 0.3 * m, 0.0) + 1e-3 * it
+        return RailKinematics(
+            np.column_stack([2e-5 * np.sin(40 * phase), -2e-4 * np.sin(30 * phase)]),
+            np.column_stack([8e-4 * np.cos(40 * phase), -6e-3 * np.cos(30 * phase)]),
+            np.column_stack([-3.2e-2 * np.sin(40 * phase), 0.18 * np.sin(30 * phase)]))
+
+    rails = [[[inputs(n, it, m) for m in range(FLEET)] for it in range(iterations)]
+             for n in range(steps)]
+    ground = [np.array([0.8 * np.sin(9 * t), 0.6 * np.cos(7 * t), 0.3 * np.sin(5 * t)])
+              for t in (np.arange(steps) + 1) * H]
+
+    def touch() -> None:
+        np.add(traffic, 1.0, out=traffic)
+
+    def run() -> np.ndarray:
+        states = list(starts)
+        for n in range(steps):
+            new = list(states)
+            for it in range(iterations):  # as a coupling iteration: every vehicle, then more
+                for m, model in enumerate(models):
+                    new[m], wheel = model.step(states[m], H, rails[n][it][m], ground[n])
+                touch()
+            states = new
+        begin = time.process_time()
+        for _ in range(steps * iterations):
+            touch()
+        run.traffic_s = time.process_time() - begin
+        return np.concatenate([s.q for s in states] + [wheel.force.ravel()])
+
+    return run, lambda: steps * iterations * FLEET
 
 
 def _bridge_points(length: float, n: int):
@@ -196,6 +267,7 @@ def _cases(steps: int, iterations: int) -> dict[str, tuple[Callable, Callable]]:
     return {
         "vehicle step (rigid)": _vehicle_case("rigid", steps, iterations),
         "vehicle step (hertz)": _vehicle_case("hertz", steps, iterations),
+        "vehicle step (10, cold)": _fleet_case(steps, iterations),
         "bridge step (full)": _bridge_case("full", steps, iterations),
         "bridge step (modal 50)": _bridge_case("modal", steps, iterations),
         "rail_compliance (full)": _compliance_case("full", max(1, steps // 10)),
@@ -206,14 +278,16 @@ def _cases(steps: int, iterations: int) -> dict[str, tuple[Callable, Callable]]:
 
 
 def worker(steps: int, iterations: int, repeat: int, out: Path) -> None:
-    """Time every case (best of ``repeat``) and write {case: [µs per call, result]}."""
+    """Time every case (best of ``repeat``, after one untimed run that loads the compiled
+    kernels from numba's cache) and write {case: [µs per call, result]}."""
     results = {}
     for name, (run, calls) in _cases(steps, iterations).items():
+        run()
         best, value = np.inf, None
         for _ in range(repeat):
             begin = time.process_time()
             value = run()
-            best = min(best, time.process_time() - begin)
+            best = min(best, time.process_time() - begin - getattr(run, "traffic_s", 0.0))
         results[name] = [best / calls() * 1e6, value.tolist()]
     out.write_text(json.dumps(results))
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from cosim.results import RunWriter, standard_signals, vehicle_group
 from cosim.results.events import CONTACT_LOSS, CONTACT_LOSS_TABLE, ContactLossEvent
+from cosim.study.wheelset_watch import WheelsetExcursionWatch
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,8 @@ class VehicleSample:
 
 
 class RunSink:
-    """Declares the standard signals of a run and appends samples to its writer.
+    """Declares the standard signals of a run and appends samples to its writer (and warns
+    of a wheelset that has run off the rails, :attr:`wheelsets`).
 
     Parameters
     ----------
@@ -93,6 +95,7 @@ class RunSink:
         if contact_events:
             writer.define_events(CONTACT_LOSS_TABLE)
         self._static_written = False
+        self.wheelsets = WheelsetExcursionWatch()
 
     def declare_static_loads(self, loads: Sequence[np.ndarray]) -> None:
         """Store each vehicle's static wheel loads P_static [N], (8,) each, before the first
@@ -125,7 +128,11 @@ class RunSink:
             with a leading axis of length m (:meth:`VehicleSample.of_block`).
         iterations, residual
             Coupling iterations and final residual of each step, (m,) (co-simulation only).
+
+        A wheelset that has moved more than 50 mm sideways relative to the rails is warned of
+        once (:class:`~cosim.study.wheelset_watch.WheelsetExcursionWatch`).
         """
+        self.wheelsets.check(times_s, [v.wheelset_dy for v in vehicles])
         self.writer.append_block(times_s, self._values(midpoint.T, ground.T, vehicles,
                                                        iterations, residual))
 

@@ -13,7 +13,9 @@ a third party sees the whole list at once:
 - several interface names mapped onto one FMU variable; mapping entries that name no
   variable of the interface being checked;
 - missing capabilities: ``canHandleVariableCommunicationStepSize`` (the study halves a
-  refused step), ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``.
+  refused step), ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``;
+- an FMU of another FMI version than 2.0 (one problem, the variables unchecked: FMI 3.0
+  names its types ``Float64``, ``Int32``, … and has no ``Real``).
 """
 
 from __future__ import annotations
@@ -124,6 +126,15 @@ def _start_problem(expected: InterfaceVariable, entry: VariableMap, found, label
     return ""
 
 
+def _version_problem(model_description: ModelDescription) -> str:
+    """A problem text for an FMU of another FMI version than 2.0, or ``""``."""
+    version = model_description.fmiVersion
+    if version == "2.0":
+        return ""
+    return (f"FMI version {version}: the contact interface is for FMI 2.0 co-simulation FMUs "
+            "(docs/interface.md)")
+
+
 def _capability_problems(model_description: ModelDescription, require_rollback: bool
                          ) -> list[str]:
     cs = model_description.coSimulation
@@ -168,6 +179,9 @@ def interface_problems(
     list of str
         One line per problem; empty when the FMU conforms.
     """
+    version = _version_problem(model_description)
+    if version:  # FMI 3 names its types otherwise: every variable would misfire
+        return [version]
     mapping = mapping or InterfaceMapping()
     problems = _capability_problems(model_description, require_rollback)
     by_name = {v.name: v for v in model_description.modelVariables}
@@ -279,6 +293,9 @@ def check_fmu(
         md = read_model_description(str(path))
     except Exception as exc:  # fmpy raises bare Exceptions for unreadable files
         raise ConfigurationError([f"cannot read the model description: {exc}"], str(path)) from exc
+    version = _version_problem(md)
+    if version:
+        raise ConfigurationError([version], f"{path}: not a conforming FMU")
     if kind == "vehicle":
         expected = vehicle_variables()
     elif kind == "bridge":

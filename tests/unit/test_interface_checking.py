@@ -306,3 +306,32 @@ def test_the_optional_monitoring_outputs(tmp_path, md):
     assert _problems(md, {"floor.ay": "AY"}) == ["missing variable 'AY' (floor.ay) (output Real)"]
     assert _problems(md, {"wheelset[5].dy": "DY5"}) == [
         "mapping entry 'wheelset[5].dy' is not a variable of this interface"]
+
+
+FMI3_VEHICLE = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="v3" instantiationToken="{0}">
+  <CoSimulation modelIdentifier="v3" canHandleVariableCommunicationStepSize="true"
+                canGetAndSetFMUState="true" canSerializeFMUState="true"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Float64 name="wheel[1].Fz" valueReference="1" causality="output" variability="continuous"/>
+    <Int32 name="n_contacts" valueReference="2" causality="structuralParameter"
+           variability="fixed" start="8"/>
+  </ModelVariables>
+  <ModelStructure><Output valueReference="1"/></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+@pytest.mark.parametrize("kind", ["vehicle", "bridge"])
+def test_an_fmi3_fmu_is_refused_for_its_version(tmp_path, kind):
+    """FMI 3.0 names its types Float64, Int32, ...: the interface (FMI 2.0) is not checked
+    variable by variable, which would report every variable's type; one problem says why."""
+    path = tmp_path / "modelDescription.xml"
+    path.write_text(FMI3_VEHICLE, encoding="utf-8")
+    with pytest.raises(ConfigurationError) as info:
+        check_fmu(path, kind)
+    assert info.value.problems == ["FMI version 3.0: the contact interface is for FMI 2.0 "
+                                   "co-simulation FMUs (docs/interface.md)"]
+    md = read_model_description(str(path))
+    assert interface_problems(md, vehicle_variables()) == info.value.problems

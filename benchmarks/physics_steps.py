@@ -12,9 +12,9 @@ call.
 
 The vehicle is also timed as in a coupled run of the paper's train (``vehicle step (10,
 cold)``): ten vehicles stepped in turn, three rounds a macro step, with 4 MB of other memory
-traffic after each round, so that each step starts with little of its data in the caches. It
-costs about a third more than the single vehicle's step, whose data stay cached between its
-calls; that, not the warm figure, is what a coupled run pays.
+traffic after each round (not timed), so that each step starts with less of its data in the
+caches. It costs about a tenth more than the single vehicle's step, whose data stay cached
+between its calls.
 
 Each case runs once untimed first (numba loads its compiled kernels from the cache on the
 first calls, about 0.3 s for the vehicle).
@@ -104,8 +104,8 @@ def _fleet_case(steps: int, iterations: int) -> tuple[Callable, Callable]:
     inputs a little different, as the coupling iterations' are), with other memory traffic
     after each round: the conditions of a coupled run, where a vehicle's step finds little of
     its data (and of its arguments' Python objects) still in the caches. The inputs are
-    formed before the clock starts; the traffic's own time is measured alone and taken
-    off."""
+    formed beforehand and only the rounds of vehicle steps are timed (``run.timed_s``), not
+    the traffic between them."""
     from bridge_fmu.parameters import BridgeParameters
     from vehicle_fmu.contact_data import RailKinematics
     from vehicle_fmu.model import VehicleModel
@@ -137,17 +137,18 @@ def _fleet_case(steps: int, iterations: int) -> tuple[Callable, Callable]:
 
     def run() -> np.ndarray:
         states = list(starts)
+        clock = time.process_time
+        stepping = 0.0
         for n in range(steps):
             new = list(states)
             for it in range(iterations):  # as a coupling iteration: every vehicle, then more
+                begin = clock()
                 for m, model in enumerate(models):
                     new[m], wheel = model.step(states[m], H, rails[n][it][m], ground[n])
+                stepping += clock() - begin
                 touch()
             states = new
-        begin = time.process_time()
-        for _ in range(steps * iterations):
-            touch()
-        run.traffic_s = time.process_time() - begin
+        run.timed_s = stepping
         return np.concatenate([s.q for s in states] + [wheel.force.ravel()])
 
     return run, lambda: steps * iterations * FLEET
@@ -287,7 +288,8 @@ def worker(steps: int, iterations: int, repeat: int, out: Path) -> None:
         for _ in range(repeat):
             begin = time.process_time()
             value = run()
-            best = min(best, time.process_time() - begin - getattr(run, "traffic_s", 0.0))
+            elapsed = time.process_time() - begin
+            best = min(best, getattr(run, "timed_s", elapsed))
         results[name] = [best / calls() * 1e6, value.tolist()]
     out.write_text(json.dumps(results))
 

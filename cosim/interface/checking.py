@@ -21,6 +21,8 @@ a third party sees the whole list at once:
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal, NamedTuple
@@ -126,13 +128,34 @@ def _start_problem(expected: InterfaceVariable, entry: VariableMap, found, label
     return ""
 
 
-def _version_problem(model_description: ModelDescription) -> str:
-    """A problem text for an FMU of another FMI version than 2.0, or ``""``."""
-    version = model_description.fmiVersion
+def _version_problem(model_description: ModelDescription | None,
+                     version: str | None = None) -> str:
+    """A problem text for an FMU of another FMI version than 2.0 (of ``model_description``,
+    or the ``version`` given), or ``""``."""
+    if version is None:
+        version = model_description.fmiVersion
     if version == "2.0":
         return ""
     return (f"FMI version {version}: the contact interface is for FMI 2.0 co-simulation FMUs "
             "(docs/interface.md)")
+
+
+def _declared_version(path: Path) -> str | None:
+    """The ``fmiVersion`` attribute of the model description of an ``.fmu`` file, an unzipped
+    folder or a ``modelDescription.xml`` (read before FMPy validates the file against the
+    schema of its version, which a description of another version may fail), or ``None``
+    when it cannot be read (FMPy's reading then says why)."""
+    try:
+        if path.is_dir():
+            text = (path / "modelDescription.xml").read_bytes()
+        elif zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                text = archive.read("modelDescription.xml")
+        else:
+            text = path.read_bytes()
+        return ET.fromstring(text).get("fmiVersion")
+    except (OSError, KeyError, ET.ParseError, zipfile.BadZipFile):
+        return None
 
 
 def _capability_problems(model_description: ModelDescription, require_rollback: bool
@@ -207,6 +230,8 @@ def interface_problems(
             if not var.optional or var.name in mapping.entries:
                 problems.append(f"missing variable {label} ({var.causality} {var.type})")
             continue
+        if var.monitor and found.causality != var.causality and var.name not in mapping.entries:
+            continue  # a variable of its own under the monitor's name, not the monitor
         users.setdefault((found.type, found.valueReference), []).append(var.name)
         causality_ok = found.causality == var.causality
         if not causality_ok:
@@ -219,7 +244,10 @@ def interface_problems(
                             f"{var.variability!r}")
         unit_text = ""
         if var.type == "Real":
-            unit_text = _unit_problem(var, entry, declared_unit(found), fmu_units)
+            declared = declared_unit(found)
+            if var.monitor and declared is None and entry.unit is None:
+                declared = var.unit  # a monitor without a unit is taken to be in the SI one
+            unit_text = _unit_problem(var, entry, declared, fmu_units)
             if unit_text:
                 problems.append(unit_text)
         if not causality_ok:
@@ -289,6 +317,10 @@ def check_fmu(
     ConfigurationError
         Listing every problem, naming the file.
     """
+    declared = _declared_version(Path(path))
+    version = "" if declared is None else _version_problem(None, declared)
+    if version:
+        raise ConfigurationError([version], f"{path}: not a conforming FMU")
     try:
         md = read_model_description(str(path))
     except Exception as exc:  # fmpy raises bare Exceptions for unreadable files

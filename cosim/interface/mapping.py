@@ -185,9 +185,9 @@ _KEY_FIELDS: dict[str, tuple[int, tuple[str, ...]]] = {
 }
 """Per key placeholder: how many entries it expands to (1..n) and the FMU-name fields."""
 
-_INDEXED = {"w": "wheelset", "p": "floor"}
-"""The variable group whose index ``{w}`` and ``{p}`` stand for (``{k}`` counts the wheels
-of a vehicle and the contact slots of a bridge mapping alike)."""
+_INDEXED = {"k": ("wheel", "contact"), "w": ("wheelset",), "p": ("floor",)}
+"""The variable groups whose index each key placeholder stands for (``{k}``: the wheels of a
+vehicle and the contact slots of a bridge alike)."""
 
 
 def _fields(placeholder: str, i: int) -> dict[str, int | str]:
@@ -218,11 +218,6 @@ def _expand(key: str, entry: VariableMap, problems: list[str]) -> list[tuple[str
         return [(key, entry)]
     placeholder = placeholders[0]
     count, allowed = _KEY_FIELDS[placeholder]
-    indexed = _INDEXED.get(placeholder)
-    if indexed is not None and f"{indexed}[{{{placeholder}}}]" not in key:
-        problems.append(f"{key!r}: {{{placeholder}}} stands for the index of "
-                        f"{indexed}[{{{placeholder}}}]")
-        return []
     out = []
     for i in range(1, count + 1):
         fields = _fields(placeholder, i)
@@ -238,6 +233,11 @@ def _expand(key: str, entry: VariableMap, problems: list[str]) -> list[tuple[str
                             f"{{{placeholder}}} = {i}: {interface_name!r})")
             return []
         out.append((interface_name, VariableMap(name, entry.unit, entry.scale, entry.offset)))
+    groups = [f"{group}[{{{placeholder}}}]" for group in _INDEXED[placeholder]]
+    if not any(g in key for g in groups):
+        problems.append(f"{key!r}: {{{placeholder}}} stands for the index of "
+                        f"{' or '.join(groups)}")
+        return []
     return out
 
 

@@ -89,6 +89,11 @@ class InterfaceVariable:
         version 1.1 of the interface, and the vehicle's monitoring outputs that a study
         records, :func:`vehicle_monitors`); when declared, it must be declared as the
         interface says.
+    monitor
+        A monitoring output a study records when present (:func:`vehicle_monitors`): one
+        declared without a unit is taken to be in the interface unit (as the parameters of
+        ``docs/interface.md`` §2.1), and one declared with another causality is not the
+        monitor (the study reads outputs only) unless a mapping names it.
     """
 
     name: str
@@ -99,6 +104,7 @@ class InterfaceVariable:
     start: float | None = None
     independent: bool = False
     optional: bool = False
+    monitor: bool = False
 
     @property
     def variability(self) -> str:
@@ -174,20 +180,21 @@ def vehicle_monitors(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVaria
     the rear bogie) [m/s², components in T], and each wheelset's lateral position relative to
     the rails under it ``wheelset[1..n_wheels/2].dy`` [m, y_T].
 
-    They are optional; an FMU that declares one declares it as an output in this unit, or
-    maps it (§7), so that the run file does not record, say, millimetres as metres.
+    They are optional; an FMU that declares one as an output declares it in this unit (or
+    without a unit, taken to be this one), or maps it (§7), so that the run file does not
+    record, say, millimetres as metres.
     """
     floor = [("floor", "centre")] + [(f"floor[{p}]", where) for p, where in zip(
         range(1, FLOOR_POINTS + 1), ("above the front bogie", "centre", "above the rear bogie"),
         strict=True)]
     out = [InterfaceVariable(f"{point}.a{c}", "output", "Real", "m/s2",
                              f"car-body floor acceleration {where}, {c}_T component",
-                             optional=True)
+                             optional=True, monitor=True)
            for point, where in floor for c in "yz"]
     out += [InterfaceVariable(f"wheelset[{w}].dy", "output", "Real", "m",
                               "lateral position of the wheelset relative to the rails under it "
                               "(its lateral coordinate less the mean uy of its two wheels), y_T",
-                              optional=True)
+                              optional=True, monitor=True)
             for w in range(1, n_wheels // 2 + 1)]
     return tuple(out)
 
@@ -261,6 +268,7 @@ def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:
 def _name_patterns() -> frozenset[str]:
     """Every interface name with its wheel, slot, wheelset or floor-point index replaced by
     ``[#]``."""
+    # two wheels: the smallest vehicle with a wheelset, for the name of wheelset[1].dy
     names = {v.name for v in (*vehicle_variables(2), *bridge_variables(1))}
     return frozenset(n.replace("[1]", "[#]") for n in names)
 

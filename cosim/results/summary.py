@@ -40,7 +40,9 @@ def _vehicle_peaks(vehicle: dict) -> dict:
 
 
 def run_summary(run: RunFile) -> dict:
-    """Summary of a run (stored metrics, or metrics computed from the signals if absent).
+    """Summary of a run: its stored metrics, or metrics computed from the signals when none
+    are stored or the stored ones are of another ``metrics_version`` (``metrics`` says
+    which).
 
     Keys: ``file``, ``status``, ``error``, ``record_label``, ``case``, ``solver``,
     ``earthquake_start_s``, ``step_s``, ``samples``, ``macro_steps``, ``wall_time_s``,
@@ -50,7 +52,8 @@ def run_summary(run: RunFile) -> dict:
     largest change of a wheelset's lateral position relative to the rails [m], vehicle,
     wheelset, time; its largest |value| and the start values), ``vehicles`` (the same peaks
     per vehicle), ``contact`` (loss events),
-    ``coupling`` (mean and max iterations).
+    ``coupling`` (mean and max iterations), ``metrics`` (``"stored"`` or how they were
+    computed).
     """
     metrics = run.metrics()
     metrics_source = "stored"

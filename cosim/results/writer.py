@@ -294,7 +294,9 @@ class RunWriter:
             Message of the failure (stored as the root attribute ``error``).
         metrics
             Metrics to store in ``/metrics``; by default they are computed from the file
-            (:func:`cosim.results.metrics.run_metrics`) for a completed run.
+            (:func:`cosim.results.metrics.run_metrics`) for a completed run. Summaries use
+            stored metrics only when their ``metrics_version`` is this release's
+            (:func:`cosim.results.summary.run_summary`).
         wall_time_s
             Wall time of the run [s]; by default the time since the writer was created.
         """

@@ -71,7 +71,7 @@ class VehicleSample:
 
 class RunSink:
     """Declares the standard signals of a run and appends samples to its writer (and warns
-    of a wheelset that has run off the rails, :attr:`wheelsets`).
+    of a wheelset that has run off the rails, :attr:`wheelset_watch`).
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ class RunSink:
         if contact_events:
             writer.define_events(CONTACT_LOSS_TABLE)
         self._static_written = False
-        self.wheelsets = WheelsetExcursionWatch()
+        self.wheelset_watch = WheelsetExcursionWatch()
 
     def declare_static_loads(self, loads: Sequence[np.ndarray]) -> None:
         """Store each vehicle's static wheel loads P_static [N], (8,) each, before the first
@@ -132,7 +132,7 @@ class RunSink:
         A wheelset that has moved more than 50 mm sideways relative to the rails is warned of
         once (:class:`~cosim.study.wheelset_watch.WheelsetExcursionWatch`).
         """
-        self.wheelsets.check(times_s, [v.wheelset_dy for v in vehicles])
+        self.wheelset_watch.check(times_s, [v.wheelset_dy for v in vehicles])
         self.writer.append_block(times_s, self._values(midpoint.T, ground.T, vehicles,
                                                        iterations, residual))
 

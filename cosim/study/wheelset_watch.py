@@ -24,10 +24,11 @@ __all__ = ["EXCURSION_WARNING_M", "WheelsetExcursionWatch"]
 
 log = logging.getLogger(__name__)
 
-EXCURSION_WARNING_M = LATERAL_CHANGES_M[-1]
+EXCURSION_WARNING_M = 0.05
 """Change of a wheelset's lateral position from the start [m] that is warned of: 50 mm, the
 larger of the changes whose first passing the metrics report, several times any flange
 clearance."""
+assert EXCURSION_WARNING_M in LATERAL_CHANGES_M  # the summary reports the same passing
 
 
 class WheelsetExcursionWatch:
@@ -40,6 +41,7 @@ class WheelsetExcursionWatch:
     def __init__(self) -> None:
         self._start: np.ndarray | None = None
         self.warned = False
+        """Whether the warning has been given (the watch is silent from then on)."""
 
     def check(self, times_s: np.ndarray, wheelset_dy: Sequence[np.ndarray]) -> None:
         """Look at a block of samples: analysis times τ (m,) [s] and, per vehicle from the

@@ -281,17 +281,26 @@ def _with_monitors(tmp_path, monitors, name):
 
 def test_the_optional_monitoring_outputs(tmp_path, md):
     """The outputs a study records (floor accelerations, wheelset positions, §2.1) may be
-    left out, as the C vehicle does; declared, each must be an output in the interface unit
-    or be mapped: a wheelset position in mm would otherwise be recorded as metres."""
+    left out, as the C vehicle does; declared as outputs, each must be in the interface unit
+    (none declared: taken to be in it, as the §2.1 parameters) or be mapped: a wheelset
+    position in mm would otherwise be recorded as metres. A variable of another causality
+    under a monitor's name is not the monitor (the study reads outputs only), unless a
+    mapping names it."""
     assert not any(v.name.startswith(("floor", "wheelset")) for v in md.modelVariables)
     declared = _with_monitors(tmp_path, [
         ("wheelset[1].dy", "m", "output"), ("wheelset[2].dy", "mm", "output"),
         ("wheelset[3].dy", None, "output"), ("floor.az", "m/s2", "output"),
-        ("floor[2].ay", "m/s2", "input")], "monitors.xml")
+        ("floor[2].ay", "m/s2", "local"), ("floor[3].ay", None, "output")], "monitors.xml")
     assert _problems(declared) == [
-        "'floor[2].ay': causality 'input', expected 'output'",
-        "'wheelset[2].dy' (wheelset[2].dy): unit 'mm', expected 'm'",
-        "'wheelset[3].dy' (wheelset[3].dy): no unit, expected 'm'"]
+        "'wheelset[2].dy' (wheelset[2].dy): unit 'mm', expected 'm'"]
+    assert _problems(declared, {"floor[2].ay": "floor[2].ay"}) == [
+        "'floor[2].ay': causality 'local', expected 'output'",
+        "'wheelset[2].dy' (wheelset[2].dy): unit 'mm', expected 'm'"]
+    # a conversion needs the unit it converts from
+    assert _problems(declared, {"wheelset[3].dy": {"name": "wheelset[3].dy",
+                                                   "scale": 1e-3}})[1] == (
+        "'wheelset[3].dy' (wheelset[3].dy): scale 0.001 on a variable in the interface unit "
+        "'m' (no conversion: expected 1)")
     # mapped: the millimetres converted, the names of another FMU
     vendor = _with_monitors(tmp_path, [(f"DY{w}", "mm", "output") for w in range(1, 5)]
                             + [(f"AZ{p}", "m/s2", "output") for p in range(1, 4)],
@@ -335,3 +344,12 @@ def test_an_fmi3_fmu_is_refused_for_its_version(tmp_path, kind):
                                    "co-simulation FMUs (docs/interface.md)"]
     md = read_model_description(str(path))
     assert interface_problems(md, vehicle_variables()) == info.value.problems
+    # one that FMPy's schema of its version refuses says the same (FMI 1.0 here)
+    old = tmp_path / "v1" / "modelDescription.xml"
+    old.parent.mkdir()
+    old.write_text('<?xml version="1.0"?><fmiModelDescription fmiVersion="1.0" '
+                   'modelName="v1"/>', encoding="utf-8")
+    with pytest.raises(ConfigurationError) as info:
+        check_fmu(old.parent, kind)
+    assert info.value.problems == ["FMI version 1.0: the contact interface is for FMI 2.0 "
+                                   "co-simulation FMUs (docs/interface.md)"]

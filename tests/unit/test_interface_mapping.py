@@ -84,7 +84,8 @@ def test_valid_mapping_still_expands():
 
 def test_wheelset_and_floor_point_keys_expand():
     """``{w}`` expands a key over the four wheelsets and ``{p}`` over the three floor
-    points, each with its own field in the FMU name; they stand only for those indices."""
+    points, each with its own field in the FMU name; each placeholder stands only for its
+    own index (``{k}`` for a wheel's or a contact slot's)."""
     mapping = InterfaceMapping.from_dict({"variables": {
         "wheelset[{w}].dy": {"name": "dy_{w}", "unit": "mm", "scale": 1e-3},
         "floor[{p}].az": "acc_z_{p}"}})
@@ -95,6 +96,8 @@ def test_wheelset_and_floor_point_keys_expand():
     for key, name, problem in (
             ("wheel[{w}].Fz", "F{w}", "'wheel[{w}].Fz': {w} stands for the index of "
                                       "wheelset[{w}]"),
+            ("wheelset[{k}].dy", "D{k}", "'wheelset[{k}].dy': {k} stands for the index of "
+                                         "wheel[{k}] or contact[{k}]"),
             ("floor[{p}].a{k}", "A", "'floor[{p}].a{k}': one placeholder per key, got {k}, "
                                      "{p}"),
             ("wheelset[{w}].dy", "dy_{k}", "'wheelset[{w}].dy': malformed FMU name 'dy_{k}' "
@@ -102,3 +105,19 @@ def test_wheelset_and_floor_point_keys_expand():
         with pytest.raises(ConfigurationError) as info:
             InterfaceMapping.from_dict({"variables": {key: name}})
         assert info.value.problems == [problem]
+
+
+def test_mapped_monitors_become_aliases_in_si_units():
+    """What a study presents to the master for a mapped vehicle (``VehicleFmu.aliases``): a
+    wheelset position in mm under the FMU's name becomes ``wheelset[w].dy`` in m, a floor
+    acceleration under another name keeps its unit; unmapped monitors need no alias."""
+    from cosim.interface import vehicle_variables
+    from cosim.master.aliases import VariableAlias
+
+    mapping = InterfaceMapping.from_dict({"variables": {
+        "wheelset[{w}].dy": {"name": "DY{w}", "unit": "mm", "scale": 1e-3},
+        "floor[{p}].az": "AZ{p}"}})
+    aliases = mapping.aliases(vehicle_variables())
+    assert aliases["wheelset[2].dy"] == VariableAlias("DY2", "m", 1e-3, 0.0)
+    assert aliases["floor[3].az"] == VariableAlias("AZ3", "m/s2", 1.0, 0.0)
+    assert "floor.az" not in aliases and len(aliases) == 7

@@ -20,11 +20,13 @@ LOGGER = "cosim.study.wheelset_watch"
 
 def _blocks(n_vehicles=3, m=80):
     """Two blocks of m samples 10 ms apart: every wheelset 30 mm off the rail centre at the
-    start (the curving offset); from sample m + 10 on, vehicle 2's wheelset 3 moves out by
-    1 mm a sample, so that its change first exceeds 50 mm (51 mm) at sample m + 60."""
+    start (the curving offset); from sample 60 on, in the first block, vehicle 2's wheelset 3
+    moves out by 1 mm a sample, so that its change from the start first exceeds 50 mm (51 mm)
+    at sample 110, in the second block (whose first sample is 21 mm off the start: a watch
+    taking each block's first sample as the start would warn later)."""
     t = np.arange(2 * m) * 0.01
     dy = np.full((2 * m, n_vehicles, 4), 0.03)
-    dy[m + 10:, 1, 2] += 1e-3 * np.arange(1, m - 10 + 1)
+    dy[60:, 1, 2] += 1e-3 * np.arange(1, 2 * m - 60 + 1)
     return t, dy
 
 
@@ -35,10 +37,9 @@ def test_one_warning_at_the_first_passing(caplog):
         for block in (slice(0, 80), slice(80, 160)):
             watch.check(t[block], [dy[block, v] for v in range(3)])
     (record,) = caplog.records
-    # sample 80 + 60 = 140, τ = 1.40 s
     assert record.getMessage().startswith(
         "vehicle_02: wheelset 3 has moved 51.0 mm sideways relative to the rails since the "
-        "start (τ = 1.400 s)")
+        "start (τ = 1.100 s)")
     assert watch.warned
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger=LOGGER):

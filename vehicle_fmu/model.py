@@ -224,6 +224,8 @@ class VehicleModel:
         self._suspension_cache: dict[tuple[float, float], SuspensionForces] = {}
         self._uniform_cache: dict[tuple[float, float, float], list] = {}
         self._kernel_dof = np.ascontiguousarray(self.layout.dof, dtype=np.int64)
+        self._wheelset_y = np.array([self.layout.slot_of(int(b), "y")
+                                     for b in self.layout.wheelsets])
         slot_body, slot = np.divmod(lay.dof, 6)
         same = slot_body[:, None] == slot_body[None, :]
         r38, c38 = np.nonzero(same)
@@ -793,11 +795,7 @@ class VehicleModel:
         millimetres a side (about 3–9 mm). It measures how far the model runs from the wheel
         it stands for.
         """
-        indices = self.__dict__.get("_wheelset_y")
-        if indices is None:  # built on first use
-            indices = self._wheelset_y = np.array(
-                [self.layout.slot_of(int(b), "y") for b in self.layout.wheelsets])
-        y = state.q[indices]
+        y = state.q[self._wheelset_y]
         if rail is None:
             return y
         u_y = np.asarray(rail.u)[:, 0]

@@ -128,12 +128,8 @@ def _start_problem(expected: InterfaceVariable, entry: VariableMap, found, label
     return ""
 
 
-def _version_problem(model_description: ModelDescription | None,
-                     version: str | None = None) -> str:
-    """A problem text for an FMU of another FMI version than 2.0 (of ``model_description``,
-    or the ``version`` given), or ``""``."""
-    if version is None:
-        version = model_description.fmiVersion
+def _version_problem(version: str) -> str:
+    """A problem text for an FMU of FMI version ``version`` other than 2.0, or ``""``."""
     if version == "2.0":
         return ""
     return (f"FMI version {version}: the contact interface is for FMI 2.0 co-simulation FMUs "
@@ -202,7 +198,7 @@ def interface_problems(
     list of str
         One line per problem; empty when the FMU conforms.
     """
-    version = _version_problem(model_description)
+    version = _version_problem(model_description.fmiVersion)
     if version:  # FMI 3 names its types otherwise: every variable would misfire
         return [version]
     mapping = mapping or InterfaceMapping()
@@ -318,15 +314,13 @@ def check_fmu(
         Listing every problem, naming the file.
     """
     declared = _declared_version(Path(path))
-    version = "" if declared is None else _version_problem(None, declared)
-    if version:
+    if declared is not None and (version := _version_problem(declared)):
         raise ConfigurationError([version], f"{path}: not a conforming FMU")
     try:
         md = read_model_description(str(path))
     except Exception as exc:  # fmpy raises bare Exceptions for unreadable files
         raise ConfigurationError([f"cannot read the model description: {exc}"], str(path)) from exc
-    version = _version_problem(md)
-    if version:
+    if declared is None and (version := _version_problem(md.fmiVersion)):
         raise ConfigurationError([version], f"{path}: not a conforming FMU")
     if kind == "vehicle":
         expected = vehicle_variables()

@@ -52,20 +52,17 @@ def project_fmus(n_wheels: int) -> tuple[Path, Path]:
 
 
 STUDY_PARAMETERS = {
-    "speed": "running speed [m/s]",
-    "s_front0": "arc length of this vehicle's front end at t = 0 along its track, from the "
-                "bridge start [m] (negative on the approach)",
-    "track": "index j of the track (Integer)",
-    "bridge_length": "arc length of the track on the bridge [m] (on_bridge for 0 <= s <= it)",
+    "speed": ("Real", "m/s", "running speed [m/s]"),
+    "s_front0": ("Real", "m", "arc length of this vehicle's front end at t = 0 along its "
+                 "track, from the bridge start [m] (negative on the approach)"),
+    "track": ("Integer", None, "index j of the track"),
+    "bridge_length": ("Real", "m", "arc length of the track on the bridge [m] (on_bridge for "
+                      "0 <= s <= it)"),
 }
 """The parameters a study sets on a vehicle FMU given by ``train.vehicle_fmu``, each only when
 the FMU declares it (``docs/interface.md`` §2.1); the FMU's other parameters keep their
-start values."""
-
-STUDY_PARAMETER_TYPES = {"speed": ("Real", "m/s"), "s_front0": ("Real", "m"),
-                         "track": ("Integer", None), "bridge_length": ("Real", "m")}
-"""FMI type and unit of each of :data:`STUDY_PARAMETERS` (a Real declared without a unit is
-taken to be in this one)."""
+start values. Per name its FMI type, unit (a Real declared without a unit is taken to be in
+it) and meaning."""
 
 
 def _parameter_problems(md: ModelDescription) -> list[str]:
@@ -73,9 +70,9 @@ def _parameter_problems(md: ModelDescription) -> list[str]:
     unit (the study would set values it reads otherwise)."""
     problems = []
     for v in md.modelVariables:
-        if v.causality != "parameter" or v.name not in STUDY_PARAMETER_TYPES:
+        if v.causality != "parameter" or v.name not in STUDY_PARAMETERS:
             continue
-        kind, unit = STUDY_PARAMETER_TYPES[v.name]
+        kind, unit, _ = STUDY_PARAMETERS[v.name]
         found = declared_unit(v)
         if v.type != kind:
             problems.append(f"parameter {v.name!r} is {v.type}, the study sets it as {kind}")

@@ -62,22 +62,39 @@ _MONITORS = (("body.z", "m", "car-body bounce at its centre"),
 
 NameMap = Callable[[str], str]
 
+_STUDY_PARAMETERS = frozenset({"speed", "s_front0", "track", "bridge_length"})
+"""The parameters a study sets (``docs/interface.md`` §2.1), renamed by ``names``."""
 
-def c_vehicle_variables(names: NameMap | None = None, force_unit: str = "N") -> list[FmuVariable]:
+_POSITIONS = frozenset({"s_front0", "bridge_length"})
+"""The parameters declared in ``length_unit``."""
+
+_LENGTH_SCALE = {"m": 1.0, "mm": 1.0e-3}
+"""Metres per unit of the position parameters (compiled in)."""
+
+
+def c_vehicle_variables(names: NameMap | None = None, force_unit: str = "N",
+                        length_unit: str = "m") -> list[FmuVariable]:
     """Return the C FMU's variable table.
 
     Parameters
     ----------
     names
-        Renames interface variables (a third-party naming); identity when ``None``.
+        Renames interface variables and the parameters a study sets (a third-party
+        naming); identity when ``None``.
     force_unit
         Unit of the force outputs, ``"N"`` or ``"kN"`` (compiled in as a scale factor).
+    length_unit
+        Unit of the parameters ``s_front0`` and ``bridge_length``, ``"m"`` or ``"mm"``
+        (compiled in as a scale factor; their defaults converted).
     """
     rename = names or (lambda n: n)
     out: list[FmuVariable] = []
     vr = 0
     for name, default, unit, text in C_VEHICLE_PARAMETERS:
-        out.append(FmuVariable(name, "Real", "parameter", "fixed", vr, default, unit, text))
+        if name in _POSITIONS:
+            default, unit = default / _LENGTH_SCALE[length_unit], length_unit
+        out.append(FmuVariable(rename(name) if name in _STUDY_PARAMETERS else name, "Real",
+                               "parameter", "fixed", vr, default, unit, text))
         vr += 1
     for k in range(1, WHEELS_PER_VEHICLE + 1):
         for q, unit in _RAIL:
@@ -97,7 +114,7 @@ def c_vehicle_variables(names: NameMap | None = None, force_unit: str = "N") -> 
     for name, unit, text in _MONITORS:
         out.append(FmuVariable(name, "Real", "output", "continuous", vr, None, unit, text))
         vr += 1
-    out.append(FmuVariable("track", "Integer", "parameter", "fixed", 0, 1, None,
+    out.append(FmuVariable(rename("track"), "Integer", "parameter", "fixed", 0, 1, None,
                            "index j of the track the vehicle runs on"))
     for k in range(1, WHEELS_PER_VEHICLE + 1):
         out.append(FmuVariable(rename(wheel_name(k, "track")), "Integer", "output", "discrete",
@@ -108,7 +125,8 @@ def c_vehicle_variables(names: NameMap | None = None, force_unit: str = "N") -> 
     return out
 
 
-def _header(variables: list[FmuVariable], guid: str, force_unit: str) -> str:
+def _header(variables: list[FmuVariable], guid: str, force_unit: str, length_unit: str
+            ) -> str:
     n_par = len(C_VEHICLE_PARAMETERS)
     wheel_in = n_par
     ground = wheel_in + 6 * WHEELS_PER_VEHICLE
@@ -139,9 +157,10 @@ def _header(variables: list[FmuVariable], guid: str, force_unit: str) -> str:
         "#define VR_WHEEL_TRACK(k) (k)",
         "#define VR_WHEEL_ON_BRIDGE(k) ((k) - 1)",
         f"#define FORCE_OUTPUT_SCALE {1e-3 if force_unit == 'kN' else 1.0!r}",
+        f"#define LENGTH_PARAMETER_SCALE {_LENGTH_SCALE[length_unit]!r}",
         "#define TRACK_DEFAULT 1",
         "#define REAL_DEFAULTS { "
-        + ", ".join(f"{{{vr}, {d!r}}}" for vr, (_, d, *_r) in enumerate(C_VEHICLE_PARAMETERS))
+        + ", ".join(f"{{{v.value_reference}, {v.start!r}}}" for v in variables[:n_par])
         + " }",
         "#endif",
     ]
@@ -161,6 +180,7 @@ def build_c_vehicle(
     force_unit: str = "N",
     edit_variables: Callable[[list[FmuVariable]], list[FmuVariable]] | None = None,
     compiler: str = "gcc",
+    length_unit: str = "m",
 ) -> Path:
     """Compile the C vehicle FMU and write it to ``out`` (a ``.fmu`` path).
 
@@ -168,7 +188,7 @@ def build_c_vehicle(
     ----------
     out
         The FMU file to write (its folder is created).
-    names, force_unit
+    names, force_unit, length_unit
         See :func:`c_vehicle_variables` (the third-party variants used in tests).
     edit_variables
         Changes the variable table before the model description is written (tests of
@@ -188,16 +208,18 @@ def build_c_vehicle(
     """
     if force_unit not in ("N", "kN"):
         raise ConfigurationError([f"force unit {force_unit!r} is not N or kN"], "vehicle_c")
+    if length_unit not in _LENGTH_SCALE:
+        raise ConfigurationError([f"length unit {length_unit!r} is not m or mm"], "vehicle_c")
     if shutil.which(compiler) is None:
         raise ConfigurationError([f"C compiler {compiler!r} not found"], "vehicle_c")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     guid = "{" + str(uuid.uuid4()) + "}"
-    variables = c_vehicle_variables(names, force_unit)
+    variables = c_vehicle_variables(names, force_unit, length_unit)
     rename = names or (lambda n: n)
     with tempfile.TemporaryDirectory(prefix="cosim_vehicle_c_") as tmp:
         tmp_path = Path(tmp)
-        (tmp_path / "vehicle_c_vrs.h").write_text(_header(variables, guid, force_unit))
+        (tmp_path / "vehicle_c_vrs.h").write_text(_header(variables, guid, force_unit, length_unit))
         library = tmp_path / f"{MODEL_IDENTIFIER}.so"
         headers = Path(fmpy.__file__).parent / "c-code"
         command = [compiler, "-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra",

@@ -19,6 +19,7 @@ from cosim.interface.variables import (
     bridge_variables,
     contact_name,
     vehicle_monitors,
+    vehicle_parameters,
     vehicle_variables,
     wheel_name,
 )
@@ -34,6 +35,7 @@ __all__ = [
     "contact_name",
     "interface_problems",
     "vehicle_monitors",
+    "vehicle_parameters",
     "vehicle_variables",
     "wheel_name",
 ]

@@ -3,9 +3,10 @@
 Every problem is collected and reported in one :class:`cosim.errors.ConfigurationError`, so
 a third party sees the whole list at once:
 
-- a missing variable, a wrong causality, variability or type, a vehicle input whose start
-  value is not 0, a vehicle running-position output (``s``, ``v``, ``track``,
-  ``on_bridge``) that does not declare ``dependencies=""``;
+- a missing variable, a wrong causality, variability or type (the optional ones when
+  declared: the rail's ``vx`` and ``yaw``, the monitoring outputs and the parameters a study
+  sets), a vehicle input whose start value is not 0, a vehicle running-position output
+  (``s``, ``v``, ``track``, ``on_bridge``) that does not declare ``dependencies=""``;
 - a wrong unit, a unit that cannot be converted to the interface unit, a mapping scale or
   offset that does not convert the FMU's unit (the unit's ``BaseUnit`` ``factor`` and
   ``offset`` from the FMU's own ``UnitDefinitions``, else the built-in table; a unit known
@@ -226,8 +227,9 @@ def interface_problems(
             if not var.optional or var.name in mapping.entries:
                 problems.append(f"missing variable {label} ({var.causality} {var.type})")
             continue
-        if var.monitor and found.causality != var.causality and var.name not in mapping.entries:
-            continue  # a variable of its own under the monitor's name, not the monitor
+        if (var.study_use and found.causality != var.causality
+                and var.name not in mapping.entries):
+            continue  # a variable of its own under the name, not the one the study uses
         users.setdefault((found.type, found.valueReference), []).append(var.name)
         causality_ok = found.causality == var.causality
         if not causality_ok:
@@ -235,14 +237,14 @@ def interface_problems(
         if found.type != var.type:
             problems.append(f"{label}: type {found.type}, expected {var.type}")
             continue
-        if found.variability != var.variability:
+        if found.variability not in var.variabilities:
             problems.append(f"{label}: variability {found.variability!r}, expected "
-                            f"{var.variability!r}")
+                            f"{' or '.join(map(repr, var.variabilities))}")
         unit_text = ""
         if var.type == "Real":
             declared = declared_unit(found)
-            if var.monitor and declared is None and entry.unit is None:
-                declared = var.unit  # a monitor without a unit is taken to be in the SI one
+            if var.study_use and declared is None and entry.unit is None:
+                declared = var.unit  # taken to be in the SI unit, as docs/interface.md §2.1
             unit_text = _unit_problem(var, entry, declared, fmu_units)
             if unit_text:
                 problems.append(unit_text)

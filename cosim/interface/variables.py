@@ -25,6 +25,7 @@ __all__ = [
     "contact_name",
     "is_interface_name",
     "vehicle_monitors",
+    "vehicle_parameters",
     "vehicle_variables",
     "wheel_name",
 ]
@@ -70,7 +71,7 @@ class InterfaceVariable:
     name
         FMI structured name, e.g. ``"wheel[3].Fz"``.
     causality
-        FMI causality seen from the FMU: ``"input"`` or ``"output"``.
+        FMI causality seen from the FMU: ``"input"``, ``"output"`` or ``"parameter"``.
     type
         FMI type: ``"Real"``, ``"Integer"`` or ``"Boolean"``.
     unit
@@ -86,14 +87,14 @@ class InterfaceVariable:
         attempt at a step).
     optional
         An FMU may leave it out (the rail's velocity along the track and its yaw, added in
-        version 1.1 of the interface, and the vehicle's monitoring outputs that a study
-        records, :func:`vehicle_monitors`); when declared, it must be declared as the
-        interface says.
-    monitor
-        A monitoring output a study records when present (:func:`vehicle_monitors`): one
-        declared without a unit is taken to be in the interface unit (as the parameters of
-        ``docs/interface.md`` §2.1), and one declared with another causality is not the
-        monitor (the study reads outputs only) unless a mapping names it.
+        version 1.1 of the interface, the parameters a study sets,
+        :func:`vehicle_parameters`, and the monitoring outputs it records,
+        :func:`vehicle_monitors`); when declared, it must be declared as the interface says.
+    study_use
+        A variable a study uses when the FMU declares it with this causality (the
+        parameters it sets, the monitoring outputs it records): one declared without a unit
+        is taken to be in the interface unit, and one declared with another causality is
+        not this variable (the FMU's own, left alone) unless a mapping names it.
     """
 
     name: str
@@ -104,13 +105,15 @@ class InterfaceVariable:
     start: float | None = None
     independent: bool = False
     optional: bool = False
-    monitor: bool = False
+    study_use: bool = False
 
     @property
-    def variability(self) -> str:
-        """The variability the interface requires: ``continuous`` for a Real, else
-        ``discrete``."""
-        return "continuous" if self.type == "Real" else "discrete"
+    def variabilities(self) -> tuple[str, ...]:
+        """The variabilities the interface accepts: ``fixed`` or ``tunable`` for a parameter,
+        else ``continuous`` for a Real and ``discrete`` for others."""
+        if self.causality == "parameter":
+            return ("fixed", "tunable")
+        return ("continuous",) if self.type == "Real" else ("discrete",)
 
 
 def wheel_name(k: int, quantity: str) -> str:
@@ -173,6 +176,31 @@ DECK_MONITORS: tuple[InterfaceVariable, ...] = (
 """Monitoring outputs of the bridge FMU at the deck midpoint (relative to the ground)."""
 
 
+_STUDY_PARAMETERS: tuple[tuple[str, VariableType, str | None, str], ...] = (
+    ("speed", "Real", "m/s", "running speed"),
+    ("s_front0", "Real", "m", "arc length of this vehicle's front end at t = 0 along its track, "
+     "from the bridge start (negative on the approach)"),
+    ("track", "Integer", None, "index j (1-based) of the track the vehicle runs on"),
+    ("bridge_length", "Real", "m", "arc length of the track on the bridge (the wheel is on the "
+     "bridge for 0 <= s <= bridge_length)"),
+)
+
+
+def vehicle_parameters() -> tuple[InterfaceVariable, ...]:
+    """Return the parameters a study sets on a vehicle FMU when the FMU declares them
+    (``docs/interface.md`` §2.1): ``speed`` [m/s], ``s_front0`` [m], ``track`` and
+    ``bridge_length`` [m].
+
+    They are optional; one declared as a parameter (causality ``parameter``, variability
+    ``fixed`` or ``tunable``) has this type and unit (a Real without a unit is taken to be
+    in it) or is mapped (§7), so that the study does not set, say, metres into a
+    millimetre parameter.
+    """
+    return tuple(InterfaceVariable(name, "parameter", typ, unit, text, optional=True,
+                                   study_use=True)
+                 for name, typ, unit, text in _STUDY_PARAMETERS)
+
+
 def vehicle_monitors(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVariable, ...]:
     """Return the optional monitoring outputs of a vehicle FMU that a study records
     (``docs/interface.md`` §2.1): the car-body floor accelerations ``floor.ay``, ``floor.az``
@@ -189,12 +217,12 @@ def vehicle_monitors(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVaria
         strict=True)]
     out = [InterfaceVariable(f"{point}.a{c}", "output", "Real", "m/s2",
                              f"car-body floor acceleration {where}, {c}_T component",
-                             optional=True, monitor=True)
+                             optional=True, study_use=True)
            for point, where in floor for c in "yz"]
     out += [InterfaceVariable(f"wheelset[{w}].dy", "output", "Real", "m",
                               "lateral position of the wheelset relative to the rails under it "
                               "(its lateral coordinate less the mean uy of its two wheels), y_T",
-                              optional=True, monitor=True)
+                              optional=True, study_use=True)
             for w in range(1, n_wheels // 2 + 1)]
     return tuple(out)
 
@@ -211,8 +239,9 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
     -------
     tuple of InterfaceVariable
         Per wheel the eight outputs, the six rail inputs and the optional ``vx`` and
-        ``yaw``, followed by the ground inputs and the optional monitoring outputs
-        (:func:`vehicle_monitors`).
+        ``yaw``, followed by the ground inputs, the optional monitoring outputs
+        (:func:`vehicle_monitors`) and the optional parameters a study sets
+        (:func:`vehicle_parameters`).
     """
     out: list[InterfaceVariable] = []
     for k in range(1, n_wheels + 1):
@@ -225,7 +254,8 @@ def vehicle_variables(n_wheels: int = WHEELS_PER_VEHICLE) -> tuple[InterfaceVari
         for q, unit, text in _RAIL_OPTIONAL:
             out.append(InterfaceVariable(wheel_name(k, q), "input", "Real", unit, text,
                                          start=0.0, optional=True))
-    return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS), *vehicle_monitors(n_wheels))
+    return (*out, *(replace(v, start=0.0) for v in GROUND_INPUTS),
+            *vehicle_monitors(n_wheels), *vehicle_parameters())
 
 
 def bridge_variables(n_contacts: int) -> tuple[InterfaceVariable, ...]:

@@ -116,8 +116,9 @@ def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int]:
 def third_party_start_values(plan: RunPlan, number: int,
                              declared: set[str]) -> dict[str, float | int]:
     """Parameters of a vehicle FMU of ``train.vehicle_fmu`` (vehicle ``number``, 1-based):
-    those of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares (``declared``: its
-    variable names); ``s_front0`` is this vehicle's own front end."""
+    those of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares (``declared``: their
+    interface names), by interface name in SI units (a mapped FMU's subsystem converts
+    them); ``s_front0`` is this vehicle's own front end."""
     values: dict[str, float | int] = {
         "speed": plan.speed_mps,
         "s_front0": plan.s_front0_m - (number - 1) * plan.scenario.train.spacing_m,
@@ -324,7 +325,7 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     s = plan.scenario
     rail: Sequence[str] = RAIL_TO_WHEEL
     if vehicle_fmu is not None:
-        declared = vehicle_fmu.parameters()
+        declared = vehicle_fmu.study_parameters()
         rail = [q for q in RAIL_TO_WHEEL if vehicle_fmu.declares(f"wheel[1].{q}", "input")]
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()

@@ -18,9 +18,7 @@ from fmpy.model_description import ModelDescription
 
 from cosim.errors import ConfigurationError
 from cosim.fmu_build.build_all import build_all
-from cosim.interface import InterfaceMapping, check_fmu
-from cosim.interface.checking import declared_unit
-from cosim.interface.variables import vehicle_variables
+from cosim.interface import InterfaceMapping, check_fmu, vehicle_parameters, vehicle_variables
 from cosim.master.aliases import VariableAlias
 from cosim.master.fmu import FmuSubsystem
 from cosim.paths import DEFAULT_FMU_DIR
@@ -51,36 +49,11 @@ def project_fmus(n_wheels: int) -> tuple[Path, Path]:
     return folder / "bridge.fmu", folder / "vehicle.fmu"
 
 
-STUDY_PARAMETERS = {
-    "speed": ("Real", "m/s", "running speed [m/s]"),
-    "s_front0": ("Real", "m", "arc length of this vehicle's front end at t = 0 along its "
-                 "track, from the bridge start [m] (negative on the approach)"),
-    "track": ("Integer", None, "index j of the track"),
-    "bridge_length": ("Real", "m", "arc length of the track on the bridge [m] (on_bridge for "
-                      "0 <= s <= it)"),
-}
+STUDY_PARAMETERS = tuple(v.name for v in vehicle_parameters())
 """The parameters a study sets on a vehicle FMU given by ``train.vehicle_fmu``, each only when
-the FMU declares it (``docs/interface.md`` §2.1); the FMU's other parameters keep their
-start values. Per name its FMI type, unit (a Real declared without a unit is taken to be in
-it) and meaning."""
-
-
-def _parameter_problems(md: ModelDescription) -> list[str]:
-    """How the FMU's declarations of :data:`STUDY_PARAMETERS` depart from their type and
-    unit (the study would set values it reads otherwise)."""
-    problems = []
-    for v in md.modelVariables:
-        if v.causality != "parameter" or v.name not in STUDY_PARAMETERS:
-            continue
-        kind, unit, _ = STUDY_PARAMETERS[v.name]
-        found = declared_unit(v)
-        if v.type != kind:
-            problems.append(f"parameter {v.name!r} is {v.type}, the study sets it as {kind}")
-        elif unit is not None and found not in (None, "", unit):
-            problems.append(f"parameter {v.name!r} is declared in {found!r}; the study sets it "
-                            f"in {unit!r} (docs/interface.md §2.1; a mapping does not convert "
-                            "parameters)")
-    return problems
+the FMU declares it (``docs/interface.md`` §2.1, :func:`cosim.interface.vehicle_parameters`:
+their types and units, checked with the rest of the interface); the FMU's other parameters
+keep their start values."""
 
 
 def vehicle_fmu_candidates(name: str, base_dir: str | Path | None) -> list[Path]:
@@ -127,10 +100,10 @@ class VehicleFmu:
         return any(v.name == fmu_name and v.causality == causality
                    for v in self.model_description.modelVariables)
 
-    def parameters(self) -> set[str]:
-        """Names of its parameters (causality ``parameter``; parameters are not mapped)."""
-        return {v.name for v in self.model_description.modelVariables
-                if v.causality == "parameter"}
+    def study_parameters(self) -> set[str]:
+        """The interface names of the :data:`STUDY_PARAMETERS` it declares as parameters
+        (under their mapped names)."""
+        return {name for name in STUDY_PARAMETERS if self.declares(name, "parameter")}
 
     def aliases(self) -> dict[str, VariableAlias]:
         """What a master subsystem of it presents under interface names
@@ -146,9 +119,9 @@ def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> Veh
     Raises
     ------
     ConfigurationError
-        No such file, a malformed mapping file, every way the FMU departs from the
-        interface, or a parameter of :data:`STUDY_PARAMETERS` of another type or unit;
-        naming the key.
+        No such file, a malformed mapping file, or every way the FMU departs from the
+        interface (a parameter of :data:`STUDY_PARAMETERS` of another type, or in another
+        unit that the mapping does not convert, among them); naming the key.
     """
     path = _located("train.vehicle_fmu", train.vehicle_fmu, base_dir)
     mapping = InterfaceMapping()
@@ -165,9 +138,6 @@ def third_party_vehicle(train: TrainSection, base_dir: str | Path | None) -> Veh
         md = check_fmu(path, "vehicle", mapping)
     except ConfigurationError as exc:
         raise ConfigurationError(exc.problems, context) from None
-    problems = _parameter_problems(md)
-    if problems:
-        raise ConfigurationError(problems, context)
     return VehicleFmu(path, md, mapping)
 
 
@@ -175,19 +145,21 @@ def wheelset_span(vehicle: VehicleFmu) -> tuple[float, float] | None:
     """(front end → first wheel, front end → last wheel) [m] of a vehicle FMU of
     ``train.vehicle_fmu``, read from its ``wheel[k].s`` (through its mapping) after
     initialising one instance with ``s_front0 = 0`` (``docs/interface.md`` §2.1: the wheels
-    then sit at s = −offset); ``None`` when the FMU does not declare ``s_front0``.
+    then sit at s = −offset; the value converted to the FMU's unit by the mapping);
+    ``None`` when the FMU does not declare ``s_front0``.
 
     Raises
     ------
     cosim.errors.SubsystemError
         The FMU fails to instantiate or initialise.
     """
-    if "s_front0" not in vehicle.parameters():
+    if "s_front0" not in vehicle.study_parameters():
         return None
     from cosim.interface.connected_fmu import InterfaceFMU  # FMPy: here, when needed
 
+    front = vehicle.mapping["s_front0"]
     probe = InterfaceFMU(vehicle.path, "vehicle", "vehicle_geometry", vehicle.mapping,
-                         parameters={"s_front0": 0.0})
+                         parameters={front.fmu_name: front.to_fmu(0.0)})
     try:
         s = probe.get_array([f"wheel[{k}].s" for k in range(1, 9)])
     finally:

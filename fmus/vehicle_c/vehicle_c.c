@@ -201,7 +201,8 @@ static void update_outputs(PhysicalState *s, double t) {
     double d[NDOF], z, v, a;
     double g = gravity_eff(s);
     double front = par(s, VR_BOGIE_SEMI_SPACING) + par(s, VR_SEMI_WHEELBASE);
-    double s_front = par(s, VR_S_FRONT0) - par(s, VR_FRONT_OVERHANG) + par(s, VR_SPEED) * t;
+    double s_front = par(s, VR_S_FRONT0) * LENGTH_PARAMETER_SCALE - par(s, VR_FRONT_OVERHANG)
+                     + par(s, VR_SPEED) * t;
     for (int w = 0; w < NWS; w++) {
         double e = 0.0, ed = 0.0;
         primary_d(s, w, d);
@@ -227,7 +228,7 @@ static void update_outputs(PhysicalState *s, double t) {
             s->r[VR_WHEEL_OUT(k, 5)] = -0.5 * reaction * FORCE_OUTPUT_SCALE;
             s->i[VR_WHEEL_TRACK(k)] = s->i[VR_TRACK];
             s->b[VR_WHEEL_ON_BRIDGE(k)] =
-                (s_w >= 0.0 && s_w <= par(s, VR_BRIDGE_LENGTH));
+                (s_w >= 0.0 && s_w <= par(s, VR_BRIDGE_LENGTH) * LENGTH_PARAMETER_SCALE);
         }
     }
     s->r[VR_BODY_Z] = s->q[0];

@@ -37,8 +37,16 @@ def vehicle_c_fmu() -> Path:
     return build_c_vehicle(_BUILD_ROOT / "vehicle_c.fmu")
 
 
+VENDOR_PARAMETERS = {"speed": "V", "s_front0": "S0", "track": "TrackNo",
+                     "bridge_length": "BridgeLength"}
+"""The vendor's names of the parameters a study sets (``docs/interface.md`` §2.1)."""
+
+
 def vendor_name(name: str) -> str:
-    """A third party's naming: ``wheel[3].Fz`` -> ``Fz_2L``, ``ground.a_up`` -> ``AccUp``."""
+    """A third party's naming: ``wheel[3].Fz`` -> ``Fz_2L``, ``ground.a_up`` -> ``AccUp``,
+    ``s_front0`` -> ``S0`` (:data:`VENDOR_PARAMETERS`)."""
+    if name in VENDOR_PARAMETERS:
+        return VENDOR_PARAMETERS[name]
     if name.startswith("ground."):
         return {"a_east": "AccEast", "a_north": "AccNorth", "a_up": "AccUp"}[name[7:]]
     k = int(name[name.index("[") + 1:name.index("]")])
@@ -47,8 +55,12 @@ def vendor_name(name: str) -> str:
 
 
 VENDOR_MAPPING = """
-description = "vehicle_c with vendor names, forces in kN"
+description = "vehicle_c with vendor names, forces in kN, positions along the track in mm"
 [variables]
+"speed" = "V"
+"s_front0" = { name = "S0", unit = "mm", scale = 0.001 }
+"track" = "TrackNo"
+"bridge_length" = { name = "BridgeLength", unit = "mm", scale = 0.001 }
 "ground.a_east" = "AccEast"
 "ground.a_north" = "AccNorth"
 "ground.a_up" = "AccUp"
@@ -71,10 +83,11 @@ description = "vehicle_c with vendor names, forces in kN"
 
 @functools.cache
 def vendor_c_vehicle() -> tuple[Path, Path]:
-    """The C vehicle with a third party's naming (:func:`vendor_name`) and its forces in kN,
-    and the mapping file (:data:`VENDOR_MAPPING`) that connects it; built once per
-    session."""
-    fmu = build_c_vehicle(_BUILD_ROOT / "vendor.fmu", names=vendor_name, force_unit="kN")
+    """The C vehicle with a third party's naming (:func:`vendor_name`), its forces in kN and
+    its position parameters (``S0``, ``BridgeLength``) in mm, and the mapping file
+    (:data:`VENDOR_MAPPING`) that connects it; built once per session."""
+    fmu = build_c_vehicle(_BUILD_ROOT / "vendor.fmu", names=vendor_name, force_unit="kN",
+                          length_unit="mm")
     mapping = _BUILD_ROOT / "vendor_mapping.toml"
     mapping.write_text(VENDOR_MAPPING, encoding="utf-8")
     return fmu, mapping

@@ -84,8 +84,8 @@ VENDOR_MAPPING = {"variables": {
 
 
 def _vendor_name(name: str) -> str:
-    """``wheel[3].Fz`` -> ``W3_Fz``; ground inputs keep their names."""
-    if name.startswith("ground."):
+    """``wheel[3].Fz`` -> ``W3_Fz``; ground inputs and parameters keep their names."""
+    if name.startswith("ground.") or "[" not in name:
         return name
     k = name[name.index("[") + 1:name.index("]")]
     return f"W{k}_{name.split('.')[1]}"

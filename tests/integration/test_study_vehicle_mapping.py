@@ -17,7 +17,7 @@ from cosim.fmu_build.c_vehicle import build_c_vehicle
 from cosim.paths import DEFAULT_FMU_DIR, REPO_ROOT
 from cosim.results import RunFile
 from cosim.scenario import load_scenario
-from cosim.study.fmus import project_fmus, third_party_vehicle
+from cosim.study.fmus import project_fmus, third_party_vehicle, wheelset_span
 from cosim.study.run import run_scenario
 
 QUICK = REPO_ROOT / "examples" / "quick.toml"
@@ -98,22 +98,68 @@ def test_the_vendor_fmu_is_refused_without_its_mapping_or_with_a_wrong_one(vendo
         capsys.readouterr().err)
 
 
-def test_a_study_parameter_in_another_unit_is_refused(vendor, tmp_path):
-    """A mapping converts the interface's inputs and outputs, not the parameters the study
-    sets: the vendor FMU declaring ``s_front0`` in mm would get metres, so it is refused,
-    naming the parameter and both units."""
-    _, mapping, _ = vendor
-    in_mm = build_c_vehicle(
-        tmp_path / "vendor_mm.fmu", names=vendor_name, force_unit="kN",
-        edit_variables=lambda vs: [replace(v, unit="mm") if v.name == "s_front0" else v
-                                   for v in vs])
-    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(in_mm),
+def test_the_study_parameters_cross_through_the_mapping(vendor):
+    """The vendor FMU names the parameters of docs/interface.md §2.1 ``V``, ``S0``,
+    ``TrackNo`` and ``BridgeLength``, the two positions in mm: the study finds them through
+    the mapping and its subsystems convert the values it sets (the run above places the
+    vehicles as the canonical FMU does; with the positions taken as metres its wheels would
+    start a thousand times farther back)."""
+    fmu, mapping, _ = vendor
+    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(fmu),
                                                  "train.vehicle_mapping": str(mapping)}).train
-    with pytest.raises(ConfigurationError, match=r"through train\.vehicle_mapping") as info:
+    located = third_party_vehicle(train, None)
+    assert located.study_parameters() == {"speed", "s_front0", "track", "bridge_length"}
+    aliases = located.aliases()
+    assert (aliases["s_front0"].fmu_name, aliases["s_front0"].scale) == ("S0", 0.001)
+    assert (aliases["track"].fmu_name, aliases["track"].converts) == ("TrackNo", False)
+    assert wheelset_span(located) == pytest.approx(wheelset_span(third_party_vehicle(
+        replace(train, vehicle_fmu=str(DEFAULT_FMU_DIR / "vehicle_c.fmu"),
+                vehicle_mapping=None), None)), rel=0, abs=1e-9)
+
+
+def test_a_study_parameter_in_another_unit_is_refused_unless_mapped(vendor, tmp_path):
+    """A parameter the study sets, declared in another unit, needs a mapping entry that
+    converts it: ``s_front0`` in mm under its own name without an entry, or with a scale
+    that does not convert mm, is refused (the study would set metres); so is ``track``
+    declared as a Real. A variable of another causality under such a name is the FMU's own
+    and left alone."""
+    _, mapping, _ = vendor
+    text = mapping.read_text(encoding="utf-8")
+
+    def refused(fmu, mapping_text):
+        mapping_file = tmp_path / "m.toml"
+        mapping_file.write_text(mapping_text, encoding="utf-8")
+        train = load_scenario(QUICK).with_overrides({
+            "train.vehicle_fmu": str(fmu), "train.vehicle_mapping": str(mapping_file)}).train
+        with pytest.raises(ConfigurationError, match=r"through train\.vehicle_mapping") as info:
+            third_party_vehicle(train, None)
+        return info.value.problems
+
+    def vendor_fmu(name, edit=None):
+        return build_c_vehicle(tmp_path / name, names=vendor_name, force_unit="kN",
+                               length_unit="mm", edit_variables=edit)
+
+    own_name = vendor_fmu("own.fmu", lambda vs: [replace(v, name="s_front0")
+                                                 if v.name == "S0" else v for v in vs])
+    without_entry = text.replace('"s_front0" = { name = "S0", unit = "mm", scale = 0.001 }\n',
+                                 "")
+    assert without_entry != text
+    assert refused(own_name, without_entry) == ["'s_front0' (s_front0): unit 'mm', expected 'm'"]
+    wrong_scale = text.replace('name = "S0", unit = "mm", scale = 0.001',
+                               'name = "S0", unit = "mm", scale = 1.0')
+    assert refused(vendor_fmu("vendor.fmu"), wrong_scale) == [
+        "'S0' (s_front0): scale 1 does not convert 'mm' to 'm' (expected 0.001)"]
+    real_track = vendor_fmu("real_track.fmu", lambda vs: [
+        replace(v, type="Real", unit=None, start=1.0) if v.name == "TrackNo" else v
+        for v in vs])
+    assert refused(real_track, text) == ["'TrackNo' (track): type Real, expected Integer"]
+    as_output = vendor_fmu("output.fmu", lambda vs: [
+        replace(v, name="s_front0", causality="output", variability="continuous", start=None)
+        if v.name == "S0" else v for v in vs])
+    train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(as_output)}).train
+    with pytest.raises(ConfigurationError) as info:  # the vendor's names: no mapping
         third_party_vehicle(train, None)
-    assert info.value.problems == [
-        "parameter 's_front0' is declared in 'mm'; the study sets it in 'm' "
-        "(docs/interface.md §2.1; a mapping does not convert parameters)"]
+    assert not [p for p in info.value.problems if "s_front0" in p]
 
 
 def test_a_relative_mapping_is_found_beside_the_scenario(vendor, tmp_path, monkeypatch):

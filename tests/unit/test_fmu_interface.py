@@ -14,15 +14,25 @@ from cosim.master.system import ConnectionSpec
 
 def test_vehicle_variables_follow_the_contact_table():
     """8 wheels x (8 outputs + 6 inputs + the optional v_x and yaw) + 3 ground inputs + the
-    optional monitors (2 x 4 floor accelerations, 4 wheelset positions), unique names, SI
-    units, and the causalities and types of the docs/interface.md contact table and §2.1."""
+    optional monitors (2 x 4 floor accelerations, 4 wheelset positions) + the optional
+    parameters a study sets (4), unique names, SI units, and the causalities and types of
+    the docs/interface.md contact table and §2.1."""
     variables = vehicle_variables()
     by_name = {v.name: v for v in variables}
-    assert len(variables) == len(by_name) == 8 * 16 + 3 + 8 + 4
+    assert len(variables) == len(by_name) == 8 * 16 + 3 + 8 + 4 + 4
     floor = [f"floor{p}.a{c}" for p in ("", "[1]", "[2]", "[3]") for c in "yz"]
+    parameters = ["speed", "s_front0", "track", "bridge_length"]
     assert [v.name for v in variables if v.optional] == [
         *(f"wheel[{k}].{q}" for k in range(1, 9) for q in ("vx", "yaw")), *floor,
-        *(f"wheelset[{w}].dy" for w in range(1, 5))]
+        *(f"wheelset[{w}].dy" for w in range(1, 5)), *parameters]
+    assert [v.name for v in variables if v.study_use] == [
+        *floor, *(f"wheelset[{w}].dy" for w in range(1, 5)), *parameters]
+    assert {(by_name[p].causality, by_name[p].type, by_name[p].unit) for p in parameters} == {
+        ("parameter", "Real", "m/s"), ("parameter", "Real", "m"),
+        ("parameter", "Integer", None)}
+    assert by_name["speed"].unit == "m/s" and by_name["track"].type == "Integer"
+    assert by_name["s_front0"].unit == by_name["bridge_length"].unit == "m"
+    assert by_name["speed"].variabilities == ("fixed", "tunable")
     for name in floor:
         assert by_name[name].causality == "output" and by_name[name].unit == "m/s2"
     assert by_name["wheelset[4].dy"].causality == "output"

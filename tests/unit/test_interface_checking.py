@@ -224,7 +224,7 @@ def _bridge(tmp_path, n_contacts_var: FmuVariable):
         start = None
         if v.causality == "input":
             start = {"Real": 0.0, "Integer": 1, "Boolean": False}[v.type]
-        variables.append(FmuVariable(v.name, v.type, v.causality, v.variability, vr[v.type],
+        variables.append(FmuVariable(v.name, v.type, v.causality, v.variabilities[0], vr[v.type],
                                      start, v.unit))
         vr[v.type] += 1
     xml = model_description_xml("b", "b", "{0}", variables, lambda n: None,

@@ -121,3 +121,23 @@ def test_mapped_monitors_become_aliases_in_si_units():
     assert aliases["wheelset[2].dy"] == VariableAlias("DY2", "m", 1e-3, 0.0)
     assert aliases["floor[3].az"] == VariableAlias("AZ3", "m/s2", 1.0, 0.0)
     assert "floor.az" not in aliases and len(aliases) == 7
+
+
+def test_the_parameters_a_study_sets_map_by_name_and_unit():
+    """The parameters of docs/interface.md §2.1 are mapping keys: ``s_front0`` in mm
+    becomes an alias in m, ``track`` an Integer renamed only; a placeholder on them, or a
+    parameter outside §2.1, is refused."""
+    from cosim.interface import vehicle_variables
+    from cosim.master.aliases import VariableAlias
+
+    mapping = InterfaceMapping.from_dict({"variables": {
+        "s_front0": {"name": "S0", "unit": "mm", "scale": 1e-3}, "track": "TrackNo"}})
+    aliases = mapping.aliases(vehicle_variables())
+    assert aliases == {"s_front0": VariableAlias("S0", "m", 1e-3, 0.0),
+                       "track": VariableAlias("TrackNo", "", 1.0, 0.0)}
+    for key, problem in (("friction", "'friction' is not an interface variable name"),
+                         ("speed{k}", "'speed{k}' is not an interface variable name (with "
+                                      "{k} = 1: 'speed1')")):
+        with pytest.raises(ConfigurationError) as info:
+            InterfaceMapping.from_dict({"variables": {key: "X"}})
+        assert info.value.problems == [problem]

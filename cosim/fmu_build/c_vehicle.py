@@ -26,7 +26,7 @@ import fmpy
 
 from cosim.errors import ConfigurationError
 from cosim.fmu_build.model_description import FmuVariable, model_description_xml
-from cosim.interface.variables import WHEELS_PER_VEHICLE, wheel_name
+from cosim.interface.variables import WHEELS_PER_VEHICLE, vehicle_parameters, wheel_name
 from cosim.paths import FMU_SOURCES
 
 __all__ = ["C_VEHICLE_PARAMETERS", "build_c_vehicle", "c_vehicle_parameters", "c_vehicle_variables"]
@@ -62,7 +62,7 @@ _MONITORS = (("body.z", "m", "car-body bounce at its centre"),
 
 NameMap = Callable[[str], str]
 
-_STUDY_PARAMETERS = frozenset({"speed", "s_front0", "track", "bridge_length"})
+_STUDY_PARAMETERS = frozenset(v.name for v in vehicle_parameters())
 """The parameters a study sets (``docs/interface.md`` §2.1), renamed by ``names``."""
 
 _POSITIONS = frozenset({"s_front0", "bridge_length"})
@@ -209,7 +209,8 @@ def build_c_vehicle(
     if force_unit not in ("N", "kN"):
         raise ConfigurationError([f"force unit {force_unit!r} is not N or kN"], "vehicle_c")
     if length_unit not in _LENGTH_SCALE:
-        raise ConfigurationError([f"length unit {length_unit!r} is not m or mm"], "vehicle_c")
+        raise ConfigurationError([f"length unit {length_unit!r} is not one of "
+                                  f"{', '.join(_LENGTH_SCALE)}"], "vehicle_c")
     if shutil.which(compiler) is None:
         raise ConfigurationError([f"C compiler {compiler!r} not found"], "vehicle_c")
     out = Path(out)

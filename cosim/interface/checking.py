@@ -237,7 +237,7 @@ def interface_problems(
         if found.type != var.type:
             problems.append(f"{label}: type {found.type}, expected {var.type}")
             continue
-        if found.variability not in var.variabilities:
+        if causality_ok and found.variability not in var.variabilities:
             problems.append(f"{label}: variability {found.variability!r}, expected "
                             f"{' or '.join(map(repr, var.variabilities))}")
         unit_text = ""

@@ -70,7 +70,10 @@ class InterfaceFMU:
     mapping
         Interface name -> FMU name/unit; identity when ``None``.
     parameters
-        Start values of parameters by the FMU's own names, set before initialisation.
+        Start values of parameters, set before initialisation: by interface name, in SI
+        units, for those the mapping names (the parameters a study sets,
+        ``docs/interface.md`` §2.1; converted to the FMU's name and unit), else by the FMU's
+        own names.
     start_time
         Simulation start time [s].
     unzip_dir
@@ -134,7 +137,13 @@ class InterfaceFMU:
         self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
         self._call("fmi2EnterInitializationMode", self._slave.enterInitializationMode)
         for name, value in parameters.items():
-            self._set_raw(name, value)
+            entry = self.mapping.entries.get(name)
+            if entry is None:
+                self._set_raw(name, value)
+                continue
+            var = self._variables.get(entry.fmu_name)
+            real = var is not None and var.type == "Real"
+            self._set_raw(entry.fmu_name, entry.to_fmu(float(value)) if real else value)
         self._call("fmi2ExitInitializationMode", self._slave.exitInitializationMode)
         self._initialized = True
         errors = [text for status, text in self._messages if status >= _ERROR]

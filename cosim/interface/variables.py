@@ -1,7 +1,8 @@
 """The canonical variables of the wheel–rail contact interface (``docs/interface.md``).
 
-Every vehicle FMU exposes the same variables for its eight wheels and the ground motion;
-every bridge FMU exposes ``n_contacts`` contact slots, the ground motion and the deck-midpoint
+Every vehicle FMU exposes the same variables for its eight wheels and the ground motion,
+and may expose the monitoring outputs a study records and the parameters it sets; every
+bridge FMU exposes ``n_contacts`` contact slots, the ground motion and the deck-midpoint
 monitoring outputs. Names are FMI 2.0 structured names (``wheel[3].Fz``), units SI.
 
 Frames and signs: forces and rail motions are components in the canted track frame T of the

@@ -145,8 +145,7 @@ def wheelset_span(vehicle: VehicleFmu) -> tuple[float, float] | None:
     """(front end → first wheel, front end → last wheel) [m] of a vehicle FMU of
     ``train.vehicle_fmu``, read from its ``wheel[k].s`` (through its mapping) after
     initialising one instance with ``s_front0 = 0`` (``docs/interface.md`` §2.1: the wheels
-    then sit at s = −offset; the value converted to the FMU's unit by the mapping);
-    ``None`` when the FMU does not declare ``s_front0``.
+    then sit at s = −offset); ``None`` when the FMU does not declare ``s_front0``.
 
     Raises
     ------
@@ -157,9 +156,8 @@ def wheelset_span(vehicle: VehicleFmu) -> tuple[float, float] | None:
         return None
     from cosim.interface.connected_fmu import InterfaceFMU  # FMPy: here, when needed
 
-    front = vehicle.mapping["s_front0"]
     probe = InterfaceFMU(vehicle.path, "vehicle", "vehicle_geometry", vehicle.mapping,
-                         parameters={front.fmu_name: front.to_fmu(0.0)})
+                         parameters={"s_front0": 0.0})
     try:
         s = probe.get_array([f"wheel[{k}].s" for k in range(1, 9)])
     finally:

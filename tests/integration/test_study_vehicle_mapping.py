@@ -1,7 +1,8 @@
 """A third-party vehicle FMU with its own names and units in a study run
 (``train.vehicle_fmu`` with ``train.vehicle_mapping``): the C vehicle built with a vendor's
-naming (``Fz_2L``, ``AccUp``) and its forces in kN runs the quick scenario through its
-mapping file exactly as the C vehicle with the interface's names does."""
+naming (``Fz_2L``, ``AccUp``, ``S0``), its forces in kN and its position parameters in mm
+runs the quick scenario through its mapping file exactly as the C vehicle with the
+interface's names does."""
 
 from __future__ import annotations
 
@@ -14,10 +15,11 @@ from fmu_support import VENDOR_MAPPING, vendor_c_vehicle, vendor_name
 from cosim.cli import main
 from cosim.errors import ConfigurationError
 from cosim.fmu_build.c_vehicle import build_c_vehicle
+from cosim.interface.connected_fmu import InterfaceFMU
 from cosim.paths import DEFAULT_FMU_DIR, REPO_ROOT
 from cosim.results import RunFile
 from cosim.scenario import load_scenario
-from cosim.study.fmus import project_fmus, third_party_vehicle, wheelset_span
+from cosim.study.fmus import project_fmus, third_party_vehicle
 from cosim.study.run import run_scenario
 
 QUICK = REPO_ROOT / "examples" / "quick.toml"
@@ -36,9 +38,10 @@ def test_the_mapped_vehicle_runs_the_study_case_as_the_canonical_one(vendor, tmp
     the bridge's response, the positions) equals that of the C vehicle with the interface's
     own names to 1e-9 of its peak, with the same coupling iterations and residuals within
     1e-6 of the tolerance (a residual is a difference of converged values, where the
-    rounding weighs more). Forces cross as kN and back: the values agree to the rounding of
-    the factor 1000, and every other path through the run is the same; a missed conversion
-    would put the forces off by 1000."""
+    rounding weighs more). Forces cross as kN and back, and the positions the study sets
+    (each vehicle's front end, the bridge length) as mm: the values agree to the rounding
+    of the factors; a missed conversion would put the forces off by 1000, or the vehicles
+    a thousand times farther back."""
     fmu, mapping, canonical = vendor
     base = load_scenario(QUICK).with_overrides({"solver.duration_s": 1.0})
     mapped = run_scenario(base.with_overrides({"train.vehicle_fmu": str(fmu),
@@ -101,10 +104,11 @@ def test_the_vendor_fmu_is_refused_without_its_mapping_or_with_a_wrong_one(vendo
 def test_the_study_parameters_cross_through_the_mapping(vendor):
     """The vendor FMU names the parameters of docs/interface.md §2.1 ``V``, ``S0``,
     ``TrackNo`` and ``BridgeLength``, the two positions in mm: the study finds them through
-    the mapping and its subsystems convert the values it sets (the run above places the
-    vehicles as the canonical FMU does; with the positions taken as metres its wheels would
-    start a thousand times farther back)."""
-    fmu, mapping, _ = vendor
+    the mapping, presents them under interface names in SI units, and an instance given
+    them by interface name places its wheels where the canonical FMU does (a front end at
+    −12.5 m taken as mm would put them 12.49 m farther forward) and on the bridge as its
+    length in mm says."""
+    fmu, mapping, canonical = vendor
     train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(fmu),
                                                  "train.vehicle_mapping": str(mapping)}).train
     located = third_party_vehicle(train, None)
@@ -112,9 +116,23 @@ def test_the_study_parameters_cross_through_the_mapping(vendor):
     aliases = located.aliases()
     assert (aliases["s_front0"].fmu_name, aliases["s_front0"].scale) == ("S0", 0.001)
     assert (aliases["track"].fmu_name, aliases["track"].converts) == ("TrackNo", False)
-    assert wheelset_span(located) == pytest.approx(wheelset_span(third_party_vehicle(
-        replace(train, vehicle_fmu=str(DEFAULT_FMU_DIR / "vehicle_c.fmu"),
-                vehicle_mapping=None), None)), rel=0, abs=1e-9)
+    parameters = {"s_front0": -12.5, "bridge_length": 20.0, "speed": 30.0}
+    wheels = [f"wheel[{k}].{q}" for k in (1, 8) for q in ("s", "v")]
+    positions = []
+    for path, names in ((fmu, located.mapping), (canonical, None)):
+        probe = InterfaceFMU(path, "vehicle", f"probe_{len(positions)}", names,
+                             parameters=parameters)
+        try:
+            probe.do_step(0.0, 0.5)
+            positions.append((probe.get_array(wheels), probe.get(["wheel[1].on_bridge"])))
+        finally:
+            probe.close()
+    (mapped, mapped_on), (plain, plain_on) = positions
+    np.testing.assert_allclose(mapped, plain, rtol=1e-14)
+    # the front wheelset 2.25 m behind the front end (the C vehicle's overhang), 15 m on
+    assert plain[0] == pytest.approx(-12.5 - 2.25 + 30.0 * 0.5, abs=1e-12)
+    assert plain[1] == 30.0
+    assert mapped_on == plain_on == {"wheel[1].on_bridge": True}
 
 
 def test_a_study_parameter_in_another_unit_is_refused_unless_mapped(vendor, tmp_path):

@@ -27,11 +27,10 @@ def test_vehicle_variables_follow_the_contact_table():
         *(f"wheelset[{w}].dy" for w in range(1, 5)), *parameters]
     assert [v.name for v in variables if v.study_use] == [
         *floor, *(f"wheelset[{w}].dy" for w in range(1, 5)), *parameters]
-    assert {(by_name[p].causality, by_name[p].type, by_name[p].unit) for p in parameters} == {
-        ("parameter", "Real", "m/s"), ("parameter", "Real", "m"),
-        ("parameter", "Integer", None)}
-    assert by_name["speed"].unit == "m/s" and by_name["track"].type == "Integer"
-    assert by_name["s_front0"].unit == by_name["bridge_length"].unit == "m"
+    assert {p: (by_name[p].causality, by_name[p].type, by_name[p].unit)
+            for p in parameters} == {
+        "speed": ("parameter", "Real", "m/s"), "s_front0": ("parameter", "Real", "m"),
+        "track": ("parameter", "Integer", None), "bridge_length": ("parameter", "Real", "m")}
     assert by_name["speed"].variabilities == ("fixed", "tunable")
     for name in floor:
         assert by_name[name].causality == "output" and by_name[name].unit == "m/s2"

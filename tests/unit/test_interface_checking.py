@@ -353,3 +353,28 @@ def test_an_fmi3_fmu_is_refused_for_its_version(tmp_path, kind):
         check_fmu(old.parent, kind)
     assert info.value.problems == ["FMI version 1.0: the contact interface is for FMI 2.0 "
                                    "co-simulation FMUs (docs/interface.md)"]
+
+
+def test_the_parameters_a_study_sets(tmp_path):
+    """The §2.1 parameters are checked when declared as parameters: fixed or tunable, a Real
+    without a unit taken to be in the interface unit; one of another causality under such a
+    name is the FMU's own (left alone) unless a mapping names it, and then only its
+    causality is reported; ``track`` takes no unit or scale."""
+
+    def edited(name, **changes):
+        variables = [replace(v, **changes) if v.name == name else v
+                     for v in c_vehicle_variables()]
+        return read_model_description(str(_write(tmp_path, variables, name=f"{name}.xml")))
+
+    assert _problems(edited("speed", variability="tunable")) == []
+    assert _problems(edited("s_front0", unit=None)) == []
+    assert _problems(edited("bridge_length", unit="mm")) == [
+        "'bridge_length' (bridge_length): unit 'mm', expected 'm'"]
+    local = edited("speed", causality="local", variability="continuous", start=None)
+    assert _problems(local) == []
+    assert _problems(local, {"speed": "speed"}) == [
+        "'speed': causality 'local', expected 'parameter'"]
+    md = read_model_description(str(_write(tmp_path, c_vehicle_variables())))
+    assert _problems(md, {"track": {"name": "track", "unit": "1", "scale": 2.0}}) == [
+        "'track': Integer variables take no unit, scale or offset (got unit '1', scale 2, "
+        "offset 0)"]

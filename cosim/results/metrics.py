@@ -30,7 +30,7 @@ from cosim.results.errors import RunFileError
 from cosim.results.reader import RunFile
 from cosim.results.spectra import amplitude_spectrum, uniform_step
 
-METRICS_VERSION = 2
+METRICS_VERSION = 3
 
 VERTICAL_COMFORT_LIMIT_MPS2 = 2.0
 """Car-body vertical acceleration limit [m/s²] (paper; China Ministry of Railways 1986)."""
@@ -173,7 +173,8 @@ def contact_losses(
     loss_samples, negative_P_samples, events
         Samples (summed over wheels) with a loss of contact, of them those with P < 0, and
         one event per run of consecutive loss samples of a wheel: ``vehicle``, ``wheel``
-        (1-based), ``start_s``, ``end_s``, ``samples``, ``min_P_N``, ``on_bridge``.
+        (1-based), ``start_s``, ``end_s``, ``samples``, ``min_P_N``, ``on_bridge``; in order
+        of start time (then wheel), so that the first ones kept are the earliest.
     """
     negative = np.asarray(P) < 0
     loss = negative if contact is None else negative | ~np.asarray(contact, bool)
@@ -192,6 +193,7 @@ def contact_losses(
                     "on_bridge": bool(on_bridge[span, k].any()),
                 }
             )
+    events.sort(key=lambda e: (e["start_s"], e["wheel"]))
     return int(loss.sum()), int(negative.sum()), events
 
 

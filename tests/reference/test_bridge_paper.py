@@ -71,6 +71,30 @@ def test_traffic_mass_of_one_track_follows_its_length_on_the_arc(paper, track):
     np.testing.assert_allclose(loaded - base, expected, rtol=1e-9)
 
 
+@pytest.mark.parametrize("track", [1, 2])
+def test_traffic_mass_rides_at_the_track_offset_and_rail_height(paper, track):
+    """The traffic mass of one track in a unit rotation of every deck cross-section about
+    the deck tangent (nodal field θ = tangent, u = 0) has the rotational inertia
+    ψ2·Qk/g·L·(1 − e_j/R)·(e_j² + h²): the line mass at offset e_j and rail height h from
+    the deck axis. The frequency tests cannot tell this from a mass on the axis (1.497 Hz
+    against 1.476 Hz, both within 1.48 ± 0.02). The nodal tangents differ from the element
+    chords by up to L_e/(2R), so the inertia is off in the second order, (L_e/(2R))² ≈
+    1.7e-6 (measured 1.2e-6), which bounds the relative error."""
+    from bridge_fmu.assembly import traffic_mass
+    from bridge_fmu.mesh import build_mesh
+
+    mesh = build_mesh(paper)
+    rotation = np.zeros(6 * len(mesh.nodes))
+    deck = 6 * np.arange(mesh.n_deck_nodes)
+    for k in range(3):
+        rotation[deck + 3 + k] = mesh.deck_frames[:, k, 0]
+    mass = traffic_mass(mesh, paper.traffic_mass_per_track, (track,))
+    offset, height = paper.track_offsets[track - 1], paper.rail_height
+    expected = (paper.traffic_mass_per_track * paper.length * (1 - offset / paper.radius)
+                * (offset**2 + height**2))
+    assert rotation @ (mass @ rotation) == pytest.approx(expected, rel=2e-6)
+
+
 def test_effective_masses_of_first_lateral_and_longitudinal_modes(modes, paper):
     """The dominant modes carry most of the mass in their direction: the longitudinal mode
     mobilises the deck along its chord (North, azimuth of the chord 0), the lateral one

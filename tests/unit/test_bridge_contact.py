@@ -49,6 +49,36 @@ def test_virtual_work_of_loads_and_rail_displacements(full):
     assert abs(work_rail - work_nodal) <= 1e-12 * scale
 
 
+def test_rail_motion_of_a_rigid_body_motion_of_the_deck(paper):
+    """Every node of the paper bridge moved as one rigid body, u = c + θ × (x − x0) with the
+    nodal rotations θ: the rail-head displacement the deck interpolation gives at random
+    points of both tracks is that rigid motion at the rail-head point (position from the
+    track geometry, not from the deck mesh), in the track frame, to round-off (1e-12 of its
+    size). This checks the geometry of the load and rail operator on the curved, canted deck
+    (chords, stations, eccentricity, rail height, cant) against an independent value."""
+    from bridge_fmu.deck_interpolation import DeckInterpolation
+    from bridge_fmu.mesh import build_mesh
+
+    mesh = build_mesh(paper)
+    deck = DeckInterpolation(mesh)
+    rng = np.random.default_rng(0)
+    rotation, origin, shift = (rng.normal(size=3) * 1e-3, rng.normal(size=3) * 50,
+                               rng.normal(size=3) * 1e-3)
+    nodal = np.zeros(6 * len(mesh.nodes))
+    for i, x in enumerate(mesh.nodes):
+        nodal[6 * i:6 * i + 3] = shift + np.cross(rotation, x - origin)
+        nodal[6 * i + 3:6 * i + 6] = rotation
+    n = 50
+    track, s = rng.integers(1, 3, n), rng.uniform(0.0, 205.0, n)
+    y = rng.choice([0.75, -0.75], n)
+    matrices, elements = deck.rail_matrices(track, s, y)
+    _, position, frame = deck.rail_points(track, s, y)
+    rail = np.einsum("nij,nj->ni", matrices, nodal[deck.element_dofs(elements)])
+    expected = np.einsum("nji,nj->ni", frame, shift + np.cross(rotation, position - origin))
+    assert np.abs(expected).max() > 1e-3
+    np.testing.assert_allclose(rail, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
 def test_load_resultant_includes_eccentricity_moment(full, paper):
     """A rail force normal to the canted track plane at offset e and height h does the work
     F·(e·cos φ − h·sin φ) in a unit rotation of the cross-sections about the deck tangent

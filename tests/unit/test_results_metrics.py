@@ -93,14 +93,17 @@ def test_wheel_factors_by_hand():
 
 
 def test_wheel_maxima_count_only_samples_on_the_bridge():
-    """A larger factor while the wheel is off the bridge is ignored."""
+    """A larger factor while the wheel is off the bridge is ignored: also while other wheels
+    of the vehicle are on it (each wheel's own flag counts, not the vehicle's)."""
     t = np.arange(4) * 0.5
     factor = np.zeros((4, 8))
     factor[0, 2] = 5.0  # off the bridge
+    factor[1, 2] = 4.0  # wheel 3 not yet on the bridge, the wheels ahead of it on it
     factor[2, 2] = 0.7
     factor[3, 5] = 0.9
     on = np.zeros((4, 8), bool)
     on[1:, :] = True
+    on[1, 2:] = False
     result = wheel_maxima(t, factor, on, limit=0.8)
     assert (result["max"], result["wheel"], result["time_s"]) == (0.9, 6, 1.5)
     assert result["exceeded"] is True
@@ -299,3 +302,40 @@ def test_metrics_of_another_version_are_computed_again(tmp_path):
         shift = summary["wheelset_lateral"]
         assert (shift["max_change_m"], shift["change_wheelset"]) == (0.012, 2)
         assert dict(summary_rows(summary))["metrics"] == summary["metrics"]
+
+
+def test_the_first_events_kept_are_the_earliest(tmp_path):
+    """A vehicle with more than MAX_EVENTS losses: wheel 8 loses contact once at 0.1 s,
+    wheel 1 fifty-five times from 3 s on. The vehicle's and the train's lists keep the
+    earliest events, wheel 8's first (a list built wheel by wheel and cut at 50 would start
+    at 3 s with wheel 1), and the summary names it as the first loss."""
+    from cosim.results.metrics import MAX_EVENTS
+
+    n = 3200
+    time = np.arange(n) * DT
+    P = np.full((n, 8), 7e4)
+    P[100, 7] = -1.0
+    starts = 3000 + 2 * np.arange(55)
+    P[starts, 0] = -5.0
+    contact = np.ones((n, 8), bool)
+    on = np.ones((n, 8), bool)
+    _, _, events = contact_losses(time, P, contact, on, "vehicle_01")
+    assert len(events) == 56 > MAX_EVENTS
+    assert [e["start_s"] for e in events] == sorted(e["start_s"] for e in events)
+    assert (events[0]["wheel"], events[0]["start_s"]) == (8, pytest.approx(0.1))
+    path = tmp_path / "many.h5"
+    _vehicle_run(path, time, {
+        "bridge/midpoint_uz": np.zeros(n), "bridge/midpoint_ur": np.zeros(n),
+        "vehicle_01/carbody_az": np.zeros((n, 3)), "vehicle_01/carbody_ay": np.zeros((n, 3)),
+        "vehicle_01/P": P, "vehicle_01/Q": np.zeros_like(P), "vehicle_01/on_bridge": on,
+        "vehicle_01/contact": contact, "vehicle_01/wheelset_dy": np.zeros((n, 4))},
+        np.full(8, 7e4))
+    with RunFile(path) as run:
+        metrics = run_metrics(run)
+        first = run_summary(run)["contact"]["first_events"][0]
+    assert (first["wheel"], first["start_s"]) == (8, pytest.approx(0.1))
+    for listed in (metrics["vehicles"]["vehicle_01"]["contact"]["first_events"],
+                   metrics["contact"]["first_events"]):
+        assert len(listed) == MAX_EVENTS
+        assert (listed[0]["wheel"], listed[0]["start_s"]) == (8, pytest.approx(0.1))
+    assert metrics["contact"]["events"] == 56

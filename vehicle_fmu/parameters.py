@@ -79,8 +79,9 @@ class VehicleParameters:
     except ``bogie_semi_spacing`` (half the bogie-pivot distance) and ``semi_wheelbase``.
     ``contact_semi_spacing`` is b, half the lateral distance of the nominal contact points.
     ``traction_*`` is the longitudinal spring–damper [N/m, N·s/m] between the car body and its
-    prescribed running position (the drive that keeps the vehicle on s(t) = s0 + v·t against
-    the curving resistance). ``hertz_coefficient`` G gives the elastic approach
+    prescribed running position (what keeps the vehicle on s(t) = s0 + v·t against the
+    wheelsets' net longitudinal creep force: a drag below the curve's balance speed, a push
+    above it, ``docs/vehicle.md``). ``hertz_coefficient`` G gives the elastic approach
     δ = G·N^(2/3) [m] of a wheel under the normal force N [N]. ``sources`` maps each field
     to the source of its value.
     """

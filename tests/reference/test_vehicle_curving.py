@@ -51,10 +51,14 @@ def test_normal_wheel_forces_balance_gravity_and_centrifugal_force(params, curve
 
 
 def test_balance_speed_leaves_no_net_lateral_force(params, curve):
-    """Acceptance: at v = sqrt(g·R·tan θ) = 27.8 m/s the net lateral force is below 1 % of the
-    weight (only curving creep forces remain, and they cancel within the vehicle)."""
+    """At v = sqrt(g·R·tan θ) = 27.8 m/s the net lateral force vanishes: only curving creep
+    forces remain, and they cancel within the vehicle. The acceptance bound was 1 % of the
+    weight; the bound here is 1e-3 of the centrifugal force m·v²/R (60 N), which allows the
+    bodies' headings (1.3e-4 of it in the 120 km/h balance above; measured 8 N) and fails a
+    centrifugal term without cos θ (its 0.55 %, 330 N)."""
     _, _, forces = _equilibrium(params, curve, BALANCE_SPEED)
-    assert abs(forces.total[1]) < 0.01 * params.total_mass * G
+    centrifugal = params.total_mass * BALANCE_SPEED**2 / RADIUS
+    assert abs(forces.total[1]) < 1e-3 * centrifugal
 
 
 def test_wheelsets_run_outwards_and_outer_wheels_carry_more(params, curve):

@@ -63,9 +63,10 @@ def _rail_response(model, h, duration=0.3, frequency=5.0, amplitude=1e-3):
 @pytest.mark.parametrize("h", [0.001, 0.005])
 def test_hertz_contact_follows_rigid_contact(params, straight, h):
     """Under 5 Hz rail motion u = A(1 − cos ωt), A = 1 mm (starting at rest; the rail's jump in
-    acceleration at t = 0 excites the 190 Hz wheel-on-rail vibration, which BDF2 damps within
-    0.1 s instead of ringing), the Hertzian contact (tangent stiffness 1.3e9 N/m, 1 000 times
-    the primary suspension's) gives the same bogie bounce (up to its constant static
+    acceleration at t = 0 excites the wheelset's 167 Hz bounce on its contact springs,
+    docs/vehicle.md, which BDF2 damps within 0.1 s instead of ringing), the Hertzian contact
+    (tangent stiffness 1.21e9 N/m at the static load, about 1 200 times the primary spring's
+    per axle box) gives the same bogie bounce (up to its constant static
     approach) and total wheel load as rigid contact within 1 % of their ranges, at h = 1 and
     5 ms."""
     rigid = _rail_response(VehicleModel(params, straight, 120 / 3.6, 100.0), h)

@@ -35,6 +35,17 @@ def test_kalker_coefficients_interpolate_the_table_in_poisson_ratio(side, g, c02
     np.testing.assert_allclose(kalker_coefficients([ratio], 0.25)[0], c025, rtol=1e-12)
 
 
+def test_kalker_coefficients_between_rows_are_linear_in_g():
+    """The model's ellipse (b/a ≈ 0.75 under the static load, a/b = 1.33) lies between the
+    rows b/a = 0.7 and 0.8 of the table's "ba" side: the coefficients are linear in g = b/a
+    there (interpolating in a/b instead would differ by up to 0.4 %: 1/0.75 lies 0.47 of
+    the way from 1/0.8 to 1/0.7, not halfway), at ν = 0.25 to round-off."""
+    row_07 = np.array([4.54, 4.21, 1.95, 0.965])  # "ba", g = 0.7, ν = 0.25
+    row_08 = np.array([4.36, 3.99, 1.75, 1.04])   # "ba", g = 0.8, ν = 0.25
+    got = kalker_coefficients([1.0 / 0.75], 0.25)[0]
+    np.testing.assert_allclose(got, 0.5 * (row_07 + row_08), rtol=1e-12)
+
+
 def test_circular_hertz_contact_matches_the_sphere_formula():
     """A = B (θ = 90°, m = n = 1) is a sphere of radius R on a plane: a = (3NR/(4E*))^(1/3)
     with E* = E/(2(1 − ν²)) (classical Hertz); identical up to round-off."""
@@ -138,6 +149,11 @@ def test_saturation_is_continuous_at_u_3(law, evaluate):
         xi, _ = _creepage_at(law, direction, u)
         forces = evaluate(law, xi, np.array([LOAD]))[0]
         assert np.hypot(forces[0], forces[1]) / (MU * LOAD) == pytest.approx(1.0, abs=1e-11)
+    # zero slope: F_R/(μN) at u = 3 − 0.03 is 1 − (0.01)³ = 1 − 1e-6, where a kink would
+    # leave 1 − 0.01·(slope) ≈ 1e-2 short
+    xi, _ = _creepage_at(law, direction, 2.97)
+    forces = evaluate(law, xi, np.array([LOAD]))[0]
+    assert np.hypot(forces[0], forces[1]) / (MU * LOAD) == pytest.approx(1.0 - 1e-6, abs=1e-12)
 
 
 def test_creep_jacobian_matches_finite_differences():

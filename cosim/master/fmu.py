@@ -32,6 +32,7 @@ from cosim.master.extraction import (
     inspect_fmu,
     release_unzip_folder,
 )
+from cosim.master.fmu_messages import RecentMessages
 from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
@@ -205,7 +206,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._time: float | None = None
         self._states: dict[int, ctypes.c_void_p] = {}
         self._next_state = 0
-        self._last_message = ""
+        self._messages = RecentMessages()
         self._errors_logged: list[str] = []
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
@@ -244,10 +245,10 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         if status >= fmi2.fmi2Error:
             self._failed_status = max(self._failed_status, status)
         kind = StepDiscardedError if status == fmi2.fmi2Discard else FmiCallError
-        raise kind(self.name, call, self._time, status, self._last_message)
+        raise kind(self.name, call, self._time, status, self._messages.reason(status))
 
     def _on_message(self, status: int, text: str) -> None:
-        self._last_message = text
+        self._messages.add(status, text)
         if status >= fmi2.fmi2Error:
             self._errors_logged.append(text)
         level = (logging.INFO if status <= fmi2.fmi2Warning
@@ -305,7 +306,9 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             with pythonfmu_exit.instantiating(self._fmu, md.generationTool):
                 self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
         except Exception as exc:
-            raise SubsystemError(self.name, "fmi2Instantiate", start_time, str(exc)) from exc
+            why = self._messages.reason(fmi2.fmi2Error)
+            raise SubsystemError(self.name, "fmi2Instantiate", start_time,
+                                 "; ".join(filter(None, (str(exc), why)))) from exc
         self._c = self._fmu.component
         self._check("fmi2SetupExperiment", self._function("fmi2SetupExperiment")(
             self._c, fmi2.fmi2False, 0.0, start_time,

@@ -48,6 +48,7 @@ from cosim.master.extraction import (
     release_unzip_folder,
 )
 from cosim.master.fmu import FmiCallError, FmuStateHandling, StepDiscardedError
+from cosim.master.fmu_messages import RecentMessages
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.variables import TYPES, Variable, VariableType
 
@@ -245,7 +246,7 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
         self._time: float | None = None
         self._states: dict[int, ctypes.c_void_p] = {}
         self._next_state = 0
-        self._last_message = ""
+        self._messages = RecentMessages()
         self._failed_status = fmi3.fmi3OK
         self._sets: list[_Transfer3] = []
         self._gets: list[_Transfer3] = []
@@ -266,11 +267,11 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
         if status >= fmi3.fmi3Error:
             self._failed_status = max(self._failed_status, status)
         kind = Fmi3StepDiscardedError if status == fmi3.fmi3Discard else Fmi3CallError
-        raise kind(self.name, call, self._time, status, self._last_message)
+        raise kind(self.name, call, self._time, status, self._messages.reason(status))
 
     def _on_message(self, _env, status: int, _category, message) -> None:
         text = message.decode("utf-8", "replace") if message else ""
-        self._last_message = text
+        self._messages.add(status, text)
         level = (logging.INFO if status <= fmi3.fmi3Warning
                  else logging.WARNING if status == fmi3.fmi3Discard else logging.ERROR)
         log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES3[min(int(status), 4)], text)
@@ -326,8 +327,9 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
             with pythonfmu_exit.instantiating(self._fmu, md.generationTool):
                 self._fmu.instantiate(loggingOn=True, logMessage=self._on_message)
         except Exception as exc:  # FMPy raises plain exceptions (missing symbol, NULL)
+            why = self._messages.reason(fmi3.fmi3Error)
             raise SubsystemError(self.name, "fmi3InstantiateCoSimulation", start_time,
-                                 str(exc)) from exc
+                                 "; ".join(filter(None, (str(exc), why)))) from exc
         self._c = self._fmu.component
         self._apply_start_values(start_values)
         self._check("fmi3EnterInitializationMode",
@@ -438,7 +440,7 @@ class Fmu3Subsystem(FmuStateHandling, Subsystem):
                 self.name, "fmi3DoStep", t,
                 f"the FMU requested to terminate the simulation (terminateSimulation = true, "
                 f"lastSuccessfulTime = {self._last_time.value:.6g} s)"
-                + (f" ({self._last_message})" if self._last_message else ""))
+                + (f" ({self._messages.last})" if self._messages.last else ""))
         if self._early.value:
             raise EarlyReturnError(
                 self.name, "fmi3DoStep", t,

@@ -2,9 +2,12 @@
 
 For every time series present in both files, with the first file as the reference:
 the largest absolute difference over all samples and columns, that difference divided by
-the reference's peak |x|, and the time (and column) of the largest difference. When the
-time grids differ, the second run is interpolated linearly onto the reference grid over the
-interval both cover, and the result says so.
+the reference's peak |x|, and the time (and column) of the largest difference. When one
+run's grid is the start of the other's (a run that stopped early: failed, or still
+running), the samples both hold are compared; when the grids differ otherwise, the second
+run is interpolated linearly onto the reference grid over the interval both cover. The
+result says which, and gives both runs' status: a run that did not complete is compared
+only as far as it went.
 """
 
 from __future__ import annotations
@@ -71,13 +74,14 @@ def compare_runs(reference: RunFile, other: RunFile) -> dict:
         and ``only_in_other`` (keys), ``shape_mismatch`` (keys with different column counts).
     """
     time_a, time_b = reference.time, other.time
-    interpolated = not same_grid(time_a, time_b)
+    n = min(time_a.size, time_b.size)
+    interpolated = not same_grid(time_a[:n], time_b[:n])
     if interpolated:
         inside = (time_a >= time_b[0] - 1e-12) & (time_a <= time_b[-1] + 1e-12)
         grid = time_a[inside]
-    else:
-        inside = np.ones(time_a.size, bool)
-        grid = time_a
+    else:  # the same grid, or one the start of the other: the samples both hold
+        inside = np.arange(time_a.size) < n
+        grid = time_a[:n]
     keys_a, keys_b = set(reference.signal_keys()), set(other.signal_keys())
     signals, mismatched = {}, []
     for key in sorted(keys_a & keys_b):
@@ -87,13 +91,15 @@ def compare_runs(reference: RunFile, other: RunFile) -> dict:
             continue
         if grid.size == 0:
             continue
-        b_on_grid = _on_grid(grid, time_b, b) if interpolated else b
+        b_on_grid = _on_grid(grid, time_b, b) if interpolated else b[:n]
         entry = signal_difference(grid, a[inside], b_on_grid)
         entry["unit"] = reference.unit(key)
         signals[key] = entry
     return {
         "reference": str(reference.path),
         "other": str(other.path),
+        "status": {"reference": reference.status, "other": other.status},
+        "samples": {"reference": int(time_a.size), "other": int(time_b.size)},
         "interpolated": interpolated,
         "grid": {
             "samples": int(grid.size),
@@ -109,13 +115,25 @@ def compare_runs(reference: RunFile, other: RunFile) -> dict:
 
 def format_comparison(result: dict) -> str:
     """The comparison as a text table."""
-    lines = [f"reference: {result['reference']}", f"other:     {result['other']}"]
+    status, samples = result["status"], result["samples"]
+    lines = [f"reference: {result['reference']} ({status['reference']})",
+             f"other:     {result['other']} ({status['other']})"]
+    for which in ("reference", "other"):
+        if status[which] != "completed":
+            lines.append(f"warning: the {which} run is {status[which]!r}, not completed: it "
+                         "is compared only as far as it went")
     grid = result["grid"]
     if result["interpolated"]:
         lines.append(
             f"time grids differ: the other run is interpolated linearly onto the reference "
             f"grid over {grid['start_s']:.6g}–{grid['end_s']:.6g} s ({grid['samples']} samples)"
         )
+    elif samples["reference"] != samples["other"]:
+        shorter = "other" if samples["other"] < samples["reference"] else "reference"
+        end = "–" if grid["end_s"] is None else f"{grid['end_s']:.6g} s"
+        lines.append(f"same time grid; the {shorter} run ends at {end}: the {grid['samples']} "
+                     f"samples both hold are compared (reference {samples['reference']}, "
+                     f"other {samples['other']})")
     else:
         lines.append(f"same time grid ({grid['samples']} samples)")
     lines.append(

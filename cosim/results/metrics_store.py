@@ -43,12 +43,17 @@ def metrics_json(metrics: Mapping[str, object], indent: int | None = None) -> st
 
 def write_metrics(path: str | Path, metrics: Mapping[str, object]) -> None:
     """Write (or replace) ``/metrics`` of a closed run file."""
-    with h5py.File(path, "r+", libver="latest") as f:
-        if layout.METRICS_GROUP in f:
-            del f[layout.METRICS_GROUP]
-        group = f.create_group(layout.METRICS_GROUP)
-        group.attrs["json"] = metrics_json(metrics)
-        group.attrs["description"] = "metrics of the run; see docs/results.md"
+    with h5py.File(path, "r+", libver="latest", locking=False) as f:
+        store_metrics(f, metrics)
+
+
+def store_metrics(f: h5py.File, metrics: Mapping[str, object]) -> None:
+    """Write (or replace) ``/metrics`` of a run file open for writing (not in SWMR mode)."""
+    if layout.METRICS_GROUP in f:
+        del f[layout.METRICS_GROUP]
+    group = f.create_group(layout.METRICS_GROUP)
+    group.attrs["json"] = metrics_json(metrics)
+    group.attrs["description"] = "metrics of the run; see docs/results.md"
 
 
 def read_metrics(f: h5py.File) -> dict | None:

@@ -5,8 +5,11 @@ signal declarations, then buffers appended samples in memory and writes them to 
 resizable datasets at least every ``flush_interval_s`` of wall time. The file is in HDF5
 single-writer/multiple-reader (SWMR) mode while the run goes, so that a crash, even a
 SIGKILL, leaves a file holding every sample up to the last flush, with ``status =
-running``, and so that the run can be read while it goes. :meth:`RunWriter.close` writes
-the final status, the wall time and the metrics.
+running``, and so that the run can be read while it goes. Before the first sample the file
+is closed between declarations (HDF5 marks a file open for writing outside SWMR mode, and a
+file killed in that state cannot be opened), so a run that dies while its subsystems are set
+up leaves its metadata and declarations with no sample. :meth:`RunWriter.close` writes the
+final status, the wall time and the metrics, also while a reader has the file open.
 
 Legal call order: ``RunWriter(path, meta)`` → ``define``/``define_constant``/
 ``define_events`` (any number) → ``append``/``append_block``/``append_event`` (any number)
@@ -77,26 +80,34 @@ class RunWriter:
         self._event_buffers: dict[str, list[tuple]] = {}
         self._rows_written = 0
         self._closed = False
+        self._declared: set[str] = set()
+        self._file: h5py.File | None = None  # open (in SWMR mode) from the first sample on
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = h5py.File(self.path, "w", libver="latest")
-        attrs = self._file.attrs
-        attrs["format"] = layout.FORMAT
-        attrs["layout_version"] = layout.LAYOUT_VERSION
-        attrs["status"] = layout.STATUS_RUNNING
-        attrs["created_utc"] = utc_now()
-        for key, value in meta.attributes().items():
-            attrs[key] = value
-        self._file.create_dataset(
-            layout.TIME_DATASET,
-            shape=(0,),
-            maxshape=(None,),
-            chunks=(CHUNK_ROWS,),
-            dtype="f8",
-        )
-        self._file[layout.TIME_DATASET].attrs.update(
-            unit="s", description="sample instants t_k = t0 + k*h of the analysis clock"
-        )
-        self._signals = self._file.create_group(layout.SIGNALS_GROUP)
+        with h5py.File(self.path, "w", libver="latest") as f:
+            attrs = f.attrs
+            attrs["format"] = layout.FORMAT
+            attrs["layout_version"] = layout.LAYOUT_VERSION
+            attrs["status"] = layout.STATUS_RUNNING
+            attrs["created_utc"] = utc_now()
+            for key, value in meta.attributes().items():
+                attrs[key] = value
+            f.create_dataset(
+                layout.TIME_DATASET,
+                shape=(0,),
+                maxshape=(None,),
+                chunks=(CHUNK_ROWS,),
+                dtype="f8",
+            )
+            f[layout.TIME_DATASET].attrs.update(
+                unit="s", description="sample instants t_k = t0 + k*h of the analysis clock"
+            )
+            f.create_group(layout.SIGNALS_GROUP)
+
+    def _declaring(self, what: str) -> h5py.File:
+        """The file, opened for a declaration (closed again by the caller's ``with``)."""
+        if self._closed or self._file is not None:
+            raise RunFileError(self.path, f"cannot declare {what} after the first append")
+        return h5py.File(self.path, "r+", libver="latest")
 
     # ------------------------------------------------------------------ declaration
     def define(
@@ -114,54 +125,66 @@ class RunWriter:
         """
         if isinstance(spec, str):
             spec = layout.SignalSpec(spec, unit, description, columns, dtype)
-        self._check_declaring(spec.key)
-        group = self._signals.require_group(spec.group)
-        ds = group.create_dataset(
-            spec.name,
-            shape=(0, *spec.row_shape),
-            maxshape=(None, *spec.row_shape),
-            chunks=(CHUNK_ROWS, *spec.row_shape),
-            dtype=np.dtype(spec.dtype),
-        )
-        ds.attrs.update(unit=spec.unit, description=spec.description, kind=layout.KIND_SERIES)
-        self._specs[spec.key] = spec
-        self._buffers[spec.key] = []
+        self.define_all([spec])
 
     def define_all(self, specs: Iterable[layout.SignalSpec]) -> None:
-        """Declare several time series."""
+        """Declare several time series (the file opened once for them)."""
+        specs = list(specs)
         for spec in specs:
-            self.define(spec)
+            self._check_key(spec.key)
+        if len({spec.key for spec in specs}) < len(specs):
+            raise RunFileError(self.path, "a signal is declared twice in one call")
+        with self._declaring("signals") as f:
+            signals = f[layout.SIGNALS_GROUP]
+            for spec in specs:
+                ds = signals.require_group(spec.group).create_dataset(
+                    spec.name,
+                    shape=(0, *spec.row_shape),
+                    maxshape=(None, *spec.row_shape),
+                    chunks=(CHUNK_ROWS, *spec.row_shape),
+                    dtype=np.dtype(spec.dtype),
+                )
+                ds.attrs.update(unit=spec.unit, description=spec.description,
+                                kind=layout.KIND_SERIES)
+        for spec in specs:
+            self._specs[spec.key] = spec
+            self._buffers[spec.key] = []
+            self._declared.add(spec.key)
 
     def define_constant(self, key: str, value: object, unit: str, description: str) -> None:
         """Store a constant of a group, e.g. ``"vehicle_01/P_static"`` (8,) [N]."""
-        self._check_declaring(key)
+        self._check_key(key)
         group_name, _, name = key.partition("/")
-        ds = self._signals.require_group(group_name).create_dataset(name, data=np.asarray(value))
-        ds.attrs.update(unit=unit, description=description, kind=layout.KIND_CONSTANT)
+        with self._declaring(repr(key)) as f:
+            ds = f[layout.SIGNALS_GROUP].require_group(group_name).create_dataset(
+                name, data=np.asarray(value))
+            ds.attrs.update(unit=unit, description=description, kind=layout.KIND_CONSTANT)
+        self._declared.add(key)
 
     def define_events(self, spec: EventTableSpec) -> None:
         """Declare the event table ``/events/<spec.name>`` (before the first append); it
         starts empty and grows by :meth:`append_event`."""
-        if self._closed or self._file.swmr_mode:
+        if self._closed or self._file is not None:
             raise RunFileError(self.path, f"cannot declare events {spec.name!r} after the "
                                "first append")
-        group = self._file.require_group(EVENTS_GROUP)
-        if spec.name in group:
+        if spec.name in self._event_specs:
             raise RunFileError(self.path, f"event table {spec.name!r} is declared twice")
-        ds = group.create_dataset(spec.name, shape=(0,), maxshape=(None,), chunks=(64,),
-                                  dtype=spec.dtype)
-        ds.attrs.update(description=spec.description,
-                        fields=[name for name, _, _ in spec.fields], units=spec.units)
+        with self._declaring(f"events {spec.name!r}") as f:
+            group = f.require_group(EVENTS_GROUP)
+            ds = group.create_dataset(spec.name, shape=(0,), maxshape=(None,), chunks=(64,),
+                                      dtype=spec.dtype)
+            ds.attrs.update(description=spec.description,
+                            fields=[name for name, _, _ in spec.fields], units=spec.units)
         self._event_specs[spec.name] = spec
         self._event_buffers[spec.name] = []
 
-    def _check_declaring(self, key: str) -> None:
-        if self._closed or self._file.swmr_mode:
+    def _check_key(self, key: str) -> None:
+        if self._closed or self._file is not None:
             raise RunFileError(self.path, f"cannot declare {key!r} after the first append")
         group, sep, name = key.partition("/")
         if not (sep and group and name) or "/" in name:
             raise RunFileError(self.path, f"signal key {key!r} is not '<group>/<name>'")
-        if key in self._signals:
+        if key in self._declared:
             raise RunFileError(self.path, f"signal {key!r} is declared twice")
 
     # ------------------------------------------------------------------ appending
@@ -230,9 +253,15 @@ class RunWriter:
                 parts.append(f"undeclared signals {unknown}")
             raise RunFileError(self.path, "; ".join(parts))
 
-    def _buffer(self, times: np.ndarray, rows: Mapping[str, np.ndarray]) -> None:
-        if not self._file.swmr_mode:
+    def _open_for_samples(self) -> h5py.File:
+        """The file, open in SWMR mode from the first sample on."""
+        if self._file is None:
+            self._file = h5py.File(self.path, "r+", libver="latest")
             self._file.swmr_mode = True
+        return self._file
+
+    def _buffer(self, times: np.ndarray, rows: Mapping[str, np.ndarray]) -> None:
+        self._open_for_samples()
         self._time_buffer.extend(times.tolist())
         for key, block in rows.items():
             self._buffers[key].append(block)
@@ -242,30 +271,38 @@ class RunWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered samples and flush the file to disk."""
+        """Write the buffered samples and events and flush the file to disk. The buffers are
+        emptied only once every write succeeded, so a flush that failed (a full disk) can be
+        repeated."""
+        if self._file is None and not any(self._event_buffers.values()):
+            self._last_flush = self._clock()
+            return  # nothing appended yet: the file stays closed
+        f = self._open_for_samples()
         count = len(self._time_buffer)
         if count:
             start = self._rows_written
+            signals = f[layout.SIGNALS_GROUP]
             for key, blocks in self._buffers.items():
-                ds = self._signals[key]
+                ds = signals[key]
                 ds.resize(start + count, axis=0)
                 ds[start:] = np.concatenate(blocks, axis=0)
-                blocks.clear()
             # Time last: a reader trusts len(/time), so a torn flush never shows half a row.
-            ds = self._file[layout.TIME_DATASET]
+            ds = f[layout.TIME_DATASET]
             ds.resize(start + count, axis=0)
             ds[start:] = self._time_buffer
+            for blocks in self._buffers.values():
+                blocks.clear()
             self._time_buffer.clear()
             self._rows_written += count
-        self._flush_events()
-        self._file.flush()
+        self._flush_events(f)
+        f.flush()
         self._last_flush = self._clock()
 
-    def _flush_events(self) -> None:
+    def _flush_events(self, f: h5py.File) -> None:
         for name, rows in self._event_buffers.items():
             if not rows:
                 continue
-            ds = self._file[EVENTS_GROUP][name]
+            ds = f[EVENTS_GROUP][name]
             start = ds.shape[0]
             ds.resize(start + len(rows), axis=0)
             ds[start:] = np.array(rows, dtype=self._event_specs[name].dtype)
@@ -304,28 +341,64 @@ class RunWriter:
             return
         if status not in (layout.STATUS_COMPLETED, layout.STATUS_FAILED):
             raise ValueError(f"final status must be 'completed' or 'failed', not {status!r}")
-        self.flush()
         elapsed = self._clock() - self._started_at if wall_time_s is None else wall_time_s
-        self._file.close()
-        self._closed = True
-        # SWMR mode allows no new attributes: reopen the closed file to finish it.
-        with h5py.File(self.path, "r+", libver="latest") as f:
-            f.attrs["status"] = status
-            f.attrs["wall_time_s"] = float(elapsed)
-            f.attrs["finished_utc"] = utc_now()
-            if error is not None:
-                f.attrs["error"] = str(error)
+        try:
+            self.flush()
+        except Exception as exc:
+            self._release()
+            lost = (f"the last samples could not be written ({type(exc).__name__}: {exc})")
+            self._finish(layout.STATUS_FAILED, f"{error}; {lost}" if error else lost, None,
+                         elapsed, quiet=True)
+            raise
+        self._release()
         if metrics is None and status == layout.STATUS_COMPLETED:
             from cosim.results.metrics import run_metrics
             from cosim.results.reader import RunFile
 
-            with RunFile(self.path) as run:
-                metrics = run_metrics(run)
-        if metrics is not None:
-            from cosim.results.metrics_store import write_metrics
-
-            write_metrics(self.path, metrics)
+            try:
+                with RunFile(self.path) as run:
+                    metrics = run_metrics(run)
+            except Exception as exc:
+                self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
+                             f"not be computed ({type(exc).__name__}: {exc})", None, elapsed)
+                raise
+        self._finish(status, error, metrics, elapsed)
         log.info("closed %s with status %s after %.3g s", self.path, status, elapsed)
+
+    def _release(self) -> None:
+        """Close the SWMR handle (after a failed write, as far as HDF5 still can)."""
+        self._closed = True
+        f, self._file = self._file, None
+        if f is not None:
+            try:
+                f.close()
+            except Exception as exc:  # a handle whose last write failed
+                log.warning("%s: closing after a failed write: %s", self.path, exc)
+
+    def _finish(self, status: str, error: str | None, metrics: Mapping[str, object] | None,
+                elapsed: float, quiet: bool = False) -> None:
+        """Write the final status, wall time, error and metrics into the closed file.
+
+        SWMR mode allows no new attributes, so the file is opened again; without HDF5's file
+        locking, so that a reader holding the file open (a notebook following the run) does
+        not make the run fail. With ``quiet`` a failure to write is logged, not raised (the
+        caller raises the error that made the run fail)."""
+        from cosim.results.metrics_store import store_metrics
+
+        try:
+            with h5py.File(self.path, "r+", libver="latest", locking=False) as f:
+                f.attrs["status"] = status
+                f.attrs["wall_time_s"] = float(elapsed)
+                f.attrs["finished_utc"] = utc_now()
+                if error is not None:
+                    f.attrs["error"] = str(error)
+                if metrics is not None:
+                    store_metrics(f, metrics)
+        except Exception as exc:
+            if not quiet:
+                raise
+            log.error("%s: the final status %r could not be written either: %s", self.path,
+                      status, exc)
 
     def __enter__(self) -> RunWriter:
         return self
@@ -338,5 +411,9 @@ class RunWriter:
     ) -> None:
         if exc is None:
             self.close(layout.STATUS_COMPLETED)
-        else:
+            return
+        try:
             self.close(layout.STATUS_FAILED, error=f"{type(exc).__name__}: {exc}")
+        except Exception:  # the run's own error is the one raised
+            log.exception("%s: closing the run file after %s failed", self.path,
+                          type(exc).__name__)

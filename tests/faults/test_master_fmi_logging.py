@@ -41,6 +41,6 @@ def test_message_after_another_instance_was_freed_goes_to_its_sender():
         for n in range(10):
             failing.do_step(n * 0.01, 0.01)
     assert err.value.instance == "failing"
-    assert failing._last_message, "the FMU's own log message was not routed to it"
-    assert failing._last_message in str(err.value)
+    assert "injected failure in the step from t = 0.05" in str(err.value), (
+        "the FMU's own log message was not routed to it")
     failing.terminate()

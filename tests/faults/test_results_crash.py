@@ -56,3 +56,70 @@ def test_sigkill_leaves_samples_up_to_the_last_flush(tmp_path):
     assert summary["status"] == "running" and summary["metrics"] == "computed from the signals"
     assert summary["macro_steps"] == n_on_disk - 1
     assert summary["bridge"]["radial"]["peak_m"] == n_on_disk - 1
+
+
+_SET_UP_CHILD = """
+import os, signal, sys
+import numpy as np
+from cosim.results import RunMetadata, RunWriter, layout
+
+meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.005)
+writer = RunWriter(sys.argv[1], meta)
+writer.define_all(layout.bridge_signals())
+writer.define_constant("vehicle_01/P_static", np.full(8, 7e4), "N", "static wheel loads")
+os.kill(os.getpid(), signal.SIGKILL)  # as an FMU's segfault while the run is set up
+"""
+
+
+def test_a_run_killed_while_it_is_set_up_leaves_a_readable_file(tmp_path):
+    """Killed after its declarations and before its first sample (while the FMUs are
+    instantiated), the run leaves a file that opens with its metadata, its declarations and
+    no sample. HDF5 refuses to open a file killed while it was open for writing outside SWMR
+    mode, which the writer was in before the first sample."""
+    import subprocess
+
+    path = tmp_path / "set_up.h5"
+    done = subprocess.run([sys.executable, "-c", _SET_UP_CHILD, str(path)], check=False)
+    assert done.returncode == -9
+    with RunFile(path) as run:
+        assert run.status == "running" and run.samples == 0
+        assert run.step_s == 0.005
+        assert "bridge/midpoint_uz" in run.signal_keys()
+        np.testing.assert_array_equal(run.constant("vehicle_01/P_static"), np.full(8, 7e4))
+
+
+_READER = """
+import sys, time
+from cosim.results import RunFile
+run = RunFile(sys.argv[1])
+print(run.samples, flush=True)
+time.sleep(30)
+"""
+
+
+def test_a_reader_holding_the_file_does_not_make_the_run_fail(tmp_path):
+    """A process reading the run file while the run ends (a notebook following it): the
+    writer's final status, wall time and metrics still reach the file. With HDF5's file
+    locking the writer could not open the file again and the finished run failed."""
+    import subprocess
+
+    from cosim.results import RunMetadata, RunWriter, layout
+
+    path = tmp_path / "watched.h5"
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.005)
+    writer = RunWriter(path, meta, flush_interval_s=1e-3)
+    writer.define_all(layout.bridge_signals())
+    for k in range(20):
+        writer.append(0.005 * k, {"bridge/midpoint_uz": -1e-3 * k, "bridge/midpoint_ur": 0.0})
+    writer.flush()
+    reader = subprocess.Popen([sys.executable, "-c", _READER, str(path)],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert reader.stdout.readline().strip() == "20"
+        writer.close()
+    finally:
+        reader.kill()
+        reader.wait()
+    with RunFile(path) as run:
+        assert run.status == "completed" and run.samples == 20
+        assert run.metrics()["bridge"]["vertical"]["peak_m"] == 0.019

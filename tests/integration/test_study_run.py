@@ -76,12 +76,14 @@ def test_static_wheel_loads_carry_the_weight_on_the_canted_curve(cosim_file):
 
 def test_bridge_deflects_downwards_under_the_entering_train(cosim_file):
     """With the first vehicle's front bogie on the first span the deck midpoint (in span 3)
-    moves, but by far less than a millimetre; no wheel loses contact."""
+    moves, mostly downwards (its largest excursion, 0.61 mm measured, is a sag), but by
+    less than a millimetre; no wheel loses contact."""
     with RunFile(cosim_file) as run:
         uz = run.signal("bridge/midpoint_uz")
         contact = run.signal("vehicle_01/contact")
         on = run.signal("vehicle_01/on_bridge")
     assert uz[0] == 0.0 and 0.0 < np.abs(uz).max() < 1e-3
+    assert uz.min() < 0 and -uz.min() == np.abs(uz).max()
     assert contact.all()
     assert on[-1, :4].all() and not on[0].any()
 

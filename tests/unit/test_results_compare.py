@@ -83,3 +83,28 @@ def test_a_signal_without_finite_values_is_reported_not_compared(tmp_path):
     radial = result["signals"]["bridge/midpoint_ur"]
     assert radial["max_abs_diff"] == pytest.approx(1e-3) and radial["time_s"] >= 0.5
     assert "no finite values to compare" in format_comparison(result)
+
+
+def test_a_run_that_stopped_early_is_compared_as_far_as_it_went(tmp_path):
+    """B is A's first 300 samples, left ``running`` (a killed run): the grids are the same
+    over those samples, nothing is interpolated, the difference there is zero, and the text
+    says that B did not complete and where it ends (it used to report different grids,
+    interpolated, and no status, which read as perfect agreement)."""
+    t = np.arange(501) * 0.001
+    uz, ur = -3e-3 * np.sin(np.pi * t), 1e-3 * np.cos(2 * np.pi * t)
+    a = _run(tmp_path / "a.h5", t, uz, ur)
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.001)
+    writer = RunWriter(tmp_path / "b.h5", meta, flush_interval_s=1e-9)
+    writer.define_all(layout.bridge_signals())
+    writer.append_block(t[:300], {"bridge/midpoint_uz": uz[:300], "bridge/midpoint_ur": ur[:300]})
+    writer.flush()  # left open: the file says running, as after a SIGKILL
+    with RunFile(a) as ra, RunFile(tmp_path / "b.h5") as rb:
+        result = compare_runs(ra, rb)
+    writer.close("failed")
+    assert result["interpolated"] is False
+    assert result["status"] == {"reference": "completed", "other": "running"}
+    assert result["grid"]["samples"] == 300 and result["grid"]["end_s"] == pytest.approx(0.299)
+    assert result["signals"]["bridge/midpoint_uz"]["max_abs_diff"] == 0.0
+    text = format_comparison(result)
+    assert "warning: the other run is 'running', not completed" in text
+    assert "the other run ends at 0.299 s: the 300 samples both hold are compared" in text

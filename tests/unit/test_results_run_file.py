@@ -142,6 +142,72 @@ def test_exception_in_block_marks_the_run_failed(tmp_path):
         np.testing.assert_array_equal(run.signal("bridge/midpoint_ur"), -np.arange(5.0))
 
 
+def test_a_failed_write_keeps_its_samples_for_the_next_flush(tmp_path, monkeypatch):
+    """A write that fails part-way through a flush (a full disk) empties no buffer: the run
+    ends with its own error, the file says failed and why, and the flush that follows
+    writes every sample. (The buffers used to be emptied signal by signal, so the next flush
+    failed on empty ones and the file stayed ``running``.)"""
+    path = tmp_path / "disk_full.h5"
+    writer = RunWriter(path, _meta(), flush_interval_s=1e9)
+    writer.define_all(layout.bridge_signals())
+    for k in range(5):
+        writer.append(k * STEP_S, {"bridge/midpoint_uz": k, "bridge/midpoint_ur": -k})
+    real_setitem = h5py.Dataset.__setitem__
+    failures = iter([OSError("No space left on device")])
+
+    def full_disk(ds, key, value):
+        if ds.name == "/signals/bridge/midpoint_ur":
+            error = next(failures, None)
+            if error is not None:
+                raise error
+        real_setitem(ds, key, value)
+
+    monkeypatch.setattr(h5py.Dataset, "__setitem__", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        writer.flush()
+    writer.close("failed", error="RuntimeError: the disk filled up")
+    with RunFile(path) as run:
+        assert run.status == "failed" and run.attr("error") == "RuntimeError: the disk filled up"
+        np.testing.assert_array_equal(run.signal("bridge/midpoint_ur"), -np.arange(5.0))
+        np.testing.assert_array_equal(run.time, np.arange(5) * STEP_S)
+
+
+def test_a_close_that_cannot_write_leaves_the_run_failed_with_both_errors(tmp_path, monkeypatch):
+    """When the last flush itself fails, ``close`` raises its error and still records the
+    run as failed, with the run's error and the lost samples named."""
+    path = tmp_path / "lost.h5"
+    writer = RunWriter(path, _meta(), flush_interval_s=1e9)
+    writer.define_all(layout.bridge_signals())
+    writer.append(0.0, {"bridge/midpoint_uz": 0.0, "bridge/midpoint_ur": 0.0})
+    monkeypatch.setattr(RunWriter, "flush", lambda self: (_ for _ in ()).throw(
+        OSError("No space left on device")))
+    with pytest.raises(OSError):
+        writer.close("failed", error="RuntimeError: step failed")
+    monkeypatch.undo()
+    with RunFile(path) as run:
+        assert run.status == "failed"
+        assert run.attr("error") == ("RuntimeError: step failed; the last samples could not be "
+                                     "written (OSError: No space left on device)")
+
+
+def test_metrics_that_cannot_be_computed_leave_the_run_failed(tmp_path):
+    """A static wheel load of zero (a vehicle FMU starting with no weight on a wheel) makes
+    the offload factor undefined: the run's samples are all in the file, which says failed
+    and why, and ``close`` raises (the status used to say completed, with no metrics)."""
+    path = tmp_path / "no_weight.h5"
+    writer = RunWriter(path, _meta())
+    writer.define_all(layout.standard_signals(1))
+    writer.define_constant("vehicle_01/P_static", np.zeros(8), "N", "static loads")
+    for k in range(3):
+        writer.append(k * STEP_S, _step_values(k, 1))
+    with pytest.raises(ValueError):
+        writer.close()
+    with RunFile(path) as run:
+        assert run.status == "failed" and run.samples == 3
+        assert run.attr("error").startswith("the run completed, but its metrics could not be "
+                                            "computed (ValueError")
+
+
 def test_reader_refuses_files_that_are_not_run_files(tmp_path):
     plain = tmp_path / "plain.h5"
     with h5py.File(plain, "w") as f:

@@ -12,6 +12,7 @@ from cosim.master.observers import MemoryRecorder
 from cosim.master.schemes import make_scheme
 from cosim.master.system import ConnectionSpec
 from cosim.master.testing.cfmu import build_mass_spring_fmu
+from cosim.master.variables import VariableType
 
 
 @pytest.fixture(scope="module")
@@ -49,17 +50,20 @@ def test_integer_and_boolean_connections_move_values(fmu):
 
 
 def test_rollback_restores_the_full_state(fmu):
-    """Save, step, restore, step again: the same outputs to the last bit."""
+    """Save, step, restore, step again: the same outputs of every type to the last bit (the
+    Integer step counter too, which only a restored state brings back to where it was)."""
     sub = FmuSubsystem(fmu, "s")
     system = CoupledSystem([sub], [], {"s": {"x0": 1.0}})
     sub.setup(0.0, None, system.start_values["s"])
     sub.initialize()
     index = sub.save_state()
     sub.advance(0.0, 0.5)
-    first = system.outputs[next(iter(system.outputs))].copy()
+    first = {t: values.copy() for t, values in system.outputs.items()}
+    assert first[VariableType.INTEGER].size and first[VariableType.INTEGER].any()
     sub.restore_state(index)
     sub.advance(0.0, 0.5)
-    assert np.array_equal(system.outputs[next(iter(system.outputs))], first)
+    for t, values in system.outputs.items():
+        assert np.array_equal(values, first[t]), t
     sub.release_state(index)
     sub.terminate()
 

@@ -28,13 +28,17 @@ from cosim.results.metrics_store import read_metrics
 
 
 def _open(path: Path) -> h5py.File:
+    """Open a run file for reading: plainly, else (a file a writer holds, or killed, in SWMR
+    mode) as a SWMR reader. Without HDF5's file locking, as the writer opens it: HDF5 refuses
+    to open one file twice in a process with different locking, and a reader's lock is of no
+    use to a writer that takes none."""
     if not path.is_file():
         raise RunFileError(path, "no such file")
     try:
-        return h5py.File(path, "r")
+        return h5py.File(path, "r", locking=False)
     except OSError as plain_error:
         try:
-            return h5py.File(path, "r", swmr=True)
+            return h5py.File(path, "r", swmr=True, locking=False)
         except OSError:
             raise RunFileError(path, f"not an HDF5 file ({plain_error})") from None
 
@@ -248,5 +252,5 @@ def samples_written(path: str | Path) -> int | None:
     try:
         with RunFile(path) as run:
             return run.samples
-    except RunFileError:
+    except (RunFileError, OSError, KeyError):  # also a file caught between two writes
         return None

@@ -104,10 +104,15 @@ class RunWriter:
             f.create_group(layout.SIGNALS_GROUP)
 
     def _declaring(self, what: str) -> h5py.File:
-        """The file, opened for a declaration (closed again by the caller's ``with``)."""
+        """The file, opened for a declaration (closed again by the caller's ``with``).
+
+        Without HDF5's file locking, as every later opening for writing: a reader polling the
+        file while the run is set up (``samples_written``, a notebook) holds a lock that
+        would make this opening fail; the reader may see a declaration half written and
+        then reads nothing (``samples_written`` gives ``None``)."""
         if self._closed or self._file is not None:
             raise RunFileError(self.path, f"cannot declare {what} after the first append")
-        return h5py.File(self.path, "r+", libver="latest")
+        return h5py.File(self.path, "r+", libver="latest", locking=False)
 
     # ------------------------------------------------------------------ declaration
     def define(
@@ -256,7 +261,7 @@ class RunWriter:
     def _open_for_samples(self) -> h5py.File:
         """The file, open in SWMR mode from the first sample on."""
         if self._file is None:
-            self._file = h5py.File(self.path, "r+", libver="latest")
+            self._file = h5py.File(self.path, "r+", libver="latest", locking=False)
             self._file.swmr_mode = True
         return self._file
 

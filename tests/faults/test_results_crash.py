@@ -123,3 +123,43 @@ def test_a_reader_holding_the_file_does_not_make_the_run_fail(tmp_path):
     with RunFile(path) as run:
         assert run.status == "completed" and run.samples == 20
         assert run.metrics()["bridge"]["vertical"]["peak_m"] == 0.019
+
+
+_DECLARING_CHILD = """
+import sys
+import numpy as np
+from cosim.results import RunMetadata, RunWriter, layout
+
+meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.005)
+writer = RunWriter(sys.argv[1], meta, flush_interval_s=0.01)
+specs = layout.standard_signals(10)
+for spec in specs:  # one opening of the file each
+    writer.define(spec)
+for m in range(1, 11):
+    writer.define_constant(f"{layout.vehicle_group(m)}/P_static", np.full(8, 7e4), "N", "")
+zero = {spec.key: np.zeros(spec.row_shape, dtype=spec.dtype) for spec in specs}
+for k in range(200):
+    writer.append(0.005 * k, zero)
+writer.close()
+"""
+
+
+def test_a_reader_polling_while_the_run_is_set_up_does_not_make_it_fail(tmp_path):
+    """A reader polling ``samples_written`` from the moment the file exists (as a test
+    harness or a notebook waiting for the first samples does), while the writer declares
+    its signals one opening at a time: the writer's openings for writing do not fail on the
+    reader's lock, the reader never gets an exception, and the run completes."""
+    import subprocess
+
+    from cosim.results import samples_written
+
+    path = tmp_path / "polled.h5"
+    child = subprocess.Popen([sys.executable, "-c", _DECLARING_CHILD, str(path)],
+                             stderr=subprocess.PIPE, text=True)
+    seen = set()
+    while child.poll() is None:
+        seen.add(samples_written(path))
+    assert child.returncode == 0, child.stderr.read()
+    assert seen & {None, 0}  # it polled before the first sample
+    with RunFile(path) as run:
+        assert run.status == "completed" and run.samples == 200

@@ -43,16 +43,18 @@ def metrics_json(metrics: Mapping[str, object], indent: int | None = None) -> st
 
 def write_metrics(path: str | Path, metrics: Mapping[str, object]) -> None:
     """Write (or replace) ``/metrics`` of a closed run file."""
+    text = metrics_json(metrics)  # before opening: metrics that cannot be stored change nothing
     with h5py.File(path, "r+", libver="latest", locking=False) as f:
-        store_metrics(f, metrics)
+        store_metrics_json(f, text)
 
 
-def store_metrics(f: h5py.File, metrics: Mapping[str, object]) -> None:
-    """Write (or replace) ``/metrics`` of a run file open for writing (not in SWMR mode)."""
+def store_metrics_json(f: h5py.File, text: str) -> None:
+    """Write (or replace) ``/metrics`` of a run file open for writing (not in SWMR mode) from
+    the metrics' JSON text (:func:`metrics_json`)."""
     if layout.METRICS_GROUP in f:
         del f[layout.METRICS_GROUP]
     group = f.create_group(layout.METRICS_GROUP)
-    group.attrs["json"] = metrics_json(metrics)
+    group.attrs["json"] = text
     group.attrs["description"] = "metrics of the run; see docs/results.md"
 
 

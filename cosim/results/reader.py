@@ -31,7 +31,9 @@ def _open(path: Path) -> h5py.File:
     """Open a run file for reading: plainly, else (a file a writer holds, or killed, in SWMR
     mode) as a SWMR reader. Without HDF5's file locking, as the writer opens it: HDF5 refuses
     to open one file twice in a process with different locking, and a reader's lock is of no
-    use to a writer that takes none."""
+    use to a writer that takes none. (In one process HDF5 also refuses to open for writing a
+    file that process holds open for reading: a reader kept open in the writer's process
+    between its declarations makes the next one fail; after the first sample it does not.)"""
     if not path.is_file():
         raise RunFileError(path, "no such file")
     try:
@@ -40,7 +42,10 @@ def _open(path: Path) -> h5py.File:
         try:
             return h5py.File(path, "r", swmr=True, locking=False)
         except OSError:
-            raise RunFileError(path, f"not an HDF5 file ({plain_error})") from None
+            hint = (" (a writer killed while it had the file open outside SWMR mode: "
+                    "`h5clear -s` clears the flag)" if "already open for write"
+                    in str(plain_error) else "")
+            raise RunFileError(path, f"not an HDF5 file ({plain_error}){hint}") from None
 
 
 class RunFile:

@@ -78,6 +78,7 @@ class RunWriter:
         self._time_buffer: list[float] = []
         self._event_specs: dict[str, EventTableSpec] = {}
         self._event_buffers: dict[str, list[tuple]] = {}
+        self._event_rows: dict[str, int] = {}  # rows of each event table written
         self._rows_written = 0
         self._closed = False
         self._declared: set[str] = set()
@@ -182,6 +183,7 @@ class RunWriter:
                             fields=[name for name, _, _ in spec.fields], units=spec.units)
         self._event_specs[spec.name] = spec
         self._event_buffers[spec.name] = []
+        self._event_rows[spec.name] = 0
 
     def _check_key(self, key: str) -> None:
         if self._closed or self._file is not None:
@@ -308,9 +310,10 @@ class RunWriter:
             if not rows:
                 continue
             ds = f[EVENTS_GROUP][name]
-            start = ds.shape[0]
+            start = self._event_rows[name]  # not ds.shape[0]: a failed write may have grown it
             ds.resize(start + len(rows), axis=0)
             ds[start:] = np.array(rows, dtype=self._event_specs[name].dtype)
+            self._event_rows[name] += len(rows)
             rows.clear()
 
     @property
@@ -367,7 +370,17 @@ class RunWriter:
                 self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
                              f"not be computed ({type(exc).__name__}: {exc})", None, elapsed)
                 raise
-        self._finish(status, error, metrics, elapsed)
+        text = None
+        if metrics is not None:
+            from cosim.results.metrics_store import metrics_json
+
+            try:
+                text = metrics_json(metrics)
+            except Exception as exc:
+                self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
+                             f"not be stored ({type(exc).__name__}: {exc})", None, elapsed)
+                raise
+        self._finish(status, error, text, elapsed)
         log.info("closed %s with status %s after %.3g s", self.path, status, elapsed)
 
     def _release(self) -> None:
@@ -380,15 +393,16 @@ class RunWriter:
             except Exception as exc:  # a handle whose last write failed
                 log.warning("%s: closing after a failed write: %s", self.path, exc)
 
-    def _finish(self, status: str, error: str | None, metrics: Mapping[str, object] | None,
+    def _finish(self, status: str, error: str | None, metrics_text: str | None,
                 elapsed: float, quiet: bool = False) -> None:
-        """Write the final status, wall time, error and metrics into the closed file.
+        """Write the final status, wall time, error and metrics (their JSON text) into the
+        closed file.
 
         SWMR mode allows no new attributes, so the file is opened again; without HDF5's file
         locking, so that a reader holding the file open (a notebook following the run) does
         not make the run fail. With ``quiet`` a failure to write is logged, not raised (the
         caller raises the error that made the run fail)."""
-        from cosim.results.metrics_store import store_metrics
+        from cosim.results.metrics_store import store_metrics_json
 
         try:
             with h5py.File(self.path, "r+", libver="latest", locking=False) as f:
@@ -397,8 +411,8 @@ class RunWriter:
                 f.attrs["finished_utc"] = utc_now()
                 if error is not None:
                     f.attrs["error"] = str(error)
-                if metrics is not None:
-                    store_metrics(f, metrics)
+                if metrics_text is not None:
+                    store_metrics_json(f, metrics_text)
         except Exception as exc:
             if not quiet:
                 raise

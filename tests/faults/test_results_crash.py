@@ -156,10 +156,16 @@ def test_a_reader_polling_while_the_run_is_set_up_does_not_make_it_fail(tmp_path
     path = tmp_path / "polled.h5"
     child = subprocess.Popen([sys.executable, "-c", _DECLARING_CHILD, str(path)],
                              stderr=subprocess.PIPE, text=True)
+    import time
+
     seen = set()
-    while child.poll() is None:
-        seen.add(samples_written(path))
-    assert child.returncode == 0, child.stderr.read()
-    assert seen & {None, 0}  # it polled before the first sample
+    deadline = time.monotonic() + 120.0
+    while child.poll() is None and time.monotonic() < deadline:
+        if path.exists():
+            seen.add(samples_written(path))
+    if child.poll() is None:
+        child.kill()
+    assert child.wait() == 0, child.stderr.read()
+    assert 0 in seen  # it read the file between the declarations, before the first sample
     with RunFile(path) as run:
         assert run.status == "completed" and run.samples == 200

@@ -172,6 +172,36 @@ def test_a_failed_write_keeps_its_samples_for_the_next_flush(tmp_path, monkeypat
         np.testing.assert_array_equal(run.time, np.arange(5) * STEP_S)
 
 
+def test_a_failed_event_write_adds_no_row_when_it_is_repeated(tmp_path, monkeypatch):
+    """An event table grown by a flush whose write then failed: the next flush writes the
+    rows where they belong, with no row of fill values before them (the table's length
+    would have put them after the grown, empty one)."""
+    from cosim.results.events import CONTACT_LOSS, CONTACT_LOSS_TABLE, ContactLossEvent
+
+    path = tmp_path / "events.h5"
+    writer = RunWriter(path, _meta(), flush_interval_s=1e9)
+    writer.define_all(layout.bridge_signals())
+    writer.define_events(CONTACT_LOSS_TABLE)
+    writer.append(0.0, {"bridge/midpoint_uz": 0.0, "bridge/midpoint_ur": 0.0})
+    event = ContactLossEvent(vehicle=3, wheel=7, time_s=5.57, run_time_s=5.72, load_n=-1036.0,
+                             on_bridge=True)
+    writer.append_event(CONTACT_LOSS, event.row())
+    real_setitem = h5py.Dataset.__setitem__
+    failures = iter([OSError("No space left on device")])
+
+    def full_disk(ds, key, value):
+        if ds.name.endswith(CONTACT_LOSS) and next(failures, None) is not None:
+            raise OSError("No space left on device")
+        real_setitem(ds, key, value)
+
+    monkeypatch.setattr(h5py.Dataset, "__setitem__", full_disk)
+    with pytest.raises(OSError):
+        writer.flush()
+    writer.close("failed", error="RuntimeError: the disk filled up")
+    with RunFile(path) as run:
+        assert run.contact_loss_events() == [event]
+
+
 def test_a_close_that_cannot_write_leaves_the_run_failed_with_both_errors(tmp_path, monkeypatch):
     """When the last flush itself fails, ``close`` raises its error and still records the
     run as failed, with the run's error and the lost samples named."""
@@ -271,3 +301,19 @@ def test_signal_descriptions_name_the_frames_the_values_are_in():
     ay = specs["vehicle_01/carbody_ay"].description
     assert "canted track frame T" in ay and "frame H" not in ay
     assert "0 at the initial sample" in specs["coupling/iterations"].description
+
+
+def test_metrics_that_cannot_be_stored_leave_the_run_failed(tmp_path):
+    """Metrics given to ``close`` that are not plain values (a set): the file says failed and
+    why, with no metrics, and ``close`` raises (the status used to be written first, as
+    completed)."""
+    path = tmp_path / "bad_metrics.h5"
+    writer = RunWriter(path, _meta())
+    writer.define_all(layout.bridge_signals())
+    writer.append(0.0, {"bridge/midpoint_uz": 0.0, "bridge/midpoint_ur": 0.0})
+    with pytest.raises(TypeError):
+        writer.close(metrics={"peaks": {1, 2}})
+    with RunFile(path) as run:
+        assert run.status == "failed" and run.metrics() is None
+        assert run.attr("error").startswith("the run completed, but its metrics could not be "
+                                            "stored (TypeError")

@@ -137,13 +137,10 @@ class InterfaceFMU:
         self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
         self._call("fmi2EnterInitializationMode", self._slave.enterInitializationMode)
         for name, value in parameters.items():
-            entry = self.mapping.entries.get(name)
-            if entry is None:
+            if name in self.mapping.entries:
+                self.set({name: value})  # by interface name, converted as inputs are
+            else:
                 self._set_raw(name, value)
-                continue
-            var = self._variables.get(entry.fmu_name)
-            real = var is not None and var.type == "Real"
-            self._set_raw(entry.fmu_name, entry.to_fmu(float(value)) if real else value)
         self._call("fmi2ExitInitializationMode", self._slave.exitInitializationMode)
         self._initialized = True
         errors = [text for status, text in self._messages if status >= _ERROR]

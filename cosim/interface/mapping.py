@@ -175,15 +175,15 @@ def _parse_entry(key: str, value: Any, problems: list[str]) -> VariableMap | Non
     return VariableMap(name, unit, numbers["scale"], numbers["offset"])
 
 
-_FIELDS = ("k", "w", "side", "side_lower", "p")
-"""The placeholders an FMU name may use (those of its key's placeholder, :data:`_KEY_FIELDS`)."""
-
 _KEY_FIELDS: dict[str, tuple[int, tuple[str, ...]]] = {
     "k": (WHEELS_PER_VEHICLE, ("k", "w", "side", "side_lower")),
     "w": (WHEELS_PER_VEHICLE // 2, ("w",)),
     "p": (FLOOR_POINTS, ("p",)),
 }
 """Per key placeholder: how many entries it expands to (1..n) and the FMU-name fields."""
+
+_FIELDS = tuple(dict.fromkeys(f for _, fields in _KEY_FIELDS.values() for f in fields))
+"""Every placeholder an FMU name may use (each with its key's placeholder only)."""
 
 _INDEXED = {"k": ("wheel", "contact"), "w": ("wheelset",), "p": ("floor",)}
 """The variable groups whose index each key placeholder stands for (``{k}``: the wheels of a

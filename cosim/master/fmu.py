@@ -207,7 +207,6 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._states: dict[int, ctypes.c_void_p] = {}
         self._next_state = 0
         self._messages = RecentMessages()
-        self._errors_logged: list[str] = []
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
         self._get: list[_Transfer] = []
@@ -249,8 +248,6 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
 
     def _on_message(self, status: int, text: str) -> None:
         self._messages.add(status, text)
-        if status >= fmi2.fmi2Error:
-            self._errors_logged.append(text)
         level = (logging.INFO if status <= fmi2.fmi2Warning
                  else logging.WARNING if status == fmi2.fmi2Discard else logging.ERROR)
         log.log(level, "%s [%s]: %s", self.name, STATUS_NAMES[min(status, 5)], text)
@@ -437,12 +434,13 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         here even when ``fmi2ExitInitializationMode`` returns fmi2OK: pythonfmu slaves
         cannot return an error from initialisation, so they log it (and would refuse every
         step, which a retry policy would halve in vain)."""
-        self._errors_logged.clear()
+        self._messages.clear()
         self._check("fmi2ExitInitializationMode",
                     self._function("fmi2ExitInitializationMode")(self._c))
-        if self._errors_logged:
+        errors = self._messages.at_least(fmi2.fmi2Error)
+        if errors:
             raise SubsystemError(self.name, "fmi2ExitInitializationMode", self._time,
-                                 "; ".join(self._errors_logged))
+                                 "; ".join(errors))
 
     def set_inputs(self) -> None:
         self._refuse_if_failed("fmi2SetReal")

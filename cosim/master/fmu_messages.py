@@ -36,6 +36,14 @@ class RecentMessages:
         """Keep a message the FMU logged with ``status``."""
         self._items.append((int(status), text))
 
+    def clear(self) -> None:
+        """Drop the kept messages."""
+        self._items.clear()
+
+    def at_least(self, status: int) -> list[str]:
+        """The kept messages logged with ``status`` or worse, oldest first."""
+        return [text for level, text in self._items if level >= status]
+
     @property
     def last(self) -> str:
         """The latest message ("" if none)."""

@@ -111,9 +111,13 @@ class RunWriter:
         file while the run is set up (``samples_written``, a notebook) holds a lock that
         would make this opening fail; the reader may see a declaration half written and
         then reads nothing (``samples_written`` gives ``None``)."""
+        self._refuse_declaring(what)
+        return h5py.File(self.path, "r+", libver="latest", locking=False)
+
+    def _refuse_declaring(self, what: str) -> None:
+        """Raise once samples have been appended (the file is in SWMR mode) or it is closed."""
         if self._closed or self._file is not None:
             raise RunFileError(self.path, f"cannot declare {what} after the first append")
-        return h5py.File(self.path, "r+", libver="latest", locking=False)
 
     # ------------------------------------------------------------------ declaration
     def define(
@@ -170,9 +174,7 @@ class RunWriter:
     def define_events(self, spec: EventTableSpec) -> None:
         """Declare the event table ``/events/<spec.name>`` (before the first append); it
         starts empty and grows by :meth:`append_event`."""
-        if self._closed or self._file is not None:
-            raise RunFileError(self.path, f"cannot declare events {spec.name!r} after the "
-                               "first append")
+        self._refuse_declaring(f"events {spec.name!r}")
         if spec.name in self._event_specs:
             raise RunFileError(self.path, f"event table {spec.name!r} is declared twice")
         with self._declaring(f"events {spec.name!r}") as f:
@@ -186,8 +188,7 @@ class RunWriter:
         self._event_rows[spec.name] = 0
 
     def _check_key(self, key: str) -> None:
-        if self._closed or self._file is not None:
-            raise RunFileError(self.path, f"cannot declare {key!r} after the first append")
+        self._refuse_declaring(repr(key))
         group, sep, name = key.partition("/")
         if not (sep and group and name) or "/" in name:
             raise RunFileError(self.path, f"signal key {key!r} is not '<group>/<name>'")

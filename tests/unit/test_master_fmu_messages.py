@@ -42,3 +42,15 @@ def test_only_the_last_messages_are_kept():
     assert log.last == "message 4"
     assert log.reason(ERROR) == "message 4"
     assert log.last == ""
+
+
+def test_the_errors_of_initialisation_are_those_logged_since_the_log_was_cleared():
+    """What ``FmuSubsystem.initialize`` reports for a pythonfmu slave that logs its failure
+    and returns fmi2OK: the error-level messages since it cleared the log, in order."""
+    log = RecentMessages()
+    log.add(ERROR, "an error while instantiating, reported then")
+    log.clear()
+    log.add(OK, "reading the parameter file")
+    log.add(ERROR, "no such parameter file")
+    log.add(FATAL, "cannot go on")
+    assert log.at_least(ERROR) == ["no such parameter file", "cannot go on"]

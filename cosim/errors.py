@@ -85,6 +85,7 @@ class ConvergenceError(CosimError, RuntimeError):
         self.time = time
         self.iterations = iterations
         self.residual = residual
+        self.what = what
         super().__init__(
             f"{what} did not converge at step {step} (t = {time:.6g} s) after "
             f"{iterations} iterations; residual {residual:.3e}"

@@ -4,10 +4,14 @@ The coupling vector ``x`` holds the connected Real inputs. One coupling iteratio
 ``H(x)`` (the inputs the subsystems' outputs give after a step from ``x``); the residual is
 ``r = H(x) − x``. An acceleration proposes the next ``x`` from ``x`` and ``H(x)``.
 
-Contract: ``initialize(n, scale, problem)`` once; per macro step ``start_step()``, then
+Contract: ``initialize(n, scale, problem)`` once per run (it starts the acceleration
+afresh: nothing learnt on an earlier problem is kept); per macro step ``start_step()``, then
 ``update(x, x_tilde)`` after every iteration that did not converge, then
 ``end_step(iterations, converged)``. ``scale`` (shape (n,)) divides residuals where they are
-combined across quantities; ``problem`` offers ``interface_jacobian()`` (used by Newton).
+combined across quantities; ``problem`` offers ``interface_jacobian()`` (used by Newton) and
+may offer ``forward``, a boolean mask (n,) of the entries a Gauss–Seidel sweep overwrites
+with fresh outputs of subsystems earlier in the sweep (the relaxations take ``H(x)`` there:
+only the other entries are the fixed-point problem).
 """
 
 from __future__ import annotations
@@ -29,6 +33,15 @@ class Acceleration:
         self.n = n
         self.scale = np.asarray(scale, dtype=float) if len(scale) else np.ones(n)
         self.problem = problem
+        forward = getattr(problem, "forward", None)
+        forward = np.zeros(n, dtype=bool) if forward is None else np.asarray(forward, bool)
+        if forward.shape != (n,):
+            raise ValueError(f"forward mask must have shape ({n},), got {forward.shape}")
+        self.held = np.flatnonzero(~forward)
+        """Indices of the entries the next evaluation reads from ``x`` (all but the
+        problem's ``forward`` ones)."""
+        self.fresh = np.flatnonzero(forward)
+        """Indices of the entries a Gauss–Seidel sweep forms from fresh outputs."""
 
     def start_step(self) -> None:
         """A new macro step begins (a new fixed-point problem)."""
@@ -46,7 +59,13 @@ class NoAcceleration(Acceleration):
 
 
 class ConstantRelaxation(Acceleration):
-    """``x ← x + ω·r``: iteration matrix ``(1 − ω)·I + ω·H'``."""
+    """``x ← x + ω·r``: iteration matrix ``(1 − ω)·I + ω·H'``.
+
+    Entries a Gauss–Seidel sweep forms from fresh outputs (the problem's ``forward``) take
+    ``H(x)`` unrelaxed: the sweep never reads them from ``x``, and relaxing them would only
+    make their convergence measure lag behind the solution (a forward chain, exact after
+    one sweep, would take some 35 iterations to 1e-10 with ω = 0.5 instead of 2).
+    """
 
     name = "constant"
 
@@ -57,14 +76,19 @@ class ConstantRelaxation(Acceleration):
         self.omega = omega
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
-        return x + self.omega * (x_tilde - x)
+        out = x + self.omega * (x_tilde - x)
+        out[self.fresh] = x_tilde[self.fresh]
+        return out
 
 
 class Aitken(Acceleration):
     """Dynamic relaxation ``x ← x + ω_k·r_k`` with Aitken's ω on scaled residuals.
 
     ``ω_k = −ω_{k−1}·r_{k−1}ᵀ(r_k − r_{k−1}) / ‖r_k − r_{k−1}‖²``; the first iteration of a
-    step uses ``min(ω_init, |ω|)`` of the previous step.
+    step uses ``min(ω_init, |ω|)`` of the previous step. As for
+    :class:`ConstantRelaxation`, the entries of a Gauss–Seidel sweep's fresh outputs take
+    ``H(x)``, and ω is that of the residual of the other entries, the fixed-point problem
+    the sweep iterates on.
     """
 
     name = "aitken"
@@ -73,12 +97,18 @@ class Aitken(Acceleration):
         self.omega_init = omega_init
         self.omega = omega_init
 
+    def initialize(self, n: int, scale: np.ndarray, problem: Any = None) -> None:
+        """As :meth:`Acceleration.initialize`; ω starts again from ``omega_init``."""
+        super().initialize(n, scale, problem)
+        self.omega = self.omega_init
+
     def start_step(self) -> None:
         self._previous: np.ndarray | None = None
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
         r = x_tilde - x
-        scaled = r / self.scale
+        held = self.held
+        scaled = r[held] / self.scale[held]
         if self._previous is None:
             self.omega = min(self.omega_init, abs(self.omega))
         else:
@@ -87,7 +117,9 @@ class Aitken(Acceleration):
             if denominator > 0:
                 self.omega = -self.omega * float(self._previous @ dr) / denominator
         self._previous = scaled
-        return x + self.omega * r
+        out = x + self.omega * r
+        out[self.fresh] = x_tilde[self.fresh]
+        return out
 
 
 def make_acceleration(name: str, **options: Any) -> Acceleration:

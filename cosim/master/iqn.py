@@ -139,12 +139,12 @@ class IQNILS(Acceleration):
         self._qr_updates = 0
 
     def initialize(self, n: int, scale: np.ndarray, problem: Any = None) -> None:
-        """Prepare for coupling vectors of length ``n``; columns kept if ``n`` is unchanged."""
+        """Prepare for coupling vectors of length ``n``, without columns (those of an
+        earlier problem are dropped)."""
         super().initialize(n, scale, problem)
-        if self._store is None or self._store.n != n:
-            self._store = ColumnStore(n, max(2 * self.max_columns, 16))
-            self._old.clear()
-            self._qr = None
+        self._store = ColumnStore(n, max(2 * self.max_columns, 16))
+        self._old.clear()
+        self._qr = None
         self._r_buffers = (np.empty(n), np.empty(n))
         self._difference = (np.empty(n), np.empty(n))
         self._xt_buffer = np.empty(n)

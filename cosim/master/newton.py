@@ -10,6 +10,8 @@ residual norm falls by less than ``slow_rate`` per iteration, or a step needed m
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
@@ -27,6 +29,13 @@ class InterfaceNewton(Acceleration):
         self._lu = None
         self._refresh = True
         self.jacobian_evaluations = 0
+
+    def initialize(self, n: int, scale: np.ndarray, problem: Any = None) -> None:
+        """As :meth:`Acceleration.initialize`; the factors of an earlier problem are dropped
+        (``jacobian_evaluations`` counts on)."""
+        super().initialize(n, scale, problem)
+        self._lu = None
+        self._refresh = True
 
     def start_step(self) -> None:
         self._last_norm: float | None = None

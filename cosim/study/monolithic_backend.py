@@ -24,7 +24,7 @@ import numpy as np
 
 from bridge_fmu.damping import RayleighDamping
 from bridge_fmu.model import BridgeModel
-from cosim.errors import ConfigurationError, SubsystemError
+from cosim.errors import ConfigurationError, ConvergenceError, SubsystemError
 from cosim.ground_motion import GroundMotion
 from cosim.interrupts import DeferredInterrupt
 from cosim.results import vehicle_group
@@ -187,7 +187,15 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
             for n in steps:
                 interrupt.check()  # Ctrl-C taken between steps
                 rejected: list = []
-                state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
+                try:
+                    state, outputs = step_in_halves(system.step, state, h, min_step, rejected)
+                except ConvergenceError as exc:
+                    if exc.step == n:
+                        raise
+                    # the system counts its steps from its last change of step size (a
+                    # retry's halves): the run's error names the macro step
+                    raise ConvergenceError(n, exc.time, exc.iterations, exc.residual,
+                                           what=exc.what) from exc
                 record(outputs.t, outputs.bridge, outputs.vehicles, state.vehicles,
                        [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
                         for t, size, exc in rejected])

@@ -203,6 +203,34 @@ def test_retries_off_stop_the_run_with_the_discard(tmp_path, monkeypatch):
         assert run.retry_events() is None
 
 
+def test_a_monolithic_convergence_failure_after_a_retry_names_its_macro_step(tmp_path,
+                                                                             monkeypatch):
+    """Steps 31 and 32 are retried in quarters; the contact solve of step 40 (0.39 → 0.40 s)
+    is then allowed one Newton iteration, which cannot converge with the wheels on the
+    bridge. The error names step 40, as the run counts it, not the 8th step since the
+    system's last change of step size; the file keeps the 39 steps before it."""
+    from cosim.errors import ConvergenceError
+    from cosim.monolithic.system import _ContactSolve
+
+    monkeypatch.setattr(VehicleModel, "step", _failing_vehicle_step(VehicleModel.step))
+    solve = _ContactSolve.run
+
+    def one_iteration_at_step_40(self, guess):
+        if abs(self.t_end - 40 * STEP_S) < 1e-9:
+            self.system.max_iterations = 1
+        return solve(self, guess)
+
+    monkeypatch.setattr(_ContactSolve, "run", one_iteration_at_step_40)
+    path = tmp_path / "unconverged.h5"
+    with pytest.raises(ConvergenceError, match=r"contact solve did not converge at step 40 "
+                       r"\(t = 0\.4 s\) after 1 iterations") as info:
+        run_scenario(scenario(), path, solver="monolithic")
+    assert info.value.step == 40 and info.value.__cause__.step == 8
+    with RunFile(path) as run:
+        assert run.status == "failed"
+        assert run.samples == 40  # τ = 0 and steps 1 .. 39
+
+
 def test_retry_min_step_is_validated_with_its_key():
     """Default H/8 (three halvings), 0 means off; a negative value and one not below
     ``solver.step_s`` are refused, each naming its key."""

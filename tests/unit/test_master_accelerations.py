@@ -44,10 +44,14 @@ def matrix_with_spectrum(eigenvalues, seed: int = 0) -> np.ndarray:
     return S @ np.diag(eigenvalues) @ np.linalg.inv(S)
 
 
-def errors(acceleration, problem: LinearMap, iterations: int, x0=None) -> np.ndarray:
-    """Error ‖x_k − x*‖ of the iterates x_0 .. x_iterations of one step."""
+def errors(acceleration, problem: LinearMap, iterations: int, x0=None,
+           next_step: bool = False) -> np.ndarray:
+    """Error ‖x_k − x*‖ of the iterates x_0 .. x_iterations of one step (the first of a run,
+    or with ``next_step`` the next one, with what the acceleration kept)."""
     n = len(problem.b)
-    acceleration.initialize(n, np.ones(n), problem)
+    if not next_step:
+        acceleration.initialize(n, np.ones(n), problem)
+    acceleration.problem = problem
     acceleration.start_step()
     x = np.zeros(n) if x0 is None else x0
     out = [np.linalg.norm(x - problem.solution)]
@@ -94,6 +98,50 @@ def test_aitken_converges_on_a_spread_spectrum_that_plain_iteration_cannot():
     assert e[-1] < 1e-10 * e[0]
 
 
+class SweptMap(LinearMap):
+    """A Gauss–Seidel sweep's map: entries 0 and 1 are read from ``x`` (held), ``H(x)_0,1 =
+    λ·x_0,1 + b``; entry 2 is formed from the fresh output of an earlier subsystem, ``H(x)_2 =
+    5·x_0 + 1``, and never read from ``x`` (``forward``)."""
+
+    forward = np.array([False, False, True])
+
+    def __init__(self, lam: float) -> None:
+        A = np.zeros((3, 3))
+        A[0, 0] = A[1, 1] = lam
+        A[2, 0] = 5.0
+        super().__init__(A, np.array([1.0, 2.0, 1.0]))
+
+
+@pytest.mark.parametrize("lam", [-2.0, 3.0])
+def test_aitken_iterates_on_the_held_entries_of_a_gauss_seidel_sweep(lam):
+    """With the sweep's fresh entry, Aitken's ω is that of the held ones (A = λI there), so
+    it is exact at the third iterate as without one, and the fresh entry takes H(x)
+    unrelaxed. With the fresh residual in ω (and the fresh entry relaxed as well) the
+    error after three iterates is 23 % (λ = −2) and 38 % (λ = 3) of ‖x*‖."""
+    problem = SweptMap(lam)
+    aitken = Aitken(0.5)
+    aitken.initialize(3, np.ones(3), problem)
+    aitken.start_step()
+    x = np.zeros(3)
+    for _ in range(3):
+        x_tilde = problem(x)
+        x = aitken.update(x, x_tilde)
+        assert x[2] == x_tilde[2]
+    assert np.linalg.norm(x - problem.solution) < 1e-12 * np.linalg.norm(problem.solution)
+
+
+def test_constant_relaxation_takes_a_sweeps_fresh_entries_unrelaxed():
+    """x ← x + ω·r on the held entries, H(x) on the fresh one."""
+    problem = SweptMap(0.5)
+    relaxation = ConstantRelaxation(0.25)
+    relaxation.initialize(3, np.ones(3), problem)
+    x = np.array([1.0, -1.0, 7.0])
+    x_tilde = problem(x)
+    np.testing.assert_array_equal(relaxation.update(x, x_tilde),
+                                  [1.0 + 0.25 * (x_tilde[0] - 1.0),
+                                   -1.0 + 0.25 * (x_tilde[1] + 1.0), x_tilde[2]])
+
+
 @pytest.mark.parametrize("n", [3, 6])
 def test_iqn_ils_solves_a_linear_map_in_n_plus_one_updates(n):
     """ρ = 2.5 (plain iteration diverges); exact arithmetic gives x* after ≤ n + 1 updates."""
@@ -108,7 +156,7 @@ def test_iqn_ils_reuse_makes_the_next_step_converge_at_once():
     A = matrix_with_spectrum([-2.0, 0.5, 1.5, -0.7], seed=3)
     acceleration = IQNILS(omega_init=0.1, reuse=4)
     errors(acceleration, LinearMap(A, np.ones(4)), 6)
-    e = errors(acceleration, LinearMap(A, np.array([3.0, -1.0, 2.0, 0.5])), 1)
+    e = errors(acceleration, LinearMap(A, np.array([3.0, -1.0, 2.0, 0.5])), 1, next_step=True)
     assert e[1] < 1e-8 * e[0]
 
 
@@ -146,9 +194,22 @@ def test_newton_reuses_its_jacobian_across_steps():
     problem = LinearMap(matrix_with_spectrum([2.0, 0.5]), np.ones(2))
     newton = InterfaceNewton(refresh_after=3)
     errors(newton, problem, 1)
-    e = errors(newton, LinearMap(problem.A, np.array([1.0, -4.0])), 1)
+    e = errors(newton, LinearMap(problem.A, np.array([1.0, -4.0])), 1, next_step=True)
     assert e[1] < 1e-12 * e[0]
     assert newton.jacobian_evaluations == 1
+
+
+@pytest.mark.parametrize("make", [lambda: IQNILS(omega_init=0.1, reuse=4), InterfaceNewton,
+                                  lambda: Aitken(0.9)], ids=["iqn-ils", "newton", "aitken"])
+def test_initialize_starts_an_acceleration_afresh(make):
+    """A step on one map, then ``initialize`` for another of the same size: the first step
+    iterates as that of a new object (bitwise the same iterates), not from the old map's
+    columns, Newton factors or Aitken ω."""
+    acceleration = make()
+    first = LinearMap(matrix_with_spectrum([-2.0, 0.5, 1.5], seed=3), np.ones(3))
+    errors(acceleration, first, 2)
+    second = LinearMap(matrix_with_spectrum([0.7, -0.4, 0.2], seed=5), np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_array_equal(errors(acceleration, second, 4), errors(make(), second, 4))
 
 
 def test_accelerations_are_chosen_by_name_and_unknown_names_are_refused():

@@ -128,6 +128,27 @@ def test_gauss_seidel_order_follows_the_connection_graph():
     assert gauss_seidel_order(["a", "b"], loop) == ["a", "b"]
 
 
+@pytest.mark.parametrize("acceleration", ["constant", "aitken"])
+def test_relaxed_gauss_seidel_solves_a_forward_chain_in_one_sweep(acceleration):
+    """A chain clock → a → b without feedback: the first sweep of a macro step gives every
+    input its exact value, so the second confirms it (2 iterations a step), and b follows
+    the clock exactly, 2·3·e^(−t). The relaxations leave the sweep's fresh entries
+    unrelaxed; relaxed, they halve their distance to the sweep's values per iteration
+    (ω = 0.5), and a step took 36–42 iterations to 1e-12 (Aitken 3)."""
+    clock = LinearMockSubsystem("clock", [[-1.0]], [[0.0]], [[1.0]], [[0.0]], [1.0], ["u"],
+                                ["y"])
+    system = CoupledSystem([static_gain("b", 3.0), static_gain("a", 2.0), clock],
+                           [ConnectionSpec("clock", "y", "a", "u"),
+                            ConnectionSpec("a", "y", "b", "u")])
+    recorder, diagnostics = MemoryRecorder(), DiagnosticsRecorder()
+    scheme = make_scheme("gauss-seidel", True, acceleration=make_acceleration(acceleration),
+                         default_measure=ConvergenceMeasure("absolute", 1e-12))
+    Execution(system, scheme, [recorder, diagnostics]).run(0.05, 0.01)
+    assert diagnostics.iterations.tolist() == [2] * 5
+    np.testing.assert_allclose(recorder.values("b.y")[1:], 6.0 * np.exp(-recorder.time[1:]),
+                               rtol=1e-12)
+
+
 def test_explicit_gauss_seidel_uses_fresh_outputs_of_earlier_subsystems():
     """Order a, b with static gains: b sees a's output of the same step; a the old one of b."""
     recorder = MemoryRecorder()
@@ -295,9 +316,11 @@ def test_subsystems_with_unchanged_inputs_step_once_per_macro_step(acceleration)
         runs[True], runs[False])
     assert iterations == plain_iterations >= 5 * 2
     assert steps["clock"] == steps["listener"] == 5
-    assert plain_steps["clock"] == plain_steps["listener"] == plain_iterations
-    assert steps["left"] == plain_steps["left"] and steps["right"] == plain_steps["right"]
-    assert scheme.skipped == 2 * (iterations - 5)
+    assert all(n == plain_iterations for n in plain_steps.values())
+    # the loop is re-iterated; an iteration that leaves its held input bitwise as it was
+    # (Aitken's last, confirming one) skips it too
+    assert 5 < steps["left"] <= plain_iterations and 5 < steps["right"] <= plain_iterations
+    assert scheme.skipped == sum(plain_steps.values()) - sum(steps.values())
     np.testing.assert_array_equal(table, plain_table)
     # the listener follows the clock (exact decay): 3·e^(−t) at every recorded instant
     np.testing.assert_allclose(recorder.values("listener.y")[1:],

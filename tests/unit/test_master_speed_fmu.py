@@ -119,7 +119,7 @@ def test_advance_passes_and_returns_what_the_typed_calls_do(fmu, all_types):
 def test_a_failed_step_still_raises_and_refuses_the_state_calls(fmu):
     """fmi2Error from the step (``fail_time``) raises FmiCallError naming fmi2DoStep; then
     save and restore are refused without an FMI call (FMI 2.0 §2.1.3) and release drops the
-    state unfreed."""
+    state unfreed: fmi2FreeFMUstate is not called (the C test FMU would accept it)."""
     a, b = FmuSubsystem(fmu, "a"), FmuSubsystem(fmu, "b")
     system = CoupledSystem([a, b], [ConnectionSpec("a", "x", "b", "u")],
                            {"b": {"fail_time": 0.1, "fail_status": 3}})
@@ -133,6 +133,16 @@ def test_a_failed_step_still_raises_and_refuses_the_state_calls(fmu):
     for call in (b.save_state, lambda: b.restore_state(index)):
         with pytest.raises(Exception, match="not called"):
             call()
+    requested = []
+    function = b._function
+
+    def recorded(name):
+        requested.append(name)
+        return function(name)
+
+    b._function = recorded
     b.release_state(index)
     assert not b._states
+    assert "fmi2FreeFMUstate" not in requested
+    b._function = function
     b.terminate()

@@ -95,7 +95,7 @@ class MonolithicSystem:
     bridge_spans
         Per vehicle ``(s_start, s_end)`` [m], the arc lengths along its track line of the
         bridge start and end; default: lines whose origin is the bridge start, ending at
-        ``line.s(bridge.params.length)``.
+        ``line.s(bridge.params.length)``. Refused without a bridge.
 
     Notes
     -----
@@ -116,6 +116,9 @@ class MonolithicSystem:
             problems.append(f"max_iterations must be at least 1, got {max_iterations!r}")
         if not vehicles and bridge is None:
             problems.append("need a bridge or at least one vehicle")
+        if bridge is None and bridge_spans is not None:
+            problems.append("bridge_spans given without a bridge: every wheel runs on rigid "
+                            "track")
         if problems:
             raise ConfigurationError(problems, "monolithic system")
         self.bridge = bridge

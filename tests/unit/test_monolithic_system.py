@@ -181,3 +181,12 @@ def test_bad_settings_are_reported_together():
     with pytest.raises(ConfigurationError) as err:
         MonolithicSystem(None, [], no_ground_motion, tolerance=0.0, max_iterations=0)
     assert len(err.value.problems) == 3
+
+
+def test_bridge_spans_without_a_bridge_are_refused():
+    """Spans name where the bridge lies; without one no wheel may be reported on it (the
+    spans were taken, and wheels inside them reported ``active``)."""
+    case = TrainOnBridge(n_vehicles=1, ground_acc=no_ground_motion)
+    vehicles, _ = case.vehicle_models(case.bridge_parameters())
+    with pytest.raises(ConfigurationError, match="bridge_spans given without a bridge"):
+        MonolithicSystem(None, vehicles, no_ground_motion, bridge_spans=[(0.0, 100.0)])

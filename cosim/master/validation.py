@@ -14,12 +14,16 @@ from cosim.master.variables import VariableType
 
 _SETTABLE = ("parameter", "input")
 
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+"""The range of an FMI Integer (a C int)."""
+
 
 def _start_type_problem(ref: str, kind: VariableType, value: object) -> str | None:
     """Why ``value`` cannot be the start value of the ``kind`` variable ``ref``, or None.
 
-    A Real takes a number (not a bool or a string), an Integer an integral number (2 or 2.0,
-    not 2.7 or a bool), a Boolean a bool (not 0, 1 or "false").
+    A Real takes a number (not a bool or a string), an Integer an integral number in the
+    32-bit range of ``fmi2Integer`` (2 or 2.0, not 2.7, a bool or 2**31, which the C call
+    would wrap to −2**31), a Boolean a bool (not 0, 1 or "false").
     """
     if kind is VariableType.STRING:
         ok, needs = isinstance(value, str), "a string"
@@ -30,6 +34,8 @@ def _start_type_problem(ref: str, kind: VariableType, value: object) -> str | No
     elif kind is VariableType.INTEGER:
         ok = isinstance(value, numbers.Integral) or float(value).is_integer()
         needs = "an integer"
+        if ok and not INT32_MIN <= int(value) <= INT32_MAX:
+            ok, needs = False, f"an integer from {INT32_MIN} to {INT32_MAX}"
     else:
         ok, needs = True, ""
     if ok:
@@ -82,7 +88,8 @@ def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[Conne
     a non-output or to a non-input, between different types, with scale/offset on non-Real
     variables, between different declared units (unless a scale converts them); inputs
     connected more than once; start values for unknown or non-settable variables or of the
-    wrong type (a bool or string for a Real, a non-integral number for an Integer, anything
+    wrong type (a bool or string for a Real, a non-integral number or one beyond 32 bits for
+    an Integer, anything
     but a bool for a Boolean, a non-string for a String); inputs that are neither connected
     nor have a start value.
     """

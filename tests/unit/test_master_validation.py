@@ -122,6 +122,18 @@ def test_start_values_of_the_wrong_type_are_listed(fmu):
     ])
     with pytest.raises(ConfigurationError, match="not 'false'"):
         CoupledSystem([FmuSubsystem(fmu, "b")], [], {"b": {"flag_in": "false"}})
+    # an fmi2Integer is a C int: 2**31 would reach the FMU as -2**31
+    with pytest.raises(ConfigurationError) as info:
+        CoupledSystem([FmuSubsystem(fmu, "c")], [],
+                      {"c": {"n_substeps": 2**31, "method": -2.0**31 - 1, "u": 0.0,
+                             "f_in": 0.0}})
+    assert sorted(info.value.problems) == [
+        "c.method: an Integer needs an integer from -2147483648 to 2147483647 as start "
+        "value, not -2147483649.0",
+        "c.n_substeps: an Integer needs an integer from -2147483648 to 2147483647 as start "
+        "value, not 2147483648"]
+    CoupledSystem([FmuSubsystem(fmu, "d")], [],
+                  {"d": {"n_substeps": 2**31 - 1, "method": -2**31, "u": 0.0, "f_in": 0.0}})
 
 
 def test_start_values_of_the_right_type_are_accepted(fmu):

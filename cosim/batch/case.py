@@ -164,10 +164,17 @@ def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
     -------
     CaseRecord
         ``completed`` with the metrics, or ``failed`` with the error and traceback; the same
-        record is written to ``cases/<id>.json``.
+        record is written to ``cases/<id>.json``. A case found done (its record completed
+        and its result file verified, :meth:`SweepStore.completed_record`) is not run
+        again: its record is returned as it is. Dask runs a task again when the worker
+        holding its result dies, and a second run would first delete the finished files.
     """
     store = SweepStore(out_dir)
     store.create()
+    done = store.completed_record(case.case_id)
+    if done is not None:
+        logger.info("case %s is done already; not run again", case.case_id)
+        return done
     start = time.perf_counter()
     try:
         metrics = _execute(case, base, store, runner_ref, metrics_ref, base_dir)

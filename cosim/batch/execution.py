@@ -9,7 +9,9 @@ from the file layout, not from a task queue of our own:
 - a case that raises is recorded as failed (error and traceback) and the sweep goes on;
 - a worker process that dies has its running case re-scheduled by the scheduler on another
   (or the restarted) worker; a case that kills more than :data:`ALLOWED_WORKER_DEATHS`
-  workers in a row is recorded as failed with Dask's ``KilledWorker`` error;
+  workers in a row is recorded as failed with Dask's ``KilledWorker`` error; the results of
+  finished cases are released as they are collected (a result still held by the client is
+  recomputed when its worker dies), and a case found done is not run again;
 - results are renamed into place and records written atomically by the worker that ran the
   case, so an interrupted sweep (Ctrl-C) leaves every finished case intact; the summary is
   written after each case and once more on the way out, from the records on disk; Ctrl-C
@@ -235,11 +237,13 @@ def run_sweep(
     Raises
     ------
     cosim.batch.references.MissingFunctionError
-        The sweep's case runner cannot be imported (checked before anything runs).
+        The sweep's case runner or metrics reader cannot be imported (checked before
+        anything runs).
     KeyboardInterrupt
         After cancelling the cases not finished and writing the summary of those that did.
     """
     resolve(sweep.runner, "case runner")
+    resolve(sweep.metrics, "metrics reader")
     store = SweepStore(Path(out_dir).resolve())
     store.create()
     records, earlier, todo = _split_done(sweep, store)
@@ -259,8 +263,11 @@ def run_sweep(
                 futures = _submit(cluster_client, sweep, store, todo)
                 try:
                     for future in _finished_in_turn(futures, interrupt):
-                        case = futures[future]
+                        # the collected future is let go at once: Dask would recompute a
+                        # result still held when the worker keeping it dies
+                        case = futures.pop(future)
                         records[case.case_id] = _collect(future, case, store)
+                        future.release()
                         ran.append(case.case_id)
                         bar.update(1)
                         failed = sum(records[c].status == FAILED for c in ran)

@@ -141,11 +141,14 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
     Returns
     -------
     list
+        A step range's floats are rounded to the decimals of its start and step as written
+        (``{start = 0, stop = 0.3, step = 0.1}``: 0.0, 0.1, 0.2, 0.3 exactly, as the same
+        values written as a list).
         Python ints when start, stop and step are all integers, or with ``num`` when start
         and stop are integers and every value is a whole number (``{start = 1, stop = 9,
         num = 5}``: 1, 3, 5, 7, 9); floats otherwise.
     """
-    allowed = {"start", "stop", "step", "num"}
+    allowed = _RANGE_KEYS
     unknown = sorted(set(spec) - allowed)
     if unknown:
         problems.append(f"parameters.{key}: unknown range keys {unknown} (use start, stop, step "
@@ -175,7 +178,24 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
     count = math.floor((stop - start) / step + _GRID_TOLERANCE) + 1
     if all(isinstance(v, int) for v in (start, stop, step)):
         return [start + k * step for k in range(count)]
-    return [float(start + k * step) for k in range(count)]
+    digits = _decimals(start, step)
+    if digits is None:
+        return [float(start + k * step) for k in range(count)]
+    # on the decimal grid of start and step as written: 0 + 3·0.1 is 0.3, not
+    # 0.30000000000000004 (which would run, and name the case, with the error)
+    return [round(float(start + k * step), digits) for k in range(count)]
+
+
+def _decimals(*numbers: float) -> int | None:
+    """The most decimals of ``numbers`` as Python writes them (their shortest repr), or
+    None when one needs an exponent."""
+    most = 0
+    for x in numbers:
+        text = repr(float(x))
+        if "e" in text or "n" in text:  # 1e-07, inf, nan
+            return None
+        most = max(most, len(text.partition(".")[2].rstrip("0")))
+    return most
 
 
 def _values(raw: Any, key: str, problems: list[str]) -> list[Any]:
@@ -219,6 +239,26 @@ def expand_cases(
     if duplicates:
         raise ConfigurationError(duplicates, "sweep")
     return tuple(cases)
+
+
+_RANGE_KEYS = frozenset({"start", "stop", "step", "num"})
+
+
+def _dotted(table: Mapping[str, Any], known: Mapping[str, Any], prefix: str = ""
+            ) -> dict[str, Any]:
+    """``table`` with nested tables that are not values joined into dotted keys: an
+    unquoted ``train.speed_kmh = [80, 100]`` is, in TOML, the table ``train`` holding
+    ``speed_kmh``, and means the key ``"train.speed_kmh"``. A table under a scenario key,
+    or one of range keys only (``{start, stop, step}``), is a value and kept."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = prefix + str(key)
+        if (isinstance(value, Mapping) and name not in known and value
+                and not set(value) <= _RANGE_KEYS):
+            out.update(_dotted(value, known, name + "."))
+        else:
+            out[name] = value
+    return out
 
 
 def _check_keys(table: Mapping[str, Any], where: str, known: Mapping[str, Any],
@@ -267,6 +307,7 @@ def parse_sweep(data: Mapping[str, Any], path: Path) -> Sweep:
         if isinstance(head.get(key), str) and ":" not in head[key]:
             problems.append(f"sweep.{key}: expected 'module:function', got {head[key]!r}")
     known = scenario_keys()
+    fixed, params = _dotted(fixed, known), _dotted(params, known)
     _check_keys(fixed, "fixed", known, problems)
     _check_keys(params, "parameters", known, problems)
     if not params:

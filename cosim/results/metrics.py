@@ -87,6 +87,8 @@ def peak_abs(time_s: np.ndarray, x: np.ndarray, mask: np.ndarray | None = None) 
     is selected.
     """
     values = np.asarray(x, dtype=float)
+    if values.shape[0] == 0 or values.size == 0:  # no sample (a run killed before its first)
+        return None
     table = values.reshape(values.shape[0], -1)
     keep = np.ones(table.shape[0], bool) if mask is None else np.asarray(mask, bool)
     magnitude = np.where(keep[:, None] & np.isfinite(table), np.abs(table), -np.inf)

@@ -65,7 +65,7 @@ from cosim.results import RunMetadata, RunWriter, layout
 
 meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.005)
 writer = RunWriter(sys.argv[1], meta)
-writer.define_all(layout.bridge_signals())
+writer.define_all(layout.standard_signals(1))
 writer.define_constant("vehicle_01/P_static", np.full(8, 7e4), "N", "static wheel loads")
 os.kill(os.getpid(), signal.SIGKILL)  # as an FMU's segfault while the run is set up
 """
@@ -86,6 +86,12 @@ def test_a_run_killed_while_it_is_set_up_leaves_a_readable_file(tmp_path):
         assert run.step_s == 0.005
         assert "bridge/midpoint_uz" in run.signal_keys()
         np.testing.assert_array_equal(run.constant("vehicle_01/P_static"), np.full(8, 7e4))
+        # its summary (``cosim summary``) has no peaks and no steps (it failed on the empty
+        # signals)
+        summary = run_summary(run)
+    assert summary["status"] == "running" and summary["macro_steps"] == 0
+    assert summary["bridge"] is None
+    assert summary["vehicles"]["vehicle_01"]["carbody_vertical"] is None
 
 
 _READER = """

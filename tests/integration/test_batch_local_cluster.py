@@ -22,12 +22,13 @@ from cosim.scenario.config import load_scenario
 PAPER = REPO_ROOT / "examples" / "paper.toml"
 
 
-def write_sweep(folder: Path, parameters: str, runner: str = "passage_runner") -> Path:
+def write_sweep(folder: Path, parameters: str, runner: str = "passage_runner",
+                metrics: str = "read_metrics_file") -> Path:
     path = folder / "sweep.toml"
     path.write_text(
         f'[sweep]\nname = "test"\nbase = "{PAPER}"\n'
         f'runner = "cosim.batch.testing:{runner}"\n'
-        f'metrics = "cosim.batch.testing:read_metrics_file"\n'
+        f'metrics = "cosim.batch.testing:{metrics}"\n'
         f"[parameters]\n{parameters}",
         encoding="utf-8",
     )
@@ -104,6 +105,16 @@ def test_a_missing_runner_stops_the_sweep_before_anything_runs(tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, '"train.speed_kmh" = [120]\n',
                                    runner="no_such_runner"))
     with pytest.raises(MissingFunctionError, match="no_such_runner"):
+        run_sweep(sweep, tmp_path / "out", workers=1)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_metrics_reader_stops_the_sweep_before_anything_runs(tmp_path):
+    """A misspelt metrics reader is named before any case is simulated (it had been found
+    only after every case ran, each then failing with its result left unpromoted)."""
+    sweep = load_sweep(write_sweep(tmp_path, '"train.speed_kmh" = [120]\n',
+                                   metrics="read_metrics_fil"))
+    with pytest.raises(MissingFunctionError, match="read_metrics_fil"):
         run_sweep(sweep, tmp_path / "out", workers=1)
     assert not (tmp_path / "out").exists()
 

@@ -71,7 +71,9 @@ def test_a_worker_killed_in_the_middle_of_a_case_has_the_case_rerun(tmp_path):
 
 def test_a_case_that_kills_every_worker_it_runs_on_fails_alone(tmp_path):
     """After ALLOWED_WORKER_DEATHS + 1 deaths the scheduler gives up on the case (Dask's
-    KilledWorker); it is recorded as failed and the other cases complete."""
+    KilledWorker); it is recorded as failed and the other cases complete, each run once: a
+    finished case whose worker dies later is neither recomputed nor its files deleted (it
+    had run up to three times)."""
     sweep = load_sweep(write_sweep(tmp_path, [0.54, -1.0, 3.11], "crashing_passage_runner"))
     out = tmp_path / "out"
     outcome = run_sweep(sweep, out, workers=2)
@@ -80,6 +82,8 @@ def test_a_case_that_kills_every_worker_it_runs_on_fails_alone(tmp_path):
     assert "KilledWorker" in crashed.error
     starts = [c for c, _ in read_runs_log(out) if c == crashed.case_id]
     assert len(starts) == ALLOWED_WORKER_DEATHS + 1
+    others = [c for c, _ in read_runs_log(out) if c != crashed.case_id]
+    assert sorted(others) == sorted(r.case_id for r in outcome.records if r is not crashed)
     assert "KilledWorker" in read_summary(outcome.summary_hdf5).row(crashed.case_id)["error"]
 
 

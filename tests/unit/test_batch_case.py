@@ -138,25 +138,31 @@ def test_oscillator_runner_matches_an_independent_ode_solution():
 
 
 def test_each_attempt_writes_its_own_partial_file(tmp_path, monkeypatch):
-    """Two attempts of one case (a remote worker still running after Ctrl-C, and the re-run)
-    write different partial files, so neither can write into or stamp the other's file; the
-    finished one is renamed into place."""
+    """Two overlapping attempts of one case (a remote worker still running after Ctrl-C, and
+    the re-run, which starts and finishes meanwhile) write different partial files, so
+    neither can write into or stamp the other's file; the finished one is renamed into
+    place. An attempt that starts once the case is done returns its record and runs
+    nothing."""
     from cosim.batch import case as case_module
 
     given: list[Path] = []
     runner = case_module.resolve(RUNNER, "case runner")
+    case = _case(**{"train.speed_kmh": 160})
 
     def noting(scenario_path, out):
         given.append(Path(out))
+        if len(given) == 1:  # the re-run, while this first attempt runs
+            assert run_case(case, PAPER, str(tmp_path), RUNNER, METRICS).status == COMPLETED
         return runner(scenario_path, out)
 
     monkeypatch.setattr(case_module, "resolve",
                         lambda ref, what: noting if what == "case runner"
                         else resolve(ref, what))
-    case = _case(**{"train.speed_kmh": 160})
-    for _ in range(2):
-        assert run_case(case, PAPER, str(tmp_path), RUNNER, METRICS).status == COMPLETED
+    first = run_case(case, PAPER, str(tmp_path), RUNNER, METRICS)
+    assert first.status == COMPLETED
     assert len(given) == 2 and given[0] != given[1]
+    assert run_case(case, PAPER, str(tmp_path), RUNNER, METRICS) == first
+    assert len(given) == 2
     assert all(p.name.startswith(case.case_id) and p.name.endswith(".partial.h5")
                for p in given)
     assert SweepStore(tmp_path).result_path(case.case_id).is_file()

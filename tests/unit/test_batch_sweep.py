@@ -50,16 +50,40 @@ def test_fixed_overrides_apply_to_every_case_but_do_not_vary(tmp_path):
     assert all(list(c.parameters) == ["train.speed_kmh"] for c in sweep.cases)
 
 
+def test_unquoted_dotted_keys_mean_the_scenario_keys(tmp_path):
+    """Unquoted, ``train.speed_kmh = [...]`` is the TOML table ``train`` holding
+    ``speed_kmh``: the sweep reads it as the key "train.speed_kmh", ranges and [fixed]
+    included, and gets the cases (ids included) of the quoted file. It had been refused
+    with "parameters.train: not a scenario key" and a false overlap of [fixed] and
+    [parameters]."""
+    quoted = _sweep(tmp_path, '[fixed]\n"train.vehicles" = 1\n[parameters]\n'
+                              '"train.speed_kmh" = [80, 100]\n'
+                              '"earthquake.start_s" = { start = 0, stop = 1, step = 0.5 }\n')
+    bare = _sweep(tmp_path, '[fixed]\ntrain.vehicles = 1\n[parameters]\n'
+                            'train.speed_kmh = [80, 100]\n'
+                            'earthquake.start_s = { start = 0, stop = 1, step = 0.5 }\n')
+    assert [c.case_id for c in bare.cases] == [c.case_id for c in quoted.cases]
+    assert len(bare.cases) == 6 and bare.parameter_keys == quoted.parameter_keys
+    with pytest.raises(ConfigurationError, match=r"parameters\.train\.speed: not a scenario"):
+        _sweep(tmp_path, "[parameters]\ntrain.speed = [80]\n")
+
+
 def test_step_range_includes_stop_on_the_grid_and_keeps_integers():
     """80..200 by 20 is seven integer speeds; a float grid stops at the last point ≤ stop."""
     problems: list[str] = []
     assert expand_range({"start": 80, "stop": 200, "step": 20}, "k", problems) == [
         80, 100, 120, 140, 160, 180, 200]
-    # 0.1 steps accumulate rounding: the grid start + k·step must still reach 0.3
+    # 0.1 steps accumulate rounding: the grid start + k·step must still reach 0.3, and the
+    # values are those written as a list (3·0.1 is 0.30000000000000004 in binary, which
+    # had been the case's value and given it another id than 0.3 written in a list)
     floats = expand_range({"start": 0.0, "stop": 0.3, "step": 0.1}, "k", problems)
-    np.testing.assert_allclose(floats, [0.0, 0.1, 0.2, 0.3], rtol=0, atol=1e-15)
-    assert expand_range({"start": 0.0, "stop": 0.35, "step": 0.1}, "k", problems)[-1] == (
-        pytest.approx(0.3, abs=1e-15))
+    assert floats == [0.0, 0.1, 0.2, 0.3]
+    assert expand_range({"start": 0.0, "stop": 0.35, "step": 0.1}, "k", problems)[-1] == 0.3
+    assert expand_range({"start": 0.05, "stop": 0.3, "step": 0.05}, "k", problems) == [
+        0.05, 0.1, 0.15, 0.2, 0.25, 0.3]
+    # a step written with an exponent is left as computed
+    assert expand_range({"start": 0.0, "stop": 3e-7, "step": 1e-7}, "k", problems) == [
+        0.0, 1e-7, 2 * 1e-7, 3 * 1e-7]
     assert problems == []
 
 

@@ -34,9 +34,9 @@ from pythonfmu import (
 from pythonfmu.enums import Fmi2Status
 
 try:  # inside an FMU: an identical installed copy of the physics keeps its compiled cache
-    from cosim_fmu_packages import prefer_installed
+    from cosim_fmu_packages import code_conflict, prefer_installed
 except ImportError:  # imported from the source tree
-    pass
+    code_conflict = None
 else:
     prefer_installed(["bridge_fmu", "vehicle_fmu"])
 
@@ -147,6 +147,10 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
             self.log(self._failure, Fmi2Status.error)
 
     def _build_model(self) -> None:
+        if code_conflict is not None:  # another FMU's slave or physics of the same names
+            conflict = code_conflict(Path(self.resources), [__name__, "bridge_fmu", "vehicle_fmu"])
+            if conflict:
+                raise RuntimeError(conflict)
         damping = RayleighDamping((self.damping_ratio,) * 2, (self.damping_f1, self.damping_f2))
         self._model = BridgeModel(
             self._parameters(), integrator=self.integrator, n_modes=self.n_modes or None,

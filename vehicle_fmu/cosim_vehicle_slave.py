@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import pickle
+from pathlib import Path
 
 import numpy as np
 from pythonfmu import (
@@ -39,9 +40,9 @@ from pythonfmu import (
 from pythonfmu.enums import Fmi2Status
 
 try:  # inside an FMU: an identical installed copy of the physics keeps its compiled cache
-    from cosim_fmu_packages import prefer_installed
+    from cosim_fmu_packages import code_conflict, prefer_installed
 except ImportError:  # imported from the source tree
-    pass
+    code_conflict = None
 else:
     prefer_installed(["vehicle_fmu"])
 
@@ -200,6 +201,10 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
             self.log(self._failure, Fmi2Status.error)
 
     def _build_model(self) -> None:
+        if code_conflict is not None:  # another FMU's slave or physics of the same names
+            conflict = code_conflict(Path(self.resources), [__name__, "vehicle_fmu"])
+            if conflict:
+                raise RuntimeError(conflict)
         params = VehicleParameters.load(self.vehicle)
         curvature_radius = self.radius if self.radius != 0.0 else math.inf
         # heading azimuth_bridge_start at the bridge start, as the deck: the ground

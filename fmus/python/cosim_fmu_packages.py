@@ -20,7 +20,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
-__all__ = ["package_digest", "prefer_installed"]
+__all__ = ["code_conflict", "package_digest", "prefer_installed"]
 
 RESOURCES = Path(__file__).resolve().parent
 
@@ -85,3 +85,58 @@ def prefer_installed(packages: Iterable[str]) -> list[str]:
     finally:
         sys.path[:] = saved
     return chosen
+
+
+_DIGESTS: dict[Path, str] = {}
+
+
+def _digest_of(path: Path) -> str:
+    """:func:`package_digest` of a package folder, or the SHA-256 of a module file; kept per
+    path (an extracted FMU does not change while it is loaded)."""
+    found = _DIGESTS.get(path)
+    if found is None:
+        if path.is_dir():
+            found = package_digest(path)
+        elif path.is_file():
+            found = hashlib.sha256(path.read_bytes()).hexdigest()
+        else:
+            return ""  # gone (an extraction deleted after its modules were loaded)
+        _DIGESTS[path] = found
+    return found
+
+
+def code_conflict(resources: Path, modules: Iterable[str]) -> str | None:
+    """Why an instance of the FMU extracted with ``resources`` would not run its own code,
+    or None.
+
+    pythonfmu runs every FMU in the host's interpreter, and Python imports a module once per
+    process: a slave module or package of the same name that another FMU loaded first is
+    the one an instance of this FMU runs. That is harmless when the loaded copy is
+    identical to the one in ``resources`` (or is that one); otherwise the instance would
+    silently run the other FMU's model. ``modules``: the slave module's name and its
+    packages', each compared with ``resources/<name>.py`` or ``resources/<name>/``.
+    """
+    for name in modules:
+        module = sys.modules.get(name)
+        if module is None or getattr(module, "__file__", None) is None:
+            continue
+        loaded = Path(module.__file__).resolve()
+        package = hasattr(module, "__path__")
+        if package:
+            loaded = loaded.parent
+        # the loaded copy's digest is kept while its files exist (the first instance's
+        # extraction is deleted when it is freed; the module stays imported)
+        loaded_digest = _digest_of(loaded)
+        bundled = (resources / name if package else resources / f"{name}.py").resolve()
+        if not bundled.exists() or loaded == bundled:
+            continue
+        if not loaded_digest or loaded_digest != _digest_of(bundled):
+            return (f"this process already runs another copy of {name!r} (from {loaded}), "
+                    f"which differs from the one this FMU carries ({bundled}): one process "
+                    "runs one copy of a module name, so this instance would run the other "
+                    "FMU's code; run this FMU in a process of its own")
+        if package and not loaded.exists():  # the same code, but its data files are gone
+            return (f"the package {name!r} this process runs was loaded from {loaded}, an "
+                    "FMU extraction deleted since, and reads its data files from there; "
+                    "run this FMU in a process of its own")
+    return None

@@ -106,3 +106,51 @@ def test_a_bundled_copy_that_differs_is_used(fmus, unzip: Path) -> None:
     changed.write_text(changed.read_text() + "\n# a different build\n")
     files = _imported_from(unzip)
     assert Path(files["vehicle_fmu"]).resolve() == changed.resolve()
+
+
+_TWO_COPIES = """
+import json, sys
+from cosim.errors import SubsystemError
+from cosim.master.coupling import CoupledSystem
+from cosim.master.fmu import FmuSubsystem
+out = {}
+for name, path in (("first", sys.argv[1]), ("second", sys.argv[2])):
+    sub = FmuSubsystem(path, name)
+    CoupledSystem([sub], [], {})
+    sub.setup(0.0, None, {})
+    try:
+        sub.initialize()
+        out[name] = "initialised"
+    except SubsystemError as exc:
+        out[name] = str(exc)
+    finally:
+        sub.terminate()
+print(json.dumps(out))
+"""
+
+
+def test_an_fmu_whose_physics_differs_from_the_copy_loaded_is_refused(fmus, tmp_path) -> None:
+    """Python imports a package once per process, so a second vehicle FMU carrying another
+    ``vehicle_fmu`` (here its car body 10 t heavier) would run the first one's model: its
+    instance fails at initialisation and says why, in either order; an identical copy (the
+    same FMU twice) initialises."""
+    _, vehicle = fmus
+    heavy = tmp_path / "vehicle_heavy.fmu"
+    with zipfile.ZipFile(vehicle) as source, zipfile.ZipFile(heavy, "w") as copy:
+        for item in source.infolist():
+            data = source.read(item)
+            if item.filename == "resources/vehicle_fmu/data/pioneer.toml":
+                assert b"42400.0" in data
+                data = data.replace(b"42400.0", b"52400.0", 1)
+            copy.writestr(item, data)
+    for first, second in ((vehicle, heavy), (heavy, vehicle), (vehicle, vehicle)):
+        done = subprocess.run([sys.executable, "-c", _TWO_COPIES, str(first), str(second)],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-3000:]
+        got = json.loads(done.stdout.strip().splitlines()[-1])
+        assert got["first"] == "initialised"
+        if first == second:
+            assert got["second"] == "initialised"
+        else:
+            assert "already runs another copy of 'vehicle_fmu'" in got["second"]
+            assert "run this FMU in a process of its own" in got["second"]

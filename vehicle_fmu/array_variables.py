@@ -271,8 +271,9 @@ class ArrayVariables:
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """Set the Real variables ``vrs`` (one scatter when all are bound inputs or
-        parameters)."""
-        if not self._scatter("real", vrs, values):
+        parameters; nothing, with a logged error, when one cannot be set:
+        :meth:`_refused`)."""
+        if not self._scatter("real", vrs, values) and not self._refused("Real", vrs):
             super().set_real(vrs, values)
 
     def get_integer(self, vrs: Sequence[int]) -> list[int]:
@@ -282,7 +283,7 @@ class ArrayVariables:
 
     def set_integer(self, vrs: Sequence[int], values: Sequence[int]) -> None:
         """Set the Integer variables ``vrs``."""
-        if not self._scatter("integer", vrs, values):
+        if not self._scatter("integer", vrs, values) and not self._refused("Integer", vrs):
             super().set_integer(vrs, values)
 
     def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
@@ -292,5 +293,40 @@ class ArrayVariables:
 
     def set_boolean(self, vrs: Sequence[int], values: Sequence[bool]) -> None:
         """Set the Boolean variables ``vrs``."""
-        if not self._scatter("boolean", vrs, values):
+        if not self._scatter("boolean", vrs, values) and not self._refused("Boolean", vrs):
             super().set_boolean(vrs, values)
+
+    def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
+        """Set the String variables ``vrs`` (nothing, with a logged error, when one cannot
+        be set: :meth:`_refused`)."""
+        if not self._refused("String", vrs):
+            super().set_string(vrs, values)
+
+    def _initialised(self) -> bool:
+        """Whether initialisation has ended (a slave with a built ``_model``)."""
+        return getattr(self, "_model", None) is not None
+
+    def _refused(self, kind: str, vrs: Sequence[int]) -> bool:
+        """Whether ``fmi2Set<kind>`` of ``vrs`` is refused, the reason logged at error level:
+        an unknown value reference, an output (or a variable without a setter), or a fixed
+        parameter once initialisation has ended. pythonfmu turns an exception raised here
+        into fmi2Fatal, after which an instance may not even be freed; a refusal therefore
+        sets nothing of the request, logs, and returns fmi2OK (docs/interface.md §5)."""
+        from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
+
+        initialised = self._initialised()
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None:
+                reason = f"no variable has value reference {vr}"
+            elif var.causality is Fmi2Causality.output or var.setter is None:
+                reason = f"{var.name} is an output and cannot be set"
+            elif initialised and var.variability is Fmi2Variability.fixed:
+                reason = (f"{var.name} is a fixed parameter: it is set before "
+                          "fmi2ExitInitializationMode")
+            else:
+                continue
+            self.log(f"fmi2Set{kind}: {reason}; nothing of this call was set",
+                     Fmi2Status.error)
+            return True
+        return False

@@ -173,3 +173,52 @@ def test_vehicle_fmu_refuses_to_set_the_wheel_track_output():
         assert list(tracks.values()) == [2] * 8
     finally:
         fmu.close()
+
+
+def test_a_set_the_vehicle_cannot_take_is_logged_and_changes_nothing():
+    """fmi2SetReal of an output (with an input in the same call) and fmi2SetInteger of a
+    fixed parameter after initialisation: each logged at error level and nothing of the call
+    set, and the instance steps on as an untouched one. pythonfmu cannot return fmi2Error
+    from fmi2Set* (an exception there became fmi2Fatal, "'NoneType' object is not
+    callable", after which an instance may not even be freed), so the call returns fmi2OK
+    (docs/interface.md §5)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from cosim.master import fmi_logging
+    from cosim.master.pythonfmu_exit import instantiating
+
+    path = vehicle_fmu()
+    md = read_model_description(str(path))
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    messages: list[tuple[int, str]] = []
+    fmi_logging.register("refusing", lambda status, text: messages.append((status, text)))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="refusing")
+    reference = InterfaceFMU(path, "vehicle", "reference", parameters={"s_front0": 50.0})
+    fz = [wheel_name(k, "Fz") for k in WHEELS]
+    try:
+        with instantiating(slave, md.generationTool):
+            slave.instantiate(callbacks=fmi_logging.shared_callbacks(), loggingOn=True)
+        slave.setupExperiment(startTime=0.0)
+        slave.setReal([vrs["s_front0"]], [50.0])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        before = slave.getReal([vrs[n] for n in fz])
+        slave.setReal([vrs["wheel[1].uz"], vrs["wheel[1].Fz"]], [0.01, 1.0])
+        assert messages[-1] == (3, "fmi2SetReal: wheel[1].Fz is an output and cannot be set; "
+                                   "nothing of this call was set")
+        assert slave.getReal([vrs[n] for n in fz]) == before
+        slave.setInteger([vrs["track"]], [2])
+        assert messages[-1] == (3, "fmi2SetInteger: track is a fixed parameter: it is set "
+                                   "before fmi2ExitInitializationMode; nothing of this call "
+                                   "was set")
+        slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+        reference.do_step(0.0, 1e-3)
+        np.testing.assert_array_equal(slave.getReal([vrs[n] for n in fz]),
+                                      reference.get_array(fz))
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+        fmi_logging.unregister("refusing")
+        reference.close()

@@ -307,7 +307,8 @@ class BridgeModel:
         ValueError
             Bad shapes, unknown tracks, active points off the deck, h ≤ 0.
         BridgeStepError
-            Non-finite loads or results.
+            Non-finite loads or results (a non-finite contact-point speed makes the rail
+            velocities and accelerations so).
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
@@ -320,6 +321,8 @@ class BridgeModel:
             raise BridgeStepError(t1, "displacements")
         new = _frozen_state(t1, u, v, a)
         rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
+        if not all(np.isfinite(x).all() for x in (rail.v, rail.a)):  # u, vx, yaw: from u, v
+            raise BridgeStepError(t1, "rail motion (a contact point's speed)")
         return new, rail
 
     def rail_compliance(

@@ -19,7 +19,9 @@
  * The value references are generated with the model description (vehicle_c_vrs.h) by
  * cosim.fmu_build.c_vehicle, the single source of the variable layout.
  *
- * Outputs are never settable (fmi2Set* on one is an fmi2Error that changes nothing). A
+ * Outputs are never settable (fmi2Set* on one is an fmi2Error that changes nothing); a step
+ * of non-finite size or with a non-finite result (a NaN or infinite input) is an fmi2Error
+ * that leaves the state as it was. A
  * serialised state carries the build's GUID and is refused by another build; a state taken
  * before initialisation is refused by an initialised instance.
  */
@@ -559,13 +561,23 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     (void)noSetPrior;
     Instance *inst = (Instance *)c;
-    if (!(h > 0.0)) {
-        log_error(inst, "communication step size %g must be positive", h);
+    if (!(h > 0.0) || !isfinite(h)) {
+        log_error(inst, "communication step size %g must be positive and finite", h);
         return fmi2Error;
     }
+    PhysicalState before = inst->s; /* a refused step leaves the state as it was */
     if (newmark_step(&inst->s, h)) {
+        inst->s = before;
         log_error(inst, "singular effective stiffness at t = %g s", t);
         return fmi2Error;
+    }
+    for (int k = 0; k < NDOF; k++) {
+        if (!isfinite(inst->s.q[k]) || !isfinite(inst->s.qd[k]) || !isfinite(inst->s.qdd[k])) {
+            inst->s = before;
+            log_error(inst, "the step to t = %g s gives a non-finite state (a NaN or infinite "
+                      "input?); nothing changed", t + h);
+            return fmi2Error;
+        }
     }
     inst->s.time = t + h;
     update_outputs(&inst->s, t + h);

@@ -165,6 +165,32 @@ def test_vehicle_c_refuses_to_set_outputs():
         fmu.close()
 
 
+@pytest.mark.parametrize(("name", "value"), [(wheel_name(1, "uz"), float("nan")),
+                                           ("ground.a_up", float("inf"))])
+def test_vehicle_c_refuses_a_step_with_a_non_finite_input(name, value):
+    """A NaN rail input or an infinite ground acceleration: fmi2DoStep is an fmi2Error with
+    the reason logged, and the state is that before the step (it had returned fmi2OK with a
+    state NaN for good): with the input finite again the step gives what an untouched
+    instance gives. A step of infinite size is refused too."""
+    fmu = InterfaceFMU(vehicle_c_fmu(), "vehicle", "veh", parameters={"s_front0": 50.0})
+    reference = InterfaceFMU(vehicle_c_fmu(), "vehicle", "ref", parameters={"s_front0": 50.0})
+    try:
+        before = fmu.get_array(FZ)
+        fmu.set({name: value})
+        with pytest.raises(SubsystemError, match="non-finite state"):
+            fmu.do_step(0.0, 0.005)
+        np.testing.assert_array_equal(fmu.get_array(FZ), before)
+        with pytest.raises(SubsystemError, match="positive and finite"):
+            fmu.do_step(0.0, float("inf"))
+        fmu.set({name: 0.0})
+        fmu.do_step(0.0, 0.005)
+        reference.do_step(0.0, 0.005)
+        np.testing.assert_array_equal(fmu.get_array(FZ), reference.get_array(FZ))
+    finally:
+        fmu.close()
+        reference.close()
+
+
 def test_vehicle_c_refuses_a_serialised_state_of_another_build(tmp_path):
     """Two builds (here the kN variant and the N build) have the same state layout but
     different GUIDs: a serialised state of one is refused by the other, naming both GUIDs

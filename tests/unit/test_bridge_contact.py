@@ -243,3 +243,15 @@ def test_non_finite_forces_raise_with_the_time(full):
     pts = ContactPoints([1], [50.0], [30.0], [0.75], [True])
     with pytest.raises(BridgeStepError, match=r"t = 0\.01"):
         full.step(full.initial_state(), 0.01, pts, np.array([[np.nan, 0, 0]]), np.zeros(3))
+
+
+def test_a_non_finite_contact_speed_raises_with_the_time(full):
+    """A NaN speed ṡ of an active point (the rail velocity and acceleration follow the point
+    with it) raises BridgeStepError, as a NaN force does; it had given NaN rail motion."""
+    state = full.step(full.initial_state(), 0.01, ContactPoints([1], [50.0], [30.0], [0.75],
+                                                                [True]),
+                      np.array([[0.0, 0.0, -7e4]]), np.zeros(3))[0]
+    pts = ContactPoints.trusted(np.array([1]), np.array([50.3]), np.array([np.nan]),
+                                np.array([0.75]), np.array([True]))
+    with pytest.raises(BridgeStepError, match=r"t = 0\.02 s gave non-finite rail motion"):
+        full.step(state, 0.01, pts, np.array([[0.0, 0.0, -7e4]]), np.zeros(3))

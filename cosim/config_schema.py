@@ -10,6 +10,7 @@ dotted key, in one :class:`cosim.errors.ConfigurationError`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 import types
 import typing
@@ -24,14 +25,23 @@ T = TypeVar("T")
 Check = Callable[[Any], "str | None"]
 
 
+def finite(value: float) -> str | None:
+    """Check: a finite number (not ±inf; NaN is refused for every number)."""
+    return None if math.isfinite(value) else f"must be finite, got {value!r}"
+
+
 def positive(value: float) -> str | None:
-    """Check: strictly positive."""
-    return None if value > 0 else f"must be positive, got {value!r}"
+    """Check: strictly positive and finite."""
+    if not value > 0:
+        return f"must be positive, got {value!r}"
+    return None if value < math.inf else f"must be finite, got {value!r}"
 
 
 def non_negative(value: float) -> str | None:
-    """Check: zero or positive."""
-    return None if value >= 0 else f"must not be negative, got {value!r}"
+    """Check: zero or positive, finite."""
+    if not value >= 0:
+        return f"must not be negative, got {value!r}"
+    return None if value < math.inf else f"must be finite, got {value!r}"
 
 
 def one_of(*choices: str) -> Check:
@@ -43,11 +53,14 @@ def one_of(*choices: str) -> Check:
     return check
 
 
-def in_range(lo: float, hi: float) -> Check:
-    """Check: lo <= value <= hi."""
+def in_range(lo: float, hi: float, open_low: bool = False, open_high: bool = False) -> Check:
+    """Check: lo <= value <= hi (< at an open end)."""
+    left, right = "(" if open_low else "[", ")" if open_high else "]"
 
     def check(value: float) -> str | None:
-        return None if lo <= value <= hi else f"must lie in [{lo}, {hi}], got {value!r}"
+        above = value > lo if open_low else value >= lo
+        below = value < hi if open_high else value <= hi
+        return None if above and below else f"must lie in {left}{lo}, {hi}{right}, got {value!r}"
 
     return check
 
@@ -100,6 +113,9 @@ def _convert(value: Any, tp: Any, key: str, problems: list[str],
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             problems.append(f"{key}: expected a number, got {type(value).__name__} {value!r}")
             return None
+        if math.isnan(value):  # TOML and --set read nan (and inf) as numbers
+            problems.append(f"{key}: expected a number, got nan")
+            return None
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -108,7 +124,8 @@ def _convert(value: Any, tp: Any, key: str, problems: list[str],
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            problems.append(f"{key}: expected true or false, got {type(value).__name__}")
+            problems.append(f"{key}: expected true or false, got {type(value).__name__} "
+                            f"{value!r}")
             return None
         return value
     if tp is str:
@@ -176,13 +193,22 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     Raises
     ------
     ConfigurationError
-        The file is missing (context ``what``) or is not TOML (context the file).
+        The file is missing, a folder or unreadable (context ``what``), or is not UTF-8
+        TOML (context the file).
     """
     path = Path(path)
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigurationError([f"{path}: no such file"], what) from None
+    except IsADirectoryError:
+        raise ConfigurationError([f"{path}: is a folder, not a {what} file"], what) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigurationError([f"not UTF-8 text ({exc.reason} at byte {exc.start}): a "
+                                  "TOML file is UTF-8"], str(path)) from None
+    except OSError as exc:  # permissions, a device
+        raise ConfigurationError([f"{path}: cannot be read ({exc.strerror or exc})"],
+                                 what) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigurationError([f"not valid TOML: {exc}"], str(path)) from None
 

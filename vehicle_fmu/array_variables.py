@@ -308,10 +308,11 @@ class ArrayVariables:
 
     def _refused(self, kind: str, vrs: Sequence[int]) -> bool:
         """Whether ``fmi2Set<kind>`` of ``vrs`` is refused, the reason logged at error level:
-        an unknown value reference, an output (or a variable without a setter), or a fixed
-        parameter once initialisation has ended. pythonfmu turns an exception raised here
-        into fmi2Fatal, after which an instance may not even be freed; a refusal therefore
-        sets nothing of the request, logs, and returns fmi2OK (docs/interface.md §5)."""
+        an unknown value reference, a variable of another type, an output (or a variable
+        without a setter), or a fixed parameter once initialisation has ended. pythonfmu
+        turns an exception raised here into fmi2Fatal, after which an instance may not even
+        be freed; a refusal therefore sets nothing of the request, logs, and returns fmi2OK
+        (docs/interface.md §5)."""
         from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
         initialised = self._initialised()
@@ -319,6 +320,8 @@ class ArrayVariables:
             var = self.vars.get(vr)
             if var is None:
                 reason = f"no variable has value reference {vr}"
+            elif type(var).__name__ != kind:
+                reason = f"{var.name} is of type {type(var).__name__}, not {kind}"
             elif var.causality is Fmi2Causality.output or var.setter is None:
                 reason = f"{var.name} is an output and cannot be set"
             elif initialised and var.variability is Fmi2Variability.fixed:

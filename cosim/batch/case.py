@@ -72,19 +72,20 @@ def anchored_record_files(scenario: Scenario, base_dir: str | Path | None) -> Sc
 
 
 def anchored_vehicle_fmu(scenario: Scenario, base_dir: str | Path | None) -> Scenario:
-    """``scenario`` with a relative ``train.vehicle_fmu`` and ``train.vehicle_mapping``
-    fixed to the files ``cosim run`` of a scenario file in ``base_dir`` would load (as given,
-    then in ``base_dir``; absolute), so that the scenario can be written elsewhere. A file
-    found nowhere becomes ``base_dir / name``, so the run's error names the base scenario's
+    """``scenario`` with a relative ``train.vehicle_fmu``, ``train.vehicle_mapping`` and
+    vehicle parameter file (``train.vehicle`` ending in ``.toml``) fixed to the files
+    ``cosim run`` of a scenario file in ``base_dir`` would load (as given, then in
+    ``base_dir``; absolute), so that the scenario can be written elsewhere. A file found
+    nowhere becomes ``base_dir / name``, so the run's error names the base scenario's
     folder."""
     if base_dir is None:
         return scenario
     from cosim.study.fmus import vehicle_fmu_candidates  # here: FMPy
 
     fixed: dict[str, str] = {}
-    for key in ("vehicle_fmu", "vehicle_mapping"):
+    for key in ("vehicle_fmu", "vehicle_mapping", "vehicle"):
         name = getattr(scenario.train, key)
-        if name is None:
+        if name is None or (key == "vehicle" and not name.endswith(".toml")):
             continue
         candidates = vehicle_fmu_candidates(name, base_dir)
         if candidates[0].is_absolute():

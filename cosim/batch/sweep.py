@@ -163,8 +163,9 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
         return []
     if "num" in spec:
         num = spec["num"]
-        if not isinstance(num, int) or isinstance(num, bool) or num < 1:
-            problems.append(f"parameters.{key}: num must be a positive integer, got {num!r}")
+        if not isinstance(num, int) or isinstance(num, bool) or not 1 <= num <= MAX_RANGE_VALUES:
+            problems.append(f"parameters.{key}: num must be an integer from 1 to "
+                            f"{MAX_RANGE_VALUES}, got {num!r}")
             return []
         values = [float(v) for v in np.linspace(start, stop, num)]
         whole = all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop))
@@ -176,6 +177,10 @@ def expand_range(spec: Mapping[str, Any], key: str, problems: list[str]) -> list
         problems.append(f"parameters.{key}: step {step!r} does not lead from {start} to {stop}")
         return []
     count = math.floor((stop - start) / step + _GRID_TOLERANCE) + 1
+    if count > MAX_RANGE_VALUES:
+        problems.append(f"parameters.{key}: the range gives {count} values, more than "
+                        f"{MAX_RANGE_VALUES}: check its step ({step!r})")
+        return []
     if all(isinstance(v, int) for v in (start, stop, step)):
         return [start + k * step for k in range(count)]
     digits = _decimals(start, step)
@@ -242,6 +247,13 @@ def expand_cases(
 
 
 _RANGE_KEYS = frozenset({"start", "stop", "step", "num"})
+
+MAX_RANGE_VALUES = 10_000
+"""Most values one range may give (a step typed with a few zeros too many would otherwise
+build millions of cases before anything is reported)."""
+
+MAX_CASES = 100_000
+"""Most cases a sweep may have."""
 
 
 def _dotted(table: Mapping[str, Any], known: Mapping[str, Any], prefix: str = ""
@@ -316,6 +328,10 @@ def parse_sweep(data: Mapping[str, Any], path: Path) -> Sweep:
     if overlap:
         problems.append(f"fixed: keys {overlap} are also varied in [parameters]")
     values = {key: _values(raw, key, problems) for key, raw in params.items()}
+    count = math.prod(len(v) for v in values.values()) if mode == "product" else max(
+        (len(v) for v in values.values()), default=0)
+    if count > MAX_CASES:
+        problems.append(f"parameters: {count} cases, more than {MAX_CASES}")
     if mode == "zip" and len({len(v) for v in values.values()}) > 1:
         counts = ", ".join(f"{k}: {len(v)}" for k, v in values.items())
         problems.append(f"parameters: mode 'zip' needs equally many values ({counts})")

@@ -151,13 +151,19 @@ class InterfaceFMU:
     def _call(self, what: str, func, *args, **kwargs):
         self._messages.clear()
         try:
-            return func(*args, **kwargs)
+            result = func(*args, **kwargs)
         except Exception as exc:  # FMPy raises FMICallException; pythonfmu adds others
             status = getattr(exc, "status", None)
             self._fatal = self._fatal or status == _FATAL
             self._errored = self._errored or status == _ERROR
             reason = "; ".join([str(exc), *(text for _, text in self._messages)])
             raise SubsystemError(self.name, what, self.time, reason) from exc
+        refused = [text for status, text in self._messages if status >= _ERROR]
+        if refused and what.startswith("fmi2Set"):
+            # a pythonfmu slave refuses a set by logging it (it cannot return fmi2Error
+            # there); the instance goes on as before the call
+            raise SubsystemError(self.name, what, self.time, "; ".join(refused))
+        return result
 
     def _set_raw(self, fmu_name: str, value: Any) -> None:
         var = self._variables.get(fmu_name)

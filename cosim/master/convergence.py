@@ -79,6 +79,9 @@ class ConvergenceCheck:
                      for m in measures if not m.scale > 0]
         problems += [f"convergence measure on {m.inputs!r}: floor must not be negative"
                      for m in measures if not m.floor >= 0]
+        problems += [f"convergence measure on {m.inputs!r}: tolerance must be positive, got "
+                     f"{m.tolerance!r}" for m in (*measures, *([default] if default else []))
+                     if not m.tolerance > 0]
         if problems:
             raise ConfigurationError(problems, "convergence")
         names = list(input_names)

@@ -43,19 +43,54 @@ MAX_BUFFER_ROWS = 8192
 """Buffered rows that force a write even before the flush interval has passed."""
 
 
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def _check_replaceable(path: Path) -> None:
+    """Refuse to write a run file over anything but a cosim run file (a scenario given as
+    ``-o`` by mistake, a folder, another HDF5 file); an earlier run file of any layout
+    version is replaced, and so are an empty file and an HDF5 file that does not open (a
+    run killed while its file was open for writing leaves one)."""
+    if path.is_dir():
+        raise RunFileError(path, "is a folder; the run file needs a file name")
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            fmt = f.attrs.get("format")
+    except OSError:  # not HDF5, or an HDF5 file caught by a kill while open for writing
+        with path.open("rb") as raw:
+            if raw.read(len(_HDF5_SIGNATURE)) == _HDF5_SIGNATURE:
+                return
+        fmt = None
+    if isinstance(fmt, bytes):
+        fmt = fmt.decode("utf-8", "replace")
+    if fmt != layout.FORMAT:
+        raise RunFileError(path, "exists and is not a cosim run file, so it is not "
+                                 "overwritten: remove it or choose another output file")
+
+
 class RunWriter:
     """Writer of one run file (layout version 1).
 
     Parameters
     ----------
     path
-        File to create (overwritten if it exists); parent folders are created.
+        File to create; parent folders are created. An existing run file is overwritten,
+        any other file is not (:class:`RunFileError`: a scenario or notes given as the
+        output by mistake).
     meta
         Description of the run, stored as root attributes.
     flush_interval_s
         Longest wall time [s] between writes of buffered samples to the file.
     clock
         Wall clock [s] (``time.monotonic`` by default; tests pass a fake one).
+
+    Raises
+    ------
+    RunFileError
+        ``path`` is a folder, an existing file that is not a run file, or cannot be
+        created (its message names the operating system's reason).
     """
 
     def __init__(
@@ -83,8 +118,13 @@ class RunWriter:
         self._closed = False
         self._declared: set[str] = set()
         self._file: h5py.File | None = None  # open (in SWMR mode) from the first sample on
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with h5py.File(self.path, "w", libver="latest") as f:
+        _check_replaceable(self.path)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            created = h5py.File(self.path, "w", libver="latest")
+        except OSError as exc:
+            raise RunFileError(self.path, f"cannot be created ({exc})") from exc
+        with created as f:
             attrs = f.attrs
             attrs["format"] = layout.FORMAT
             attrs["layout_version"] = layout.LAYOUT_VERSION

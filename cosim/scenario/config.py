@@ -16,6 +16,7 @@ from typing import Any
 
 from cosim.config_schema import (
     field,
+    finite,
     in_range,
     load_dataclass,
     non_negative,
@@ -44,16 +45,29 @@ SOLVERS = ("cosim", "monolithic")
 """The solvers of a run: the co-simulation of the FMUs, or the monolithic reference."""
 
 
+def _file_name(value: str) -> str | None:
+    """Check: a name that can start a file name (not empty, no folder separator)."""
+    if not value.strip() or "/" in value or "\\" in value or value in (".", ".."):
+        return f"must be a non-empty name without '/' (it names the result files), got {value!r}"
+    return None
+
+
 @dataclass(frozen=True)
 class ScenarioSection:
-    name: str = field(doc="short name, used for result file names")
+    name: str = field(check=_file_name, doc="short name, used for result file names")
     description: str = field("", doc="free text")
     case: str = field("coupled", check=one_of(*CASES), doc="analysis case")
 
 
+def _radius(value: float) -> str | None:
+    """Check: a positive radius, inf for a straight deck."""
+    return None if value > 0 else f"must be positive (inf: straight), got {value!r}"
+
+
 @dataclass(frozen=True)
 class BridgeSection:
-    radius_m: float = field(750.0, check=positive, doc="radius of the horizontal curve")
+    radius_m: float = field(750.0, check=_radius, doc="radius of the horizontal curve (inf: a "
+                            "straight deck)")
     spans_m: tuple[float, ...] = field((36.0, 45.0, 45.0, 45.0, 36.0), doc="span lengths")
     length_m: float = field(207.0, check=positive, doc="deck length, must equal sum(spans)")
     azimuth_deg: float = field(
@@ -70,7 +84,7 @@ class BridgeSection:
 class TrackSection:
     index: int = field(1, check=in_range(1, 2), doc="track the train runs on (1 or 2)")
     cant_rad: float = field(0.105, check=in_range(-0.2, 0.2))
-    conicity: float = field(0.05, check=in_range(0.0, 0.5))
+    conicity: float = field(0.05, check=in_range(0.0, 0.5, open_low=True, open_high=True))
     approach_m: float = field(
         5.0, check=non_negative, doc="gap between the first wheel and the bridge at t = 0"
     )
@@ -79,11 +93,12 @@ class TrackSection:
 @dataclass(frozen=True)
 class TrainSection:
     vehicles: int = field(10, check=in_range(1, 100))
-    vehicle: str = field("pioneer", doc="vehicle parameter set or file")
+    vehicle: str = field("pioneer", doc="vehicle parameter set, or a .toml file as given or "
+                         "relative to the scenario file")
     spacing_m: float = field(25.0, check=positive, doc="distance between vehicle fronts")
     speed_kmh: float = field(120.0, check=positive)
     contact: str = field("rigid", check=one_of("rigid", "hertz"))
-    friction: float = field(0.3, check=in_range(0.0, 1.0))
+    friction: float = field(0.3, check=in_range(0.0, 1.0, open_low=True))
     vehicle_fmu: str | None = field(
         None, doc="a vehicle FMU of the contact interface (docs/interface.md §2, its names and "
         "SI units) run for every vehicle instead of the project's; as given or relative to "
@@ -106,14 +121,15 @@ def _three_finite(values: tuple[float, ...]) -> str | None:
 class EarthquakeSection:
     record: str = field("synthetic", doc="'synthetic' or 'files'")
     files: tuple[str, ...] = field((), doc="AT2 files (east, north, up or PEER names)")
-    seed: int = field(1972, doc="seed of the synthetic record")
+    seed: int = field(1972, check=non_negative, doc="seed of the synthetic record")
     scale: float = field(1.0, check=non_negative)
     component_scale: tuple[float, ...] = field(
         (1.0, 1.0, 1.0), check=_three_finite,
         doc="factors on the east, north and up components, with scale: -1 turns a "
         "component's sign (a record's vertical polarity), 0 leaves it out",
     )
-    start_s: float = field(0.0, doc="earthquake start relative to the first vehicle entering")
+    start_s: float = field(0.0, check=finite,
+                           doc="earthquake start relative to the first vehicle entering")
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ entering the bridge). A case without earthquake has a zero motion.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,8 @@ import numpy as np
 from cosim.ground_motion import GroundMotion, load_ground_motion
 from cosim.master.variables import Variable, VariableType
 from cosim.study.setup import RunPlan
+
+log = logging.getLogger(__name__)
 
 GROUND_OUTPUTS = ("a_east", "a_north", "a_up")
 """Outputs of the ground source, also the names of the FMUs' ``ground.*`` inputs."""
@@ -33,9 +36,17 @@ def run_ground_motion(plan: RunPlan, base_dir: str | Path | None = None) -> Grou
     if not plan.earthquake:
         return None
     eq = plan.scenario.earthquake
-    return load_ground_motion(eq.record, eq.files, seed=eq.seed, scale=eq.scale,
-                              component_scale=eq.component_scale,
-                              start_time_s=plan.earthquake_time_s, base_dir=base_dir)
+    motion = load_ground_motion(eq.record, eq.files, seed=eq.seed, scale=eq.scale,
+                                component_scale=eq.component_scale,
+                                start_time_s=plan.earthquake_time_s, base_dir=base_dir)
+    start, end = motion.start_time_s, motion.start_time_s + motion.duration_s
+    if end <= 0.0 or start >= plan.stop_time_s:
+        log.warning("%s: the earthquake (%.6g to %.6g s on the analysis clock, "
+                    "earthquake.start_s = %.6g s) lies outside the run (%.6g to %.6g s): the "
+                    "%s run has no ground motion", plan.scenario.scenario.name,
+                    start - plan.entry_time_s, end - plan.entry_time_s, eq.start_s,
+                    -plan.entry_time_s, plan.stop_time_s - plan.entry_time_s, plan.case)
+    return motion
 
 
 def ground_acceleration(motion: GroundMotion | None, time_s: float) -> np.ndarray:

@@ -137,7 +137,8 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
         ``out_file``.
     """
     solver = solver or scenario.solver.kind
-    plan = plan_run(scenario, case)
+    plan = plan_run(anchored_vehicle_file(scenario, base_dir), case)
+    scenario = plan.scenario
     located = None
     if scenario.train.vehicle_fmu is not None:
         from cosim.study.fmus import third_party_vehicle, wheelset_span
@@ -148,6 +149,31 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
         if span is not None:
             plan = plan_run(scenario, plan.case, span)
     return run_plan(plan, out_file, solver, progress, base_dir, located)
+
+
+def anchored_vehicle_file(scenario: Scenario, base_dir: str | Path | None) -> Scenario:
+    """``scenario`` with a relative vehicle parameter file (``train.vehicle`` ending in
+    ``.toml``) found as given or else in ``base_dir`` (the scenario file's folder), as
+    record files and vehicle FMUs are, made absolute; a parameter set's name is left.
+
+    Raises
+    ------
+    ConfigurationError
+        The file is in neither place (both named).
+    """
+    name = scenario.train.vehicle
+    if not name.endswith(".toml"):
+        return scenario
+    from cosim.study.fmus import vehicle_fmu_candidates
+
+    candidates = vehicle_fmu_candidates(name, base_dir)
+    found = next((p for p in candidates if p.is_file()), None)
+    if found is None:
+        raise ConfigurationError(
+            [f"train.vehicle: vehicle parameter file {name} not found (looked for "
+             + " and ".join(str(p) for p in candidates) + ")"], scenario.scenario.name)
+    path = str(found.resolve())
+    return scenario if path == name else scenario.with_overrides({"train.vehicle": path})
 
 
 def run_scenario_file(path_or_scenario: str | Path | Scenario, out_file: str | Path,

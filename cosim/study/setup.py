@@ -161,7 +161,8 @@ def plan_run(scenario: Scenario, case: str | None = None,
     Raises
     ------
     ConfigurationError
-        Unknown case, unknown vehicle type, or a bridge the model cannot represent.
+        Unknown case, unknown vehicle type, vehicles closer than their length, or a bridge
+        the model cannot represent.
     """
     case = scenario.scenario.case if case is None else case
     if case not in CASES:
@@ -172,13 +173,18 @@ def plan_run(scenario: Scenario, case: str | None = None,
         vehicle = VehicleParameters.load(scenario.train.vehicle)
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigurationError([f"train.vehicle: {exc}"], scenario.scenario.name) from None
+    train = scenario.train
+    if train.vehicles > 1 and train.spacing_m < vehicle.vehicle_length:
+        raise ConfigurationError(
+            [f"train.spacing_m: {train.spacing_m:g} m between vehicle fronts is less than a "
+             f"vehicle's length, {vehicle.vehicle_length:g} m: the vehicles would overlap"],
+            scenario.scenario.name)
     j = scenario.track.index
     offset = bridge.track_offsets[j - 1]
     kappa = 1.0 / bridge.radius if math.isfinite(bridge.radius) else 0.0
     scale = 1.0 - kappa * offset  # ds/dσ on track j
     v = scenario.speed_mps
     first, last = _wheelset_span(vehicle) if wheelset_span is None else wheelset_span
-    train = scenario.train
     rear_wheel = (train.vehicles - 1) * train.spacing_m + last  # front end → last wheelset
     approach = scenario.track.approach_m
     s_front0 = -approach + first  # the front end is the overhang ahead of the first wheel

@@ -35,12 +35,12 @@ directory = "x"
 EXPECTED = {
     "outputs": "unknown key",
     "scenario.colour": "unknown key",
-    "bridge.radius_m": "must be positive, got -750.0",
+    "bridge.radius_m": "must be positive (inf: straight), got -750.0",
     "bridge.damping_ratio": "expected a number, got str 'two percent'",
     "train.vehicles": "expected an integer, got float 2.5",
     "train.speed_kmh": "must be positive, got -10.0",
     "train.contact": "must be one of rigid, hertz; got 'glue'",
-    "train.friction": "must lie in [0.0, 1.0], got 1.5",
+    "train.friction": "must lie in (0.0, 1.0], got 1.5",
     "solver.step_s": "must lie in [1e-05, 0.05], got 0.0",
     "solver.max_iterations": "must be positive, got 0",
 }

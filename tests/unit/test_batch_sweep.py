@@ -87,6 +87,18 @@ def test_step_range_includes_stop_on_the_grid_and_keeps_integers():
     assert problems == []
 
 
+def test_a_range_of_too_many_values_is_refused_at_once(tmp_path):
+    """A step with a few zeros too many (2e8 values) is reported with the count at load time
+    (building the cases had run for minutes); so is a product of over 100 000 cases."""
+    problems: list[str] = []
+    assert expand_range({"start": 80, "stop": 100, "step": 1e-7}, "k", problems) == []
+    assert problems == ["parameters.k: the range gives 200000001 values, more than 10000: "
+                        "check its step (1e-07)"]
+    with pytest.raises(ConfigurationError, match="120000 cases, more than 100000"):
+        _sweep(tmp_path, '[parameters]\n"train.speed_kmh" = { start = 1, stop = 400, num = 400 }'
+                         '\n"earthquake.start_s" = { start = 0, stop = 2.99, step = 0.01 }\n')
+
+
 def test_linspace_range_matches_numpy():
     problems: list[str] = []
     got = expand_range({"start": 0.5, "stop": 1.5, "num": 5}, "k", problems)

@@ -42,13 +42,19 @@ def test_bulk_set_and_get_match_the_per_variable_path(slave):
 
 def test_requests_outside_the_arrays_take_the_generic_path(slave):
     """A request including a parameter (not an array element) is served by pythonfmu's path,
-    with the same values; writing an output is refused as pythonfmu refuses it."""
+    with the same values; writing an output is refused: logged at error level, nothing
+    set (pythonfmu's own path raises, which its wrapper turns into fmi2Fatal)."""
     parameter = next(v.value_reference for v in slave.vars.values()
                      if type(v).__name__ == "Real" and v.causality.name == "parameter")
     some = [parameter, *_reals(slave, "input")[:3]]
     assert slave.get_real(some) == Fmi2Slave.get_real(slave, some)
+    output = _reals(slave, "output")[:1]
+    before = slave.get_real(output)
+    slave.set_real(output, [1.0])
+    assert slave.get_real(output) == before
+    assert "is an output and cannot be set" in slave.log_queue[-1].msg
     with pytest.raises(TypeError):
-        slave.set_real(_reals(slave, "output")[:1], [1.0])
+        Fmi2Slave.set_real(slave, output, [1.0])
 
 
 def _of_type(slave: Fmi2Slave, kind: str, causality: str) -> list[int]:

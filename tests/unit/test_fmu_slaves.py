@@ -83,7 +83,7 @@ def test_no_output_has_a_setter_even_when_named_like_a_parameter():
     part: ``wheel[k].track`` would write the parameter ``track``. No output of either slave
     has a setter (all outputs whose last name part is a parameter or attribute are
     covered, ``wheel[k].track`` among them), and setting ``wheel[3].track`` through the
-    FMI Integer setter raises and leaves the parameter alone."""
+    FMI Integer setter is refused (logged at error level) and leaves the parameter alone."""
     vehicle = CosimVehicle(instance_name="v")
     bridge = CosimBridge(instance_name="b")
     for slave in (vehicle, bridge):
@@ -95,8 +95,8 @@ def test_no_output_has_a_setter_even_when_named_like_a_parameter():
             assert {f"wheel[{k}].track" for k in range(1, 9)} <= set(clashing)
         assert [v.name for v in outputs if v.setter is not None] == []
     track = next(v for v in vehicle.vars.values() if v.name == "wheel[3].track")
-    with pytest.raises(TypeError):
-        vehicle.set_integer([track.value_reference], [7])
+    vehicle.set_integer([track.value_reference], [7])
+    assert "wheel[3].track is an output" in vehicle.log_queue[-1].msg
     assert vehicle.track == 1
     vehicle.exit_initialization_mode()
     assert vehicle._model.track_index == 1 and vehicle._track_out.tolist() == [1] * 8

@@ -158,9 +158,11 @@ def test_alternating_and_mutated_requests_are_not_confused():
 
 
 def test_bad_requests_fail_as_pythonfmu_fails_and_leave_the_fast_path_working():
-    """An unknown value reference, a variable of another type and a write to an output raise
-    the exceptions of pythonfmu's path (KeyError, TypeError); a parameter is read by that
-    path; a valid request afterwards is still served correctly."""
+    """An unknown value reference and a variable of another type in a read raise the
+    exceptions of pythonfmu's path (KeyError, TypeError); a write with an output, an
+    unknown reference or a variable of another type is refused, logged at error level with
+    nothing of it set (pythonfmu's own path raises TypeError there); a parameter is read by
+    that path; a valid request afterwards is still served correctly."""
     slave = _Slave(instance_name="s")
     rng = np.random.default_rng(14)
     _fill(slave, rng)
@@ -172,9 +174,15 @@ def test_bad_requests_fail_as_pythonfmu_fails_and_leave_the_fast_path_working():
         for call in (slave.get_real, lambda vrs: Fmi2Slave.get_real(slave, vrs)):
             with pytest.raises(error):
                 call(bad)
-    for call in (slave.set_real, lambda vrs, v: Fmi2Slave.set_real(slave, vrs, v)):
-        with pytest.raises(TypeError):
-            call([inputs[0], outputs[0]], [1.0, 2.0])
+    with pytest.raises(TypeError):
+        Fmi2Slave.set_real(slave, [inputs[0], outputs[0]], [1.0, 2.0])
+    first = slave.get_real([inputs[0]])
+    for bad, reason in (([inputs[0], outputs[0]], "is an output"),
+                        ([inputs[0], unknown], "no variable has value reference"),
+                        ([inputs[0], integer], "is of type Integer, not Real")):
+        slave.set_real(bad, [first[0] + 1.0, 2.0])
+        assert reason in slave.log_queue[-1].msg
+        assert slave.get_real([inputs[0]]) == first
     assert slave.get_real([parameter, inputs[1]]) == [2.0, float(slave.block["inputs"][0, 1])]
     slave.set_real(inputs, [float(k) for k in range(len(inputs))])
     assert Fmi2Slave.get_real(slave, inputs) == [float(k) for k in range(len(inputs))]

@@ -183,6 +183,19 @@ def test_convergence_measures_closed_form():
     assert rr.values(x, x + 0.5 * (x_tilde - x)) == [pytest.approx(0.5)]
 
 
+def test_bad_measure_settings_are_refused_together():
+    """A tolerance of -1 (``cosim simulate --tol -1`` had run 50 iterations to "did not
+    converge; residual 0.000e+00"), a zero scale and a negative floor: one error, each
+    named."""
+    with pytest.raises(ConfigurationError) as info:
+        ConvergenceCheck([ConvergenceMeasure("absolute", 1e-6, "a.*", scale=0.0, floor=-1.0)],
+                         ["a.u"], ConvergenceMeasure("relative", -1.0))
+    assert sorted(info.value.problems) == [
+        "convergence measure on '*': tolerance must be positive, got -1.0",
+        "convergence measure on 'a.*': floor must not be negative",
+        "convergence measure on 'a.*': scale must be positive"]
+
+
 def test_a_relative_measure_with_a_floor_is_absolute_below_it():
     """H(x) = (6, 8) (norm 10) on scale 2 is 5 scaled; r = (0.3, 0.4) is 0.25 scaled. Floor 1
     (below 5): relative as without, 0.05. Floor 20: 0.25 / 20. A small quantity, H = (0.6,

@@ -252,6 +252,39 @@ def test_reader_refuses_files_that_are_not_run_files(tmp_path):
         RunFile(tmp_path / "missing.h5")
 
 
+def test_the_writer_replaces_run_files_only(tmp_path):
+    """A scenario, a text file, another HDF5 file or a folder given as the output is
+    refused and left as it was (``cosim run s.toml -o s.toml`` had replaced the scenario
+    by a run file); an earlier run file, an empty file and an HDF5 file that does not open
+    (what a run killed while writing leaves) are replaced; a file that cannot be created
+    is a RunFileError naming it."""
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.01)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("[scenario]\n")
+    other = tmp_path / "other.h5"
+    with h5py.File(other, "w") as f:
+        f["x"] = [1, 2]
+    for path in (scenario, other, tmp_path):
+        before = path.read_bytes() if path.is_file() else None
+        with pytest.raises(RunFileError, match=r"not overwritten|is a folder"):
+            RunWriter(path, meta)
+        assert before is None or path.read_bytes() == before
+    earlier = tmp_path / "earlier.h5"
+    with RunWriter(earlier, meta):
+        pass
+    empty = tmp_path / "empty.h5"
+    empty.touch()
+    torn = tmp_path / "torn.h5"
+    torn.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 40)
+    for path in (earlier, empty, torn):
+        with RunWriter(path, meta):
+            pass
+        with RunFile(path) as run:
+            assert run.status == "completed"
+    with pytest.raises(RunFileError, match="cannot be created"):
+        RunWriter(tmp_path / "s.toml" / "run.h5", meta)
+
+
 def test_reader_refuses_unknown_layout_version(tmp_path):
     path = _write(tmp_path / "run.h5", n_steps=3)
     with h5py.File(path, "r+") as f:

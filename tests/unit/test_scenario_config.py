@@ -103,3 +103,40 @@ def test_component_factors_reach_the_run_motion():
     np.testing.assert_array_equal(flipped, plain * np.array([1.0, 1.0, -1.0]))
     with pytest.raises(ConfigurationError, match=r"earthquake\.component_scale: must be three"):
         base.with_overrides({"earthquake.component_scale": [1, 1]})
+
+
+def test_values_the_models_cannot_take_are_refused_with_their_keys():
+    """NaN anywhere, ±inf where a finite number is meant, a negative seed, conicity at
+    either end of (0, 0.5), friction 0 and an empty name are refused at once, each with its
+    key: they had run without ground motion (a NaN or distant start), or failed later
+    with a traceback or a message naming no key. A straight deck keeps radius inf."""
+    sc = load_scenario(REPO_ROOT / "examples" / "paper.toml")
+    bad = {"earthquake.start_s": float("nan"), "earthquake.scale": float("inf"),
+           "train.spacing_m": float("inf"), "track.approach_m": float("inf"),
+           "train.speed_kmh": float("inf"), "earthquake.seed": -1, "track.conicity": 0.5,
+           "train.friction": 0.0, "scenario.name": ""}
+    with pytest.raises(ConfigurationError) as err:
+        sc.with_overrides(bad)
+    problems = err.value.problems
+    assert len(problems) == len(bad)
+    for key in bad:
+        assert any(p.startswith(f"{key}:") for p in problems), key
+    for key, value in (("earthquake.start_s", float("inf")), ("track.conicity", 0.0),
+                       ("scenario.name", "a/b")):
+        with pytest.raises(ConfigurationError, match=key.replace(".", r"\.")):
+            sc.with_overrides({key: value})
+    assert sc.with_overrides({"bridge.radius_m": float("inf")}).bridge.radius_m == float("inf")
+    with pytest.raises(ConfigurationError, match=r"solver\.implicit: expected true or false, "
+                                                 r"got str 'True'"):
+        sc.with_overrides({"solver.implicit": "True"})
+
+
+def test_a_scenario_path_that_is_no_toml_text_is_a_clear_error(tmp_path):
+    """A folder or a file that is not UTF-8 is a ConfigurationError naming it (they had
+    been tracebacks)."""
+    with pytest.raises(ConfigurationError, match="is a folder"):
+        load_scenario(tmp_path)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe[scenario]\n")
+    with pytest.raises(ConfigurationError, match="not UTF-8"):
+        load_scenario(binary)

@@ -158,3 +158,57 @@ def test_vehicle_line_heads_like_the_deck_at_the_bridge_start():
     assert at_start == pytest.approx(float(deck_track.azimuth(0.0)), abs=1e-9)
     assert at_start == pytest.approx(plan.bridge.azimuth0, abs=1e-9)
     assert abs(plan.bridge.azimuth0) > math.radians(1.0)
+
+
+def test_vehicles_closer_than_their_length_are_refused(paper):
+    """Fronts 1 m apart put 25 m vehicles into each other: refused, naming train.spacing_m
+    and the vehicle length (it had run, with results); one vehicle needs no spacing."""
+    length = plan_run(paper).vehicle.vehicle_length
+    with pytest.raises(ConfigurationError, match=r"train\.spacing_m: 1 m .* less than a "
+                                                 rf"vehicle's length, {length:g} m"):
+        plan_run(paper.with_overrides({"train.vehicles": 2, "train.spacing_m": 1.0}))
+    assert plan_run(paper.with_overrides({"train.vehicles": 2,
+                                          "train.spacing_m": length})).n_vehicles == 2
+    assert plan_run(paper.with_overrides({"train.vehicles": 1,
+                                          "train.spacing_m": 1.0})).n_vehicles == 1
+
+
+def test_an_earthquake_outside_the_run_is_reported(paper, caplog):
+    """In a run of 2 s after the entry, a start 311 s after it (a typo for 3.11) leaves a
+    coupled run without ground motion: the run's motion says so, at warning level; a start
+    inside the run does not."""
+    import logging
+
+    from cosim.study.ground import run_ground_motion
+
+    window = {"solver.duration_s": 2.0}
+    with caplog.at_level(logging.WARNING, logger="cosim.study.ground"):
+        run_ground_motion(plan_run(paper.with_overrides({**window,
+                                                         "earthquake.start_s": 1.0})))
+        assert not caplog.records
+        run_ground_motion(plan_run(paper.with_overrides({**window,
+                                                         "earthquake.start_s": 311.0})))
+    assert len(caplog.records) == 1
+    assert "lies outside the run" in caplog.text and "start_s = 311 s" in caplog.text
+
+
+def test_a_vehicle_file_is_found_beside_the_scenario(tmp_path, monkeypatch):
+    """``train.vehicle = "mine.toml"`` is looked for as given, then beside the scenario
+    file, like record files (it had been read from the working folder only); not found, the
+    error names both places."""
+    import shutil
+
+    from cosim.study.run import anchored_vehicle_file
+
+    folder = tmp_path / "case"
+    folder.mkdir()
+    shutil.copy(REPO_ROOT / "vehicle_fmu" / "data" / "pioneer.toml", folder / "mine.toml")
+    monkeypatch.chdir(tmp_path)
+    sc = load_scenario(PAPER).with_overrides({"train.vehicle": "mine.toml"})
+    found = anchored_vehicle_file(sc, folder)
+    assert found.train.vehicle == str((folder / "mine.toml").resolve())
+    assert plan_run(found).vehicle == plan_run(load_scenario(PAPER)).vehicle
+    with pytest.raises(ConfigurationError, match=r"mine\.toml not found \(looked for "
+                                                 r"mine\.toml and .*other.mine\.toml\)"):
+        anchored_vehicle_file(sc, tmp_path / "other")
+    assert anchored_vehicle_file(load_scenario(PAPER), folder).train.vehicle == "pioneer"

@@ -103,8 +103,9 @@ class GroundMotion:
         Raises
         ------
         RecordError
-            Different sampling intervals, an orientation that cannot be determined, or
-            directions that do not span the three axes.
+            Different sampling intervals, components of different recordings (PEER headers
+            naming another event, date or station), an orientation that cannot be
+            determined, or directions that do not span the three axes.
         """
         if len(records) != 3:
             raise ValueError(f"a ground motion needs three components, got {len(records)}")
@@ -130,6 +131,7 @@ class GroundMotion:
                     f"{records[0].path.name}",
                     4,
                 )
+        _check_one_recording(records)
         basis = np.array(directions)  # row i: direction of record i in G
         if abs(np.linalg.det(basis)) < 1e-6:
             raise RecordError(
@@ -322,3 +324,23 @@ def _event_name(record: AccelerationRecord) -> str:
     if len(fields) > 1 and fields[-1] == record.component:
         fields = fields[:-1]
     return ", ".join(fields) or record.path.stem
+
+
+def _recording(record: AccelerationRecord) -> str | None:
+    """Event, date and station of a PEER header line 2 (all but its last, component field),
+    or None for a header without them."""
+    fields = [f.strip() for f in record.event.split(",")]
+    return ", ".join(fields[:-1]) if len(fields) >= 3 else None
+
+
+def _check_one_recording(records: Sequence[AccelerationRecord]) -> None:
+    """Refuse components of different recordings (the mainshock's east–west with the
+    aftershock's vertical would run as one motion under the first one's name)."""
+    names = [_recording(r) for r in records]
+    if any(n is None for n in names):
+        return
+    for record, name in zip(records[1:], names[1:], strict=True):
+        if name != names[0]:
+            raise RecordError(str(record.path),
+                              f"component of another recording: {name!r}, not {names[0]!r} "
+                              f"of {records[0].path.name}", 2)

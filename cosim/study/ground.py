@@ -36,6 +36,10 @@ def run_ground_motion(plan: RunPlan, base_dir: str | Path | None = None) -> Grou
     if not plan.earthquake:
         return None
     eq = plan.scenario.earthquake
+    if eq.record == "synthetic" and eq.files:
+        log.warning("%s: earthquake.files (%s) are not used: earthquake.record is 'synthetic' "
+                    "(set it to 'files' to run them)", plan.scenario.scenario.name,
+                    ", ".join(eq.files))
     motion = load_ground_motion(eq.record, eq.files, seed=eq.seed, scale=eq.scale,
                                 component_scale=eq.component_scale,
                                 start_time_s=plan.earthquake_time_s, base_dir=base_dir)

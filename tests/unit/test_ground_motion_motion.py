@@ -70,6 +70,29 @@ def test_unknown_orientation_and_different_dt_are_refused():
         GroundMotion.from_records([record("90", a), record("180", a), other])
 
 
+def test_components_of_different_recordings_are_refused():
+    """The mainshock's 090 with the aftershock's 180 and DWN (the same station and day, the
+    events Managua Nicaragua-01 and -02): refused, naming the file and both recordings (they
+    had run as one motion under the first one's name); the three of one recording pass."""
+    a = np.zeros(N)
+
+    def peer(event: str, component: str, stem: str) -> AccelerationRecord:
+        return AccelerationRecord(Path(f"{stem}.AT2"), "t",
+                                  f"{event}, 12/23/1972, Managua ESSO, {component}",
+                                  component, DT, a, "NGA-West2")
+
+    main, after = "Managua Nicaragua-01", "Managua Nicaragua-02"
+    with pytest.raises(RecordError, match=r"RSN96_B-ESO180\.AT2, line 2: component of another "
+                                          r"recording: 'Managua Nicaragua-02, 12/23/1972, "
+                                          r"Managua ESSO', not 'Managua Nicaragua-01"):
+        GroundMotion.from_records([peer(main, "90", "RSN95_A-ESO090"),
+                                   peer(after, "180", "RSN96_B-ESO180"),
+                                   peer(after, "DWN", "RSN96_B-ESODWN")])
+    motion = GroundMotion.from_records([peer(after, c, f"RSN96_B-ESO{c}")
+                                        for c in ("090", "180", "DWN")])
+    assert motion.npts == N
+
+
 def test_components_of_different_length_are_zero_padded():
     """9577 vs 9578 points in RSN96: the shorter component is padded with zeros at the end."""
     motion = GroundMotion.from_records(

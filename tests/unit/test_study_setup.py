@@ -176,7 +176,8 @@ def test_vehicles_closer_than_their_length_are_refused(paper):
 def test_an_earthquake_outside_the_run_is_reported(paper, caplog):
     """In a run of 2 s after the entry, a start 311 s after it (a typo for 3.11) leaves a
     coupled run without ground motion: the run's motion says so, at warning level; a start
-    inside the run does not."""
+    inside the run does not. Record files given with the synthetic record are named as not
+    used (they had been ignored without a word)."""
     import logging
 
     from cosim.study.ground import run_ground_motion
@@ -190,6 +191,13 @@ def test_an_earthquake_outside_the_run_is_reported(paper, caplog):
                                                          "earthquake.start_s": 311.0})))
     assert len(caplog.records) == 1
     assert "lies outside the run" in caplog.text and "start_s = 311 s" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="cosim.study.ground"):
+        run_ground_motion(plan_run(paper.with_overrides({**window,
+                                                         "earthquake.files": ["a.AT2"]})))
+    assert caplog.messages == ["paper: earthquake.files (a.AT2) are not used: "
+                               "earthquake.record is 'synthetic' (set it to 'files' to run "
+                               "them)"]
 
 
 def test_a_vehicle_file_is_found_beside_the_scenario(tmp_path, monkeypatch):

@@ -94,6 +94,7 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model: BridgeModel | None = None
         self._state = None
+        self._setup: tuple | None = None  # the parameters, once the model is built
         self._failure = ""
         self._register()
 
@@ -142,6 +143,7 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         # crash the host process: failures are logged as errors and refuse every step.
         try:
             self._build_model()
+            self._setup = self._parameter_setup()
         except Exception as exc:
             self._failure = f"initialisation failed: {exc}"
             self.log(self._failure, Fmi2Status.error)
@@ -194,9 +196,14 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
     def _get_fmu_state(self) -> dict:
         # the bridge state is a value (a step returns a new one, its arrays are never
         # changed in place); the buffers are updated in place, so the block is copied
-        return {"state": self._state, "buffers": self._buffers.copy()}
+        return {"state": self._state, "buffers": self._buffers.copy(),
+                "setup": self._setup}
 
     def _set_fmu_state(self, state: dict) -> None:
+        refused = self._refused_state(state)
+        if refused:  # an exception here would be pythonfmu's fmi2Fatal
+            self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
+            return
         self._state = state["state"]
         self._buffers[...] = state["buffers"]
 
@@ -206,4 +213,7 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes) -> dict:
-        return pickle.loads(data)
+        try:
+            return pickle.loads(data)
+        except Exception:  # not bytes this slave wrote: refused when restored
+            return {}

@@ -138,6 +138,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._track_out[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model = self._state = None
+        self._setup: tuple | None = None  # the parameters, once the model is built
         self._start_time = 0.0  # fmi2SetupExperiment's startTime: the model clock's origin
         self._s_bridge = 0.0
         self._instant: _Instant | None = None
@@ -196,6 +197,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         # crash the host process: failures are logged as errors and refuse every step.
         try:
             self._build_model()
+            self._setup = self._parameter_setup()
         except Exception as exc:
             self._failure = f"initialisation failed: {exc}"
             self.log(self._failure, Fmi2Status.error)
@@ -279,9 +281,14 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
 
     def _get_fmu_state(self) -> dict:
-        return {"state": self._state, "buffers": self._buffers.copy()}
+        return {"state": self._state, "buffers": self._buffers.copy(),
+                "setup": self._setup}
 
     def _set_fmu_state(self, state: dict) -> None:
+        refused = self._refused_state(state)
+        if refused:  # an exception here would be pythonfmu's fmi2Fatal
+            self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
+            return
         self._state = state["state"]
         self._buffers[...] = state["buffers"]
 
@@ -291,4 +298,7 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes) -> dict:
-        return pickle.loads(data)
+        try:
+            return pickle.loads(data)
+        except Exception:  # not bytes this slave wrote: refused when restored
+            return {}

@@ -146,3 +146,30 @@ def test_start_time_zero_is_the_default():
         assert slave.do_step(0.0, 5e-3)
     np.testing.assert_array_equal(zero._buffers, plain._buffers)
     np.testing.assert_array_equal(zero._state.q, plain._state.q)
+
+
+def test_a_state_of_another_configuration_or_from_before_initialisation_is_refused():
+    """States record the parameters of their instance: restoring one of an instance with
+    another s_front0, one taken before initialisation, or bytes this slave did not write,
+    into an initialised vehicle logs the reason at error level and restores nothing (the
+    first had moved the wheels 20 m with OK, the second zeroed the outputs and made every
+    later step a discard, the third was fmi2Fatal). Its own state, serialised and read
+    back, restores as before."""
+    a, b = _started(None), _started(None)
+    b_setup = CosimVehicle(instance_name="c")
+    b_setup.speed, b_setup.s_front0 = 10.0, -20.0
+    b_setup.exit_initialization_mode()
+    early = CosimVehicle(instance_name="early")._get_fmu_state()
+    garbage = CosimVehicle._fmu_state_from_bytes(b"not a pickle")
+    assert b.do_step(0.0, 0.01)
+    before = b._out.copy()
+    for state, reason in ((b_setup._get_fmu_state(), "other parameters (s_front0)"),
+                          (early, "taken before initialisation"),
+                          (garbage, "not a state of this FMU")):
+        b._set_fmu_state(state)
+        assert reason in b.log_queue[-1].msg and "nothing restored" in b.log_queue[-1].msg
+        np.testing.assert_array_equal(b._out, before)
+    own = CosimVehicle._fmu_state_from_bytes(CosimVehicle._fmu_state_to_bytes(
+        a._get_fmu_state()))
+    b._set_fmu_state(own)
+    np.testing.assert_array_equal(b._out, a._out)

@@ -285,10 +285,12 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
                 "setup": self._setup}
 
     def _set_fmu_state(self, state: dict) -> None:
-        refused = self._refused_state(state)
-        if refused:  # an exception here would be pythonfmu's fmi2Fatal
-            self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
-            return
+        # a state of this instance's own set-up (the master's rollback) is restored at once
+        if type(state) is not dict or state.get("setup") is not self._setup:
+            refused = self._refused_state(state)
+            if refused:  # an exception here would be pythonfmu's fmi2Fatal
+                self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
+                return
         self._state = state["state"]
         self._buffers[...] = state["buffers"]
 

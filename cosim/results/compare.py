@@ -43,23 +43,37 @@ def signal_difference(time: np.ndarray, reference: np.ndarray, other: np.ndarray
     reference, other
         Histories on ``time``, shape (n,) or (n, k).
 
-    A signal with no finite difference anywhere (NaN in one run or both: the car-body
-    accelerations of a vehicle FMU that has none) gives ``None`` for every value.
+    Samples that are finite in one run and not in the other (a run that turned NaN part-way)
+    are a difference without bound: ``max_abs_diff`` and ``relative_to_peak`` are inf at the
+    first of them, and ``one_sided`` counts them. Samples not finite in both runs are left
+    out; a signal that one run or both have no finite sample of (the car-body accelerations
+    of a vehicle FMU that has none) gives ``None`` for every value.
     """
     ref = reference.reshape(reference.shape[0], -1).astype(float)
-    diff = np.abs(other.reshape(ref.shape).astype(float) - ref)
-    if not np.isfinite(diff).any():
+    oth = other.reshape(ref.shape).astype(float)
+    one_sided = np.isfinite(ref) != np.isfinite(oth)
+    if not np.isfinite(ref).any() or not np.isfinite(oth).any():
+        one_sided[:] = False  # a signal one run does not have (NaN throughout)
+    diff = np.abs(oth - ref)
+    if not one_sided.any() and not np.isfinite(diff).any():
         return {"max_abs_diff": None, "reference_peak": None, "relative_to_peak": None,
-                "time_s": None, "column": None}
-    index, column = np.unravel_index(int(np.nanargmax(diff)), diff.shape)
-    peak = float(np.nanmax(np.abs(ref))) if np.isfinite(ref).any() else float("nan")
-    max_abs = float(diff[index, column])
+                "time_s": None, "column": None, "one_sided": 0}
+    peak = float(np.nanmax(np.abs(np.where(np.isfinite(ref), ref, np.nan)))) \
+        if np.isfinite(ref).any() else float("nan")
+    if one_sided.any():
+        index, column = np.unravel_index(int(np.argmax(one_sided)), one_sided.shape)
+        max_abs = relative = float("inf")
+    else:
+        index, column = np.unravel_index(int(np.nanargmax(diff)), diff.shape)
+        max_abs = float(diff[index, column])
+        relative = max_abs / peak if peak > 0 else (0.0 if max_abs == 0 else None)
     return {
         "max_abs_diff": max_abs,
         "reference_peak": peak,
-        "relative_to_peak": max_abs / peak if peak > 0 else (0.0 if max_abs == 0 else None),
+        "relative_to_peak": relative,
         "time_s": float(time[index]),  # column below is 0-based
         "column": int(column) if reference.ndim > 1 else None,
+        "one_sided": int(one_sided.sum()),
     }
 
 
@@ -147,9 +161,12 @@ def format_comparison(result: dict) -> str:
             lines.append(f"{key:<28} {'–':>12} {entry['unit']:<6} {'–':>10} {'–':>10}"
                          "  (no finite values to compare)")
             continue
+        one_sided = entry.get("one_sided", 0)
         lines.append(
             f"{key + column:<28} {entry['max_abs_diff']:>12.4e} {entry['unit']:<6} "
             f"{rel_text:>10} {entry['time_s']:>10.4f}"
+            + (f"  ({one_sided} samples finite in one run only, the first at this time)"
+               if one_sided else "")
         )
     extra = (("only in reference", "only_in_reference"), ("only in other", "only_in_other"))
     for label, key in extra:

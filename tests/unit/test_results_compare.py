@@ -43,6 +43,26 @@ def test_same_grid_difference_relative_to_reference_peak(tmp_path):
     assert "same time grid" in format_comparison(result)
 
 
+def test_a_run_that_turns_nan_is_not_reported_as_equal(tmp_path):
+    """B equals A until it turns NaN at 0.3 s: the difference is unbounded from there (it
+    had been 0, NaN samples left out), at the first such sample, with their count; NaN in
+    both runs at the same samples is still left out."""
+    t = np.arange(501) * 0.001
+    uz = -3e-3 * np.sin(np.pi * t)
+    ur = np.where(t >= 0.4, np.nan, 1e-3 * np.cos(2 * np.pi * t))
+    broken = np.where(t >= 0.3, np.nan, uz)
+    a = _run(tmp_path / "a.h5", t, uz, ur)
+    b = _run(tmp_path / "b.h5", t, broken, ur)
+    with RunFile(a) as ra, RunFile(b) as rb:
+        result = compare_runs(ra, rb)
+    entry = result["signals"]["bridge/midpoint_uz"]
+    assert entry["max_abs_diff"] == entry["relative_to_peak"] == float("inf")
+    assert entry["time_s"] == pytest.approx(0.3) and entry["one_sided"] == 201
+    both = result["signals"]["bridge/midpoint_ur"]
+    assert both["max_abs_diff"] == 0.0 and both["one_sided"] == 0
+    assert "201 samples finite in one run only" in format_comparison(result)
+
+
 def test_different_grids_are_interpolated_onto_the_reference(tmp_path):
     """B sampled twice as finely over a shorter interval; linear signals interpolate exactly,
     so the difference is the constant offset 1e-4 (rounding only) over the shared interval."""
@@ -71,7 +91,8 @@ def test_grid_identity_tolerates_rounding_only():
 def test_a_signal_without_finite_values_is_reported_not_compared(tmp_path):
     """A history that is NaN throughout in one run (the car-body accelerations of a vehicle
     FMU without floor outputs) is listed without numbers instead of failing the comparison;
-    a partly NaN one compares where both are finite."""
+    one NaN in part of one run only is a difference without bound from its first such
+    sample (it had been compared where both were finite, which hid a run turning NaN)."""
     t = np.linspace(0.0, 1.0, 11)
     nan = np.full(t.size, np.nan)
     partly = np.where(t < 0.5, np.nan, 2e-3)
@@ -81,7 +102,8 @@ def test_a_signal_without_finite_values_is_reported_not_compared(tmp_path):
         result = compare_runs(ra, rb)
     assert result["signals"]["bridge/midpoint_uz"]["max_abs_diff"] is None
     radial = result["signals"]["bridge/midpoint_ur"]
-    assert radial["max_abs_diff"] == pytest.approx(1e-3) and radial["time_s"] >= 0.5
+    assert radial["max_abs_diff"] == float("inf") and radial["time_s"] == 0.0
+    assert radial["one_sided"] == 5
     assert "no finite values to compare" in format_comparison(result)
 
 

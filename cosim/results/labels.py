@@ -17,16 +17,26 @@ def case_label(case: str) -> str:
     return CASE_LABELS.get(case, case or "run")
 
 
-def earthquake_label(start_s: float | None) -> str:
-    """``"earthquake at 3.11 s"`` or ``"no earthquake"``."""
-    return "no earthquake" if start_s is None else f"earthquake at {start_s:.2f} s"
+def earthquake_label(start_s: float | None, end_s: float | None = None) -> str:
+    """``"earthquake at τ = 3.11 s"``, ``"no earthquake"``, or, for a start at or after the
+    run's last instant ``end_s`` [s], ``"earthquake at τ = 5.67 s, after the run"``."""
+    if start_s is None:
+        return "no earthquake"
+    after = "" if end_s is None or start_s < end_s else ", after the run"
+    return f"earthquake at τ = {start_s:.2f} s{after}"
+
+
+def run_end_s(run: RunFile) -> float | None:
+    """The run's last recorded instant on the analysis clock τ [s] (None without samples)."""
+    time = run.time
+    return float(time[-1]) if len(time) else None
 
 
 def run_label(run: RunFile, with_start: bool = False, with_case: bool = True) -> str:
     """Label of one run in a legend: its case, and its earthquake start when asked."""
     parts = [case_label(run.case)] if with_case else []
     if with_start and run.earthquake_start_s is not None and run.case != "train-only":
-        parts.append(earthquake_label(run.earthquake_start_s))
+        parts.append(earthquake_label(run.earthquake_start_s, run_end_s(run)))
     return ", ".join(parts) or case_label(run.case)
 
 
@@ -40,10 +50,14 @@ def legend_labels(runs: list[RunFile]) -> list[str]:
     ]
 
 
-def has_earthquake(case: str | None, earthquake_start_s: float | None) -> bool:
-    """True for a run under an earthquake: not case (i), with a start time. The rule by
-    which fig. 4 draws a run's spectra and the summary gives its spectral peaks."""
-    return case != "train-only" and earthquake_start_s is not None
+def has_earthquake(case: str | None, earthquake_start_s: float | None,
+                   end_s: float | None = None) -> bool:
+    """True for a run under an earthquake: not case (i), with a start time before the run's
+    last instant ``end_s`` (τ [s]; not checked when None). The rule by which fig. 4 draws a
+    run's spectra and the summary gives its spectral peaks: a run cut before its earthquake
+    began (``solver.duration_s``) is a run without one."""
+    return (case != "train-only" and earthquake_start_s is not None
+            and (end_s is None or earthquake_start_s < end_s))
 
 
 NO_RECORD_LABEL = "none"
@@ -56,12 +70,14 @@ def record_caption(runs: list[RunFile]) -> str:
     labels = []
     for run in runs:
         label = run.record_label
-        if not has_earthquake(run.case, run.earthquake_start_s) or label == NO_RECORD_LABEL:
+        if not has_earthquake(run.case, run.earthquake_start_s, run_end_s(run)) \
+                or label == NO_RECORD_LABEL:
             continue
         if label and label not in labels:
             labels.append(label)
     if labels:
         return "Record: " + "; ".join(labels)
-    if runs and not any(has_earthquake(r.case, r.earthquake_start_s) for r in runs):
+    if runs and not any(has_earthquake(r.case, r.earthquake_start_s, run_end_s(r))
+                        for r in runs):
         return "Record: none (no earthquake)"
     return "Record: not recorded"

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 
-from cosim.results.labels import has_earthquake
+from cosim.results.labels import has_earthquake, run_end_s
 from cosim.results.metrics import METRICS_VERSION, run_metrics
 from cosim.results.reader import RunFile
 
@@ -45,7 +46,9 @@ def run_summary(run: RunFile) -> dict:
     which).
 
     Keys: ``file``, ``status``, ``error``, ``record_label``, ``case``, ``solver``,
-    ``earthquake_start_s``, ``step_s``, ``samples``, ``macro_steps``, ``wall_time_s``,
+    ``earthquake_start_s``, ``step_s``, ``samples``, ``end_s`` (the last instant, τ [s]),
+    ``qp_ceiling`` (the friction ceiling of Q/P without a flange, :func:`_qp_ceiling`),
+    ``macro_steps``, ``wall_time_s``,
     ``bridge`` (vertical/radial peaks [m] with times [s] and spectral peaks [Hz]),
     ``carbody_vertical``/``carbody_lateral`` (peak [m/s²], vehicle, point, time),
     ``derailment``/``offload`` (max [-], vehicle, wheel, time), ``wheelset_lateral`` (the
@@ -76,6 +79,8 @@ def run_summary(run: RunFile) -> dict:
         "earthquake_start_s": run.earthquake_start_s,
         "step_s": run.step_s,
         "samples": run.samples,
+        "end_s": run_end_s(run),
+        "qp_ceiling": _qp_ceiling(run),
         "macro_steps": _macro_steps(run),
         "wall_time_s": run.attr("wall_time_s"),
         "metrics": metrics_source,
@@ -89,6 +94,20 @@ def run_summary(run: RunFile) -> dict:
         "contact": metrics.get("contact") if metrics.get("vehicles") else None,
         "coupling": metrics.get("coupling"),
     }
+
+
+def _qp_ceiling(run: RunFile) -> float | None:
+    """The largest Q/P creep forces can give on a flangeless cone, (μ + tan δ)/(1 − μ·tan δ)
+    with the scenario's friction μ and conicity tan δ (docs/vehicle.md), or None when the
+    run file's scenario does not give them (a vehicle FMU of its own may differ)."""
+    try:
+        data = tomllib.loads(str(run.attr("scenario_toml") or ""))
+        mu, cone = float(data["train"]["friction"]), float(data["track"]["conicity"])
+    except (tomllib.TOMLDecodeError, KeyError, TypeError, ValueError):
+        return None
+    if data["train"].get("vehicle_fmu") or not 1.0 - mu * cone > 0:
+        return None
+    return (mu + cone) / (1.0 - mu * cone)
 
 
 def _num(value: object, fmt: str = ".4g", unit: str = "") -> str:
@@ -121,7 +140,8 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
     bridge = summary["bridge"] or {}
     # the spectral peak only under an earthquake, as fig. 4 draws spectra: without one the
     # deck deflects quasi-statically and the peak is the first bin above the search limit
-    quake = has_earthquake(summary.get("case"), summary.get("earthquake_start_s"))
+    quake = has_earthquake(summary.get("case"), summary.get("earthquake_start_s"),
+                           summary.get("end_s"))
     for direction in ("vertical", "radial"):
         entry = bridge.get(direction)
         if entry:
@@ -132,7 +152,7 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             rows.append(
                 (
                     f"bridge midpoint {direction} peak",
-                    f"{_num(signed, '+.4g', 'm')} at {_num(entry['time_s'], '.3f', 's')}"
+                    f"{_num(signed, '+.4g', 'm')} at τ = {_num(entry['time_s'], '.3f', 's')}"
                     f" (mean {_num(entry.get('mean_m'), '+.3g', 'm')})"
                     f"; spectral peak {spectral}",
                 )
@@ -144,18 +164,32 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                 (
                     f"car-body {name} acceleration peak",
                     f"{entry.get('value', entry['abs']):+.3g} m/s² ({entry['vehicle']}, "
-                    f"{entry['point']}, t = {entry['time_s']:.3f} s; "
+                    f"{entry['point']}, τ = {entry['time_s']:.3f} s; "
                     f"|a| {_limit_note(entry, 'limit_mps2')})",
                 )
             )
+    contact = summary["contact"]
+    first_loss = (contact["first_events"][0] if contact is not None and contact["first_events"]
+                  else None)
     for key, name in (("derailment", "max Q/P"), ("offload", "max ΔP/P")):
         entry = summary[key]
         if entry:
+            notes = [_limit_note(entry, "limit")]
+            ceiling = summary.get("qp_ceiling")
+            if key == "derailment" and ceiling is not None:
+                # without a flange the lateral force is creep-limited (NOTES.md, Q/P)
+                notes.append(
+                    f"the flangeless model caps Q/P at {ceiling:.3g} by friction"
+                    + (": reached, so this is no derailment assessment"
+                       if entry["max"] >= 0.99 * ceiling else ""))
+            if first_loss is not None and entry["time_s"] > first_loss["start_s"]:
+                notes.append(f"after the first contact loss at τ = {first_loss['start_s']:.3f} "
+                             "s, where rigid contact no longer holds")
             rows.append(
                 (
                     name,
                     f"{entry['max']:.3g} ({entry['vehicle']}, wheel {entry['wheel']}, "
-                    f"t = {entry['time_s']:.3f} s; {_limit_note(entry, 'limit')})",
+                    f"τ = {entry['time_s']:.3f} s; {'; '.join(notes)})",
                 )
             )
     lateral = summary.get("wheelset_lateral")
@@ -164,7 +198,7 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
         passings = ""
         if limits and firsts and len(limits) == len(firsts):  # not in files of older code
             passings = "; first by more than " + ", ".join(
-                f"{_length(limit)} at t = {first['time_s']:.3f} s ({first['vehicle']})"
+                f"{_length(limit)} at τ = {first['time_s']:.3f} s ({first['vehicle']})"
                 if first else f"{_length(limit)} never"
                 for limit, first in zip(limits, firsts, strict=True))
         rows.append(
@@ -172,7 +206,7 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                 "wheelset lateral position",
                 f"moves up to {_length(lateral['max_change_m'])} from its start "
                 f"({lateral['vehicle']}, wheelset {lateral['change_wheelset']}, "
-                f"t = {lateral['change_time_s']:.3f} s){passings}; no flange in the model (a "
+                f"τ = {lateral['change_time_s']:.3f} s){passings}; no flange in the model (a "
                 "real wheel touches the rail after 3–9 mm)",
             )
         )
@@ -191,14 +225,13 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                 number = peak.get("value", peak["max"]) if unit else peak["max"]
             values.append(f"{label} {_num(number, '+.3g' if unit else '.3g', unit)}")
         rows.append((f"{group} peaks", ", ".join(values)))
-    contact = summary["contact"]
     if contact is not None:
-        first = contact["first_events"][0] if contact["first_events"] else None
+        first = first_loss
         text = f"{contact['events']} event(s), {contact['loss_samples']} wheel-sample(s)"
         if first:
             text += (
                 f"; first {first['vehicle']} wheel {first['wheel']} "
-                f"at {first['start_s']:.3f}–{first['end_s']:.3f} s"
+                f"at τ = {first['start_s']:.3f}–{first['end_s']:.3f} s"
             )
         rows.append(("contact loss", text))
     rows.append(("wall time", _num(summary["wall_time_s"], ".3g", "s")))

@@ -135,7 +135,7 @@ def test_report_fig3_caption_and_record_line(files, tmp_path):
     out the train-only run (no "; none")."""
     page = write_report([files["short"], files["train"]], tmp_path).read_text(encoding="utf-8")
     caption = re.search(r"fig3_ground_motion\.png: ([^<]*)</figcaption>", page).group(1)
-    assert "run window t = 0.00 to 3.00 s" in caption and "not the whole record" in caption
+    assert "run window τ = 0.00 to 3.00 s" in caption and "not the whole record" in caption
     assert "Δf = 0.33 Hz" in caption
     assert "none" not in re.search(r"<p>(Record: [^<]*)</p>", page).group(1)
 
@@ -147,7 +147,7 @@ def test_fig3_of_a_short_window_says_so_and_draws_no_smoothed_copy(opened, drawn
     (run,) = opened("short")
     ground.plot_ground_motion(run, tmp_path / "fig3.png")
     fig = drawn["fig3.png"]
-    assert "run window t = 0.00 to 3.00 s" in fig.get_suptitle()
+    assert "run window τ = 0.00 to 3.00 s" in fig.get_suptitle()
     assert "not the whole record" in fig.get_suptitle()
     histories, spectra = fig.axes[0::2], fig.axes[1::2]
     for ax in histories:

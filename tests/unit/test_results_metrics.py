@@ -219,10 +219,10 @@ def test_run_metrics_of_a_vehicle_with_known_peaks(tmp_path):
     assert peaks["offload"]["wheel"] == 5 and peaks["offload"]["max"] == pytest.approx(0.7)
     assert peaks["carbody_vertical"]["point"] == "rear bogie"
     text = format_summary(summary)
-    assert "0.9 (vehicle_01, wheel 8, t = 0.700 s; limit 0.8, EXCEEDED)" in text
+    assert "0.9 (vehicle_01, wheel 8, τ = 0.700 s; limit 0.8, EXCEEDED)" in text
     assert "macro steps" in text and "999 (step 0.001 s)" in text
-    assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, t = 0.400 s); first "
-            "by more than 10 mm at t = 0.400 s (vehicle_01), 50 mm never") in text
+    assert ("moves up to 20 mm from its start (vehicle_01, wheelset 3, τ = 0.400 s); first "
+            "by more than 10 mm at τ = 0.400 s (vehicle_01), 50 mm never") in text
     # metrics stored by code that had no passings yet: the line without them
     older = {**summary, "wheelset_lateral": {
         k: v for k, v in summary["wheelset_lateral"].items()
@@ -339,3 +339,62 @@ def test_the_first_events_kept_are_the_earliest(tmp_path):
         assert len(listed) == MAX_EVENTS
         assert (listed[0]["wheel"], listed[0]["start_s"]) == (8, pytest.approx(0.1))
     assert metrics["contact"]["events"] == 56
+
+
+def _summary(**changes) -> dict:
+    base = {"status": "completed", "error": None, "record_label": "r", "case": "coupled",
+            "solver": "cosim", "earthquake_start_s": 5.67, "metrics": "stored",
+            "bridge": {"vertical": {"peak_m": 0.01, "value_m": -0.01, "time_s": 2.0,
+                                    "spectral_peak_hz": 1.6}},
+            "carbody_vertical": None, "carbody_lateral": None,
+            "derailment": {"max": 0.459, "vehicle": "vehicle_01", "wheel": 8, "time_s": 6.0,
+                           "limit": 0.8, "exceeded": False},
+            "offload": {"max": 1.4, "vehicle": "vehicle_01", "wheel": 3, "time_s": 6.5,
+                        "limit": 0.6, "exceeded": True},
+            "wheelset_lateral": None, "vehicles": {},
+            "contact": {"events": 1, "loss_samples": 3, "first_events": [
+                {"vehicle": "vehicle_01", "wheel": 3, "start_s": 6.2, "end_s": 6.3}]},
+            "wall_time_s": 1.0, "macro_steps": 10, "step_s": 0.005, "coupling": None,
+            "end_s": 7.0, "qp_ceiling": 0.4592}
+    return {**base, **changes}
+
+
+def test_the_summary_says_what_its_safety_figures_cannot_show():
+    """Q/P at the friction ceiling of the flangeless model is said to be no derailment
+    assessment (the report had shown "limit 0.8, not exceeded" as a pass); ΔP/P after the
+    first contact loss is marked so; a run cut before its earthquake began has no spectral
+    peak, as a run without earthquake; times are on the analysis clock τ."""
+    rows = dict(summary_rows(_summary()))
+    assert rows["max Q/P"] == ("0.459 (vehicle_01, wheel 8, τ = 6.000 s; limit 0.8, not "
+                               "exceeded; the flangeless model caps Q/P at 0.459 by friction: "
+                               "reached, so this is no derailment assessment)")
+    assert rows["max ΔP/P"].endswith("limit 0.6, EXCEEDED; after the first contact loss at "
+                                     "τ = 6.200 s, where rigid contact no longer holds)")
+    assert "spectral peak 1.6 Hz" in rows["bridge midpoint vertical peak"]
+    below = dict(summary_rows(_summary(derailment={**_summary()["derailment"], "max": 0.3},
+                                       end_s=5.0)))
+    assert below["max Q/P"].endswith("caps Q/P at 0.459 by friction)")
+    assert "spectral peak – (no earthquake)" in below["bridge midpoint vertical peak"]
+    unknown = dict(summary_rows(_summary(qp_ceiling=None, contact=None)))
+    assert unknown["max Q/P"].endswith("limit 0.8, not exceeded)")
+
+
+def test_the_q_p_ceiling_comes_from_the_scenario_of_the_run(tmp_path):
+    """(μ + tan δ)/(1 − μ·tan δ): 0.459 at μ = 0.4, conicity 0.05; none for a run of a
+    vehicle FMU of its own or without a scenario."""
+    from cosim.results.summary import _qp_ceiling
+
+    def run_with(toml: str):
+        path = tmp_path / f"r{len(toml)}.h5"
+        with RunWriter(path, RunMetadata(scenario_toml=toml, record_label="none",
+                                         solver="cosim", step_s=0.01)):
+            pass
+        return RunFile(path)
+
+    paper = "[train]\nfriction = 0.4\n[track]\nconicity = 0.05\n"
+    with run_with(paper) as run:
+        assert _qp_ceiling(run) == pytest.approx(0.45 / 0.98, rel=1e-12)
+    with run_with(paper.replace("[train]\n", '[train]\nvehicle_fmu = "x.fmu"\n')) as run:
+        assert _qp_ceiling(run) is None
+    with run_with("") as run:
+        assert _qp_ceiling(run) is None

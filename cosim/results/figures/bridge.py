@@ -13,6 +13,7 @@ from cosim.results.labels import (
     has_earthquake,
     legend_labels,
     record_caption,
+    run_end_s,
     run_label,
 )
 from cosim.results.reader import RunFile
@@ -32,7 +33,7 @@ def has_spectrum(run: RunFile) -> bool:
     earthquake. Without one (case (i)) the deck only deflects quasi-statically under the
     train, and the "peak" above the search limit is the first bin of that leakage tail
     (as in the paper, whose spectra are of cases (ii) and (iii) only)."""
-    return has_earthquake(run.case, run.earthquake_start_s)
+    return has_earthquake(run.case, run.earthquake_start_s, run_end_s(run))
 
 
 def plot_bridge_cases(
@@ -92,7 +93,7 @@ def plot_timing_study(runs: list[RunFile], path: Path, styles: dict | None = Non
                 run.time,
                 run.signal(key) * MM_PER_M,
                 linewidth=0.9,
-                label=earthquake_label(run.earthquake_start_s),
+                label=earthquake_label(run.earthquake_start_s, run_end_s(run)),
                 **line,
             )
             ax.axvline(run.earthquake_start_s, linewidth=0.6, alpha=0.5, **line)

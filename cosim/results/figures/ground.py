@@ -60,9 +60,9 @@ def has_ground_motion(run: RunFile) -> bool:
 
 
 def window_text(run: RunFile) -> str:
-    """``"run window t = -0.15 to 3.00 s"`` (the span of the run's samples)."""
+    """``"run window τ = -0.15 to 3.00 s"`` (the span of the run's samples)."""
     time = run.time
-    return f"run window t = {time[0]:.2f} to {time[-1]:.2f} s"
+    return f"run window τ = {time[0]:.2f} to {time[-1]:.2f} s"
 
 
 def plot_ground_motion(run: RunFile, path: Path, f_max_hz: float = 15.0) -> Path:

@@ -60,7 +60,10 @@ def _slope(values: list[float]) -> float:
 
 @pytest.mark.parametrize("signal", ["mid_vertical", "mid_radial"])
 def test_implicit_coupling_converges_at_second_order(errors, signal):
-    """Fitted slope ≥ 1.7 (module docstring)."""
+    """Fitted slope ≥ 1.7 (module docstring). On the midspan displacements this is the
+    integrators' order (explicit coupling converges about as fast there); the coupling
+    error itself is tested against the monolithic solution at the same step
+    (``tests/integration/test_monolithic_cosim.py``)."""
     slope = _slope([e[signal] for e in errors["implicit"]])
     assert slope >= 1.7, (signal, slope, errors["implicit"])
 

@@ -384,6 +384,8 @@ class _ContactSolve:
                       residual)
             if residual <= sys.tolerance:
                 return found, iteration, residual
+            if iteration == sys.max_iterations:  # no Newton step that nothing would try
+                break
             if iteration == 1:
                 self._prepare(found)
             elif residual > SLOW_RATE * last:

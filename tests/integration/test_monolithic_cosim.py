@@ -69,3 +69,19 @@ def test_hertz_contact_implicit_is_stable_and_equals_monolithic():
     static = mono.wheel_p[0]
     assert np.all(cosim.wheel_p > 0.5 * static) and np.all(cosim.wheel_p < 1.5 * static)
     _check_equal(cosim, mono)
+
+
+@pytest.mark.parametrize("s_front0", [2.0, 205.0], ids=["entering", "leaving"])
+def test_implicit_cosimulation_equals_monolithic_while_wheels_enter_or_leave(s_front0):
+    """The first vehicle's front 2 m past the bridge start (its wheels and the second
+    vehicle's coming onto the deck) or 205 m past it (the first vehicle's wheels leaving the
+    207 m deck): the set of wheels on the bridge changes during the 0.4 s, and the two
+    solvers still agree to the bounds of the module docstring (the contact map and the
+    vehicles' on-bridge switch are the same on both sides)."""
+    case = TrainOnBridge(s_front0=s_front0, ground_acc=harmonic_ground_motion)
+    system = case.monolithic()
+    on = [int(system.contacts.at(t).active.sum()) for t in (0.0, H * STEPS)]
+    assert on[0] != on[1], on
+    mono = simulate_monolithic(system, H, STEPS)
+    cosim = cosimulate(case, implicit_gauss_seidel(), H, STEPS)
+    _check_equal(cosim, mono)

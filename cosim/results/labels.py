@@ -18,12 +18,16 @@ def case_label(case: str) -> str:
 
 
 def earthquake_label(start_s: float | None, end_s: float | None = None) -> str:
-    """``"earthquake at τ = 3.11 s"``, ``"no earthquake"``, or, for a start at or after the
-    run's last instant ``end_s`` [s], ``"earthquake at τ = 5.67 s, after the run"``."""
+    """``"earthquake at τ = 3.11 s"`` (``0.541 s``: distinct starts, distinct labels),
+    ``"no earthquake"``, or, for a start at or after the run's last instant ``end_s`` [s],
+    ``"earthquake at τ = 5.67 s, after the run"``."""
     if start_s is None:
         return "no earthquake"
     after = "" if end_s is None or start_s < end_s else ", after the run"
-    return f"earthquake at τ = {start_s:.2f} s{after}"
+    text = f"{start_s:.2f}"  # two decimals where they are the start, as the run files' names
+    if float(text) != start_s:
+        text = repr(float(start_s))
+    return f"earthquake at τ = {text} s{after}"
 
 
 def run_end_s(run: RunFile) -> float | None:

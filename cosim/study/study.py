@@ -70,7 +70,8 @@ def start_label(start_s: float) -> str:
 
 def study_runs(scenario: Scenario, starts_s: tuple[float, ...] = TIMING_STARTS_S
                ) -> list[StudyRun]:
-    """The runs of the study of ``scenario``.
+    """The runs of the study of ``scenario``: its three cases, then a coupled run for each
+    timing start other than the scenario's own (whose coupled run that is).
 
     Raises
     ------
@@ -94,8 +95,14 @@ def study_runs(scenario: Scenario, starts_s: tuple[float, ...] = TIMING_STARTS_S
             seen[start] = start
     if problems:
         raise ConfigurationError(problems, f"study of {name}")
-    runs += [StudyRun(f"{name}_coupled_eq{start_label(start)}s.h5", "coupled",
-                      (("earthquake.start_s", float(start)),)) for start in starts_s]
+    own = scenario.earthquake.start_s
+    for start in starts_s:
+        if float(start) == own:  # the scenario's own coupled run already has it
+            log.info("timing start %g s is the scenario's own earthquake start: its run is "
+                     "%s_coupled.h5", start, name)
+            continue
+        runs.append(StudyRun(f"{name}_coupled_eq{start_label(start)}s.h5", "coupled",
+                             (("earthquake.start_s", float(start)),)))
     return runs
 
 

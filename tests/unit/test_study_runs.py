@@ -50,6 +50,20 @@ def test_starts_equal_to_two_decimals_get_distinct_files(quick):
                                                                          "-1.50")
 
 
+def test_a_timing_start_equal_to_the_scenario_s_own_is_its_coupled_run(quick):
+    """``--starts 0`` on a scenario starting its earthquake at 0: no second run of the same
+    case (it had run twice, as quick_coupled.h5 and quick_coupled_eq0.00s.h5); legend labels
+    of starts that round alike differ, as their file names do."""
+    from cosim.results.labels import earthquake_label
+
+    assert quick.earthquake.start_s == 0.0
+    names = [run.file_name for run in study_runs(quick, (0.0, 0.54))]
+    assert names == ["quick_train-only.h5", "quick_ec8-mass.h5", "quick_coupled.h5",
+                     "quick_coupled_eq0.54s.h5"]
+    assert (earthquake_label(0.54), earthquake_label(0.541)) == (
+        "earthquake at τ = 0.54 s", "earthquake at τ = 0.541 s")
+
+
 @pytest.mark.parametrize("starts", [(3.11, 3.11), (0.0, -0.0), (0.54, 1.0, 0.54)])
 def test_the_same_start_twice_is_refused(quick, starts):
     with pytest.raises(ConfigurationError, match="given twice"):

@@ -35,6 +35,7 @@ from cosim.master.extraction import (
 from cosim.master.fmu_messages import RecentMessages
 from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
+from cosim.master.units import unit_definitions
 from cosim.master.variables import TYPES, Variable, VariableType
 
 log = logging.getLogger(__name__)
@@ -87,8 +88,9 @@ def variables_from_model_description(model_description, strings: bool = False
                 start = str(start).lower() in ("true", "1")
             else:
                 start = int(start)
+        unit = sv.unit or (sv.declaredType.unit if sv.declaredType is not None else None)
         out[sv.name] = Variable(sv.name, int(sv.valueReference), kind, sv.causality,
-                                sv.variability or "continuous", sv.unit or "", start)
+                                sv.variability or "continuous", unit or "", start)
     return out
 
 
@@ -193,6 +195,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self.variables = variables_from_model_description(self.model_description)
         self.string_variables = variables_from_model_description(self.model_description,
                                                                  strings=True)
+        self.unit_definitions = unit_definitions(self.model_description)
         cs = self.model_description.coSimulation
         self.capabilities = Capabilities(
             can_get_and_set_state=bool(cs.canGetAndSetFMUstate),

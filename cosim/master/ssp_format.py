@@ -2,10 +2,16 @@
 
 Supported subset: one ``ssd:System`` whose ``ssd:Elements`` are ``ssd:Component`` elements of
 type ``application/x-fmu-sharedlibrary`` (``source`` relative to the ``.ssd`` file, as
-``resources/x.fmu`` inside an ``.ssp``); inline ``ssd:ParameterBindings`` holding
-``ssv:ParameterSet`` values (Real, Integer, Boolean); ``ssd:Connection`` elements with an optional
-``ssc:LinearTransformation factor offset``. Anything else that would change the results
-(nested systems, external parameter files, other transformations) is refused.
+``resources/x.fmu`` inside an ``.ssp``); inline ``ssd:ParameterBindings`` of components holding
+``ssv:ParameterSet`` values (Real, Integer, Boolean, String) in the FMU's own units;
+``ssd:Connection`` elements with an optional ``ssc:LinearTransformation factor offset``
+(``ssd:ConnectionGeometry`` and annotations are layout and ignored). SSP converts connected
+values between their units by itself and applies a transformation on top; this reader does
+not convert units, so a connection whose ends have different units must set
+``suppressUnitConversion="true"`` and give the whole conversion as its transformation (the
+master then checks it against the FMUs' unit definitions). Anything else that would change
+the results (nested systems, external parameter files, parameter mappings, bindings on the
+system, a binding ``prefix``, a unit on a parameter value, other transformations) is refused.
 """
 
 from __future__ import annotations
@@ -30,12 +36,39 @@ def _tag(prefix: str, name: str) -> str:
     return f"{{{NS[prefix]}}}{name}"
 
 
-def _parameter_value(parameter: ET.Element) -> float | int | bool | None:
-    for kind, convert in (("Real", float), ("Integer", int),
-                          ("Boolean", lambda s: s.strip().lower() in ("true", "1"))):
+def _boolean(text: str) -> bool:
+    value = text.strip().lower()
+    if value not in ("true", "1", "false", "0"):
+        raise ValueError(f"not a Boolean: {text!r}")
+    return value in ("true", "1")
+
+
+def _parameter_value(parameter: ET.Element, where: str, problems: list[str]
+                     ) -> float | int | bool | str | None:
+    """The value of an ``ssv:Parameter`` (None, with the reason in ``problems``, when it has
+    none this reader can take)."""
+    name = parameter.get("name")
+    for kind, convert in (("Real", float), ("Integer", int), ("Boolean", _boolean),
+                          ("String", str)):
         node = parameter.find(f"ssv:{kind}", NS)
-        if node is not None:
-            return convert(node.get("value"))
+        if node is None:
+            continue
+        text = node.get("value")
+        if text is None:
+            problems.append(f"{where}: parameter {name!r}: ssv:{kind} without a value")
+            return None
+        if node.get("unit"):
+            problems.append(f"{where}: parameter {name!r}: a value with a unit "
+                            f"({node.get('unit')!r}) is not converted by this reader; give it "
+                            "in the FMU variable's unit, without the attribute")
+            return None
+        try:
+            return convert(text)
+        except ValueError:
+            problems.append(f"{where}: parameter {name!r}: {text!r} is not an ssv:{kind} value")
+            return None
+    problems.append(f"{where}: parameter {name!r} has no Real, Integer, Boolean or String "
+                    "value")
     return None
 
 
@@ -48,17 +81,21 @@ def _component(node: ET.Element, base: Path, problems: list[str]) -> ComponentSp
         return None
     if kind != "application/x-fmu-sharedlibrary":
         problems.append(f"component {name}: type {kind!r} is not supported")
-    start: dict[str, float | int | bool] = {}
+    start: dict[str, float | int | bool | str] = {}
     for binding in node.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
         if binding.get("source"):
             problems.append(f"component {name}: external parameter files are not supported")
+        if binding.get("prefix"):
+            problems.append(f"component {name}: a parameter binding's prefix is not supported")
+        if binding.find("ssd:ParameterMapping", NS) is not None:
+            problems.append(f"component {name}: parameter mappings are not supported")
         for parameter in binding.findall(
                 "ssd:ParameterValues/ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
-            value = _parameter_value(parameter)
-            if value is None:
-                problems.append(f"component {name}: parameter {parameter.get('name')!r} "
-                                "has no Real, Integer or Boolean value")
-            else:
+            if not parameter.get("name"):
+                problems.append(f"component {name}: a parameter without a name")
+                continue
+            value = _parameter_value(parameter, f"component {name}", problems)
+            if value is not None:
                 start[parameter.get("name")] = value
     path = Path(source)
     return ComponentSpec(name, path if path.is_absolute() else base / path, start)
@@ -73,11 +110,21 @@ def _connection(node: ET.Element, problems: list[str]) -> ConnectionSpec | None:
     scale, offset = 1.0, 0.0
     transformation = node.find("ssc:LinearTransformation", NS)
     if transformation is not None:
-        scale = float(transformation.get("factor", 1.0))
-        offset = float(transformation.get("offset", 0.0))
-    elif len(node):
-        problems.append(f"connection {values}: only ssc:LinearTransformation is supported")
-    return ConnectionSpec(*values, scale, offset)
+        try:
+            scale = float(transformation.get("factor", 1.0))
+            offset = float(transformation.get("offset", 0.0))
+        except ValueError:
+            problems.append(f"connection {values}: ssc:LinearTransformation factor and offset "
+                            "must be numbers")
+            return None
+    layout = {_tag("ssd", "ConnectionGeometry"), _tag("ssd", "Annotations"),
+              _tag("ssc", "LinearTransformation")}
+    others = [child.tag for child in node if child.tag not in layout]
+    if others:
+        problems.append(f"connection {values}: only ssc:LinearTransformation is supported "
+                        f"(found {', '.join(others)})")
+    suppress = node.get("suppressUnitConversion", "false").strip().lower() in ("true", "1")
+    return ConnectionSpec(*values, scale, offset, automatic_units=not suppress)
 
 
 def load_ssd(path: str | Path) -> SystemDescription:
@@ -94,6 +141,9 @@ def load_ssd(path: str | Path) -> SystemDescription:
     system = root.find("ssd:System", NS)
     if system is None:
         raise ConfigurationError(["no ssd:System element"], str(path))
+    if system.find("ssd:ParameterBindings", NS) is not None:
+        problems.append("parameter bindings of the ssd:System are not supported (bind the "
+                        "parameters on each ssd:Component)")
     components = []
     for node in system.findall("ssd:Elements/*", NS):
         if node.tag != _tag("ssd", "Component"):
@@ -171,14 +221,19 @@ def write_ssd(description: SystemDescription, path: str | Path) -> None:
             for name, value in comp.start_values.items():
                 p = ET.SubElement(params, _tag("ssv", "Parameter"), {"name": name})
                 kind = ("Boolean" if isinstance(value, bool) else
-                        "Integer" if isinstance(value, int) else "Real")
-                text = str(value).lower() if isinstance(value, bool) else repr(value)
+                        "Integer" if isinstance(value, int) else
+                        "String" if isinstance(value, str) else "Real")
+                text = (str(value).lower() if isinstance(value, bool) else
+                        value if isinstance(value, str) else repr(value))
                 ET.SubElement(p, _tag("ssv", kind), {"value": text})
     connections = ET.SubElement(system, _tag("ssd", "Connections"))
     for conn in description.connections:
-        node = ET.SubElement(connections, _tag("ssd", "Connection"), {
+        attributes = {
             "startElement": conn.source_component, "startConnector": conn.source_variable,
-            "endElement": conn.target_component, "endConnector": conn.target_variable})
+            "endElement": conn.target_component, "endConnector": conn.target_variable}
+        if not conn.automatic_units:  # the transformation is the whole conversion
+            attributes["suppressUnitConversion"] = "true"
+        node = ET.SubElement(connections, _tag("ssd", "Connection"), attributes)
         if conn.scale != 1.0 or conn.offset != 0.0:
             ET.SubElement(node, _tag("ssc", "LinearTransformation"),
                           {"factor": repr(conn.scale), "offset": repr(conn.offset)})

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim.master.units import UnitDefinition
 from cosim.master.variables import TYPES, Variable, VariableType
 
 
@@ -84,6 +85,9 @@ class Subsystem(ABC):
         A :class:`Capabilities`.
     output_call
         Name of the call that delivers the outputs, for error messages.
+    unit_definitions
+        The units it defines with their SI base (:mod:`cosim.master.units`), by name: the
+        validation checks a connection's scale and offset against them.
     """
 
     name: str
@@ -91,6 +95,7 @@ class Subsystem(ABC):
     string_variables: Mapping[str, Variable] = {}
     capabilities: Capabilities = Capabilities()
     output_call: str = "get_outputs"
+    unit_definitions: Mapping[str, UnitDefinition] = {}
 
     def __init__(self) -> None:
         self.inputs = IOBinding.empty()

@@ -34,6 +34,9 @@ class ConnectionSpec:
     """``target = scale · source + offset``, from an output to an input.
 
     ``scale`` and ``offset`` apply to Real variables only (they must be 1 and 0 otherwise).
+    ``automatic_units``: the description expects the ends' units to be converted before the
+    transformation (SSP's default); the master converts none, so such a connection between
+    different units is refused.
     """
 
     source_component: str
@@ -42,6 +45,7 @@ class ConnectionSpec:
     target_variable: str
     scale: float = 1.0
     offset: float = 0.0
+    automatic_units: bool = False
 
     @property
     def source(self) -> str:

@@ -10,6 +10,7 @@ import numpy as np
 from cosim.errors import ConfigurationError
 from cosim.master.subsystem import Subsystem
 from cosim.master.system import ConnectionSpec
+from cosim.master.units import conversion, converts
 from cosim.master.variables import VariableType
 
 _SETTABLE = ("parameter", "input")
@@ -73,10 +74,41 @@ def _check_connection(conn: ConnectionSpec, by_name: Mapping[str, Subsystem]) ->
         elif src.type is not VariableType.REAL and (conn.scale != 1.0 or conn.offset != 0.0):
             problems.append(f"connection {conn.source} -> {conn.target}: scale/offset apply "
                             f"to Real variables only")
-        if src.unit and dst.unit and src.unit != dst.unit and conn.scale == 1.0:
-            problems.append(f"connection {conn.source} -> {conn.target}: unit mismatch "
-                            f"({src.unit!r} -> {dst.unit!r}; give a scale to convert)")
+        if src.unit and dst.unit and src.unit != dst.unit:
+            problems += _unit_problems(conn, src.unit, dst.unit,
+                                       by_name[conn.source_component],
+                                       by_name[conn.target_component])
     return problems
+
+
+def _unit_problems(conn: ConnectionSpec, source_unit: str, target_unit: str,
+                   source: Subsystem, target: Subsystem) -> list[str]:
+    """A connection between two different units: refused when the description wants them
+    converted automatically (SSP), checked against the FMUs' unit definitions where both
+    give one (the scale and offset must be the conversion), else it must at least give a
+    transformation."""
+    what = (f"connection {conn.source} -> {conn.target}: units {source_unit!r} -> "
+            f"{target_unit!r}")
+    if conn.automatic_units:
+        return [f"{what}: SSP converts between units before a transformation, which this "
+                "master does not; set suppressUnitConversion=\"true\" and give the whole "
+                "conversion as its ssc:LinearTransformation"]
+    # a unit defined by either FMU (unit names are shared: FMI 2.0 §2.2.2)
+    defined = {**target.unit_definitions, **source.unit_definitions}
+    ends = (source.unit_definitions.get(source_unit) or defined.get(source_unit),
+            target.unit_definitions.get(target_unit) or defined.get(target_unit))
+    if None not in ends:
+        wanted = conversion(*ends)
+        if wanted is None:
+            return [f"{what} are units of different quantities"]
+        if not converts(conn.scale, conn.offset, wanted):
+            return [f"{what}: scale {conn.scale:g} and offset {conn.offset:g} do not convert "
+                    f"them (the units' definitions give scale {wanted[0]:.12g}, offset "
+                    f"{wanted[1]:.12g})"]
+        return []
+    if conn.scale == 1.0 and conn.offset == 0.0:
+        return [f"{what}: unit mismatch; give a scale (and offset) to convert"]
+    return []
 
 
 def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[ConnectionSpec],
@@ -84,18 +116,21 @@ def validate_system(subsystems: Sequence[Subsystem], connections: Sequence[Conne
                     context: str = "system") -> None:
     """Raise one :class:`ConfigurationError` listing every problem of the coupled system.
 
-    Checked: duplicate instance names; connections to unknown components or variables, from
-    a non-output or to a non-input, between different types, with scale/offset on non-Real
-    variables, between different declared units (unless a scale converts them); inputs
-    connected more than once; start values for unknown or non-settable variables or of the
-    wrong type (a bool or string for a Real, a non-integral number or one beyond 32 bits for
-    an Integer, anything
-    but a bool for a Boolean, a non-string for a String); inputs that are neither connected
-    nor have a start value.
+    Checked: empty, dotted or duplicate instance names; connections to unknown components
+    or variables, from a non-output or to a non-input, between different types, with
+    scale/offset on non-Real variables, between different declared units unless the scale
+    and offset are their conversion (:func:`_unit_problems`); inputs connected more than
+    once; start values for unknown or non-settable variables or of the wrong type (a bool
+    or string for a Real, a non-integral number or one beyond 32 bits for an Integer,
+    anything but a bool for a Boolean, a non-string for a String); inputs that are neither
+    connected nor have a start value.
     """
     problems: list[str] = []
     by_name: dict[str, Subsystem] = {}
     for sub in subsystems:
+        if not sub.name or "." in sub.name:
+            problems.append(f"instance name {sub.name!r}: must be non-empty and without '.' "
+                            "(variables are named instance.variable)")
         if sub.name in by_name:
             problems.append(f"duplicate instance name {sub.name!r}")
         by_name[sub.name] = sub

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from cosim.errors import ConfigurationError
 from cosim.master.coupling import CoupledSystem
 from cosim.master.fmu import FmuSubsystem
+from cosim.master.mock import LinearMockSubsystem
 from cosim.master.ssp_format import load_ssd, write_ssd
 from cosim.master.system import ComponentSpec, ConnectionSpec, SystemDescription
 from cosim.master.testing.cfmu import build_mass_spring_fmu
 from cosim.master.toml_format import load_toml_system
+from cosim.master.validation import validate_system
 
 
 @pytest.fixture(scope="module")
@@ -144,3 +148,110 @@ def test_start_values_of_the_right_type_are_accepted(fmu):
     CoupledSystem([FmuSubsystem(fmu, "a")], [],
                   {"a": {"n_substeps": 4.0, "method": np.int64(1), "x0": 1, "v0": np.float64(0.5),
                          "flag_in": np.bool_(True)}})
+
+
+def _with_units(name: str, unit: str, definitions: dict) -> LinearMockSubsystem:
+    """A static gain whose input u and output y are in ``unit``, with ``definitions``."""
+    from dataclasses import replace
+
+    sub = LinearMockSubsystem(name, [[-1.0]], [[0.0]], [[0.0]], [[1.0]], [0.0], ["u"], ["y"])
+    sub.variables = {k: replace(v, unit=unit) for k, v in sub.variables.items()}
+    sub.unit_definitions = definitions
+    return sub
+
+
+def test_a_connection_between_units_must_convert_them():
+    """m → mm, with mm defined by the target FMU only (m without a BaseUnit at the source):
+    scale 1000 passes; 0.001 (the inverse) and no scale are refused with the conversion the
+    definitions give (0.001 had been accepted: the check asked only for a scale ≠ 1); °C → K
+    takes the offset; m → N are different quantities; an SSP connection that wants its units
+    converted automatically is refused (this master converts none)."""
+    from cosim.master.units import UnitDefinition
+
+    m, mm = UnitDefinition((("m", 1),), 1.0, 0.0), UnitDefinition((("m", 1),), 1e-3, 0.0)
+    kelvin, celsius = (UnitDefinition((("K", 1),), 1.0, 0.0),
+                       UnitDefinition((("K", 1),), 1.0, 273.15))
+    newton = UnitDefinition((("kg", 1), ("m", 1), ("s", -2)), 1.0, 0.0)
+
+    def check(src_unit, dst_unit, definitions, **connection):
+        a = _with_units("a", src_unit, {})
+        b = _with_units("b", dst_unit, definitions)
+        validate_system([a, b], [ConnectionSpec("a", "y", "b", "u", **connection)], {})
+
+    check("m", "mm", {"m": m, "mm": mm}, scale=1000.0)
+    check("degC", "K", {"degC": celsius, "K": kelvin}, offset=273.15)
+    for connection, reason in (({"scale": 0.001}, "scale 0.001 and offset 0 do not convert "
+                                "them (the units' definitions give scale 1000, offset 0)"),
+                               ({}, "do not convert them"),
+                               ({"scale": 1000.0, "automatic_units": True},
+                                "suppressUnitConversion")):
+        with pytest.raises(ConfigurationError, match=re.escape(reason)):
+            check("m", "mm", {"m": m, "mm": mm}, **connection)
+    with pytest.raises(ConfigurationError, match="units of different quantities"):
+        check("m", "N", {"m": m, "N": newton}, scale=2.0)
+    with pytest.raises(ConfigurationError, match="give a scale"):  # nothing defined
+        check("m", "mm", {})
+    check("m", "mm", {}, scale=1000.0)
+
+
+def test_instance_names_must_be_usable_in_variable_names():
+    """A dotted or empty instance name is refused (``veh.1`` had failed with a KeyError, or
+    misread its connections' components)."""
+    for name in ("veh.1", ""):
+        sub = LinearMockSubsystem(name, [[-1.0]], [[0.0]], [[0.0]], [[1.0]], [0.0], ["u"],
+                                  ["y"])
+        with pytest.raises(ConfigurationError, match=r"must be non-empty and without '\.'"):
+            validate_system([sub], [], {name: {"u": 0.0}})
+
+
+_SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+  xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+  xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="s">
+ <ssd:System name="s">{system}
+  <ssd:Elements>
+   <ssd:Component name="left" source="m.fmu">
+    <ssd:ParameterBindings><ssd:ParameterBinding{prefix}><ssd:ParameterValues>
+     <ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+      <ssv:Parameter name="x0"><ssv:Real value="1.0"{unit}/></ssv:Parameter>
+      <ssv:Parameter name="method"><ssv:String value="modal"/></ssv:Parameter>
+     </ssv:Parameters></ssv:ParameterSet>
+    </ssd:ParameterValues>{mapping}</ssd:ParameterBinding></ssd:ParameterBindings>
+   </ssd:Component>
+   <ssd:Component name="right" source="m.fmu"/>
+  </ssd:Elements>
+  <ssd:Connections>
+   <ssd:Connection startElement="left" startConnector="x" endElement="right"
+     endConnector="u"{suppress}><ssd:ConnectionGeometry pointsX="1" pointsY="2"/>
+     <ssc:LinearTransformation factor="2.0" offset="0.5"/></ssd:Connection>
+  </ssd:Connections>
+ </ssd:System>
+</ssd:SystemStructureDescription>
+"""
+
+
+def _ssd(tmp_path, **parts):
+    fields = {"system": "", "prefix": "", "unit": "", "mapping": "", "suppress": "", **parts}
+    path = tmp_path / "s.ssd"
+    path.write_text(_SSD.format(**fields), encoding="utf-8")
+    return path
+
+
+def test_ssd_features_that_would_change_the_results_are_refused(tmp_path):
+    """A unit on a parameter value, a parameter mapping, a binding prefix and bindings on the
+    system were ignored (x0 = 1000 "mm" had set 1000 m); each is now refused with its
+    place. Layout (ConnectionGeometry) is accepted, String parameters are read, and
+    ``suppressUnitConversion`` tells the master whether SSP wanted the units converted."""
+    plain = load_ssd(_ssd(tmp_path))
+    assert plain.components[0].start_values == {"x0": 1.0, "method": "modal"}
+    assert plain.connections == (ConnectionSpec("left", "x", "right", "u", 2.0, 0.5,
+                                                automatic_units=True),)
+    suppressed = load_ssd(_ssd(tmp_path, suppress=' suppressUnitConversion="true"'))
+    assert not suppressed.connections[0].automatic_units
+    for parts, reason in (
+            ({"unit": ' unit="mm"'}, "a value with a unit ('mm') is not converted"),
+            ({"mapping": "<ssd:ParameterMapping/>"}, "parameter mappings are not supported"),
+            ({"prefix": ' prefix="a."'}, "prefix is not supported"),
+            ({"system": "<ssd:ParameterBindings/>"}, "bindings of the ssd:System")):
+        with pytest.raises(ConfigurationError, match=re.escape(reason)):
+            load_ssd(_ssd(tmp_path, **parts))

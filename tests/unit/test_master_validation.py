@@ -255,3 +255,28 @@ def test_ssd_features_that_would_change_the_results_are_refused(tmp_path):
             ({"system": "<ssd:ParameterBindings/>"}, "bindings of the ssd:System")):
         with pytest.raises(ConfigurationError, match=re.escape(reason)):
             load_ssd(_ssd(tmp_path, **parts))
+
+
+def test_a_malformed_toml_system_lists_its_problems(tmp_path):
+    """Values of the wrong kind are problems of the file with their place (they had been
+    tracebacks: a string scale, a number as a component, a start value that is no table,
+    an FMU path that is a number, a connection list of numbers, a file that is not
+    UTF-8)."""
+    path = tmp_path / "bad.toml"
+    path.write_text('name = 3\n[[component]]\nname = "a"\nfmu = 2\n[[component]]\n'
+                    'name = "b"\nfmu = "b.fmu"\nstart = 3\n[[connection]]\nfrom = "a.x"\n'
+                    'to = "b.u"\nscale = "abc"\n', encoding="utf-8")
+    with pytest.raises(ConfigurationError) as info:
+        load_toml_system(path)
+    assert info.value.problems == ["name: expected a string",
+                                   "component[0]: 'fmu' must be a string",
+                                   "component[1]: 'start' must be a table",
+                                   "connection[0]: scale must be a number"]
+    path.write_text("component = 5\nconnection = [1]\n", encoding="utf-8")
+    with pytest.raises(ConfigurationError) as info:
+        load_toml_system(path)
+    assert info.value.problems == ["component: expected [[component]] tables",
+                                   "connection: expected [[connection]] tables"]
+    path.write_bytes(b"\xff[[component]]\n")
+    with pytest.raises(ConfigurationError, match="can't decode byte 0xff"):
+        load_toml_system(path)

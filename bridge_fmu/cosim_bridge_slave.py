@@ -10,12 +10,12 @@ parameter read from ``cosim_bridge_structure.toml`` in this instance's resources
 The input and output buffers are views of one contiguous block (:class:`BufferBlock`), so a
 request for variables of one type is one index of one array. FMU state: the bridge state (a
 value: a step returns a new one) and a copy of the block; restoring copies it back in place,
-so one saved state can be restored any number of times. Serialised with pickle.
+so one saved state can be restored any number of times. Serialised with pickle
+(:class:`vehicle_fmu.slave_state.SlaveStates`).
 """
 
 from __future__ import annotations
 
-import pickle
 import tomllib
 from dataclasses import replace
 from pathlib import Path
@@ -45,6 +45,7 @@ from bridge_fmu.model import BridgeModel
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints
+from vehicle_fmu.slave_state import SlaveStates
 
 DEFAULT_CONTACTS = 80
 _REAL_IN = ("s", "v", "y", "Fx", "Fy", "Fz")
@@ -74,7 +75,7 @@ def slot_count(resources: str | None) -> int:
     return int(tomllib.loads(path.read_text())["n_contacts"])
 
 
-class CosimBridge(ArrayVariables, Fmi2Slave):
+class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
     """Bridge FMU: ``n_contacts`` contact slots over a :class:`~bridge_fmu.model.BridgeModel`
     built in ``exit_initialization_mode`` from the parameters."""
 
@@ -94,7 +95,6 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model: BridgeModel | None = None
         self._state = None
-        self._setup: tuple | None = None  # the parameters, once the model is built
         self._failure = ""
         self._register()
 
@@ -192,30 +192,3 @@ class CosimBridge(ArrayVariables, Fmi2Slave):
         if np.count_nonzero(self._active) < self.n_contacts:
             self._rail[~self._active] = 0.0
         self._monitor[:] = self._model.midpoint_motion(self._state)
-
-    def _get_fmu_state(self) -> dict:
-        # the bridge state is a value (a step returns a new one, its arrays are never
-        # changed in place); the buffers are updated in place, so the block is copied
-        return {"state": self._state, "buffers": self._buffers.copy(),
-                "setup": self._setup}
-
-    def _set_fmu_state(self, state: dict) -> None:
-        # a state of this instance's own set-up (the master's rollback) is restored at once
-        if type(state) is not dict or state.get("setup") is not self._setup:
-            refused = self._refused_state(state)
-            if refused:  # an exception here would be pythonfmu's fmi2Fatal
-                self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
-                return
-        self._state = state["state"]
-        self._buffers[...] = state["buffers"]
-
-    @staticmethod
-    def _fmu_state_to_bytes(state: dict) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes) -> dict:
-        try:
-            return pickle.loads(data)
-        except Exception:  # not bytes this slave wrote: refused when restored
-            return {}

@@ -302,33 +302,6 @@ class ArrayVariables:
         if not self._refused("String", vrs):
             super().set_string(vrs, values)
 
-    def _parameter_setup(self) -> tuple:
-        """The parameters' names and values, as a state records the instance it was taken
-        of."""
-        from pythonfmu.enums import Fmi2Causality
-
-        return tuple((v.name, v.getter()) for v in self.vars.values()
-                     if v.causality is Fmi2Causality.parameter)
-
-    def _refused_state(self, state: Mapping) -> str | None:
-        """Why ``state`` (of ``_get_fmu_state``: ``state``, ``buffers``, ``setup``) cannot be
-        restored into this instance, or None: one taken before initialisation into an
-        initialised instance, or one of an instance with other parameters (a serialised
-        state of another configuration), or not such a state at all."""
-        if not isinstance(state, Mapping) or not {"state", "buffers", "setup"} <= set(state):
-            return "not a state of this FMU"
-        if not self._initialised():
-            return None
-        if state["state"] is None:
-            return ("a state taken before initialisation cannot be restored after "
-                    "fmi2ExitInitializationMode")
-        if state["setup"] != self._setup:
-            theirs = dict(state["setup"] or ())
-            differ = [name for name, value in self._setup if theirs.get(name) != value]
-            return ("the state is of an instance with other parameters ("
-                    + ", ".join(differ[:5]) + ")")
-        return None
-
     def _initialised(self) -> bool:
         """Whether initialisation has ended (a slave with a built ``_model``)."""
         return getattr(self, "_model", None) is not None

@@ -18,13 +18,13 @@ The input and output buffers are views of one contiguous block (:class:`BufferBl
 request for variables of one type is one index of one array. FMU state: the vehicle state (a
 value: the model never changes its arrays in place, a step returns a new one) and a copy of
 the block; restoring copies it back in place, so one saved state can be restored any number
-of times. Serialised with pickle.
+of times. Serialised with pickle
+(:class:`vehicle_fmu.slave_state.SlaveStates`).
 """
 
 from __future__ import annotations
 
 import math
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +50,7 @@ from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.slave_state import SlaveStates
 from vehicle_fmu.state import WheelForces
 from vehicle_fmu.track import Alignment
 
@@ -119,7 +120,7 @@ class _Instant:
         return RailKinematics.trusted(motion[0], motion[1], motion[2], extra[0], extra[1])
 
 
-class CosimVehicle(ArrayVariables, Fmi2Slave):
+class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
     """Vehicle FMU: eight wheels over a :class:`~vehicle_fmu.model.VehicleModel` built in
     ``exit_initialization_mode`` from the parameters, starting in static equilibrium."""
 
@@ -138,7 +139,6 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
         self._track_out[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model = self._state = None
-        self._setup: tuple | None = None  # the parameters, once the model is built
         self._start_time = 0.0  # fmi2SetupExperiment's startTime: the model clock's origin
         self._s_bridge = 0.0
         self._instant: _Instant | None = None
@@ -279,28 +279,3 @@ class CosimVehicle(ArrayVariables, Fmi2Slave):
     def _on_bridge_of(self, s: np.ndarray) -> np.ndarray:
         """Whether each arc length ``s`` [m] (from the line's origin) lies on the bridge."""
         return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])
-
-    def _get_fmu_state(self) -> dict:
-        return {"state": self._state, "buffers": self._buffers.copy(),
-                "setup": self._setup}
-
-    def _set_fmu_state(self, state: dict) -> None:
-        # a state of this instance's own set-up (the master's rollback) is restored at once
-        if type(state) is not dict or state.get("setup") is not self._setup:
-            refused = self._refused_state(state)
-            if refused:  # an exception here would be pythonfmu's fmi2Fatal
-                self.log(f"fmi2SetFMUstate: {refused}; nothing restored", Fmi2Status.error)
-                return
-        self._state = state["state"]
-        self._buffers[...] = state["buffers"]
-
-    @staticmethod
-    def _fmu_state_to_bytes(state: dict) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes) -> dict:
-        try:
-            return pickle.loads(data)
-        except Exception:  # not bytes this slave wrote: refused when restored
-            return {}

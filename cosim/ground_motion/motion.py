@@ -326,19 +326,14 @@ def _event_name(record: AccelerationRecord) -> str:
     return ", ".join(fields) or record.path.stem
 
 
-def _recording(record: AccelerationRecord) -> str | None:
-    """Event, date and station of a PEER header line 2 (all but its last, component field),
-    or None for a header without them."""
-    fields = [f.strip() for f in record.event.split(",")]
-    return ", ".join(fields[:-1]) if len(fields) >= 3 else None
-
-
 def _check_one_recording(records: Sequence[AccelerationRecord]) -> None:
     """Refuse components of different recordings (the mainshock's east–west with the
-    aftershock's vertical would run as one motion under the first one's name)."""
-    names = [_recording(r) for r in records]
-    if any(n is None for n in names):
+    aftershock's vertical would run as one motion under the first one's name): their PEER
+    header lines 2 (event, date, station, component) name other events, dates or stations.
+    Headers of fewer than three fields are not compared."""
+    if any(r.event.count(",") < 2 for r in records):
         return
+    names = [_event_name(r) for r in records]
     for record, name in zip(records[1:], names[1:], strict=True):
         if name != names[0]:
             raise RecordError(str(record.path),

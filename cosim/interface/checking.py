@@ -26,7 +26,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal, NamedTuple
+from typing import Literal
 
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
@@ -40,53 +40,23 @@ from cosim.interface.variables import (
     bridge_variables,
     vehicle_variables,
 )
+from cosim.master.units import UnitDefinition, conversion, declared_unit, unit_definitions
 
 __all__ = ["check_fmu", "check_model_description", "interface_problems"]
 
 Kind = Literal["vehicle", "bridge"]
 
-_BASE_NAMES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
-
-class _UnitDef(NamedTuple):
-    """A unit in SI: value_SI = factor * value + offset, of dimension ``base``."""
-
-    base: dict[str, int]
-    factor: float
-    offset: float
-
-
-def declared_unit(variable) -> str | None:
-    """The unit an FMPy model variable declares, itself or through its declared type
-    (``None``: none)."""
-    if variable.unit is not None:
-        return variable.unit
-    if variable.declaredType is not None:
-        return variable.declaredType.unit
-    return None
-
-
-def _fmu_units(md: ModelDescription) -> dict[str, _UnitDef]:
-    """The units of the FMU's UnitDefinitions that have a BaseUnit."""
-    out = {}
-    for unit in md.unitDefinitions or ():
-        base = unit.baseUnit
-        if base is None:
-            continue
-        exponents = {name: int(getattr(base, name)) for name in _BASE_NAMES
-                     if getattr(base, name)}
-        out[unit.name] = _UnitDef(exponents, float(base.factor), float(base.offset))
-    return out
-
-
-def _builtin_unit(name: str | None) -> _UnitDef | None:
+def _builtin_unit(name: str | None) -> UnitDefinition | None:
+    """The definition of one of the interface's units (:data:`UNIT_BASE`)."""
     if name is None or name not in UNIT_BASE:
         return None
-    return _UnitDef(UNIT_BASE[name], UNIT_FACTOR.get(name, 1.0), 0.0)
+    return UnitDefinition(tuple(sorted(UNIT_BASE[name].items())), UNIT_FACTOR.get(name, 1.0),
+                          0.0)
 
 
 def _unit_problem(expected: InterfaceVariable, entry: VariableMap, declared: str | None,
-                  fmu_units: dict[str, _UnitDef]) -> str:
+                  fmu_units: dict[str, UnitDefinition]) -> str:
     """Return a problem text for the unit, scale and offset of one Real variable, or ``""``
     when they are right."""
     label = f"{entry.fmu_name!r} ({expected.name})"
@@ -99,10 +69,10 @@ def _unit_problem(expected: InterfaceVariable, entry: VariableMap, declared: str
     if source is None:
         return (f"{label}: unit {declared!r} has no BaseUnit in the FMU's UnitDefinitions "
                 "and is not a known unit: its conversion cannot be checked")
-    if source.base != target.base:
+    converting = conversion(source, target)
+    if converting is None:
         return f"{label}: unit {declared!r} cannot be converted to {expected.unit!r}"
-    scale = source.factor / target.factor
-    offset = (source.offset - target.offset) / target.factor
+    scale, offset = converting
     if declared == expected.unit:
         where = f"on a variable in the interface unit {expected.unit!r} (no conversion: "
     else:
@@ -205,7 +175,7 @@ def interface_problems(
     mapping = mapping or InterfaceMapping()
     problems = _capability_problems(model_description, require_rollback)
     by_name = {v.name: v for v in model_description.modelVariables}
-    fmu_units = _fmu_units(model_description)
+    fmu_units = unit_definitions(model_description)
     dependencies = {u.variable.name: u.dependencies for u in model_description.outputs}
     users: dict[tuple[str, int], list[str]] = {}
     known = {var.name for var in expected}

@@ -35,7 +35,7 @@ from cosim.master.extraction import (
 from cosim.master.fmu_messages import RecentMessages
 from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
-from cosim.master.units import unit_definitions
+from cosim.master.units import declared_unit, unit_definitions
 from cosim.master.variables import TYPES, Variable, VariableType
 
 log = logging.getLogger(__name__)
@@ -88,9 +88,8 @@ def variables_from_model_description(model_description, strings: bool = False
                 start = str(start).lower() in ("true", "1")
             else:
                 start = int(start)
-        unit = sv.unit or (sv.declaredType.unit if sv.declaredType is not None else None)
         out[sv.name] = Variable(sv.name, int(sv.valueReference), kind, sv.causality,
-                                sv.variability or "continuous", unit or "", start)
+                                sv.variability or "continuous", declared_unit(sv) or "", start)
     return out
 
 

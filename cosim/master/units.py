@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-__all__ = ["UnitDefinition", "conversion", "unit_definitions"]
+__all__ = ["UnitDefinition", "conversion", "converts", "declared_unit", "unit_definitions"]
 
 _BASE_NAMES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -23,6 +23,16 @@ class UnitDefinition(NamedTuple):
     exponents: tuple[tuple[str, int], ...]
     factor: float
     offset: float
+
+
+def declared_unit(variable) -> str | None:
+    """The unit an FMPy model variable declares, itself or through its declared type
+    (``None``: none)."""
+    if variable.unit is not None:
+        return variable.unit
+    if variable.declaredType is not None:
+        return variable.declaredType.unit
+    return None
 
 
 def unit_definitions(model_description) -> dict[str, UnitDefinition]:

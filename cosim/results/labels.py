@@ -17,6 +17,16 @@ def case_label(case: str) -> str:
     return CASE_LABELS.get(case, case or "run")
 
 
+def start_label(start_s: float) -> str:
+    """The earthquake start [s] as it appears in a timing run's file name and in its legend:
+    two decimals when they give ``start_s`` exactly (``0.54``, ``3.00``), else the shortest
+    text that reads back as ``start_s`` (``0.541``, ``1e-05``). Distinct starts get distinct
+    labels."""
+    start = float(start_s)
+    fixed = f"{start:.2f}"
+    return fixed if float(fixed) == start and fixed != "-0.00" else repr(start)
+
+
 def earthquake_label(start_s: float | None, end_s: float | None = None) -> str:
     """``"earthquake at τ = 3.11 s"`` (``0.541 s``: distinct starts, distinct labels),
     ``"no earthquake"``, or, for a start at or after the run's last instant ``end_s`` [s],
@@ -24,10 +34,7 @@ def earthquake_label(start_s: float | None, end_s: float | None = None) -> str:
     if start_s is None:
         return "no earthquake"
     after = "" if end_s is None or start_s < end_s else ", after the run"
-    text = f"{start_s:.2f}"  # two decimals where they are the start, as the run files' names
-    if float(text) != start_s:
-        text = repr(float(start_s))
-    return f"earthquake at τ = {text} s{after}"
+    return f"earthquake at τ = {start_label(start_s)} s{after}"
 
 
 def run_end_s(run: RunFile) -> float | None:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
+from cosim.results.labels import start_label
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
 from cosim.study.run import run_scenario
 
@@ -57,15 +58,6 @@ class StudyOutcome:
         """Run files of the runs that completed."""
         failed = {path for path, _ in self.failures}
         return tuple(p for p in self.run_files if p not in failed)
-
-
-def start_label(start_s: float) -> str:
-    """The earthquake start [s] as it appears in a timing run's file name: two decimals
-    when they give ``start_s`` exactly (``0.54``, ``3.00``), else the shortest text that
-    reads back as ``start_s`` (``0.541``, ``1e-05``). Distinct starts get distinct labels."""
-    start = float(start_s)
-    fixed = f"{start:.2f}"
-    return fixed if float(fixed) == start and fixed != "-0.00" else repr(start)
 
 
 def study_runs(scenario: Scenario, starts_s: tuple[float, ...] = TIMING_STARTS_S

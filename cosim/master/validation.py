@@ -93,10 +93,9 @@ def _unit_problems(conn: ConnectionSpec, source_unit: str, target_unit: str,
         return [f"{what}: SSP converts between units before a transformation, which this "
                 "master does not; set suppressUnitConversion=\"true\" and give the whole "
                 "conversion as its ssc:LinearTransformation"]
-    # a unit defined by either FMU (unit names are shared: FMI 2.0 §2.2.2)
-    defined = {**target.unit_definitions, **source.unit_definitions}
-    ends = (source.unit_definitions.get(source_unit) or defined.get(source_unit),
-            target.unit_definitions.get(target_unit) or defined.get(target_unit))
+    # a unit defined by either FMU, its own first (unit names are shared: FMI 2.0 §2.2.2)
+    ends = (source.unit_definitions.get(source_unit) or target.unit_definitions.get(source_unit),
+            target.unit_definitions.get(target_unit) or source.unit_definitions.get(target_unit))
     if None not in ends:
         wanted = conversion(*ends)
         if wanted is None:

@@ -78,17 +78,14 @@ NO_RECORD_LABEL = "none"
 def record_caption(runs: list[RunFile]) -> str:
     """``"Record: ..."`` naming the distinct record labels of the runs with an earthquake
     (synthetic marked); runs without one (label ``none``) are left out."""
+    quaking = [r for r in runs if has_earthquake(r.case, r.earthquake_start_s, run_end_s(r))]
     labels = []
-    for run in runs:
+    for run in quaking:
         label = run.record_label
-        if not has_earthquake(run.case, run.earthquake_start_s, run_end_s(run)) \
-                or label == NO_RECORD_LABEL:
-            continue
-        if label and label not in labels:
+        if label and label != NO_RECORD_LABEL and label not in labels:
             labels.append(label)
     if labels:
         return "Record: " + "; ".join(labels)
-    if runs and not any(has_earthquake(r.case, r.earthquake_start_s, run_end_s(r))
-                        for r in runs):
+    if runs and not quaking:
         return "Record: none (no earthquake)"
     return "Record: not recorded"

@@ -120,7 +120,9 @@ class RunFile:
     def step_s(self) -> float:
         return float(self.attr("step_s", float("nan")))
 
-    def _scenario(self) -> dict:
+    def scenario(self) -> dict:
+        """The tables of the scenario the run was made of (``{}`` when the file has none or
+        it is not TOML)."""
         try:
             return tomllib.loads(str(self.attr("scenario_toml", "")))
         except tomllib.TOMLDecodeError:
@@ -131,7 +133,7 @@ class RunFile:
         """Analysis case (``train-only``, ``ec8-mass``, ``coupled``), or ``""``."""
         case = self.attr("case", "")
         if not case:
-            case = self._scenario().get("scenario", {}).get("case", "")
+            case = self.scenario().get("scenario", {}).get("case", "")
         return str(case)
 
     @property
@@ -142,7 +144,7 @@ class RunFile:
             return None
         value = self.attr("earthquake_start_s")
         if value is None:
-            value = self._scenario().get("earthquake", {}).get("start_s")
+            value = self.scenario().get("earthquake", {}).get("start_s")
         return None if value is None else float(value)
 
     # ------------------------------------------------------------------ data

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 from cosim.results.labels import has_earthquake, run_end_s
@@ -100,10 +99,10 @@ def _qp_ceiling(run: RunFile) -> float | None:
     """The largest Q/P creep forces can give on a flangeless cone, (μ + tan δ)/(1 − μ·tan δ)
     with the scenario's friction μ and conicity tan δ (docs/vehicle.md), or None when the
     run file's scenario does not give them (a vehicle FMU of its own may differ)."""
+    data = run.scenario()
     try:
-        data = tomllib.loads(str(run.attr("scenario_toml") or ""))
         mu, cone = float(data["train"]["friction"]), float(data["track"]["conicity"])
-    except (tomllib.TOMLDecodeError, KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError):
         return None
     if data["train"].get("vehicle_fmu") or not 1.0 - mu * cone > 0:
         return None

@@ -46,28 +46,42 @@ MAX_BUFFER_ROWS = 8192
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
-def _check_replaceable(path: Path) -> None:
+def _text(value: object) -> object:
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
+
+
+def _check_replaceable(path: Path) -> bool:
     """Refuse to write a run file over anything but a cosim run file (a scenario given as
     ``-o`` by mistake, a folder, another HDF5 file); an earlier run file of any layout
     version is replaced, and so are an empty file and an HDF5 file that does not open (a
-    run killed while its file was open for writing leaves one)."""
+    run killed while its file was open for writing leaves one).
+
+    Returns whether ``path`` holds a completed run, which is kept aside until the new run
+    completes (:func:`previous_run_path`)."""
     if path.is_dir():
         raise RunFileError(path, "is a folder; the run file needs a file name")
     if not path.exists() or path.stat().st_size == 0:
-        return
+        return False
     try:
         with h5py.File(path, "r", locking=False) as f:
-            fmt = f.attrs.get("format")
+            fmt = _text(f.attrs.get("format"))
+            status = _text(f.attrs.get("status"))
     except OSError:  # not HDF5, or an HDF5 file caught by a kill while open for writing
         with path.open("rb") as raw:
             if raw.read(len(_HDF5_SIGNATURE)) == _HDF5_SIGNATURE:
-                return
-        fmt = None
-    if isinstance(fmt, bytes):
-        fmt = fmt.decode("utf-8", "replace")
+                return False
+        fmt = status = None
     if fmt != layout.FORMAT:
         raise RunFileError(path, "exists and is not a cosim run file, so it is not "
                                  "overwritten: remove it or choose another output file")
+    return status == layout.STATUS_COMPLETED
+
+
+def previous_run_path(path: str | Path) -> Path:
+    """Where :class:`RunWriter` keeps the completed run it replaces until the new run
+    completes: ``coupled.h5`` → ``coupled.previous.h5`` in the same folder."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.previous{path.suffix}")
 
 
 class RunWriter:
@@ -78,7 +92,9 @@ class RunWriter:
     path
         File to create; parent folders are created. An existing run file is overwritten,
         any other file is not (:class:`RunFileError`: a scenario or notes given as the
-        output by mistake).
+        output by mistake). A completed run in ``path`` is first moved to
+        :func:`previous_run_path` and removed only when this run completes, so a run that
+        fails, even at start-up, or is killed loses no completed result.
     meta
         Description of the run, stored as root attributes.
     flush_interval_s
@@ -118,11 +134,19 @@ class RunWriter:
         self._closed = False
         self._declared: set[str] = set()
         self._file: h5py.File | None = None  # open (in SWMR mode) from the first sample on
-        _check_replaceable(self.path)
+        self._previous: Path | None = None
+        if _check_replaceable(self.path):
+            self._previous = previous_run_path(self.path)
+            try:
+                self.path.replace(self._previous)
+            except OSError as exc:
+                raise RunFileError(self.path, f"holds a completed run that cannot be kept "
+                                   f"aside as {self._previous.name} ({exc})") from exc
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             created = h5py.File(self.path, "w", libver="latest")
         except OSError as exc:
+            self._restore_previous()
             raise RunFileError(self.path, f"cannot be created ({exc})") from exc
         with created as f:
             attrs = f.attrs
@@ -398,6 +422,7 @@ class RunWriter:
             lost = (f"the last samples could not be written ({type(exc).__name__}: {exc})")
             self._finish(layout.STATUS_FAILED, f"{error}; {lost}" if error else lost, None,
                          elapsed, quiet=True)
+            self._settle_previous(layout.STATUS_FAILED)
             raise
         self._release()
         if metrics is None and status == layout.STATUS_COMPLETED:
@@ -410,6 +435,7 @@ class RunWriter:
             except Exception as exc:
                 self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
                              f"not be computed ({type(exc).__name__}: {exc})", None, elapsed)
+                self._settle_previous(layout.STATUS_FAILED)
                 raise
         text = None
         if metrics is not None:
@@ -420,9 +446,27 @@ class RunWriter:
             except Exception as exc:
                 self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
                              f"not be stored ({type(exc).__name__}: {exc})", None, elapsed)
+                self._settle_previous(layout.STATUS_FAILED)
                 raise
         self._finish(status, error, text, elapsed)
         log.info("closed %s with status %s after %.3g s", self.path, status, elapsed)
+        self._settle_previous(status)
+
+    def _restore_previous(self) -> None:
+        """Put the completed run kept aside back (this run's file could not be created)."""
+        if self._previous is not None:
+            self._previous.replace(self.path)
+            self._previous = None
+
+    def _settle_previous(self, status: str) -> None:
+        """Remove the completed run kept aside once this run has completed (also one that an
+        earlier failed run left); after a failure keep it, and say where."""
+        if status == layout.STATUS_COMPLETED:  # also one kept by an earlier failed run
+            previous_run_path(self.path).unlink(missing_ok=True)
+        elif self._previous is not None:
+            log.warning("%s did not complete; the completed run it was to replace is kept "
+                        "as %s", self.path, self._previous)
+        self._previous = None
 
     def _release(self) -> None:
         """Close the SWMR handle (after a failed write, as far as HDF5 still can)."""

@@ -9,7 +9,9 @@ one :class:`cosim.errors.ConfigurationError`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -238,14 +240,32 @@ class Scenario:
         """Running speed [m/s]."""
         return self.train.speed_kmh / 3.6
 
-    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
-        """A copy with dotted keys replaced (``{"train.speed_kmh": 160}``), re-validated."""
+    def with_overrides(self, overrides: dict[str, Any],
+                       unset: Iterable[str] = ()) -> Scenario:
+        """A copy with dotted keys replaced (``{"train.speed_kmh": 160}``) and the keys in
+        ``unset`` back at their defaults (``"solver.duration_s"``: the whole crossing),
+        re-validated."""
         data = to_dict(self)
         for dotted, value in overrides.items():
             section, _, key = dotted.partition(".")
             if section not in data or not key:
                 raise ConfigurationError([f"{dotted}: unknown key"], "overrides")
             data[section][key] = value
+        problems = []
+        for dotted in unset:
+            section, _, key = dotted.partition(".")
+            table = getattr(self, section, None) if key else None
+            known = ({f.name: f for f in dataclasses.fields(table)}
+                     if dataclasses.is_dataclass(table) else {})
+            if key not in known:
+                problems.append(f"{dotted}: unknown key")
+            elif (known[key].default is dataclasses.MISSING
+                  and known[key].default_factory is dataclasses.MISSING):
+                problems.append(f"{dotted}: has no default to go back to")
+            else:
+                data[section].pop(key, None)
+        if problems:
+            raise ConfigurationError(problems, "overrides")
         return load_dataclass(Scenario, data, context="overrides")
 
 

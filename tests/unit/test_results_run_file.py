@@ -11,6 +11,7 @@ import pytest
 
 from cosim.results import RunFile, RunFileError, RunMetadata, RunWriter, layout
 from cosim.results.metadata import SOFTWARE
+from cosim.results.writer import previous_run_path
 
 STEP_S = 0.002
 
@@ -283,6 +284,40 @@ def test_the_writer_replaces_run_files_only(tmp_path):
             assert run.status == "completed"
     with pytest.raises(RunFileError, match="cannot be created"):
         RunWriter(tmp_path / "s.toml" / "run.h5", meta)
+
+
+def test_a_completed_run_is_kept_until_its_replacement_completes(tmp_path, caplog):
+    """A run that fails (at start-up or later) or dies leaves the completed run it was to
+    replace at previous_run_path, readable; a run that completes removes it. Before, a
+    failed start-up had replaced a completed run file with an empty failed one."""
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=0.01)
+    path = _write(tmp_path / "coupled.h5", n_steps=5)
+    kept = previous_run_path(path)
+    assert kept == tmp_path / "coupled.previous.h5"
+    with pytest.raises(RuntimeError, match="FMU failed"):
+        with RunWriter(path, meta):
+            raise RuntimeError("FMU failed to instantiate")
+    with RunFile(path) as run:
+        assert run.status == "failed"
+    with RunFile(kept) as run:
+        assert run.status == "completed" and run.time.size == 5
+    assert "kept as" in caplog.text and kept.name in caplog.text
+    # a failed run is replaced without keeping it; the completed one stays aside
+    with pytest.raises(RuntimeError):
+        with RunWriter(path, meta):
+            raise RuntimeError("again")
+    with RunFile(kept) as run:
+        assert run.time.size == 5
+    # a run that dies (the writer never closed) leaves the completed run aside
+    _write(tmp_path / "other.h5", n_steps=3)
+    RunWriter(tmp_path / "other.h5", meta)
+    with RunFile(tmp_path / "other.previous.h5") as run:
+        assert run.status == "completed" and run.time.size == 3
+    # a completed replacement removes it
+    _write(path, n_steps=4)
+    assert not kept.exists()
+    with RunFile(path) as run:
+        assert run.time.size == 4
 
 
 def test_reader_refuses_unknown_layout_version(tmp_path):

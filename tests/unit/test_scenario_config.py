@@ -64,6 +64,26 @@ def test_run_duration_is_optional_and_must_be_positive(tmp_path):
         sc.with_overrides({"solver.duration_s": -1.0})
 
 
+def test_unset_puts_optional_values_back_at_their_defaults():
+    """``--unset`` (``with_overrides(unset=...)``): a value the scenario file sets goes
+    back to its default (--set could only replace it); unknown keys and keys without a
+    default are refused, each named."""
+    quick = load_scenario(REPO_ROOT / "examples" / "quick.toml")
+    assert quick.solver.duration_s is not None
+    whole = quick.with_overrides({}, unset=["solver.duration_s"])
+    assert whole.solver.duration_s is None
+    both = quick.with_overrides({"train.vehicles": 3}, unset=["solver.duration_s",
+                                                              "train.vehicle_fmu"])
+    assert both.train.vehicles == 3 and both.solver.duration_s is None
+    with pytest.raises(ConfigurationError) as err:
+        quick.with_overrides({}, unset=["solver.duraton_s", "scenario.name", "solver",
+                                        "colour.x"])
+    text = str(err.value)
+    for key in ("solver.duraton_s: unknown key", "scenario.name: has no default",
+                "solver: unknown key", "colour.x: unknown key"):
+        assert key in text
+
+
 def test_quick_example_loads_with_a_short_window():
     sc = load_scenario(REPO_ROOT / "examples" / "quick.toml")
     assert sc.train.vehicles == 2

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from bridge_fmu.parameters import BridgeParameters
-from cosim.cli.commands.run import parse_override
+from cosim.cli import build_parser
+from cosim.cli.commands.run import apply_overrides, parse_override
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import default_motion
 from cosim.paths import REPO_ROOT
@@ -137,6 +138,19 @@ def test_overrides_parse_toml_values():
     assert parse_override("train.vehicle=pioneer") == ("train.vehicle", "pioneer")
     with pytest.raises(ConfigurationError):
         parse_override("vehicles")
+
+
+def test_run_and_study_take_set_and_unset():
+    """``cosim run`` and ``cosim study`` read --set and --unset alike."""
+    quick = load_scenario(REPO_ROOT / "examples" / "quick.toml")
+    for command in ("run", "study"):
+        args = build_parser().parse_args([command, "quick.toml", "--set", "train.vehicles=3",
+                                          "--unset", "solver.duration_s"])
+        changed = apply_overrides(quick, args)
+        assert changed.train.vehicles == 3 and changed.solver.duration_s is None
+        args = build_parser().parse_args([command, "quick.toml", "--unset", "train.speed"])
+        with pytest.raises(ConfigurationError, match=r"train\.speed: unknown key"):
+            apply_overrides(quick, args)
 
 
 def test_missing_monolithic_solver_is_a_clear_configuration_error(monkeypatch):

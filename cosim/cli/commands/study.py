@@ -5,7 +5,8 @@ vehicle enters the bridge); then write the figures and the HTML report.
 
 Results go to ``--out`` (default ``results/<name>``): run files in ``runs/``, the figures
 ``fig3``–``fig6`` and ``report.html`` at the top. ``--set table.key=value`` replaces
-scenario values for every run (e.g. ``--set solver.step_s=0.005``).
+scenario values for every run (e.g. ``--set solver.step_s=0.005``), ``--unset table.key``
+puts one back at its default.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import time
 from pathlib import Path
 
 from cosim.cli.commands import positive_int
-from cosim.cli.commands.run import parse_override
+from cosim.cli.commands.run import add_override_arguments, apply_overrides
 from cosim.scenario.config import TIMING_STARTS_S, load_scenario
 
 COMMAND = "study"
@@ -31,8 +32,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="runs in parallel processes, at least 1 (default 1)")
     parser.add_argument("--starts", type=float, nargs="+", default=list(TIMING_STARTS_S),
                         metavar="S", help="earthquake start times of the timing study [s]")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="replace a scenario value (repeatable)")
+    add_override_arguments(parser)
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help="progress bars (default: when standard error is a terminal)")
 
@@ -41,10 +41,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the study and print where the results are."""
     from cosim.study.study import run_study  # here: the solvers take a second to import
 
-    scenario = load_scenario(args.scenario)
-    overrides = dict(parse_override(text) for text in args.overrides)
-    if overrides:
-        scenario = scenario.with_overrides(overrides)
+    scenario = apply_overrides(load_scenario(args.scenario), args)
     out = args.out or Path(scenario.output.directory) / scenario.scenario.name
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     started = time.perf_counter()

@@ -170,3 +170,23 @@ def test_step_every_iteration_turns_the_skipping_of_unchanged_fmus_off(files, tm
                  "--step-every-iteration", "-o", str(tmp_path / "x.h5")])
     assert code == 2
     assert "--step-every-iteration needs --implicit" in capsys.readouterr().err
+
+
+def test_options_the_scheme_would_not_use_are_refused(files, tmp_path, capsys):
+    """--omega, --measure, --tol, ... without --implicit, --omega with an acceleration that
+    takes none and --order with Jacobi had been ignored silently; they are refused, all
+    named, and nothing is run."""
+    out = tmp_path / "x.h5"
+    code = main(["simulate", str(files / "oscillator.toml"), "--stop", "1", "--step", "0.01",
+                 "--omega", "0.3", "--measure", "absolute", "--tol", "1e-9", "--max-iter", "9",
+                 "--order", "a,b", "-o", str(out)])
+    assert code == 2
+    err = capsys.readouterr().err
+    for flag in ("--omega", "--measure", "--tol", "--max-iter"):
+        assert f"{flag} needs --implicit" in err
+    assert "--order needs --scheme gauss-seidel" in err
+    assert not out.exists()
+    code = main(["simulate", str(files / "oscillator.toml"), *ARGS, "--acceleration", "newton",
+                 "--omega", "0.3", "-o", str(out)])
+    assert code == 2
+    assert "--omega needs --acceleration constant, aitken, iqn-ils" in capsys.readouterr().err

@@ -28,6 +28,15 @@ COMMAND = "simulate"
 HELP = "co-simulate FMUs described by a TOML, .ssd or .ssp system file"
 
 
+#: Defaults of the options only an implicit scheme uses (given without --implicit, they are
+#: refused rather than ignored)
+_IMPLICIT_DEFAULTS = {"omega": 0.5, "measure": "relative", "tol": 1e-6, "min_iter": 1,
+                      "max_iter": 50, "policy": "raise"}
+
+#: Accelerations that take --omega
+_OMEGA_ACCELERATIONS = ("constant", "aitken", "iqn-ils")
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``cosim simulate``."""
     parser.add_argument("system", type=Path, help="system description (.toml, .ssd or .ssp)")
@@ -41,15 +50,20 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="iterate every macro step with rollback until converged")
     parser.add_argument("--acceleration", default="none",
                         choices=("none", "constant", "aitken", "iqn-ils", "newton"))
-    parser.add_argument("--omega", type=float, default=0.5,
-                        help="relaxation factor (constant) or initial one (aitken, iqn-ils)")
-    parser.add_argument("--measure", choices=KINDS, default="relative",
-                        help="convergence measure (default relative)")
-    parser.add_argument("--tol", type=float, default=1e-6, help="convergence tolerance")
-    parser.add_argument("--min-iter", type=int, default=1)
-    parser.add_argument("--max-iter", type=int, default=50)
-    parser.add_argument("--policy", choices=POLICIES, default="raise",
-                        help="what to do when a step does not converge")
+    parser.add_argument("--omega", type=float,
+                        help="relaxation factor (constant) or initial one (aitken, iqn-ils); "
+                             f"default {_IMPLICIT_DEFAULTS['omega']}")
+    parser.add_argument("--measure", choices=KINDS,
+                        help="implicit: convergence measure (default relative)")
+    parser.add_argument("--tol", type=float, help="implicit: convergence tolerance "
+                        f"(default {_IMPLICIT_DEFAULTS['tol']:g})")
+    parser.add_argument("--min-iter", type=int, help="implicit: fewest iterations a step "
+                        f"(default {_IMPLICIT_DEFAULTS['min_iter']})")
+    parser.add_argument("--max-iter", type=int, help="implicit: most iterations a step "
+                        f"(default {_IMPLICIT_DEFAULTS['max_iter']})")
+    parser.add_argument("--policy", choices=POLICIES,
+                        help="implicit: what to do when a step does not converge "
+                             f"(default {_IMPLICIT_DEFAULTS['policy']})")
     parser.add_argument("--min-step", type=float, default=None, metavar="H_MIN",
                         help="retry a step an FMU rejects (fmi2Discard) with halved macro "
                              "steps down to H_MIN [s]; default: a rejected step stops the run")
@@ -69,20 +83,42 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="results file (.h5 or .csv)")
 
 
+def _unused_options(args: argparse.Namespace) -> list[str]:
+    """Options given that the chosen scheme would not use (they had been ignored)."""
+    out = []
+    if not args.implicit:
+        given = [f"--{name.replace('_', '-')}" for name in _IMPLICIT_DEFAULTS
+                 if getattr(args, name) is not None]
+        if args.acceleration != "none":
+            given.insert(0, "--acceleration")
+        if args.step_every_iteration:
+            given.append("--step-every-iteration")
+        out += [f"{flag} needs --implicit" for flag in given]
+    elif args.omega is not None and args.acceleration not in _OMEGA_ACCELERATIONS:
+        out.append(f"--omega needs --acceleration {', '.join(_OMEGA_ACCELERATIONS)}")
+    if args.order and args.scheme != "gauss-seidel":
+        out.append("--order needs --scheme gauss-seidel (a Jacobi step's order changes "
+                   "nothing)")
+    return out
+
+
 def _scheme(args: argparse.Namespace):
+    problems = _unused_options(args)
+    if problems:
+        raise ConfigurationError(problems, "cosim simulate")
     options = {"extrapolation": args.extrapolation, "interpolate_inputs": args.interpolate}
     if args.order:
         options["order"] = [n.strip() for n in args.order.split(",")]
     if args.implicit:
-        acc_options = {"omega": args.omega} if args.acceleration == "constant" else (
-            {"omega_init": args.omega} if args.acceleration in ("aitken", "iqn-ils") else {})
+        value = {name: default if getattr(args, name) is None else getattr(args, name)
+                 for name, default in _IMPLICIT_DEFAULTS.items()}
+        acc_options = {"omega": value["omega"]} if args.acceleration == "constant" else (
+            {"omega_init": value["omega"]} if args.acceleration in _OMEGA_ACCELERATIONS
+            else {})
         options.update(acceleration=make_acceleration(args.acceleration, **acc_options),
-                       default_measure=ConvergenceMeasure(args.measure, args.tol),
-                       min_iterations=args.min_iter, max_iterations=args.max_iter,
-                       policy=args.policy, skip_unchanged=not args.step_every_iteration)
-    elif args.acceleration != "none" or args.step_every_iteration:
-        flag = "--acceleration" if args.acceleration != "none" else "--step-every-iteration"
-        raise ConfigurationError([f"{flag} needs --implicit"], "cosim simulate")
+                       default_measure=ConvergenceMeasure(value["measure"], value["tol"]),
+                       min_iterations=value["min_iter"], max_iterations=value["max_iter"],
+                       policy=value["policy"], skip_unchanged=not args.step_every_iteration)
     return make_scheme(args.scheme, args.implicit, **options)
 
 

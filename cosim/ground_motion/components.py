@@ -64,9 +64,11 @@ def orientation_from_label(label: str) -> ComponentOrientation | None:
     Returns
     -------
     ComponentOrientation or None
-        Horizontal for a trailing azimuth of 1–3 digits (0–360°), vertical for a trailing
-        UP/DWN/DOWN (or a label that is one of the usual vertical codes); None for anything
-        else, e.g. a latitude/longitude line 2 (``"-86.25"``).
+        Horizontal for an azimuth of 1–3 digits alone or of 3 digits after a station code
+        (0–360°), vertical for a trailing UP/DWN/DOWN (or a label that is one of the usual
+        vertical codes); None for anything else, e.g. a latitude/longitude line 2
+        (``"-86.25"``) or a channel code with one or two digits (``"HN1"``, ``"BH2"``: not a
+        bearing).
     """
     text = label.strip().upper()
     if text in _VERTICAL_UP:
@@ -78,9 +80,11 @@ def orientation_from_label(label: str) -> ComponentOrientation | None:
     match = re.fullmatch(r"(?:.*[A-Z_\-])?(DWN|DOWN|UP)", text)
     if match:
         return vertical("up" if match.group(1) == "UP" else "down")
-    match = re.fullmatch(r"(?:.*[A-Z_\-])?(\d{1,3})", text)
+    # an azimuth alone (header: "90") or, after a station code, in PEER's three digits
+    # ("ESO090"); a letter and one or two digits is a channel code (HN1, BH2), not a bearing
+    match = re.fullmatch(r"(\d{1,3})|(?:.*[A-Z_\-])(\d{3})", text)
     if match:
-        azimuth = int(match.group(1))
+        azimuth = int(match.group(1) or match.group(2))
         if 0 <= azimuth <= 360:
             return horizontal(float(azimuth))
     return None

@@ -28,6 +28,27 @@ COMPONENT_NAMES = ("east", "north", "up")
 """Column order of :attr:`GroundMotion.acceleration_enu`."""
 
 
+#: Largest departure [°] of two component directions from perpendicular: recorded
+#: components are perpendicular; directions closer than this would amplify the motion when
+#: it is resolved into E, N, Up (two horizontals 1° apart: up to 80 times)
+MAX_SKEW_DEG = 10.0
+
+
+def _check_perpendicular(records: Sequence[AccelerationRecord], basis: np.ndarray) -> None:
+    """Refuse component directions that are not perpendicular to within
+    :data:`MAX_SKEW_DEG`, naming the two records and their angle."""
+    for i in range(3):
+        for j in range(i + 1, 3):
+            cosine = float(np.clip(basis[i] @ basis[j], -1.0, 1.0))
+            angle = float(np.degrees(np.arccos(cosine)))
+            if abs(angle - 90.0) > MAX_SKEW_DEG:
+                raise RecordError(
+                    str(records[j].path),
+                    f"its direction is {angle:.3g}° from that of {records[i].path.name}; the "
+                    f"components must be perpendicular (within {MAX_SKEW_DEG:g}°) to span E, "
+                    "N, Up: give each component's azimuth or vertical sense explicitly")
+
+
 @dataclass(frozen=True)
 class GroundMotion:
     """Free-field ground acceleration in G on a uniform grid.
@@ -105,7 +126,7 @@ class GroundMotion:
         RecordError
             Different sampling intervals, components of different recordings (PEER headers
             naming another event, date or station), an orientation that cannot be
-            determined, or directions that do not span the three axes.
+            determined, or directions that are not perpendicular (:data:`MAX_SKEW_DEG`).
         """
         if len(records) != 3:
             raise ValueError(f"a ground motion needs three components, got {len(records)}")
@@ -133,10 +154,7 @@ class GroundMotion:
                 )
         _check_one_recording(records)
         basis = np.array(directions)  # row i: direction of record i in G
-        if abs(np.linalg.det(basis)) < 1e-6:
-            raise RecordError(
-                str(records[0].path), "the three component directions do not span E, N, Up"
-            )
+        _check_perpendicular(records, basis)
         n = max(r.npts for r in records)
         samples = np.zeros((n, 3))
         for i, record in enumerate(records):

@@ -40,6 +40,41 @@ def test_peer_labels_name_the_positive_sense():
     assert orientation_from_label("transverse") is None
 
 
+def test_channel_codes_are_not_read_as_bearings():
+    """HN1, HN2, BH1 (a seismometer channel and its number) name no azimuth: they had been
+    read as bearings of 1° and 2°, and three such records resolved into E, N, Up came out
+    about 100 times stronger than recorded. PEER's station code with a three-digit azimuth
+    still is one."""
+    for code in ("HN1", "HN2", "BH1", "HNE", "X-HN12"):
+        assert orientation_from_label(code) is None, code
+    assert orientation_from_label("HNZ").direction_enu == (0.0, 0.0, 1.0)
+    assert orientation_from_label("ELC180").direction_enu == (0.0, -1.0, 0.0)
+    assert orientation_from_label("7").direction_enu == horizontal(7.0).direction_enu
+    a = RNG.standard_normal((N, 3))
+    with pytest.raises(RecordError, match="cannot tell the direction of component 'HN1'"):
+        GroundMotion.from_records([record("HN1", a[:, 0]), record("HN2", a[:, 1]),
+                                   record("HNZ", a[:, 2])])
+
+
+def test_component_directions_must_be_perpendicular():
+    """Directions more than 10° from perpendicular are refused, naming the two records and
+    their angle (horizontals 1° apart had been resolved with up to 80 times the motion);
+    80° apart is accepted and resolved exactly."""
+    a = RNG.standard_normal((N, 3))
+    recs = [record(c, a[:, i]) for i, c in enumerate(("c0", "c1", "c2"))]
+    with pytest.raises(RecordError, match=r"1° from that of X\.AT2.*perpendicular"):
+        GroundMotion.from_records(recs, orientations=[horizontal(1.0), horizontal(2.0),
+                                                      vertical("up")])
+    with pytest.raises(RecordError, match="perpendicular"):
+        GroundMotion.from_records(recs, orientations=[horizontal(0.0), horizontal(60.0),
+                                                      vertical("up")])
+    dirs = [horizontal(0.0), horizontal(80.0), vertical("up")]
+    truth = RNG.standard_normal((N, 3))
+    skewed = [record(f"c{i}", truth @ np.array(d.direction_enu)) for i, d in enumerate(dirs)]
+    motion = GroundMotion.from_records(skewed, orientations=dirs)
+    np.testing.assert_allclose(motion.acceleration_enu, truth, atol=1e-12)
+
+
 def test_090_180_dwn_map_to_east_minus_north_minus_up():
     """With ESO090, ESO180, ESODWN the motion is (a090, −a180, −aDWN) exactly."""
     a = RNG.standard_normal((N, 3))

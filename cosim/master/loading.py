@@ -16,7 +16,9 @@ from cosim.master.toml_format import load_toml_system
 
 
 def load_system(path: str | Path, resources: ExitStack) -> SystemDescription:
-    """Read ``.toml``, ``.ssd`` or ``.ssp``; temporary folders are registered on ``resources``."""
+    """Read ``.toml``, ``.ssd`` or ``.ssp``; temporary folders are registered on ``resources``,
+    and so, for an ``.ssp``, is the renaming of its extracted files in the configuration
+    errors raised before ``resources`` closes (they name ``system.ssp!/resources/x.fmu``)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".toml":
@@ -25,6 +27,7 @@ def load_system(path: str | Path, resources: ExitStack) -> SystemDescription:
         return load_ssd(path)
     if suffix == ".ssp":
         package = resources.enter_context(SspPackage(path))
+        resources.enter_context(package.naming())  # errors name the archive's files
         return package.description
     raise ConfigurationError([f"unknown system file type {suffix!r} (.toml, .ssd or .ssp)"],
                              str(path))

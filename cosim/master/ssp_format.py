@@ -16,9 +16,11 @@ system, a binding ``prefix``, a unit on a parameter value, other transformations
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
@@ -169,7 +171,7 @@ class SspPackage:
     """
 
     def __init__(self, path: str | Path) -> None:
-        path = Path(path)
+        path = self.path = Path(path)
         if not zipfile.is_zipfile(path):
             raise ConfigurationError(["not an SSP archive (not a zip file)"], str(path))
         with zipfile.ZipFile(path) as archive:
@@ -179,9 +181,28 @@ class SspPackage:
         try:
             extract_fmu(path, self.folder)
             self.description = load_ssd(self.folder / "SystemStructure.ssd")
+        except ConfigurationError as exc:
+            self.close()
+            raise self.named_in_archive(exc) from None
         except BaseException:
             self.close()
             raise
+
+    def named_in_archive(self, exc: ConfigurationError) -> ConfigurationError:
+        """``exc`` with the extracted files named in the archive (``system.ssp!/resources/
+        x.fmu``) instead of in the temporary folder, which is gone when it is read."""
+        folder, inside = f"{self.folder}/", f"{self.path}!/"
+        return ConfigurationError([p.replace(folder, inside) for p in exc.problems],
+                                  exc.context.replace(folder, inside))
+
+    @contextlib.contextmanager
+    def naming(self) -> Iterator[None]:
+        """Within the block, a :class:`ConfigurationError` (a refused FMU of the archive, a
+        validation problem) names the archive's files (:meth:`named_in_archive`)."""
+        try:
+            yield
+        except ConfigurationError as exc:
+            raise self.named_in_archive(exc) from None
 
     def close(self) -> None:
         """Remove the extracted folder."""

@@ -172,6 +172,25 @@ def test_step_every_iteration_turns_the_skipping_of_unchanged_fmus_off(files, tm
     assert "--step-every-iteration needs --implicit" in capsys.readouterr().err
 
 
+def test_errors_inside_an_ssp_name_the_archive(files, tmp_path, capsys):
+    """A problem of the SystemStructure.ssd inside an .ssp names the archive and the file in
+    it, not the temporary folder it was extracted to (which is gone by then)."""
+    bad = tmp_path / "bad.ssp"
+    ssd = (files / "oscillator.ssd").read_text().replace('source="mass_spring.fmu"',
+                                                         'source="resources/none.fmu"')
+    with zipfile.ZipFile(bad, "w") as ssp:
+        ssp.writestr("SystemStructure.ssd", ssd)
+    assert main(["simulate", str(bad), *ARGS, "-o", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}!/resources/none.fmu: no such file" in err
+    assert "cosim-ssp-" not in err
+    with zipfile.ZipFile(bad, "w") as ssp:
+        ssp.writestr("SystemStructure.ssd", "<ssd:SystemStructureDescription")
+    assert main(["simulate", str(bad), *ARGS, "-o", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}!/SystemStructure.ssd: 1 problem" in err and "cosim-ssp-" not in err
+
+
 def test_options_the_scheme_would_not_use_are_refused(files, tmp_path, capsys):
     """--omega, --measure, --tol, ... without --implicit, --omega with an acceleration that
     takes none and --order with Jacobi had been ignored silently; they are refused, all

@@ -23,7 +23,7 @@ import signal
 import threading
 from types import FrameType, TracebackType
 
-__all__ = ["DeferredInterrupt"]
+__all__ = ["DeferredInterrupt", "act_as_first_ctrl_c"]
 
 
 class _Note:
@@ -75,3 +75,16 @@ class DeferredInterrupt:
         """Raise :class:`KeyboardInterrupt` if SIGINT was noted."""
         if self.noted:
             raise KeyboardInterrupt("interrupted (Ctrl-C)")
+
+
+
+def act_as_first_ctrl_c() -> None:
+    """Do what a first Ctrl-C does now, without the escalation of a second one: inside a
+    :class:`DeferredInterrupt` note it (its :meth:`~DeferredInterrupt.check` raises), else
+    raise :class:`KeyboardInterrupt`. For a signal handler of a stop request from another
+    process that may come on top of the terminal's Ctrl-C (a second SIGINT would raise
+    wherever the program is)."""
+    if signal.getsignal(signal.SIGINT) is _note:
+        _Note.noted = True
+        return
+    raise KeyboardInterrupt("interrupted (Ctrl-C)")

@@ -18,13 +18,19 @@ loads its own FMUs).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+import multiprocessing
+import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 
 from cosim.errors import ConfigurationError
+from cosim.interrupts import act_as_first_ctrl_c
 from cosim.results.labels import start_label
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
 from cosim.study.run import run_scenario
@@ -104,6 +110,82 @@ def _run_one(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path |
     return run_scenario(sc, out_file, case=run.case, progress=progress, base_dir=base_dir)
 
 
+#: The signal the study's main process sends its workers to stop their runs
+STOP_SIGNAL = signal.SIGTERM
+
+
+class _Worker:
+    """A study worker's state: a run going, a stop asked for."""
+
+    running = False
+    stopping = False
+
+
+def _on_stop(signum: int, frame: FrameType | None) -> None:
+    """:data:`STOP_SIGNAL` in a worker: stop the run going as a Ctrl-C would, and start
+    none after it."""
+    _Worker.stopping = True
+    if _Worker.running:
+        act_as_first_ctrl_c()
+
+
+def _start_worker() -> None:
+    """Initialiser of a study worker: one BLAS thread; Ctrl-C ignored while the worker
+    waits for a run (a KeyboardInterrupt inside the pool's queue handling can leave its
+    lock taken, and the study hung); :data:`STOP_SIGNAL` handled by :func:`_on_stop`."""
+    single_threaded_blas()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(STOP_SIGNAL, _on_stop)
+
+
+def _run_in_worker(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path | None
+                   ) -> Path:
+    """:func:`_run_one` in a worker, Ctrl-C at its default while the run goes; none after
+    a stop (the pool hands a worker the next run before it can be cancelled)."""
+    if _Worker.stopping:
+        raise KeyboardInterrupt("interrupted (Ctrl-C) before the run started")
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    _Worker.running = True
+    try:
+        return _run_one(scenario, run, out_file, base_dir, False)
+    finally:
+        _Worker.running = False
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: ProcessPoolExecutor, futures: list) -> None:
+    """After a Ctrl-C in the main process: drop the runs not started, ask the running ones
+    to stop before their next step (:data:`STOP_SIGNAL`), and wait for them, so that each
+    run file is closed (status ``failed``, the interrupt named)."""
+    for future in futures:
+        future.cancel()
+    for child in multiprocessing.active_children():  # the pool's workers
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(child.pid, STOP_SIGNAL)
+    pool.shutdown(wait=True)
+
+
+def _completed(path: Path) -> bool:
+    from cosim.results import RunFile, RunFileError, layout
+
+    try:
+        with RunFile(path) as run:
+            return run.status == layout.STATUS_COMPLETED
+    except (RunFileError, OSError, KeyError):  # not written, or cut by the interrupt
+        return False
+
+
+def _interrupted(files: list[Path], out: Path) -> None:
+    """Say which runs an interrupted study completed and how to report them."""
+    done = [p for p in files if _completed(p)]
+    if done:
+        log.warning("study interrupted; completed runs: %s. Their figures and report: "
+                    "cosim report %s -o %s", ", ".join(p.name for p in done),
+                    " ".join(str(p) for p in done), out)
+    else:
+        log.warning("study interrupted before any run completed")
+
+
 def single_threaded_blas() -> None:
     """Limit BLAS and OpenMP to one thread in this process (a study worker): with one run per
     core, their own thread pools oversubscribe the cores and make the small dense products
@@ -111,6 +193,29 @@ def single_threaded_blas() -> None:
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
+
+
+def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
+                 base: Path | None, workers: int) -> list[tuple[Path, str]]:
+    """The runs in ``workers`` processes; (run file, error) of those that failed. A Ctrl-C
+    stops the running runs and drops the others (:func:`_stop_workers`)."""
+    failures = []
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker)
+    futures = []
+    try:
+        futures = [pool.submit(_run_in_worker, scenario, run, path, base)
+                   for run, path in zip(runs, files, strict=True)]
+        for path, future in zip(files, futures, strict=True):
+            try:
+                future.result()
+            except Exception as exc:
+                log.error("study run %s failed: %s", path.name, exc)
+                failures.append((path, f"{type(exc).__name__}: {exc}"))
+    except KeyboardInterrupt:  # here, or a worker's run ended by it
+        _stop_workers(pool, futures)
+        raise
+    pool.shutdown(wait=True)
+    return failures
 
 
 def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | None = None,
@@ -142,24 +247,20 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
     files = [out / "runs" / r.file_name for r in runs]
     base = Path(base_dir) if base_dir is not None else None
     failures: list[tuple[Path, str]] = []
-    if workers <= 1:
-        for run, path in zip(runs, files, strict=True):
-            log.info("study run %s", path.name)
-            try:
-                _run_one(scenario, run, path, base, progress)
-            except Exception as exc:  # the other runs still go; the failure is reported
-                log.error("study run %s failed: %s", path.name, exc)
-                failures.append((path, f"{type(exc).__name__}: {exc}"))
-    else:
-        with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded_blas) as pool:
-            futures = [pool.submit(_run_one, scenario, run, path, base, False)
-                       for run, path in zip(runs, files, strict=True)]
-            for path, future in zip(files, futures, strict=True):
+    try:
+        if workers <= 1:
+            for run, path in zip(runs, files, strict=True):
+                log.info("study run %s", path.name)
                 try:
-                    future.result()
-                except Exception as exc:
+                    _run_one(scenario, run, path, base, progress)
+                except Exception as exc:  # the other runs still go; the failure is reported
                     log.error("study run %s failed: %s", path.name, exc)
                     failures.append((path, f"{type(exc).__name__}: {exc}"))
+        else:
+            failures = _run_in_pool(scenario, runs, files, base, workers)
+    except KeyboardInterrupt:
+        _interrupted(files, out)
+        raise
     failed = {p for p, _ in failures}
     done = [p for p in files if p not in failed]
     from cosim.results.report import write_report  # matplotlib, slow to import: here

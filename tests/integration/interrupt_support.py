@@ -30,10 +30,12 @@ def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
 
 
 def interrupted_cosim(args: Sequence[str], ready: Callable[[], bool], settle_s: float = 0.0,
-                      timeout_s: float = 60.0) -> tuple[int, str]:
+                      timeout_s: float = 60.0, to_group: bool = True) -> tuple[int, str]:
     """Run ``python -m cosim ARGS``, send Ctrl-C once ``ready()`` holds (and ``settle_s``
     [s] more have passed), and return its exit status and standard error. The process group
-    is killed if the command outlives ``timeout_s`` [s] after the interrupt."""
+    is killed if the command outlives ``timeout_s`` [s] after the interrupt. SIGINT goes to
+    the whole process group, as a terminal sends it, or with ``to_group=False`` to the
+    command's own process only (as ``kill -INT PID`` or ``timeout -s INT`` send it)."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "cosim", *args], stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, start_new_session=True,
@@ -43,7 +45,7 @@ def interrupted_cosim(args: Sequence[str], ready: Callable[[], bool], settle_s: 
         if not wait_for(lambda: ready() or proc.poll() is not None, timeout_s):
             raise AssertionError(f"cosim {args[0]} not ready after {timeout_s} s")
         time.sleep(settle_s)
-        os.killpg(proc.pid, signal.SIGINT)
+        (os.killpg if to_group else os.kill)(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=timeout_s)
     finally:
         if proc.poll() is None:

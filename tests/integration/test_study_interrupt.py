@@ -36,3 +36,38 @@ def test_ctrl_c_stops_a_run_between_steps_and_leaves_a_readable_file(tmp_path, s
         assert 0 < steps < 2741  # stopped in the middle of the crossing (2741 steps)
         if "retries" in run["events"]:
             assert run["events/retries"].shape[0] == 0  # no step rejected on the way
+
+
+def _statuses(folder):
+    out = {}
+    for path in sorted(folder.glob("*.h5")):
+        with h5py.File(path, "r") as run:
+            out[path.name] = (run.attrs["status"], str(run.attrs.get("error", "")))
+    return out
+
+
+@pytest.mark.parametrize("to", ["group", "main"])
+def test_ctrl_c_stops_a_parallel_study_and_starts_no_further_run(tmp_path, to):
+    """``cosim study --workers 2``: Ctrl-C (to the whole process group, as a terminal sends
+    it, or to the main process only, as ``timeout -s INT`` does) stops the running runs
+    before their next step and starts none of the others; each run file left is completed
+    or failed naming the interrupt, and the completed runs are named with the command that
+    reports them. Before, the study ran every queued run to its end after the interrupt
+    (the workers never heard of it), and could hang for good on the pool's queue lock."""
+    runs = tmp_path / "runs"
+
+    def started() -> bool:
+        return any((samples_written(p) or 0) > 0 for p in runs.glob("*.h5"))
+
+    returncode, stderr = interrupted_cosim(
+        ["study", str(PAPER), "--workers", "2", "--out", str(tmp_path), "--no-progress",
+         "--set", "solver.duration_s=6"], ready=started, to_group=to == "group")
+    assert returncode == 130, stderr
+    assert "study interrupted" in stderr and "cosim study: interrupted" in stderr
+    statuses = _statuses(runs)
+    assert 0 < len(statuses) < 6, statuses  # six runs in the study
+    for name, (status, error) in statuses.items():
+        assert status == "completed" or (status == "failed" and "Ctrl-C" in error), name
+    completed = [n for n, (status, _) in statuses.items() if status == "completed"]
+    assert all(name in stderr for name in completed)
+    assert not (tmp_path / "report.html").exists()

@@ -39,6 +39,10 @@ def _open(path: Path) -> h5py.File:
     try:
         return h5py.File(path, "r", locking=False)
     except OSError as plain_error:
+        if "truncated file" in str(plain_error):  # shorter than HDF5 wrote it: the SWMR
+            # reader would open it and then retry its reads for good
+            raise RunFileError(path, f"is truncated ({plain_error}): a partial copy or a "
+                               "full disk; the samples cannot be read") from None
         try:
             return h5py.File(path, "r", swmr=True, locking=False)
         except OSError:

@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-from cosim.results import RunFile, RunFileError, RunMetadata, RunWriter, layout
+from cosim.results import RunFile, RunFileError, RunMetadata, RunWriter, layout, samples_written
 from cosim.results.metadata import SOFTWARE
 from cosim.results.writer import previous_run_path
 
@@ -318,6 +318,22 @@ def test_a_completed_run_is_kept_until_its_replacement_completes(tmp_path, caplo
     assert not kept.exists()
     with RunFile(path) as run:
         assert run.time.size == 4
+
+
+def test_a_truncated_run_file_is_a_clear_error_at_once(tmp_path):
+    """A run file cut short (a partial copy, a full disk) is refused when opened, naming the
+    truncation. It had opened as a SWMR reader, whose reads of /time then retried for good
+    (``cosim plot`` hung) or raised HDF5's RuntimeError (``cosim summary``)."""
+    import time
+
+    whole = _write(tmp_path / "run.h5", n_steps=3000)
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    started = time.monotonic()
+    with pytest.raises(RunFileError, match=r"is truncated.*partial copy or a full disk"):
+        RunFile(cut)
+    assert time.monotonic() - started < 10
+    assert samples_written(cut) is None
 
 
 def test_reader_refuses_unknown_layout_version(tmp_path):

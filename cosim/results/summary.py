@@ -174,6 +174,10 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
         entry = summary[key]
         if entry:
             notes = [_limit_note(entry, "limit")]
+            if key == "derailment" and entry["max"] == 0.0:
+                # a vehicle without lateral dynamics (the vertical-plane FMU): not a pass
+                notes = ["no lateral wheel force in the whole run (a vehicle model without "
+                         "lateral dynamics), so this is no derailment assessment"]
             ceiling = summary.get("qp_ceiling")
             if key == "derailment" and ceiling is not None:
                 # without a flange the lateral force is creep-limited (NOTES.md, Q/P)

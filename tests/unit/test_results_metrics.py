@@ -377,6 +377,13 @@ def test_the_summary_says_what_its_safety_figures_cannot_show():
     assert "spectral peak – (no earthquake)" in below["bridge midpoint vertical peak"]
     unknown = dict(summary_rows(_summary(qp_ceiling=None, contact=None)))
     assert unknown["max Q/P"].endswith("limit 0.8, not exceeded)")
+    # a vehicle without lateral forces (the vertical-plane FMU) had read as a pass
+    flat = dict(summary_rows(_summary(derailment={**_summary()["derailment"], "max": 0.0},
+                                      qp_ceiling=None, contact=None)))
+    assert flat["max Q/P"].endswith("(vehicle_01, wheel 8, τ = 6.000 s; no lateral wheel force "
+                                    "in the whole run (a vehicle model without lateral "
+                                    "dynamics), so this is no derailment assessment)")
+    assert "not exceeded" not in flat["max Q/P"]
 
 
 def test_the_q_p_ceiling_comes_from_the_scenario_of_the_run(tmp_path):

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -77,6 +78,13 @@ def _tolerate_unencodable_output() -> None:
             reconfigure(errors="replace")
 
 
+def _drop_standard_output() -> None:
+    """Point standard output at the null device, so that the interpreter's last flush
+    does not fail on the closed pipe again (the recipe of Python's ``signal`` docs)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cosim`` console script; returns the exit status."""
     _tolerate_unencodable_output()
@@ -88,7 +96,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        sys.stdout.flush()  # here, where a closed pipe is still ours to handle
+        return status
+    except BrokenPipeError:  # `cosim summary X.h5 | head`: the reader has what it wanted
+        _drop_standard_output()
+        return 141  # 128 + SIGPIPE, as a shell reports a command a closed pipe ended
     except CosimError as exc:
         print(f"cosim {args.command}: error: {exc}", file=sys.stderr)
         return 2

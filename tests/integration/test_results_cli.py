@@ -128,3 +128,19 @@ def test_a_file_that_is_not_a_run_file_is_refused_with_a_message(tmp_path, capsy
         f["x"] = 1
     assert main(["summary", str(other)]) == 2
     assert "not a cosim run file" in capsys.readouterr().err
+
+
+def test_a_reader_closing_the_pipe_ends_the_command_quietly():
+    """``cosim ... | head``: the reader closes the pipe after a few bytes; the command ends
+    with status 141 (128 + SIGPIPE) and no traceback (it had ended in BrokenPipeError).
+    ``modes -n 300 --json`` writes about 140 kB, more than a pipe holds."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", "modes", "-n", "300", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.read(10)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141, err
+    assert "Traceback" not in err and "BrokenPipeError" not in err

@@ -27,6 +27,11 @@ from cosim.results.events import (
 from cosim.results.metrics_store import read_metrics
 
 
+#: The ``format`` attribute of the results files of ``cosim simulate``
+#: (:data:`cosim.master.hdf5_recorder.FORMAT`)
+_SIMULATE_FORMAT = "cosim-master"
+
+
 def _open(path: Path) -> h5py.File:
     """Open a run file for reading: plainly, else (a file a writer holds, or killed, in SWMR
     mode) as a SWMR reader. Without HDF5's file locking, as the writer opens it: HDF5 refuses
@@ -81,6 +86,11 @@ class RunFile:
         fmt = attrs.get("format")
         if isinstance(fmt, bytes):
             fmt = fmt.decode("utf-8", "replace")
+        if fmt == _SIMULATE_FORMAT:
+            raise RunFileError(self.path, "is a results file of `cosim simulate` (a column "
+                               "per FMU variable), not a run of a scenario: read it with "
+                               "cosim.master.hdf5_recorder.read_results(path), or have "
+                               "`cosim simulate -o OUT.csv` write CSV")
         if fmt != layout.FORMAT:
             raise RunFileError(self.path, f"not a cosim run file (root attribute format = {fmt!r})")
         version = attrs.get("layout_version")

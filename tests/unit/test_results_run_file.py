@@ -245,6 +245,13 @@ def test_reader_refuses_files_that_are_not_run_files(tmp_path):
         f["x"] = [1, 2]
     with pytest.raises(RunFileError, match="not a cosim run file"):
         RunFile(plain)
+    from cosim.master.hdf5_recorder import FORMAT as SIMULATE_FORMAT
+
+    simulated = tmp_path / "simulated.h5"
+    with h5py.File(simulated, "w") as f:  # the format attribute `cosim simulate` writes
+        f.attrs["format"] = SIMULATE_FORMAT
+    with pytest.raises(RunFileError, match=r"results file of `cosim simulate`.*read_results"):
+        RunFile(simulated)
     text = tmp_path / "notes.h5"
     text.write_text("not hdf5")
     with pytest.raises(RunFileError, match="not an HDF5 file"):

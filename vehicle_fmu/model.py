@@ -82,14 +82,15 @@ def _log_contact_loss(t: float, newly: NDArray) -> None:
 class VehicleStepError(RuntimeError):
     """The Newton iteration of a step (or of the equilibrium) did not converge."""
 
-    def __init__(self, t: float, quantity: str, value: float) -> None:
-        self.t, self.quantity, self.value = t, quantity, value
-        super().__init__(f"vehicle step to t = {t:.6g} s did not converge: {quantity} {value:.3e}")
+    def __init__(self, t: float, quantity: str, value: float, hint: str = "") -> None:
+        self.t, self.quantity, self.value, self.hint = t, quantity, value, hint
+        super().__init__(f"vehicle step to t = {t:.6g} s did not converge: {quantity} "
+                         f"{value:.3e}" + (f" ({hint})" if hint else ""))
 
     def __reduce__(self) -> tuple:
         # rebuilt from its own arguments (the default passes the message to __init__), so
         # that it crosses process boundaries
-        return type(self), (self.t, self.quantity, self.value)
+        return type(self), (self.t, self.quantity, self.value, self.hint)
 
 
 @dataclass(frozen=True)
@@ -512,12 +513,27 @@ class VehicleModel:
             if np.max(np.abs(step)) < tol and change < 1e-7 * weight:
                 break
         else:
-            raise VehicleStepError(t, "equilibrium increment", float(np.max(np.abs(step))))
+            raise VehicleStepError(t, "equilibrium increment", float(np.max(np.abs(step))),
+                                   self._curving_hint(t))
         q = red @ ind
         if self.contact == "hertz":
             q = self._hertz_equilibrium(q, normal, geo, rail, tol, max_iter)
         state = self.initial_state(q, zero_qd, normal)
         return VehicleState(**{**state.__dict__, "t": float(t), "t0": float(t)})
+
+    def _curving_hint(self, t: float) -> str:
+        """Why a curving equilibrium may not exist: the uncompensated lateral acceleration
+        a = v²κ·cos θ − g·sin θ (cant θ) against what friction holds, μ·g, in this model
+        without a flange (creep forces alone carry the lateral load)."""
+        s = self.body_arc_lengths(t)[0]
+        kappa, cant = float(self.track.curvature(s)), float(self.track.cant(s))
+        lateral = abs(self.speed**2 * kappa * np.cos(cant) - self.gravity * np.sin(cant))
+        held = self.friction * self.gravity
+        if lateral < 0.5 * held:
+            return ""
+        return (f"the uncompensated lateral acceleration at {self.speed * 3.6:.4g} km/h is "
+                f"{lateral:.3g} m/s², against μ·g = {held:.3g} m/s² that the creep forces "
+                "can hold without a flange: lower the speed or raise the friction")
 
     def _hertz_equilibrium(self, q: NDArray, normal: NDArray, geo: _Geometry,
                            rail: RailKinematics, tol: float, max_iter: int) -> NDArray:

@@ -182,3 +182,18 @@ def test_wheelset_load_transfer_is_the_body_share_less_the_rail_level_couple(par
     assert np.all(body_share > 0)
     np.testing.assert_allclose(body_share, body_share.mean(), rtol=0.15)
     assert delta_p.max() > 10 * delta_p.min()  # without the couple: no common share
+
+
+def test_a_curving_equilibrium_friction_cannot_hold_names_the_reason(params, curve):
+    """At 250 km/h on the paper's curve the uncompensated lateral acceleration,
+    v²/R·cos θ − g·sin θ = 69.44²/750·cos 0.105 − 9.81·sin 0.105 = 5.39 m/s², exceeds the
+    μ·g = 2.94 m/s² (μ = 0.3) that the creep forces can hold without a flange: the failed
+    equilibrium says so (it had given only the Newton increment)."""
+    from vehicle_fmu.model import VehicleStepError
+
+    speed = 250 / 3.6
+    expected = speed**2 / RADIUS * np.cos(CANT) - 9.81 * np.sin(CANT)
+    with pytest.raises(VehicleStepError) as failed:
+        VehicleModel(params, curve, speed, 500.0).equilibrium_state()
+    assert f"is {expected:.3g} m/s², against μ·g = 2.94 m/s²" in str(failed.value)
+    assert "lower the speed or raise the friction" in str(failed.value)

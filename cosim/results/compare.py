@@ -151,7 +151,7 @@ def format_comparison(result: dict) -> str:
     else:
         lines.append(f"same time grid ({grid['samples']} samples)")
     lines.append(
-        f"{'signal [column]':<28} {'max |diff|':>12} {'unit':<6} {'rel. peak':>10} {'at t [s]':>10}"
+        f"{'signal [column]':<28} {'max |diff|':>12} {'unit':<6} {'rel. peak':>10} {'at τ [s]':>10}"
     )
     for key, entry in result["signals"].items():
         rel = entry["relative_to_peak"]

@@ -17,6 +17,7 @@ Arc lengths s are measured along that track from the bridge start (negative befo
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -27,6 +28,11 @@ from cosim.study.bridge_data import bridge_parameters
 from vehicle_fmu.layout import vehicle_layout
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.track import Alignment, TrackLine
+
+log = logging.getLogger(__name__)
+
+#: (duration, exit time) pairs already warned of as longer than the crossing
+_LONGER_THAN_THE_CROSSING: set[tuple[float, float]] = set()
 
 LINE_MARGIN_M = 20.0
 """Extra line length [m] before the last vehicle's rear end and after the train's front."""
@@ -202,6 +208,11 @@ def plan_run(scenario: Scenario, case: str | None = None,
         n_steps = min(math.ceil((entry + duration) / h - 1e-9), whole)
     else:
         n_steps = whole
+        if duration is not None and (duration, exit_) not in _LONGER_THAN_THE_CROSSING:
+            _LONGER_THAN_THE_CROSSING.add((duration, exit_))  # once, not once per study run
+            log.warning("solver.duration_s = %g s reaches past the crossing: the run ends "
+                        "when the last wheel leaves the bridge, at τ = %.3f s", duration,
+                        whole * h - entry)
     n_steps = max(1, n_steps)
     train_length = (train.vehicles - 1) * train.spacing_m + vehicle.vehicle_length
     approach_sigma = (approach - first + train_length) / scale + LINE_MARGIN_M

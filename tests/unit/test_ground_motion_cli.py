@@ -53,6 +53,7 @@ def test_table_and_plot_of_a_written_file(tmp_path, capsys):
     assert row[2] == str(n) and row[4] == "0.1000" and row[8] == "2.00"
     assert "SYNTHETIC" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"figure {png}" in out  # where the figure went
 
 
 def test_an_all_zero_component_is_a_named_error_not_a_traceback(tmp_path, capsys):

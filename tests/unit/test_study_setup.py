@@ -116,6 +116,20 @@ def test_a_cut_just_short_of_the_exit_stops_on_the_whole_passage_last_step(paper
     assert cut.stop_time_s < cut.exit_time_s
 
 
+def test_a_duration_past_the_crossing_is_named_once(paper, caplog):
+    """A duration longer than the crossing ends the run with the last wheel on the bridge,
+    as without one; the log says so, once for the same plan (a study plans it six times).
+    It had ended silently earlier than asked."""
+    whole = plan_run(paper.with_overrides({"solver.step_s": 0.005}))
+    long = paper.with_overrides({"solver.step_s": 0.005, "solver.duration_s": 31.5})
+    with caplog.at_level("WARNING", logger="cosim.study.setup"):
+        assert plan_run(long).n_steps == plan_run(long).n_steps == whole.n_steps == 2741
+    warned = [r.getMessage() for r in caplog.records if "reaches past" in r.getMessage()]
+    tau = 2741 * 0.005 - whole.entry_time_s
+    assert warned == [f"solver.duration_s = 31.5 s reaches past the crossing: the run ends "
+                      f"when the last wheel leaves the bridge, at τ = {tau:.3f} s"]
+
+
 def test_window_end_stored_in_the_run_file_is_the_window_run(paper):
     """``window_end_s`` of the run file: 3.0 s for examples/quick.toml (duration_s = 3, its
     last sample at τ = 3.0 s), not the 7.556 s the two vehicles would take to leave; the

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -61,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         print(_table(rows))
     if args.plot:
         _plot(rows, args.plot)
+        print(f"figure {args.plot}", file=sys.stderr if args.json else sys.stdout)
     return 0
 
 

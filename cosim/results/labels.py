@@ -52,13 +52,26 @@ def run_label(run: RunFile, with_start: bool = False, with_case: bool = True) ->
 
 
 def legend_labels(runs: list[RunFile]) -> list[str]:
-    """Distinct, short legend labels: the case, the start time only where needed."""
+    """Distinct, short legend labels: the case, the start time only where needed, the file
+    name where runs would still share a label (two runs of one case and start), and the
+    status of a run that did not complete (``[failed at τ = 5.17 s]``)."""
     cases = {r.case for r in runs}
     several_per_case = len(cases) < len(runs)
-    return [
+    labels = [
         run_label(r, with_start=several_per_case, with_case=len(cases) > 1 or not several_per_case)
         for r in runs
     ]
+    shared = {label for label in labels if labels.count(label) > 1}
+    out = []
+    for run, label in zip(runs, labels, strict=True):
+        if label in shared:
+            label = f"{label} ({run.path.stem})"
+        if run.status != "completed":
+            end = run_end_s(run)
+            label += (f" [{run.status}" + (f" at τ = {end:.2f} s]" if end is not None
+                                           else ", no samples]"))
+        out.append(label)
+    return out
 
 
 def has_earthquake(case: str | None, earthquake_start_s: float | None,

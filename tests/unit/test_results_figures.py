@@ -276,6 +276,23 @@ def test_a_run_has_one_style_in_figs_4_5_and_6(opened, drawn, tmp_path):
     assert len({*others, coupled_style, train_style}) == 4
 
 
+def test_legend_labels_tell_runs_of_one_case_and_start_apart(files, tmp_path):
+    """Two runs of the same case and start are told apart by their file names, and a run
+    that did not complete says so with its last instant; they had both read "earthquake at
+    τ = 0.00 s", the failed one unmarked."""
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(files["eq054"].read_bytes())
+    with h5py.File(cut, "r+") as f:
+        f.attrs["status"] = "failed"
+    with RunFile(files["eq054"]) as a, RunFile(cut) as b, RunFile(files["coupled"]) as c:
+        labels = legend_labels([a, b, c])
+        end = b.time[-1]
+    assert labels[0] == "earthquake at τ = 0.54 s (eq054)"
+    assert labels[1] == f"earthquake at τ = 0.54 s (cut) [failed at τ = {end:.2f} s]"
+    assert labels[2] == "earthquake at τ = 0.00 s"
+    assert len(set(labels)) == 3
+
+
 def test_summary_gives_no_spectral_peak_without_earthquake(opened):
     """Case (i): no spectral peak (the first bin above the search limit), as fig. 4 draws no
     spectrum for it; a run under the earthquake keeps its peak in Hz."""

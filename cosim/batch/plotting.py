@@ -3,7 +3,12 @@
 One PNG per (metric, parameter) pair, named ``<metric>__vs__<parameter>.png``. With more
 than one swept parameter, the completed cases are drawn as one line per combination of the
 other parameters' values, so a product sweep shows a family of curves. Failed and pending
-cases are left out; a metric or parameter that is not numeric is skipped.
+cases are left out, and the title counts them; a metric or parameter that is not numeric is
+skipped, and so are the bookkeeping entries of the run metrics (where a peak was found:
+sample index, column, wheel, wheelset; its limit, drawn as a dashed line in the peak's
+figure instead) and the signed copy of a peak drawn as its magnitude. Axis labels carry
+the unit the key's name gives (``_m``, ``_s``, ``_hz``, ``_mps2``, ``_kmh``; car-body
+accelerations in m/s²).
 """
 
 from __future__ import annotations
@@ -21,6 +26,51 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 
 def _numeric(column: np.ndarray) -> bool:
     return column.dtype.kind in "fiub"
+
+
+#: Last name parts of run-metric entries that say where or against what a peak was found
+_BOOKKEEPING = frozenset({"index", "column", "wheel", "wheelset", "change_wheelset", "limit",
+                          "limit_mps2", "metrics_version"})
+
+#: A signed peak and the magnitude drawn in its place
+_SIGNED = {"value": "abs", "value_m": ("peak_m", "max_abs_m")}
+
+#: Units by the end of a key's name
+_SUFFIX_UNITS = (("_mps2", "m/s²"), ("_m_s", "m·s"), ("_kmh", "km/h"), ("_mps", "m/s"),
+                 ("_hz", "Hz"), ("_m", "m"), ("_s", "s"))
+
+
+def _drawn(metric: str, metrics: dict) -> bool:
+    """Whether a figure of ``metric`` says something: not bookkeeping, not the signed copy
+    of a magnitude that is drawn."""
+    group, _, name = metric.rpartition(".")
+    if name in _BOOKKEEPING:
+        return False
+    twins = _SIGNED.get(name, ())
+    twins = (twins,) if isinstance(twins, str) else twins
+    return not any(f"{group}.{twin}" in metrics for twin in twins)
+
+
+def axis_label(key: str) -> str:
+    """``key [unit]``, with the unit its name gives, or the key alone."""
+    name = key.rpartition(".")[2]
+    if key.startswith("carbody_") and name in ("abs", "value"):
+        return f"{key} [m/s²]"
+    unit = next((u for suffix, u in _SUFFIX_UNITS if name.endswith(suffix)), None)
+    return f"{key} [{unit}]" if unit else key
+
+
+def _limit(table: SummaryTable, metric: str) -> float | None:
+    """The limit the run metrics give with a peak (the same in every completed case)."""
+    group = metric.rpartition(".")[0]
+    done = np.array(table.status) == COMPLETED
+    for name in ("limit", "limit_mps2"):
+        column = table.metrics.get(f"{group}.{name}")
+        if column is not None and _numeric(column) and done.any():
+            values = np.unique(column[done].astype(float))
+            if len(values) == 1 and np.isfinite(values[0]):
+                return float(values[0])
+    return None
 
 
 def _label(table: SummaryTable, key: str, i: int) -> str:
@@ -74,20 +124,26 @@ def plot_summary(summary_path: str | Path, out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
+    left_out = int(np.sum(np.array(table.status) != COMPLETED))
+    note = f" ({left_out} of {len(table.status)} cases not completed, left out)" if left_out else ""
     for metric, values in table.metrics.items():
-        if not _numeric(values):
+        if not _numeric(values) or not _drawn(metric, table.metrics):
             continue
+        limit = _limit(table, metric)
         for x_key, x in table.parameters.items():
             if not _numeric(x):
                 continue
             fig, ax = plt.subplots(figsize=(6.0, 4.0), layout="constrained")
             for label, (xs, ys) in summary_curves(table, metric, x_key).items():
                 ax.plot(xs, ys, marker="o", label=label or None)
-            ax.set_xlabel(x_key)
-            ax.set_ylabel(metric)
-            ax.set_title(f"{table.name}: {metric}")
+            if limit is not None:
+                ax.axhline(limit, color="tab:red", linestyle="--", linewidth=1.0,
+                           label=f"limit {limit:g}")
+            ax.set_xlabel(axis_label(x_key))
+            ax.set_ylabel(axis_label(metric))
+            ax.set_title(f"{table.name}: {metric}{note}", fontsize="medium")
             ax.grid(True, alpha=0.3)
-            if len(table.parameters) > 1:
+            if len(table.parameters) > 1 or limit is not None:
                 ax.legend(fontsize="small")
             path = out / f"{_UNSAFE.sub('_', metric)}__vs__{_UNSAFE.sub('_', x_key)}.png"
             fig.savefig(path, dpi=100)

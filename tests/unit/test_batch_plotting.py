@@ -69,3 +69,39 @@ def test_summary_metrics_reads_the_peaks_of_a_run_file(tmp_path):
     assert metrics["status"] == "completed"
     assert metrics["bridge"]["vertical"]["peak_m"] > 0
     assert "vehicles" not in metrics
+
+
+def test_peak_figures_draw_magnitudes_with_units_and_limits(tmp_path, monkeypatch):
+    """Of the run metrics' entries of a peak, only the magnitude is drawn (the signed copy
+    and where the peak was, sample index, column, wheel, are not: they had made 47 figures of
+    a small sweep, a third of them meaningless), with the unit of its name on the axis and
+    its limit as a dashed line; the title counts the cases left out."""
+    import matplotlib.pyplot as plt
+
+    from cosim.batch.plotting import axis_label
+
+    records = []
+    for speed, status in ((100.0, COMPLETED), (140.0, COMPLETED), (260.0, FAILED)):
+        metrics = ({"carbody_vertical.abs": speed / 80, "carbody_vertical.value": -speed / 80,
+                    "carbody_vertical.index": 3.0, "carbody_vertical.column": 0.0,
+                    "carbody_vertical.limit_mps2": 2.0, "derailment.max": speed / 500,
+                    "derailment.wheel": 8.0, "derailment.limit": 0.8,
+                    "bridge.vertical.peak_m": 0.01, "bridge.vertical.value_m": -0.01}
+                   if status == COMPLETED else {})  # flat, as the case runner stores them
+        records.append(CaseRecord(f"c{speed:g}", {KEYS[0]: speed}, status, metrics=metrics))
+    summary = write_summary(tmp_path, records, KEYS[:1], {"sweep": "s"})[1]
+    drawn = {}
+    monkeypatch.setattr(plt.Figure, "savefig",
+                        lambda fig, path, **kw: drawn.__setitem__(path.name, fig.axes[0]))
+    plot_summary(summary, tmp_path / "fig")
+    assert sorted(drawn) == [f"{m}__vs__train.speed_kmh.png" for m in (
+        "bridge.vertical.peak_m", "carbody_vertical.abs", "derailment.max")]
+    ax = drawn["carbody_vertical.abs__vs__train.speed_kmh.png"]
+    assert ax.get_ylabel() == "carbody_vertical.abs [m/s²]"
+    assert ax.get_xlabel() == "train.speed_kmh [km/h]"
+    (limit,) = [line for line in ax.lines if line.get_label() == "limit 2"]
+    assert set(limit.get_ydata()) == {2.0}
+    assert "1 of 3 cases not completed, left out" in ax.get_title()
+    assert axis_label("bridge.vertical.spectral_peak_amplitude_m_s") == (
+        "bridge.vertical.spectral_peak_amplitude_m_s [m·s]")
+    assert axis_label("derailment.max") == "derailment.max"

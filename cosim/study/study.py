@@ -165,6 +165,29 @@ def _stop_workers(pool: ProcessPoolExecutor, futures: list) -> None:
     pool.shutdown(wait=True)
 
 
+def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) -> bool:
+    """Whether ``path`` holds this run completed: same scenario tables (after the run's
+    overrides), case and solver, written by this version of cosim."""
+    import tomllib
+
+    import cosim
+    from cosim.results import RunFile, RunFileError, layout
+    from cosim.scenario.config import to_dict
+    from cosim.scenario.toml_writer import dumps_tables
+    from cosim.study.run import anchored_vehicle_file
+
+    sc = scenario.with_overrides(dict(run.overrides)) if run.overrides else scenario
+    expected = tomllib.loads(dumps_tables(to_dict(anchored_vehicle_file(sc, base))))
+    try:
+        with RunFile(path) as done:
+            return (done.status == layout.STATUS_COMPLETED and done.case == run.case
+                    and done.attr("solver") == sc.solver.kind
+                    and done.attr("version_cosim") == cosim.__version__
+                    and done.scenario() == expected)
+    except (RunFileError, OSError, KeyError):
+        return False
+
+
 def _completed(path: Path) -> bool:
     from cosim.results import RunFile, RunFileError, layout
 
@@ -180,8 +203,8 @@ def _interrupted(files: list[Path], out: Path) -> None:
     done = [p for p in files if _completed(p)]
     if done:
         log.warning("study interrupted; completed runs: %s. Their figures and report: "
-                    "cosim report %s -o %s", ", ".join(p.name for p in done),
-                    " ".join(str(p) for p in done), out)
+                    "cosim report %s -o %s; or go on with the same command and --resume",
+                    ", ".join(p.name for p in done), " ".join(str(p) for p in done), out)
     else:
         log.warning("study interrupted before any run completed")
 
@@ -220,7 +243,7 @@ def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
 
 def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | None = None,
               workers: int = 1, starts_s: tuple[float, ...] = TIMING_STARTS_S,
-              progress: bool = False) -> StudyOutcome:
+              progress: bool = False, resume: bool = False) -> StudyOutcome:
     """Run the study of ``scenario`` into ``out_dir`` and write its figures and report.
 
     Parameters
@@ -237,19 +260,30 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
         Earthquake start times of the timing study [s].
     progress
         Progress bars (only with ``workers == 1``).
+    resume
+        Keep a run file that holds its run completed, of the same scenario tables, case,
+        solver and cosim version (an interrupted study goes on where it stopped); the
+        others are run again.
     """
     out = Path(out_dir)
     if scenario.train.vehicle_fmu is not None:  # refused before any run: nothing written
         from cosim.study.fmus import third_party_vehicle
 
         third_party_vehicle(scenario.train, base_dir)
-    runs = study_runs(scenario, tuple(starts_s))
-    files = [out / "runs" / r.file_name for r in runs]
+    all_runs = study_runs(scenario, tuple(starts_s))
+    files = [out / "runs" / r.file_name for r in all_runs]
     base = Path(base_dir) if base_dir is not None else None
+    runs, to_run = all_runs, files
+    if resume:
+        kept = [_reusable(p, scenario, r, base) for r, p in zip(all_runs, files, strict=True)]
+        for path in (p for p, k in zip(files, kept, strict=True) if k):
+            log.warning("study run %s: completed earlier with this scenario, kept", path.name)
+        runs = [r for r, k in zip(all_runs, kept, strict=True) if not k]
+        to_run = [p for p, k in zip(files, kept, strict=True) if not k]
     failures: list[tuple[Path, str]] = []
     try:
         if workers <= 1:
-            for run, path in zip(runs, files, strict=True):
+            for run, path in zip(runs, to_run, strict=True):
                 log.info("study run %s", path.name)
                 try:
                     _run_one(scenario, run, path, base, progress)
@@ -257,7 +291,7 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
                     log.error("study run %s failed: %s", path.name, exc)
                     failures.append((path, f"{type(exc).__name__}: {exc}"))
         else:
-            failures = _run_in_pool(scenario, runs, files, base, workers)
+            failures = _run_in_pool(scenario, runs, to_run, base, workers)
     except KeyboardInterrupt:
         _interrupted(files, out)
         raise

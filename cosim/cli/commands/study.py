@@ -33,6 +33,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--starts", type=float, nargs="+", default=list(TIMING_STARTS_S),
                         metavar="S", help="earthquake start times of the timing study [s]")
     add_override_arguments(parser)
+    parser.add_argument("--resume", action="store_true",
+                        help="keep the runs completed earlier in --out with the same scenario, "
+                             "case, solver and cosim version; run the others")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help="progress bars (default: when standard error is a terminal)")
 
@@ -46,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     started = time.perf_counter()
     outcome = run_study(scenario, out, base_dir=args.scenario.resolve().parent,
-                        workers=args.workers, starts_s=tuple(args.starts), progress=progress)
+                        workers=args.workers, starts_s=tuple(args.starts), progress=progress,
+                        resume=args.resume)
     for path in outcome.completed:
         print(f"run file  {path}")
     for path, error in outcome.failures:

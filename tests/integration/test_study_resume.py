@@ -1,0 +1,50 @@
+"""``cosim study --resume``: the runs completed earlier with the same scenario are kept, the
+others run again."""
+
+from __future__ import annotations
+
+import h5py
+import pytest
+
+from cosim.paths import REPO_ROOT
+from cosim.scenario import load_scenario
+from cosim.study import study
+
+QUICK = REPO_ROOT / "examples" / "quick.toml"
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """The runs a study starts, by file name (each still run)."""
+    started: list[str] = []
+    real = study._run_one
+
+    def run_one(scenario, run, path, base, progress):
+        started.append(path.name)
+        return real(scenario, run, path, base, progress)
+
+    monkeypatch.setattr(study, "_run_one", run_one)
+    return started
+
+
+def test_resume_keeps_the_completed_runs_of_the_same_scenario(tmp_path, counted):
+    """A study, then again with resume: nothing runs and the files are untouched; a run file
+    marked failed runs again alone; another scenario (friction 0.4) runs everything."""
+    sc = load_scenario(QUICK).with_overrides({"solver.duration_s": 0.2})
+    out = tmp_path / "study"
+    first = study.run_study(sc, out, starts_s=(0.1,))
+    assert len(first.completed) == 4 and not first.failures and len(counted) == 4
+    stamps = {p: p.stat().st_mtime_ns for p in first.run_files}
+    counted.clear()
+    again = study.run_study(sc, out, starts_s=(0.1,), resume=True)
+    assert counted == [] and again.report is not None
+    assert {p: p.stat().st_mtime_ns for p in again.run_files} == stamps
+    failed = first.run_files[1]
+    with h5py.File(failed, "r+") as f:
+        f.attrs["status"] = "failed"
+    study.run_study(sc, out, starts_s=(0.1,), resume=True)
+    assert counted == [failed.name]
+    counted.clear()
+    study.run_study(sc.with_overrides({"train.friction": 0.4}), out, starts_s=(0.1,),
+                    resume=True)
+    assert sorted(counted) == sorted(p.name for p in first.run_files)

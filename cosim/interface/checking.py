@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -143,6 +143,22 @@ def _capability_problems(model_description: ModelDescription, require_rollback: 
     return problems
 
 
+#: Names of the variables that only one of the two interfaces has (``ground.*`` both have)
+_OWN_PREFIXES = ("wheel[", "contact[")
+
+
+def _none_declared(count: int, first: str, by_name: Mapping, expected) -> str:
+    """The problem of an FMU that declares none of the interface's variables, with a guess
+    at the interface it does follow."""
+    wanted = "vehicle" if any(v.name.startswith("wheel[") for v in expected) else "bridge"
+    other, prefix = ("bridge", "contact[") if wanted == "vehicle" else ("vehicle", "wheel[")
+    guess = (f"; it declares {prefix}…] variables: a {other} FMU?"
+             if any(name.startswith(prefix) for name in by_name) else
+             "; an FMU with names of its own needs a mapping (docs/interface.md §7)")
+    return (f"declares none of the {count} variables the {wanted} interface requires "
+            f"({first.removeprefix('missing variable ')}, …): not a {wanted} FMU{guess}")
+
+
 def interface_problems(
     model_description: ModelDescription,
     expected: Sequence[InterfaceVariable],
@@ -181,6 +197,8 @@ def interface_problems(
     known = {var.name for var in expected}
     problems += [f"mapping entry {name!r} is not a variable of this interface"
                  for name in mapping.entries if name not in known]
+    missing: list[str] = []
+    present = 0
     for var in expected:
         entry = mapping[var.name]
         found = by_name.get(entry.fmu_name)
@@ -195,8 +213,9 @@ def interface_problems(
         if found is None:
             # an optional variable may be left out, unless the mapping names it
             if not var.optional or var.name in mapping.entries:
-                problems.append(f"missing variable {label} ({var.causality} {var.type})")
+                missing.append(f"missing variable {label} ({var.causality} {var.type})")
             continue
+        present += var.name.startswith(_OWN_PREFIXES)
         if (var.study_use and found.causality != var.causality
                 and var.name not in mapping.entries):
             continue  # a variable of its own under the name, not the one the study uses
@@ -226,6 +245,10 @@ def interface_problems(
         if var.independent and dependencies.get(found.name) != []:
             problems.append(f"{label}: must declare dependencies=\"\" in "
                             "ModelStructure/Outputs (the running motion depends on no input)")
+    if missing and not present:  # none of its own variables: one line, not one per variable
+        problems.append(_none_declared(len(missing), missing[0], by_name, expected))
+    else:
+        problems += missing
     for (typ, vr), names in users.items():
         if len(names) > 1:
             fmu_names = sorted({mapping.fmu_name(n) for n in names})

@@ -92,7 +92,10 @@ def test_a_bad_vehicle_fmu_is_refused_before_the_run(c_vehicle, tmp_path, capsys
     bridge = DEFAULT_FMU_DIR / "bridge.fmu"
     with pytest.raises(ConfigurationError, match="not a conforming vehicle FMU") as info:
         third_party_vehicle(replace(train, vehicle_fmu=str(bridge)), None)
-    assert "missing variable 'wheel[1].Fz' (output Real)" in info.value.problems
+    assert info.value.problems == [
+        "declares none of the 112 variables the vehicle interface requires ('wheel[1].s' "
+        "(output Real), …): not a vehicle FMU; it declares contact[…] variables: a bridge "
+        "FMU?"]  # one line, not 112
     out = tmp_path / "mono.h5"
     status = main(["run", str(QUICK), "--solver", "monolithic", "-o", str(out),
                    "--no-progress", "--set", f"train.vehicle_fmu={c_vehicle}"])

@@ -77,14 +77,18 @@ def test_the_mapped_vehicle_runs_the_study_case_as_the_canonical_one(vendor, tmp
 
 def test_the_vendor_fmu_is_refused_without_its_mapping_or_with_a_wrong_one(vendor, tmp_path,
                                                                            capsys):
-    """Without the mapping every missing interface name is listed; a mapping whose scale
+    """Without the mapping the FMU is refused in one line that asks for one (it declares
+    none of the interface's names; they had been listed, 115 lines); a mapping whose scale
     does not convert kN to N is refused naming the key and the variable; a mapping given
     without a vehicle FMU is a scenario error. Exit status 2, no run file."""
     fmu, mapping, _ = vendor
     train = load_scenario(QUICK).with_overrides({"train.vehicle_fmu": str(fmu)}).train
     with pytest.raises(ConfigurationError, match="not a conforming vehicle FMU") as info:
         third_party_vehicle(train, None)
-    assert "missing variable 'wheel[1].Fz' (output Real)" in info.value.problems
+    assert info.value.problems == [
+        "declares none of the 115 variables the vehicle interface requires ('wheel[1].s' "
+        "(output Real), …): not a vehicle FMU; an FMU with names of its own needs a mapping "
+        "(docs/interface.md §7)"]
     wrong = tmp_path / "wrong.toml"
     wrong.write_text(VENDOR_MAPPING.replace("scale = 1000.0", "scale = 1.0"), encoding="utf-8")
     out = tmp_path / "r.h5"

@@ -23,13 +23,15 @@ import signal
 import threading
 from types import FrameType, TracebackType
 
-__all__ = ["DeferredInterrupt", "act_as_first_ctrl_c"]
+__all__ = ["DeferredInterrupt", "stop_requested", "take_stop_requests"]
 
 
 class _Note:
-    """Whether SIGINT arrived since the outermost context was entered."""
+    """Whether SIGINT arrived since the outermost context was entered (``noted``), and
+    whether a stop was requested in this process (``pending``, :func:`take_stop_requests`)."""
 
     noted = False
+    pending = False
 
 
 def _note(signum: int, frame: FrameType | None) -> None:
@@ -41,10 +43,11 @@ def _note(signum: int, frame: FrameType | None) -> None:
 class DeferredInterrupt:
     """Context manager: SIGINT noted while inside, raised by :meth:`check`.
 
-    It takes over SIGINT only from Python's default handler, and only in the main thread
-    (where signal handlers run). Inside another :class:`DeferredInterrupt` it shares the
-    outer one's note. With SIGINT ignored or handled by the application it changes nothing
-    and :meth:`check` never raises.
+    It takes over SIGINT only from Python's default handler or from
+    :func:`take_stop_requests`, and only in the main thread (where signal handlers run).
+    Inside another :class:`DeferredInterrupt` it shares the outer one's note. With SIGINT
+    ignored or handled by the application it changes nothing and :meth:`check` never
+    raises.
     """
 
     def __init__(self) -> None:
@@ -53,8 +56,8 @@ class DeferredInterrupt:
 
     def __enter__(self) -> DeferredInterrupt:
         if (threading.current_thread() is threading.main_thread()
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
-            _Note.noted = False
+                and signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _request)):
+            _Note.noted = _Note.pending  # a stop requested before: noted from the start
             self._previous = signal.signal(signal.SIGINT, _note)
             self._installed = True
         return self
@@ -78,13 +81,23 @@ class DeferredInterrupt:
 
 
 
-def act_as_first_ctrl_c() -> None:
-    """Do what a first Ctrl-C does now, without the escalation of a second one: inside a
-    :class:`DeferredInterrupt` note it (its :meth:`~DeferredInterrupt.check` raises), else
-    raise :class:`KeyboardInterrupt`. For a signal handler of a stop request from another
-    process that may come on top of the terminal's Ctrl-C (a second SIGINT would raise
-    wherever the program is)."""
+def _request(signum: int, frame: FrameType | None) -> None:
+    _Note.pending = True
     if signal.getsignal(signal.SIGINT) is _note:
         _Note.noted = True
-        return
-    raise KeyboardInterrupt("interrupted (Ctrl-C)")
+
+
+def take_stop_requests(*signums: int) -> None:
+    """Take the signals ``signums`` (in the main thread) as requests to stop that never
+    raise where they land: inside a :class:`DeferredInterrupt` they are noted (its
+    :meth:`~DeferredInterrupt.check` raises), before one they are kept and the next
+    :class:`DeferredInterrupt` starts noted (:func:`stop_requested` tells). For a worker
+    process whose parent stops its runs (the terminal's Ctrl-C may come too; a second
+    SIGINT would otherwise raise wherever the run is, set-up included)."""
+    for signum in signums:
+        signal.signal(signum, _request)
+
+
+def stop_requested() -> bool:
+    """Whether a signal of :func:`take_stop_requests` arrived in this process."""
+    return _Note.pending

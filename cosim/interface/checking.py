@@ -245,7 +245,9 @@ def interface_problems(
         if var.independent and dependencies.get(found.name) != []:
             problems.append(f"{label}: must declare dependencies=\"\" in "
                             "ModelStructure/Outputs (the running motion depends on no input)")
-    if missing and not present:  # none of its own variables: one line, not one per variable
+    if missing and not present and not mapping.entries:
+        # none of its own variables, by the interface's names: one line, not one a variable
+        # (with a mapping, the names it looked for are listed: they show a wrong template)
         problems.append(_none_declared(len(missing), missing[0], by_name, expected))
     else:
         problems += missing

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from cosim.results.reader import RunFile
 
 CASE_LABELS = {
@@ -51,6 +53,18 @@ def run_label(run: RunFile, with_start: bool = False, with_case: bool = True) ->
     return ", ".join(parts) or case_label(run.case)
 
 
+def _distinct_names(paths: list[Path]) -> list[str]:
+    """The shortest path tails that tell the files apart: the stems (``coupled``), else
+    with as many parent folders as needed (``study-a/runs/coupled``)."""
+    resolved = [p.resolve() for p in paths]
+    depth = max((len(p.parts) for p in resolved), default=1)
+    for d in range(1, depth + 1):
+        names = ["/".join((*p.parts[-d:-1], p.stem)) for p in resolved]
+        if len(set(names)) == len(set(resolved)):
+            return names
+    return [str(p) for p in paths]
+
+
 def legend_labels(runs: list[RunFile]) -> list[str]:
     """Distinct, short legend labels: the case, the start time only where needed, the file
     name where runs would still share a label (two runs of one case and start), and the
@@ -62,10 +76,11 @@ def legend_labels(runs: list[RunFile]) -> list[str]:
         for r in runs
     ]
     shared = {label for label in labels if labels.count(label) > 1}
+    names = _distinct_names([r.path for r in runs])
     out = []
-    for run, label in zip(runs, labels, strict=True):
+    for run, name, label in zip(runs, names, labels, strict=True):
         if label in shared:
-            label = f"{label} ({run.path.stem})"
+            label = f"{label} ({name})"
         if run.status != "completed":
             end = run_end_s(run)
             label += (f" [{run.status}" + (f" at τ = {end:.2f} s]" if end is not None

@@ -8,6 +8,7 @@ writer leaves behind; every sample up to the writer's last flush is there.
 
 from __future__ import annotations
 
+import time
 import tomllib
 from pathlib import Path
 from types import TracebackType
@@ -26,10 +27,31 @@ from cosim.results.events import (
 )
 from cosim.results.metrics_store import read_metrics
 
-
 #: The ``format`` attribute of the results files of ``cosim simulate``
 #: (:data:`cosim.master.hdf5_recorder.FORMAT`)
 _SIMULATE_FORMAT = "cosim-master"
+
+
+#: Plain opens of a file found truncated, and the wait between them [s]: a file a writer
+#: extends can be caught shorter than its superblock says for a moment
+TRUNCATION_TRIES, TRUNCATION_WAIT_S = 4, 0.02
+
+
+def _open_unless_truncated(path: Path, error: OSError) -> h5py.File | None:
+    """After a plain open found ``path`` shorter than HDF5 wrote it: the file, if another
+    try opens it; ``None`` (try as a SWMR reader) if it grows meanwhile, as a file a writer
+    extends does; a :class:`RunFileError` if it stays as it was: a partial copy or a full
+    disk, which a SWMR reader would open and then retry its reads of for good."""
+    size = path.stat().st_size
+    for _ in range(TRUNCATION_TRIES - 1):
+        time.sleep(TRUNCATION_WAIT_S)
+        try:
+            return h5py.File(path, "r", locking=False)
+        except OSError as again:
+            if "truncated file" not in str(again) or path.stat().st_size != size:
+                return None
+    raise RunFileError(path, f"is truncated ({error}): a partial copy or a full disk; the "
+                       "samples cannot be read") from None
 
 
 def _open(path: Path) -> h5py.File:
@@ -44,10 +66,10 @@ def _open(path: Path) -> h5py.File:
     try:
         return h5py.File(path, "r", locking=False)
     except OSError as plain_error:
-        if "truncated file" in str(plain_error):  # shorter than HDF5 wrote it: the SWMR
-            # reader would open it and then retry its reads for good
-            raise RunFileError(path, f"is truncated ({plain_error}): a partial copy or a "
-                               "full disk; the samples cannot be read") from None
+        if "truncated file" in str(plain_error):
+            opened = _open_unless_truncated(path, plain_error)
+            if opened is not None:
+                return opened
         try:
             return h5py.File(path, "r", swmr=True, locking=False)
         except OSError:

@@ -27,10 +27,9 @@ import signal
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 
 from cosim.errors import ConfigurationError
-from cosim.interrupts import act_as_first_ctrl_c
+from cosim.interrupts import stop_requested, take_stop_requests
 from cosim.results.labels import start_label
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
 from cosim.study.run import run_scenario
@@ -114,43 +113,23 @@ def _run_one(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path |
 STOP_SIGNAL = signal.SIGTERM
 
 
-class _Worker:
-    """A study worker's state: a run going, a stop asked for."""
-
-    running = False
-    stopping = False
-
-
-def _on_stop(signum: int, frame: FrameType | None) -> None:
-    """:data:`STOP_SIGNAL` in a worker: stop the run going as a Ctrl-C would, and start
-    none after it."""
-    _Worker.stopping = True
-    if _Worker.running:
-        act_as_first_ctrl_c()
-
-
 def _start_worker() -> None:
-    """Initialiser of a study worker: one BLAS thread; Ctrl-C ignored while the worker
-    waits for a run (a KeyboardInterrupt inside the pool's queue handling can leave its
-    lock taken, and the study hung); :data:`STOP_SIGNAL` handled by :func:`_on_stop`."""
+    """Initialiser of a study worker. First, Ctrl-C and :data:`STOP_SIGNAL` become stop
+    requests that never raise where they land (:func:`cosim.interrupts.take_stop_requests`:
+    a KeyboardInterrupt inside the pool's queue handling can leave its lock taken, and the
+    study hung; one inside a run's set-up left its file without a status); a run then stops
+    before its first or next step. Then one BLAS thread."""
+    take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(STOP_SIGNAL, _on_stop)
 
 
 def _run_in_worker(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path | None
                    ) -> Path:
-    """:func:`_run_one` in a worker, Ctrl-C at its default while the run goes; none after
-    a stop (the pool hands a worker the next run before it can be cancelled)."""
-    if _Worker.stopping:
+    """:func:`_run_one` in a worker; none after a stop request (the pool hands a worker the
+    next run before it can be cancelled)."""
+    if stop_requested():
         raise KeyboardInterrupt("interrupted (Ctrl-C) before the run started")
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    _Worker.running = True
-    try:
-        return _run_one(scenario, run, out_file, base_dir, False)
-    finally:
-        _Worker.running = False
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return _run_one(scenario, run, out_file, base_dir, False)
 
 
 def _stop_workers(pool: ProcessPoolExecutor, futures: list) -> None:
@@ -188,19 +167,10 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
         return False
 
 
-def _completed(path: Path) -> bool:
-    from cosim.results import RunFile, RunFileError, layout
-
-    try:
-        with RunFile(path) as run:
-            return run.status == layout.STATUS_COMPLETED
-    except (RunFileError, OSError, KeyError):  # not written, or cut by the interrupt
-        return False
-
-
-def _interrupted(files: list[Path], out: Path) -> None:
-    """Say which runs an interrupted study completed and how to report them."""
-    done = [p for p in files if _completed(p)]
+def _interrupted(done: list[Path], out: Path) -> None:
+    """Say which runs an interrupted study completed (``done``: run now or kept by
+    ``resume``; not a file of an earlier study in the same folder) and how to report
+    them."""
     if done:
         log.warning("study interrupted; completed runs: %s. Their figures and report: "
                     "cosim report %s -o %s; or go on with the same command and --resume",
@@ -219,8 +189,10 @@ def single_threaded_blas() -> None:
 
 
 def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
-                 base: Path | None, workers: int) -> list[tuple[Path, str]]:
-    """The runs in ``workers`` processes; (run file, error) of those that failed. A Ctrl-C
+                 base: Path | None, workers: int, finished: list[Path]
+                 ) -> list[tuple[Path, str]]:
+    """The runs in ``workers`` processes; (run file, error) of those that failed, and the
+    files of those that completed appended to ``finished`` (also when interrupted). A Ctrl-C
     stops the running runs and drops the others (:func:`_stop_workers`)."""
     failures = []
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker)
@@ -231,11 +203,15 @@ def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
         for path, future in zip(files, futures, strict=True):
             try:
                 future.result()
+                finished.append(path)
             except Exception as exc:
                 log.error("study run %s failed: %s", path.name, exc)
                 failures.append((path, f"{type(exc).__name__}: {exc}"))
     except KeyboardInterrupt:  # here, or a worker's run ended by it
         _stop_workers(pool, futures)
+        finished += [path for path, future in zip(files, futures, strict=False)
+                     if path not in finished and future.done() and not future.cancelled()
+                     and future.exception() is None]
         raise
     pool.shutdown(wait=True)
     return failures
@@ -274,12 +250,14 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
     files = [out / "runs" / r.file_name for r in all_runs]
     base = Path(base_dir) if base_dir is not None else None
     runs, to_run = all_runs, files
+    finished: list[Path] = []  # completed by this study (kept, or run now)
     if resume:
         kept = [_reusable(p, scenario, r, base) for r, p in zip(all_runs, files, strict=True)]
         for path in (p for p, k in zip(files, kept, strict=True) if k):
             log.warning("study run %s: completed earlier with this scenario, kept", path.name)
         runs = [r for r, k in zip(all_runs, kept, strict=True) if not k]
         to_run = [p for p, k in zip(files, kept, strict=True) if not k]
+        finished = [p for p, k in zip(files, kept, strict=True) if k]
     failures: list[tuple[Path, str]] = []
     try:
         if workers <= 1:
@@ -287,13 +265,14 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
                 log.info("study run %s", path.name)
                 try:
                     _run_one(scenario, run, path, base, progress)
+                    finished.append(path)
                 except Exception as exc:  # the other runs still go; the failure is reported
                     log.error("study run %s failed: %s", path.name, exc)
                     failures.append((path, f"{type(exc).__name__}: {exc}"))
         else:
-            failures = _run_in_pool(scenario, runs, to_run, base, workers)
+            failures = _run_in_pool(scenario, runs, to_run, base, workers, finished)
     except KeyboardInterrupt:
-        _interrupted(files, out)
+        _interrupted([p for p in files if p in finished], out)
         raise
     failed = {p for p, _ in failures}
     done = [p for p in files if p not in failed]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmu_support import vehicle_c_fmu, vendor_c_vehicle
+from fmu_support import bridge_fmu, vehicle_c_fmu, vendor_c_vehicle
 
 from cosim.cli import main
 from cosim.fmu_build.c_vehicle import c_vehicle_parameters
@@ -73,7 +73,8 @@ def test_the_judgement_names_what_a_co_simulation_would_trip_on():
 
 def test_the_command_reports_and_sets_its_exit_status(tmp_path, capsys):
     """Exit 0 and the figures for a conforming vehicle; exit 2 naming the problems for a
-    bridge FMU checked as a vehicle, a missing file and a malformed mapping."""
+    missing file, a malformed mapping, a vehicle FMU checked as a bridge (no slot count)
+    and a bridge FMU checked as a vehicle (in one line that guesses what it is)."""
     assert main(["check-fmu", str(vehicle_c_fmu())]) == 0
     out = capsys.readouterr().out
     assert "conforms to the vehicle contact interface" in out and "the trial passed" in out
@@ -86,3 +87,6 @@ def test_the_command_reports_and_sets_its_exit_status(tmp_path, capsys):
     assert "not a mapping file" in capsys.readouterr().err
     assert main(["check-fmu", str(vehicle_c_fmu()), "--kind", "bridge"]) == 2
     assert "structural parameter 'n_contacts'" in capsys.readouterr().err
+    assert main(["check-fmu", str(bridge_fmu(8))]) == 2
+    err = capsys.readouterr().err
+    assert "1 problem" in err and "not a vehicle FMU" in err and "a bridge FMU?" in err

@@ -291,6 +291,15 @@ def test_legend_labels_tell_runs_of_one_case_and_start_apart(files, tmp_path):
     assert labels[1] == f"earthquake at τ = 0.54 s (cut) [failed at τ = {end:.2f} s]"
     assert labels[2] == "earthquake at τ = 0.00 s"
     assert len(set(labels)) == 3
+    # the same file name in two folders (two studies' runs): the folders tell them apart
+    other = tmp_path / "study-b" / "runs"
+    other.mkdir(parents=True)
+    twin = other / files["eq054"].name
+    twin.write_bytes(files["eq054"].read_bytes())
+    with RunFile(files["eq054"]) as a, RunFile(twin) as b:
+        labels = legend_labels([a, b])
+    assert labels[0] == f"earthquake at τ = 0.54 s ({files['eq054'].parent.name}/eq054)"
+    assert labels[1] == "earthquake at τ = 0.54 s (runs/eq054)"
 
 
 def test_summary_gives_no_spectral_peak_without_earthquake(opened):

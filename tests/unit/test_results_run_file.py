@@ -343,6 +343,27 @@ def test_a_truncated_run_file_is_a_clear_error_at_once(tmp_path):
     assert samples_written(cut) is None
 
 
+def test_a_file_caught_short_while_written_is_read_on_another_try(tmp_path, monkeypatch):
+    """A file a writer extends can be caught shorter than its superblock says for a moment;
+    the reader tries again and reads it (it had been refused as truncated, a running run
+    now and then unreadable by `cosim summary`)."""
+    import cosim.results.reader as reader
+
+    path = _write(tmp_path / "run.h5", n_steps=20)
+    real, calls = reader.h5py.File, []
+
+    def caught_short(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == 1:
+            raise OSError("Unable to synchronously open file (truncated file: eof = 1)")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(reader.h5py, "File", caught_short)
+    with RunFile(path) as run:
+        assert run.samples == 20
+    assert len(calls) == 2
+
+
 def test_reader_refuses_unknown_layout_version(tmp_path):
     path = _write(tmp_path / "run.h5", n_steps=3)
     with h5py.File(path, "r+") as f:

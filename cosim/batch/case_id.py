@@ -1,7 +1,8 @@
 """Stable case identifiers: a readable slug of the varied values and a short hash.
 
-The hash covers the base scenario and every override in canonical form (keys sorted, numbers
-as floats, so ``120`` and ``120.0`` are the same case), and the version of cosim, so the same
+The hash covers the base scenario and every override that changes it, in canonical form (keys
+sorted, numbers as floats, so ``120`` and ``120.0`` are the same case, and an override equal
+to the base value is no override), and the version of cosim, so the same
 case of the same sweep has the same id in every run, on every machine, and a changed base
 scenario or a new version of the models gives new ids: results of an earlier base or of
 earlier models are never mistaken for the current ones.
@@ -57,6 +58,14 @@ def slug(parameters: Mapping[str, Any]) -> str:
     return text[:SLUG_LENGTH]
 
 
+def _same_as_base(tables: Mapping[str, Mapping[str, Any]], dotted: str, value: Any) -> bool:
+    """Whether the base scenario (``tables``, :func:`to_dict`) has ``table.key`` at
+    ``value`` already (in canonical form)."""
+    section, _, key = dotted.partition(".")
+    table = tables.get(section, {})
+    return key in table and canonical(table[key]) == canonical(value)
+
+
 def case_id(base: Scenario, overrides: Mapping[str, Any], parameters: Mapping[str, Any]) -> str:
     """The id of the case ``base.with_overrides(overrides)``.
 
@@ -74,8 +83,11 @@ def case_id(base: Scenario, overrides: Mapping[str, Any], parameters: Mapping[st
     str
         ``"<slug>-<hash>"``, e.g. ``"start_s-0.54-3f9a0c21be"``.
     """
+    tables = to_dict(base)
+    effective = {key: value for key, value in overrides.items()
+                 if not _same_as_base(tables, key, value)}
     payload = json.dumps(
-        {"base": canonical(to_dict(base)), "overrides": canonical(dict(overrides)),
+        {"base": canonical(tables), "overrides": canonical(effective),
          "version": cosim.__version__},
         sort_keys=True,
         separators=(",", ":"),

@@ -186,6 +186,13 @@ def test_case_ids_are_stable_readable_and_distinct(monkeypatch):
     assert slug({"earthquake.files": ["a/b.AT2", "c d"]}) == "files-a_b.AT2_c_d"
     # another version of the models: the same case gets another id (results of earlier
     # models are not taken for current ones when a sweep is run again)
+    # an override equal to the base value changes nothing: the same case, the same id
+    # (a [fixed] line repeating the base had given every case another id)
+    assert base.train.vehicles == 10
+    assert a == case_id(base, {"train.speed_kmh": 120, "train.vehicles": 10},
+                        {"train.speed_kmh": 120})
+    assert a != case_id(base, {"train.speed_kmh": 120, "train.vehicles": 9},
+                        {"train.speed_kmh": 120})
     monkeypatch.setattr(cosim, "__version__", "0.0.0")
     assert a != case_id(base, {"train.speed_kmh": 120}, {"train.speed_kmh": 120})
 

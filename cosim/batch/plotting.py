@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.batch.record import COMPLETED
-from cosim.batch.summary import SummaryTable, read_summary
+from cosim.batch.summary import SummaryTable, key_unit, read_summary
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 
@@ -35,11 +35,6 @@ _BOOKKEEPING = frozenset({"index", "column", "wheel", "wheelset", "change_wheels
 #: A signed peak and the magnitude drawn in its place
 _SIGNED = {"value": "abs", "value_m": ("peak_m", "max_abs_m")}
 
-#: Units by the end of a key's name
-_SUFFIX_UNITS = (("_mps2", "m/s²"), ("_m_s", "m·s"), ("_kmh", "km/h"), ("_mps", "m/s"),
-                 ("_hz", "Hz"), ("_m", "m"), ("_s", "s"))
-
-
 def _drawn(metric: str, metrics: dict) -> bool:
     """Whether a figure of ``metric`` says something: not bookkeeping, not the signed copy
     of a magnitude that is drawn."""
@@ -52,11 +47,8 @@ def _drawn(metric: str, metrics: dict) -> bool:
 
 
 def axis_label(key: str) -> str:
-    """``key [unit]``, with the unit its name gives, or the key alone."""
-    name = key.rpartition(".")[2]
-    if key.startswith("carbody_") and name in ("abs", "value"):
-        return f"{key} [m/s²]"
-    unit = next((u for suffix, u in _SUFFIX_UNITS if name.endswith(suffix)), None)
+    """``key [unit]``, with the unit its name gives (:func:`key_unit`), or the key alone."""
+    unit = key_unit(key)
     return f"{key} [{unit}]" if unit else key
 
 

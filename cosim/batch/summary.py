@@ -17,8 +17,10 @@ HDF5 layout (``layout = "cosim-sweep-summary"``, ``version = 1`` as root attribu
 ``sweep``, ``base``, ``mode`` and the counts of each status): string datasets ``case_id``,
 ``status``, ``error``, ``traceback``; float dataset ``wall_time_s`` (unit attribute ``s``);
 groups ``parameters`` and ``metrics`` with one dataset per column, float64 when every value
-is a number (NaN where missing), UTF-8 strings otherwise; the datasets of ``metrics`` keep the
-metrics' own names (no prefix: the group keeps them apart). Both files are replaced
+is a number (NaN where missing), UTF-8 strings otherwise, a numeric one with a ``unit``
+attribute where its name gives the unit (:func:`key_unit`: ``peak_m`` m, ``time_s`` s, the
+car-body peaks m/s²); the datasets of ``metrics`` keep the metrics' own names (no prefix: the
+group keeps them apart). The CSV columns keep the keys as names. Both files are replaced
 atomically, so a summary on disk is always whole.
 """
 
@@ -144,13 +146,32 @@ def _column(values: Sequence[Any]) -> np.ndarray:
     return np.array(["" if v is None else str(v) for v in values], dtype=object)
 
 
+#: Units by the end of a key's last name part
+_SUFFIX_UNITS = (("_mps2", "m/s²"), ("_m_s", "m·s"), ("_kmh", "km/h"), ("_mps", "m/s"),
+                 ("_hz", "Hz"), ("_m", "m"), ("_s", "s"))
+
+
+def key_unit(key: str) -> str | None:
+    """The unit a parameter's or metric's key gives by its name: ``_m``, ``_s``, ``_hz``,
+    ``_mps2``, ``_kmh``, ``_mps``, ``_m_s`` (m·s, a spectral amplitude); the car-body
+    peaks ``carbody_*.abs``/``.value`` are m/s²; ``None`` when the name gives none (a
+    ratio such as ``derailment.max``, a count, a custom metric)."""
+    name = key.rpartition(".")[2]
+    if key.startswith("carbody_") and name in ("abs", "value"):
+        return "m/s²"
+    return next((u for suffix, u in _SUFFIX_UNITS if name.endswith(suffix)), None)
+
+
 def _write_column(group: h5py.Group, name: str, values: Sequence[Any]) -> None:
     column = _column(values)
     if column.dtype == object:
-        group.create_dataset(name, data=column.astype(str).tolist(),
-                             dtype=h5py.string_dtype("utf-8"))
+        dataset = group.create_dataset(name, data=column.astype(str).tolist(),
+                                       dtype=h5py.string_dtype("utf-8"))
     else:
-        group.create_dataset(name, data=column)
+        dataset = group.create_dataset(name, data=column)
+    unit = key_unit(name)
+    if unit is not None and column.dtype != object:
+        dataset.attrs["unit"] = unit
 
 
 def write_hdf5(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequence[str],

@@ -105,3 +105,10 @@ def test_peak_figures_draw_magnitudes_with_units_and_limits(tmp_path, monkeypatc
     assert axis_label("bridge.vertical.spectral_peak_amplitude_m_s") == (
         "bridge.vertical.spectral_peak_amplitude_m_s [m·s]")
     assert axis_label("derailment.max") == "derailment.max"
+    import h5py
+
+    with h5py.File(summary, "r") as h5:  # the same units as attributes of summary.h5
+        assert h5["metrics/carbody_vertical.abs"].attrs["unit"] == "m/s²"
+        assert h5["metrics/bridge.vertical.peak_m"].attrs["unit"] == "m"
+        assert h5["parameters/train.speed_kmh"].attrs["unit"] == "km/h"
+        assert "unit" not in h5["metrics/derailment.max"].attrs

@@ -45,7 +45,7 @@ from bridge_fmu.model import BridgeModel
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints
-from vehicle_fmu.slave_state import SlaveStates
+from vehicle_fmu.slave_state import SlaveStates, check_step_start
 
 DEFAULT_CONTACTS = 80
 _REAL_IN = ("s", "v", "y", "Fx", "Fy", "Fz")
@@ -95,6 +95,7 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model: BridgeModel | None = None
         self._state = None
+        self._start_time = 0.0  # fmi2SetupExperiment's startTime: the clock's origin
         self._failure = ""
         self._register()
 
@@ -158,7 +159,13 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
             self._parameters(), integrator=self.integrator, n_modes=self.n_modes or None,
             cutoff_hz=self.modal_cutoff or None, ec8_traffic_mass=self.ec8_traffic_mass,
             damping=damping)
-        self._state = self._model.initial_state()
+        self._state = replace(self._model.initial_state(), t=self._start_time)
+
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        """Keep the start time: the bridge's clock starts there (its first step starts
+        at it, :func:`~vehicle_fmu.slave_state.check_step_start`)."""
+        self._start_time = float(start_time)
 
     def _points(self) -> ContactPoints:
         """The contact points of the slots (inactive ones at s = 0 of track 1), built
@@ -181,6 +188,7 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
+        check_step_start(current_time, self._state.t)
         forces = np.where(self._active[:, None], self._inputs[:, 3:], 0.0)
         self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
                                              self._ground.copy(),

@@ -50,7 +50,7 @@ from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
-from vehicle_fmu.slave_state import SlaveStates
+from vehicle_fmu.slave_state import SlaveStates, check_step_start
 from vehicle_fmu.state import WheelForces
 from vehicle_fmu.track import Alignment
 
@@ -260,6 +260,7 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
+        check_step_start(current_time, self._state.t)
         instant = self._instant_at(current_time + step_size)
         rail = instant.rail_kinematics(self._rail)
         self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy())

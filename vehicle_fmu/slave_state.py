@@ -14,10 +14,11 @@ is refused by a logged error, nothing restored (docs/interface.md §5).
 
 from __future__ import annotations
 
+import math
 import pickle
 from collections.abc import Mapping
 
-__all__ = ["SlaveStates"]
+__all__ = ["SlaveStates", "check_step_start"]
 
 
 class SlaveStates:
@@ -80,3 +81,21 @@ class SlaveStates:
             return pickle.loads(data)
         except Exception:  # not bytes this slave wrote: refused when restored
             return {}
+
+
+def check_step_start(current_time: float, own_time: float) -> None:
+    """Refuse a step that does not start at the slave's own time ``own_time`` [s] (where
+    its last step ended, a restored state's time, or the experiment's start): FMI 2.0 steps
+    a co-simulation FMU from where it is. The prescribed running motion would otherwise be
+    evaluated at another time than the state it steps.
+
+    Raises
+    ------
+    ValueError
+        ``current_time`` differs from ``own_time`` by more than 1e-9 s (round-off of
+        accumulated step sizes stays far below it).
+    """
+    if not math.isclose(current_time, own_time, rel_tol=1e-12, abs_tol=1e-9):
+        raise ValueError(f"the step starts at t = {current_time:.9g} s, but this FMU is at "
+                         f"t = {own_time:.9g} s: a step starts where the last one ended "
+                         "(or at a restored state's time)")

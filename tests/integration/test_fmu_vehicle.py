@@ -159,6 +159,35 @@ def test_vehicle_fmu_starts_at_the_experiment_start_time():
         late.close()
 
 
+@pytest.mark.parametrize("kind", ["vehicle", "bridge"])
+def test_a_step_that_does_not_start_at_the_fmus_own_time_is_refused(kind):
+    """FMI 2.0 steps an FMU from where it is: a step from another time (0.5 s where the FMU
+    started at 1 s, or a step skipping 0.02 s) is refused with fmi2Error and changes
+    nothing; the step from the FMU's own time then goes. The slaves had stepped the state
+    they hold with the running motion of the time they were given."""
+    from fmu_support import bridge_fmu
+
+    from cosim.errors import SubsystemError
+
+    fmu = (InterfaceFMU(vehicle_fmu(), "vehicle", f"clock_{kind}",
+                        parameters={"speed": 10.0, "s_front0": 0.0}, start_time=1.0)
+           if kind == "vehicle" else
+           InterfaceFMU(bridge_fmu(8), "bridge", f"clock_{kind}", start_time=1.0))
+    probe = wheel_name(1, "s") if kind == "vehicle" else "deck_mid.uz"
+    try:
+        before = fmu.get([probe])[probe]
+        with pytest.raises(SubsystemError,
+                           match=r"starts at t = 0\.5 s, but this FMU is at t = 1 s"):
+            fmu.do_step(0.5, 0.01)
+        assert fmu.get([probe])[probe] == before
+        fmu.do_step(1.0, 0.01)
+        with pytest.raises(SubsystemError, match=r"starts at t = 1\.03 s, but this FMU is at"):
+            fmu.do_step(1.03, 0.01)
+        fmu.do_step(1.01, 0.01)
+    finally:
+        fmu.close()
+
+
 def test_vehicle_fmu_refuses_to_set_the_wheel_track_output():
     """fmi2SetInteger on the output wheel[3].track fails and leaves the track parameter
     (and so every wheel's track output) as it was."""

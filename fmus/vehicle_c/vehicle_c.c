@@ -565,6 +565,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         log_error(inst, "communication step size %g must be positive and finite", h);
         return fmi2Error;
     }
+    if (fabs(t - inst->s.time) > 1e-9 + 1e-12 * fabs(t)) {
+        log_error(inst, "the step starts at t = %.9g s, but this FMU is at t = %.9g s: a "
+                  "step starts where the last one ended (or at a restored state's time)",
+                  t, inst->s.time);
+        return fmi2Error;
+    }
     PhysicalState before = inst->s; /* a refused step leaves the state as it was */
     if (newmark_step(&inst->s, h)) {
         inst->s = before;

@@ -159,21 +159,23 @@ def test_vehicle_fmu_starts_at_the_experiment_start_time():
         late.close()
 
 
-@pytest.mark.parametrize("kind", ["vehicle", "bridge"])
+@pytest.mark.parametrize("kind", ["vehicle", "vehicle_c", "bridge"])
 def test_a_step_that_does_not_start_at_the_fmus_own_time_is_refused(kind):
     """FMI 2.0 steps an FMU from where it is: a step from another time (0.5 s where the FMU
     started at 1 s, or a step skipping 0.02 s) is refused with fmi2Error and changes
     nothing; the step from the FMU's own time then goes. The slaves had stepped the state
     they hold with the running motion of the time they were given."""
-    from fmu_support import bridge_fmu
+    from fmu_support import bridge_fmu, vehicle_c_fmu
 
     from cosim.errors import SubsystemError
 
-    fmu = (InterfaceFMU(vehicle_fmu(), "vehicle", f"clock_{kind}",
-                        parameters={"speed": 10.0, "s_front0": 0.0}, start_time=1.0)
-           if kind == "vehicle" else
-           InterfaceFMU(bridge_fmu(8), "bridge", f"clock_{kind}", start_time=1.0))
-    probe = wheel_name(1, "s") if kind == "vehicle" else "deck_mid.uz"
+    if kind == "bridge":
+        fmu = InterfaceFMU(bridge_fmu(8), "bridge", f"clock_{kind}", start_time=1.0)
+    else:
+        path = vehicle_fmu() if kind == "vehicle" else vehicle_c_fmu()
+        fmu = InterfaceFMU(path, "vehicle", f"clock_{kind}",
+                           parameters={"speed": 10.0, "s_front0": 0.0}, start_time=1.0)
+    probe = "deck_mid.uz" if kind == "bridge" else wheel_name(1, "s")
     try:
         before = fmu.get([probe])[probe]
         with pytest.raises(SubsystemError,

@@ -105,8 +105,8 @@ def test_saved_state_is_unaffected_by_later_steps_and_restores():
         drive(slave, 0, rng)
         saved = slave._get_fmu_state()
         copy = {k: (np.copy(v) if isinstance(v, np.ndarray) else v) for k, v in saved.items()}
-        for n in range(1, 4):
-            drive(slave, n, rng)
+        for _ in range(3):  # each from the restored state's time, t = H (other inputs)
+            drive(slave, 1, rng)
             slave._set_fmu_state(saved)
         for key, value in copy.items():
             if isinstance(value, np.ndarray):

@@ -80,7 +80,6 @@ class DeferredInterrupt:
             raise KeyboardInterrupt("interrupted (Ctrl-C)")
 
 
-
 def _request(signum: int, frame: FrameType | None) -> None:
     _Note.pending = True
     if signal.getsignal(signal.SIGINT) is _note:

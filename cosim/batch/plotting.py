@@ -32,8 +32,9 @@ def _numeric(column: np.ndarray) -> bool:
 _BOOKKEEPING = frozenset({"index", "column", "wheel", "wheelset", "change_wheelset", "limit",
                           "limit_mps2", "metrics_version"})
 
-#: A signed peak and the magnitude drawn in its place
-_SIGNED = {"value": "abs", "value_m": ("peak_m", "max_abs_m")}
+#: A signed peak and the names of the magnitude drawn in its place
+_SIGNED = {"value": ("abs",), "value_m": ("peak_m", "max_abs_m")}
+
 
 def _drawn(metric: str, metrics: dict) -> bool:
     """Whether a figure of ``metric`` says something: not bookkeeping, not the signed copy
@@ -41,9 +42,7 @@ def _drawn(metric: str, metrics: dict) -> bool:
     group, _, name = metric.rpartition(".")
     if name in _BOOKKEEPING:
         return False
-    twins = _SIGNED.get(name, ())
-    twins = (twins,) if isinstance(twins, str) else twins
-    return not any(f"{group}.{twin}" in metrics for twin in twins)
+    return not any(f"{group}.{twin}" in metrics for twin in _SIGNED.get(name, ()))
 
 
 def axis_label(key: str) -> str:

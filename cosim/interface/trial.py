@@ -21,11 +21,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cosim.interface.mapping import InterfaceMapping
 from cosim.interface.variables import WHEELS_PER_VEHICLE, vehicle_parameters, wheel_name
+
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription
 
 #: Front end of the trial vehicle at t = 0 [m from the bridge start]: on the approach
 TRIAL_FRONT_M = -100.0
@@ -103,9 +107,12 @@ def _replayed(fmu, state, n0: int, h: float, names: list[str], on_bridge: list[s
 
 
 def trial_vehicle(path: str | Path, mapping: InterfaceMapping | None = None,
-                  steps: int = 40, step_s: float = 0.005) -> VehicleTrial:
+                  steps: int = 40, step_s: float = 0.005,
+                  model_description: ModelDescription | None = None) -> VehicleTrial:
     """Run a vehicle FMU (checked against the contact interface first) on rigid, motionless
     rails for ``steps`` steps of ``step_s`` [s]; see the module docstring.
+    ``model_description``: that of :func:`~cosim.interface.check_fmu` when the caller has
+    checked the FMU already (with the same mapping).
 
     Raises
     ------
@@ -121,7 +128,7 @@ def trial_vehicle(path: str | Path, mapping: InterfaceMapping | None = None,
     from cosim.interface.connected_fmu import InterfaceFMU  # FMPy: here, when needed
 
     mapping = mapping or InterfaceMapping()
-    md = check_fmu(path, "vehicle", mapping)
+    md = model_description or check_fmu(path, "vehicle", mapping)
     declared = {v.name for v in md.modelVariables if v.causality == "parameter"}
     values = {"speed": TRIAL_SPEED_MPS, "s_front0": TRIAL_FRONT_M, "track": 1,
               "bridge_length": TRIAL_BRIDGE_M}

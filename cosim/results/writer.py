@@ -416,13 +416,22 @@ class RunWriter:
             raise ValueError(f"final status must be 'completed' or 'failed', not {status!r}")
         elapsed = self._clock() - self._started_at if wall_time_s is None else wall_time_s
         try:
+            self._close(status, error, metrics, elapsed)
+        except BaseException:
+            self._settle_previous(layout.STATUS_FAILED)
+            raise
+        self._settle_previous(status)
+
+    def _close(self, status: str, error: str | None, metrics: Mapping[str, object] | None,
+               elapsed: float) -> None:
+        """:meth:`close` after its checks: flush, metrics, final attributes."""
+        try:
             self.flush()
         except Exception as exc:
             self._release()
             lost = (f"the last samples could not be written ({type(exc).__name__}: {exc})")
             self._finish(layout.STATUS_FAILED, f"{error}; {lost}" if error else lost, None,
                          elapsed, quiet=True)
-            self._settle_previous(layout.STATUS_FAILED)
             raise
         self._release()
         if metrics is None and status == layout.STATUS_COMPLETED:
@@ -435,7 +444,6 @@ class RunWriter:
             except Exception as exc:
                 self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
                              f"not be computed ({type(exc).__name__}: {exc})", None, elapsed)
-                self._settle_previous(layout.STATUS_FAILED)
                 raise
         text = None
         if metrics is not None:
@@ -446,11 +454,9 @@ class RunWriter:
             except Exception as exc:
                 self._finish(layout.STATUS_FAILED, "the run completed, but its metrics could "
                              f"not be stored ({type(exc).__name__}: {exc})", None, elapsed)
-                self._settle_previous(layout.STATUS_FAILED)
                 raise
         self._finish(status, error, text, elapsed)
         log.info("closed %s with status %s after %.3g s", self.path, status, elapsed)
-        self._settle_previous(status)
 
     def _restore_previous(self) -> None:
         """Put the completed run kept aside back (this run's file could not be created)."""

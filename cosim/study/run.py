@@ -25,11 +25,17 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
+def stored_scenario_toml(scenario: Scenario, case: str) -> str:
+    """The scenario as a run of ``case`` stores it (``scenario_toml``, read back by
+    :meth:`cosim.results.RunFile.scenario`)."""
+    return dumps_tables(to_dict(scenario),
+                        header=f"Scenario {scenario.scenario.name}, case {case}")
+
+
 def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMetadata:
     sc = plan.scenario
-    toml = dumps_tables(to_dict(sc), header=f"Scenario {sc.scenario.name}, case {plan.case}")
     return RunMetadata(
-        scenario_toml=toml,
+        scenario_toml=stored_scenario_toml(sc, plan.case),
         record_label="none" if motion is None else motion.display_label,
         solver=solver, step_s=plan.step_s,
         record_synthetic=bool(motion is not None and motion.synthetic),

@@ -151,12 +151,10 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
 
     import cosim
     from cosim.results import RunFile, RunFileError, layout
-    from cosim.scenario.config import to_dict
-    from cosim.scenario.toml_writer import dumps_tables
-    from cosim.study.run import anchored_vehicle_file
+    from cosim.study.run import anchored_vehicle_file, stored_scenario_toml
 
     sc = scenario.with_overrides(dict(run.overrides)) if run.overrides else scenario
-    expected = tomllib.loads(dumps_tables(to_dict(anchored_vehicle_file(sc, base))))
+    expected = tomllib.loads(stored_scenario_toml(anchored_vehicle_file(sc, base), run.case))
     try:
         with RunFile(path) as done:
             return (done.status == layout.STATUS_COMPLETED and done.case == run.case
@@ -249,15 +247,15 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
     all_runs = study_runs(scenario, tuple(starts_s))
     files = [out / "runs" / r.file_name for r in all_runs]
     base = Path(base_dir) if base_dir is not None else None
-    runs, to_run = all_runs, files
     finished: list[Path] = []  # completed by this study (kept, or run now)
-    if resume:
-        kept = [_reusable(p, scenario, r, base) for r, p in zip(all_runs, files, strict=True)]
-        for path in (p for p, k in zip(files, kept, strict=True) if k):
+    runs, to_run = [], []
+    for run, path in zip(all_runs, files, strict=True):
+        if resume and _reusable(path, scenario, run, base):
             log.warning("study run %s: completed earlier with this scenario, kept", path.name)
-        runs = [r for r, k in zip(all_runs, kept, strict=True) if not k]
-        to_run = [p for p, k in zip(files, kept, strict=True) if not k]
-        finished = [p for p, k in zip(files, kept, strict=True) if k]
+            finished.append(path)
+        else:
+            runs.append(run)
+            to_run.append(path)
     failures: list[tuple[Path, str]] = []
     try:
         if workers <= 1:

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from cosim.interface.trial import trial_vehicle
 
-    trial = trial_vehicle(args.fmu, mapping)
+    trial = trial_vehicle(args.fmu, mapping, model_description=md)
     _print_trial(trial)
     if trial.problems:
         raise ConfigurationError(trial.problems, f"{args.fmu}: the trial run found")

@@ -54,7 +54,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="relaxation factor (constant) or initial one (aitken, iqn-ils); "
                              f"default {_IMPLICIT_DEFAULTS['omega']}")
     parser.add_argument("--measure", choices=KINDS,
-                        help="implicit: convergence measure (default relative)")
+                        help="implicit: convergence measure "
+                             f"(default {_IMPLICIT_DEFAULTS['measure']})")
     parser.add_argument("--tol", type=float, help="implicit: convergence tolerance "
                         f"(default {_IMPLICIT_DEFAULTS['tol']:g})")
     parser.add_argument("--min-iter", type=int, help="implicit: fewest iterations a step "

@@ -7,9 +7,20 @@ the rail motion (u_y, u_z) under the wheel, the rolling radius is r = r0 + σλ(
 
     g_k = z + σ(b − λr0)φ − σλy − c_k,     c_k = u_z − σλu_y,
 
-linear in q: g = G·q − c. Its gradient Gᵀ is the direction of the normal force (vertical
-component N, lateral −σλN, the cone's contact angle, roll moment σ(b − λr0)N), so that rigid
-contact (g ≡ 0) is workless. Creepages of the wheel relative to the rail, linearised:
+linear in q: g = G·q − c. Rigid contact holds g ≡ 0 and the Hertz law takes its penetration
+from this linear gap. The exact gap of the rolled cone on its knife edge has, beyond these
+terms, the second-order part
+
+    g2_k = −(1 + λ²)(y − u_y)·φ − (r0 − λb)·φ²/2,
+
+the same for both wheels of a wheelset (a common vertical shift of < 0.1 mm, left out of the
+constraint), whose gradient turns the normal force with the wheelset's offset and roll: the
+force N·∇(G·q + g2) has the vertical component N, the lateral one −(σλ + (1 + λ²)φ)N and the
+roll moment [σ(b − λr0) − (1 + λ²)(y − u_y) − (r0 − λb)φ]·N about the wheelset centre, the
+arm of the real contact point shifted by the wheelset's offset from the rail (the statics of
+a cone on a knife edge to first order in y and φ).
+
+Creepages of the wheel relative to the rail, linearised:
 
     ξx = (ẋ − v_x)/v − σbψ̇/v − κ·cos φ·(σb + y) − σλ(y − u_y)/r0
     ξy = (ẏ + r0φ̇ − v_y)/v − (ψ − θ) + κ·cos φ·x
@@ -45,7 +56,10 @@ class ContactGeometry:
     ``creep_q_kappa`` (n, 3, n_dof) to be multiplied by κ·cos φ of the wheel's wheelset;
     ``creep_map`` (n_dof, n, 3) from (Fx, Fy, Mz) to generalised forces; for rigid contact
     ``independent``/``dependent`` DOF indices, the map ``reduction`` T (n_dof, n_ind) and
-    ``dependent_from_rail`` (n_dof, n) giving the dependent coordinates from c.
+    ``dependent_from_rail`` (n_dof, n) giving the dependent coordinates from c;
+    ``wheel_y``/``wheel_roll`` (n,) the DOF of each wheel's wheelset lateral displacement
+    and roll, ``tilt`` 1 + λ² and ``roll_lever`` r0 − λb [m], the coefficients of the gap's
+    second-order part (module docstring).
     """
 
     conicity: float
@@ -63,6 +77,10 @@ class ContactGeometry:
     dependent: NDArray
     reduction: NDArray
     dependent_from_rail: NDArray
+    wheel_y: NDArray
+    wheel_roll: NDArray
+    tilt: float
+    roll_lever: float
 
     @classmethod
     def build(
@@ -82,6 +100,8 @@ class ContactGeometry:
         t_dep = np.zeros((nd, n))
         root = np.sqrt(1.0 + lam**2)
         dependent = []
+        wheel_y = np.zeros(n, dtype=np.int64)
+        wheel_roll = np.zeros(n, dtype=np.int64)
         for w, body in enumerate(layout.wheelsets):
             ix, iy, iz, iroll, iyaw = (layout.slot_of(body, s)
                                        for s in ("x", "y", "z", "roll", "yaw"))
@@ -90,6 +110,7 @@ class ContactGeometry:
             t_dep[iroll, 2 * w], t_dep[iroll, 2 * w + 1] = 0.5 / beta, -0.5 / beta
             for k in (2 * w, 2 * w + 1):
                 sg = side[k]
+                wheel_y[k], wheel_roll[k] = iy, iroll
                 gap[k, iz], gap[k, iroll], gap[k, iy] = 1.0, sg * beta, -sg * lam
                 xv[k, 0, ix], xv[k, 0, iyaw] = 1.0 / v, -sg * b / v
                 xq[k, 0, iy] = -sg * lam / r0
@@ -115,7 +136,8 @@ class ContactGeometry:
             conicity=lam, semi_spacing=b, wheel_radius=r0, speed=v, side=side,
             wheelset_of_wheel=np.repeat(np.arange(nw), 2), gap=gap, creep_q=xq, creep_v=xv,
             creep_q_kappa=xk, creep_map=cmap, independent=independent, dependent=dependent,
-            reduction=reduction, dependent_from_rail=t_dep,
+            reduction=reduction, dependent_from_rail=t_dep, wheel_y=wheel_y,
+            wheel_roll=wheel_roll, tilt=1.0 + lam**2, roll_lever=r0 - lam * b,
         )
 
     @property
@@ -139,14 +161,26 @@ class ContactGeometry:
         out[:, 2] = yaw_rate_per_m - sg * lam / r0
         return out
 
-    def wheel_forces(self, normal: NDArray, creep: NDArray) -> NDArray:
+    def normal_turn(self, q: NDArray, rail_uy: NDArray) -> NDArray:
+        """The gradient of the gap's second-order part, ∂g2_k/∂q on the wheelset's lateral
+        displacement and roll, per wheel: shape (n, 2), columns (y, roll), for coordinates
+        q (n_dof,) and the rails' lateral displacements u_y [m] (n,)."""
+        phi = q[self.wheel_roll]
+        offset = q[self.wheel_y] - rail_uy
+        return np.column_stack([-self.tilt * phi,
+                                -self.tilt * offset - self.roll_lever * phi])
+
+    def wheel_forces(self, normal: NDArray, creep: NDArray, q: NDArray) -> NDArray:
         """Force of the rail on each wheel in T (Fx, Fy, Fz), shape (n, 3).
 
-        ``normal`` is the vertical component N of the normal force, ``creep`` (Fx, Fy, Mz).
+        ``normal`` is the vertical component N of the normal force, ``creep`` (Fx, Fy, Mz),
+        ``q`` the coordinates (the wheelsets' roll φ turns the normal force's lateral
+        component to −(σλ + (1 + λ²)φ)N).
         """
         lam, sg = self.conicity, self.side
         root = np.sqrt(1.0 + lam**2)
+        tilt = sg * lam + self.tilt * q[self.wheel_roll]
         return np.column_stack(
-            [creep[:, 0], creep[:, 1] / root - sg * lam * normal,
+            [creep[:, 0], creep[:, 1] / root - tilt * normal,
              normal + sg * lam * creep[:, 1] / root]
         )

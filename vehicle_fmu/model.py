@@ -112,11 +112,11 @@ class _Geometry:
 
 @dataclass(frozen=True)
 class _Evaluation:
-    force: NDArray  # F (n_dof,), without rigid normal forces
+    force: NDArray  # F (n_dof,), without the rigid normal forces' Gᵀ·N (with their turn)
     d_dq: NDArray  # −∂F/∂q
     d_dqd: NDArray  # −∂F/∂q̇
     normal: NDArray  # N used (rigid: the current multipliers; hertz: from the gaps)
-    d_dnormal: NDArray  # ∂F/∂N through the creep forces (n_dof, n_wheels)
+    d_dnormal: NDArray  # ∂F/∂N through the creep forces and the turn (n_dof, n_wheels)
     creepage: NDArray
     creep: NDArray
 
@@ -303,6 +303,13 @@ class VehicleModel:
             normal_solve=contiguous(self._normal_solve),
             normal_of_x=contiguous(normal_of_x),
             normal_scaled=contiguous(normal_scaled), rigid=self.contact == "rigid",
+            wheel_y=contiguous(cg.wheel_y, dtype=np.int64),
+            wheel_roll=contiguous(cg.wheel_roll, dtype=np.int64),
+            wheel_y_loc=np.array([int(np.flatnonzero(wheel_dofs[k] == cg.wheel_y[k])[0])
+                                  for k in range(cg.n_wheels)], dtype=np.int64),
+            wheel_roll_loc=np.array([int(np.flatnonzero(wheel_dofs[k] == cg.wheel_roll[k])[0])
+                                     for k in range(cg.n_wheels)], dtype=np.int64),
+            tilt=float(cg.tilt), roll_lever=float(cg.roll_lever),
         )
 
     # -- alternative constructors and properties -----------------------------------------
@@ -437,6 +444,16 @@ class VehicleModel:
         flat = cmap.reshape(lay.n_dof, -1)
         kq -= flat @ np.einsum("kij,kjn->kin", dcreep, xq).reshape(-1, lay.n_dof)
         kqd -= flat @ np.einsum("kij,kjn->kin", dcreep, cg.creep_v).reshape(-1, lay.n_dof)
+        # the normal forces turned by the gap's second-order part (ContactGeometry)
+        turn = cg.normal_turn(q, rail.u[:, 0])
+        wheels, wy, wr = np.arange(cg.n_wheels), cg.wheel_y, cg.wheel_roll
+        np.add.at(force, wy, turn[:, 0] * normal)
+        np.add.at(force, wr, turn[:, 1] * normal)
+        np.add.at(d_dn, (wy, wheels), turn[:, 0])
+        np.add.at(d_dn, (wr, wheels), turn[:, 1])
+        np.add.at(kq, (wy, wr), cg.tilt * normal)
+        np.add.at(kq, (wr, wy), cg.tilt * normal)
+        np.add.at(kq, (wr, wr), cg.roll_lever * normal)
         if elastic if elastic is not None else self.contact == "hertz":
             kq += d_dn @ ((1.5 * self.params.hertz_stiffness * np.sqrt(pen))[:, None] * cg.gap)
         return _Evaluation(force, kq, kqd, normal, d_dn, xi, creep)
@@ -461,7 +478,7 @@ class VehicleModel:
         susp = self._select(suspension_forces(self.layout, level, level, level, 0.0, 1.0))
         force = load.reshape(-1)[self.layout.dof] + susp.force
         normal = self._multipliers(np.zeros(self.n_dof), force)
-        return self.geometry.wheel_forces(normal, np.zeros((n, 3)))[:, 2]
+        return self.geometry.wheel_forces(normal, np.zeros((n, 3)), np.zeros(self.n_dof))[:, 2]
 
     def initial_state(self, q: ArrayLike | None = None, qd: ArrayLike | None = None,
                       normal_force: ArrayLike | None = None) -> VehicleState:

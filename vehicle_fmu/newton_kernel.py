@@ -141,9 +141,15 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
               frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
               pair_rows, pair_cols, pair_body, pair_i, pair_j,
               gap, c_u, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
-              normal, size, m_a, m_b, coef, friction):
+              normal, size, m_a, m_b, coef, friction, rail_uy, wheel_y, wheel_roll,
+              wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
     """One evaluation of ``VehicleModel._evaluate``: F, the parts of −∂F/∂q and −∂F/∂q̇ beyond
     the frame-fixed K0 and C0, N, ∂F/∂N, ξ, creep.
+
+    The normal forces' turn by the gap's second-order part (:mod:`vehicle_fmu.contact`) acts
+    on each wheel's wheelset lateral displacement and roll (``wheel_y``, ``wheel_roll``; at
+    ``wheel_y_loc``, ``wheel_roll_loc`` among its ``wheel_dofs``), with the rails' lateral
+    displacements ``rail_uy`` (nw,).
 
     The state-dependent Jacobian parts are sparse and returned so: the creep and Hertz terms
     of wheel k on its own coordinates ``wheel_dofs[k]`` as blocks (nw, m, m) of −∂F/∂q and
@@ -241,6 +247,20 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
                         s_v += ci * dcreep[k, i, j] * creep_v[k, j, col]
                 block_q[k, a, c] -= s_q
                 block_qd[k, a, c] -= s_v
+    # the normal forces turned by the gap's second-order part: N·∂g2/∂q on (y, roll)
+    for k in range(nw):
+        iy, ir = wheel_y[k], wheel_roll[k]
+        phi = q[ir]
+        turn_y = -tilt * phi
+        turn_r = -tilt * (q[iy] - rail_uy[k]) - roll_lever * phi
+        force[iy] += turn_y * normal[k]
+        force[ir] += turn_r * normal[k]
+        d_dn[iy, k] += turn_y
+        d_dn[ir, k] += turn_r
+        ay, ar = wheel_y_loc[k], wheel_roll_loc[k]
+        block_q[k, ay, ar] += tilt * normal[k]
+        block_q[k, ar, ay] += tilt * normal[k]
+        block_q[k, ar, ar] += roll_lever * normal[k]
     if hertz:  # ∂F/∂N · C_H' · G: rows of the wheel's creep map, columns of its gap
         for k in range(nw):
             if stiff[k] != 0.0:
@@ -290,7 +310,8 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
                 size, m_a, m_b, coef, friction,
                 t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
-                base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight):
+                base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_uy,
+                wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
     """Newton's method on the end-of-step accelerations (and, rigid, the normal forces),
     with the matrix kept while it serves.
 
@@ -331,7 +352,8 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
             q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0, frame_rate,
             inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
             pair_body, pair_i, pair_j, gap, c_u, creep_v, wheel_dofs, creep_map_loc, root,
-            hertz, hertz_stiffness, normal, size, m_a, m_b, coef, friction)
+            hertz, hertz_stiffness, normal, size, m_a, m_b, coef, friction, rail_uy, wheel_y,
+            wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
         # residual Tᵀ(M·q̈ − F), d_dx = (bh·Kqd + bh²·Kq)·T, jac = TᵀMT + Tᵀ·d_dx
         gen = mass * qdd - force
         residual = np.zeros(nx)
@@ -481,7 +503,8 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
               pair_cols, pair_body, pair_i, pair_j, gap, creep_v, wheel_dofs, creep_map_loc,
               root, hertz, hertz_stiffness, size, m_a, m_b, coef, friction, t_rows, t_cols,
               t_vals, t_row_start, rail_map, mass, normal_solve, base_jac, base_lower,
-              normal_of_x, normal_scaled, rigid, tol, max_iter, weight):
+              normal_of_x, normal_scaled, rigid, tol, max_iter, weight, wheel_y, wheel_roll,
+              wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
     """The solution of one variable-step BDF2 step of ``VehicleModel.step`` from its start
     state (the numerical part of :func:`bdf2_step`).
 
@@ -513,7 +536,9 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
         rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
         wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
         friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
-        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight,
+        np.ascontiguousarray(rail_u[:, 0]), wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc,
+        tilt, roll_lever)
     q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
     qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
     qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)
@@ -521,19 +546,22 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
 
 
 @njit(cache=True)
-def wheel_indices(normal, creep, side, conicity, static_loads, force, out):
+def wheel_indices(normal, creep, side, conicity, static_loads, q, wheel_roll, tilt, force,
+                  out):
     """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
     on the wheel: creep Fx; Fy along the contact plane (0, 1, σλ)/√(1 + λ²) plus the normal
-    force's lateral part −σλN; N plus σλ·Fy/√(1 + λ²)), into ``force`` (nw, 3) [N, T
-    components], and P, Q, Q/P (NaN where P ≤ 0) and ΔP/P_static into the rows of ``out``
-    (4, nw) (:func:`vehicle_fmu.outputs.wheel_outputs`).
+    force's lateral part −(σλ + tilt·φ)N, φ = q[wheel_roll] the wheelset's roll; N plus
+    σλ·Fy/√(1 + λ²)), into ``force`` (nw, 3) [N, T components], and P, Q, Q/P (NaN where
+    P ≤ 0) and ΔP/P_static into the rows of ``out`` (4, nw)
+    (:func:`vehicle_fmu.outputs.wheel_outputs`).
 
     P = −F_z and Q = σ·F_y of the force F on the rail: Q [N] is the lateral force on the
     rail, positive towards its field side (pushing the rail outwards: +y_T for a left
     wheel, σ = +1, −y_T for a right one), so that Q/P > 0 is the derailment direction."""
     root = np.sqrt(1.0 + conicity**2)
     for k in range(normal.shape[0]):
-        lateral = creep[k, 1] / root - side[k] * conicity * normal[k]
+        lateral = (creep[k, 1] / root
+                   - (side[k] * conicity + tilt * q[wheel_roll[k]]) * normal[k])
         p = normal[k] + side[k] * conicity * creep[k, 1] / root
         force[k, 0] = -creep[k, 0]
         force[k, 1] = -lateral
@@ -607,7 +635,9 @@ CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "spe
                  "hertz", "hertz_stiffness", "size", "m_a", "m_b", "coef", "friction",
                  "t_rows", "t_cols", "t_vals", "t_row_start", "rail_map", "mass",
                  "normal_solve", "normal_of_x", "normal_scaled", "rigid", "weight",
-                 "static_loads", "floor_dofs", "gravity", "car_height", "floor_arms")
+                 "static_loads", "floor_dofs", "gravity", "car_height", "floor_arms",
+                 "wheel_y", "wheel_roll", "wheel_y_loc", "wheel_roll_loc", "tilt",
+                 "roll_lever")
 
 
 @njit(cache=True)
@@ -620,7 +650,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
               wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
               friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
               normal_of_x, normal_scaled, rigid, weight, static_loads, floor_dofs, gravity,
-              car_height, floor_arms):
+              car_height, floor_arms, wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt,
+              roll_lever):
     """One step of ``VehicleModel.step`` with its end-of-step state and outputs.
 
     The arguments are positional, in three groups: those of the call (the start state's
@@ -653,7 +684,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
         pair_j, gap,
         creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b,
         coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
-        base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight)
+        base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight,
+        wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
     nw = normal.shape[0]
     lost = lost0.copy()
     in_contact = np.empty(nw, dtype=np.bool_)
@@ -665,7 +697,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
         in_contact[k] = normal[k] > 0.0
     force = np.empty((nw, 3))
     indices = np.empty((4, nw))
-    wheel_indices(normal, creep, side, conicity, static_loads, force, indices)
+    wheel_indices(normal, creep, side, conicity, static_loads, q, wheel_roll, tilt, force,
+                  indices)
     floor = np.empty((floor_arms.shape[0], 2))
     if floor_arms.shape[0] > 0:
         floor_kinematics(q, qd, qdd, floor_dofs, car_omega, car_omega_rate, car_rotation,

@@ -31,9 +31,9 @@ def wheel_outputs(
     Parameters
     ----------
     geometry
-        The vehicle's contact geometry (sides, conicity).
+        The vehicle's contact geometry (sides, conicity, the normal forces' turn).
     state
-        The state whose normal forces N (vertical components) are used.
+        The state whose normal forces N (vertical components) and wheelset rolls are used.
     creep, creepage
         (Fx, Fy, Mz) on each wheel and (ξx, ξy, φ), shape (n, 3).
     static_loads
@@ -44,7 +44,8 @@ def wheel_outputs(
     n = len(state.normal_force)
     force, indices = np.empty((n, 3)), np.empty((4, n))
     wheel_indices(state.normal_force, np.asarray(creep, dtype=float), geometry.side,
-                  geometry.conicity, np.asarray(static_loads, dtype=float), force, indices)
+                  geometry.conicity, np.asarray(static_loads, dtype=float), state.q,
+                  geometry.wheel_roll, geometry.tilt, force, indices)
     return WheelForces(
         t=state.t,
         force=force,

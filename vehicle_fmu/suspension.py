@@ -12,6 +12,14 @@ track and carries the curve's geometric offsets (versines, relative yaw, cant tw
 on body a is F = P − K·δ − C·δ̇ (P the static preload), on body b −F; their generalised forces
 are G_aᵀF and −G_bᵀF (virtual work). The preload acting at rotating attachment points adds the
 geometric stiffness −P̃·ã to the rotations (the destabilising moment of the supported weight).
+
+A zero-length element sheared by δ applies P at a and −P at b, points δ apart: a net couple
+δ × P that no external load balances (a real spring carries it as end moments). Each body
+therefore also receives half of the opposite couple, ½·P × δ (in its own axes, R_fiᵀ·½P̃·δ),
+so that the suspension's forces are in moment equilibrium and the supported weight's shift
+reaches the wheels (12.5 kN·m on the whole vehicle for its secondary springs sheared by 30 mm
+in steady curving at 120 km/h on R = 750 m). The split between the two bodies is that of a
+spring with equal end fixity; the wheel loads depend only on the total.
 """
 
 from __future__ import annotations
@@ -161,6 +169,9 @@ def _assemble(bodies, points, height, k_e, c_e, preload, rot_bodies, rot_axis, k
         # body a (P_a = R_faᵀP), +P̃_b·ã_b on body b
         _add_geometric_stiffness(stiffness, a, r_fa, pa, preload[e], -1.0)
         _add_geometric_stiffness(stiffness, b, r_fb, pb, preload[e], 1.0)
+        # the couple of the sheared element, ½·P̃·δ on each body, δ = L·q + c
+        _add_shear_couple(stiffness, force, a, r_fa, local, cols, c, preload[e])
+        _add_shear_couple(stiffness, force, b, r_fb, local, cols, c, preload[e])
     for r in range(rot_bodies.shape[0]):
         a, b = rot_bodies[r, 0], rot_bodies[r, 1]
         rel = _relative(rot, b, a)
@@ -188,6 +199,24 @@ def _add_geometric_stiffness(stiffness, body, r_f, point, preload, sign):
     for i in range(3):
         for j in range(3):
             stiffness[6 * body + 3 + i, 6 * body + 3 + j] += sign * geo[i, j]
+
+
+@njit(cache=True)
+def _add_shear_couple(stiffness, force, body, r_f, local, cols, c, preload):
+    """Add the moment R_fiᵀ·½P̃·(L·q + c) of an element (map ``local`` L (3, 12) on the
+    slots ``cols``, offset ``c`` and preload P in the element's axes f) to the rotation
+    slots of ``body`` (axes rotated by ``r_f`` = R_fi): ½R_fiᵀP̃c to the force, minus
+    ½R_fiᵀP̃L to the stiffness (Q = f − K·q)."""
+    half = _skew(preload) * 0.5
+    for i in range(3):
+        row = 6 * body + 3 + i
+        turn = np.empty(3)  # row i of ½R_fiᵀP̃
+        for j in range(3):
+            turn[j] = r_f[0, i] * half[0, j] + r_f[1, i] * half[1, j] + r_f[2, i] * half[2, j]
+        force[row] += turn[0] * c[0] + turn[1] * c[1] + turn[2] * c[2]
+        for p in range(12):
+            stiffness[row, cols[p]] -= (turn[0] * local[0, p] + turn[1] * local[1, p]
+                                        + turn[2] * local[2, p])
 
 
 @njit(cache=True)

@@ -162,26 +162,31 @@ def test_bogie_curving_offset_matches_rigid_bogie_theory(params, curve):
     assert np.mean(y[2:]) == pytest.approx(theory, rel=0.15)
 
 
-def test_wheelset_load_transfer_is_the_body_share_less_the_rail_level_couple(params, curve):
-    """At 120 km/h (μ = 0.3) the trailing wheelset of each bogie carries 18 % of weight/8
-    more on its outer wheel than on its inner one, the leading one 1.5–2.2 %. Roll balance of a
-    wheelset explains the difference: the rails' net lateral force F_y on it acts at rail
-    level, a height r0 below the axle through which the suspension loads it, and is
-    balanced by a load difference ΔP = F_y·r0/(2b) between its wheels (b: half the contact
-    spacing); the leading wheelsets are pushed inwards, the trailing ones outwards. What is
-    left, ΔP + F_y·r0/(2b), is the share of the bodies' roll moment each wheelset carries:
-    measured 4.82–5.35 kN on all four (within 5.4 % of their mean; checked at 15 %), against
-    1.09–12.98 kN for ΔP itself."""
+def test_wheelset_load_transfer_is_the_body_share_less_the_rail_level_couples(params, curve):
+    """At 120 km/h (μ = 0.3) the trailing wheelset of each bogie carries 51 % of weight/8
+    more on its outer wheel than on its inner one, the leading one 18–20 %. Roll balance of a
+    wheelset about its centre explains the difference: the rails' net lateral force F_y on it
+    acts at rail level, a height r0 below the axle through which the suspension loads it,
+    and is balanced by a load difference ΔP = F_y·r0/(2b) between its wheels (b: half the
+    contact spacing); the contact points stay on the rails while the wheelset runs y
+    outwards (y < 0), so their loads ΣP act at y from its centre, balanced by
+    ΔP = −y·ΣP/(2b). What is left, ΔP + F_y·r0/(2b) + y·ΣP/(2b), is the share of the bodies'
+    roll moment each wheelset carries: measured 7.34–7.65 kN on all four (within 2.2 % of
+    their mean; checked at 3 %: without the term y·ΣP/(2b), as with normal forces at arms
+    fixed at ±(b − λr0) from the wheelset centre, they are within 5.0 % only), against
+    6.5–18.2 kN for ΔP itself."""
     v = 120 / 3.6
-    _, _, forces = _equilibrium(params, curve, v)
+    model, state, forces = _equilibrium(params, curve, v)
     p, fy = forces.vertical_load, forces.force[:, 1]  # on the rails; y_T to the left
     r0, b = params.wheel_radius, params.contact_semi_spacing
+    y = np.array([state.q[model.dof_names.index(f"wheelset{w}.y")] for w in range(1, 5)])
     delta_p = (p[1::2] - p[0::2]) / 2  # outer (right) minus inner (left), per wheelset
     couple = (fy[0::2] + fy[1::2]) * r0 / (2 * b)
-    body_share = delta_p + couple
+    shift = y * (p[0::2] + p[1::2]) / (2 * b)
+    body_share = delta_p + couple + shift
     assert np.all(body_share > 0)
-    np.testing.assert_allclose(body_share, body_share.mean(), rtol=0.15)
-    assert delta_p.max() > 10 * delta_p.min()  # without the couple: no common share
+    np.testing.assert_allclose(body_share, body_share.mean(), rtol=0.03)
+    assert np.ptp(delta_p) > 10 * np.ptp(body_share)  # without the couples: no common share
 
 
 def test_a_curving_equilibrium_friction_cannot_hold_names_the_reason(params, curve):

@@ -143,8 +143,9 @@ def test_wheel_outputs_are_the_contact_geometry_forces_and_indices(params, line)
     """The forces on the rails are minus ContactGeometry.wheel_forces (same expressions,
     1e-15 of the largest); P = −Fz and Q = σ·Fy of the force on the rail (the definition of
     ``WheelForces``: the lateral force on the rail, positive towards its field side), Q/P
-    only where P > 0 (NaN for the wheel with a negative normal force), ΔP/P_static. The sign
-    of Q is checked physically in :func:`test_conical_wheels_spread_the_gauge_at_rest`."""
+    only where P > 0 (NaN for the wheel with a negative normal force), ΔP/P_static. The
+    wheelsets are rolled (2 mrad scale), so the normal forces' turn with the roll enters. The
+    sign of Q is checked physically in :func:`test_conical_wheels_spread_the_gauge_at_rest`."""
     model = VehicleModel(params, line, SPEED, 150.0)
     rng = np.random.default_rng(11)
     static = model.static_wheel_loads
@@ -152,10 +153,15 @@ def test_wheel_outputs_are_the_contact_geometry_forces_and_indices(params, line)
     normal[5] = -3.0e3
     creep = np.column_stack([2e3 * rng.standard_normal(8), 5e3 * rng.standard_normal(8),
                              50.0 * rng.standard_normal(8)])
-    state = VehicleState(**{**model.initial_state().__dict__, "normal_force": normal})
+    q = 2e-3 * rng.standard_normal(model.n_dof)
+    state = VehicleState(**{**model.initial_state(q).__dict__, "normal_force": normal})
     out = wheel_outputs(model.geometry, state, creep, np.zeros((8, 3)), static,
                         np.zeros((3, 2)))
-    on_wheel = model.geometry.wheel_forces(normal, creep)
+    on_wheel = model.geometry.wheel_forces(normal, creep, q)
+    level = model.geometry.wheel_forces(normal, creep, np.zeros(model.n_dof))
+    roll = q[model.geometry.wheel_roll]
+    np.testing.assert_allclose(on_wheel[:, 1] - level[:, 1], -(1 + 0.05**2) * roll * normal,
+                               rtol=1e-9)
     np.testing.assert_allclose(out.force, -on_wheel, rtol=0,
                                atol=1e-15 * np.abs(on_wheel).max())
     p = -out.force[:, 2]

@@ -32,8 +32,9 @@ def _deformation(layout, frames, e: int) -> np.ndarray:
 def _dense(layout, frames, ahead, behind):
     """δ = G_a·q_a − G_b·q_b + c with G_i = R_fi·[E | −ã_i]; K = Σ Bᵀ·diag(k)·B,
     C = Σ Bᵀ·diag(c)·B, f = Σ Bᵀ(P − k·c − c_d·ċ) with ċ = v·(c(s + ds) − c(s − ds))/(2ds);
-    geometric stiffness −P̃_a·ã_a and +P̃_b·ã_b (P_i = R_fiᵀP) on the rotations; rotational
-    springs on the relative frame rotation; guides on the diagonal."""
+    geometric stiffness −P̃_a·ã_a and +P̃_b·ã_b (P_i = R_fiᵀP) on the rotations; the couple
+    ½·P × δ of the sheared element on the rotations of each of its bodies (R_fiᵀ·½P̃·δ);
+    rotational springs on the relative frame rotation; guides on the diagonal."""
     n = 6 * layout.n_bodies
     stiffness, damping, force = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
     rot = frames.rotation
@@ -53,6 +54,10 @@ def _dense(layout, frames, ahead, behind):
         force += big.T @ (pre - k * c - c_d * c_rate)
         stiffness[6 * a + 3:6 * a + 6, 6 * a + 3:6 * a + 6] -= _tilde(r_fa.T @ pre) @ _tilde(pa)
         stiffness[6 * b + 3:6 * b + 6, 6 * b + 3:6 * b + 6] += _tilde(r_fb.T @ pre) @ _tilde(pb)
+        for body, r_f in ((a, r_fa), (b, r_fb)):  # moment r_fᵀ·½(P × δ), δ = big·q + c
+            half_turn = 0.5 * r_f.T @ _tilde(pre)
+            stiffness[6 * body + 3:6 * body + 6] -= half_turn @ big
+            force[6 * body + 3:6 * body + 6] += half_turn @ c
     for (a, b), axis, k in zip(layout.rot_bodies, layout.rot_axis, layout.rot_stiffness,
                                strict=True):
         rel = rot[b].T @ rot[a]

@@ -14,7 +14,8 @@ from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
 @pytest.mark.parametrize("contact", ["rigid", "hertz"])
 def test_force_derivatives_match_central_differences(contact):
     """−∂F/∂q, −∂F/∂q̇ and ∂F/∂N (suspension, trajectory-frame inertia and gyroscopic terms,
-    saturated creep, Hertz normal forces) at a perturbed curving state in a clothoid with
+    saturated creep, Hertz normal forces, the normal forces' turn with the wheelsets' offset
+    from the displaced rails and roll) at a perturbed curving state in a clothoid with
     cant, against central differences (steps 1e-7 m, 1e-6 m/s, 1 N; truncation and
     round-off below 1e-5 of each column's scale)."""
     params = VehicleParameters.load("pioneer")
@@ -26,7 +27,9 @@ def test_force_derivatives_match_central_differences(contact):
     q = state.q + rng.normal(0.0, 1e-4, model.n_dof)
     qd = rng.normal(0.0, 1e-2, model.n_dof)
     geo = model._geometry_at(0.0)
-    rail = RailKinematics.zeros(8)
+    # rails displaced (the normal forces' turn depends on the wheelset's offset from them)
+    rail = RailKinematics(rng.normal(0.0, 2e-3, (8, 2)), rng.normal(0.0, 1e-2, (8, 2)),
+                          np.zeros((8, 2)))
     acc = np.array([0.5, -0.3, 0.2])
     normal = state.normal_force
 

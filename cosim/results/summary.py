@@ -98,7 +98,9 @@ def run_summary(run: RunFile) -> dict:
 def _qp_ceiling(run: RunFile) -> float | None:
     """The largest Q/P creep forces can give on a flangeless cone, (μ + tan δ)/(1 − μ·tan δ)
     with the scenario's friction μ and conicity tan δ (docs/vehicle.md), or None when the
-    run file's scenario does not give them (a vehicle FMU of its own may differ)."""
+    run file's scenario does not give them (a vehicle FMU of its own may differ). A rolled
+    wheelset tilts its normal forces further, tan δ = λ + (1 + λ²)·φ, so that a wheelset far
+    off its curving position can pass it."""
     data = run.scenario()
     try:
         mu, cone = float(data["train"]["friction"]), float(data["track"]["conicity"])
@@ -182,7 +184,8 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             if key == "derailment" and ceiling is not None:
                 # without a flange the lateral force is creep-limited (NOTES.md, Q/P)
                 notes.append(
-                    f"the flangeless model caps Q/P at {ceiling:.3g} by friction"
+                    f"the flangeless model caps Q/P at {ceiling:.3g} by friction (more as "
+                    "a wheelset's roll tilts its contact)"
                     + (": reached, so this is no derailment assessment"
                        if entry["max"] >= 0.99 * ceiling else ""))
             if first_loss is not None and entry["time_s"] > first_loss["start_s"]:

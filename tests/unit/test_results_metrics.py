@@ -366,14 +366,16 @@ def test_the_summary_says_what_its_safety_figures_cannot_show():
     peak, as a run without earthquake; times are on the analysis clock τ."""
     rows = dict(summary_rows(_summary()))
     assert rows["max Q/P"] == ("0.459 (vehicle_01, wheel 8, τ = 6.000 s; limit 0.8, not "
-                               "exceeded; the flangeless model caps Q/P at 0.459 by friction: "
-                               "reached, so this is no derailment assessment)")
+                               "exceeded; the flangeless model caps Q/P at 0.459 by friction "
+                               "(more as a wheelset's roll tilts its contact): reached, so this "
+                               "is no derailment assessment)")
     assert rows["max ΔP/P"].endswith("limit 0.6, EXCEEDED; after the first contact loss at "
                                      "τ = 6.200 s, where rigid contact no longer holds)")
     assert "spectral peak 1.6 Hz" in rows["bridge midpoint vertical peak"]
     below = dict(summary_rows(_summary(derailment={**_summary()["derailment"], "max": 0.3},
                                        end_s=5.0)))
-    assert below["max Q/P"].endswith("caps Q/P at 0.459 by friction)")
+    assert below["max Q/P"].endswith("caps Q/P at 0.459 by friction (more as a wheelset's "
+                                     "roll tilts its contact))")
     assert "spectral peak – (no earthquake)" in below["bridge midpoint vertical peak"]
     unknown = dict(summary_rows(_summary(qp_ceiling=None, contact=None)))
     assert unknown["max Q/P"].endswith("limit 0.8, not exceeded)")

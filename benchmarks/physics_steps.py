@@ -248,7 +248,10 @@ def _slave_case(kind: str, steps: int, iterations: int) -> tuple[Callable, Calla
          for q in ("s", "v", "y", "Fx", "Fy", "Fz")]
         + [by_name[f"ground.{q}"] for q in ("a_east", "a_north", "a_up")])
 
+    start = slave._get_fmu_state()
+
     def run() -> np.ndarray:
+        slave._set_fmu_state(start)  # each run steps from t = 0 (a slave refuses other starts)
         for n in range(steps):
             x = values(n)
             for it in range(iterations):

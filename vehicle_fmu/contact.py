@@ -11,14 +11,19 @@ linear in q: g = G·q − c. Rigid contact holds g ≡ 0 and the Hertz law takes
 from this linear gap. The exact gap of the rolled cone on its knife edge has, beyond these
 terms, the second-order part
 
-    g2_k = −(1 + λ²)(y − u_y)·φ − (r0 − λb)·φ²/2,
+    g2_k = −(1 + λ²)(y − u_y)·φ − (r0 − λb + 2λ²r0)·φ²/2
 
-the same for both wheels of a wheelset (a common vertical shift of < 0.1 mm, left out of the
-constraint), whose gradient turns the normal force with the wheelset's offset and roll: the
-force N·∇(G·q + g2) has the vertical component N, the lateral one −(σλ + (1 + λ²)φ)N and the
-roll moment [σ(b − λr0) − (1 + λ²)(y − u_y) − (r0 − λb)φ]·N about the wheelset centre, the
-arm of the real contact point shifted by the wheelset's offset from the rail (the statics of
-a cone on a knife edge to first order in y and φ).
+(in y − u_y and φ; the yaw's λ(b − λr0)ψ²/2, a yaw stiffness of −5 kN·m/rad a wheelset, is
+left out), the same for both wheels of a wheelset: a common vertical shift of < 0.1 mm at
+the curving offsets, left out of the constraint, whose gradient turns the normal force with
+the wheelset's offset and roll. The force N·∇(G·q + g2) has the vertical component N, the
+lateral one −(σλ + (1 + λ²)φ)N and the roll moment
+
+    [σ(b − λr0) − (1 + λ²)(y − u_y) − (r0 − λb + 2λ²r0)φ]·N
+
+about the wheelset centre, the arm of the real contact point shifted by the wheelset's
+offset from the rail (the statics of a cone on a knife edge to first order in y and φ;
+``tests/unit/test_vehicle_contact_turn.py`` checks it against the exact geometry).
 
 Creepages of the wheel relative to the rail, linearised:
 
@@ -58,8 +63,8 @@ class ContactGeometry:
     ``independent``/``dependent`` DOF indices, the map ``reduction`` T (n_dof, n_ind) and
     ``dependent_from_rail`` (n_dof, n) giving the dependent coordinates from c;
     ``wheel_y``/``wheel_roll`` (n,) the DOF of each wheel's wheelset lateral displacement
-    and roll, ``tilt`` 1 + λ² and ``roll_lever`` r0 − λb [m], the coefficients of the gap's
-    second-order part (module docstring).
+    and roll, ``tilt`` 1 + λ² and ``roll_lever`` r0 − λb + 2λ²r0 [m], the coefficients of
+    the gap's second-order part (module docstring).
     """
 
     conicity: float
@@ -137,7 +142,8 @@ class ContactGeometry:
             wheelset_of_wheel=np.repeat(np.arange(nw), 2), gap=gap, creep_q=xq, creep_v=xv,
             creep_q_kappa=xk, creep_map=cmap, independent=independent, dependent=dependent,
             reduction=reduction, dependent_from_rail=t_dep, wheel_y=wheel_y,
-            wheel_roll=wheel_roll, tilt=1.0 + lam**2, roll_lever=r0 - lam * b,
+            wheel_roll=wheel_roll, tilt=1.0 + lam**2,
+            roll_lever=r0 - lam * b + 2 * lam**2 * r0,
         )
 
     @property

@@ -19,7 +19,11 @@ therefore also receives half of the opposite couple, ½·P × δ (in its own axe
 so that the suspension's forces are in moment equilibrium and the supported weight's shift
 reaches the wheels (12.5 kN·m on the whole vehicle for its secondary springs sheared by 30 mm
 in steady curving at 120 km/h on R = 750 m). The split between the two bodies is that of a
-spring with equal end fixity; the wheel loads depend only on the total.
+spring with equal end fixity; the whole vehicle's loads on the rails do not depend on it,
+single wheel loads by up to about 1 kN. Its reciprocal makes the pair conservative: the
+preload turns with the element's mean rotation θ̄ = ½(R_fa·θ_a + R_fb·θ_b), F = P + θ̄ × P − …,
+which adds Lᵀ·P̃·Θ (Θ the map to θ̄) to K, the transpose of the couple's −Θᵀ·P̃·L, so that
+the suspension's stiffness stays symmetric (as it is without preload on straight track).
 """
 
 from __future__ import annotations
@@ -172,6 +176,8 @@ def _assemble(bodies, points, height, k_e, c_e, preload, rot_bodies, rot_axis, k
         # the couple of the sheared element, ½·P̃·δ on each body, δ = L·q + c
         _add_shear_couple(stiffness, force, a, r_fa, local, cols, c, preload[e])
         _add_shear_couple(stiffness, force, b, r_fb, local, cols, c, preload[e])
+        # and its reciprocal: the preload turned by the mean rotation, θ̄ × P on a, −θ̄ × P on b
+        _add_preload_turn(stiffness, r_fa, r_fb, local, cols, preload[e])
     for r in range(rot_bodies.shape[0]):
         a, b = rot_bodies[r, 0], rot_bodies[r, 1]
         rel = _relative(rot, b, a)
@@ -217,6 +223,25 @@ def _add_shear_couple(stiffness, force, body, r_f, local, cols, c, preload):
         for p in range(12):
             stiffness[row, cols[p]] -= (turn[0] * local[0, p] + turn[1] * local[1, p]
                                         + turn[2] * local[2, p])
+
+
+@njit(cache=True)
+def _add_preload_turn(stiffness, r_fa, r_fb, local, cols, preload):
+    """Add Lᵀ·P̃·Θ to the stiffness on the slots ``cols``: the element force's part θ̄ × P =
+    −P̃·θ̄ with θ̄ = Θ·q = ½(R_fa·θ_a + R_fb·θ_b), acting through L (``local``) as the rest of
+    the element force does (Q = f − K·q)."""
+    half = _skew(preload) * 0.5
+    turn = np.zeros((3, 12))  # P̃·Θ, Θ = ½[0 | R_fa | 0 | R_fb]
+    for i in range(3):
+        for j in range(3):
+            for m in range(3):
+                turn[i, 3 + j] += half[i, m] * r_fa[m, j]
+                turn[i, 9 + j] += half[i, m] * r_fb[m, j]
+    for p in range(12):
+        for q in range(12):
+            k_pq = local[0, p] * turn[0, q] + local[1, p] * turn[1, q] + local[2, p] * turn[2, q]
+            if k_pq != 0.0:
+                stiffness[cols[p], cols[q]] += k_pq
 
 
 @njit(cache=True)

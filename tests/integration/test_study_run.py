@@ -59,11 +59,12 @@ def test_static_wheel_loads_carry_the_weight_on_the_canted_curve(cosim_file):
     """On the circular approach at speed, the normal loads of the eight wheels balance
     m·(g·cos φ + v²/R·sin φ) (weight and centripetal force projected on the track normal,
     R = 750 − 2.25 m at track 1), within 0.1 % (the small differences of the bodies' radii
-    and heights). Each is weight/8 within 35 % (measured 29 %, a trailing outer wheel): of
-    the half difference of a trailing wheelset's loads, 18.2 kN, 8.2 kN balance the couple
-    of the rails' lateral force at rail level, 7.3 kN are its share of the bodies' roll
-    moment under the cant deficiency, and 2.7 kN come from the wheelset's 28 mm outward
-    offset (the roll balance is checked in tests/reference/test_vehicle_curving.py)."""
+    and heights). Each is weight/8 within 35 % (measured 29.5 % in the steady state on the
+    curve, a trailing outer wheel): of the half difference of a trailing wheelset's loads,
+    18.7 kN, 8.2 kN balance the couple of the rails' lateral force at rail level, 7.7 kN are
+    its share of the bodies' roll moment under the cant deficiency, and 2.7 kN come from the
+    wheelset's 28 mm outward offset (the roll balance is checked in
+    tests/reference/test_vehicle_curving.py)."""
     p = VehicleParameters.load("pioneer")
     with RunFile(cosim_file) as run:
         p_static = run.constant("vehicle_01/P_static")

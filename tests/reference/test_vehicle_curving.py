@@ -163,18 +163,18 @@ def test_bogie_curving_offset_matches_rigid_bogie_theory(params, curve):
 
 
 def test_wheelset_load_transfer_is_the_body_share_less_the_rail_level_couples(params, curve):
-    """At 120 km/h (μ = 0.3) the trailing wheelset of each bogie carries 51 % of weight/8
-    more on its outer wheel than on its inner one, the leading one 18–20 %. Roll balance of a
+    """At 120 km/h (μ = 0.3) the trailing wheelset of each bogie carries 52 % of weight/8
+    more on its outer wheel than on its inner one, the leading one 19–22 %. Roll balance of a
     wheelset about its centre explains the difference: the rails' net lateral force F_y on it
     acts at rail level, a height r0 below the axle through which the suspension loads it,
     and is balanced by a load difference ΔP = F_y·r0/(2b) between its wheels (b: half the
     contact spacing); the contact points stay on the rails while the wheelset runs y
     outwards (y < 0), so their loads ΣP act at y from its centre, balanced by
     ΔP = −y·ΣP/(2b). What is left, ΔP + F_y·r0/(2b) + y·ΣP/(2b), is the share of the bodies'
-    roll moment each wheelset carries: measured 7.34–7.65 kN on all four (within 2.2 % of
+    roll moment each wheelset carries: measured 7.74–8.05 kN on all four (within 2.1 % of
     their mean; checked at 3 %: without the term y·ΣP/(2b), as with normal forces at arms
-    fixed at ±(b − λr0) from the wheelset centre, they are within 5.0 % only), against
-    6.5–18.2 kN for ΔP itself."""
+    fixed at ±(b − λr0) from the wheelset centre, they are within 4.8 % only), against
+    6.9–18.7 kN for ΔP itself."""
     v = 120 / 3.6
     model, state, forces = _equilibrium(params, curve, v)
     p, fy = forces.vertical_load, forces.force[:, 1]  # on the rails; y_T to the left

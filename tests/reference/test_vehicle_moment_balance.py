@@ -73,7 +73,7 @@ def _roll_residual(model: VehicleModel, radius: float) -> tuple[float, float]:
     (750.0, 0.0, 25.0),  # no cant
 ])
 def test_the_rails_carry_the_whole_vehicles_roll_moment(radius, cant, speed):
-    """The roll moment left over is within 1e-3 of W·b (427 N·m); measured 5–166 N·m, from
+    """The roll moment left over is within 1e-3 of W·b (427 N·m); measured 3–207 N·m, from
     the second-order terms the linear model leaves out (a sheared spring's own force times
     its shear, the creep forces' vertical parts at the nominal contact points).
 

@@ -22,12 +22,13 @@ def test_a_wheelset_without_creep_oscillates_with_its_gravitational_stiffness():
     1e-9 (no creep forces) released 2 mm off centre. On knife-edge rails that stay at ±b
     its contact points do not move with it: its normal forces roll with it (φ = λy/β,
     β = b − λr0) and tilt by (1 + λ²)φ, and its load moves to the wheel nearer its centre,
-    N_L − N_R = W·e/β with e = (1 + λ²)y + (r0 − λb)φ (roll balance about the centre), so
-    the normal forces' lateral parts −Σ(σλ + (1 + λ²)φ)N_k pull it back with
+    N_L − N_R = W·e/β with e = (1 + λ²)y + cφ, c = r0 − λb + 2λ²r0 (roll balance about the
+    centre), so the normal forces' lateral parts −Σ(σλ + (1 + λ²)φ)N_k pull it back with
 
-        k = λW·(2(1 + λ²) + λ(r0 − λb)/β)/β = 3 019.2 N/m
+        k = λW·(2(1 + λ²) + λc/β)/β = 3 019.4 N/m
 
-    (λ = 0.05, r0 = 0.46 m, b = 0.75 m, W = 21 582 N). It swings with the period
+    (λ = 0.05, r0 = 0.46 m, b = 0.75 m, W = 21 582 N; the exact geometry's second derivative
+    of the gap gives 3 019.43 N/m). It swings with the period
     2π·√(m_eff/k), m_eff = m + I_x(λ/β)² (the roll that follows y): measured from the zero
     crossings of 20 s (3.7 periods, steps of 5 ms: BDF2's period error (ωh)²/12 ≈ 3e-6), the
     stiffness within 0.1 % of k. With the normal forces at arms fixed to the wheelset
@@ -52,6 +53,7 @@ def test_a_wheelset_without_creep_oscillates_with_its_gravitational_stiffness():
     assert len(crossings) >= 3, "no lateral oscillation: nothing restores the wheelset"
     period = np.mean(np.diff(crossings))
     weight = model.layout.mass.sum() * model.gravity
-    expected = lam * weight * (2 * (1 + lam**2) + lam * (r0 - lam * b) / beta) / beta
+    lever = r0 - lam * b + 2 * lam**2 * r0
+    expected = lam * weight * (2 * (1 + lam**2) + lam * lever / beta) / beta
     m_eff = model.layout.mass[0] + model.layout.inertia[0, 0] * (lam / beta) ** 2
     assert m_eff * (2 * np.pi / period) ** 2 == pytest.approx(expected, rel=1e-3)

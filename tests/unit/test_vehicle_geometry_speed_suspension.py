@@ -33,7 +33,8 @@ def _dense(layout, frames, ahead, behind):
     """δ = G_a·q_a − G_b·q_b + c with G_i = R_fi·[E | −ã_i]; K = Σ Bᵀ·diag(k)·B,
     C = Σ Bᵀ·diag(c)·B, f = Σ Bᵀ(P − k·c − c_d·ċ) with ċ = v·(c(s + ds) − c(s − ds))/(2ds);
     geometric stiffness −P̃_a·ã_a and +P̃_b·ã_b (P_i = R_fiᵀP) on the rotations; the couple
-    ½·P × δ of the sheared element on the rotations of each of its bodies (R_fiᵀ·½P̃·δ);
+    ½·P × δ of the sheared element on the rotations of each of its bodies (R_fiᵀ·½P̃·δ) and
+    its reciprocal, the preload turned by the mean rotation ½(R_fa·θ_a + R_fb·θ_b);
     rotational springs on the relative frame rotation; guides on the diagonal."""
     n = 6 * layout.n_bodies
     stiffness, damping, force = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
@@ -58,6 +59,10 @@ def _dense(layout, frames, ahead, behind):
             half_turn = 0.5 * r_f.T @ _tilde(pre)
             stiffness[6 * body + 3:6 * body + 6] -= half_turn @ big
             force[6 * body + 3:6 * body + 6] += half_turn @ c
+        mean_rotation = np.zeros((3, n))  # θ̄ = ½(R_fa·θ_a + R_fb·θ_b)
+        mean_rotation[:, 6 * a + 3:6 * a + 6] += 0.5 * r_fa
+        mean_rotation[:, 6 * b + 3:6 * b + 6] += 0.5 * r_fb
+        stiffness += big.T @ _tilde(pre) @ mean_rotation  # force θ̄ × P = −P̃·θ̄ through big
     for (a, b), axis, k in zip(layout.rot_bodies, layout.rot_axis, layout.rot_stiffness,
                                strict=True):
         rel = rot[b].T @ rot[a]
@@ -92,3 +97,17 @@ def test_suspension_equals_the_dense_assembly(kind):
         for got, want, rel in ((susp.stiffness, stiffness, 1e-14),
                                (susp.damping, damping, 1e-14), (susp.force, force, 1e-12)):
             np.testing.assert_allclose(got, want, rtol=0, atol=rel * np.abs(want).max())
+
+
+def test_the_preloaded_suspension_is_conservative_on_straight_track():
+    """On straight level track the suspension's stiffness over the 38 DOF is symmetric to
+    round-off: the sheared elements' couples ½·P × δ on the rotations come with their
+    reciprocal, the preload turned by the elements' mean rotation, on the translations (the
+    couple alone had left one-sided entries of up to 936 kN·m/rad, a circulatory force)."""
+    params = VehicleParameters.load("pioneer")
+    layout = vehicle_layout(params, 9.81)
+    line = Alignment.circular(np.inf, 3000.0).track(0.0)
+    frames = trajectory_frames(line, 500.0 - layout.offset)
+    stiffness = suspension_forces(layout, frames, frames, frames, SPEED, DS).stiffness
+    k = stiffness[np.ix_(layout.dof, layout.dof)]
+    np.testing.assert_allclose(k, k.T, rtol=0, atol=1e-9 * np.abs(k).max())

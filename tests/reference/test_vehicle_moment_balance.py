@@ -79,7 +79,7 @@ def test_the_rails_carry_the_whole_vehicles_roll_moment(radius, cant, speed):
 
     With the normal forces at fixed arms σ(b − λr0) from the wheelset centres and the
     sheared springs' couples δ × P unbalanced, as before, 18–41 kN·m were left: the wheel
-    loads missed the shift of the supported weight by the wheelsets' 27–36 mm offsets in the
+    loads missed the shift of the supported weight by the wheelsets' 27–37 mm offsets in the
     curve and by the car body's lean."""
     params = VehicleParameters.load("pioneer")
     line = Alignment.circular(radius, 3000.0, cant=cant).track(0.0)

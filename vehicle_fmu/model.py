@@ -24,6 +24,7 @@ terms exact, creep through the Shen–Hedrick–Elkins derivatives in the creepa
 from __future__ import annotations
 
 import logging
+import math
 import operator
 from dataclasses import dataclass
 
@@ -518,20 +519,25 @@ class VehicleModel:
         t_map = cg.dependent_from_rail
         ind = np.zeros(red.shape[1])
         zero_c = np.zeros(self.n_wheels)
+        def failed(increment: float) -> VehicleStepError:
+            return VehicleStepError(t, "equilibrium increment", increment, self._curving_hint(t))
+
         for _ in range(max_iter):
             q = red @ ind + t_map @ zero_c
             ev = self._evaluate(q, zero_qd, geo, rail, np.zeros(3), normal, elastic=False)
             residual = red.T @ ev.force
+            jacobian = red.T @ ev.d_dq @ red
+            if not (np.isfinite(jacobian).all() and np.isfinite(residual).all()):
+                raise failed(math.inf)  # the iteration diverged before max_iter
             new_normal = self._multipliers(np.zeros(self.n_dof), ev.force)
-            step = scipy.linalg.lstsq(red.T @ ev.d_dq @ red, residual, cond=1e-12)[0]
+            step = scipy.linalg.lstsq(jacobian, residual, cond=1e-12)[0]
             ind = ind + step
             change = np.max(np.abs(new_normal - normal))
             normal = new_normal
             if np.max(np.abs(step)) < tol and change < 1e-7 * weight:
                 break
         else:
-            raise VehicleStepError(t, "equilibrium increment", float(np.max(np.abs(step))),
-                                   self._curving_hint(t))
+            raise failed(float(np.max(np.abs(step))))
         q = red @ ind
         if self.contact == "hertz":
             q = self._hertz_equilibrium(q, normal, geo, rail, tol, max_iter)

@@ -185,8 +185,8 @@ class ContactGeometry:
         """
         lam, sg = self.conicity, self.side
         root = np.sqrt(1.0 + lam**2)
-        tilt = sg * lam + self.tilt * q[self.wheel_roll]
+        slope = sg * lam + self.tilt * q[self.wheel_roll]  # of the turned contact plane
         return np.column_stack(
-            [creep[:, 0], creep[:, 1] / root - tilt * normal,
+            [creep[:, 0], creep[:, 1] / root - slope * normal,
              normal + sg * lam * creep[:, 1] / root]
         )

@@ -271,6 +271,12 @@ class VehicleModel:
             # pad with coordinates outside the wheel's support: their coefficients are zero
             spare = np.setdiff1d(np.arange(lay.n_dof), dofs)[: width - len(dofs)]
             wheel_dofs[k] = np.concatenate([dofs, spare])
+
+        def position_in(dof: NDArray) -> NDArray:
+            """Where each wheel's coordinate ``dof[k]`` is among its ``wheel_dofs[k]``."""
+            return np.array([int(np.flatnonzero(wheel_dofs[k] == dof[k])[0])
+                             for k in range(cg.n_wheels)], dtype=np.int64)
+
         red = self._reduction
         t_rows, t_cols = np.nonzero(red)  # row-major: sorted by row
         t_row_start = np.searchsorted(t_rows, np.arange(lay.n_dof + 1)).astype(np.int64)
@@ -306,10 +312,7 @@ class VehicleModel:
             normal_scaled=contiguous(normal_scaled), rigid=self.contact == "rigid",
             wheel_y=contiguous(cg.wheel_y, dtype=np.int64),
             wheel_roll=contiguous(cg.wheel_roll, dtype=np.int64),
-            wheel_y_loc=np.array([int(np.flatnonzero(wheel_dofs[k] == cg.wheel_y[k])[0])
-                                  for k in range(cg.n_wheels)], dtype=np.int64),
-            wheel_roll_loc=np.array([int(np.flatnonzero(wheel_dofs[k] == cg.wheel_roll[k])[0])
-                                     for k in range(cg.n_wheels)], dtype=np.int64),
+            wheel_y_loc=position_in(cg.wheel_y), wheel_roll_loc=position_in(cg.wheel_roll),
             tilt=float(cg.tilt), roll_lever=float(cg.roll_lever),
         )
 
@@ -519,6 +522,7 @@ class VehicleModel:
         t_map = cg.dependent_from_rail
         ind = np.zeros(red.shape[1])
         zero_c = np.zeros(self.n_wheels)
+
         def failed(increment: float) -> VehicleStepError:
             return VehicleStepError(t, "equilibrium increment", increment, self._curving_hint(t))
 

@@ -141,7 +141,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
               frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
               pair_rows, pair_cols, pair_body, pair_i, pair_j,
               gap, c_u, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
-              normal, size, m_a, m_b, coef, friction, rail_uy, wheel_y, wheel_roll,
+              normal, size, m_a, m_b, coef, friction, rail_u, wheel_y, wheel_roll,
               wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
     """One evaluation of ``VehicleModel._evaluate``: F, the parts of −∂F/∂q and −∂F/∂q̇ beyond
     the frame-fixed K0 and C0, N, ∂F/∂N, ξ, creep.
@@ -149,7 +149,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
     The normal forces' turn by the gap's second-order part (:mod:`vehicle_fmu.contact`) acts
     on each wheel's wheelset lateral displacement and roll (``wheel_y``, ``wheel_roll``; at
     ``wheel_y_loc``, ``wheel_roll_loc`` among its ``wheel_dofs``), with the rails' lateral
-    displacements ``rail_uy`` (nw,).
+    displacements ``rail_u[:, 0]`` (rail_u (nw, 2)).
 
     The state-dependent Jacobian parts are sparse and returned so: the creep and Hertz terms
     of wheel k on its own coordinates ``wheel_dofs[k]`` as blocks (nw, m, m) of −∂F/∂q and
@@ -252,7 +252,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
         iy, ir = wheel_y[k], wheel_roll[k]
         phi = q[ir]
         turn_y = -tilt * phi
-        turn_r = -tilt * (q[iy] - rail_uy[k]) - roll_lever * phi
+        turn_r = -tilt * (q[iy] - rail_u[k, 0]) - roll_lever * phi
         force[iy] += turn_y * normal[k]
         force[ir] += turn_r * normal[k]
         d_dn[iy, k] += turn_y
@@ -310,7 +310,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 gap, creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness,
                 size, m_a, m_b, coef, friction,
                 t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
-                base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_uy,
+                base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_u,
                 wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
     """Newton's method on the end-of-step accelerations (and, rigid, the normal forces),
     with the matrix kept while it serves.
@@ -352,7 +352,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
             q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0, frame_rate,
             inertia, spin_momentum, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
             pair_body, pair_i, pair_j, gap, c_u, creep_v, wheel_dofs, creep_map_loc, root,
-            hertz, hertz_stiffness, normal, size, m_a, m_b, coef, friction, rail_uy, wheel_y,
+            hertz, hertz_stiffness, normal, size, m_a, m_b, coef, friction, rail_u, wheel_y,
             wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
         # residual Tᵀ(M·q̈ − F), d_dx = (bh·Kqd + bh²·Kq)·T, jac = TᵀMT + Tᵀ·d_dx
         gen = mass * qdd - force
@@ -536,9 +536,8 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
         rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
         wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
         friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
-        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight,
-        np.ascontiguousarray(rail_u[:, 0]), wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc,
-        tilt, roll_lever)
+        base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_u, wheel_y,
+        wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
     q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
     qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
     qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)

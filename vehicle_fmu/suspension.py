@@ -173,11 +173,8 @@ def _assemble(bodies, points, height, k_e, c_e, preload, rot_bodies, rot_axis, k
         # body a (P_a = R_faᵀP), +P̃_b·ã_b on body b
         _add_geometric_stiffness(stiffness, a, r_fa, pa, preload[e], -1.0)
         _add_geometric_stiffness(stiffness, b, r_fb, pb, preload[e], 1.0)
-        # the couple of the sheared element, ½·P̃·δ on each body, δ = L·q + c
-        _add_shear_couple(stiffness, force, a, r_fa, local, cols, c, preload[e])
-        _add_shear_couple(stiffness, force, b, r_fb, local, cols, c, preload[e])
-        # and its reciprocal: the preload turned by the mean rotation, θ̄ × P on a, −θ̄ × P on b
-        _add_preload_turn(stiffness, r_fa, r_fb, local, cols, preload[e])
+        # the couple of the sheared element, ½·P̃·δ on each body, and its reciprocal
+        _add_shear_couple(stiffness, force, r_fa, r_fb, local, cols, c, preload[e])
     for r in range(rot_bodies.shape[0]):
         a, b = rot_bodies[r, 0], rot_bodies[r, 1]
         rel = _relative(rot, b, a)
@@ -208,40 +205,28 @@ def _add_geometric_stiffness(stiffness, body, r_f, point, preload, sign):
 
 
 @njit(cache=True)
-def _add_shear_couple(stiffness, force, body, r_f, local, cols, c, preload):
-    """Add the moment R_fiᵀ·½P̃·(L·q + c) of an element (map ``local`` L (3, 12) on the
-    slots ``cols``, offset ``c`` and preload P in the element's axes f) to the rotation
-    slots of ``body`` (axes rotated by ``r_f`` = R_fi): ½R_fiᵀP̃c to the force, minus
-    ½R_fiᵀP̃L to the stiffness (Q = f − K·q)."""
+def _add_shear_couple(stiffness, force, r_fa, r_fb, local, cols, c, preload):
+    """Add an element's shear couple and its reciprocal on the slots ``cols`` (map ``local``
+    L (3, 12), offset ``c`` and preload P in the element's axes f, R_fa and R_fb the
+    rotations to them from its bodies' axes). With Θ = ½[0 | R_fa | 0 | R_fb] (the map to
+    the mean rotation θ̄) and A = Θᵀ·P̃·L: the couple ½R_fiᵀP̃·(L·q + c) on each body's
+    rotations adds Θᵀ·P̃·c to f and −A to K, the preload turned by θ̄ (θ̄ × P through L)
+    −Aᵀ to K (Q = f − K·q), so that K stays symmetric."""
     half = _skew(preload) * 0.5
-    for i in range(3):
-        row = 6 * body + 3 + i
-        turn = np.empty(3)  # row i of ½R_fiᵀP̃
-        for j in range(3):
-            turn[j] = r_f[0, i] * half[0, j] + r_f[1, i] * half[1, j] + r_f[2, i] * half[2, j]
-        force[row] += turn[0] * c[0] + turn[1] * c[1] + turn[2] * c[2]
-        for p in range(12):
-            stiffness[row, cols[p]] -= (turn[0] * local[0, p] + turn[1] * local[1, p]
-                                        + turn[2] * local[2, p])
-
-
-@njit(cache=True)
-def _add_preload_turn(stiffness, r_fa, r_fb, local, cols, preload):
-    """Add Lᵀ·P̃·Θ to the stiffness on the slots ``cols``: the element force's part θ̄ × P =
-    −P̃·θ̄ with θ̄ = Θ·q = ½(R_fa·θ_a + R_fb·θ_b), acting through L (``local``) as the rest of
-    the element force does (Q = f − K·q)."""
-    half = _skew(preload) * 0.5
-    turn = np.zeros((3, 12))  # P̃·Θ, Θ = ½[0 | R_fa | 0 | R_fb]
-    for i in range(3):
-        for j in range(3):
+    turn = np.zeros((12, 3))  # Θᵀ·P̃: rows of a's and b's rotation slots
+    for j in range(3):
+        for i in range(3):
             for m in range(3):
-                turn[i, 3 + j] += half[i, m] * r_fa[m, j]
-                turn[i, 9 + j] += half[i, m] * r_fb[m, j]
+                turn[3 + j, i] += r_fa[m, j] * half[m, i]
+                turn[9 + j, i] += r_fb[m, j] * half[m, i]
+    for p in range(12):
+        force[cols[p]] += turn[p, 0] * c[0] + turn[p, 1] * c[1] + turn[p, 2] * c[2]
     for p in range(12):
         for q in range(12):
-            k_pq = local[0, p] * turn[0, q] + local[1, p] * turn[1, q] + local[2, p] * turn[2, q]
-            if k_pq != 0.0:
-                stiffness[cols[p], cols[q]] += k_pq
+            a_pq = turn[p, 0] * local[0, q] + turn[p, 1] * local[1, q] + turn[p, 2] * local[2, q]
+            if a_pq != 0.0:
+                stiffness[cols[p], cols[q]] -= a_pq
+                stiffness[cols[q], cols[p]] -= a_pq
 
 
 @njit(cache=True)

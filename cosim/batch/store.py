@@ -11,7 +11,10 @@ Layout of a sweep's output folder::
 
 A case is done when its record says ``completed`` and its result file verifies: it opens as
 HDF5, every object in it can be visited, and its root ``status`` attribute, when it has one,
-is ``"completed"``. The output folder must be visible to every worker (a shared file system
+is ``"completed"``; and the input files it records (a cosim run file's ``input_files``,
+:mod:`cosim.input_record`), when it records them, still hold the bytes the run read: a
+record file, vehicle parameter file or vehicle FMU changed at the same path makes the case
+run again. The output folder must be visible to every worker (a shared file system
 on a cluster).
 """
 
@@ -24,6 +27,7 @@ from pathlib import Path
 import h5py
 
 from cosim.batch.record import COMPLETED, CaseRecord
+from cosim.input_record import ATTRIBUTE, changed_inputs
 
 logger = logging.getLogger(__name__)
 
@@ -78,7 +82,24 @@ class SweepStore:
         if not verify_result(self.result_path(case_id)):
             logger.warning("case %s: result file does not verify; it will be re-run", case_id)
             return None
+        changes = changed_result_inputs(self.result_path(case_id))
+        if changes:
+            logger.warning("case %s: its inputs are not the same now (%s); it will be re-run",
+                           case_id, "; ".join(changes))
+            return None
         return record
+
+
+def changed_result_inputs(path: str | Path) -> list[str]:
+    """The changes of the input files a result file records
+    (:func:`cosim.input_record.changed_inputs`); none for a file that records none (a
+    case runner of another kind) or cannot be read (:func:`verify_result` decides that)."""
+    try:
+        with h5py.File(path, "r") as h5:
+            stored = h5.attrs.get(ATTRIBUTE)
+    except (OSError, KeyError, RuntimeError, ValueError):
+        return []
+    return [] if stored is None else changed_inputs(stored)
 
 
 def verify_result(path: str | Path) -> bool:

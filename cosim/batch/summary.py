@@ -20,8 +20,11 @@ groups ``parameters`` and ``metrics`` with one dataset per column, float64 when 
 is a number (NaN where missing), UTF-8 strings otherwise, a numeric one with a ``unit``
 attribute where its name gives the unit (:func:`key_unit`: ``peak_m`` m, ``time_s`` s, the
 car-body peaks m/s²); the datasets of ``metrics`` keep the metrics' own names (no prefix: the
-group keeps them apart). The CSV columns keep the keys as names. Both files are replaced
-atomically, so a summary on disk is always whole.
+group keeps them apart). The CSV columns are named by the keys, each numeric one whose key
+gives a unit followed by it in brackets (``wall_time_s [s]``, ``peak_m [m]``,
+``carbody_vertical.abs [m/s²]``, ``train.speed_kmh [km/h]``), so a spreadsheet shows every
+unit; :meth:`SummaryTable.row` and the HDF5 datasets use the keys alone. Both files are
+replaced atomically, so a summary on disk is always whole.
 """
 
 from __future__ import annotations
@@ -122,8 +125,12 @@ def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequenc
     columns named by :func:`metric_columns`, so no name appears twice)."""
     metrics = metric_names(records)
     columns = metric_columns(metrics, parameter_keys)
-    header = ["case_id", *parameter_keys, "status", "error", "wall_time_s",
-              *(columns[m] for m in metrics), "traceback"]
+    header = ["case_id",
+              *(_with_unit(k, k, [r.parameters.get(k) for r in records])
+                for k in parameter_keys),
+              "status", "error", "wall_time_s [s]",
+              *(_with_unit(columns[m], m, [r.metrics.get(m) for r in records])
+                for m in metrics), "traceback"]
     with replacing(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(header)
@@ -135,6 +142,15 @@ def write_csv(path: Path, records: Sequence[CaseRecord], parameter_keys: Sequenc
                 *(_cell(r.metrics.get(m)) for m in metrics),
                 r.traceback,
             ])
+
+
+def _with_unit(column: str, key: str, values: Sequence[Any]) -> str:
+    """The CSV name of a column: ``column`` followed by `` [unit]`` when ``key`` gives a
+    unit (:func:`key_unit`) and the values are numbers (as the HDF5 ``unit`` attribute)."""
+    unit = key_unit(key)
+    if unit is None or _column(values).dtype == object:
+        return column
+    return f"{column} [{unit}]"
 
 
 def _column(values: Sequence[Any]) -> np.ndarray:

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from cosim import input_record
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
@@ -16,6 +17,7 @@ from cosim.scenario.config import SOLVERS, Scenario, load_scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
+from cosim.study.input_files import run_input_files
 from cosim.study.setup import RunPlan, plan_run
 from cosim.study.signals import RunSink
 
@@ -32,7 +34,8 @@ def stored_scenario_toml(scenario: Scenario, case: str) -> str:
                         header=f"Scenario {scenario.scenario.name}, case {case}")
 
 
-def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMetadata:
+def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str,
+              input_files: Mapping[str, Path]) -> RunMetadata:
     sc = plan.scenario
     return RunMetadata(
         scenario_toml=stored_scenario_toml(sc, plan.case),
@@ -47,7 +50,8 @@ def _metadata(plan: RunPlan, motion: GroundMotion | None, solver: str) -> RunMet
                "run_start_s": -plan.entry_time_s,
                "n_vehicles": plan.n_vehicles,
                "speed_mps": plan.speed_mps,
-               "track": plan.track_index},
+               "track": plan.track_index,
+               input_record.ATTRIBUTE: input_record.input_record(input_files)},
     )
 
 
@@ -94,7 +98,8 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()
-    writer = RunWriter(out_file, _metadata(plan, motion, solver),
+    metadata = _metadata(plan, motion, solver, run_input_files(plan, base_dir, vehicle_fmu))
+    writer = RunWriter(out_file, metadata,
                        flush_interval_s=plan.scenario.output.flush_s)
     watched = plan.scenario.train.contact == "rigid" and plan.n_vehicles > 0
     with writer:

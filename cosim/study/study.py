@@ -146,10 +146,13 @@ def _stop_workers(pool: ProcessPoolExecutor, futures: list) -> None:
 
 def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) -> bool:
     """Whether ``path`` holds this run completed: same scenario tables (after the run's
-    overrides), case and solver, written by this version of cosim."""
+    overrides), case and solver, written by this version of cosim, from input files
+    (records, vehicle parameter file, vehicle FMU) with the same contents as now
+    (:mod:`cosim.input_record`; a run file without that record is run again)."""
     import tomllib
 
     import cosim
+    from cosim import input_record
     from cosim.results import RunFile, RunFileError, layout
     from cosim.study.run import anchored_vehicle_file, stored_scenario_toml
 
@@ -157,12 +160,20 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
     expected = tomllib.loads(stored_scenario_toml(anchored_vehicle_file(sc, base), run.case))
     try:
         with RunFile(path) as done:
-            return (done.status == layout.STATUS_COMPLETED and done.case == run.case
+            same = (done.status == layout.STATUS_COMPLETED and done.case == run.case
                     and done.attr("solver") == sc.solver.kind
                     and done.attr("version_cosim") == cosim.__version__
                     and done.scenario() == expected)
+            stored = done.attr(input_record.ATTRIBUTE) if same else None
     except (RunFileError, OSError, KeyError):
         return False
+    if not same:
+        return False
+    changes = input_record.changed_inputs(stored)
+    if changes:
+        log.warning("study run %s: completed earlier, but its inputs are not the same now "
+                    "(%s): run again", path.name, "; ".join(changes))
+    return not changes
 
 
 def _interrupted(done: list[Path], out: Path) -> None:

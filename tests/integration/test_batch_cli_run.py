@@ -25,7 +25,7 @@ def test_batch_command_runs_the_sweep_and_reports_the_failed_case(tmp_path, caps
         rows = list(csv.DictReader(stream))
     assert [r["status"] for r in rows] == ["completed", "failed", "completed"]
     # (207 + 20.5) m at 200 km/h
-    assert float(rows[2]["first_vehicle_on_bridge_s"]) == (207.0 + 20.5) / (200 / 3.6)
+    assert float(rows[2]["first_vehicle_on_bridge_s [s]"]) == (207.0 + 20.5) / (200 / 3.6)
     # again, with the progress bar: it starts at the two cases done and counts the third
     assert main(["batch", str(path), "--workers", "1", "--out", str(out)]) == 1
     captured = capsys.readouterr()

@@ -64,7 +64,7 @@ def test_four_cases_on_two_workers_equal_the_same_cases_run_one_by_one(tmp_path,
     with outcome.summary_csv.open(newline="") as stream:
         rows = list(csv.DictReader(stream))
     assert [r["case_id"] for r in rows] == table.case_id
-    assert all(float(r["train_on_bridge_s"]) == table.row(r["case_id"])["train_on_bridge_s"]
+    assert all(float(r["train_on_bridge_s [s]"]) == table.row(r["case_id"])["train_on_bridge_s"]
                for r in rows)
 
 

@@ -48,3 +48,33 @@ def test_resume_keeps_the_completed_runs_of_the_same_scenario(tmp_path, counted)
     study.run_study(sc.with_overrides({"train.friction": 0.4}), out, starts_s=(0.1,),
                     resume=True)
     assert sorted(counted) == sorted(p.name for p in first.run_files)
+
+
+def test_resume_runs_again_the_runs_whose_vehicle_file_has_changed(tmp_path, counted, caplog):
+    """The scenario names a vehicle parameter file, which the run files record with its
+    digest: rewritten with the same bytes the runs are kept; with another car-body mass at
+    the same path (the scenario tables unchanged) every run is run again, with a warning
+    that names the file, and then kept again."""
+    vehicle = tmp_path / "mine.toml"
+    text = (REPO_ROOT / "vehicle_fmu" / "data" / "pioneer.toml").read_text(encoding="utf-8")
+    vehicle.write_text(text, encoding="utf-8")
+    sc = load_scenario(QUICK).with_overrides({"solver.duration_s": 0.2,
+                                              "train.vehicle": str(vehicle)})
+    out = tmp_path / "study"
+    first = study.run_study(sc, out, starts_s=(0.1,))
+    assert len(first.completed) == 4 and len(counted) == 4
+    counted.clear()
+    vehicle.write_text(text, encoding="utf-8")
+    study.run_study(sc, out, starts_s=(0.1,), resume=True)
+    assert counted == []
+    heavier = text.replace("value = 42400.0", "value = 44400.0", 1)
+    assert heavier != text
+    vehicle.write_text(heavier, encoding="utf-8")
+    with caplog.at_level("WARNING", logger="cosim.study.study"):
+        study.run_study(sc, out, starts_s=(0.1,), resume=True)
+    assert sorted(counted) == sorted(p.name for p in first.run_files)
+    assert any("train.vehicle: " in r.getMessage() and "has changed" in r.getMessage()
+               for r in caplog.records)
+    counted.clear()
+    study.run_study(sc, out, starts_s=(0.1,), resume=True)
+    assert counted == []

@@ -13,6 +13,7 @@ from cosim.batch.record import COMPLETED, FAILED, PENDING, CaseRecord, flatten_m
 from cosim.batch.store import SweepStore, verify_result
 from cosim.batch.summary import read_summary, write_summary
 from cosim.batch.testing import write_metrics_file
+from cosim.input_record import ATTRIBUTE, input_record
 
 
 def _records() -> list[CaseRecord]:
@@ -93,9 +94,9 @@ def test_summary_round_trips_through_hdf5_and_csv(tmp_path):
     with csv_path.open(newline="") as stream:
         rows = list(csv.DictReader(stream))
     assert [r["status"] for r in rows] == [COMPLETED, FAILED, PENDING]
-    assert float(rows[0]["peak_m"]) == 0.012 and rows[1]["peak_m"] == ""
+    assert float(rows[0]["peak_m [m]"]) == 0.012 and rows[1]["peak_m [m]"] == ""
     assert rows[1]["traceback"] == "Traceback\n  line 1\n"
-    assert rows[2]["wall_time_s"] == ""
+    assert rows[2]["wall_time_s [s]"] == ""
 
 
 def test_a_summary_write_interrupted_with_its_file_open_does_not_block_the_next(
@@ -145,7 +146,9 @@ def test_run_metrics_named_like_case_columns_get_their_own_columns(tmp_path):
     """The default metrics reader returns the run file's own ``status`` and ``wall_time_s``:
     in the flat table they are ``run_status`` and ``run_wall_time_s``, so no CSV column name
     appears twice and the case's worker wall time (30 s) is not replaced by the run's
-    (12.5 s), neither in CSV nor in ``SummaryTable.row``; HDF5 keeps the metric names."""
+    (12.5 s), neither in CSV nor in ``SummaryTable.row``; HDF5 keeps the metric names. The
+    CSV names carry the units their keys give, only for numbers (the run's ``status`` is
+    text)."""
     metrics = {"bridge.vertical.peak_m": 0.008, "status": "completed", "wall_time_s": 12.5,
                "macro_steps": 315, "run_status": "odd"}
     records = [CaseRecord("a-1", {"train.speed_kmh": 100.0}, COMPLETED, wall_time_s=30.0,
@@ -156,21 +159,58 @@ def test_run_metrics_named_like_case_columns_get_their_own_columns(tmp_path):
     with csv_path.open(newline="") as stream:
         header = next(csv.reader(stream))
     assert len(header) == len(set(header)), header
-    assert header == ["case_id", "train.speed_kmh", "status", "error", "wall_time_s",
-                      "bridge.vertical.peak_m", "run_run_status", "run_wall_time_s",
-                      "macro_steps", "run_status", "traceback"]
+    assert header == ["case_id", "train.speed_kmh [km/h]", "status", "error",
+                      "wall_time_s [s]", "bridge.vertical.peak_m [m]", "run_run_status",
+                      "run_wall_time_s [s]", "macro_steps", "run_status", "traceback"]
     with csv_path.open(newline="") as stream:
         rows = list(csv.DictReader(stream))
-    assert rows[0]["wall_time_s"] == "30.0" and rows[0]["run_wall_time_s"] == "12.5"
+    assert rows[0]["wall_time_s [s]"] == "30.0" and rows[0]["run_wall_time_s [s]"] == "12.5"
     assert rows[0]["status"] == COMPLETED and rows[0]["run_run_status"] == "completed"
     assert rows[0]["run_status"] == "odd"
-    assert rows[1]["status"] == FAILED and rows[1]["run_wall_time_s"] == ""
+    assert rows[1]["status"] == FAILED and rows[1]["run_wall_time_s [s]"] == ""
     table = read_summary(h5_path)
     assert sorted(table.metrics) == sorted(metrics)
     row = table.row("a-1")
     assert row["wall_time_s"] == 30.0 and row["run_wall_time_s"] == 12.5
     assert row["status"] == COMPLETED and row["run_run_status"] == "completed"
     assert row["run_status"] == "odd" and row["macro_steps"] == 315.0
-    assert set(row) == set(header)
+    assert set(row) == {name.partition(" [")[0] for name in header}
     failed = table.row("b-2")
     assert failed["status"] == FAILED and failed["wall_time_s"] == 0.5
+
+
+def test_store_runs_a_case_again_when_an_input_it_recorded_has_changed(tmp_path):
+    """A completed case whose result file records its input files (as cosim's run files do)
+    is done while they hold the same bytes, and is run again when one changed or is gone; a
+    result file that records none (another kind of runner) is done as before."""
+    store = SweepStore(tmp_path / "sweep")
+    store.create()
+    record = _records()[0]
+    store.record_path("a-1").write_text(record.to_json())
+    write_metrics_file(store.result_path("a-1"), {"peak_m": 0.012})
+    assert store.completed_record("a-1") == record  # records no inputs
+    motion = tmp_path / "record.AT2"
+    motion.write_text("0.1 0.2\n")
+    with h5py.File(store.result_path("a-1"), "r+") as h5:
+        h5.attrs[ATTRIBUTE] = input_record({"earthquake.files[0]": motion})
+    assert store.completed_record("a-1") == record
+    motion.write_text("0.1 0.3\n")
+    assert store.completed_record("a-1") is None
+    motion.unlink()
+    assert store.completed_record("a-1") is None
+
+
+def test_the_csv_names_give_the_car_body_peaks_their_unit(tmp_path):
+    """The car-body peaks' keys end in ``.abs``/``.value`` and say no unit: the CSV names
+    them with m/s², as the HDF5 ``unit`` attribute; a ratio stays bare."""
+    metrics = {"carbody_vertical.abs": 1.25, "carbody_lateral.value": -0.5,
+               "offload.max": 0.58}
+    records = [CaseRecord("a-1", {}, COMPLETED, wall_time_s=1.0, metrics=metrics)]
+    csv_path, h5_path = write_summary(tmp_path, records, [])
+    with csv_path.open(newline="", encoding="utf-8") as stream:
+        header = next(csv.reader(stream))
+    assert header[4:7] == ["carbody_vertical.abs [m/s²]", "carbody_lateral.value [m/s²]",
+                           "offload.max"]
+    with h5py.File(h5_path) as h5:
+        assert h5["metrics/carbody_vertical.abs"].attrs["unit"] == "m/s²"
+        assert "unit" not in h5["metrics/offload.max"].attrs

@@ -137,13 +137,13 @@ def test_window_end_stored_in_the_run_file_is_the_window_run(paper):
     from cosim.study.run import _metadata
 
     quick = plan_run(load_scenario(REPO_ROOT / "examples" / "quick.toml"))
-    extra = _metadata(quick, None, "cosim").extra
+    extra = _metadata(quick, None, "cosim", {}).extra
     assert extra["window_start_s"] == 0.0
     assert extra["window_end_s"] == pytest.approx(3.0, abs=1e-12)
     assert extra["window_end_s"] == pytest.approx(quick.stop_time_s - quick.entry_time_s)
     full = plan_run(paper)
     assert not full.cut_by_duration
-    assert _metadata(full, None, "cosim").extra["window_end_s"] == pytest.approx(13.55637,
+    assert _metadata(full, None, "cosim", {}).extra["window_end_s"] == pytest.approx(13.55637,
                                                                                 abs=1e-5)
 
 

@@ -1,0 +1,77 @@
+"""The input files a run read, with digests of their contents, so that a completed run is
+reused only while they are unchanged.
+
+A run file's root attribute ``input_files`` (JSON) maps each input by the scenario key it
+came from (``earthquake.files[0]``, ``train.vehicle``, ``train.vehicle_fmu``) to its path
+(absolute, as the run resolved it) and the SHA-256 of its bytes. ``cosim study --resume``
+and ``cosim batch`` read it back: a run whose record file, vehicle parameter file or vehicle
+FMU has changed at the same path since (or is gone) is run again, where comparing the
+scenario alone would have kept it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping
+from pathlib import Path
+
+__all__ = ["ATTRIBUTE", "changed_inputs", "file_digest", "input_record"]
+
+ATTRIBUTE = "input_files"
+"""Root attribute of a run file holding :func:`input_record`'s JSON."""
+
+_CHUNK = 1 << 20
+
+
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of the bytes of the file ``path``, as hexadecimal digits.
+
+    Raises
+    ------
+    OSError
+        The file cannot be read.
+    """
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(_CHUNK):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def input_record(files: Mapping[str, str | Path]) -> str:
+    """The JSON of :data:`ATTRIBUTE` for ``files`` (scenario key → file): each file's
+    absolute path and :func:`file_digest`."""
+    entries = {}
+    for key, path in files.items():
+        resolved = Path(path).resolve()
+        entries[key] = {"path": str(resolved), "sha256": file_digest(resolved)}
+    return json.dumps(entries, sort_keys=True)
+
+
+def changed_inputs(stored: object) -> list[str]:
+    """What has changed among the inputs of a run since it read them: one line per file
+    that is gone, unreadable or holds other bytes now (empty: all as they were).
+
+    ``stored`` is the run file's :data:`ATTRIBUTE` (``None`` when it has none); no record,
+    or text that is not one, counts as one change (the run cannot be shown to have read
+    the same inputs).
+    """
+    if stored is None:
+        return [f"the run file has no {ATTRIBUTE} record (written before runs recorded "
+                "their inputs)"]
+    try:
+        entries = json.loads(stored)
+        items = [(str(k), str(v["path"]), str(v["sha256"])) for k, v in entries.items()]
+    except (ValueError, TypeError, KeyError, AttributeError):
+        return [f"the run file's {ATTRIBUTE} attribute is not a record of its inputs"]
+    changes = []
+    for key, path, digest in sorted(items):
+        try:
+            now = file_digest(path)
+        except OSError as exc:
+            changes.append(f"{key}: {path} cannot be read now ({exc.strerror or exc})")
+            continue
+        if now != digest:
+            changes.append(f"{key}: {path} has changed since the run read it")
+    return changes

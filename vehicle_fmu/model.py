@@ -52,7 +52,7 @@ from vehicle_fmu.state import VehicleState, WheelForces
 from vehicle_fmu.suspension import SuspensionForces, suspension_forces
 from vehicle_fmu.track import TrackLine
 
-__all__ = ["VehicleModel", "VehicleStepError"]
+__all__ = ["VehicleModel", "VehicleStepError", "step_time"]
 
 log = logging.getLogger(__name__)
 
@@ -71,6 +71,18 @@ def _bdf2_coefficients(h: float, h_prev: float) -> tuple[float, float, float]:
     else:
         a1, a2, beta = 1.0, 0.0, 1.0
     return a1, a2, beta * h
+
+
+def step_time(state: VehicleState, h: float) -> tuple[float, int, float]:
+    """The time grid of a step of size ``h`` [s] from ``state``: ``(t0, k, t_new)`` with
+    the end time t_new = t0 + k·h [s], counted from the state's ``t0`` while the step size
+    stays ``state.h_prev`` and from ``state.t`` (k = 1) when it changes, so that equal steps
+    land on an integer grid."""
+    if h == state.h_prev:
+        t0, k = state.t0, state.k + 1
+    else:
+        t0, k = state.t, 1
+    return t0, k, t0 + k * h
 
 
 def _log_contact_loss(t: float, newly: NDArray) -> None:
@@ -617,11 +629,7 @@ class VehicleModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        if h == state.h_prev:
-            t0, k = state.t0, state.k + 1
-        else:
-            t0, k = state.t, 1
-        t_new = t0 + k * h
+        t0, k, t_new = step_time(state, h)
         if rail is None:
             rail = RailKinematics.zeros(self.n_wheels)
         if self.compiled:

@@ -37,11 +37,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+from numba.typed import List
 
-__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "REFRESH_RATE", "CreepConstants", "bdf2_solve",
-           "bdf2_step", "creep_forces", "floor_kinematics", "lu_factor", "lu_solve",
-           "newton_base", "newton_step", "wheel_indices"]
+__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "RAIL_COLUMNS", "REFRESH_RATE", "CreepConstants",
+           "bdf2_solve", "bdf2_step", "bdf2_steps", "creep_forces", "floor_kinematics",
+           "lu_factor", "lu_solve", "newton_base", "newton_step", "typed_list",
+           "wheel_indices"]
 
 #: Newton's matrix is formed anew when an increment falls by less than this ratio of the one
 #: before (:func:`newton_step`); with 0.25 the paper case takes 3.5 iterations a step
@@ -704,3 +706,86 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
                          ground_acc, speed, gravity, car_height, floor_arms, floor)
     return (q, qd, qdd, normal, q0.copy(), qd0.copy(), lost, lost.copy(), newly_lost,
             in_contact, force, indices, xi, floor, iterations, increment)
+
+
+#: The columns of the rail motion :func:`bdf2_steps` takes, one row a wheel: u_y, u_z, v_y,
+#: v_z, a_y, a_z (``rail_u``, ``rail_v``, ``rail_a`` of :func:`bdf2_step`), the rail's
+#: velocity along the track v_x and its yaw θ
+RAIL_COLUMNS = ("u_y", "u_z", "v_y", "v_z", "a_y", "a_z", "v_x", "yaw")
+
+
+@njit(cache=True)
+def typed_list(items):
+    """A numba typed List of ``items``, a tuple of tuples of one type: built here, where
+    appending from Python costs about 30 µs an item (each crosses the dispatcher)."""
+    out = List()
+    for i in range(len(items)):
+        out.append(items[i])
+    return out
+
+
+@njit(cache=True, parallel=True)
+def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, ground_acc,
+               a1, a2, bh, t_new, tol, max_iter, instants, constants, previous):
+    """:func:`bdf2_step` of several vehicles in one call, the vehicles in parallel (numba's
+    threads), each with the same arguments and so the same result, bit for bit, as its own
+    call.
+
+    Vehicle m's start state is row m of ``q0``, ``qd0``, ``q_prev``, ``qd_prev``, ``qdd0``
+    (nv, n), ``normal0``, ``lost0`` (nv, nw); its end-of-step rail motion rows
+    ``m·nw … m·nw + nw − 1`` of ``rails`` (nv·nw, 8; columns :data:`RAIL_COLUMNS`); ``a1``,
+    ``a2``, ``bh``, ``t_new`` (nv,) its BDF2 coefficients and end time; ``instants[m]`` and
+    ``constants[m]`` its :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (typed Lists of
+    tuples, :func:`typed_list`). Only the vehicles with ``stepped[m]`` are stepped; the
+    others' rows are copied from ``previous``, the outputs of an earlier call (any arrays of
+    the output shapes when every vehicle is stepped).
+
+    Returns the stacked outputs of :func:`bdf2_step` without the start state's copies:
+    ``(q, q̇, q̈, N, lost, lost_out, newly_lost, in_contact, force, indices, creepage,
+    floor, iterations, increment)``, with a leading vehicle axis (nv, ...).
+    """
+    nw = normal0.shape[1]
+    p_q, p_qd, p_qdd, p_n, p_lost, p_lost_out, p_newly, p_contact, p_force, p_ind, \
+        p_xi, p_floor, p_it, p_inc = previous
+    q = p_q.copy()
+    qd = p_qd.copy()
+    qdd = p_qdd.copy()
+    normal = p_n.copy()
+    lost = p_lost.copy()
+    lost_out = p_lost_out.copy()
+    newly = p_newly.copy()
+    in_contact = p_contact.copy()
+    force = p_force.copy()
+    indices = p_ind.copy()
+    creepage = p_xi.copy()
+    floor = p_floor.copy()
+    iterations = p_it.copy()
+    increment = p_inc.copy()
+    todo = np.flatnonzero(stepped)
+    for j in prange(todo.shape[0]):
+        m = todo[j]
+        r0 = m * nw
+        rail_u = np.ascontiguousarray(rails[r0:r0 + nw, 0:2])
+        rail_v = np.ascontiguousarray(rails[r0:r0 + nw, 2:4])
+        rail_a = np.ascontiguousarray(rails[r0:r0 + nw, 4:6])
+        rail_vx = np.ascontiguousarray(rails[r0:r0 + nw, 6])
+        rail_yaw = np.ascontiguousarray(rails[r0:r0 + nw, 7])
+        out = bdf2_step(q0[m], qd0[m], q_prev[m], qd_prev[m], qdd0[m], normal0[m], lost0[m],
+                        rail_u, rail_v, rail_a, rail_vx, rail_yaw, ground_acc, a1[m], a2[m],
+                        bh[m], t_new[m], tol, max_iter, *instants[m], *constants[m])
+        q[m] = out[0]
+        qd[m] = out[1]
+        qdd[m] = out[2]
+        normal[m] = out[3]
+        lost[m] = out[6]
+        lost_out[m] = out[7]
+        newly[m] = out[8]
+        in_contact[m] = out[9]
+        force[m] = out[10]
+        indices[m] = out[11]
+        creepage[m] = out[12]
+        floor[m] = out[13]
+        iterations[m] = out[14]
+        increment[m] = out[15]
+    return (q, qd, qdd, normal, lost, lost_out, newly, in_contact, force, indices, creepage,
+            floor, iterations, increment)

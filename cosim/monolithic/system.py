@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +51,7 @@ from cosim.monolithic.sensitivity import (
     unpack_rail,
 )
 from cosim.monolithic.state import MonolithicOutputs, MonolithicState, VehicleOutputs
+from vehicle_fmu.batch import BatchStep, VehicleBatch
 from vehicle_fmu.contact_data import ContactPoints
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.state import VehicleState, WheelForces
@@ -64,10 +64,13 @@ SLOW_RATE = 0.1
 """Refresh the Newton matrix (the compliance first, then the vehicle sensitivities) when the
 residual falls by less than this factor in an iteration."""
 
-BRIDGE_PROBES = 1
+BRIDGE_PROBES = 0
 """Bridge steps alone per Newton step with a kept compliance: each gives the exact G on the
 step's direction (the bridge is linear), which corrects the step before the vehicles are
-stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`)."""
+stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`). None since the vehicles are
+stepped in one call (:mod:`vehicle_fmu.batch`): an evaluation then costs about two bridge
+steps, and the probe's saving of 0.3 evaluations a step no longer pays for its bridge step
+(``docs/monolithic.md``); the secant correction still takes the iterates' differences."""
 
 PREDICTOR_ORDER = 2
 """Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial
@@ -130,6 +133,11 @@ class MonolithicSystem:
         self.contacts = BridgeContactMap(self.vehicles, bridge_spans, length)
         loads = [v.static_wheel_loads.max() for v in self.vehicles]
         self.force_scale = float(max(loads)) if loads else 1.0
+        counts = {v.n_wheels for v in self.vehicles}
+        self.wheels_per_vehicle = counts.pop() if len(counts) == 1 else 0
+        self.batch = VehicleBatch.of(self.vehicles) if self.wheels_per_vehicle else None
+        """The vehicles stepped in one call (:mod:`vehicle_fmu.batch`), or None: one by
+        one."""
 
     # -- states ------------------------------------------------------------------------------
     def initial_state(self) -> MonolithicState:
@@ -199,7 +207,6 @@ def _loaded_points(points: ContactPoints) -> ContactPoints:
                                  points.v, points.y, on)
 
 
-@dataclass(frozen=True)
 class _Evaluation:
     """The subsystems' steps at one iterate of the contact forces.
 
@@ -209,16 +216,30 @@ class _Evaluation:
         End-of-step bridge state with the iterate as loads (None without a bridge).
     rails
         Rail motion (n, 8) under every wheel from that step (zeros off the bridge).
-    steps
-        Per vehicle its end-of-step state and wheel forces under that rail motion.
     forces
         The vehicles' wheel forces F_v (n, 3) [N], vehicle order.
+    batch
+        The vehicles' steps as one :class:`~vehicle_fmu.batch.BatchStep` (None when they
+        were stepped one by one).
     """
 
-    bridge: BridgeState | None
-    rails: NDArray
-    steps: list[tuple[VehicleState, WheelForces]]
-    forces: NDArray
+    __slots__ = ("_steps", "batch", "bridge", "forces", "rails")
+
+    def __init__(self, bridge: BridgeState | None, rails: NDArray, forces: NDArray,
+                 steps: list[tuple[VehicleState, WheelForces]] | None = None,
+                 batch: BatchStep | None = None) -> None:
+        self.bridge, self.rails, self.forces = bridge, rails, forces
+        self._steps, self.batch = steps, batch
+
+    @property
+    def steps(self) -> list[tuple[VehicleState, WheelForces]]:
+        """Per vehicle its end-of-step state and wheel forces under that rail motion (from
+        the batch, built when first asked for)."""
+        if self._steps is None:
+            batch = self.batch
+            self._steps = [(batch.state(m), batch.wheel_forces(m))
+                           for m in range(len(batch.arrays[3]))]
+        return self._steps
 
 
 class _ContactSolve:
@@ -240,6 +261,9 @@ class _ContactSolve:
         self.cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
         self._last_steps: list[tuple[bytes, tuple[VehicleState, WheelForces]] | None] = (
             [None] * len(system.vehicles))
+        self._last_batch: _Evaluation | None = None
+        batch = system.batch
+        self.batch = batch if batch is not None and batch.reproduces_steps() else None
 
     def _evaluate(self, forces: NDArray) -> _Evaluation:
         """The bridge step with ``forces`` (n, 3) on the rails, then every vehicle step under
@@ -247,9 +271,23 @@ class _ContactSolve:
 
         A vehicle whose rail motion is bitwise that of its last step in this solve (one off
         the bridge: zeros) keeps that step's result: the step is a function of its start
-        state and inputs only.
+        state and inputs only. The vehicles are stepped in one call when the system has a
+        :class:`~vehicle_fmu.batch.VehicleBatch` of them (the same results, bit for bit).
         """
         end, rails = self._bridge_step(forces)
+        batch = self.batch
+        if batch is not None:
+            last = self._last_batch
+            stepped = None
+            if last is not None:
+                width = self.system.wheels_per_vehicle * RAIL_COMPONENTS
+                bits = rails.view(np.int64).reshape(-1, width)
+                stepped = np.any(bits != last.rails.view(np.int64).reshape(-1, width),
+                                 axis=1)
+            found = batch.step(self.state.vehicles, self.h, rails, self.acc, stepped,
+                               None if last is None else last.batch)
+            self._last_batch = _Evaluation(end, rails, found.forces, batch=found)
+            return self._last_batch
         steps = []
         for m, v in enumerate(self.system.vehicles):
             rail = rails[self.wheels.slots[m]]
@@ -261,7 +299,7 @@ class _ContactSolve:
             steps.append(last[1])
         f_v = (np.concatenate([wf.force for _, wf in steps]) if steps
                else np.zeros((0, 3)))
-        return _Evaluation(end, rails, steps, f_v)
+        return _Evaluation(end, rails, f_v, steps=steps)
 
     def _bridge_step(self, forces: NDArray) -> tuple[BridgeState | None, NDArray]:
         """The bridge step with ``forces`` (n, 3) on the active points: end state and rail

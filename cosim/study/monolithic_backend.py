@@ -73,6 +73,10 @@ class VehicleInstance(VehicleModel):
         As :class:`~vehicle_fmu.model.VehicleModel`.
     """
 
+    batch_reproduces_step = True
+    """Its step returns :meth:`VehicleModel.step`'s results and only renames its errors, so
+    the monolithic solver may step it in a :class:`~vehicle_fmu.batch.VehicleBatch`."""
+
     def __init__(self, instance: str, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.instance = instance
@@ -165,7 +169,7 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                retries: Sequence[RetryEvent] = ()) -> None:
         samples = [_vehicle_sample(o, v, st)
                    for o, v, st in zip(outputs, vehicles, states, strict=True)]
-        recorder.add(t - offset, bridge.midpoint_displacement(bridge_state),
+        recorder.add(t - offset, bridge.midpoint_motion(bridge_state)[:2],
                      ground_acceleration(motion, t), samples)
         for event in retries:
             record_retry(event)

@@ -118,7 +118,7 @@ def _start_worker() -> None:
     requests that never raise where they land (:func:`cosim.interrupts.take_stop_requests`:
     a KeyboardInterrupt inside the pool's queue handling can leave its lock taken, and the
     study hung; one inside a run's set-up left its file without a status); a run then stops
-    before its first or next step. Then one BLAS thread."""
+    before its first or next step. Then one BLAS and numba thread."""
     take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
 
@@ -189,12 +189,16 @@ def _interrupted(done: list[Path], out: Path) -> None:
 
 
 def single_threaded_blas() -> None:
-    """Limit BLAS and OpenMP to one thread in this process (a study worker): with one run per
-    core, their own thread pools oversubscribe the cores and make the small dense products
-    of the physics several times slower (``docs/performance.md``)."""
+    """Limit BLAS, OpenMP and numba's parallel loops to one thread in this process (a study
+    worker): with one run per core, their own thread pools oversubscribe the cores and make
+    the small dense products of the physics several times slower (``docs/performance.md``);
+    the monolithic solver's vehicles, stepped on numba's threads in one run
+    (:mod:`vehicle_fmu.batch`), then take turns."""
+    import numba
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
+    numba.set_num_threads(1)
 
 
 def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],

@@ -106,7 +106,9 @@ def test_a_vehicle_off_the_bridge_steps_once_per_step(monkeypatch):
     """Vehicle 2 of a train entering the bridge stays on the approach for the first steps:
     its rail motion is zero whatever the forces, so the contact solve steps it once per
     macro step (vehicle 1, on the deck, once per iteration), and its trajectory is bitwise
-    that of the vehicle alone on rigid track."""
+    that of the vehicle alone on rigid track. (Counted through the vehicles' own step, which
+    the counting wrapper makes the solver call one by one; the batched calls keep the same
+    rule, ``tests/unit/test_monolithic_batch.py``.)"""
     case = TrainOnBridge(s_front0=20.0, ground_acc=_shake)
     system = case.monolithic()
     calls = {id(v): 0 for v in system.vehicles}

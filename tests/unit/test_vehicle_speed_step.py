@@ -26,6 +26,7 @@ import pickle
 
 import numpy as np
 import pytest
+from vehicle_step_support import assert_same_step
 
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.contact_data import RailKinematics
@@ -117,19 +118,6 @@ def _previous_step(model: VehicleModel, state: VehicleState, h: float,
                                     floor.acceleration(geo.frames, new_state, acc))
 
 
-def _assert_same(new: tuple[VehicleState, WheelForces],
-                 old: tuple[VehicleState, WheelForces]) -> None:
-    for value, expected in zip(new, old, strict=True):
-        for field in dataclasses.fields(expected):
-            got, want = getattr(value, field.name), getattr(expected, field.name)
-            if isinstance(want, np.ndarray):
-                assert type(got) is np.ndarray and got.dtype == want.dtype, field.name
-                assert got.flags.c_contiguous, field.name
-                np.testing.assert_array_equal(got, want, err_msg=field.name, strict=True)
-            else:
-                assert got == want and type(got) is type(want), field.name
-
-
 def _compare_history(model: VehicleModel, steps: int, iterations: int = 3) -> VehicleState:
     """Step both ways for ``steps`` instants (step size 2 ms, then 3 ms), ``iterations``
     calls per instant from one start state with different inputs; the last call's state
@@ -140,7 +128,7 @@ def _compare_history(model: VehicleModel, steps: int, iterations: int = 3) -> Ve
         for variant in range(iterations):
             rail, acc = _inputs(state.t + h, model.n_wheels, variant, n)
             new = model.step(state, h, rail, acc)
-            _assert_same(new, _previous_step(model, state, h, rail, acc))
+            assert_same_step(new, _previous_step(model, state, h, rail, acc))
             _assert_values(state, *new)
         state = new[0]
     return state
@@ -172,7 +160,7 @@ def test_step_without_rail_or_ground_input_is_bitwise_the_previous_one():
     state = model.equilibrium_state()
     for _ in range(3):
         new = model.step(state, H)
-        _assert_same(new, _previous_step(model, state, H, None, None))
+        assert_same_step(new, _previous_step(model, state, H, None, None))
         state = new[0]
 
 

@@ -1,0 +1,254 @@
+"""Steps of several vehicles in one compiled call (:func:`newton_kernel.bdf2_steps`).
+
+A solver that steps many vehicles to the same end time with rail motions it knows all at
+once (the monolithic solver, :mod:`cosim.monolithic`) calls :meth:`VehicleBatch.step`
+instead of :meth:`VehicleModel.step` per vehicle. Each vehicle's step is the same call of
+:func:`~vehicle_fmu.newton_kernel.bdf2_step` with the same arguments, so its results are
+those of ``VehicleModel.step``, bit for bit; what the batch saves is the Python around each
+call (the dispatcher's 80 arguments, the state and force objects of every iteration), and
+the vehicles are stepped on numba's threads.
+
+Units and frames are those of :meth:`VehicleModel.step`: rail motion at the end of the step
+under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration in G
+[m/s²], times [s].
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from vehicle_fmu.contact_data import RailKinematics
+from vehicle_fmu.model import VehicleModel, VehicleStepError, _log_contact_loss, step_time
+from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
+from vehicle_fmu.state import VehicleState, WheelForces
+
+__all__ = ["BatchStep", "VehicleBatch"]
+
+_MODEL_STEP = VehicleModel.step
+"""The step the batch reproduces: :meth:`VehicleModel.step` as this module found it."""
+
+_KERNEL_LOCK = threading.Lock()
+"""numba's default threading layer (workqueue) aborts the process when two threads launch
+parallel work at once; the batch calls take turns."""
+
+
+class BatchStep:
+    """The end-of-step results of a :meth:`VehicleBatch.step`: stacked arrays, and each
+    vehicle's :class:`VehicleState` and :class:`WheelForces` built on demand (row views of
+    them; not to be written to).
+
+    Attributes
+    ----------
+    forces
+        The forces of every wheel on the rails, vehicle after vehicle, (nv·nw, 3) [N], T
+        components (``WheelForces.force`` of each vehicle, stacked).
+    """
+
+    def __init__(self, start: _Start, arrays: tuple) -> None:
+        self._start = start
+        self.arrays = arrays
+        nv, nw = arrays[3].shape
+        self.forces = arrays[8].reshape(nv * nw, 3)
+        self._states: list[VehicleState | None] = [None] * nv
+
+    def state(self, m: int) -> VehicleState:
+        """Vehicle m's end-of-step state (one object per vehicle)."""
+        state = self._states[m]
+        if state is None:
+            s = self._start
+            q, qd, qdd, normal, lost = self.arrays[:5]
+            state = self._states[m] = VehicleState.of_arrays(
+                float(s.t_new[m]), q[m], qd[m], qdd[m], normal[m], s.q0[m], s.qd0[m], s.h,
+                float(s.t0[m]), int(s.k[m]), lost[m])
+        return state
+
+    def stacked_states(self, states: Sequence[VehicleState]) -> tuple | None:
+        """``(q, q̇, q_prev, q̇_prev, q̈, N, lost)`` stacked (nv, ...) when ``states`` are this
+        step's end-of-step states, each the object :meth:`state` gave (the arrays they are
+        rows of); ``None`` otherwise."""
+        if len(states) != len(self._states) or any(
+                a is not b for a, b in zip(states, self._states, strict=True)):
+            return None
+        q, qd, qdd, normal, lost = self.arrays[:5]
+        return q, qd, self._start.q0, self._start.qd0, qdd, normal, lost
+
+    def wheel_forces(self, m: int) -> WheelForces:
+        """Vehicle m's end-of-step wheel forces and indices."""
+        (_, _, _, _, _, lost_out, _, in_contact, force, indices, creepage,
+         floor) = self.arrays[:12]
+        return WheelForces.of_arrays(float(self._start.t_new[m]), force[m], indices[m, 0],
+                                     indices[m, 1], indices[m, 2], indices[m, 3],
+                                     in_contact[m], lost_out[m], creepage[m], floor[m])
+
+
+class _Start:
+    """The start states of one batch of steps, stacked, with the arguments of their
+    instant (kept while the same states are stepped again)."""
+
+    def __init__(self, vehicles: Sequence[VehicleModel], states: Sequence[VehicleState],
+                 h: float, last: BatchStep | None = None) -> None:
+        self.states, self.h = states, float(h)
+        times = [step_time(s, h) for s in states]
+        self.t0 = np.array([t[0] for t in times])
+        self.k = np.array([t[1] for t in times], dtype=np.int64)
+        self.t_new = np.array([t[2] for t in times])
+        args = [v._instant_args(float(t), h, s.h_prev)
+                for v, s, t in zip(vehicles, states, self.t_new, strict=True)]
+        self.a1 = np.array([a[0] for a in args], dtype=float)
+        self.a2 = np.array([a[1] for a in args], dtype=float)
+        self.bh = np.array([a[2] for a in args], dtype=float)
+        self.instants = typed_list(tuple(a[3] for a in args))
+        stacked = None if last is None else last.stacked_states(states)
+        if stacked is None:  # states from elsewhere: stacked here
+            stacked = tuple(np.stack([getattr(s, name) for s in states])
+                            for name in ("q", "qd", "q_prev", "qd_prev", "qdd", "normal_force",
+                                         "contact_lost_at"))
+        (self.q0, self.qd0, self.q_prev, self.qd_prev, self.qdd0, self.normal0,
+         self.lost0) = stacked
+
+
+class VehicleBatch:
+    """Several compiled vehicle models stepped together.
+
+    Build with :meth:`of`, which returns ``None`` for vehicles that cannot share a call
+    (a model without the compiled step, or models whose kernel arguments differ in type or
+    whose DOF, wheel or floor-point counts differ).
+
+    Parameters
+    ----------
+    vehicles
+        The models, in the order of their rows.
+    """
+
+    def __init__(self, vehicles: Sequence[VehicleModel]) -> None:
+        self.vehicles = list(vehicles)
+        first = self.vehicles[0]
+        self.n_dof, self.n_wheels = first.n_dof, first.n_wheels
+        self._constants = typed_list(tuple(v._kernel_args for v in self.vehicles))
+        self._start: _Start | None = None
+        self._last: BatchStep | None = None
+        self._blank: tuple | None = None
+
+    @classmethod
+    def of(cls, vehicles: Sequence[VehicleModel]) -> VehicleBatch | None:
+        """The batch of ``vehicles``, or ``None`` when they cannot be stepped in one call
+        (see the class docstring) or there are none."""
+        if not vehicles or not all(isinstance(v, VehicleModel) and v.compiled
+                                   for v in vehicles):
+            return None
+        types = {numba.typeof(v._kernel_args) for v in vehicles}
+        shapes = {(v.n_dof, v.n_wheels, v._kernel_data["floor_arms"].shape[0])
+                  for v in vehicles}
+        if len(types) != 1 or len(shapes) != 1:
+            return None
+        return cls(vehicles)
+
+    def reproduces_steps(self) -> bool:
+        """Whether each vehicle's ``step`` is still the one the batch reproduces: the
+        :meth:`VehicleModel.step` of its import, or a subclass's that declares with
+        ``batch_reproduces_step = True`` in its own class body that it returns that step's
+        results (and raises on its failures); none replaced on an instance. A caller whose
+        vehicles' step has been replaced since (a test injecting failures, say) steps them
+        one by one."""
+        if vars(VehicleModel)["step"] is not _MODEL_STEP:
+            return False
+        for v in self.vehicles:
+            if "step" in vars(v):
+                return False
+            owner = next(k for k in type(v).__mro__ if "step" in vars(k))
+            if owner is not VehicleModel and vars(owner).get("batch_reproduces_step") is not True:
+                return False
+        return True
+
+    def step(self, states: Sequence[VehicleState], h: float, rails: NDArray,
+             ground_acc: NDArray, stepped: NDArray | None = None,
+             previous: BatchStep | None = None, tol: float = 1e-10,
+             max_iter: int = 30) -> BatchStep:
+        """Every vehicle's :meth:`VehicleModel.step` from ``states`` over ``h`` [s].
+
+        Parameters
+        ----------
+        states
+            One start state a vehicle. Stepping the same sequence object again (a new rail
+            motion) reuses its stacked arrays and instant arguments.
+        h
+            Step size [s] > 0.
+        rails
+            End-of-step rail motion under every wheel, vehicle after vehicle, (nv·nw, 8),
+            columns :data:`~vehicle_fmu.newton_kernel.RAIL_COLUMNS` [m, m/s, m/s², m/s,
+            rad].
+        ground_acc
+            End-of-step ground acceleration in G [m/s²], (3,).
+        stepped
+            Mask (nv,) of the vehicles to step; the others keep their results in
+            ``previous`` (a step of the same ``states`` and ``h``). Default: all.
+        tol, max_iter
+            As :meth:`VehicleModel.step`.
+
+        Raises
+        ------
+        ValueError
+            ``h`` not positive, or arrays of the wrong shape.
+        VehicleStepError (or the model's own error)
+            A vehicle's Newton iteration did not converge: that vehicle's
+            :meth:`VehicleModel.step` is called again with the same arguments, so the error
+            is the one its own step raises (a subclass's too).
+        """
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        nv, nw = len(self.vehicles), self.n_wheels
+        rails = np.ascontiguousarray(rails, dtype=float)
+        acc = np.ascontiguousarray(ground_acc, dtype=float)
+        if len(states) != nv or rails.shape != (nv * nw, 8) or acc.shape != (3,):
+            raise ValueError(f"need {nv} states, rails of shape ({nv * nw}, 8) and a ground "
+                             f"acceleration of shape (3,); got {len(states)}, {rails.shape} "
+                             f"and {acc.shape}")
+        start = self._start
+        if start is None or start.states is not states or start.h != h:
+            start = self._start = _Start(self.vehicles, states, h, self._last)
+        if stepped is None or previous is None:
+            stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
+        else:
+            stepped, arrays = np.asarray(stepped, dtype=bool), previous.arrays
+        with _KERNEL_LOCK:
+            out = bdf2_steps(stepped, start.q0, start.qd0, start.q_prev, start.qd_prev,
+                             start.qdd0, start.normal0, start.lost0, rails, acc, start.a1,
+                             start.a2, start.bh, start.t_new, float(tol), int(max_iter),
+                             start.instants, self._constants, arrays)
+        iterations, newly = out[12], out[6]
+        for m in np.flatnonzero(stepped & (iterations == 0)):
+            self._raise_failure(int(m), states, h, rails, acc, float(out[13][m]), tol,
+                                max_iter)
+        for m in np.flatnonzero(stepped & newly):
+            _log_contact_loss(float(start.t_new[m]),
+                              (out[3][m] <= 0.0) & np.isnan(start.lost0[m]))
+        self._last = BatchStep(start, out)
+        return self._last
+
+    def _blank_outputs(self) -> tuple:
+        """Output arrays of the right shapes, for a call that steps every vehicle."""
+        if self._blank is None:
+            nv, n, nw = len(self.vehicles), self.n_dof, self.n_wheels
+            floor = self.vehicles[0]._kernel_data["floor_arms"].shape[0]
+            self._blank = (np.zeros((nv, n)), np.zeros((nv, n)), np.zeros((nv, n)),
+                           np.zeros((nv, nw)), np.zeros((nv, nw)), np.zeros((nv, nw)),
+                           np.zeros(nv, dtype=bool), np.zeros((nv, nw), dtype=bool),
+                           np.zeros((nv, nw, 3)), np.zeros((nv, 4, nw)),
+                           np.zeros((nv, nw, 3)), np.zeros((nv, floor, 2)),
+                           np.zeros(nv, dtype=np.int64), np.zeros(nv))
+        return self._blank
+
+    def _raise_failure(self, m: int, states: Sequence[VehicleState], h: float,
+                       rails: NDArray, acc: NDArray, increment: float, tol: float,
+                       max_iter: int) -> None:
+        """Raise vehicle m's own step error (its step repeated with the same arguments)."""
+        r = rails[m * self.n_wheels:(m + 1) * self.n_wheels]
+        rail = RailKinematics.trusted(r[:, 0:2].copy(), r[:, 2:4].copy(), r[:, 4:6].copy(),
+                                      r[:, 6].copy(), r[:, 7].copy())
+        self.vehicles[m].step(states[m], h, rail, acc, tol=tol, max_iter=max_iter)
+        raise VehicleStepError(float(self._start.t_new[m]), "increment", increment)

@@ -3,10 +3,12 @@ reused only while they are unchanged.
 
 A run file's root attribute ``input_files`` (JSON) maps each input by the scenario key it
 came from (``earthquake.files[0]``, ``train.vehicle``, ``train.vehicle_fmu``) to its path
-(absolute, as the run resolved it) and the SHA-256 of its bytes. ``cosim study --resume``
-and ``cosim batch`` read it back: a run whose record file, vehicle parameter file or vehicle
-FMU has changed at the same path since (or is gone) is run again, where comparing the
-scenario alone would have kept it.
+(absolute, as the run found it; a symbolic link is kept as the link) and the SHA-256 of its
+bytes. ``cosim study --resume`` and ``cosim batch`` read it back: a run whose record file,
+vehicle parameter file or vehicle FMU has changed at the same path since (or is gone) is run
+again, where comparing the scenario alone would have kept it; ``--resume`` also finds the
+inputs again as a run would now and runs again a run that would read other files (a
+relative record name found in another folder).
 """
 
 from __future__ import annotations
@@ -44,14 +46,16 @@ def input_record(files: Mapping[str, str | Path]) -> str:
     absolute path and :func:`file_digest`."""
     entries = {}
     for key, path in files.items():
-        resolved = Path(path).resolve()
-        entries[key] = {"path": str(resolved), "sha256": file_digest(resolved)}
+        found = Path(path).absolute()
+        entries[key] = {"path": str(found), "sha256": file_digest(found)}
     return json.dumps(entries, sort_keys=True)
 
 
-def changed_inputs(stored: object) -> list[str]:
+def changed_inputs(stored: object, now: Mapping[str, str | Path] | None = None) -> list[str]:
     """What has changed among the inputs of a run since it read them: one line per file
-    that is gone, unreadable or holds other bytes now (empty: all as they were).
+    that is gone, unreadable or holds other bytes now (empty: all as they were), and, with
+    ``now`` (scenario key → file, as a run would find its inputs now), per input a run
+    would now read from another file or not at all, or read in addition.
 
     ``stored`` is the run file's :data:`ATTRIBUTE` (``None`` when it has none); no record,
     or text that is not one, counts as one change (the run cannot be shown to have read
@@ -66,6 +70,13 @@ def changed_inputs(stored: object) -> list[str]:
     except (ValueError, TypeError, KeyError, AttributeError):
         return [f"the run file's {ATTRIBUTE} attribute is not a record of its inputs"]
     changes = []
+    if now is not None:
+        then = {key: path for key, path, _ in items}
+        found = {key: str(Path(path).absolute()) for key, path in now.items()}
+        for key in sorted(then.keys() | found.keys()):
+            if then.get(key) != found.get(key):
+                changes.append(f"{key}: a run now reads {found.get(key, 'no file')}, this "
+                               f"one read {then.get(key, 'no file')}")
     for key, path, digest in sorted(items):
         try:
             now = file_digest(path)

@@ -5,8 +5,7 @@ once (the monolithic solver, :mod:`cosim.monolithic`) calls :meth:`VehicleBatch.
 instead of :meth:`VehicleModel.step` per vehicle. Each vehicle's step is the same call of
 :func:`~vehicle_fmu.newton_kernel.bdf2_step` with the same arguments, so its results are
 those of ``VehicleModel.step``, bit for bit; what the batch saves is the Python around each
-call (the dispatcher's 80 arguments, the state and force objects of every iteration), and
-the vehicles are stepped on numba's threads.
+call (the dispatcher's 80 arguments, the state and force objects of every iteration).
 
 Units and frames are those of :meth:`VehicleModel.step`: rail motion at the end of the step
 under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration in G
@@ -15,7 +14,6 @@ under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration 
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Sequence
 
 import numba
@@ -23,18 +21,29 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vehicle_fmu.contact_data import RailKinematics
-from vehicle_fmu.model import VehicleModel, VehicleStepError, _log_contact_loss, step_time
+from vehicle_fmu.model import VehicleModel, _log_contact_loss, step_time
 from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["BatchStep", "VehicleBatch"]
+__all__ = ["BatchStep", "VehicleBatch", "reproduces_model_step"]
 
-_MODEL_STEP = VehicleModel.step
-"""The step the batch reproduces: :meth:`VehicleModel.step` as this module found it."""
+_REPRODUCED_METHODS = {name: vars(VehicleModel)[name]
+                      for name in ("step", "_step_compiled", "_instant_args")}
+"""What the batch reproduces: :meth:`VehicleModel.step` and the compiled path it takes, as
+this module found them."""
 
-_KERNEL_LOCK = threading.Lock()
-"""numba's default threading layer (workqueue) aborts the process when two threads launch
-parallel work at once; the batch calls take turns."""
+_WRAPPERS: dict[type, object] = {}
+"""Classes whose own ``step`` returns :meth:`VehicleModel.step`'s results, with that
+function (:func:`reproduces_model_step`)."""
+
+
+def reproduces_model_step(cls: type) -> type:
+    """Class decorator: ``cls``'s own ``step`` returns :meth:`VehicleModel.step`'s results
+    and raises on its failures (a wrapper that only renames errors, say), so a batch may
+    stand in for it. The function is recorded as it is now: replacing it later takes the
+    class out of the batch."""
+    _WRAPPERS[cls] = vars(cls)["step"]
+    return cls
 
 
 class BatchStep:
@@ -149,20 +158,22 @@ class VehicleBatch:
         return cls(vehicles)
 
     def reproduces_steps(self) -> bool:
-        """Whether each vehicle's ``step`` is still the one the batch reproduces: the
-        :meth:`VehicleModel.step` of its import, or a subclass's that declares with
-        ``batch_reproduces_step = True`` in its own class body that it returns that step's
-        results (and raises on its failures); none replaced on an instance. A caller whose
-        vehicles' step has been replaced since (a test injecting failures, say) steps them
-        one by one."""
-        if vars(VehicleModel)["step"] is not _MODEL_STEP:
+        """Whether each vehicle's step is still the one the batch reproduces: compiled, with
+        :meth:`VehicleModel.step`, its ``_step_compiled`` and ``_instant_args`` as this
+        module found them, none replaced on an instance or overridden by a subclass, except
+        a ``step`` recorded by :func:`reproduces_model_step`. A caller whose vehicles' step
+        has been replaced since (a test injecting failures, say) steps them one by one."""
+        if any(vars(VehicleModel).get(name) is not function
+               for name, function in _REPRODUCED_METHODS.items()):
             return False
         for v in self.vehicles:
-            if "step" in vars(v):
+            if not v.compiled or any(name in vars(v) for name in _REPRODUCED_METHODS):
                 return False
-            owner = next(k for k in type(v).__mro__ if "step" in vars(k))
-            if owner is not VehicleModel and vars(owner).get("batch_reproduces_step") is not True:
-                return False
+            for name in _REPRODUCED_METHODS:
+                owner = next(k for k in type(v).__mro__ if name in vars(k))
+                if owner is not VehicleModel and not (
+                        name == "step" and _WRAPPERS.get(owner) is vars(owner)["step"]):
+                    return False
         return True
 
     def step(self, states: Sequence[VehicleState], h: float, rails: NDArray,
@@ -215,11 +226,10 @@ class VehicleBatch:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
         else:
             stepped, arrays = np.asarray(stepped, dtype=bool), previous.arrays
-        with _KERNEL_LOCK:
-            out = bdf2_steps(stepped, start.q0, start.qd0, start.q_prev, start.qd_prev,
-                             start.qdd0, start.normal0, start.lost0, rails, acc, start.a1,
-                             start.a2, start.bh, start.t_new, float(tol), int(max_iter),
-                             start.instants, self._constants, arrays)
+        out = bdf2_steps(stepped, start.q0, start.qd0, start.q_prev, start.qd_prev,
+                         start.qdd0, start.normal0, start.lost0, rails, acc, start.a1,
+                         start.a2, start.bh, start.t_new, float(tol), int(max_iter),
+                         start.instants, self._constants, arrays)
         iterations, newly = out[12], out[6]
         for m in np.flatnonzero(stepped & (iterations == 0)):
             self._raise_failure(int(m), states, h, rails, acc, float(out[13][m]), tol,
@@ -246,9 +256,12 @@ class VehicleBatch:
     def _raise_failure(self, m: int, states: Sequence[VehicleState], h: float,
                        rails: NDArray, acc: NDArray, increment: float, tol: float,
                        max_iter: int) -> None:
-        """Raise vehicle m's own step error (its step repeated with the same arguments)."""
+        """Raise vehicle m's own step error (its step repeated with the same arguments); a
+        RuntimeError if that step converges (the batch would not have stood in for it)."""
         r = rails[m * self.n_wheels:(m + 1) * self.n_wheels]
         rail = RailKinematics.trusted(r[:, 0:2].copy(), r[:, 2:4].copy(), r[:, 4:6].copy(),
                                       r[:, 6].copy(), r[:, 7].copy())
         self.vehicles[m].step(states[m], h, rail, acc, tol=tol, max_iter=max_iter)
-        raise VehicleStepError(float(self._start.t_new[m]), "increment", increment)
+        raise RuntimeError(f"vehicle {m}: its batched step to t = {self._start.t_new[m]:.6g} s "
+                           f"did not converge (increment {increment:.3e}) but its own step "
+                           "did: the batch does not reproduce its step")

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from numba.typed import List
 
 __all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "RAIL_COLUMNS", "REFRESH_RATE", "CreepConstants",
@@ -724,12 +724,13 @@ def typed_list(items):
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, ground_acc,
                a1, a2, bh, t_new, tol, max_iter, instants, constants, previous):
-    """:func:`bdf2_step` of several vehicles in one call, the vehicles in parallel (numba's
-    threads), each with the same arguments and so the same result, bit for bit, as its own
-    call.
+    """:func:`bdf2_step` of several vehicles in one call, each with the same arguments and so
+    the same result, bit for bit, as its own call (one after the other: numba's parallel
+    loops gain a little here but swallow a failed step's exception and, with the GNU OpenMP
+    layer, do not run in a process forked after them).
 
     Vehicle m's start state is row m of ``q0``, ``qd0``, ``q_prev``, ``qd_prev``, ``qdd0``
     (nv, n), ``normal0``, ``lost0`` (nv, nw); its end-of-step rail motion rows
@@ -761,9 +762,7 @@ def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, g
     floor = p_floor.copy()
     iterations = p_it.copy()
     increment = p_inc.copy()
-    todo = np.flatnonzero(stepped)
-    for j in prange(todo.shape[0]):
-        m = todo[j]
+    for m in np.flatnonzero(stepped):
         r0 = m * nw
         rail_u = np.ascontiguousarray(rails[r0:r0 + nw, 0:2])
         rail_v = np.ascontiguousarray(rails[r0:r0 + nw, 2:4])

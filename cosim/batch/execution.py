@@ -106,11 +106,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     count = workers or default_workers()
     if count < 1:
         raise ValueError(f"workers must be positive, got {count}")
-    # one thread a worker: Dask's nanny sets BLAS and OpenMP to one thread, numba too
-    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
-               "NUMBA_NUM_THREADS": 1}
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
-                          "distributed.nanny.pre-spawn-environ": environ}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS}):
         cluster = LocalCluster(  # no dashboard; its HTTP server on a free port
             n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
             scheduler_kwargs={"dashboard": False},

@@ -68,9 +68,9 @@ BRIDGE_PROBES = 0
 """Bridge steps alone per Newton step with a kept compliance: each gives the exact G on the
 step's direction (the bridge is linear), which corrects the step before the vehicles are
 stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`). None since the vehicles are
-stepped in one call (:mod:`vehicle_fmu.batch`): an evaluation then costs about two bridge
-steps, and the probe's saving of 0.3 evaluations a step no longer pays for its bridge step
-(``docs/monolithic.md``); the secant correction still takes the iterates' differences."""
+stepped in one call (:mod:`vehicle_fmu.batch`): the 0.3 evaluations a step a probe saves
+then cost less than its bridge step (``docs/monolithic.md``); the secant correction still
+takes the iterates' differences."""
 
 PREDICTOR_ORDER = 2
 """Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial

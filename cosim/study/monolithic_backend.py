@@ -35,6 +35,7 @@ from cosim.study.ground import ground_acceleration
 from cosim.study.retries import retry_table, step_in_halves
 from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
+from vehicle_fmu.batch import reproduces_model_step
 from vehicle_fmu.model import VehicleModel
 
 log = logging.getLogger(__name__)
@@ -61,6 +62,7 @@ def bridge_model(plan: RunPlan) -> BridgeModel:
                        damping=damping)
 
 
+@reproduces_model_step  # its step only renames the errors: the solver may batch it
 class VehicleInstance(VehicleModel):
     """A :class:`~vehicle_fmu.model.VehicleModel` with the instance name of its vehicle,
     which names it when a step fails.
@@ -72,10 +74,6 @@ class VehicleInstance(VehicleModel):
     *args, **kwargs
         As :class:`~vehicle_fmu.model.VehicleModel`.
     """
-
-    batch_reproduces_step = True
-    """Its step returns :meth:`VehicleModel.step`'s results and only renames its errors, so
-    the monolithic solver may step it in a :class:`~vehicle_fmu.batch.VehicleBatch`."""
 
     def __init__(self, instance: str, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

@@ -118,7 +118,7 @@ def _start_worker() -> None:
     requests that never raise where they land (:func:`cosim.interrupts.take_stop_requests`:
     a KeyboardInterrupt inside the pool's queue handling can leave its lock taken, and the
     study hung; one inside a run's set-up left its file without a status); a run then stops
-    before its first or next step. Then one BLAS and numba thread."""
+    before its first or next step. Then one BLAS thread."""
     take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
 
@@ -146,18 +146,25 @@ def _stop_workers(pool: ProcessPoolExecutor, futures: list) -> None:
 
 def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) -> bool:
     """Whether ``path`` holds this run completed: same scenario tables (after the run's
-    overrides), case and solver, written by this version of cosim, from input files
-    (records, vehicle parameter file, vehicle FMU) with the same contents as now
-    (:mod:`cosim.input_record`; a run file without that record is run again)."""
+    overrides), case and solver, written by this version of cosim, from the input files
+    (records, vehicle parameter file, vehicle FMU) a run would read now, with the same
+    contents (:mod:`cosim.input_record`; a run file without that record is run again)."""
     import tomllib
 
     import cosim
     from cosim import input_record
+    from cosim.errors import CosimError
     from cosim.results import RunFile, RunFileError, layout
+    from cosim.study.input_files import run_input_files
     from cosim.study.run import anchored_vehicle_file, stored_scenario_toml
+    from cosim.study.setup import plan_run
 
     sc = scenario.with_overrides(dict(run.overrides)) if run.overrides else scenario
-    expected = tomllib.loads(stored_scenario_toml(anchored_vehicle_file(sc, base), run.case))
+    try:
+        anchored = anchored_vehicle_file(sc, base)
+    except CosimError:
+        return False  # the run itself reports it
+    expected = tomllib.loads(stored_scenario_toml(anchored, run.case))
     try:
         with RunFile(path) as done:
             same = (done.status == layout.STATUS_COMPLETED and done.case == run.case
@@ -169,7 +176,18 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
         return False
     if not same:
         return False
-    changes = input_record.changed_inputs(stored)
+    try:
+        located = None
+        if anchored.train.vehicle_fmu is not None:
+            from cosim.study.fmus import third_party_vehicle
+
+            located = third_party_vehicle(anchored.train, base)
+        now = run_input_files(plan_run(anchored, run.case), base, located)
+    except (CosimError, OSError) as exc:
+        log.warning("study run %s: completed earlier, but its inputs cannot be found now "
+                    "(%s): run again", path.name, exc)
+        return False
+    changes = input_record.changed_inputs(stored, now)
     if changes:
         log.warning("study run %s: completed earlier, but its inputs are not the same now "
                     "(%s): run again", path.name, "; ".join(changes))
@@ -189,16 +207,12 @@ def _interrupted(done: list[Path], out: Path) -> None:
 
 
 def single_threaded_blas() -> None:
-    """Limit BLAS, OpenMP and numba's parallel loops to one thread in this process (a study
-    worker): with one run per core, their own thread pools oversubscribe the cores and make
-    the small dense products of the physics several times slower (``docs/performance.md``);
-    the monolithic solver's vehicles, stepped on numba's threads in one run
-    (:mod:`vehicle_fmu.batch`), then take turns."""
-    import numba
+    """Limit BLAS and OpenMP to one thread in this process (a study worker): with one run per
+    core, their own thread pools oversubscribe the cores and make the small dense products
+    of the physics several times slower (``docs/performance.md``)."""
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
-    numba.set_num_threads(1)
 
 
 def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
@@ -251,8 +265,9 @@ def run_study(scenario: Scenario, out_dir: str | Path, base_dir: str | Path | No
         Progress bars (only with ``workers == 1``).
     resume
         Keep a run file that holds its run completed, of the same scenario tables, case,
-        solver and cosim version (an interrupted study goes on where it stopped); the
-        others are run again.
+        solver and cosim version, from the input files a run would read now with the same
+        contents (an interrupted study goes on where it stopped); the others are run
+        again.
     """
     out = Path(out_dir)
     if scenario.train.vehicle_fmu is not None:  # refused before any run: nothing written

@@ -134,20 +134,17 @@ def test_a_sweep_runs_on_an_existing_scheduler_given_by_address(tmp_path, client
 
 
 def _blas_threads() -> list[int]:
-    import numba
     import numpy as np
     from threadpoolctl import threadpool_info
 
     np.ones((4, 4)) @ np.ones((4, 4))  # BLAS loaded
-    return ([p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
-            + [numba.get_num_threads()])
+    return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
 
 
 def test_the_local_workers_run_blas_on_one_thread(client):
     """One single-threaded worker per core: BLAS's own pool would oversubscribe the cores.
     Dask's nanny starts each worker with ``OPENBLAS_NUM_THREADS=1`` (and OMP, MKL alike;
-    ``distributed.nanny.pre-spawn-environ``), which the local cluster relies on; it adds
-    ``NUMBA_NUM_THREADS=1`` for numba's parallel loops (the monolithic solver's vehicles)."""
+    ``distributed.nanny.pre-spawn-environ``), which the local cluster relies on."""
     per_worker = client.run(_blas_threads)
     assert len(per_worker) == 2
     assert all(threads and set(threads) == {1} for threads in per_worker.values())

@@ -78,3 +78,39 @@ def test_resume_runs_again_the_runs_whose_vehicle_file_has_changed(tmp_path, cou
     counted.clear()
     study.run_study(sc, out, starts_s=(0.1,), resume=True)
     assert counted == []
+
+
+def test_resume_runs_again_a_run_whose_record_is_now_found_elsewhere(tmp_path, counted,
+                                                                     monkeypatch, caplog):
+    """Record files named relative to the scenario's folder are looked for in the working
+    folder first: a run read them beside the scenario; once a file of that name appears in
+    the working folder (other bytes: another component), a run would read that one, so
+    the runs with the earthquake run again (the train-only run reads no record and is
+    kept). The shared records are copied, not changed."""
+    from cosim.paths import ground_motion_dir
+
+    shared = ground_motion_dir()
+    if shared is None:
+        pytest.skip("needs ../shared/ground-motions")
+    names = [f"RSN96_MANAGUA_B-ESO{c}.AT2" for c in ("090", "180", "DWN")]
+    base, work = tmp_path / "scenario", tmp_path / "work"
+    (base / "records").mkdir(parents=True)
+    (work / "records").mkdir(parents=True)
+    for name in names:
+        (base / "records" / name).write_bytes((shared / name).read_bytes())
+    monkeypatch.chdir(work)
+    sc = load_scenario(QUICK).with_overrides({
+        "solver.duration_s": 0.2, "earthquake.record": "files",
+        "earthquake.files": [f"records/{n}" for n in names]})
+    out = tmp_path / "study"
+    first = study.run_study(sc, out, base_dir=base, starts_s=())
+    assert len(first.completed) == 3 and len(counted) == 3
+    counted.clear()
+    study.run_study(sc, out, base_dir=base, starts_s=(), resume=True)
+    assert counted == []
+    (work / "records" / names[0]).write_bytes((shared / names[1]).read_bytes())
+    with caplog.at_level("WARNING", logger="cosim.study.study"):
+        study.run_study(sc, out, base_dir=base, starts_s=(), resume=True)
+    assert sorted(counted) == ["quick_coupled.h5", "quick_ec8-mass.h5"]
+    assert any("earthquake.files[0]: a run now reads " in r.getMessage()
+               for r in caplog.records)

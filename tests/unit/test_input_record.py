@@ -19,7 +19,7 @@ def test_the_digest_is_sha256_of_the_bytes(tmp_path):
 
 
 def test_changes_name_each_changed_or_missing_file(tmp_path, monkeypatch):
-    """Paths are stored absolute (a relative one resolved against the working folder), so
+    """Paths are stored absolute (a relative one taken from the working folder), so
     the record is read the same from anywhere; a rewrite with the same bytes is no change,
     other bytes and a removed file are, each named by its key."""
     monkeypatch.chdir(tmp_path)
@@ -48,3 +48,35 @@ def test_no_record_or_a_broken_one_counts_as_a_change():
     assert "not a record" in changed_inputs("{not json")[0]
     assert "not a record" in changed_inputs(json.dumps({"x": {"path": "p"}}))[0]
     assert changed_inputs(json.dumps({})) == []
+
+
+def test_a_run_that_would_read_other_files_now_is_a_change(tmp_path):
+    """With the inputs a run would read now: another path for a key, a key no longer read
+    and one read in addition are each a change; the same paths (given relative or not) are
+    none."""
+    a, b = tmp_path / "a.AT2", tmp_path / "b.AT2"
+    a.write_text("one")
+    b.write_text("one")
+    stored = input_record({"earthquake.files[0]": a})
+    assert changed_inputs(stored, {"earthquake.files[0]": a}) == []
+    moved = changed_inputs(stored, {"earthquake.files[0]": b})
+    assert moved == [f"earthquake.files[0]: a run now reads {b}, this one read {a}"]
+    assert "a run now reads no file" in changed_inputs(stored, {})[0]
+    added = changed_inputs(stored, {"earthquake.files[0]": a, "train.vehicle": b})
+    assert added == [f"train.vehicle: a run now reads {b}, this one read no file"]
+
+
+def test_a_link_is_recorded_as_the_link(tmp_path):
+    """A record reached through a symbolic link is recorded under the link's path, so that
+    pointing the link at another file is a change."""
+    one, two = tmp_path / "one.AT2", tmp_path / "two.AT2"
+    one.write_text("one")
+    two.write_text("two")
+    link = tmp_path / "record.AT2"
+    link.symlink_to(one)
+    stored = input_record({"earthquake.files[0]": link})
+    assert json.loads(stored)["earthquake.files[0]"]["path"] == str(link)
+    assert changed_inputs(stored, {"earthquake.files[0]": link}) == []
+    link.unlink()
+    link.symlink_to(two)
+    assert "has changed" in changed_inputs(stored, {"earthquake.files[0]": link})[0]

@@ -72,29 +72,50 @@ def test_the_batch_steps_a_vehicle_off_the_bridge_once_per_step(monkeypatch):
 
 
 def test_vehicles_whose_step_was_replaced_are_stepped_one_by_one(monkeypatch):
-    """A replaced ``VehicleModel.step`` (a test injecting a failure), one replaced on an
-    instance, or a subclass's own step that does not declare ``batch_reproduces_step`` is
-    not what the batch computes: the solver then calls the vehicles' steps."""
+    """What the batch does not compute is not batched: a replaced ``VehicleModel.step`` (a
+    test injecting a failure) or compiled path, a step replaced on an instance, a subclass's
+    own step unless recorded by ``reproduces_model_step`` (and then only while it is the
+    recorded function), a subclass's own compiled path, a model set to its NumPy step. The
+    study's ``VehicleInstance`` (which renames errors) is batched."""
+    from cosim.study.monolithic_backend import VehicleInstance
+    from vehicle_fmu.batch import reproduces_model_step
     from vehicle_fmu.model import VehicleModel
 
     system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic()
-    batch = system.batch
+    batch, first = system.batch, system.vehicles[0]
     assert batch.reproduces_steps()
-    with monkeypatch.context() as patch:
-        patch.setattr(VehicleModel, "step", lambda *a, **k: VehicleModel.step(*a, **k))
-        assert not batch.reproduces_steps()
+    for name in ("step", "_step_compiled", "_instant_args"):
+        with monkeypatch.context() as patch:
+            patch.setattr(VehicleModel, name, getattr(VehicleModel, name))
+            patch.setattr(VehicleModel, name, lambda *a, **k: None)
+            assert not batch.reproduces_steps(), name
+        with monkeypatch.context() as patch:
+            patch.setattr(first, name, getattr(first, name), raising=False)
+            assert not batch.reproduces_steps(), name
     assert batch.reproduces_steps()
-    with monkeypatch.context() as patch:
-        patch.setattr(system.vehicles[0], "step", system.vehicles[0].step, raising=False)
-        assert not batch.reproduces_steps()
 
-    class Renamed(type(system.vehicles[0])):
+    class Wrapped(VehicleModel):
         def step(self, *args, **kwargs):
             return super().step(*args, **kwargs)
 
-    first = system.vehicles[0]
+    class OwnPath(VehicleModel):
+        def _step_compiled(self, *args, **kwargs):
+            return super()._step_compiled(*args, **kwargs)
+
     with monkeypatch.context() as patch:
-        patch.setattr(first, "__class__", Renamed)
+        patch.setattr(first, "__class__", Wrapped)
         assert not batch.reproduces_steps()
-        patch.setattr(Renamed, "batch_reproduces_step", True, raising=False)
+        reproduces_model_step(Wrapped)
         assert batch.reproduces_steps()
+        patch.setattr(Wrapped, "step", lambda self, *a, **k: None)
+        assert not batch.reproduces_steps()
+        patch.setattr(first, "__class__", OwnPath)
+        assert not batch.reproduces_steps()
+        patch.setattr(first, "__class__", VehicleInstance)
+        assert batch.reproduces_steps()
+        patch.setattr(VehicleInstance, "step", lambda self, *a, **k: None)
+        assert not batch.reproduces_steps()
+    with monkeypatch.context() as patch:
+        patch.setattr(first, "compiled", False)
+        assert not batch.reproduces_steps()
+    assert batch.reproduces_steps()

@@ -188,10 +188,11 @@ def _agree_within_the_residuals(system, before, h, good, other):
         assert np.abs(a.forces.force - b.forces.force).max() <= bound
 
 
-def test_a_kept_compliance_far_off_is_corrected_by_the_bridge_probes(run):
-    """A kept Newton matrix formed with G = 0 (the vehicles' D right): the bridge probes
-    give the exact G on every step direction, so the step converges without building G,
-    in at most one iteration more than with the good matrix, to the same forces."""
+def test_a_kept_compliance_far_off_is_corrected_by_the_secant_update(run):
+    """A kept Newton matrix formed with G = 0 (the vehicles' D right): the iterates' bridge
+    steps give the exact G on every direction taken (the secant correction), so the step
+    converges without building G, in at most one iteration more than with the good matrix,
+    to the same forces."""
     system, history = run
     before, _, out = history[13]
     h = STEPS[13]

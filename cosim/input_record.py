@@ -3,12 +3,14 @@ reused only while they are unchanged.
 
 A run file's root attribute ``input_files`` (JSON) maps each input by the scenario key it
 came from (``earthquake.files[0]``, ``train.vehicle``, ``train.vehicle_fmu``) to its path
-(absolute, as the run found it; a symbolic link is kept as the link) and the SHA-256 of its
-bytes. ``cosim study --resume`` and ``cosim batch`` read it back: a run whose record file,
-vehicle parameter file or vehicle FMU has changed at the same path since (or is gone) is run
-again, where comparing the scenario alone would have kept it; ``--resume`` also finds the
-inputs again as a run would now and runs again a run that would read other files (a
-relative record name found in another folder).
+(absolute, as the run found it: a record file or mapping file reached through a symbolic
+link is kept as the link, the vehicle parameter file and the vehicle FMU as the targets the
+run names them by) and the SHA-256 of its bytes. ``cosim study --resume`` and
+``cosim batch`` read it back: a run whose record file, vehicle parameter file or vehicle
+FMU has changed at the same path since (or is gone) is run again, where comparing the
+scenario alone would have kept it; ``--resume`` also finds the inputs again as a run would
+now and runs again a run that would read other files (a relative record name found in
+another folder).
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from vehicle_fmu import model as vehicle_model
 from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel, _log_contact_loss, step_time
 from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
@@ -27,10 +28,8 @@ from vehicle_fmu.state import VehicleState, WheelForces
 
 __all__ = ["BatchStep", "VehicleBatch", "reproduces_model_step"]
 
-_REPRODUCED_METHODS = {name: vars(VehicleModel)[name]
-                      for name in ("step", "_step_compiled", "_instant_args")}
-"""What the batch reproduces: :meth:`VehicleModel.step` and the compiled path it takes, as
-this module found them."""
+_METHODS = ("step", "_step_compiled", "_instant_args")
+"""The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
 
 _WRAPPERS: dict[type, object] = {}
 """Classes whose own ``step`` returns :meth:`VehicleModel.step`'s results, with that
@@ -159,21 +158,28 @@ class VehicleBatch:
 
     def reproduces_steps(self) -> bool:
         """Whether each vehicle's step is still the one the batch reproduces: compiled, with
-        :meth:`VehicleModel.step`, its ``_step_compiled`` and ``_instant_args`` as this
-        module found them, none replaced on an instance or overridden by a subclass, except
-        a ``step`` recorded by :func:`reproduces_model_step`. A caller whose vehicles' step
-        has been replaced since (a test injecting failures, say) steps them one by one."""
-        if any(vars(VehicleModel).get(name) is not function
-               for name, function in _REPRODUCED_METHODS.items()):
+        the compiled path of :meth:`VehicleModel.step` as the model module defined it
+        (:data:`~vehicle_fmu.model.COMPILED_STEP_PATH`: the methods ``step``,
+        ``_step_compiled``, ``_instant_args`` and the module functions they call), none
+        replaced on an instance or overridden by a class of its hierarchy, except a
+        ``step`` recorded by :func:`reproduces_model_step` (every such class in the method
+        resolution order). A caller whose vehicles' step has been replaced (a test injecting
+        failures, say) steps them one by one."""
+        path = vehicle_model.COMPILED_STEP_PATH
+        if any(vars(VehicleModel).get(name) is not path[name] for name in _METHODS) or any(
+                getattr(vehicle_model, name) is not path[name]
+                for name in ("bdf2_step", "step_time")):
             return False
         for v in self.vehicles:
-            if not v.compiled or any(name in vars(v) for name in _REPRODUCED_METHODS):
+            if not v.compiled or any(name in vars(v) for name in _METHODS):
                 return False
-            for name in _REPRODUCED_METHODS:
-                owner = next(k for k in type(v).__mro__ if name in vars(k))
-                if owner is not VehicleModel and not (
-                        name == "step" and _WRAPPERS.get(owner) is vars(owner)["step"]):
-                    return False
+            for klass in type(v).__mro__:
+                if klass is VehicleModel:
+                    break
+                for name in _METHODS:
+                    if name in vars(klass) and not (
+                            name == "step" and _WRAPPERS.get(klass) is vars(klass)["step"]):
+                        return False
         return True
 
     def step(self, states: Sequence[VehicleState], h: float, rails: NDArray,

@@ -867,3 +867,12 @@ class VehicleModel:
         and creepages (n_wheels, 3) of its last evaluation."""
         floor = self._floor_points.acceleration(geo.frames, state, ground_acc)
         return wheel_outputs(self.geometry, state, creep, creepage, self._static_loads, floor)
+
+
+COMPILED_STEP_PATH: dict[str, object] = {
+    **{name: vars(VehicleModel)[name] for name in ("step", "_step_compiled", "_instant_args")},
+    "bdf2_step": bdf2_step, "step_time": step_time}
+"""The compiled path of :meth:`VehicleModel.step` as defined here: its methods, and the
+module functions it calls. :class:`vehicle_fmu.batch.VehicleBatch` reproduces this path and
+stands in for a step only while it is unchanged (recorded with the class, so that a later
+replacement, a test injecting a failure, is seen whatever was imported first)."""

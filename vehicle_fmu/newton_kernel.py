@@ -729,8 +729,9 @@ def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, g
                a1, a2, bh, t_new, tol, max_iter, instants, constants, previous):
     """:func:`bdf2_step` of several vehicles in one call, each with the same arguments and so
     the same result, bit for bit, as its own call (one after the other: numba's parallel
-    loops gain a little here but swallow a failed step's exception and, with the GNU OpenMP
-    layer, do not run in a process forked after them).
+    loop gains a little here, but does not pass a failed step's exception on reliably, and
+    with the GNU OpenMP layer it cannot run in a process forked after it has run;
+    ``docs/performance.md``).
 
     Vehicle m's start state is row m of ``q0``, ``qd0``, ``q_prev``, ``qd_prev``, ``qdd0``
     (nv, n), ``normal0``, ``lost0`` (nv, nw); its end-of-step rail motion rows

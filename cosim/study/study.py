@@ -184,8 +184,8 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
             located = third_party_vehicle(anchored.train, base)
         now = run_input_files(plan_run(anchored, run.case), base, located)
     except (CosimError, OSError) as exc:
-        log.warning("study run %s: completed earlier, but its inputs cannot be found now "
-                    "(%s): run again", path.name, exc)
+        log.warning("study run %s: completed earlier, but its inputs cannot be found or "
+                    "checked now (%s): run again", path.name, exc)
         return False
     changes = input_record.changed_inputs(stored, now)
     if changes:

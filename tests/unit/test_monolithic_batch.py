@@ -119,3 +119,46 @@ def test_vehicles_whose_step_was_replaced_are_stepped_one_by_one(monkeypatch):
         patch.setattr(first, "compiled", False)
         assert not batch.reproduces_steps()
     assert batch.reproduces_steps()
+
+
+def test_a_step_replaced_before_the_batch_module_is_imported_is_seen(monkeypatch):
+    """The compiled path is recorded with the model class, so a replacement made before
+    ``vehicle_fmu.batch`` is first imported (a fault test that is the first to run a
+    monolithic case) is seen too; so are replaced module functions of the path and a
+    subclass's own step further down the method resolution order."""
+    import subprocess
+    import sys
+
+    probe = (
+        "from vehicle_fmu.model import VehicleModel\n"
+        "real = VehicleModel.step\n"
+        "VehicleModel.step = lambda self, *a, **k: real(self, *a, **k)\n"
+        "from cosim.monolithic.train_setup import TrainOnBridge\n"
+        "system = TrainOnBridge(s_front0=3.0).monolithic()\n"
+        "print(system.batch.reproduces_steps())\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip().splitlines()[-1] == "False"
+
+    from cosim.study.monolithic_backend import VehicleInstance
+    from vehicle_fmu import model
+    from vehicle_fmu.model import VehicleModel
+
+    system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic()
+    batch, first = system.batch, system.vehicles[0]
+    for name in ("bdf2_step", "step_time"):
+        with monkeypatch.context() as patch:
+            patch.setattr(model, name, lambda *a, **k: None)
+            assert not batch.reproduces_steps(), name
+
+    class Other(VehicleModel):
+        def step(self, *args, **kwargs):
+            return super().step(*args, **kwargs)
+
+    class Diamond(VehicleInstance, Other):
+        pass
+
+    with monkeypatch.context() as patch:
+        patch.setattr(first, "__class__", Diamond)
+        assert not batch.reproduces_steps()
+    assert batch.reproduces_steps()

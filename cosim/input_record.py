@@ -20,7 +20,8 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
-__all__ = ["ATTRIBUTE", "changed_inputs", "file_digest", "input_record"]
+__all__ = ["ATTRIBUTE", "changed_inputs", "file_change", "file_digest", "input_record",
+           "recorded_inputs"]
 
 ATTRIBUTE = "input_files"
 """Root attribute of a run file holding :func:`input_record`'s JSON."""
@@ -53,6 +54,33 @@ def input_record(files: Mapping[str, str | Path]) -> str:
     return json.dumps(entries, sort_keys=True)
 
 
+def recorded_inputs(stored: object) -> list[tuple[str, str, str]]:
+    """The inputs a run file's :data:`ATTRIBUTE` records, ``(key, path, sha256)`` sorted by
+    key.
+
+    Raises
+    ------
+    ValueError
+        ``stored`` is not such a record.
+    """
+    try:
+        entries = json.loads(stored)
+        return sorted((str(k), str(v["path"]), str(v["sha256"])) for k, v in entries.items())
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        raise ValueError(f"the run file's {ATTRIBUTE} attribute is not a record of its "
+                         "inputs") from exc
+
+
+def file_change(path: str, digest: str) -> str | None:
+    """How the file ``path`` differs from the bytes of SHA-256 ``digest`` now: ``None`` if
+    it holds them, else why not (gone or unreadable, or other bytes)."""
+    try:
+        now = file_digest(path)
+    except OSError as exc:
+        return f"cannot be read now ({exc.strerror or exc})"
+    return None if now == digest else "has changed since the run read it"
+
+
 def changed_inputs(stored: object, now: Mapping[str, str | Path] | None = None) -> list[str]:
     """What has changed among the inputs of a run since it read them: one line per file
     that is gone, unreadable or holds other bytes now (empty: all as they were), and, with
@@ -67,10 +95,9 @@ def changed_inputs(stored: object, now: Mapping[str, str | Path] | None = None) 
         return [f"the run file has no {ATTRIBUTE} record (written before runs recorded "
                 "their inputs)"]
     try:
-        entries = json.loads(stored)
-        items = [(str(k), str(v["path"]), str(v["sha256"])) for k, v in entries.items()]
-    except (ValueError, TypeError, KeyError, AttributeError):
-        return [f"the run file's {ATTRIBUTE} attribute is not a record of its inputs"]
+        items = recorded_inputs(stored)
+    except ValueError as exc:
+        return [str(exc)]
     changes = []
     if now is not None:
         then = {key: path for key, path, _ in items}
@@ -79,12 +106,8 @@ def changed_inputs(stored: object, now: Mapping[str, str | Path] | None = None) 
             if then.get(key) != found.get(key):
                 changes.append(f"{key}: a run now reads {found.get(key, 'no file')}, this "
                                f"one read {then.get(key, 'no file')}")
-    for key, path, digest in sorted(items):
-        try:
-            now = file_digest(path)
-        except OSError as exc:
-            changes.append(f"{key}: {path} cannot be read now ({exc.strerror or exc})")
-            continue
-        if now != digest:
-            changes.append(f"{key}: {path} has changed since the run read it")
+    for key, path, digest in items:
+        change = file_change(path, digest)
+        if change is not None:
+            changes.append(f"{key}: {path} {change}")
     return changes

@@ -55,7 +55,7 @@ def run_summary(run: RunFile) -> dict:
     wheelset, time; its largest |value| and the start values), ``vehicles`` (the same peaks
     per vehicle), ``contact`` (loss events),
     ``coupling`` (mean and max iterations), ``metrics`` (``"stored"`` or how they were
-    computed).
+    computed), ``inputs`` (the input files the run recorded, :func:`_inputs`).
     """
     metrics = run.metrics()
     metrics_source = "stored"
@@ -80,6 +80,7 @@ def run_summary(run: RunFile) -> dict:
         "samples": run.samples,
         "end_s": run_end_s(run),
         "qp_ceiling": _qp_ceiling(run),
+        "inputs": _inputs(run),
         "macro_steps": _macro_steps(run),
         "wall_time_s": run.attr("wall_time_s"),
         "metrics": metrics_source,
@@ -240,6 +241,10 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
                 f"at τ = {first['start_s']:.3f}–{first['end_s']:.3f} s"
             )
         rows.append(("contact loss", text))
+    for entry in summary.get("inputs") or ():
+        rows.append((f"input {entry['key']}",
+                     f"{entry['path']} (SHA-256 {entry['sha256'][:12]}…"
+                     + (f"; {entry['change']})" if entry["change"] else ", unchanged)")))
     rows.append(("wall time", _num(summary["wall_time_s"], ".3g", "s")))
     rows.append(("macro steps", f"{summary['macro_steps']} (step {summary['step_s']:g} s)"))
     coupling = summary["coupling"]
@@ -251,6 +256,23 @@ def summary_rows(summary: dict) -> list[tuple[str, str]]:
             )
         )
     return rows
+
+
+def _inputs(run: RunFile) -> list[dict] | None:
+    """The input files the run recorded (:mod:`cosim.input_record`): per file its scenario
+    key, path, SHA-256 and how it differs now (``None``: it holds the same bytes); ``None``
+    for a run file written before runs recorded them."""
+    from cosim import input_record
+
+    stored = run.attr(input_record.ATTRIBUTE)
+    if stored is None:
+        return None
+    try:
+        items = input_record.recorded_inputs(stored)
+    except ValueError:
+        return None
+    return [{"key": key, "path": path, "sha256": digest,
+             "change": input_record.file_change(path, digest)} for key, path, digest in items]
 
 
 def format_summary(summary: dict) -> str:

@@ -407,3 +407,33 @@ def test_the_q_p_ceiling_comes_from_the_scenario_of_the_run(tmp_path):
         assert _qp_ceiling(run) is None
     with run_with("") as run:
         assert _qp_ceiling(run) is None
+
+
+def test_the_summary_lists_the_recorded_inputs_and_whether_they_changed(tmp_path):
+    """A run file's ``input_files`` record: one line per file with its path and digest,
+    and whether the file still holds the bytes the run read; none for a file without the
+    record (written before runs recorded their inputs)."""
+    from cosim import input_record
+
+    record = tmp_path / "R-090.AT2"
+    record.write_text("one")
+    path = tmp_path / "run.h5"
+    extra = {input_record.ATTRIBUTE: input_record.input_record({"earthquake.files[0]": record})}
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=DT,
+                       extra=extra)
+    with RunWriter(path, meta) as writer:
+        writer.define_all(layout.coupling_signals())
+        writer.append_block(np.arange(3) * DT, {"coupling/iterations": np.array([0, 3, 3]),
+                                                "coupling/residual": np.zeros(3)})
+    with RunFile(path) as run:
+        line = dict(summary_rows(run_summary(run)))["input earthquake.files[0]"]
+    assert line.startswith(f"{record} (SHA-256 ") and line.endswith(", unchanged)")
+    record.write_text("two")
+    with RunFile(path) as run:
+        line = dict(summary_rows(run_summary(run)))["input earthquake.files[0]"]
+    assert line.endswith("; has changed since the run read it)")
+    older = tmp_path / "older.h5"
+    _coupling_run(older, [0, 3], [0.0, 0.0])
+    with RunFile(older) as run:
+        assert run_summary(run)["inputs"] is None
+        assert not any(k.startswith("input ") for k, _ in summary_rows(run_summary(run)))

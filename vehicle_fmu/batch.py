@@ -15,6 +15,7 @@ under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -26,7 +27,7 @@ from vehicle_fmu.model import VehicleModel, _log_contact_loss, step_time
 from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["BatchStep", "VehicleBatch", "reproduces_model_step"]
+__all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 
 _METHODS = ("step", "_step_compiled", "_instant_args")
 """The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
@@ -45,6 +46,27 @@ def reproduces_model_step(cls: type) -> type:
     return cls
 
 
+class BatchOutputs(NamedTuple):
+    """What :func:`~vehicle_fmu.newton_kernel.bdf2_steps` returns, by name: per vehicle (the
+    leading axis) the end-of-step state's arrays, contact flags, wheel forces and indices,
+    creepages, floor accelerations and the Newton iterations and last increment."""
+
+    q: NDArray
+    qd: NDArray
+    qdd: NDArray
+    normal: NDArray
+    lost: NDArray
+    lost_out: NDArray
+    newly_lost: NDArray
+    in_contact: NDArray
+    force: NDArray
+    indices: NDArray
+    creepage: NDArray
+    floor: NDArray
+    iterations: NDArray
+    increment: NDArray
+
+
 class BatchStep:
     """The end-of-step results of a :meth:`VehicleBatch.step`: stacked arrays, and each
     vehicle's :class:`VehicleState` and :class:`WheelForces` built on demand (row views of
@@ -52,27 +74,30 @@ class BatchStep:
 
     Attributes
     ----------
+    arrays
+        The stacked outputs (:class:`BatchOutputs`).
+    n_vehicles
+        The vehicles' count nv.
     forces
         The forces of every wheel on the rails, vehicle after vehicle, (nv·nw, 3) [N], T
         components (``WheelForces.force`` of each vehicle, stacked).
     """
 
-    def __init__(self, start: _Start, arrays: tuple) -> None:
+    def __init__(self, start: _Start, arrays: BatchOutputs) -> None:
         self._start = start
         self.arrays = arrays
-        nv, nw = arrays[3].shape
-        self.forces = arrays[8].reshape(nv * nw, 3)
-        self._states: list[VehicleState | None] = [None] * nv
+        self.n_vehicles, n_wheels = arrays.normal.shape
+        self.forces = arrays.force.reshape(self.n_vehicles * n_wheels, 3)
+        self._states: list[VehicleState | None] = [None] * self.n_vehicles
 
     def state(self, m: int) -> VehicleState:
         """Vehicle m's end-of-step state (one object per vehicle)."""
         state = self._states[m]
         if state is None:
-            s = self._start
-            q, qd, qdd, normal, lost = self.arrays[:5]
+            s, a = self._start, self.arrays
             state = self._states[m] = VehicleState.of_arrays(
-                float(s.t_new[m]), q[m], qd[m], qdd[m], normal[m], s.q0[m], s.qd0[m], s.h,
-                float(s.t0[m]), int(s.k[m]), lost[m])
+                float(s.t_new[m]), a.q[m], a.qd[m], a.qdd[m], a.normal[m], s.q0[m], s.qd0[m],
+                s.h, float(s.t0[m]), int(s.k[m]), a.lost[m])
         return state
 
     def stacked_states(self, states: Sequence[VehicleState]) -> tuple | None:
@@ -82,16 +107,16 @@ class BatchStep:
         if len(states) != len(self._states) or any(
                 a is not b for a, b in zip(states, self._states, strict=True)):
             return None
-        q, qd, qdd, normal, lost = self.arrays[:5]
-        return q, qd, self._start.q0, self._start.qd0, qdd, normal, lost
+        a = self.arrays
+        return a.q, a.qd, self._start.q0, self._start.qd0, a.qdd, a.normal, a.lost
 
     def wheel_forces(self, m: int) -> WheelForces:
         """Vehicle m's end-of-step wheel forces and indices."""
-        (_, _, _, _, _, lost_out, _, in_contact, force, indices, creepage,
-         floor) = self.arrays[:12]
-        return WheelForces.of_arrays(float(self._start.t_new[m]), force[m], indices[m, 0],
-                                     indices[m, 1], indices[m, 2], indices[m, 3],
-                                     in_contact[m], lost_out[m], creepage[m], floor[m])
+        a = self.arrays
+        return WheelForces.of_arrays(float(self._start.t_new[m]), a.force[m], a.indices[m, 0],
+                                     a.indices[m, 1], a.indices[m, 2], a.indices[m, 3],
+                                     a.in_contact[m], a.lost_out[m], a.creepage[m],
+                                     a.floor[m])
 
 
 class _Start:
@@ -140,7 +165,7 @@ class VehicleBatch:
         self._constants = typed_list(tuple(v._kernel_args for v in self.vehicles))
         self._start: _Start | None = None
         self._last: BatchStep | None = None
-        self._blank: tuple | None = None
+        self._blank: BatchOutputs | None = None
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel]) -> VehicleBatch | None:
@@ -232,31 +257,30 @@ class VehicleBatch:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
         else:
             stepped, arrays = np.asarray(stepped, dtype=bool), previous.arrays
-        out = bdf2_steps(stepped, start.q0, start.qd0, start.q_prev, start.qd_prev,
-                         start.qdd0, start.normal0, start.lost0, rails, acc, start.a1,
-                         start.a2, start.bh, start.t_new, float(tol), int(max_iter),
-                         start.instants, self._constants, arrays)
-        iterations, newly = out[12], out[6]
-        for m in np.flatnonzero(stepped & (iterations == 0)):
-            self._raise_failure(int(m), states, h, rails, acc, float(out[13][m]), tol,
+        out = BatchOutputs(*bdf2_steps(
+            stepped, start.q0, start.qd0, start.q_prev, start.qd_prev, start.qdd0,
+            start.normal0, start.lost0, rails, acc, start.a1, start.a2, start.bh, start.t_new,
+            float(tol), int(max_iter), start.instants, self._constants, tuple(arrays)))
+        for m in np.flatnonzero(stepped & (out.iterations == 0)):
+            self._raise_failure(int(m), states, h, rails, acc, float(out.increment[m]), tol,
                                 max_iter)
-        for m in np.flatnonzero(stepped & newly):
+        for m in np.flatnonzero(stepped & out.newly_lost):
             _log_contact_loss(float(start.t_new[m]),
-                              (out[3][m] <= 0.0) & np.isnan(start.lost0[m]))
+                              (out.normal[m] <= 0.0) & np.isnan(start.lost0[m]))
         self._last = BatchStep(start, out)
         return self._last
 
-    def _blank_outputs(self) -> tuple:
+    def _blank_outputs(self) -> BatchOutputs:
         """Output arrays of the right shapes, for a call that steps every vehicle."""
         if self._blank is None:
             nv, n, nw = len(self.vehicles), self.n_dof, self.n_wheels
             floor = self.vehicles[0]._kernel_data["floor_arms"].shape[0]
-            self._blank = (np.zeros((nv, n)), np.zeros((nv, n)), np.zeros((nv, n)),
-                           np.zeros((nv, nw)), np.zeros((nv, nw)), np.zeros((nv, nw)),
-                           np.zeros(nv, dtype=bool), np.zeros((nv, nw), dtype=bool),
-                           np.zeros((nv, nw, 3)), np.zeros((nv, 4, nw)),
-                           np.zeros((nv, nw, 3)), np.zeros((nv, floor, 2)),
-                           np.zeros(nv, dtype=np.int64), np.zeros(nv))
+            self._blank = BatchOutputs(
+                np.zeros((nv, n)), np.zeros((nv, n)), np.zeros((nv, n)), np.zeros((nv, nw)),
+                np.zeros((nv, nw)), np.zeros((nv, nw)), np.zeros(nv, dtype=bool),
+                np.zeros((nv, nw), dtype=bool), np.zeros((nv, nw, 3)), np.zeros((nv, 4, nw)),
+                np.zeros((nv, nw, 3)), np.zeros((nv, floor, 2)), np.zeros(nv, dtype=np.int64),
+                np.zeros(nv))
         return self._blank
 
     def _raise_failure(self, m: int, states: Sequence[VehicleState], h: float,
@@ -264,9 +288,7 @@ class VehicleBatch:
                        max_iter: int) -> None:
         """Raise vehicle m's own step error (its step repeated with the same arguments); a
         RuntimeError if that step converges (the batch would not have stood in for it)."""
-        r = rails[m * self.n_wheels:(m + 1) * self.n_wheels]
-        rail = RailKinematics.trusted(r[:, 0:2].copy(), r[:, 2:4].copy(), r[:, 4:6].copy(),
-                                      r[:, 6].copy(), r[:, 7].copy())
+        rail = RailKinematics.of_packed(rails[m * self.n_wheels:(m + 1) * self.n_wheels])
         self.vehicles[m].step(states[m], h, rail, acc, tol=tol, max_iter=max_iter)
         raise RuntimeError(f"vehicle {m}: its batched step to t = {self._start.t_new[m]:.6g} s "
                            f"did not converge (increment {increment:.3e}) but its own step "

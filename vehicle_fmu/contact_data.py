@@ -125,6 +125,19 @@ class RailKinematics:
         return kinematics
 
     @classmethod
+    def of_packed(cls, values: NDArray) -> RailKinematics:
+        """Rail kinematics from one array (n, 8) of :meth:`packed`'s columns (copies)."""
+        values = np.asarray(values, dtype=float)
+        return cls.trusted(values[:, 0:2].copy(), values[:, 2:4].copy(),
+                           values[:, 4:6].copy(), values[:, 6].copy(), values[:, 7].copy())
+
+    def packed(self) -> NDArray:
+        """The rail motion as one array (n, 8), per point u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ
+        (the rail columns of :func:`vehicle_fmu.newton_kernel.bdf2_steps`)."""
+        return np.concatenate([self.u, self.v, self.a, self.vx[:, None], self.yaw[:, None]],
+                              axis=1)
+
+    @classmethod
     def zeros(cls, n: int) -> RailKinematics:
         """Rigid, motionless rails (the embankment) at n points."""
         return cls(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n),

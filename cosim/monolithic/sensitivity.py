@@ -33,17 +33,14 @@ iteration (the residual decides convergence): its error costs iterations, not ac
 
 
 def pack_rail(rail: RailKinematics) -> NDArray:
-    """Rail motion as one array (n, 8): (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) per wheel."""
-    return np.concatenate([rail.u, rail.v, rail.a, rail.vx[:, None], rail.yaw[:, None]],
-                          axis=1)
+    """Rail motion as one array (n, 8): (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) per wheel
+    (:meth:`RailKinematics.packed`)."""
+    return rail.packed()
 
 
 def unpack_rail(values: NDArray) -> RailKinematics:
-    """Inverse of :func:`pack_rail` for an array (n, 8)."""
-    values = np.asarray(values, dtype=float)
-    return RailKinematics.trusted(values[:, 0:2].copy(), values[:, 2:4].copy(),
-                                  values[:, 4:6].copy(), values[:, 6].copy(),
-                                  values[:, 7].copy())
+    """Inverse of :func:`pack_rail` for an array (n, 8) (:meth:`RailKinematics.of_packed`)."""
+    return RailKinematics.of_packed(values)
 
 
 def rail_sensitivity(

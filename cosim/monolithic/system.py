@@ -133,9 +133,7 @@ class MonolithicSystem:
         self.contacts = BridgeContactMap(self.vehicles, bridge_spans, length)
         loads = [v.static_wheel_loads.max() for v in self.vehicles]
         self.force_scale = float(max(loads)) if loads else 1.0
-        counts = {v.n_wheels for v in self.vehicles}
-        self.wheels_per_vehicle = counts.pop() if len(counts) == 1 else 0
-        self.batch = VehicleBatch.of(self.vehicles) if self.wheels_per_vehicle else None
+        self.batch = VehicleBatch.of(self.vehicles)
         """The vehicles stepped in one call (:mod:`vehicle_fmu.batch`), or None: one by
         one."""
 
@@ -238,7 +236,7 @@ class _Evaluation:
         if self._steps is None:
             batch = self.batch
             self._steps = [(batch.state(m), batch.wheel_forces(m))
-                           for m in range(len(batch.arrays[3]))]
+                           for m in range(batch.n_vehicles)]
         return self._steps
 
 
@@ -280,7 +278,7 @@ class _ContactSolve:
             last = self._last_batch
             stepped = None
             if last is not None:
-                width = self.system.wheels_per_vehicle * RAIL_COMPONENTS
+                width = batch.n_wheels * RAIL_COMPONENTS
                 bits = rails.view(np.int64).reshape(-1, width)
                 stepped = np.any(bits != last.rails.view(np.int64).reshape(-1, width),
                                  axis=1)

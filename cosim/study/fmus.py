@@ -66,11 +66,16 @@ def vehicle_fmu_candidates(name: str, base_dir: str | Path | None) -> list[Path]
     return [given, Path(base_dir) / given]
 
 
+def found_candidate(name: str, base_dir: str | Path | None) -> Path | None:
+    """The first of :func:`vehicle_fmu_candidates` that is a file (as found: a link stays a
+    link), or None."""
+    return next((p for p in vehicle_fmu_candidates(name, base_dir) if p.is_file()), None)
+
+
 def _located(key: str, name: str, base_dir: str | Path | None) -> Path:
-    candidates = vehicle_fmu_candidates(name, base_dir)
-    path = next((p for p in candidates if p.is_file()), None)
+    path = found_candidate(name, base_dir)
     if path is None:
-        tried = ", ".join(str(p) for p in candidates)
+        tried = ", ".join(str(p) for p in vehicle_fmu_candidates(name, base_dir))
         raise ConfigurationError([f"{key}: no such file {name!r} (tried {tried})"], "scenario")
     return path.resolve()
 

@@ -19,31 +19,28 @@ def run_input_files(plan: RunPlan, base_dir: str | Path | None,
                     vehicle_fmu: VehicleFmu | None) -> dict[str, Path]:
     """The files the run of ``plan`` reads, found as the run finds them: the record files
     of a case with an earthquake from files (``earthquake.files[i]``), the vehicle parameter
-    file (``train.vehicle`` ending in ``.toml``; it places the train in every case), and in
-    a case with vehicles the vehicle FMU and its mapping file (``train.vehicle_fmu``,
-    ``train.vehicle_mapping``; ``vehicle_fmu`` as located).
+    file (``train.vehicle`` ending in ``.toml``, the name ``plan`` read it by: it places the
+    train in every case), and in a case with vehicles the vehicle FMU and its mapping file
+    (``train.vehicle_fmu``, ``train.vehicle_mapping``; ``vehicle_fmu`` as located, the mapping
+    file where :func:`~cosim.study.fmus.third_party_vehicle` looks for it).
 
-    The files must exist (the run has read them, or is about to); errors are those of
-    locating them.
+    The record files must exist (the run has read them, or is about to); errors are those
+    of locating them.
     """
-    from cosim.study.fmus import vehicle_fmu_candidates
-
     sc = plan.scenario
     files: dict[str, Path] = {}
     eq = sc.earthquake
     if plan.earthquake and eq.record == "files":
         for i, name in enumerate(eq.files):
             files[f"earthquake.files[{i}]"] = resolve_record_path(name, base_dir)
-    train = sc.train
-    with_vehicles = plan.n_vehicles > 0
-    for key, name in (("train.vehicle", train.vehicle if train.vehicle.endswith(".toml")
-                       else None),
-                      ("train.vehicle_mapping", train.vehicle_mapping if with_vehicles
-                       else None)):
-        if name is not None:
-            found = [p for p in vehicle_fmu_candidates(name, base_dir) if p.is_file()]
-            if found:
-                files[key] = found[0]
-    if vehicle_fmu is not None and with_vehicles:
+    if sc.train.vehicle.endswith(".toml"):
+        files["train.vehicle"] = Path(sc.train.vehicle)
+    if vehicle_fmu is not None and plan.n_vehicles > 0:
         files["train.vehicle_fmu"] = vehicle_fmu.path
+        if sc.train.vehicle_mapping is not None:
+            from cosim.study.fmus import found_candidate
+
+            mapping = found_candidate(sc.train.vehicle_mapping, base_dir)
+            if mapping is not None:
+                files["train.vehicle_mapping"] = mapping
     return files

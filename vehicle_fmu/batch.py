@@ -6,6 +6,9 @@ instead of :meth:`VehicleModel.step` per vehicle. Each vehicle's step is the sam
 :func:`~vehicle_fmu.newton_kernel.bdf2_step` with the same arguments, so its results are
 those of ``VehicleModel.step``, bit for bit; what the batch saves is the Python around each
 call (the dispatcher's 80 arguments, the state and force objects of every iteration).
+A repeated step of the same start states under a corrected rail motion may instead start
+warm (``VehicleBatch.step(..., warm=True)``): from the last results and Newton factors, to
+the same tolerance instead of the same bits, in about a third of the time.
 
 Units and frames are those of :meth:`VehicleModel.step`: rail motion at the end of the step
 under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration in G
@@ -166,6 +169,11 @@ class VehicleBatch:
         self._start: _Start | None = None
         self._last: BatchStep | None = None
         self._blank: BatchOutputs | None = None
+        size = first.factor_size
+        self._factors = np.empty((len(self.vehicles), size, size))
+        self._pivots = np.empty((len(self.vehicles), size), dtype=np.int64)
+        self._factored = np.zeros(len(self.vehicles), dtype=bool)
+        """The vehicles whose rows of ``_factors`` are of a step from ``_start``."""
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel]) -> VehicleBatch | None:
@@ -210,7 +218,7 @@ class VehicleBatch:
     def step(self, states: Sequence[VehicleState], h: float, rails: NDArray,
              ground_acc: NDArray, stepped: NDArray | None = None,
              previous: BatchStep | None = None, tol: float = 1e-10,
-             max_iter: int = 30) -> BatchStep:
+             max_iter: int = 30, warm: bool = False) -> BatchStep:
         """Every vehicle's :meth:`VehicleModel.step` from ``states`` over ``h`` [s].
 
         Parameters
@@ -231,6 +239,12 @@ class VehicleBatch:
             ``previous`` (a step of the same ``states`` and ``h``). Default: all.
         tol, max_iter
             As :meth:`VehicleModel.step`.
+        warm
+            With ``previous`` a step of the same ``states`` and ``h``: each vehicle stepped
+            starts from its result in ``previous`` with the Newton factors of its last step
+            from these states (:meth:`VehicleModel.step`'s ``warm``), and agrees with its own
+            step to ``tol`` instead of bit for bit. A warm step that does not converge is
+            taken again from scratch.
 
         Raises
         ------
@@ -253,14 +267,19 @@ class VehicleBatch:
         start = self._start
         if start is None or start.states is not states or start.h != h:
             start = self._start = _Start(self.vehicles, states, h, self._last)
+            self._factored[:] = False
         if stepped is None or previous is None:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
         else:
             stepped, arrays = np.asarray(stepped, dtype=bool), previous.arrays
-        out = BatchOutputs(*bdf2_steps(
-            stepped, start.q0, start.qd0, start.q_prev, start.qd_prev, start.qdd0,
-            start.normal0, start.lost0, rails, acc, start.a1, start.a2, start.bh, start.t_new,
-            float(tol), int(max_iter), start.instants, self._constants, tuple(arrays)))
+        hot = stepped & self._factored
+        if not (warm and previous is not None and previous._start is start):
+            hot[:] = False
+        out = self._call(start, stepped, rails, acc, tol, max_iter, arrays, hot)
+        retry = stepped & hot & (out.iterations == 0)
+        if retry.any():  # the kept factors did not serve: from scratch
+            out = self._call(start, retry, rails, acc, tol, max_iter, out,
+                             np.zeros(nv, dtype=bool))
         for m in np.flatnonzero(stepped & (out.iterations == 0)):
             self._raise_failure(int(m), states, h, rails, acc, float(out.increment[m]), tol,
                                 max_iter)
@@ -269,6 +288,20 @@ class VehicleBatch:
                               (out.normal[m] <= 0.0) & np.isnan(start.lost0[m]))
         self._last = BatchStep(start, out)
         return self._last
+
+    def _call(self, start: _Start, stepped: NDArray, rails: NDArray, acc: NDArray,
+              tol: float, max_iter: int, previous: BatchOutputs, warm: NDArray
+              ) -> BatchOutputs:
+        """One call of the compiled steps; the factors of the vehicles it steps are of
+        ``start`` once it has returned."""
+        self._factored &= ~stepped
+        out = BatchOutputs(*bdf2_steps(
+            stepped, start.q0, start.qd0, start.q_prev, start.qd_prev, start.qdd0,
+            start.normal0, start.lost0, rails, acc, start.a1, start.a2, start.bh, start.t_new,
+            float(tol), int(max_iter), start.instants, self._constants, tuple(previous),
+            self._factors, self._pivots, warm))
+        self._factored |= stepped
+        return out
 
     def _blank_outputs(self) -> BatchOutputs:
         """Output arrays of the right shapes, for a call that steps every vehicle."""

@@ -9,7 +9,10 @@ the optional ``wheel[k].vx/yaw`` (interface 1.1);
 lateral y_T and vertical z_T [m/s²]) and ``wheelset[w].dy`` (w = 1..4 from the front: the
 wheelset's lateral position relative to the rails under it [m],
 :meth:`VehicleModel.wheelset_lateral_position`). Inputs set before ``do_step(t, h)`` are
-the values at t + h.
+the values at t + h. The Boolean parameter ``warm_steps`` (default false) lets a step
+repeated from a restored state start from the last step's solution and Newton factors
+(:meth:`VehicleModel.step`'s ``warm``): results then agree with a first step to the Newton
+tolerance instead of bit for bit.
 Arc lengths on the interface are measured along the track from the bridge start; the
 modelled line is a circular arc (or a straight line) of ``line_length`` whose bridge starts
 ``approach_length`` (reference arc length) after its origin.
@@ -135,6 +138,7 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         self.friction, self.radius, self.cant, self.track_offset = 0.3, 750.0, 0.105, 0.0
         self.approach_length, self.bridge_length, self.line_length = 100.0, 207.0, 1000.0
         self.azimuth_bridge_start = 0.0
+        self.warm_steps = False
         self._block = self._use_block(_BUFFERS)
         self._track_out[:] = 1
         self._buffers = self._block.memory  # the bytes of every buffer
@@ -150,6 +154,7 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
             self.register_variable(String(name, **_PAR))
         for name in ("position_in_train", "track"):
             self.register_variable(Integer(name, **_PAR))
+        self.register_variable(Boolean("warm_steps", **_PAR))
         for name in ("speed", "s_front0", "vehicle_spacing", "friction", "conicity",
                      "creep_scale", "radius", "cant", "track_offset", "approach_length",
                      "bridge_length", "line_length", "azimuth_bridge_start"):
@@ -263,7 +268,8 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         check_step_start(current_time, self._state.t)
         instant = self._instant_at(current_time + step_size)
         rail = instant.rail_kinematics(self._rail)
-        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy())
+        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy(),
+                                              warm=self.warm_steps)
         self._publish(instant, wheel, rail)
 
     def _instant_at(self, t: float) -> _Instant:

@@ -61,6 +61,20 @@ _INSTANT_ORDER = operator.itemgetter(*INSTANT_ARGS)
 _GROUND_ARG, _CAR_ROTATION_ARG = INSTANT_ARGS.index("ground"), INSTANT_ARGS.index("car_rotation")
 _DS = 0.05  # arc-length step of the geometric-rate difference [m]
 
+WARM_STEP_TOLERANCE = 1e-5
+"""The smallest relative force tolerance of a coupled solve (the monolithic contact solve,
+the co-simulation's coupling, both relative to about 1e5 N) that takes warm vehicle steps
+(``VehicleModel.step(..., warm=True)``). A warm step's forces differ from those of the step
+from scratch within the precision of the latter's Newton test (its increment below 1e-10 m
+in the coordinates leaves the accelerations uncertain by about 1e-10 m / (β·h)², a wheelset's
+inertia carries that into its normal forces): measured up to 1.4e-2 N in the paper case's
+co-simulation (3 s, rigid contact) and 6.4e-2 N (6.4e-7 of the scale) in the fault tests'
+Hertz run under six times the record while its wheels were on the rails (later its
+wheelsets move metres sideways, where a step's equations have other solutions). A solve to
+this tolerance is about 15 times above that scatter. A tighter one takes none: the fault
+tests' run at 1e-6 goes another way with warm steps, and a reference solution to 1e-10 relies
+on each step being a function of its arguments."""
+
 
 def _bdf2_coefficients(h: float, h_prev: float) -> tuple[float, float, float]:
     """a1, a2 and β·h of variable-step BDF2 (q_new = a1·q + a2·q_prev + β·h·q̇_new) for a step
@@ -264,6 +278,17 @@ class VehicleModel:
                                                p.floor_height - p.car_cg_height)
         self._kernel_data = self._kernel_constants()
         self._kernel_args = operator.itemgetter(*CONSTANT_ARGS)(self._kernel_data)
+        size = self.factor_size
+        self._factors = np.empty((size, size))
+        self._pivots = np.empty(size, dtype=np.int64)
+        self._last_step: tuple | None = None
+        """(start state, h, q̈, N) of the last compiled step, whose Newton factors
+        ``_factors`` and ``_pivots`` hold (a warm step's start)."""
+
+    @property
+    def factor_size(self) -> int:
+        """Order of the compiled step's Newton matrix: independent accelerations and wheels."""
+        return len(self._ind) + self.n_wheels
 
     def _kernel_constants(self) -> dict:
         """The constants of :func:`vehicle_fmu.newton_kernel.bdf2_step` by name (those of
@@ -598,6 +623,7 @@ class VehicleModel:
         ground_acc: ArrayLike | None = None,
         tol: float = 1e-10,
         max_iter: int = 30,
+        warm: bool = False,
     ) -> tuple[VehicleState, WheelForces]:
         """Advance one implicit step from ``state.t`` to ``state.t + h``.
 
@@ -616,6 +642,13 @@ class VehicleModel:
             Convergence tolerance on the coordinate increment [m, rad].
         max_iter
             Newton iterations allowed.
+        warm
+            A repeated step: when this model's last step (compiled) was from the same
+            ``state`` object with the same ``h``, Newton's method starts from its solution
+            with its factored matrix (a coupling iteration's new rail motion is close to the
+            last one's), and the result agrees with a step from scratch to ``tol`` instead
+            of bit for bit. Otherwise, and by default, the step depends on its arguments
+            only. A warm step that does not converge is taken again from scratch.
 
         Returns
         -------
@@ -633,7 +666,8 @@ class VehicleModel:
         if rail is None:
             rail = RailKinematics.zeros(self.n_wheels)
         if self.compiled:
-            return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol, max_iter)
+            return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol, max_iter,
+                                       warm)
         acc = np.zeros(3) if ground_acc is None else np.asarray(ground_acc, dtype=float)
         geo = self._geometry_at(t_new)
         a1, a2, bh = _bdf2_coefficients(h, state.h_prev)
@@ -652,22 +686,31 @@ class VehicleModel:
 
     def _step_compiled(self, state: VehicleState, h: float, t0: float, k: int, t_new: float,
                        rail: RailKinematics, ground_acc: ArrayLike | None, tol: float,
-                       max_iter: int) -> tuple[VehicleState, WheelForces]:
+                       max_iter: int, warm: bool = False) -> tuple[VehicleState, WheelForces]:
         """:meth:`step` by one call of :func:`newton_kernel.bdf2_step`, which also forms the
         end-of-step state's arrays and the outputs (the same values as :meth:`_outputs`)."""
         a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
         contiguous = np.ascontiguousarray
         acc = np.zeros(3) if ground_acc is None else contiguous(ground_acc, dtype=float)
+        last, self._last_step = self._last_step, None  # the factors change from here
+        reuse = warm and last is not None and last[0] is state and last[1] == h
+        start_qdd, start_normal = (last[2], last[3]) if reuse else (state.qdd,
+                                                                     state.normal_force)
         (q, qd, qdd, normal, q_prev, qd_prev, lost, lost_out, newly, in_contact, force, indices,
          creepage, floor, iterations, increment) = bdf2_step(
-            state.q, state.qd, state.q_prev, state.qd_prev, state.qdd, state.normal_force,
+            state.q, state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
             state.contact_lost_at, contiguous(rail.u, dtype=float),
             contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
             contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), acc, a1, a2,
             bh,
-            float(t_new), float(tol), int(max_iter), *instant, *self._kernel_args)
+            float(t_new), float(tol), int(max_iter), self._factors, self._pivots, reuse,
+            *instant, *self._kernel_args)
+        if not iterations and reuse:  # the kept factors did not serve: from scratch
+            return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol,
+                                       max_iter)
         if not iterations:
             raise VehicleStepError(t_new, "increment", float(increment))
+        self._last_step = (state, h, qdd, normal)
         if newly:
             _log_contact_loss(t_new, (normal <= 0.0) & np.isnan(state.contact_lost_at))
         new_state = VehicleState.of_arrays(t_new, q, qd, qdd, normal, q_prev, qd_prev, float(h),

@@ -40,15 +40,23 @@ import numpy as np
 from numba import njit
 from numba.typed import List
 
-__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "RAIL_COLUMNS", "REFRESH_RATE", "CreepConstants",
-           "bdf2_solve", "bdf2_step", "bdf2_steps", "creep_forces", "floor_kinematics",
-           "lu_factor", "lu_solve", "newton_base", "newton_step", "typed_list",
+__all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "RAIL_COLUMNS", "REFRESH_RATE", "WARM_TIGHTENING",
+           "CreepConstants", "bdf2_solve", "bdf2_step", "bdf2_steps", "creep_forces",
+           "floor_kinematics", "lu_factor", "lu_solve", "newton_base", "newton_step", "typed_list",
            "wheel_indices"]
 
 #: Newton's matrix is formed anew when an increment falls by less than this ratio of the one
 #: before (:func:`newton_step`); with 0.25 the paper case takes 3.5 iterations a step
 #: instead of the full method's 3.0, mostly with one factorisation (docs/vehicle.md)
 REFRESH_RATE = 0.25
+
+WARM_TIGHTENING = 1e-3
+"""A step started from kept factors (``reuse``) also needs the error its last increment
+leaves, estimated from the iteration's rate (:func:`_remaining`), below this fraction of the
+increment and normal-force tests: a kept matrix converges linearly, so its last increment
+bounds its error only to within the rate, where a step from scratch ends with a
+quadratically converging Newton step. So tightened, the two results agree to far inside the
+tolerance."""
 
 #: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (see vehicle_fmu.creep)
 _AREA_POWERS = (1.0, 1.0, 1.5, 2.0)
@@ -305,6 +313,20 @@ def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
 
 
 @njit(cache=True)
+def _remaining(increment, last):
+    """The error left after an iteration's ``increment`` by the rate of a linearly
+    converging iteration, ``increment / last`` (``REFRESH_RATE`` when there is no earlier
+    increment, the slowest rate the iteration keeps its matrix at; infinite when it does not
+    contract): increment·rate/(1 − rate)."""
+    if increment == 0.0:
+        return 0.0
+    rate = increment / last if last < np.inf else REFRESH_RATE
+    if rate >= 1.0:
+        return np.inf
+    return increment * rate / (1.0 - rate)
+
+
+@njit(cache=True)
 def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_acc,
                 force0, ground, stiffness0, damping0, xq,
                 frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
@@ -313,7 +335,8 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                 size, m_a, m_b, coef, friction,
                 t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
                 base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_u,
-                wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
+                wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever, factors,
+                pivots, reuse):
     """Newton's method on the end-of-step accelerations (and, rigid, the normal forces),
     with the matrix kept while it serves.
 
@@ -324,6 +347,13 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
     slowed). The convergence test is that of the full Newton method: the last increment
     below ``tol`` and the normal-force change below 1e-8 of the weight, so the solution is
     the same to that tolerance; the result depends on the arguments only.
+
+    ``factors`` (at least (nx + nw, nx + nw)) and ``pivots`` (nx + nw,) receive the factors
+    of every matrix formed (rigid: the order nx + nw bordered matrix, Hertz: the order nx
+    one, in the leading block). With ``reuse`` the iteration starts from the factors they
+    hold instead of forming the matrix: those of a step from the same start state with the
+    same coefficients and nearly the same inputs (a repeated step under a corrected rail
+    motion, started from its solution), which a slowed iteration replaces as above.
 
     Returns ``(x, normal, creep, xi, iterations, increment)``: the independent accelerations
     x (nx,), the normal forces N (nw,) (Hertz: those of the last evaluation), the creep forces
@@ -342,10 +372,16 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
     xi = np.zeros((nw, 3))
     ev_normal = normal.copy()
     iterations = 0
-    piv = np.empty(nx + nw, dtype=np.int64)
-    matrix = full  # the factors kept: of `full` (rigid) or of the reduced Jacobian
-    refresh = True
+    piv = pivots
+    order = nx + nw if rigid else nx
+    if reuse:
+        matrix = np.ascontiguousarray(factors[:order, :order])
+        refresh = False
+    else:
+        matrix = full  # the factors kept: of `full` (rigid) or of the reduced Jacobian
+        refresh = True
     last = np.inf
+    last_change = np.inf
     for iteration in range(max_iter):
         q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
         qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
@@ -410,6 +446,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
                         full[nx + k, nx + j] = corner[k, j] + (1.0 if j == k else 0.0)
             matrix = full if rigid else jac
             lu_factor(matrix, piv)
+            factors[:order, :order] = matrix
             refresh = False
         if rigid:
             sol = lu_solve(matrix, piv, rhs)
@@ -422,12 +459,15 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
             change = 0.0
         x = x + dx
         increment = bh**2 * np.max(np.abs(dx))
-        if increment < tol and change < 1e-8 * weight:
+        if increment < tol and change < 1e-8 * weight and (not reuse or (
+                _remaining(increment, last) < WARM_TIGHTENING * tol
+                and _remaining(change, last_change) < WARM_TIGHTENING * 1e-8 * weight)):
             iterations = iteration + 1
             break
         if increment > REFRESH_RATE * last:
             refresh = True
         last = increment
+        last_change = change
     if not rigid:
         normal = ev_normal
     return x, normal, creep, xi, iterations, increment
@@ -506,7 +546,7 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
               root, hertz, hertz_stiffness, size, m_a, m_b, coef, friction, t_rows, t_cols,
               t_vals, t_row_start, rail_map, mass, normal_solve, base_jac, base_lower,
               normal_of_x, normal_scaled, rigid, tol, max_iter, weight, wheel_y, wheel_roll,
-              wheel_y_loc, wheel_roll_loc, tilt, roll_lever):
+              wheel_y_loc, wheel_roll_loc, tilt, roll_lever, factors, pivots, reuse):
     """The solution of one variable-step BDF2 step of ``VehicleModel.step`` from its start
     state (the numerical part of :func:`bdf2_step`).
 
@@ -539,7 +579,7 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
         wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
         friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, base_jac,
         base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight, rail_u, wheel_y,
-        wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
+        wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever, factors, pivots, reuse)
     q = _expand(t_rows, t_cols, t_vals, pos_pred + bh**2 * x, rail_map, c_u)
     qd = _expand(t_rows, t_cols, t_vals, vel_pred + bh * x, rail_map, c_v)
     qdd = _expand(t_rows, t_cols, t_vals, x, rail_map, c_a)
@@ -643,11 +683,11 @@ CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "spe
 
 @njit(cache=True)
 def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a,
-              rail_vx, rail_yaw, ground_acc, a1, a2, bh, t_new, tol, max_iter,
-              yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
-              spin_momentum, base_jac, base_lower, car_omega, car_omega_rate, car_rotation,
-              ind, side, conicity, semi_spacing, wheel_radius, speed, rot_dof, rot_body,
-              rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
+              rail_vx, rail_yaw, ground_acc, a1, a2, bh, t_new, tol, max_iter, factors,
+              pivots, reuse, yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate,
+              inertia, spin_momentum, base_jac, base_lower, car_omega, car_omega_rate,
+              car_rotation, ind, side, conicity, semi_spacing, wheel_radius, speed, rot_dof,
+              rot_body, rot_axis, pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v,
               wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef,
               friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
               normal_of_x, normal_scaled, rigid, weight, static_loads, floor_dofs, gravity,
@@ -659,12 +699,14 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
     q, q̇, q_prev, q̇_prev, q̈ (n,), N (nw,) and contact-loss times (nw,); the end-of-step
     rail motion (nw, 2 each, then the rail's velocity along the track and its yaw, nw each)
     and ground acceleration (3,); the BDF2 coefficients a1, a2,
-    β·h; the end time t_new [s]; the Newton tolerance and iteration limit), then
-    :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (see :func:`bdf2_solve`,
-    :func:`wheel_indices`, :func:`floor_kinematics`; ``floor_arms`` (0, 3) for a model
-    without a car body). Newton's method starts from the start state's independent
-    accelerations and normal forces, so that a step's result depends on its state and
-    inputs only.
+    β·h; the end time t_new [s]; the Newton tolerance and iteration limit; the factors,
+    pivots and ``reuse`` of :func:`newton_step`), then :data:`INSTANT_ARGS` and
+    :data:`CONSTANT_ARGS` (see :func:`bdf2_solve`, :func:`wheel_indices`,
+    :func:`floor_kinematics`; ``floor_arms`` (0, 3) for a model without a car body).
+    Newton's method starts from the q̈ and N given: without ``reuse`` the start state's, so
+    that a step's result depends on its state and inputs only; with it, the solution of
+    the earlier step whose factors are reused (the result then agrees with the former to
+    the Newton tolerance).
 
     Returns
     -------
@@ -686,7 +728,8 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
         creep_v, wheel_dofs, creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b,
         coef, friction, t_rows, t_cols, t_vals, t_row_start, rail_map, mass, normal_solve,
         base_jac, base_lower, normal_of_x, normal_scaled, rigid, tol, max_iter, weight,
-        wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
+        wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever, factors, pivots,
+        reuse)
     nw = normal.shape[0]
     lost = lost0.copy()
     in_contact = np.empty(nw, dtype=np.bool_)
@@ -726,7 +769,8 @@ def typed_list(items):
 
 @njit(cache=True)
 def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, ground_acc,
-               a1, a2, bh, t_new, tol, max_iter, instants, constants, previous):
+               a1, a2, bh, t_new, tol, max_iter, instants, constants, previous, factors,
+               pivots, warm):
     """:func:`bdf2_step` of several vehicles in one call, each with the same arguments and so
     the same result, bit for bit, as its own call (one after the other: numba's parallel
     loop gains a little here, but does not pass a failed step's exception on reliably, and
@@ -740,7 +784,11 @@ def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, g
     ``constants[m]`` its :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS` (typed Lists of
     tuples, :func:`typed_list`). Only the vehicles with ``stepped[m]`` are stepped; the
     others' rows are copied from ``previous``, the outputs of an earlier call (any arrays of
-    the output shapes when every vehicle is stepped).
+    the output shapes when every vehicle is stepped). ``factors`` (nv, nx + nw, nx + nw)
+    and ``pivots`` (nv, nx + nw) hold each vehicle's Newton factors (:func:`newton_step`),
+    written as they are formed; a vehicle with ``warm[m]`` starts from its row of
+    ``previous`` and the factors it holds (an earlier call of the same start states and
+    step), agreeing with its own call to the Newton tolerance instead of bit for bit.
 
     Returns the stacked outputs of :func:`bdf2_step` without the start state's copies:
     ``(q, q̇, q̈, N, lost, lost_out, newly_lost, in_contact, force, indices, creepage,
@@ -770,9 +818,12 @@ def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, g
         rail_a = np.ascontiguousarray(rails[r0:r0 + nw, 4:6])
         rail_vx = np.ascontiguousarray(rails[r0:r0 + nw, 6])
         rail_yaw = np.ascontiguousarray(rails[r0:r0 + nw, 7])
-        out = bdf2_step(q0[m], qd0[m], q_prev[m], qd_prev[m], qdd0[m], normal0[m], lost0[m],
+        w = warm[m]
+        out = bdf2_step(q0[m], qd0[m], q_prev[m], qd_prev[m], p_qdd[m] if w else qdd0[m],
+                        p_n[m] if w else normal0[m], lost0[m],
                         rail_u, rail_v, rail_a, rail_vx, rail_yaw, ground_acc, a1[m], a2[m],
-                        bh[m], t_new[m], tol, max_iter, *instants[m], *constants[m])
+                        bh[m], t_new[m], tol, max_iter, factors[m], pivots[m], w,
+                        *instants[m], *constants[m])
         q[m] = out[0]
         qd[m] = out[1]
         qdd[m] = out[2]

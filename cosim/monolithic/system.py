@@ -53,7 +53,7 @@ from cosim.monolithic.sensitivity import (
 from cosim.monolithic.state import MonolithicOutputs, MonolithicState, VehicleOutputs
 from vehicle_fmu.batch import BatchStep, VehicleBatch
 from vehicle_fmu.contact_data import ContactPoints
-from vehicle_fmu.model import VehicleModel
+from vehicle_fmu.model import WARM_STEP_TOLERANCE, VehicleModel
 from vehicle_fmu.state import VehicleState, WheelForces
 
 __all__ = ["MonolithicSystem", "predicted_forces"]
@@ -136,6 +136,11 @@ class MonolithicSystem:
         self.batch = VehicleBatch.of(self.vehicles)
         """The vehicles stepped in one call (:mod:`vehicle_fmu.batch`), or None: one by
         one."""
+        self.warm_steps = self.tolerance >= WARM_STEP_TOLERANCE
+        """Whether the batch takes a step's evaluations after its first warm (from the last
+        results and Newton factors, ``VehicleBatch.step(..., warm=True)``): at tolerances of
+        :data:`~vehicle_fmu.model.WARM_STEP_TOLERANCE` and above. Vehicles stepped one by
+        one are stepped from scratch."""
 
     # -- states ------------------------------------------------------------------------------
     def initial_state(self) -> MonolithicState:
@@ -283,7 +288,8 @@ class _ContactSolve:
                 stepped = np.any(bits != last.rails.view(np.int64).reshape(-1, width),
                                  axis=1)
             found = batch.step(self.state.vehicles, self.h, rails, self.acc, stepped,
-                               None if last is None else last.batch)
+                               None if last is None else last.batch,
+                               warm=self.system.warm_steps)
             self._last_batch = _Evaluation(end, rails, found.forces, batch=found)
             return self._last_batch
         steps = []

@@ -44,6 +44,7 @@ from cosim.study.ground import GROUND_OUTPUTS, GroundSource
 from cosim.study.retries import DiscardNotingFmu, RejectionNotes, RetryRecorder, retry_table
 from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
+from vehicle_fmu.model import WARM_STEP_TOLERANCE
 
 log = logging.getLogger(__name__)
 
@@ -99,10 +100,13 @@ def connections(n_vehicles: int, rail: Sequence[str] = RAIL_TO_WHEEL) -> list[Co
     return out
 
 
-def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int]:
-    """Parameters of vehicle FMU ``number`` (Real and Integer ones)."""
+def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int | bool]:
+    """Parameters of vehicle FMU ``number`` (Real, Integer and Boolean ones): warm
+    repeated steps when the coupling tolerance is at least
+    :data:`~vehicle_fmu.model.WARM_STEP_TOLERANCE`."""
     sc = plan.scenario
     return {
+        "warm_steps": sc.solver.tolerance >= WARM_STEP_TOLERANCE,
         "speed": plan.speed_mps, "s_front0": plan.s_front0_m, "position_in_train": number,
         "vehicle_spacing": sc.train.spacing_m, "conicity": sc.track.conicity,
         "friction": sc.train.friction, "track": plan.track_index,

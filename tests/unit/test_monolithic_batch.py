@@ -1,11 +1,14 @@
 """The monolithic solver steps its vehicles in one call (``vehicle_fmu.batch``): the same
-run, bit for bit, as with every vehicle stepped by its own ``VehicleModel.step``."""
+run, bit for bit, as with every vehicle stepped by its own ``VehicleModel.step``; at
+tolerances from ``WARM_STEP_TOLERANCE`` up, with a step's evaluations after its first warm,
+the same run to within the tolerance."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from cosim.monolithic.train_setup import TrainOnBridge
+from vehicle_fmu.model import WARM_STEP_TOLERANCE
 
 STEPS = (5e-3,) * 16 + (2.5e-3,) * 4  # wheels come onto the bridge, then h changes
 
@@ -14,9 +17,10 @@ def _shake(t: float) -> np.ndarray:
     return np.array([1.2 * np.sin(9.0 * t), -0.8 * np.cos(14.0 * t), 0.5 * np.sin(30.0 * t)])
 
 
-def _run(batched: bool) -> list:
-    system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic()
+def _run(batched: bool, tolerance: float = 1e-10) -> list:
+    system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic(tolerance)
     assert system.batch is not None
+    assert system.warm_steps == (tolerance >= WARM_STEP_TOLERANCE)
     if not batched:
         system.batch = None
     state, history = system.initial_state(), []
@@ -44,6 +48,30 @@ def test_batched_vehicle_steps_give_the_run_of_single_steps_bit_for_bit():
                          "in_contact", "creepage", "floor_acceleration"):
                 np.testing.assert_array_equal(getattr(w_a.forces, name),
                                               getattr(w_b.forces, name), strict=True)
+
+
+def test_warm_batched_steps_give_the_run_to_within_the_contact_tolerance(monkeypatch):
+    """At tolerance 1e-5 the batch steps a step's second and later evaluations warm; the run
+    converges in every step and its wheel forces agree with those of the run of single steps
+    from scratch to the tolerance (of the largest static wheel load), which is what the
+    residual test guarantees of each: the warm steps' own scatter (below 2e-7 of the force
+    scale, ``WARM_STEP_TOLERANCE``) is far below it."""
+    from vehicle_fmu.batch import VehicleBatch
+
+    tolerance, warm = 1e-5, []
+    step = VehicleBatch.step
+
+    def recorded(batch, *args, **options):
+        warm.append(options.get("warm", False))
+        return step(batch, *args, **options)
+
+    monkeypatch.setattr(VehicleBatch, "step", recorded)
+    warm_run = _run(True, tolerance)
+    assert any(warm) and all(warm)
+    scale = TrainOnBridge(s_front0=3.0).monolithic().force_scale
+    for (s_a, o_a), (s_b, o_b) in zip(warm_run, _run(False, tolerance), strict=True):
+        assert o_a.residual <= tolerance and o_b.residual <= tolerance
+        np.testing.assert_allclose(s_a.forces, s_b.forces, rtol=0, atol=tolerance * scale)
 
 
 def test_the_batch_steps_a_vehicle_off_the_bridge_once_per_step(monkeypatch):

@@ -15,53 +15,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from vehicle_step_support import assert_same_step
+from vehicle_step_support import SPEED, assert_same_step, fleet_rails, own_step, three_vehicles
 
-from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.batch import VehicleBatch
-from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel, VehicleStepError
 from vehicle_fmu.parameters import VehicleParameters
-from vehicle_fmu.track import Alignment
-
-SPEED = 120 / 3.6
-FALL = range(12, 15)  # steps with the rail under vehicle 0's wheel 1 falling away at 6 g
 
 
 @pytest.fixture(scope="module")
 def vehicles():
-    bridge = BridgeParameters.paper()
-    line = Alignment.circular(bridge.radius, 3000.0, cant=bridge.cant).track(0.0)
-    params = VehicleParameters.load("pioneer")
-    return [VehicleModel(params, line, SPEED, 40.0, contact="rigid"),
-            VehicleModel(params, line, SPEED, 70.0, contact="rigid"),
-            VehicleModel(params, line, SPEED, 100.0, contact="hertz")]
-
-
-def _rails(t: float, n: int, variant: int) -> np.ndarray:
-    """Rail motion under the 24 wheels, columns (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ), a
-    wave reaching the wheels one by one (``variant`` shifts it, as an iteration would); in
-    ``FALL`` the rail under wheel 1 of vehicle 0 drops away at 60 m/s²."""
-    k = np.arange(24)
-    phase = np.maximum(t - 0.004 * k, 0.0) + 1e-3 * variant
-    rails = np.column_stack([
-        2e-5 * np.sin(40 * phase), -2e-4 * np.sin(30 * phase),
-        8e-4 * np.cos(40 * phase), -6e-3 * np.cos(30 * phase),
-        -3.2e-2 * np.sin(40 * phase), 0.18 * np.sin(30 * phase),
-        1e-4 * np.sin(20 * phase), 3e-6 * np.cos(25 * phase)])
-    if n >= FALL[0]:
-        fall = (min(n, FALL[-1]) - FALL[0] + 1) * 2e-3
-        rails[0, 1] -= 30.0 * fall**2
-        if n in FALL:
-            rails[0, 3] -= 60.0 * fall
-            rails[0, 5] -= 60.0
-    return rails
-
-
-def _own_step(model, state, h, rails, m, acc, **options):
-    r = rails[8 * m:8 * m + 8]
-    rail = RailKinematics(r[:, 0:2], r[:, 2:4], r[:, 4:6], r[:, 6], r[:, 7])
-    return model.step(state, h, rail, acc, **options)
+    return three_vehicles()
 
 
 def test_batch_steps_are_each_vehicles_own_steps_bit_for_bit(vehicles):
@@ -76,14 +39,14 @@ def test_batch_steps_are_each_vehicles_own_steps_bit_for_bit(vehicles):
         h = 2e-3 if n < 15 else 3e-3
         t = states[0].t + h
         acc = np.array([0.8 * np.sin(9 * t), 0.6 * np.cos(7 * t), 0.3 * np.sin(5 * t)])
-        first = batch.step(states, h, _rails(t, n, 0), acc)
-        again = batch.step(states, h, _rails(t, n, 1), acc, np.array([True, False, True]),
+        first = batch.step(states, h, fleet_rails(t, n, 0), acc)
+        again = batch.step(states, h, fleet_rails(t, n, 1), acc, np.array([True, False, True]),
                            first)
         for m, model in enumerate(vehicles):
             assert_same_step((first.state(m), first.wheel_forces(m)),
-                         _own_step(model, states[m], h, _rails(t, n, 0), m, acc))
+                         own_step(model, states[m], h, fleet_rails(t, n, 0), m, acc))
             assert_same_step((again.state(m), again.wheel_forces(m)),
-                         _own_step(model, states[m], h, _rails(t, n, 1 if m != 1 else 0), m,
+                         own_step(model, states[m], h, fleet_rails(t, n, 1 if m != 1 else 0), m,
                                    acc))
         np.testing.assert_array_equal(
             again.forces, np.concatenate([again.wheel_forces(m).force for m in range(3)]))
@@ -95,9 +58,9 @@ def test_batch_steps_are_each_vehicles_own_steps_bit_for_bit(vehicles):
 def test_a_step_that_does_not_converge_raises_the_models_own_error(vehicles):
     batch = VehicleBatch.of(vehicles)
     states = tuple(v.equilibrium_state() for v in vehicles)
-    rails, acc = _rails(2e-3, 0, 0), np.array([0.8, 0.6, 0.3])
+    rails, acc = fleet_rails(2e-3, 0, 0), np.array([0.8, 0.6, 0.3])
     with pytest.raises(VehicleStepError) as own:
-        _own_step(vehicles[0], states[0], 2e-3, rails, 0, acc, max_iter=1)
+        own_step(vehicles[0], states[0], 2e-3, rails, 0, acc, max_iter=1)
     with pytest.raises(VehicleStepError) as batched:
         batch.step(states, 2e-3, rails, acc, max_iter=1)
     assert str(batched.value) == str(own.value)

@@ -94,7 +94,9 @@ def _previous_step(model: VehicleModel, state: VehicleState, h: float,
         base_lower=base[1], side=cg.side, conicity=cg.conicity,
         semi_spacing=cg.semi_spacing, wheel_radius=cg.wheel_radius, speed=cg.speed,
         ground_acc=contiguous(acc, dtype=float), tol=1e-10, max_iter=30,
-        weight=float(model.layout.mass.sum() * model.gravity))
+        weight=float(model.layout.mass.sum() * model.gravity),
+        factors=np.empty((model.factor_size, model.factor_size)),
+        pivots=np.empty(model.factor_size, dtype=np.int64), reuse=False)
     first = ("q0", "qd0", "q_prev", "qd_prev", "x0", "normal0", "ind", "a1", "a2", "bh",
              "rail_u", "rail_v", "rail_a", "rail_vx", "rail_yaw")
     named = {name: given[name] if name in given else data[name]

@@ -1,0 +1,227 @@
+"""Warm vehicle steps: a step repeated from the same start state under a corrected rail
+motion, started from the last solution and its Newton factors (``VehicleModel.step(...,
+warm=True)``, ``VehicleBatch.step(..., warm=True)``).
+
+Reference: the same step from scratch, whose result depends on its arguments only. A warm
+step stops only when the error its last increment leaves is below a thousandth of the
+Newton tests (``WARM_TIGHTENING``), so the two agree within the error of the step from
+scratch itself: its last increment bh²·Δẍ is below ``tol``
+= 1e-10 m and its kept matrix converges at a rate of at most ``REFRESH_RATE`` = 0.25, so its
+coordinates are within 0.25·tol of the solution and its accelerations within 0.25·tol/bh²,
+which a wheelset's inertia carries into the normal forces (m·Δẍ, m the wheelset's mass with
+its share of the bogie and car body: the vehicle's mass over its four wheelsets). The bounds
+asserted are those, doubled (both sides err). Where a warm step cannot be taken (another
+start state, another step size, no step before) or its factors do not serve, the step is the
+one from scratch, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from vehicle_step_support import assert_same_step, fleet_rails, own_step, three_vehicles
+
+import vehicle_fmu.model as vehicle_model
+from cosim.paths import REPO_ROOT
+from vehicle_fmu.batch import VehicleBatch
+from vehicle_fmu.contact_data import RailKinematics
+from vehicle_fmu.model import WARM_STEP_TOLERANCE, VehicleStepError
+from vehicle_fmu.newton_kernel import REFRESH_RATE
+
+TOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def vehicles():
+    return three_vehicles()
+
+
+def _bounds(model, h: float) -> tuple[float, float]:
+    """(coordinates [m, rad], forces [N]) within which a warm step of size ``h`` [s] (at a
+    constant step size: β = 2/3) and the step from scratch agree (the module docstring)."""
+    bh = 2.0 / 3.0 * h
+    share = model.layout.mass.sum() / 4
+    return 2 * REFRESH_RATE * TOL, 2 * REFRESH_RATE * TOL / bh**2 * share
+
+
+def _assert_close(got, want, model, h: float) -> None:
+    dq, df = _bounds(model, h)
+    (s_a, w_a), (s_b, w_b) = got, want
+    np.testing.assert_allclose(s_a.q, s_b.q, rtol=0, atol=dq)
+    np.testing.assert_allclose(s_a.normal_force, s_b.normal_force, rtol=0, atol=df)
+    np.testing.assert_allclose(w_a.force, w_b.force, rtol=0, atol=df)
+    np.testing.assert_array_equal(w_a.in_contact, w_b.in_contact)
+    np.testing.assert_array_equal(s_a.q_prev, s_b.q_prev)
+    assert (s_a.t, s_a.t0, s_a.k, s_a.h_prev) == (s_b.t, s_b.t0, s_b.k, s_b.h_prev)
+
+
+@pytest.fixture
+def kernel_calls(monkeypatch):
+    """Whether each compiled single step reused factors (``reuse``), in call order."""
+    calls = []
+    kernel = vehicle_model.bdf2_step
+    reuse_at = 21  # q0 .. max_iter (19 arguments), factors, pivots, reuse
+
+    def counted(*args):
+        calls.append(bool(args[reuse_at]))
+        return kernel(*args)
+
+    monkeypatch.setattr(vehicle_model, "bdf2_step", counted)
+    return calls
+
+
+def test_warm_model_steps_agree_with_steps_from_scratch(vehicles, kernel_calls):
+    """Twenty steps of a rigid and a Hertz vehicle (the rail under a wheel falling away in
+    some of them), each taken three times from its start state under rail motions a coupling
+    iteration apart: the repeats are warm, and each agrees with the step from scratch of a
+    second, identical model."""
+    for model in (vehicles[0], vehicles[2]):
+        twin = vehicle_model.VehicleModel(model.params, model.track, model.speed,
+                                          model.s_front0, contact=model.contact)
+        state = model.equilibrium_state()
+        twin.equilibrium_state()  # the same instants in the caches (uniform track: the
+        # instant's arguments are kept from the first instant, to round-off)
+        for n in range(20):
+            h = 2e-3
+            t = state.t + h
+            acc = np.array([0.8 * np.sin(9 * t), 0.6 * np.cos(7 * t), 0.3 * np.sin(5 * t)])
+            m = 0 if model is vehicles[0] else 2
+            for variant in range(3):
+                rails = fleet_rails(t, n, variant)
+                kernel_calls.clear()
+                got = own_step(model, state, h, rails, m, acc, warm=True)
+                assert kernel_calls == [variant > 0]
+                want = own_step(twin, state, h, rails, m, acc)
+                if variant == 0:
+                    assert_same_step(got, want)
+                else:
+                    _assert_close(got, want, model, h)
+            state = got[0]
+
+
+def test_a_warm_step_needs_the_same_start_state_and_step_size(vehicles, kernel_calls):
+    """After a step from ``start`` over 2 ms, a warm step from an equal state that is another
+    object, or from ``start`` over 3 ms, is the step from scratch; from ``start`` over 2 ms
+    it is warm."""
+    model = vehicles[1]
+    start = model.equilibrium_state()
+    rails, acc = fleet_rails(2e-3, 0, 0), np.array([0.8, 0.6, 0.3])
+    equal = vehicle_model.VehicleState.of_arrays(
+        start.t, start.q.copy(), start.qd.copy(), start.qdd.copy(), start.normal_force.copy(),
+        start.q_prev.copy(), start.qd_prev.copy(), start.h_prev, start.t0, start.k,
+        start.contact_lost_at.copy())
+    for state, h, warm in ((equal, 2e-3, False), (start, 3e-3, False), (start, 2e-3, True)):
+        model.step(start, 2e-3, RailKinematics.zeros(8), acc)
+        kernel_calls.clear()
+        got = own_step(model, state, h, rails, 1, acc, warm=True)
+        assert kernel_calls == [warm]
+        if not warm:
+            assert_same_step(got, own_step(model, state, h, rails, 1, acc))
+
+
+def test_warm_steps_whose_factors_fail_are_taken_from_scratch(vehicles):
+    """Factors that do not serve (overwritten with NaN here) make the warm iteration fail;
+    the step is then the one from scratch, bit for bit, for the model and for the batch."""
+    model = vehicles[0]
+    state = model.equilibrium_state()
+    rails, acc = fleet_rails(2e-3, 0, 0), np.array([0.8, 0.6, 0.3])
+    model.step(state, 2e-3, RailKinematics.zeros(8), acc)
+    model._factors[...] = np.nan
+    assert_same_step(own_step(model, state, 2e-3, rails, 0, acc, warm=True),
+                     own_step(model, state, 2e-3, rails, 0, acc))
+
+    batch = VehicleBatch.of(vehicles)
+    states = tuple(v.equilibrium_state() for v in vehicles)
+    first = batch.step(states, 2e-3, fleet_rails(2e-3, 0, 0), acc)
+    batch._factors[1] = np.nan
+    again = batch.step(states, 2e-3, fleet_rails(2e-3, 0, 1), acc, np.ones(3, bool), first,
+                       warm=True)
+    assert_same_step((again.state(1), again.wheel_forces(1)),
+                     own_step(vehicles[1], states[1], 2e-3, fleet_rails(2e-3, 0, 1), 1, acc))
+
+
+def test_warm_batch_steps_agree_with_the_vehicles_own_steps(vehicles):
+    """As the batch test: per step all three vehicles, then vehicles 0 and 2 again, warm,
+    under another rail motion; the first call is bit for bit the own steps, the warm one
+    agrees with them within the bounds, vehicle 1's kept result is unchanged, and a warm
+    call without a previous step of the same start states is a call from scratch."""
+    batch = VehicleBatch.of(vehicles)
+    states = tuple(v.equilibrium_state() for v in vehicles)
+    for n in range(30):
+        h = 2e-3 if n < 15 else 3e-3
+        t = states[0].t + h
+        acc = np.array([0.8 * np.sin(9 * t), 0.6 * np.cos(7 * t), 0.3 * np.sin(5 * t)])
+        first = batch.step(states, h, fleet_rails(t, n, 0), acc, warm=True)
+        again = batch.step(states, h, fleet_rails(t, n, 1), acc, np.array([True, False, True]),
+                           first, warm=True)
+        assert np.all(again.arrays.iterations > 0)
+        for m, model in enumerate(vehicles):
+            own = own_step(model, states[m], h, fleet_rails(t, n, 0), m, acc)
+            assert_same_step((first.state(m), first.wheel_forces(m)), own)
+            if m == 1:
+                assert_same_step((again.state(m), again.wheel_forces(m)), own)
+            else:
+                _assert_close((again.state(m), again.wheel_forces(m)),
+                              own_step(model, states[m], h, fleet_rails(t, n, 1), m, acc), model,
+                              h)
+        states = tuple(again.state(m) for m in range(3))
+
+
+def test_a_warm_batch_step_that_does_not_converge_raises_the_models_own_error(vehicles):
+    batch = VehicleBatch.of(vehicles)
+    states = tuple(v.equilibrium_state() for v in vehicles)
+    acc = np.array([0.8, 0.6, 0.3])
+    first = batch.step(states, 2e-3, fleet_rails(2e-3, 0, 0), acc)
+    with pytest.raises(VehicleStepError) as own:
+        own_step(vehicles[0], states[0], 2e-3, fleet_rails(2e-3, 0, 1), 0, acc, max_iter=1)
+    with pytest.raises(VehicleStepError) as batched:
+        batch.step(states, 2e-3, fleet_rails(2e-3, 0, 1), acc, np.ones(3, bool), first,
+                   max_iter=1, warm=True)
+    assert str(batched.value) == str(own.value)
+
+
+def test_the_vehicle_slave_steps_warm_when_told_to(kernel_calls):
+    """The vehicle FMU's ``warm_steps`` parameter (default false): three iterations a macro
+    step with restores, the repeats warm with it and from scratch without it, the outputs of
+    the two slaves within the bounds. The study sets it by the coupling tolerance."""
+    from pythonfmu import Fmi2Slave
+
+    from cosim.scenario.config import load_scenario
+    from cosim.study.cosim_backend import vehicle_start_values
+    from cosim.study.setup import plan_run
+    from vehicle_fmu.cosim_vehicle_slave import CosimVehicle
+
+    slaves = []
+    for warm in (True, False):
+        slave = CosimVehicle(instance_name=f"v{warm}")
+        assert slave.warm_steps is False
+        slave.s_front0, slave.warm_steps = 4.3, warm
+        slave.exit_initialization_mode()
+        slaves.append(slave)
+    by_name = {v.name: v.value_reference for v in slaves[0].vars.values()}
+    rail_vrs = [by_name[f"wheel[{k}].{q}"] for k in range(1, 9)
+                for q in ("uy", "uz", "vy", "vz", "ay", "az")]
+    force_vrs = [by_name[f"wheel[{k}].F{c}"] for k in range(1, 9) for c in "xyz"]
+    rng = np.random.default_rng(6)
+    h = 5e-3
+    _, df = _bounds(slaves[0]._model, h)
+    for n in range(6):
+        saved = [s._get_fmu_state() for s in slaves]
+        for it in range(3):
+            rail = [float(x) for x in 1e-4 * rng.normal(size=48)]
+            forces = []
+            for slave, state in zip(slaves, saved, strict=True):
+                if it:
+                    slave._set_fmu_state(state)
+                slave.set_real(rail_vrs, rail)
+                kernel_calls.clear()
+                assert slave.do_step(n * h, h)
+                assert kernel_calls == [slave.warm_steps and it > 0]
+                forces.append(Fmi2Slave.get_real(slave, force_vrs))
+            np.testing.assert_allclose(forces[0], forces[1], rtol=0, atol=df)
+
+    for tolerance in (WARM_STEP_TOLERANCE, 0.1 * WARM_STEP_TOLERANCE):
+        scenario = load_scenario(REPO_ROOT / "examples" / "quick.toml").with_overrides(
+            {"solver.tolerance": tolerance})
+        assert vehicle_start_values(plan_run(scenario), 1)["warm_steps"] is (
+            tolerance >= WARM_STEP_TOLERANCE)

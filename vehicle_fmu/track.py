@@ -190,13 +190,24 @@ class Alignment:
     def _chord(self, idx: NDArray, loc: NDArray) -> NDArray:
         """Displacement (east, north) from segment start to local arc length ``loc``.
 
+        On a tangent or a circular arc (constant curvature κ) in closed form: the chord
+        2·sin(κ·loc/2)/κ (loc on a tangent) along the heading at loc/2. On a transition,
         Gauss–Legendre quadrature of (sin ψ, cos ψ); 12 points integrate the clothoid's
         heading (quadratic in σ) to round-off for any realistic segment.
         """
         nodes = 0.5 * loc[:, None] * (_GAUSS_X[None, :] + 1.0)
         psi = self._heading_in(np.repeat(idx[:, None], nodes.shape[1], axis=1), nodes)
         w = 0.5 * loc[:, None] * _GAUSS_W[None, :]
-        return np.stack([(w * np.sin(psi)).sum(axis=1), (w * np.cos(psi)).sum(axis=1)], axis=1)
+        out = np.stack([(w * np.sin(psi)).sum(axis=1), (w * np.cos(psi)).sum(axis=1)], axis=1)
+        k0 = self._k0[idx]
+        uniform = self._k1[idx] == k0
+        if uniform.any():
+            k, length = k0[uniform], loc[uniform]
+            half = 0.5 * k * length
+            chord = np.where(k != 0.0, 2.0 * np.sin(half) / np.where(k != 0.0, k, 1.0), length)
+            mid = self._psi_start[idx[uniform]] - half
+            out[uniform] = np.column_stack([chord * np.sin(mid), chord * np.cos(mid)])
+        return out
 
     def position(self, sigma: ArrayLike) -> NDArray:
         """Position of the reference axis in G, shape (n, 2): (east, north) [m]."""
@@ -440,8 +451,14 @@ def _segment_of(sigma: float, starts: NDArray) -> int:
 @njit(cache=True)
 def _chord(psi0: float, k0: float, k_rate: float, loc: float, nodes: NDArray,
            weights: NDArray) -> tuple[float, float]:
-    """:meth:`Alignment._chord` of one point: the quadrature summed in NumPy's order for 12
-    terms (pairs of the first eight, then the rest), so that positions agree to the bit."""
+    """:meth:`Alignment._chord` of one point: in closed form at constant curvature, else the
+    quadrature summed in NumPy's order for 12 terms (pairs of the first eight, then the
+    rest), so that positions agree to round-off."""
+    if k_rate == 0.0:
+        half = 0.5 * k0 * loc
+        chord = 2.0 * np.sin(half) / k0 if k0 != 0.0 else loc
+        mid = psi0 - half
+        return chord * np.sin(mid), chord * np.cos(mid)
     east, north = np.empty(12), np.empty(12)
     for g in range(12):
         node = 0.5 * loc * (nodes[g] + 1.0)

@@ -268,14 +268,22 @@ class VehicleBatch:
         if start is None or start.states is not states or start.h != h:
             start = self._start = _Start(self.vehicles, states, h, self._last)
             self._factored[:] = False
-        if stepped is None or previous is None:
+        if previous is None:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
         else:
-            stepped, arrays = np.asarray(stepped, dtype=bool), previous.arrays
+            stepped = (np.ones(nv, dtype=bool) if stepped is None
+                       else np.asarray(stepped, dtype=bool))
+            arrays = previous.arrays
         hot = stepped & self._factored
         if not (warm and previous is not None and previous._start is start):
             hot[:] = False
-        out = self._call(start, stepped, rails, acc, tol, max_iter, arrays, hot)
+        try:
+            out = self._call(start, stepped, rails, acc, tol, max_iter, arrays, hot)
+        except np.linalg.LinAlgError:  # a singular matrix formed on the way
+            if not hot.any():
+                raise
+            hot[:] = False
+            out = self._call(start, stepped, rails, acc, tol, max_iter, arrays, hot)
         retry = stepped & hot & (out.iterations == 0)
         if retry.any():  # the kept factors did not serve: from scratch
             out = self._call(start, retry, rails, acc, tol, max_iter, out,

@@ -696,18 +696,23 @@ class VehicleModel:
         reuse = warm and last is not None and last[0] is state and last[1] == h
         start_qdd, start_normal = (last[2], last[3]) if reuse else (state.qdd,
                                                                      state.normal_force)
-        (q, qd, qdd, normal, q_prev, qd_prev, lost, lost_out, newly, in_contact, force, indices,
-         creepage, floor, iterations, increment) = bdf2_step(
-            state.q, state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
-            state.contact_lost_at, contiguous(rail.u, dtype=float),
-            contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
-            contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), acc, a1, a2,
-            bh,
-            float(t_new), float(tol), int(max_iter), self._factors, self._pivots, reuse,
-            *instant, *self._kernel_args)
-        if not iterations and reuse:  # the kept factors did not serve: from scratch
+        try:
+            out = bdf2_step(
+                state.q, state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
+                state.contact_lost_at, contiguous(rail.u, dtype=float),
+                contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
+                contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), acc, a1,
+                a2, bh, float(t_new), float(tol), int(max_iter), self._factors, self._pivots,
+                reuse, *instant, *self._kernel_args)
+        except np.linalg.LinAlgError:  # a singular matrix formed on the way
+            if not reuse:
+                raise
+            out = None
+        if reuse and (out is None or not out[-2]):  # the kept factors did not serve
             return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol,
                                        max_iter)
+        (q, qd, qdd, normal, q_prev, qd_prev, lost, lost_out, newly, in_contact, force, indices,
+         creepage, floor, iterations, increment) = out
         if not iterations:
             raise VehicleStepError(t_new, "increment", float(increment))
         self._last_step = (state, h, qdd, normal)

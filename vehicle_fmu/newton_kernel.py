@@ -53,10 +53,11 @@ REFRESH_RATE = 0.25
 WARM_TIGHTENING = 1e-3
 """A step started from kept factors (``reuse``) also needs the error its last increment
 leaves, estimated from the iteration's rate (:func:`_remaining`), below this fraction of the
-increment and normal-force tests: a kept matrix converges linearly, so its last increment
-bounds its error only to within the rate, where a step from scratch ends with a
-quadratically converging Newton step. So tightened, the two results agree to far inside the
-tolerance."""
+increment and normal-force tests. A kept matrix converges linearly, so the last increment
+bounds the error only to within the rate, and a matrix kept from another rail motion may
+converge more slowly than the one a step from scratch forms at its start: so tightened, a
+warm step's result lies at least as close to the solution as that of the step from
+scratch, and the two agree within the latter's precision."""
 
 #: f11, f22 ∝ a·b, f23 ∝ (a·b)^1.5, f33 ∝ (a·b)² (see vehicle_fmu.creep)
 _AREA_POWERS = (1.0, 1.0, 1.5, 2.0)
@@ -317,11 +318,13 @@ def _remaining(increment, last):
     """The error left after an iteration's ``increment`` by the rate of a linearly
     converging iteration, ``increment / last`` (``REFRESH_RATE`` when there is no earlier
     increment, the slowest rate the iteration keeps its matrix at; infinite when it does not
-    contract): increment·rate/(1 − rate)."""
+    contract, after a zero increment, or with NaN): increment·rate/(1 − rate)."""
     if increment == 0.0:
         return 0.0
+    if not last > 0.0:  # a zero (or NaN) increment before this one: no rate to go by
+        return np.inf
     rate = increment / last if last < np.inf else REFRESH_RATE
-    if rate >= 1.0:
+    if not rate < 1.0:
         return np.inf
     return increment * rate / (1.0 - rate)
 

@@ -11,8 +11,10 @@ fresh values). An :class:`~cosim.master.acceleration.Acceleration` proposes the 
 A subsystem whose inputs (Real, Integer and Boolean) are bitwise those of its last step in
 the current macro step is not restored and stepped again (``skip_unchanged``): its outputs
 and end-of-step state are those of that step. This holds for any FMU that honours state
-restoration (the same state and inputs give the same outputs); in a train–bridge run it is
-every vehicle not yet on the bridge (its rail inputs stay zero) and the ground source.
+restoration (the same state and inputs give the same outputs, or, for a vehicle FMU taking
+warm steps, outputs within its Newton tolerance of them: the step kept is one of those); in
+a train–bridge run it is every vehicle not yet on the bridge (its rail inputs stay zero) and
+the ground source.
 """
 
 from __future__ import annotations

@@ -273,9 +273,11 @@ class _ContactSolve:
         the rail motion it gives.
 
         A vehicle whose rail motion is bitwise that of its last step in this solve (one off
-        the bridge: zeros) keeps that step's result: the step is a function of its start
-        state and inputs only. The vehicles are stepped in one call when the system has a
-        :class:`~vehicle_fmu.batch.VehicleBatch` of them (the same results, bit for bit).
+        the bridge: zeros) keeps that step's result (stepped again it would give the same
+        result, from scratch, or one within the Newton tolerance, warm). The vehicles are
+        stepped in one call when the system has a :class:`~vehicle_fmu.batch.VehicleBatch`
+        of them (the same results, bit for bit, from scratch; warm after a step's first
+        evaluation with :attr:`MonolithicSystem.warm_steps`).
         """
         end, rails = self._bridge_step(forces)
         batch = self.batch
@@ -324,11 +326,15 @@ class _ContactSolve:
 
     def _differentiate(self, found: _Evaluation, vehicles: Sequence[int]) -> None:
         """Sensitivities of the ``vehicles`` (indices) at the rail motion of ``found``."""
+        warm = self.batch is not None and self.system.warm_steps
         for m in vehicles:
             sl = self.wheels.slots[m]
             on = self.on[sl]
+            # the differences are of steps from scratch: so is their base (a warm
+            # evaluation's forces differ from it within the Newton tolerance)
+            base = None if warm else found.steps[m][1].force
             matrix = rail_sensitivity(self.system.vehicles[m], self.state.vehicles[m], self.h,
-                                      found.rails[sl], self.acc, on, found.steps[m][1].force)
+                                      found.rails[sl], self.acc, on, base)
             self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
         self.updates += 1
 

@@ -103,10 +103,12 @@ def connections(n_vehicles: int, rail: Sequence[str] = RAIL_TO_WHEEL) -> list[Co
 def vehicle_start_values(plan: RunPlan, number: int) -> dict[str, float | int | bool]:
     """Parameters of vehicle FMU ``number`` (Real, Integer and Boolean ones): warm
     repeated steps when the coupling tolerance is at least
-    :data:`~vehicle_fmu.model.WARM_STEP_TOLERANCE`."""
+    :data:`~vehicle_fmu.model.WARM_STEP_TOLERANCE`, except under interface Newton, whose
+    finite differences of repeated steps would see the warm steps' scatter."""
     sc = plan.scenario
     return {
-        "warm_steps": sc.solver.tolerance >= WARM_STEP_TOLERANCE,
+        "warm_steps": (sc.solver.tolerance >= WARM_STEP_TOLERANCE
+                       and sc.solver.acceleration != "newton"),
         "speed": plan.speed_mps, "s_front0": plan.s_front0_m, "position_in_train": number,
         "vehicle_spacing": sc.train.spacing_m, "conicity": sc.track.conicity,
         "friction": sc.train.friction, "track": plan.track_index,

@@ -5,14 +5,15 @@ warm=True)``, ``VehicleBatch.step(..., warm=True)``).
 Reference: the same step from scratch, whose result depends on its arguments only. A warm
 step stops only when the error its last increment leaves is below a thousandth of the
 Newton tests (``WARM_TIGHTENING``), so the two agree within the error of the step from
-scratch itself: its last increment bh²·Δẍ is below ``tol``
-= 1e-10 m and its kept matrix converges at a rate of at most ``REFRESH_RATE`` = 0.25, so its
-coordinates are within 0.25·tol of the solution and its accelerations within 0.25·tol/bh²,
-which a wheelset's inertia carries into the normal forces (m·Δẍ, m the wheelset's mass with
-its share of the bogie and car body: the vehicle's mass over its four wheelsets). The bounds
-asserted are those, doubled (both sides err). Where a warm step cannot be taken (another
-start state, another step size, no step before) or its factors do not serve, the step is the
-one from scratch, bit for bit.
+scratch itself: its last increment bh²·Δẍ is below ``tol`` = 1e-10 m, and at the rates at
+which it keeps its matrix (each increment at most ``REFRESH_RATE`` = 0.25 of the one before)
+the error left is at most tol·0.25/0.75 = tol/3 in the coordinates and (tol/3)/bh² in the
+accelerations, which a wheelset's inertia carries into the normal forces (m·Δẍ, m the
+wheelset's mass with its share of the bogie and car body: the vehicle's mass over its four
+wheelsets). The bounds asserted are those, doubled (both sides err); they rest on that
+rate, which the iteration's stopping test does not itself check. Where a warm step cannot
+be taken (another start state, another step size, no step before) or its factors do not
+serve, the step is the one from scratch, bit for bit.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def _bounds(model, h: float) -> tuple[float, float]:
     constant step size: β = 2/3) and the step from scratch agree (the module docstring)."""
     bh = 2.0 / 3.0 * h
     share = model.layout.mass.sum() / 4
-    return 2 * REFRESH_RATE * TOL, 2 * REFRESH_RATE * TOL / bh**2 * share
+    left = TOL * REFRESH_RATE / (1.0 - REFRESH_RATE)
+    return 2 * left, 2 * left / bh**2 * share
 
 
 def _assert_close(got, want, model, h: float) -> None:
@@ -183,7 +185,8 @@ def test_a_warm_batch_step_that_does_not_converge_raises_the_models_own_error(ve
 def test_the_vehicle_slave_steps_warm_when_told_to(kernel_calls):
     """The vehicle FMU's ``warm_steps`` parameter (default false): three iterations a macro
     step with restores, the repeats warm with it and from scratch without it, the outputs of
-    the two slaves within the bounds. The study sets it by the coupling tolerance."""
+    the two slaves within the bounds. The study sets it by the coupling tolerance, and not
+    under interface Newton (its finite differences of repeated steps)."""
     from pythonfmu import Fmi2Slave
 
     from cosim.scenario.config import load_scenario
@@ -220,8 +223,62 @@ def test_the_vehicle_slave_steps_warm_when_told_to(kernel_calls):
                 forces.append(Fmi2Slave.get_real(slave, force_vrs))
             np.testing.assert_allclose(forces[0], forces[1], rtol=0, atol=df)
 
-    for tolerance in (WARM_STEP_TOLERANCE, 0.1 * WARM_STEP_TOLERANCE):
+    for tolerance, acceleration, warm in ((WARM_STEP_TOLERANCE, "iqn-ils", True),
+                                          (0.1 * WARM_STEP_TOLERANCE, "iqn-ils", False),
+                                          (WARM_STEP_TOLERANCE, "newton", False)):
         scenario = load_scenario(REPO_ROOT / "examples" / "quick.toml").with_overrides(
-            {"solver.tolerance": tolerance})
-        assert vehicle_start_values(plan_run(scenario), 1)["warm_steps"] is (
-            tolerance >= WARM_STEP_TOLERANCE)
+            {"solver.tolerance": tolerance, "solver.acceleration": acceleration})
+        assert vehicle_start_values(plan_run(scenario), 1)["warm_steps"] is warm
+
+
+def test_the_rate_estimate_of_a_warm_stop_refuses_what_it_cannot_measure():
+    """``_remaining``: zero after a zero increment; the slowest kept rate without an earlier
+    increment; infinite (no stop) for an increment that does not contract, after a zero
+    one, or with NaN."""
+    from vehicle_fmu.newton_kernel import _remaining
+
+    assert _remaining(0.0, 1e-9) == 0.0
+    assert _remaining(1e-12, np.inf) == pytest.approx(1e-12 * REFRESH_RATE / (1 - REFRESH_RATE))
+    assert _remaining(1e-12, 1e-9) == pytest.approx(1e-12 * 1e-3 / (1 - 1e-3))
+    for last in (0.0, np.nan, 1e-12, 5e-13):
+        assert _remaining(1e-12, last) == np.inf
+    assert _remaining(np.nan, 1e-9) == np.inf
+
+
+def test_a_warm_batch_call_without_a_mask_starts_from_the_previous_results(vehicles):
+    """``stepped=None`` with a previous step steps every vehicle warm from that step's
+    results: the same as with every vehicle in the mask."""
+    acc = np.array([0.8, 0.6, 0.3])
+    got = []
+    for mask in (None, np.ones(3, bool)):
+        batch = VehicleBatch.of(vehicles)
+        states = tuple(v.equilibrium_state() for v in vehicles)
+        first = batch.step(states, 2e-3, fleet_rails(2e-3, 0, 0), acc)
+        got.append(batch.step(states, 2e-3, fleet_rails(2e-3, 0, 1), acc, mask, first,
+                              warm=True))
+    for a, b in zip(got[0].arrays, got[1].arrays, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_monolithic_sensitivities_are_differences_about_a_base_from_scratch(monkeypatch):
+    """With warm evaluations the vehicle sensitivities get no base forces from an
+    evaluation (``rail_sensitivity`` steps its own base from scratch); at a tight tolerance
+    the first evaluation's forces, from scratch, serve."""
+    import cosim.monolithic.system as system_module
+    from cosim.monolithic.train_setup import TrainOnBridge
+
+    for tolerance in (WARM_STEP_TOLERANCE, 1e-10):
+        bases = []
+        sensitivity = system_module.rail_sensitivity
+
+        def recorded(*args, _bases=bases, _real=sensitivity):
+            _bases.append(args[-1])
+            return _real(*args)
+
+        monkeypatch.setattr(system_module, "rail_sensitivity", recorded)
+        system = TrainOnBridge(s_front0=3.0).monolithic(tolerance)
+        state = system.initial_state()
+        for _ in range(3):
+            state, _ = system.step(state, 5e-3)
+        assert bases
+        assert all((b is None) == system.warm_steps for b in bases)

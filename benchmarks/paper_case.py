@@ -19,9 +19,12 @@ contact solve, counted on ``MonolithicSystem.step``), and a profile summary per 
 process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
 slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
 entries. Profiling slows a run down; the wall times are from runs without the profiler,
-the profile from a second, shorter run (``--profile-duration``). Each timed run follows a
-warm-up run of the same case (:data:`WARM_UP_S`) in its process, whose wall time is printed
-apart: the process's one-time costs are not the run's (``--cold``: no warm-up).
+the profile from a second, shorter run (``--profile-duration``). Each timed run is the
+first in its process, as a single ``cosim run``, and so includes the process's one-time
+costs (numba's compiled kernels loaded from its cache, the FMUs' first instantiation: about
+0.45 s for the co-simulation, 0.4–1 s for the monolithic solver, less than the machine's
+scatter between runs); ``--warm-up`` times each after a short run of the same case
+(:data:`WARM_UP_S`) in its process, as further runs of a batch in one process.
 
 The study runner is resolved when the benchmark runs (``cosim.study.run``), so that this file
 does not depend on the runner's internals beyond ``plan_run`` / ``run_plan``.
@@ -109,12 +112,9 @@ time measured here is the run's, not Python's imports, as before that change."""
 
 
 WARM_UP_S = 0.05
-"""Simulated time [s] of the short run of the same case before the clock starts (``--cold``:
-none), so that the wall time is that of a run in a process that has run one before: the
-one-time costs of a process (numba's compiled kernels loaded from its cache, about 0.4 s for
-the monolithic solver; the FMUs' first instantiation) are the warm-up's, printed apart. A
-batch of cases in one process pays them once; earlier rounds of ``docs/performance.md``
-before this one counted them in the run."""
+"""Simulated time [s] of the short run of the same case before the clock starts with
+``--warm-up``, so that the wall time is that of a run in a process that has run one before:
+the process's one-time costs are the warm-up's, printed apart."""
 
 
 class _NewtonCount:
@@ -144,9 +144,9 @@ class _NewtonCount:
 
 
 def one_run(solver: str, n_vehicles: int, duration: float | None, profile_duration: float,
-            top: int, out: Path, cold: bool = False) -> None:
-    """Run one case in this process (after a warm-up run of :data:`WARM_UP_S` unless
-    ``cold``) and write its figures as JSON to ``out``."""
+            top: int, out: Path, warm_up: bool = False) -> None:
+    """Run one case in this process (after a run of :data:`WARM_UP_S` with ``warm_up``)
+    and write its figures as JSON to ``out``."""
     from cosim.study.run import run_plan
 
     for name in LIBRARIES_OF_THE_RUN:
@@ -157,12 +157,12 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
     tolerance = plan.scenario.solver.contact_tolerance if monolithic \
         else plan.scenario.solver.tolerance
     with tempfile.TemporaryDirectory() as tmp:
-        warm_up = None
-        if not cold:
+        warmed = None
+        if warm_up:
             short = _plan(n_vehicles, WARM_UP_S, solver)
             begin = time.perf_counter()
             run_plan(short, Path(tmp) / "warm-up.h5", solver=solver, base_dir=SCENARIO.parent)
-            warm_up = {"steps": short.n_steps, "wall_s": time.perf_counter() - begin}
+            warmed = {"steps": short.n_steps, "wall_s": time.perf_counter() - begin}
         run_file = Path(tmp) / "run.h5"
         with _NewtonCount() as newton:
             begin = time.perf_counter()
@@ -182,7 +182,7 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
         "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
         "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,
         "step_s": plan.step_s, "iterations_per_step": iterations, "tolerance": tolerance,
-        "peak_bytes": peak, "warm_up": warm_up,
+        "peak_bytes": peak, "warm_up": warmed,
         "profile": summary,
     }))
 
@@ -190,8 +190,8 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
 def _spawn(args: argparse.Namespace, solver: str, n_vehicles: int, out: Path) -> dict:
     cmd = [sys.executable, __file__, "--one", solver, str(n_vehicles), str(out),
            "--profile-duration", str(args.profile_duration), "--top", str(args.top)]
-    if args.cold:
-        cmd.append("--cold")
+    if args.warm_up:
+        cmd.append("--warm-up")
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
     subprocess.run(cmd, check=True, cwd=ROOT)
@@ -204,9 +204,9 @@ def _report(run: dict) -> None:
           f"{run['wall_s']:.1f} s wall, {run['wall_s'] / run['macro_steps'] * 1e3:.2f} ms per "
           f"step, peak memory {run['peak_bytes'] / 2**20:.0f} MiB")
     warm_up = run.get("warm_up")
-    print("  after a warm-up run of " + (
-        f"{warm_up['steps']} steps in {warm_up['wall_s']:.2f} s (with the process's "
-        "one-time costs)" if warm_up else "none (--cold: the process's one-time costs included)"))
+    if warm_up:
+        print(f"  after a warm-up run of {warm_up['steps']} steps in {warm_up['wall_s']:.2f} s "
+              "(with the process's one-time costs)")
     if run["iterations_per_step"] is not None:
         what = ("Newton iterations of the contact solve" if run["solver"] == "monolithic"
                 else "coupling iterations")
@@ -250,17 +250,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1,
                         help="rounds of the runs, one after the other (the figures of each "
                              "round and their median; the profile in the first round only)")
-    parser.add_argument("--cold", action="store_true",
-                        help="no warm-up run before the clock starts: each run's wall time "
-                             "includes its process's one-time costs (the definition of the "
-                             "rounds before 2026-12-14 04:00 UTC)")
+    parser.add_argument("--warm-up", action="store_true",
+                        help="time each run after a short run of the same case in its "
+                             "process (the process's one-time costs left out)")
     parser.add_argument("--one", nargs=3, metavar=("SOLVER", "VEHICLES", "OUT"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
         solver, n, out = args.one
         one_run(solver, int(n), args.duration, args.profile_duration, args.top, Path(out),
-                cold=args.cold)
+                warm_up=args.warm_up)
         return
     if args.repeat < 1:
         parser.error("--repeat must be at least 1")

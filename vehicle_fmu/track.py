@@ -195,18 +195,21 @@ class Alignment:
         Gauss–Legendre quadrature of (sin ψ, cos ψ); 12 points integrate the clothoid's
         heading (quadratic in σ) to round-off for any realistic segment.
         """
-        nodes = 0.5 * loc[:, None] * (_GAUSS_X[None, :] + 1.0)
-        psi = self._heading_in(np.repeat(idx[:, None], nodes.shape[1], axis=1), nodes)
-        w = 0.5 * loc[:, None] * _GAUSS_W[None, :]
-        out = np.stack([(w * np.sin(psi)).sum(axis=1), (w * np.cos(psi)).sum(axis=1)], axis=1)
+        out = np.empty((len(idx), 2))
         k0 = self._k0[idx]
         uniform = self._k1[idx] == k0
-        if uniform.any():
-            k, length = k0[uniform], loc[uniform]
-            half = 0.5 * k * length
-            chord = np.where(k != 0.0, 2.0 * np.sin(half) / np.where(k != 0.0, k, 1.0), length)
-            mid = self._psi_start[idx[uniform]] - half
-            out[uniform] = np.column_stack([chord * np.sin(mid), chord * np.cos(mid)])
+        k, length = k0[uniform], loc[uniform]
+        half = 0.5 * k * length
+        chord = np.where(k != 0.0, 2.0 * np.sin(half) / np.where(k != 0.0, k, 1.0), length)
+        mid = self._psi_start[idx[uniform]] - half
+        out[uniform] = np.column_stack([chord * np.sin(mid), chord * np.cos(mid)])
+        ramp = ~uniform
+        if ramp.any():
+            nodes = 0.5 * loc[ramp, None] * (_GAUSS_X[None, :] + 1.0)
+            psi = self._heading_in(np.repeat(idx[ramp, None], nodes.shape[1], axis=1), nodes)
+            w = 0.5 * loc[ramp, None] * _GAUSS_W[None, :]
+            out[ramp] = np.column_stack([(w * np.sin(psi)).sum(axis=1),
+                                         (w * np.cos(psi)).sum(axis=1)])
         return out
 
     def position(self, sigma: ArrayLike) -> NDArray:

@@ -64,14 +64,6 @@ SLOW_RATE = 0.1
 """Refresh the Newton matrix (the compliance first, then the vehicle sensitivities) when the
 residual falls by less than this factor in an iteration."""
 
-BRIDGE_PROBES = 0
-"""Bridge steps alone per Newton step with a kept compliance: each gives the exact G on the
-step's direction (the bridge is linear), which corrects the step before the vehicles are
-stepped (:class:`~cosim.monolithic.compliance.SecantCorrection`). None since the vehicles are
-stepped in one call (:mod:`vehicle_fmu.batch`): the 0.3 evaluations a step a probe saves
-then cost less than its bridge step (``docs/monolithic.md``); the secant correction still
-takes the iterates' differences."""
-
 PREDICTOR_ORDER = 2
 """Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial
 through the last forces that starts a step's Newton iteration, lower after a change of step
@@ -267,6 +259,8 @@ class _ContactSolve:
         self._last_batch: _Evaluation | None = None
         batch = system.batch
         self.batch = batch if batch is not None and batch.reproduces_steps() else None
+        self.warm = self.batch is not None and system.warm_steps
+        """Whether a step's evaluations after its first step the vehicles warm."""
 
     def _evaluate(self, forces: NDArray) -> _Evaluation:
         """The bridge step with ``forces`` (n, 3) on the rails, then every vehicle step under
@@ -290,8 +284,7 @@ class _ContactSolve:
                 stepped = np.any(bits != last.rails.view(np.int64).reshape(-1, width),
                                  axis=1)
             found = batch.step(self.state.vehicles, self.h, rails, self.acc, stepped,
-                               None if last is None else last.batch,
-                               warm=self.system.warm_steps)
+                               None if last is None else last.batch, warm=self.warm)
             self._last_batch = _Evaluation(end, rails, found.forces, batch=found)
             return self._last_batch
         steps = []
@@ -326,13 +319,12 @@ class _ContactSolve:
 
     def _differentiate(self, found: _Evaluation, vehicles: Sequence[int]) -> None:
         """Sensitivities of the ``vehicles`` (indices) at the rail motion of ``found``."""
-        warm = self.batch is not None and self.system.warm_steps
         for m in vehicles:
             sl = self.wheels.slots[m]
             on = self.on[sl]
             # the differences are of steps from scratch: so is their base (a warm
             # evaluation's forces differ from it within the Newton tolerance)
-            base = None if warm else found.steps[m][1].force
+            base = None if self.warm else found.steps[m][1].force
             matrix = rail_sensitivity(self.system.vehicles[m], self.state.vehicles[m], self.h,
                                       found.rails[sl], self.acc, on, base)
             self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
@@ -398,18 +390,14 @@ class _ContactSolve:
             return SecantCorrection(self.newton.compliance, self.rows, self.cols)
         return secant
 
-    def _correction(self, forces: NDArray, found: _Evaluation, r: NDArray,
-                    secant: SecantCorrection | None) -> NDArray:
-        """The Newton step for the residual ``r`` (rows,) at ``forces``: with a kept
-        compliance, corrected by bridge steps alone at the trial forces."""
+    def _correction(self, r: NDArray, secant: SecantCorrection | None) -> NDArray:
+        """The Newton step for the residual ``r`` (rows,): with a kept compliance, corrected
+        by the iterates' differences (the bridge steps alone at trial forces that once added
+        theirs no longer pay since the vehicles are stepped in one call,
+        ``docs/monolithic.md``)."""
         if secant is None:
             return self.newton.solve(r)
-        step = secant.solve(self.newton, self._apply_d, r)
-        for _ in range(BRIDGE_PROBES):
-            _, probe = self._bridge_step(self._moved(forces, step))
-            secant.add(-step, (probe - found.rails).ravel()[self.cols])
-            step = secant.solve(self.newton, self._apply_d, r)
-        return step
+        return secant.solve(self.newton, self._apply_d, r)
 
     def run(self, guess: NDArray) -> tuple[_Evaluation, int, float]:
         """Iterate from the force ``guess`` (n, 3); the converged evaluation, the
@@ -440,7 +428,7 @@ class _ContactSolve:
                 self._speed_up(found)
             last = residual
             secant = self._secant(secant)
-            step = self._correction(forces, found, r, secant)
+            step = self._correction(r, secant)
             forces = self._moved(forces, step)
         raise ConvergenceError(self.k, self.t_end, sys.max_iterations,
                                residual, what="monolithic contact solve")

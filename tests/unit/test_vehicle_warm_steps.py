@@ -60,9 +60,11 @@ def _assert_close(got, want, model, h: float) -> None:
 @pytest.fixture
 def kernel_calls(monkeypatch):
     """Whether each compiled single step reused factors (``reuse``), in call order."""
+    import inspect
+
     calls = []
     kernel = vehicle_model.bdf2_step
-    reuse_at = 21  # q0 .. max_iter (19 arguments), factors, pivots, reuse
+    reuse_at = list(inspect.signature(kernel.py_func).parameters).index("reuse")
 
     def counted(*args):
         calls.append(bool(args[reuse_at]))

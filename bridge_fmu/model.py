@@ -135,6 +135,7 @@ class BridgeModel:
         self.damping = (alpha * self.mass + beta * self.stiffness).tocsc()
         self._deck_axis_cache: dict[bytes, tuple[NDArray, NDArray]] = {}
         self._midpoint_rows: sp.csr_matrix | None = None
+        self._ground_kept: tuple[bytes, NDArray] | None = None
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -216,8 +217,11 @@ class BridgeModel:
             Generalised forces [N, N·m] (moments from the eccentricity and height included).
         """
         self._check_forces(points, forces)
+        return self._nodal_load(self._operator(points), points, forces)
+
+    def _nodal_load(self, op: RailOperator, points: ContactPoints, forces: NDArray) -> NDArray:
+        """:meth:`nodal_load` with the points' operator ``op`` (forces checked)."""
         forces = np.where(points.active[:, None], np.asarray(forces, float), 0.0)
-        op = self._operator(points)
         return rail_load(op.indptr, op.indices, op.data, forces.ravel(), self.n_dofs)
 
     def rail_displacement(self, points: ContactPoints, q: NDArray) -> NDArray:
@@ -241,7 +245,12 @@ class BridgeModel:
         the y_T component of N'·q. The sums of the sparse product ``op.stacked @ [q, q̇, q̈]``
         (:mod:`bridge_fmu.rail_kernel`).
         """
-        op = self._operator(points)
+        return self._rail_motion(self._operator(points), points, q, qdot, qddot)
+
+    @staticmethod
+    def _rail_motion(op: RailOperator, points: ContactPoints, q: NDArray, qdot: NDArray,
+                     qddot: NDArray) -> RailKinematics:
+        """:meth:`rail_kinematics` with the points' operator ``op``."""
         u, v, a, vx, yaw = rail_motion(op.indptr, op.indices, op.data, _floats(q),
                                        _floats(qdot), _floats(qddot), points.v)
         return RailKinematics.trusted(u, v, a, vx, yaw)
@@ -312,18 +321,39 @@ class BridgeModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        load = self._load(points, forces, ground_acc)
+        if self._basis is not None or not len(points):
+            load = self._load(points, forces, ground_acc)
+            op = None
+        else:  # the terms of _load, the operator looked up once for load and kinematics
+            self._check_forces(points, forces)
+            op = self._operator(points)
+            load = self._nodal_load(op, points, forces) - self._ground_term(ground_acc)
         t1 = state.t + h if t_end is None else float(t_end)
-        if not np.all(np.isfinite(load)):
+        if not np.isfinite(load).all():
             raise BridgeStepError(t1, "loads (forces or ground acceleration)")
         u, v, a = self._integrator.step(state.u, state.v, state.a, load, h)
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             raise BridgeStepError(t1, "displacements")
         new = _frozen_state(t1, u, v, a)
-        rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
-        if not all(np.isfinite(x).all() for x in (rail.v, rail.a)):  # u, vx, yaw: from u, v
+        if op is None:
+            rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
+        else:
+            rail = self._rail_motion(op, points, u, v, a)
+        if not (np.isfinite(rail.v).all() and np.isfinite(rail.a).all()):  # u, vx, yaw: from u, v
             raise BridgeStepError(t1, "rail motion (a contact point's speed)")
         return new, rail
+
+    def _ground_term(self, ground_acc: NDArray | None) -> NDArray | float:
+        """M·δ·a_g on the independent dofs (0.0 without a ground acceleration), the last
+        one kept: the iterations of a coupled step share their ground acceleration."""
+        if ground_acc is None:
+            return 0.0
+        acc = np.asarray(ground_acc, float)
+        key = acc.tobytes()
+        kept = self._ground_kept
+        if kept is None or kept[0] != key:
+            kept = self._ground_kept = (key, self._ground_load @ acc)
+        return kept[1]
 
     def rail_compliance(
         self, state: BridgeState, h: float, points: ContactPoints, derivatives: bool = False

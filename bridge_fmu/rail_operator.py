@@ -171,21 +171,38 @@ def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
     Returns
     -------
     cols : ndarray of int, shape (n_elements, w)
-        Independent dof indices reached from each element's 12 full dofs, padded by
-        repeating the first one (w the largest count).
+        Independent dof indices reached from each element's 12 full dofs, ascending, padded
+        by repeating the first one (w the largest count).
     blocks : ndarray, shape (n_elements, 12, w)
         T[element dofs, cols]; padding columns are zero.
+
+    The entries of the elements' rows are gathered from T's CSR arrays at once (one pass
+    over the (element, row, entry) triples), not by a sparse row selection per element.
     """
+    t = transformation.tocsr()
+    t.sum_duplicates()  # one entry per (row, column), as the dense rows of T
     dofs = interp.element_dofs(np.arange(interp.mesh.n_deck_elements))
-    per_elem = [transformation[d] for d in dofs]
-    used = [np.unique(rows.indices) for rows in per_elem]
-    width = max(1, max(len(u) for u in used))
-    cols = np.zeros((len(dofs), width), dtype=np.int64)
-    blocks = np.zeros((len(dofs), dofs.shape[1], width))
-    for e, (rows, u) in enumerate(zip(per_elem, used, strict=True)):
-        if len(u):
-            cols[e, :len(u)], cols[e, len(u):] = u, u[0]
-            blocks[e, :, :len(u)] = rows[:, u].toarray()
+    n_elem, n_rows = dofs.shape
+    first, counts = t.indptr[dofs].ravel(), np.diff(t.indptr)[dofs].ravel()
+    total = int(counts.sum())
+    # position of every entry of the rows (element-major, row by row, stored order)
+    entry = np.repeat(first - np.cumsum(counts) + counts, counts) + np.arange(total)
+    element = np.repeat(np.arange(n_elem), counts.reshape(n_elem, n_rows).sum(axis=1))
+    row = np.repeat(np.tile(np.arange(n_rows), n_elem), counts)
+    column = t.indices[entry].astype(np.int64)
+    pairs, where = np.unique(element * t.shape[1] + column, return_inverse=True)
+    used_element = pairs // t.shape[1]
+    per_element = np.bincount(used_element, minlength=n_elem)
+    width = max(1, int(per_element.max(initial=0)))
+    starts = np.cumsum(per_element) - per_element
+    slot = np.arange(len(pairs)) - starts[used_element]  # place in its element's columns
+    cols = np.zeros((n_elem, width), dtype=np.int64)
+    cols[used_element, slot] = pairs % t.shape[1]
+    has = per_element > 0
+    pad = np.arange(width)[None, :] >= per_element[:, None]
+    cols[pad & has[:, None]] = np.repeat(cols[has, 0], width - per_element[has])
+    blocks = np.zeros((n_elem, n_rows, width))
+    blocks[element, row, slot[where]] = t.data[entry]
     return cols, blocks
 
 

@@ -81,6 +81,37 @@ def _previous_build(model: BridgeModel, points: ContactPoints):
     return stacked, sp.csr_matrix((blocks3[0], cols, indptr), shape=shape)
 
 
+def _previous_element_blocks(interp, transformation):
+    """_element_blocks as written before: a sparse row selection of T per element."""
+    dofs = interp.element_dofs(np.arange(interp.mesh.n_deck_elements))
+    per_elem = [transformation[d] for d in dofs]
+    used = [np.unique(rows.indices) for rows in per_elem]
+    width = max(1, max(len(u) for u in used))
+    cols = np.zeros((len(dofs), width), dtype=np.int64)
+    blocks = np.zeros((len(dofs), dofs.shape[1], width))
+    for e, (rows, u) in enumerate(zip(per_elem, used, strict=True)):
+        if len(u):
+            cols[e, :len(u)], cols[e, len(u):] = u, u[0]
+            blocks[e, :, :len(u)] = rows[:, u].toarray()
+    return cols, blocks
+
+
+@pytest.mark.parametrize("params", [
+    BridgeParameters.paper(),
+    BridgeParameters.simply_supported(20.0, 3e10, 2.0, 1e4, max_element_length=2.0),
+], ids=["paper", "simply-supported"])
+def test_element_blocks_equal_the_row_selection_loop(params):
+    """The element blocks of T gathered from its CSR arrays at once are those of a sparse
+    row selection per element, columns and padding included, bit for bit."""
+    cache = BridgeModel(params)._operator
+    cols, blocks = _element_blocks(cache._interp, cache._t)
+    want_cols, want_blocks = _previous_element_blocks(cache._interp, cache._t)
+    assert cols.dtype == want_cols.dtype
+    np.testing.assert_array_equal(cols, want_cols)
+    np.testing.assert_array_equal(blocks, want_blocks)
+    assert np.count_nonzero(blocks) == np.count_nonzero(want_blocks) > 0
+
+
 @pytest.mark.parametrize("tracks", [(1,), (2,), (1, 2)])
 def test_operator_build_equals_the_previous_assembly(model, tracks):
     """Stacked operator and N, structure and values, bit for bit, on one track (the path

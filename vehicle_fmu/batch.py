@@ -174,6 +174,8 @@ class VehicleBatch:
         self._pivots = np.empty((len(self.vehicles), size), dtype=np.int64)
         self._factored = np.zeros(len(self.vehicles), dtype=bool)
         """The vehicles whose rows of ``_factors`` are of a step from ``_start``."""
+        self._same_wheelsets = all(np.array_equal(v._wheelset_y, first._wheelset_y)
+                                   for v in self.vehicles)
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel]) -> VehicleBatch | None:
@@ -296,6 +298,15 @@ class VehicleBatch:
                               (out.normal[m] <= 0.0) & np.isnan(start.lost0[m]))
         self._last = BatchStep(start, out)
         return self._last
+
+    def wheelset_lateral_positions(self, q: NDArray, rail_uy: NDArray) -> NDArray:
+        """Each vehicle's :meth:`VehicleModel.wheelset_lateral_positions` of its row of
+        ``q`` (nv, n_dof) over its row of ``rail_uy`` (nv, nw) [m]: (nv, n_wheelsets) [m],
+        in one operation when the vehicles' wheelset coordinates are the same."""
+        if self._same_wheelsets:
+            return self.vehicles[0].wheelset_lateral_positions(q, rail_uy)
+        return np.stack([v.wheelset_lateral_positions(q[m], rail_uy[m])
+                         for m, v in enumerate(self.vehicles)])
 
     def _call(self, start: _Start, stepped: NDArray, rails: NDArray, acc: NDArray,
               tol: float, max_iter: int, previous: BatchOutputs, warm: NDArray

@@ -27,6 +27,7 @@ import logging
 import math
 import operator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -387,23 +388,32 @@ class VehicleModel:
         return self.s_front0 + self.speed * t - self.layout.offset
 
     def wheel_points(self, t: float) -> ContactPoints:
-        """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left).
+        """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left):
+        arc length ``s_front0 + speed·t − d_k`` (d_k: :attr:`wheel_offsets`).
 
         The fields other than ``s`` are read-only arrays shared by all calls.
         """
-        fixed = self.__dict__.get("_wheel_point_constants")
-        if fixed is None:  # built on first use: each wheel's offset d_i and the fixed fields
-            n = self.n_wheels
-            fixed = (np.repeat(self.layout.offset[self.layout.wheelsets], 2),
-                     np.full(n, self.track_index, dtype=np.int64), np.full(n, self.speed),
-                     self.geometry.side * self.params.contact_semi_spacing,
-                     np.ones(n, dtype=bool))
-            for array in fixed:
-                array.flags.writeable = False
-            self._wheel_point_constants = fixed
-        offset, track, speed, y, active = fixed
+        offset, track, speed, y, active = self._wheel_point_constants
         return ContactPoints(track=track, s=self.s_front0 + self.speed * t - offset, v=speed,
                              y=y, active=active)
+
+    @property
+    def wheel_offsets(self) -> NDArray:
+        """Distance d_k [m] of each wheel's contact point behind the front end along the
+        track, shape (n_wheels,), read-only (:meth:`wheel_points`)."""
+        return self._wheel_point_constants[0]
+
+    @cached_property
+    def _wheel_point_constants(self) -> tuple[NDArray, ...]:
+        """Each wheel's offset d_k and the fixed fields of :meth:`wheel_points`, read-only."""
+        n = self.n_wheels
+        fixed = (np.repeat(self.layout.offset[self.layout.wheelsets], 2),
+                 np.full(n, self.track_index, dtype=np.int64), np.full(n, self.speed),
+                 self.geometry.side * self.params.contact_semi_spacing,
+                 np.ones(n, dtype=bool))
+        for array in fixed:
+            array.flags.writeable = False
+        return fixed
 
     # -- geometry and loads --------------------------------------------------------------
     def _geometry_at(self, t: float) -> _Geometry:
@@ -894,11 +904,17 @@ class VehicleModel:
         millimetres a side (about 3–9 mm). It measures how far the model runs from the wheel
         it stands for.
         """
-        y = state.q[self._wheelset_y]
-        if rail is None:
+        return self.wheelset_lateral_positions(
+            state.q, None if rail is None else np.asarray(rail.u)[:, 0])
+
+    def wheelset_lateral_positions(self, q: NDArray, rail_uy: NDArray | None) -> NDArray:
+        """:meth:`wheelset_lateral_position` of coordinates ``q`` (..., n_dof) [m, rad] over
+        the rails' lateral displacements ``rail_uy`` (..., n_wheels) [m] (``None``: rigid
+        rails), for one state or a stack of them (leading axes): (..., n_wheelsets) [m]."""
+        y = q[..., self._wheelset_y]
+        if rail_uy is None:
             return y
-        u_y = np.asarray(rail.u)[:, 0]
-        return y - 0.5 * (u_y[0::2] + u_y[1::2])
+        return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
 
     def wheel_forces(self, state: VehicleState, rail: RailKinematics | None = None,
                      ground_acc: ArrayLike | None = None) -> WheelForces:

@@ -80,6 +80,7 @@ class BridgeContactMap:
         sizes = [v.n_wheels for v in self.vehicles]
         ends = np.cumsum([0, *sizes])
         self.slots = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(ends))
+        self._train = _TrainPoints.of(self.vehicles, self.spans)
 
     @property
     def n_points(self) -> int:
@@ -88,6 +89,8 @@ class BridgeContactMap:
 
     def at(self, t: float) -> WheelSet:
         """All wheels' contact points at time ``t`` [s]."""
+        if self._train is not None:
+            return WheelSet(self._train.at(t), self.slots)
         parts = []
         for v, (start, end) in zip(self.vehicles, self.spans, strict=True):
             p = v.wheel_points(t)  # checked arrays (int64, float64, bool; shape (n,))
@@ -100,3 +103,41 @@ class BridgeContactMap:
         columns = zip(*parts, strict=True)
         joined = ContactPoints.trusted(*(np.concatenate(column) for column in columns))
         return WheelSet(joined, self.slots)
+
+
+class _TrainPoints:
+    """The wheel points of vehicles that all use :meth:`VehicleModel.wheel_points`, for all
+    of them at once: per wheel its vehicle's ``s_front0`` and speed, its offset and the
+    bridge stretch of its line, so that one instant is a few operations on (n,) arrays
+    instead of one call a vehicle. Each arc length is formed as ``wheel_points`` forms it,
+    ``(s_front0 + speed·t) − d``, so the points are the same bit for bit. The vehicles'
+    start positions and speeds are read when the map is built (a model keeps them)."""
+
+    def __init__(self, vehicles: Sequence[VehicleModel], spans: NDArray) -> None:
+        points = [v.wheel_points(0.0) for v in vehicles]
+        counts = [len(p) for p in points]
+        self.s_front0 = np.repeat([v.s_front0 for v in vehicles], counts)
+        self.speed = np.repeat([v.speed for v in vehicles], counts)
+        self.offset = np.concatenate([v.wheel_offsets for v in vehicles])
+        self.start = np.repeat(spans[:, 0], counts)
+        self.end = np.repeat(spans[:, 1], counts)
+        self.track, self.v, self.y = (np.concatenate([getattr(p, name) for p in points])
+                                      for name in ("track", "v", "y"))
+        for shared in (self.track, self.v, self.y):  # every instant's points hold them
+            shared.flags.writeable = False
+
+    @classmethod
+    def of(cls, vehicles: Sequence[VehicleModel], spans: NDArray) -> _TrainPoints | None:
+        """The train's points, or None when a vehicle's ``wheel_points`` is not
+        :meth:`VehicleModel.wheel_points` (replaced on the instance or a subclass)."""
+        if not vehicles or any(not isinstance(v, VehicleModel) or "wheel_points" in vars(v)
+                               or type(v).wheel_points is not VehicleModel.wheel_points
+                               for v in vehicles):
+            return None
+        return cls(vehicles, spans)
+
+    def at(self, t: float) -> ContactPoints:
+        """All wheels' points at time ``t`` [s], arc lengths from the bridge start."""
+        s = self.s_front0 + self.speed * t - self.offset
+        on = (s >= self.start) & (s <= self.end)
+        return ContactPoints.trusted(self.track, s - self.start, self.v, self.y, on)

@@ -12,7 +12,7 @@ from cosim.monolithic.sensitivity import VehicleSensitivity
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["MonolithicOutputs", "MonolithicState", "VehicleOutputs"]
+__all__ = ["MonolithicOutputs", "MonolithicState", "TrainOutputs", "VehicleOutputs"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,35 @@ class VehicleOutputs:
 
 
 @dataclass(frozen=True)
+class TrainOutputs:
+    """The vehicles' end-of-step outputs stacked over the vehicles (leading axis, vehicle
+    order), as one array each: the values of their :class:`VehicleOutputs`, bit for bit,
+    for a caller that records all vehicles at once. Arrays are read, not written.
+
+    Attributes
+    ----------
+    force
+        Wheel forces on the rails, (nv, nw, 3) [N], components in T.
+    floor_acceleration
+        Car-body floor accelerations (lateral, vertical) at the floor points, (nv, nf, 2)
+        [m/s²] (``WheelForces.floor_acceleration`` of each vehicle).
+    in_contact
+        Wheels in contact, (nv, nw).
+    on_bridge
+        Wheels whose contact point is on the bridge, (nv, nw).
+    wheelset_dy
+        Each wheelset's lateral position relative to the rails under it, (nv, nws) [m]
+        (``VehicleModel.wheelset_lateral_position``).
+    """
+
+    force: NDArray
+    floor_acceleration: NDArray
+    in_contact: NDArray
+    on_bridge: NDArray
+    wheelset_dy: NDArray
+
+
+@dataclass(frozen=True)
 class MonolithicOutputs:
     """What one monolithic step produced.
 
@@ -102,6 +131,9 @@ class MonolithicOutputs:
         How many times the vehicle sensitivities were evaluated in this step.
     compliance_updates
         How many times the bridge compliance was built in this step.
+    train
+        The vehicles' outputs stacked (:class:`TrainOutputs`) when they were stepped in one
+        call, else None.
     """
 
     t: float
@@ -111,3 +143,4 @@ class MonolithicOutputs:
     residual: float
     jacobian_updates: int
     compliance_updates: int = 0
+    train: TrainOutputs | None = None

@@ -50,7 +50,12 @@ from cosim.monolithic.sensitivity import (
     rail_sensitivity,
     unpack_rail,
 )
-from cosim.monolithic.state import MonolithicOutputs, MonolithicState, VehicleOutputs
+from cosim.monolithic.state import (
+    MonolithicOutputs,
+    MonolithicState,
+    TrainOutputs,
+    VehicleOutputs,
+)
 from vehicle_fmu.batch import BatchStep, VehicleBatch
 from vehicle_fmu.contact_data import ContactPoints
 from vehicle_fmu.model import WARM_STEP_TOLERANCE, VehicleModel
@@ -178,7 +183,18 @@ class MonolithicSystem:
             VehicleOutputs(wheels.of_vehicle(m), wf, unpack_rail(found.rails[wheels.slots[m]]))
             for m, (_, wf) in enumerate(found.steps))
         return new, MonolithicOutputs(t1, outputs, found.bridge, iterations, residual,
-                                      solve.updates, solve.compliance_updates)
+                                      solve.updates, solve.compliance_updates,
+                                      self._train_outputs(found, wheels))
+
+    def _train_outputs(self, found: _Evaluation, wheels: WheelSet) -> TrainOutputs | None:
+        """The vehicles' outputs of ``found`` stacked, when the batch stepped them."""
+        if found.batch is None:
+            return None
+        a, nw = found.batch.arrays, self.batch.n_wheels
+        shape = (len(self.vehicles), nw)
+        return TrainOutputs(a.force, a.floor, a.in_contact, wheels.active.reshape(shape),
+                            self.batch.wheelset_lateral_positions(
+                                a.q, found.rails[:, 0].reshape(shape)))
 
 
 def predicted_forces(state: MonolithicState, h: float) -> NDArray:

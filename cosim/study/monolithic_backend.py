@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import logging
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +38,9 @@ from cosim.study.setup import RunPlan
 from cosim.study.signals import RunSink, VehicleSample
 from vehicle_fmu.batch import reproduces_model_step
 from vehicle_fmu.model import VehicleModel
+
+if TYPE_CHECKING:  # the solver's package is imported when a run uses it
+    from cosim.monolithic.state import TrainOutputs
 
 log = logging.getLogger(__name__)
 
@@ -164,16 +168,21 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     recorder = _BlockRecorder(sink, len(vehicles))
 
     def record(t: float, bridge_state, outputs, states,
-               retries: Sequence[RetryEvent] = ()) -> None:
-        samples = [_vehicle_sample(o, v, st)
-                   for o, v, st in zip(outputs, vehicles, states, strict=True)]
-        recorder.add(t - offset, bridge.midpoint_motion(bridge_state)[:2],
-                     ground_acceleration(motion, t), samples)
+               retries: Sequence[RetryEvent] = (), train: TrainOutputs | None = None) -> None:
+        midpoint = bridge.midpoint_motion(bridge_state)[:2]
+        ground = ground_acceleration(motion, t)
+        if train is not None:  # the vehicles' outputs stacked: one copy each
+            recorder.add_train(t - offset, midpoint, ground, train)
+            loads, on = -train.force[..., 2], train.on_bridge
+        else:
+            samples = [_vehicle_sample(o, v, st)
+                       for o, v, st in zip(outputs, vehicles, states, strict=True)]
+            recorder.add(t - offset, midpoint, ground, samples)
+            loads, on = [v.vertical_load for v in samples], [v.on_bridge for v in samples]
         for event in retries:
             record_retry(event)
         if contact_loss is not None:
-            contact_loss.check(t, [v.vertical_load for v in samples],
-                               [v.on_bridge for v in samples])
+            contact_loss.check(t, loads, on)
 
     with DeferredInterrupt() as interrupt:
         try:
@@ -200,7 +209,7 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                                            what=exc.what) from exc
                 record(outputs.t, outputs.bridge, outputs.vehicles, state.vehicles,
                        [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
-                        for t, size, exc in rejected])
+                        for t, size, exc in rejected], outputs.train)
         finally:  # every instant recorded reaches the sink, also when the run fails
             recorder.hand_over()
 
@@ -230,10 +239,7 @@ class _BlockRecorder:
     def add(self, time_s: float, midpoint, ground, samples: Sequence[VehicleSample]) -> None:
         """One instant: analysis time τ [s], deck-midpoint (vertical, radial) displacement
         [m], ground acceleration [m/s²] and one sample per vehicle."""
-        k = self._count
-        self._times[k] = time_s
-        self._midpoint[k] = midpoint
-        self._ground[k] = ground
+        k = self._instant(time_s, midpoint, ground)
         for v, sample in enumerate(samples):
             self._floor[k, v, 0] = sample.carbody_az
             self._floor[k, v, 1] = sample.carbody_ay
@@ -241,7 +247,31 @@ class _BlockRecorder:
             self._on[k, v] = sample.on_bridge
             self._contact[k, v] = sample.contact
             self._lateral[k, v] = sample.wheelset_dy
-        self._count = k + 1
+        self._next()
+
+    def add_train(self, time_s: float, midpoint, ground, train: TrainOutputs) -> None:
+        """One instant as :meth:`add`, the vehicles' values from their stacked outputs."""
+        k = self._instant(time_s, midpoint, ground)
+        floor = train.floor_acceleration  # (nv, 3 points, lateral / vertical)
+        self._floor[k, :, 0] = floor[:, :, 1]
+        self._floor[k, :, 1] = floor[:, :, 0]
+        self._force[k] = train.force
+        self._on[k] = train.on_bridge
+        self._contact[k] = train.in_contact
+        self._lateral[k] = train.wheelset_dy
+        self._next()
+
+    def _instant(self, time_s: float, midpoint, ground) -> int:
+        """Write an instant's time and bridge values; its row."""
+        k = self._count
+        self._times[k] = time_s
+        self._midpoint[k] = midpoint
+        self._ground[k] = ground
+        return k
+
+    def _next(self) -> None:
+        """Count the instant just written; hand the block over when due."""
+        self._count += 1
         if self._count == self.BLOCK_ROWS or self.sink.flush_due():
             self.hand_over()
 

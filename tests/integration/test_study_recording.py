@@ -54,3 +54,25 @@ def test_every_sample_holds_the_values_of_its_instant(tmp_path, solver, recorder
     rows = recorder.BLOCK_ROWS
     for name, values in vehicle.items():
         assert not np.array_equal(values[rows:2 * rows], values[:rows]), name
+
+
+def test_the_monolithic_run_records_the_train_as_each_vehicle(tmp_path, monkeypatch) -> None:
+    """The monolithic run records its batched vehicles from their stacked outputs
+    (``MonolithicOutputs.train``); the run file is that of the per-vehicle samples, bit for
+    bit, in every signal (three vehicles, some wheels on the bridge and some off)."""
+    from cosim.monolithic.system import MonolithicSystem
+
+    scenario = load_scenario(QUICK).with_overrides({
+        "train.vehicles": 3, "solver.duration_s": 0.6, "solver.kind": "monolithic"})
+    stacked = run_scenario(scenario, tmp_path / "stacked.h5", base_dir=QUICK.parent)
+    monkeypatch.setattr(MonolithicSystem, "_train_outputs", lambda self, found, wheels: None)
+    each = run_scenario(scenario, tmp_path / "each.h5", base_dir=QUICK.parent)
+    with RunFile(stacked) as a, RunFile(each) as b:
+        names = b.signal_keys()
+        assert a.signal_keys() == names
+        assert {f"vehicle_0{m}/{q}" for m in (1, 2, 3)
+                for q in ("wheelset_dy", "on_bridge", "carbody_az", "P")} <= set(names)
+        for name in names:
+            np.testing.assert_array_equal(a.signal(name), b.signal(name), err_msg=name)
+        on = np.concatenate([a.signal(f"vehicle_0{m}/on_bridge") for m in (1, 2, 3)])
+        assert on.any() and not on.all()

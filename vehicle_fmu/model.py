@@ -904,17 +904,15 @@ class VehicleModel:
         millimetres a side (about 3–9 mm). It measures how far the model runs from the wheel
         it stands for.
         """
-        return self.wheelset_lateral_positions(
-            state.q, None if rail is None else np.asarray(rail.u)[:, 0])
+        y = state.q[self._wheelset_y]
+        return y if rail is None else _off_rails(y, np.asarray(rail.u)[:, 0])
 
     def wheelset_lateral_positions(self, q: NDArray, rail_uy: NDArray | None) -> NDArray:
         """:meth:`wheelset_lateral_position` of coordinates ``q`` (..., n_dof) [m, rad] over
         the rails' lateral displacements ``rail_uy`` (..., n_wheels) [m] (``None``: rigid
         rails), for one state or a stack of them (leading axes): (..., n_wheelsets) [m]."""
         y = q[..., self._wheelset_y]
-        if rail_uy is None:
-            return y
-        return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
+        return y if rail_uy is None else _off_rails(y, rail_uy)
 
     def wheel_forces(self, state: VehicleState, rail: RailKinematics | None = None,
                      ground_acc: ArrayLike | None = None) -> WheelForces:
@@ -931,6 +929,12 @@ class VehicleModel:
         and creepages (n_wheels, 3) of its last evaluation."""
         floor = self._floor_points.acceleration(geo.frames, state, ground_acc)
         return wheel_outputs(self.geometry, state, creep, creepage, self._static_loads, floor)
+
+
+def _off_rails(y: NDArray, rail_uy: NDArray) -> NDArray:
+    """Wheelset lateral positions ``y`` (..., nws) [m] less the mean lateral displacement of
+    the rails under each wheelset's two wheels, ``rail_uy`` (..., 2·nws) [m]."""
+    return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
 
 
 COMPILED_STEP_PATH: dict[str, object] = {

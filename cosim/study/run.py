@@ -13,7 +13,7 @@ from cosim import input_record
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
-from cosim.scenario.config import SOLVERS, Scenario, load_scenario, to_dict
+from cosim.scenario.config import SOLVERS, Scenario, TrainSection, load_scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
@@ -92,9 +92,7 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
                 ["train.vehicle_fmu: the monolithic solver runs the project's vehicle model; "
                  "a vehicle FMU runs with solver.kind = 'cosim'"], plan.scenario.scenario.name)
         if vehicle_fmu is None:  # checked in the case without vehicles too
-            from cosim.study.fmus import third_party_vehicle
-
-            vehicle_fmu = third_party_vehicle(plan.scenario.train, base_dir)
+            vehicle_fmu = named_vehicle_fmu(plan.scenario.train, base_dir)
     motion = run_ground_motion(plan, base_dir)
     out_file = Path(out_file)
     started = time.perf_counter()
@@ -150,16 +148,33 @@ def run_scenario(scenario: Scenario, out_file: str | Path, case: str | None = No
     solver = solver or scenario.solver.kind
     plan = plan_run(anchored_vehicle_file(scenario, base_dir), case)
     scenario = plan.scenario
-    located = None
-    if scenario.train.vehicle_fmu is not None:
-        from cosim.study.fmus import third_party_vehicle, wheelset_span
+    located = named_vehicle_fmu(scenario.train, base_dir)
+    if located is not None and plan.n_vehicles and solver == "cosim":
+        from cosim.study.fmus import wheelset_span
 
-        located = third_party_vehicle(scenario.train, base_dir)
         # the train placed with the FMU's own wheels, when it runs (not in ec8-mass)
-        span = wheelset_span(located) if plan.n_vehicles and solver == "cosim" else None
+        span = wheelset_span(located)
         if span is not None:
             plan = plan_run(scenario, plan.case, span)
     return run_plan(plan, out_file, solver, progress, base_dir, located)
+
+
+def named_vehicle_fmu(train: TrainSection, base_dir: str | Path | None) -> VehicleFmu | None:
+    """The vehicle FMU ``train.vehicle_fmu`` names, located and checked against the contact
+    interface (:func:`cosim.study.fmus.third_party_vehicle`), or ``None`` when it names
+    none (the project's vehicle FMU runs).
+
+    Raises
+    ------
+    ConfigurationError
+        As :func:`~cosim.study.fmus.third_party_vehicle`: no such file, a malformed mapping,
+        an FMU that departs from the interface.
+    """
+    if train.vehicle_fmu is None:
+        return None
+    from cosim.study.fmus import third_party_vehicle  # FMPy: only for a run that uses it
+
+    return third_party_vehicle(train, base_dir)
 
 
 def anchored_vehicle_file(scenario: Scenario, base_dir: str | Path | None) -> Scenario:

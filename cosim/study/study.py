@@ -156,7 +156,7 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
     from cosim.errors import CosimError
     from cosim.results import RunFile, RunFileError, layout
     from cosim.study.input_files import run_input_files
-    from cosim.study.run import anchored_vehicle_file, stored_scenario_toml
+    from cosim.study.run import anchored_vehicle_file, named_vehicle_fmu, stored_scenario_toml
     from cosim.study.setup import plan_run
 
     sc = scenario.with_overrides(dict(run.overrides)) if run.overrides else scenario
@@ -177,11 +177,7 @@ def _reusable(path: Path, scenario: Scenario, run: StudyRun, base: Path | None) 
     if not same:
         return False
     try:
-        located = None
-        if anchored.train.vehicle_fmu is not None:
-            from cosim.study.fmus import third_party_vehicle
-
-            located = third_party_vehicle(anchored.train, base)
+        located = named_vehicle_fmu(anchored.train, base)
         now = run_input_files(plan_run(anchored, run.case), base, located)
     except (CosimError, OSError) as exc:
         log.warning("study run %s: completed earlier, but its inputs cannot be found or "

@@ -321,7 +321,7 @@ class BridgeModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        if self._basis is not None or not len(points):
+        if self._basis is not None or not len(points) or forces is None:
             load = self._load(points, forces, ground_acc)
             op = None
         else:  # the terms of _load, the operator looked up once for load and kinematics
@@ -349,6 +349,8 @@ class BridgeModel:
         if ground_acc is None:
             return 0.0
         acc = np.asarray(ground_acc, float)
+        if acc.shape != (3,):
+            raise ValueError(f"ground acceleration must have shape (3,), got {acc.shape}")
         key = acc.tobytes()
         kept = self._ground_kept
         if kept is None or kept[0] != key:

@@ -179,7 +179,7 @@ def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
     The entries of the elements' rows are gathered from T's CSR arrays at once (one pass
     over the (element, row, entry) triples), not by a sparse row selection per element.
     """
-    t = transformation.tocsr()
+    t = transformation.tocsr(copy=True)  # the caller's T is left as it is
     t.sum_duplicates()  # one entry per (row, column), as the dense rows of T
     dofs = interp.element_dofs(np.arange(interp.mesh.n_deck_elements))
     n_elem, n_rows = dofs.shape
@@ -202,7 +202,7 @@ def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix
     pad = np.arange(width)[None, :] >= per_element[:, None]
     cols[pad & has[:, None]] = np.repeat(cols[has, 0], width - per_element[has])
     blocks = np.zeros((n_elem, n_rows, width))
-    blocks[element, row, slot[where]] = t.data[entry]
+    blocks[element, row, slot[where]] = t.data[entry] + 0.0  # a stored −0.0 as toarray gives it
     return cols, blocks
 
 

@@ -123,16 +123,15 @@ class _TrainPoints:
         self.end = np.repeat(spans[:, 1], counts)
         self.track, self.v, self.y = (np.concatenate([getattr(p, name) for p in points])
                                       for name in ("track", "v", "y"))
-        for shared in (self.track, self.v, self.y):  # every instant's points hold them
-            shared.flags.writeable = False
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel], spans: NDArray) -> _TrainPoints | None:
-        """The train's points, or None when a vehicle's ``wheel_points`` is not
-        :meth:`VehicleModel.wheel_points` (replaced on the instance or a subclass)."""
-        if not vehicles or any(not isinstance(v, VehicleModel) or "wheel_points" in vars(v)
-                               or type(v).wheel_points is not VehicleModel.wheel_points
-                               for v in vehicles):
+        """The train's points, or None when a vehicle's ``wheel_points`` or
+        ``wheel_offsets`` is not :class:`VehicleModel`'s (replaced on the instance or in a
+        subclass). Decided when the map is built."""
+        if not vehicles or any(not isinstance(v, VehicleModel) or any(
+                name in vars(v) or getattr(type(v), name) is not getattr(VehicleModel, name)
+                for name in ("wheel_points", "wheel_offsets")) for v in vehicles):
             return None
         return cls(vehicles, spans)
 
@@ -140,4 +139,5 @@ class _TrainPoints:
         """All wheels' points at time ``t`` [s], arc lengths from the bridge start."""
         s = self.s_front0 + self.speed * t - self.offset
         on = (s >= self.start) & (s <= self.end)
-        return ContactPoints.trusted(self.track, s - self.start, self.v, self.y, on)
+        return ContactPoints.trusted(self.track.copy(), s - self.start, self.v.copy(),
+                                     self.y.copy(), on)

@@ -133,6 +133,9 @@ class MonolithicSystem:
         self.batch = VehicleBatch.of(self.vehicles)
         """The vehicles stepped in one call (:mod:`vehicle_fmu.batch`), or None: one by
         one."""
+        self._stacked_positions = all(
+            "wheelset_lateral_position" not in vars(v) and type(v).wheelset_lateral_position
+            is VehicleModel.wheelset_lateral_position for v in self.vehicles)
         self.warm_steps = self.tolerance >= WARM_STEP_TOLERANCE
         """Whether the batch takes a step's evaluations after its first warm (from the last
         results and Newton factors, ``VehicleBatch.step(..., warm=True)``): at tolerances of
@@ -187,8 +190,10 @@ class MonolithicSystem:
                                       self._train_outputs(found, wheels))
 
     def _train_outputs(self, found: _Evaluation, wheels: WheelSet) -> TrainOutputs | None:
-        """The vehicles' outputs of ``found`` stacked, when the batch stepped them."""
-        if found.batch is None:
+        """The vehicles' outputs of ``found`` stacked, when the batch stepped them and every
+        vehicle's ``wheelset_lateral_position`` is :class:`VehicleModel`'s (else None: a
+        caller asks each vehicle)."""
+        if found.batch is None or not self._stacked_positions:
             return None
         a, nw = found.batch.arrays, self.batch.n_wheels
         shape = (len(self.vehicles), nw)

@@ -64,10 +64,18 @@ def test_the_monolithic_run_records_the_train_as_each_vehicle(tmp_path, monkeypa
 
     scenario = load_scenario(QUICK).with_overrides({
         "train.vehicles": 3, "solver.duration_s": 0.6, "solver.kind": "monolithic"})
+    calls = []
+    add_train = _BlockRecorder.add_train
+    monkeypatch.setattr(_BlockRecorder, "add_train",
+                        lambda self, *args: calls.append(1) or add_train(self, *args))
     stacked = run_scenario(scenario, tmp_path / "stacked.h5", base_dir=QUICK.parent)
+    stacked_calls = len(calls)
     monkeypatch.setattr(MonolithicSystem, "_train_outputs", lambda self, found, wheels: None)
+    calls.clear()
     each = run_scenario(scenario, tmp_path / "each.h5", base_dir=QUICK.parent)
+    assert not calls
     with RunFile(stacked) as a, RunFile(each) as b:
+        assert stacked_calls == a.samples - 1 > 50  # every instant after t = 0 stacked
         names = b.signal_keys()
         assert a.signal_keys() == names
         assert {f"vehicle_0{m}/{q}" for m in (1, 2, 3)

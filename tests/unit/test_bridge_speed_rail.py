@@ -112,6 +112,35 @@ def test_element_blocks_equal_the_row_selection_loop(params):
     assert np.count_nonzero(blocks) == np.count_nonzero(want_blocks) > 0
 
 
+def test_element_blocks_of_a_non_canonical_transformation():
+    """T stored with its rows' entries shuffled, every entry split into two halves and
+    explicit zeros (+0.0 and −0.0) among them: the blocks are those of the row selection,
+    bit for bit, and T itself is left as it was."""
+    cache = BridgeModel(BridgeParameters.paper())._operator
+    t = cache._t.tocsr()
+    rng = np.random.default_rng(5)
+    indptr, indices, data = [0], [], []
+    for r in range(t.shape[0]):
+        cols = t.indices[t.indptr[r]:t.indptr[r + 1]]
+        vals = t.data[t.indptr[r]:t.indptr[r + 1]]
+        extra = rng.choice(t.shape[1], 2, replace=False)
+        row_cols = np.concatenate([cols, cols, extra])
+        row_vals = np.concatenate([vals / 2, vals / 2, [0.0, -0.0]])
+        order = rng.permutation(len(row_cols))
+        indices += list(row_cols[order])
+        data += list(row_vals[order])
+        indptr.append(len(indices))
+    odd = sp.csr_matrix((np.array(data), np.array(indices), np.array(indptr)), shape=t.shape)
+    assert not odd.has_canonical_format
+    kept = (odd.indptr.copy(), odd.indices.copy(), odd.data.copy())
+    cols, blocks = _element_blocks(cache._interp, odd)
+    want_cols, want_blocks = _previous_element_blocks(cache._interp, odd)
+    np.testing.assert_array_equal(cols, want_cols)
+    assert blocks.tobytes() == want_blocks.tobytes()  # −0.0 included
+    for before, now in zip(kept, (odd.indptr, odd.indices, odd.data), strict=True):
+        assert before.tobytes() == now.tobytes()
+
+
 @pytest.mark.parametrize("tracks", [(1,), (2,), (1, 2)])
 def test_operator_build_equals_the_previous_assembly(model, tracks):
     """Stacked operator and N, structure and values, bit for bit, on one track (the path

@@ -195,3 +195,21 @@ def test_slave_iterations_with_rollback_equal_the_previous_formulation():
             a = model.deck_displacement(want.a, sigma)[0]
             np.testing.assert_array_equal(slave._monitor, [u[2], u[1], a[2], a[1]])
         ref = want
+
+
+def test_model_step_without_forces_or_with_a_repeated_acceleration(model):
+    """``forces=None`` loads nothing (the step with zero forces, bit for bit); a ground
+    acceleration equal to the last one, in another array, gives the step of a fresh model;
+    one of another shape is refused."""
+    rng = np.random.default_rng(4)
+    points, state = _points(12, 0.0, rng), model.initial_state()
+    acc = rng.normal(0, 1.0, 3)
+    none, rail_none = model.step(state, H, points, None, acc)
+    zero, rail_zero = model.step(state, H, points, np.zeros((12, 3)), acc.copy())
+    _assert_states_equal(none, zero)
+    _assert_rails_equal(rail_none, rail_zero)
+    fresh = BridgeModel(BridgeParameters.paper()).step(state, H, points, np.zeros((12, 3)),
+                                                       acc)
+    _assert_states_equal(zero, fresh[0])
+    with pytest.raises(ValueError, match="shape"):
+        model.step(state, H, points, np.zeros((12, 3)), np.zeros((1, 3)))

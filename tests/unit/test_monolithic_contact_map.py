@@ -37,7 +37,17 @@ def test_train_points_equal_each_vehicles_own(t):
         assert a.dtype == b.dtype
         np.testing.assert_array_equal(a, b)
     assert (0 < got.active.sum() < 24) == (t < 7.0)  # some wheels on, some off the bridge
-    assert not got.points.track.flags.writeable
+
+
+def test_each_instant_has_arrays_of_its_own():
+    """Writing into one instant's points leaves the next instant's as they are."""
+    contacts = BridgeContactMap(three_vehicles(), SPANS)
+    first = contacts.at(0.5).points
+    for name in ("track", "s", "v", "y", "active"):
+        getattr(first, name)[:] = 0
+    again = contacts.at(0.5).points
+    np.testing.assert_array_equal(again.v, np.full(24, three_vehicles()[0].speed))
+    assert again.track.min() == 1 and np.all(np.abs(again.y) > 0.5)
 
 
 def test_wheel_offsets_are_those_of_the_wheel_points():
@@ -55,10 +65,33 @@ class _Shifted(VehicleModel):
         return ContactPoints(p.track, p.s + 0.5, p.v, p.y, p.active)
 
 
-def test_a_replaced_wheel_points_is_called():
+class _Offset(VehicleModel):
+    """A vehicle whose wheel offsets are declared 0.5 m larger (its points are the model's:
+    a map that took the offsets for the points would be wrong)."""
+
+    @property
+    def wheel_offsets(self):
+        return super().wheel_offsets + 0.5
+
+
+def _shifted_instance(v: VehicleModel) -> VehicleModel:
+    own = v.wheel_points
+    v.wheel_points = lambda t: ContactPoints(own(t).track, own(t).s + 0.5, own(t).v,
+                                             own(t).y, own(t).active)
+    return v
+
+
+@pytest.mark.parametrize("replace", ["subclass", "instance", "offsets"])
+def test_a_replaced_wheel_points_is_called(replace):
     plain = three_vehicles()
-    shifted = _Shifted(plain[1].params, plain[1].track, plain[1].speed, plain[1].s_front0)
-    vehicles = [plain[0], shifted, plain[2]]
+    v = plain[1]
+    if replace == "instance":
+        odd = _shifted_instance(three_vehicles()[1])
+    else:
+        odd = (_Shifted if replace == "subclass" else _Offset)(v.params, v.track, v.speed,
+                                                                v.s_front0)
+    vehicles = [plain[0], odd, plain[2]]
     got = BridgeContactMap(vehicles, SPANS).at(1.2).points
     np.testing.assert_array_equal(got.s, _per_vehicle(vehicles, SPANS, 1.2).s)
-    np.testing.assert_array_equal(got.s[8:16], (plain[1].wheel_points(1.2).s + 0.5) - 45.0)
+    shift = 0.0 if replace == "offsets" else 0.5
+    np.testing.assert_array_equal(got.s[8:16], (v.wheel_points(1.2).s + shift) - 45.0)

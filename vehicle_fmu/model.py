@@ -53,7 +53,7 @@ from vehicle_fmu.state import VehicleState, WheelForces
 from vehicle_fmu.suspension import SuspensionForces, suspension_forces
 from vehicle_fmu.track import TrackLine
 
-__all__ = ["VehicleModel", "VehicleStepError", "step_time"]
+__all__ = ["VehicleModel", "VehicleStepError", "arc_lengths", "step_time"]
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +75,15 @@ wheelsets move metres sideways, where a step's equations have other solutions). 
 this tolerance is about 15 times above that scatter. A tighter one takes none: the fault
 tests' run at 1e-6 goes another way with warm steps, and a reference solution to 1e-10 relies
 on each step being a function of its arguments."""
+
+
+def arc_lengths(s_front0: NDArray | float, speed: NDArray | float, t: float,
+                offset: NDArray) -> NDArray:
+    """Arc lengths [m] at time ``t`` [s] of points ``offset`` [m] behind a front end that
+    starts at ``s_front0`` [m] and runs at ``speed`` [m/s]: ``(s_front0 + speed·t) −
+    offset``, in that order (so that a train's points formed at once, per-point
+    ``s_front0`` and ``speed``, are each vehicle's own bit for bit)."""
+    return s_front0 + speed * t - offset
 
 
 def _bdf2_coefficients(h: float, h_prev: float) -> tuple[float, float, float]:
@@ -385,7 +394,7 @@ class VehicleModel:
 
     def body_arc_lengths(self, t: float) -> NDArray:
         """Arc length s_i(t) of each body's trajectory frame [m], shape (nb,)."""
-        return self.s_front0 + self.speed * t - self.layout.offset
+        return arc_lengths(self.s_front0, self.speed, t, self.layout.offset)
 
     def wheel_points(self, t: float) -> ContactPoints:
         """The wheels' contact points at time t (k = 1..n: wheelset (k+1)//2, odd left):
@@ -394,8 +403,8 @@ class VehicleModel:
         The fields other than ``s`` are read-only arrays shared by all calls.
         """
         offset, track, speed, y, active = self._wheel_point_constants
-        return ContactPoints(track=track, s=self.s_front0 + self.speed * t - offset, v=speed,
-                             y=y, active=active)
+        return ContactPoints(track=track, s=arc_lengths(self.s_front0, self.speed, t, offset),
+                             v=speed, y=y, active=active)
 
     @property
     def wheel_offsets(self) -> NDArray:

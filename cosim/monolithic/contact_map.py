@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vehicle_fmu.contact_data import ContactPoints
-from vehicle_fmu.model import VehicleModel
+from vehicle_fmu.model import VehicleModel, arc_lengths
 
 __all__ = ["BridgeContactMap", "WheelSet"]
 
@@ -109,8 +109,9 @@ class _TrainPoints:
     """The wheel points of vehicles that all use :meth:`VehicleModel.wheel_points`, for all
     of them at once: per wheel its vehicle's ``s_front0`` and speed, its offset and the
     bridge stretch of its line, so that one instant is a few operations on (n,) arrays
-    instead of one call a vehicle. Each arc length is formed as ``wheel_points`` forms it,
-    ``(s_front0 + speed·t) − d``, so the points are the same bit for bit. The vehicles'
+    instead of one call a vehicle. Each arc length is formed by the function
+    ``wheel_points`` forms it with (:func:`~vehicle_fmu.model.arc_lengths`), so the points
+    are the same bit for bit. The vehicles'
     start positions and speeds are read when the map is built (a model keeps them)."""
 
     def __init__(self, vehicles: Sequence[VehicleModel], spans: NDArray) -> None:
@@ -137,7 +138,7 @@ class _TrainPoints:
 
     def at(self, t: float) -> ContactPoints:
         """All wheels' points at time ``t`` [s], arc lengths from the bridge start."""
-        s = self.s_front0 + self.speed * t - self.offset
+        s = arc_lengths(self.s_front0, self.speed, t, self.offset)
         on = (s >= self.start) & (s <= self.end)
         return ContactPoints.trusted(self.track.copy(), s - self.start, self.v.copy(),
                                      self.y.copy(), on)

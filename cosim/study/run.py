@@ -190,14 +190,14 @@ def anchored_vehicle_file(scenario: Scenario, base_dir: str | Path | None) -> Sc
     name = scenario.train.vehicle
     if not name.endswith(".toml"):
         return scenario
-    from cosim.study.fmus import vehicle_fmu_candidates
+    from cosim.study.fmus import found_candidate, vehicle_fmu_candidates
 
-    candidates = vehicle_fmu_candidates(name, base_dir)
-    found = next((p for p in candidates if p.is_file()), None)
+    found = found_candidate(name, base_dir)
     if found is None:
         raise ConfigurationError(
             [f"train.vehicle: vehicle parameter file {name} not found (looked for "
-             + " and ".join(str(p) for p in candidates) + ")"], scenario.scenario.name)
+             + " and ".join(str(p) for p in vehicle_fmu_candidates(name, base_dir)) + ")"],
+            scenario.scenario.name)
     path = str(found.resolve())
     return scenario if path == name else scenario.with_overrides({"train.vehicle": path})
 

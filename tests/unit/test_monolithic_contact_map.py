@@ -76,8 +76,12 @@ class _Offset(VehicleModel):
 
 def _shifted_instance(v: VehicleModel) -> VehicleModel:
     own = v.wheel_points
-    v.wheel_points = lambda t: ContactPoints(own(t).track, own(t).s + 0.5, own(t).v,
-                                             own(t).y, own(t).active)
+
+    def shifted(t: float) -> ContactPoints:
+        p = own(t)
+        return ContactPoints(p.track, p.s + 0.5, p.v, p.y, p.active)
+
+    v.wheel_points = shifted
     return v
 
 

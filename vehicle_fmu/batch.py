@@ -32,7 +32,7 @@ from vehicle_fmu.state import VehicleState, WheelForces
 
 __all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 
-_METHODS = ("step", "_step_compiled", "_instant_args")
+_METHODS = ("step", "_step_compiled", "_instant_args", "_warm_start")
 """The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
 
 _WRAPPERS: dict[type, object] = {}
@@ -195,7 +195,8 @@ class VehicleBatch:
         """Whether each vehicle's step is still the one the batch reproduces: compiled, with
         the compiled path of :meth:`VehicleModel.step` as the model module defined it
         (:data:`~vehicle_fmu.model.COMPILED_STEP_PATH`: the methods ``step``,
-        ``_step_compiled``, ``_instant_args`` and the module functions they call), none
+        ``_step_compiled``, ``_instant_args``, ``_warm_start`` and the module functions they
+        call), none
         replaced on an instance or overridden by a class of its hierarchy, except a
         ``step`` recorded by :func:`reproduces_model_step` (every such class in the method
         resolution order). A caller whose vehicles' step has been replaced (a test injecting

@@ -240,18 +240,22 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         """Write the outputs of the wheels at ``instant`` with their forces ``wheel`` and the
         current state's monitors (the wheelsets' positions relative to ``rail``, the rail
         motion of the step; ``None``: at rest)."""
-        out = self._out
-        out[:, :3] = instant.outputs
-        out[:, 3:] = wheel.force
+        self._out[:, 3:] = wheel.force
+        self._floor[...] = wheel.floor_acceleration
+        self._wheelset[:] = self._model.wheelset_lateral_position(self._state, rail)
+        self._publish_instant(instant)
+
+    def _publish_instant(self, instant: _Instant) -> None:
+        """Write the outputs of the wheels' positions at ``instant`` and the monitors of the
+        current state (the car body's z and z̈, the floor accelerations at the centre from
+        the floor buffer)."""
+        self._out[:, :3] = instant.outputs
         self._track_out[:] = instant.track
         self._on_bridge[:] = instant.on_bridge
-        floor = wheel.floor_acceleration
-        self._floor[...] = floor
         monitor, z = self._monitor, self._car_z
         monitor[0] = self._state.q[z]
         monitor[1] = self._state.qdd[z]
-        monitor[2:] = floor[1]
-        self._wheelset[:] = self._model.wheelset_lateral_position(self._state, rail)
+        monitor[2:] = self._floor[1]
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failure:
@@ -265,12 +269,15 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         return True
 
     def _advance(self, current_time: float, step_size: float) -> None:
+        """One step from the input buffers, its outputs written into the output buffers
+        (:meth:`VehicleModel.step_into`: the forces, floor accelerations and wheelset
+        positions of :meth:`_publish`, bit for bit, without the objects in between)."""
         check_step_start(current_time, self._state.t)
         instant = self._instant_at(current_time + step_size)
-        rail = instant.rail_kinematics(self._rail)
-        self._state, wheel = self._model.step(self._state, step_size, rail, self._ground.copy(),
-                                              warm=self.warm_steps)
-        self._publish(instant, wheel, rail)
+        self._state = self._model.step_into(
+            self._state, step_size, self._rail, instant.on_bridge, self._ground,
+            self._out[:, 3:], self._floor, self._wheelset, warm=self.warm_steps)
+        self._publish_instant(instant)
 
     def _instant_at(self, t: float) -> _Instant:
         """The wheels' contact points at time ``t`` [s] and what follows from them, kept for

@@ -45,6 +45,7 @@ from vehicle_fmu.newton_kernel import (
     REFRESH_RATE,
     CreepConstants,
     bdf2_step,
+    bdf2_step_into,
     newton_base,
 )
 from vehicle_fmu.outputs import FloorPoints, wheel_outputs
@@ -703,6 +704,17 @@ class VehicleModel:
         )
         return new_state, self._outputs(new_state, geo, creep, creepage, acc)
 
+    def _warm_start(self, state: VehicleState, h: float, warm: bool
+                    ) -> tuple[bool, NDArray, NDArray]:
+        """Where a compiled step starts Newton's method: ``(reuse, q̈, N)``, the last
+        compiled step's solution with its kept factors (``reuse``) when ``warm`` and that
+        step was from ``state`` with ``h``, else the start state's own. The kept step is
+        forgotten either way (the factors change from here)."""
+        last, self._last_step = self._last_step, None
+        if warm and last is not None and last[0] is state and last[1] == h:
+            return True, last[2], last[3]
+        return False, state.qdd, state.normal_force
+
     def _step_compiled(self, state: VehicleState, h: float, t0: float, k: int, t_new: float,
                        rail: RailKinematics, ground_acc: ArrayLike | None, tol: float,
                        max_iter: int, warm: bool = False) -> tuple[VehicleState, WheelForces]:
@@ -711,10 +723,7 @@ class VehicleModel:
         a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
         contiguous = np.ascontiguousarray
         acc = np.zeros(3) if ground_acc is None else contiguous(ground_acc, dtype=float)
-        last, self._last_step = self._last_step, None  # the factors change from here
-        reuse = warm and last is not None and last[0] is state and last[1] == h
-        start_qdd, start_normal = (last[2], last[3]) if reuse else (state.qdd,
-                                                                     state.normal_force)
+        reuse, start_qdd, start_normal = self._warm_start(state, h, warm)
         try:
             out = bdf2_step(
                 state.q, state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
@@ -742,6 +751,79 @@ class VehicleModel:
         return new_state, WheelForces.of_arrays(
             t_new, force, indices[0], indices[1], indices[2], indices[3], in_contact, lost_out,
             creepage, floor)
+
+    def step_into(self, state: VehicleState, h: float, rails: NDArray, on_rails: NDArray,
+                  ground_acc: NDArray, force_out: NDArray, floor_out: NDArray,
+                  offset_out: NDArray, tol: float = 1e-10, max_iter: int = 30,
+                  warm: bool = False) -> VehicleState:
+        """:meth:`step` for a caller that holds its rail motion packed and its outputs in
+        arrays of its own (the vehicle FMU's buffers): the same step, bit for bit, with the
+        outputs written in place instead of returned in a :class:`WheelForces`.
+
+        Parameters
+        ----------
+        state, h, tol, max_iter, warm
+            As :meth:`step`.
+        rails
+            End-of-step rail motion under each wheel, (n_wheels, 8), columns
+            :data:`~vehicle_fmu.newton_kernel.RAIL_COLUMNS` [m, m/s, m/s², m/s, rad]; the
+            rows of the wheels without ``on_rails`` are not read (rigid track there).
+        on_rails
+            Whether each wheel's rail motion is that of its row, bool (n_wheels,).
+        ground_acc
+            End-of-step ground acceleration in G [m/s²], (3,).
+        force_out, floor_out, offset_out
+            Receive the forces on the rails (n_wheels, 3) [N] (``WheelForces.force``), the
+            floor accelerations (n_floor, 2) [m/s²] (``WheelForces.floor_acceleration``) and
+            the wheelsets' lateral positions relative to the rails (n_wheelsets,) [m]
+            (:meth:`wheelset_lateral_position` of the end-of-step state), written only
+            when the step succeeds.
+
+        Returns
+        -------
+        VehicleState
+            The end-of-step state.
+
+        Raises
+        ------
+        VehicleStepError
+            If Newton's method does not converge (the outputs are left as they were).
+        """
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        if not self.compiled:
+            rail = RailKinematics.of_packed(np.where(np.asarray(on_rails, bool)[:, None],
+                                                     rails, 0.0))
+            new, wheel = self.step(state, h, rail, ground_acc, tol, max_iter, warm)
+            force_out[...] = wheel.force
+            floor_out[...] = wheel.floor_acceleration
+            offset_out[...] = self.wheelset_lateral_position(new, rail)
+            return new
+        t0, k, t_new = step_time(state, h)
+        a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
+        reuse, start_qdd, start_normal = self._warm_start(state, h, warm)
+        try:
+            out = bdf2_step_into(
+                rails, on_rails, force_out, floor_out, offset_out, self._wheelset_y, state.q,
+                state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
+                state.contact_lost_at, ground_acc, a1, a2, bh, float(t_new), float(tol),
+                int(max_iter), self._factors, self._pivots, reuse, *instant,
+                *self._kernel_args)
+        except np.linalg.LinAlgError:  # a singular matrix formed on the way
+            if not reuse:
+                raise
+            out = None
+        if reuse and (out is None or not out[-2]):  # the kept factors did not serve
+            return self.step_into(state, h, rails, on_rails, ground_acc, force_out,
+                                  floor_out, offset_out, tol, max_iter)
+        q, qd, qdd, normal, q_prev, qd_prev, lost, newly, iterations, increment = out
+        if not iterations:
+            raise VehicleStepError(t_new, "increment", float(increment))
+        self._last_step = (state, h, qdd, normal)
+        if newly:
+            _log_contact_loss(t_new, (normal <= 0.0) & np.isnan(state.contact_lost_at))
+        return VehicleState.of_arrays(t_new, q, qd, qdd, normal, q_prev, qd_prev, float(h),
+                                      t0, k, lost)
 
     def _step_numpy(self, state: VehicleState, geo: _Geometry, rail: RailKinematics,
                     acc: NDArray, a1: float, a2: float, bh: float, tol: float, max_iter: int,
@@ -947,7 +1029,8 @@ def _off_rails(y: NDArray, rail_uy: NDArray) -> NDArray:
 
 
 COMPILED_STEP_PATH: dict[str, object] = {
-    **{name: vars(VehicleModel)[name] for name in ("step", "_step_compiled", "_instant_args")},
+    **{name: vars(VehicleModel)[name]
+       for name in ("step", "_step_compiled", "_instant_args", "_warm_start")},
     "bdf2_step": bdf2_step, "step_time": step_time}
 """The compiled path of :meth:`VehicleModel.step` as defined here: its methods, and the
 module functions it calls. :class:`vehicle_fmu.batch.VehicleBatch` reproduces this path and

@@ -18,6 +18,9 @@ What differs is only how the work is laid out:
 - the state-dependent Jacobian terms (creep and Hertz per wheel block, gyroscopic pairs) are
   added to a frame-fixed part formed once per instant and step size (:func:`newton_base`).
 
+:func:`bdf2_step_into` is the same step for the vehicle FMU: the rail motion read from its
+packed input rows, the outputs written into its buffers.
+
 :func:`bdf2_step`, the one call a step makes, also forms what ``VehicleModel.step`` returns
 from the solution (:func:`bdf2_solve`): the end-of-step state's arrays with the contact-loss
 times, the forces on the rails and the wheel indices (:func:`wheel_indices`) and the car-body
@@ -41,9 +44,9 @@ from numba import njit
 from numba.typed import List
 
 __all__ = ["CONSTANT_ARGS", "INSTANT_ARGS", "RAIL_COLUMNS", "REFRESH_RATE", "WARM_TIGHTENING",
-           "CreepConstants", "bdf2_solve", "bdf2_step", "bdf2_steps", "creep_forces",
-           "floor_kinematics", "lu_factor", "lu_solve", "newton_base", "newton_step", "typed_list",
-           "wheel_indices"]
+           "CreepConstants", "bdf2_solve", "bdf2_step", "bdf2_step_into", "bdf2_steps",
+           "creep_forces", "floor_kinematics", "lu_factor", "lu_solve", "newton_base",
+           "newton_step", "typed_list", "wheel_indices"]
 
 #: Newton's matrix is formed anew when an increment falls by less than this ratio of the one
 #: before (:func:`newton_step`); with 0.25 the paper case takes 3.5 iterations a step
@@ -752,6 +755,75 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
                          ground_acc, speed, gravity, car_height, floor_arms, floor)
     return (q, qd, qdd, normal, q0.copy(), qd0.copy(), lost, lost.copy(), newly_lost,
             in_contact, force, indices, xi, floor, iterations, increment)
+
+
+@njit(cache=True)
+def bdf2_step_into(rails, on_rails, force_out, floor_out, offset_out, wheelset_y, q0, qd0,
+                   q_prev, qd_prev, qdd0, normal0, lost0, ground_acc, a1, a2, bh, t_new, tol,
+                   max_iter, factors, pivots, reuse, yaw_rate, force0, ground, stiffness0,
+                   damping0, xq, frame_rate, inertia, spin_momentum, base_jac, base_lower,
+                   car_omega, car_omega_rate, car_rotation, ind, side, conicity, semi_spacing,
+                   wheel_radius, speed, rot_dof, rot_body, rot_axis, pair_rows, pair_cols,
+                   pair_body, pair_i, pair_j, gap, creep_v, wheel_dofs, creep_map_loc, root,
+                   hertz, hertz_stiffness, size, m_a, m_b, coef, friction, t_rows, t_cols,
+                   t_vals, t_row_start, rail_map, mass, normal_solve, normal_of_x,
+                   normal_scaled, rigid, weight, static_loads, floor_dofs, gravity,
+                   car_height, floor_arms, wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc,
+                   tilt, roll_lever):
+    """:func:`bdf2_step` with the rail motion read from packed rows and its outputs written
+    into arrays the caller holds (an FMU slave's output buffers), the same values bit for
+    bit.
+
+    ``rails`` (nw, 8) holds the end-of-step rail motion under each wheel in the columns
+    :data:`RAIL_COLUMNS`; the rows of the wheels without ``on_rails`` (nw,) are taken as
+    zero (rigid track). Once the step has converged (iterations > 0), the forces on the
+    rails go into ``force_out`` (nw, 3) [N], the floor accelerations into ``floor_out``
+    (np, 2) [m/s²] and each wheelset's lateral position relative to the rails under its two
+    wheels (``VehicleModel.wheelset_lateral_position``; ``wheelset_y`` the wheelsets'
+    lateral coordinates) into ``offset_out`` (nws,) [m]; a step that does not converge
+    writes nothing. The other arguments are those of :func:`bdf2_step` after its rail
+    motion.
+
+    Returns ``(q, q̇, q̈, N, q_prev, q̇_prev, lost, newly_lost, iterations, increment)`` as
+    :func:`bdf2_step` does.
+    """
+    nw = rails.shape[0]
+    rail_u = np.zeros((nw, 2))
+    rail_v = np.zeros((nw, 2))
+    rail_a = np.zeros((nw, 2))
+    rail_vx = np.zeros(nw)
+    rail_yaw = np.zeros(nw)
+    for k in range(nw):
+        if on_rails[k]:
+            for c in range(2):
+                rail_u[k, c] = rails[k, c]
+                rail_v[k, c] = rails[k, 2 + c]
+                rail_a[k, c] = rails[k, 4 + c]
+            rail_vx[k] = rails[k, 6]
+            rail_yaw[k] = rails[k, 7]
+    (q, qd, qdd, normal, q_prev_out, qd_prev_out, lost, _, newly_lost, _, force, _, _, floor,
+     iterations, increment) = bdf2_step(
+        q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a, rail_vx,
+        rail_yaw, ground_acc, a1, a2, bh, t_new, tol, max_iter, factors, pivots, reuse,
+        yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate, inertia,
+        spin_momentum, base_jac, base_lower, car_omega, car_omega_rate, car_rotation, ind,
+        side, conicity, semi_spacing, wheel_radius, speed, rot_dof, rot_body, rot_axis,
+        pair_rows, pair_cols, pair_body, pair_i, pair_j, gap, creep_v, wheel_dofs,
+        creep_map_loc, root, hertz, hertz_stiffness, size, m_a, m_b, coef, friction, t_rows,
+        t_cols, t_vals, t_row_start, rail_map, mass, normal_solve, normal_of_x,
+        normal_scaled, rigid, weight, static_loads, floor_dofs, gravity, car_height,
+        floor_arms, wheel_y, wheel_roll, wheel_y_loc, wheel_roll_loc, tilt, roll_lever)
+    if iterations:
+        for k in range(nw):
+            for c in range(3):
+                force_out[k, c] = force[k, c]
+        for p in range(floor.shape[0]):
+            floor_out[p, 0] = floor[p, 0]
+            floor_out[p, 1] = floor[p, 1]
+        for w in range(wheelset_y.shape[0]):  # _off_rails: y − (u_y,left + u_y,right)/2
+            offset_out[w] = q[wheelset_y[w]] - 0.5 * (rail_u[2 * w, 0] + rail_u[2 * w + 1, 0])
+    return (q, qd, qdd, normal, q_prev_out, qd_prev_out, lost, newly_lost, iterations,
+            increment)
 
 
 #: The columns of the rail motion :func:`bdf2_steps` takes, one row a wheel: u_y, u_z, v_y,

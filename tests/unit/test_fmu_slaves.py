@@ -64,6 +64,42 @@ def test_state_serialises_to_bytes_with_pickle():
     np.testing.assert_array_equal(_step(slave, 1), first)
 
 
+def test_a_vehicle_step_writes_the_outputs_of_the_model_step():
+    """The slave's step (``VehicleModel.step_into`` on its buffers) leaves in every buffer
+    what ``VehicleModel.step`` and the slave's ``_publish`` give, bit for bit: the front
+    wheels enter the bridge during the steps (the off-bridge rows of the rail input are not
+    read), the rail under them moves, and every step is repeated twice warm from its
+    restored start, as in a coupling iteration."""
+    probe = CosimVehicle(instance_name="p")
+    probe.exit_initialization_mode()
+    first_wheel = float(probe._model.wheel_offsets[0])  # behind the front end [m]
+    slaves = []
+    for _ in range(2):
+        slave = CosimVehicle(instance_name="v")
+        # the first wheelset reaches the bridge 0.4 m (about 2.4 steps) into the run
+        slave.s_front0, slave.warm_steps = first_wheel - 0.4, True
+        slave.exit_initialization_mode()
+        slaves.append(slave)
+    stepped, reference = slaves
+    h = 5e-3
+    for n in range(6):
+        saved = [slave._get_fmu_state() for slave in slaves]
+        for repeat in range(3):
+            rail = 1e-4 * np.sin(np.arange(64) + n + 0.1 * repeat).reshape(8, 8)
+            for slave, state in zip(slaves, saved, strict=True):
+                slave._set_fmu_state(state)
+                slave._rail[...] = rail
+                slave._ground[:] = [0.1, -0.2, 0.05 * n]
+            assert stepped.do_step(n * h, h)
+            instant = reference._instant_at((n + 1) * h)
+            kinematics = instant.rail_kinematics(reference._rail)
+            reference._state, wheel = reference._model.step(
+                reference._state, h, kinematics, reference._ground.copy(), warm=True)
+            reference._publish(instant, wheel, kinematics)
+            np.testing.assert_array_equal(stepped._buffers, reference._buffers)
+    assert 0 < np.count_nonzero(stepped._on_bridge) < 8
+
+
 def test_outputs_are_not_settable():
     """Outputs have no setter (pythonfmu then refuses fmi2SetReal on them)."""
     slave = CosimVehicle(instance_name="v")

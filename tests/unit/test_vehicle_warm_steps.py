@@ -59,18 +59,24 @@ def _assert_close(got, want, model, h: float) -> None:
 
 @pytest.fixture
 def kernel_calls(monkeypatch):
-    """Whether each compiled single step reused factors (``reuse``), in call order."""
+    """Whether each compiled single step reused factors (``reuse``), in call order (the
+    model's ``step`` and the FMU slave's ``step_into``)."""
     import inspect
 
     calls = []
-    kernel = vehicle_model.bdf2_step
-    reuse_at = list(inspect.signature(kernel.py_func).parameters).index("reuse")
 
-    def counted(*args):
-        calls.append(bool(args[reuse_at]))
-        return kernel(*args)
+    def spy(name):
+        kernel = getattr(vehicle_model, name)
+        reuse_at = list(inspect.signature(kernel.py_func).parameters).index("reuse")
 
-    monkeypatch.setattr(vehicle_model, "bdf2_step", counted)
+        def counted(*args):
+            calls.append(bool(args[reuse_at]))
+            return kernel(*args)
+
+        monkeypatch.setattr(vehicle_model, name, counted)
+
+    spy("bdf2_step")
+    spy("bdf2_step_into")
     return calls
 
 

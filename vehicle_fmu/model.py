@@ -404,8 +404,8 @@ class VehicleModel:
         The fields other than ``s`` are read-only arrays shared by all calls.
         """
         offset, track, speed, y, active = self._wheel_point_constants
-        return ContactPoints(track=track, s=arc_lengths(self.s_front0, self.speed, t, offset),
-                             v=speed, y=y, active=active)
+        s = arc_lengths(self.s_front0, self.speed, float(t), offset)  # float64 (n,)
+        return ContactPoints.trusted(track, s, speed, y, active)
 
     @property
     def wheel_offsets(self) -> NDArray:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
 
 from numpy.typing import NDArray
 
@@ -118,8 +120,8 @@ class MonolithicOutputs:
     ----------
     t
         End-of-step time [s].
-    vehicles
-        Per vehicle its :class:`VehicleOutputs`.
+    vehicle_outputs
+        Builds the vehicles' :class:`VehicleOutputs` (:attr:`vehicles`, built once).
     bridge
         End-of-step bridge state (None without a bridge).
     iterations
@@ -137,10 +139,17 @@ class MonolithicOutputs:
     """
 
     t: float
-    vehicles: tuple[VehicleOutputs, ...]
+    vehicle_outputs: Callable[[], tuple[VehicleOutputs, ...]] = field(repr=False,
+                                                                        compare=False)
     bridge: BridgeState | None
     iterations: int
     residual: float
     jacobian_updates: int
     compliance_updates: int = 0
     train: TrainOutputs | None = None
+
+    @cached_property
+    def vehicles(self) -> tuple[VehicleOutputs, ...]:
+        """Per vehicle its :class:`VehicleOutputs`, built from :attr:`vehicle_outputs` when
+        first read (a caller that records the stacked :attr:`train` needs none of them)."""
+        return tuple(self.vehicle_outputs())

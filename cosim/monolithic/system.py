@@ -178,14 +178,16 @@ class MonolithicSystem:
         solve = _ContactSolve(self, state, float(h), acc, wheels, t1, k)
         found, iterations, residual = solve.run(predicted_forces(state, h))
         history = (state.forces,) + (state.force_history if h == state.h else ())
-        new = MonolithicState(t1, t0, k, float(h), found.bridge,
-                              tuple(s for s, _ in found.steps), found.forces,
+        new = MonolithicState(t1, t0, k, float(h), found.bridge, found.states(), found.forces,
                               tuple(solve.sensitivity), solve.newton,
                               history[:PREDICTOR_ORDER])
-        outputs = tuple(
-            VehicleOutputs(wheels.of_vehicle(m), wf, unpack_rail(found.rails[wheels.slots[m]]))
-            for m, (_, wf) in enumerate(found.steps))
-        return new, MonolithicOutputs(t1, outputs, found.bridge, iterations, residual,
+
+        def vehicle_outputs() -> tuple[VehicleOutputs, ...]:
+            return tuple(VehicleOutputs(wheels.of_vehicle(m), wf,
+                                        unpack_rail(found.rails[wheels.slots[m]]))
+                         for m, (_, wf) in enumerate(found.steps))
+
+        return new, MonolithicOutputs(t1, vehicle_outputs, found.bridge, iterations, residual,
                                       solve.updates, solve.compliance_updates,
                                       self._train_outputs(found, wheels))
 
@@ -246,6 +248,12 @@ class _Evaluation:
                  batch: BatchStep | None = None) -> None:
         self.bridge, self.rails, self.forces = bridge, rails, forces
         self._steps, self.batch = steps, batch
+
+    def states(self) -> tuple[VehicleState, ...]:
+        """Per vehicle its end-of-step state (from the batch without the wheel forces)."""
+        if self._steps is None:
+            return tuple(self.batch.state(m) for m in range(self.batch.n_vehicles))
+        return tuple(s for s, _ in self._steps)
 
     @property
     def steps(self) -> list[tuple[VehicleState, WheelForces]]:

@@ -207,9 +207,11 @@ def run_monolithic(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
                     # retry's halves): the run's error names the macro step
                     raise ConvergenceError(n, exc.time, exc.iterations, exc.residual,
                                            what=exc.what) from exc
-                record(outputs.t, outputs.bridge, outputs.vehicles, state.vehicles,
+                train = outputs.train  # recorded at once; else each vehicle's outputs
+                record(outputs.t, outputs.bridge, () if train is not None else outputs.vehicles,
+                       state.vehicles,
                        [RetryEvent(n, t - offset, t, size, exc.instance, str(exc))
-                        for t, size, exc in rejected], outputs.train)
+                        for t, size, exc in rejected], train)
         finally:  # every instant recorded reaches the sink, also when the run fails
             recorder.hand_over()
 

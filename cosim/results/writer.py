@@ -134,6 +134,7 @@ class RunWriter:
         self._closed = False
         self._declared: set[str] = set()
         self._file: h5py.File | None = None  # open (in SWMR mode) from the first sample on
+        self._datasets: dict[str, h5py.Dataset] = {}  # of _file: the signals, then time
         self._previous: Path | None = None
         if _check_replaceable(self.path):
             self._previous = previous_run_path(self.path)
@@ -330,7 +331,18 @@ class RunWriter:
         if self._file is None:
             self._file = h5py.File(self.path, "r+", libver="latest", locking=False)
             self._file.swmr_mode = True
+            self._datasets = {}
         return self._file
+
+    def _sample_datasets(self, f: h5py.File) -> dict[str, h5py.Dataset]:
+        """The signal datasets by key and the time dataset last (under ``None``), opened
+        once per handle of the file: each flush resizes and writes them all, and looking
+        each up by name again cost about as much as writing it."""
+        if not self._datasets:
+            signals = f[layout.SIGNALS_GROUP]
+            self._datasets = {key: signals[key] for key in self._buffers}
+            self._datasets[None] = f[layout.TIME_DATASET]
+        return self._datasets
 
     def _buffer(self, times: np.ndarray, rows: Mapping[str, np.ndarray]) -> None:
         self._open_for_samples()
@@ -353,13 +365,13 @@ class RunWriter:
         count = len(self._time_buffer)
         if count:
             start = self._rows_written
-            signals = f[layout.SIGNALS_GROUP]
+            datasets = self._sample_datasets(f)
             for key, blocks in self._buffers.items():
-                ds = signals[key]
+                ds = datasets[key]
                 ds.resize(start + count, axis=0)
                 ds[start:] = np.concatenate(blocks, axis=0)
             # Time last: a reader trusts len(/time), so a torn flush never shows half a row.
-            ds = f[layout.TIME_DATASET]
+            ds = datasets[None]
             ds.resize(start + count, axis=0)
             ds[start:] = self._time_buffer
             for blocks in self._buffers.values():
@@ -478,6 +490,7 @@ class RunWriter:
         """Close the SWMR handle (after a failed write, as far as HDF5 still can)."""
         self._closed = True
         f, self._file = self._file, None
+        self._datasets = {}
         if f is not None:
             try:
                 f.close()

@@ -1,160 +1,187 @@
-"""The ways results leave the physics, timed against the ways they left before, in one run.
+"""The ways results leave the physics, timed against the ways they left before, interleaved.
 
-The machine's speed scatters by a quarter between whole benchmark runs, more than the
-changes measured here. Each case therefore runs the paper case (``examples/paper.toml``,
-case iii, ten vehicles, the first ``--duration`` seconds) several times in one process,
-the current code and the earlier way of the same work in turn, and prints the CPU time of
-each run, the ratio current / earlier of each pair (below 1: the current code is faster;
-which of the two goes first alternates) and that of the best runs. The earlier ways are
-reproduced from code that is still in place:
+The machine's speed scatters by a quarter and more between whole runs, and drifts within a
+run: more than the changes measured here. Each case therefore runs two copies of the same
+work side by side, one through the current code and one the earlier way, and alternates
+between them step by step (which goes first alternates too), so that both see the same
+machine; it prints the CPU time of each per step and the ratio current / earlier (below
+1: the current code is faster), and checks that both copies give the same results bit for
+bit. The earlier ways are reproduced from code that is still in place:
 
-- ``vehicle-slave``: the vehicle FMU's step into its buffers
-  (``VehicleModel.step_into``) against the step through ``RailKinematics``,
-  ``VehicleModel.step``, ``WheelForces`` and the slave's ``_publish`` (co-simulation);
-- ``monolithic-outputs``: the per-vehicle outputs of a monolithic step built only when read
+- ``vehicle-slave``: ten vehicle FMU slaves (in-process, the paper vehicle on the curved
+  bridge, its front wheels entering it) through ``--steps`` macro steps of three coupling
+  iterations with restores, as the co-simulation steps them: the step into the slave's
+  buffers (``VehicleModel.step_into``) against the step through ``RailKinematics``,
+  ``VehicleModel.step``, ``WheelForces`` and the slave's ``_publish``;
+- ``monolithic-outputs``: the monolithic solver on the paper case (ten vehicles, the
+  earthquake) from ``--start`` s on: the per-vehicle outputs of a step built when read
   against built every step (``MonolithicOutputs.vehicles`` read after each step);
-- ``run-file``: the run file's datasets opened once per flush handle against looked up by
-  name at every flush (co-simulation).
+- ``run-file``: a run file of 90 signals of 8 columns flushed every 200 rows, the datasets
+  opened once per handle of the file against looked up by name at every flush.
 
-The results are the same bit for bit either way (tests). Run:
-``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/output_paths.py``.
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/output_paths.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import paper_case  # the paper case's plan and the libraries a run imports
+import paper_case  # the paper case's plan
 
 CASES = ("vehicle-slave", "monolithic-outputs", "run-file")
+H = 5e-3
 
 
-def _runner(solver: str, duration: float) -> Callable[[], float]:
-    """A function that runs the first ``duration`` s of the paper case with ``solver`` and
-    returns its CPU time [s]."""
-    from cosim.study.run import run_plan
-
-    plan = paper_case._plan(10, duration, solver)
-
-    def run() -> float:
-        with tempfile.TemporaryDirectory() as tmp:
+def _interleaved(current: Callable[[int], object], earlier: Callable[[int], object],
+                 steps: int) -> tuple[float, float]:
+    """CPU time [s] per call of ``current(n)`` and ``earlier(n)``, called in turn for n = 0 ..
+    steps − 1 (which goes first alternating); their results must be equal bit for bit."""
+    spent = {"current": 0.0, "earlier": 0.0}
+    for n in range(steps):
+        order = (("current", current), ("earlier", earlier))
+        results = {}
+        for name, work in order if n % 2 == 0 else order[::-1]:
             begin = time.process_time()
-            run_plan(plan, Path(tmp) / "run.h5", solver=solver,
-                     base_dir=paper_case.SCENARIO.parent)
-            return time.process_time() - begin
+            results[name] = work(n)
+            spent[name] += time.process_time() - begin
+        a, b = (np.atleast_1d(results[k]) for k in ("current", "earlier"))
+        if a.shape != b.shape or not np.array_equal(a.view(np.uint8), b.view(np.uint8)):
+            raise AssertionError(f"step {n}: the two ways give different results")
+    return spent["current"] / steps, spent["earlier"] / steps
 
-    return run
 
+def _vehicle_slaves(steps: int) -> tuple[float, float]:
+    from vehicle_fmu.cosim_vehicle_slave import CosimVehicle
+    from vehicle_fmu.slave_state import check_step_start
 
-@contextmanager
-def _earlier_vehicle_slave() -> Iterator[None]:
-    """The vehicle FMU slave stepping as it did before ``step_into``."""
-    slave = sys.modules["cosim_vehicle_slave"]  # the FMU's module, imported by the first run
-    current = slave.CosimVehicle._advance
+    probe = CosimVehicle(instance_name="p")
+    probe.exit_initialization_mode()
+    first = float(probe._model.wheel_offsets[0])
 
-    def advance(self, current_time: float, step_size: float) -> None:
-        slave.check_step_start(current_time, self._state.t)
+    def fleet() -> list[CosimVehicle]:
+        slaves = []
+        for m in range(10):
+            slave = CosimVehicle(instance_name=f"v{m}")
+            # the vehicles 25 m apart, the first one's front wheels entering the bridge
+            slave.s_front0, slave.position_in_train = first - 0.3, m + 1
+            slave.friction, slave.warm_steps = 0.4, True
+            slave.exit_initialization_mode()
+            slaves.append(slave)
+        return slaves
+
+    def earlier_advance(self, current_time: float, step_size: float) -> None:
+        check_step_start(current_time, self._state.t)
         instant = self._instant_at(current_time + step_size)
         rail = instant.rail_kinematics(self._rail)
         self._state, wheel = self._model.step(self._state, step_size, rail,
                                               self._ground.copy(), warm=self.warm_steps)
         self._publish(instant, wheel, rail)
 
-    slave.CosimVehicle._advance = advance
-    try:
-        yield
-    finally:
-        slave.CosimVehicle._advance = current
+    def macro(slaves: list[CosimVehicle], n: int, advance) -> np.ndarray:
+        for m, slave in enumerate(slaves):
+            saved = slave._get_fmu_state()
+            for iteration in range(3):
+                if iteration:
+                    slave._set_fmu_state(saved)
+                phase = 0.5 * n + 0.3 * m + 1e-4 * iteration
+                slave._rail[...] = 1e-4 * np.sin(np.arange(64) + phase).reshape(8, 8)
+                slave._ground[:] = [0.3 * np.sin(phase), 0.2, -0.1]
+                advance(slave, n * H, H)
+        return np.concatenate([slave._buffers for slave in slaves])
+
+    current, earlier = fleet(), fleet()
+    current_advance = CosimVehicle._advance
+    per_macro = _interleaved(lambda n: macro(current, n, current_advance),
+                             lambda n: macro(earlier, n, earlier_advance), steps)
+    return per_macro[0] / 30, per_macro[1] / 30  # a vehicle step: 10 vehicles, 3 iterations
 
 
-@contextmanager
-def _earlier_monolithic_outputs() -> Iterator[None]:
-    """Every monolithic step's per-vehicle outputs built, as they were before they were
-    built when first read."""
-    from cosim.monolithic.system import MonolithicSystem
+def _monolithic(steps: int, start: float) -> tuple[float, float]:
+    from cosim.study.ground import run_ground_motion
+    from cosim.study.monolithic_backend import monolithic_system
 
-    current = MonolithicSystem.step
+    plan = paper_case._plan(10, None, "monolithic")
+    motion = run_ground_motion(plan, paper_case.SCENARIO.parent)
+    systems = [monolithic_system(plan, motion) for _ in range(2)]
+    states = [system.initial_state() for system in systems]
+    for _ in range(round(start / plan.step_s)):  # to where the train is on the bridge
+        states = [system.step(state, plan.step_s)[0]
+                  for system, state in zip(systems, states, strict=True)]
 
-    def step(self, state, h):
-        new, outputs = current(self, state, h)
-        outputs.vehicles  # noqa: B018  (built: the earlier cost)
-        return new, outputs
+    def stepped(k: int, read: bool) -> Callable[[int], np.ndarray]:
+        def work(n: int) -> np.ndarray:
+            states[k], outputs = systems[k].step(states[k], plan.step_s)
+            if read:
+                outputs.vehicles  # noqa: B018  (built: the earlier cost)
+            return outputs.train.force
+        return work
 
-    MonolithicSystem.step = step
-    try:
-        yield
-    finally:
-        MonolithicSystem.step = current
+    return _interleaved(stepped(0, False), stepped(1, True), steps)
 
 
-@contextmanager
-def _earlier_run_file() -> Iterator[None]:
-    """The run file's datasets looked up by name at every flush."""
+def _run_file(flushes: int) -> tuple[float, float]:
+    from cosim.results.metadata import RunMetadata
     from cosim.results.writer import RunWriter
 
-    current = RunWriter._sample_datasets
+    meta = RunMetadata(scenario_toml="", record_label="none", solver="cosim", step_s=H)
+    keys = [f"group_{k // 10}/signal_{k}" for k in range(90)]
+    rows = 200
+    with tempfile.TemporaryDirectory() as tmp:
+        writers = [RunWriter(Path(tmp) / f"run{k}.h5", meta, flush_interval_s=1e9)
+                   for k in range(2)]
+        for writer in writers:
+            for key in keys:
+                writer.define(key, "m", "a signal", columns=8)
 
-    def looked_up(self, f):
-        self._datasets = {}
-        return current(self, f)
+        def flushed(k: int) -> Callable[[int], float]:
+            def work(n: int) -> float:
+                writer = writers[k]
+                times = (np.arange(rows) + n * rows) * H
+                writer.append_block(times, {key: np.full((rows, 8), float(n)) for key in keys})
+                if k:
+                    writer._datasets = {}  # the earlier way: looked up at every flush
+                writer.flush()
+                return float(writer.rows)
+            return work
 
-    RunWriter._sample_datasets = looked_up
-    try:
-        yield
-    finally:
-        RunWriter._sample_datasets = current
-
-
-EARLIER = {"vehicle-slave": ("cosim", _earlier_vehicle_slave),
-           "monolithic-outputs": ("monolithic", _earlier_monolithic_outputs),
-           "run-file": ("cosim", _earlier_run_file)}
+        result = _interleaved(flushed(0), flushed(1), flushes)
+        for writer in writers:
+            writer.close(metrics={})
+    return result
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
-    parser.add_argument("--pairs", type=int, default=4, help="runs of each way, in turn")
+    parser.add_argument("--steps", type=int, default=200,
+                        help="macro steps of the slaves and of the monolithic solver")
+    parser.add_argument("--start", type=float, default=3.0,
+                        help="monolithic: simulated time stepped before the timed steps [s]")
+    parser.add_argument("--flushes", type=int, default=40, help="run-file flushes")
     parser.add_argument("--case", choices=CASES, action="append",
                         help="cases to run (default: all)")
     args = parser.parse_args()
-    for name in paper_case.LIBRARIES_OF_THE_RUN:
-        importlib.import_module(name)
-    runners: dict[str, Callable[[], float]] = {}
     for case in args.case or CASES:
-        solver, earlier = EARLIER[case]
-        if solver not in runners:
-            runners[solver] = _runner(solver, args.duration)
-            runners[solver]()  # one-time costs (imports, compiled kernels, FMU extraction)
-        run = runners[solver]
-        ratios = []
-        print(f"\n{case} ({solver}, {args.duration:g} s simulated, CPU time a run):")
-        best = {"current": float("inf"), "earlier": float("inf")}
-        for pair in range(args.pairs):
-            times = {}
-            # in turn, and which goes first alternates: a run's place in the pair cancels
-            for way in ("earlier", "current") if pair % 2 == 0 else ("current", "earlier"):
-                if way == "earlier":
-                    with earlier():
-                        times[way] = run()
-                else:
-                    times[way] = run()
-                best[way] = min(best[way], times[way])
-            ratios.append(times["current"] / times["earlier"])
-            print(f"  pair {pair + 1}: current {times['current']:6.2f} s, earlier "
-                  f"{times['earlier']:6.2f} s, ratio {ratios[-1]:.3f}", flush=True)
-        print(f"  ratio current / earlier: median of the pairs {statistics.median(ratios):.3f} "
-              f"(range {min(ratios):.3f}-{max(ratios):.3f}), of the best runs "
-              f"{best['current'] / best['earlier']:.3f}")
+        if case == "vehicle-slave":
+            current, earlier = _vehicle_slaves(args.steps)
+            what = f"a vehicle FMU step ({args.steps} macro steps of ten vehicles)"
+        elif case == "monolithic-outputs":
+            current, earlier = _monolithic(args.steps, args.start)
+            what = f"a monolithic step ({args.steps} steps from {args.start:g} s)"
+        else:
+            current, earlier = _run_file(args.flushes)
+            what = f"a flush of 90 signals ({args.flushes} flushes)"
+        print(f"{case}: CPU time of {what}: current {current * 1e6:.1f} µs, earlier "
+              f"{earlier * 1e6:.1f} µs, ratio {current / earlier:.3f}; results equal bit "
+              "for bit", flush=True)
 
 
 if __name__ == "__main__":

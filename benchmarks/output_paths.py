@@ -31,6 +31,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -42,9 +43,11 @@ H = 5e-3
 
 
 def _interleaved(current: Callable[[int], object], earlier: Callable[[int], object],
-                 steps: int) -> tuple[float, float]:
+                 steps: int, values: Callable[[object], np.ndarray] = np.asarray
+                 ) -> tuple[float, float]:
     """CPU time [s] per call of ``current(n)`` and ``earlier(n)``, called in turn for n = 0 ..
-    steps − 1 (which goes first alternating); their results must be equal bit for bit."""
+    steps − 1 (which goes first alternating); ``values`` of their results (taken outside
+    the timing) must be equal bit for bit."""
     spent = {"current": 0.0, "earlier": 0.0}
     for n in range(steps):
         order = (("current", current), ("earlier", earlier))
@@ -53,8 +56,8 @@ def _interleaved(current: Callable[[int], object], earlier: Callable[[int], obje
             begin = time.process_time()
             results[name] = work(n)
             spent[name] += time.process_time() - begin
-        a, b = (np.atleast_1d(results[k]) for k in ("current", "earlier"))
-        if a.shape != b.shape or not np.array_equal(a.view(np.uint8), b.view(np.uint8)):
+        a, b = (np.ascontiguousarray(values(results[k])) for k in ("current", "earlier"))
+        if a.dtype != b.dtype or a.shape != b.shape or a.tobytes() != b.tobytes():
             raise AssertionError(f"step {n}: the two ways give different results")
     return spent["current"] / steps, spent["earlier"] / steps
 
@@ -117,18 +120,26 @@ def _monolithic(steps: int, start: float) -> tuple[float, float]:
         states = [system.step(state, plan.step_s)[0]
                   for system, state in zip(systems, states, strict=True)]
 
-    def stepped(k: int, read: bool) -> Callable[[int], np.ndarray]:
-        def work(n: int) -> np.ndarray:
+    def stepped(k: int, read: bool) -> Callable[[int], object]:
+        def work(n: int) -> object:
             states[k], outputs = systems[k].step(states[k], plan.step_s)
             if read:
                 outputs.vehicles  # noqa: B018  (built: the earlier cost)
-            return outputs.train.force
+            return outputs
         return work
 
-    return _interleaved(stepped(0, False), stepped(1, True), steps)
+    def vehicle_outputs(outputs) -> np.ndarray:
+        """Every vehicle's outputs (forces, indices, rail motion, points) as one array."""
+        return np.concatenate([np.concatenate([
+            v.forces.force.ravel(), v.forces.vertical_load, v.forces.lateral_force,
+            v.forces.floor_acceleration.ravel(), v.rail.u.ravel(), v.rail.v.ravel(),
+            v.rail.a.ravel(), v.rail.vx, v.rail.yaw, v.points.s]) for v in outputs.vehicles])
+
+    return _interleaved(stepped(0, False), stepped(1, True), steps, vehicle_outputs)
 
 
 def _run_file(flushes: int) -> tuple[float, float]:
+    from cosim.results import layout
     from cosim.results.metadata import RunMetadata
     from cosim.results.writer import RunWriter
 
@@ -156,6 +167,14 @@ def _run_file(flushes: int) -> tuple[float, float]:
         result = _interleaved(flushed(0), flushed(1), flushes)
         for writer in writers:
             writer.close(metrics={})
+        files = [h5py.File(Path(tmp) / f"run{k}.h5", "r") for k in range(2)]
+        for key in (*keys, None):  # what each wrote: the signals, then the time
+            name = layout.TIME_DATASET if key is None else f"{layout.SIGNALS_GROUP}/{key}"
+            a, b = (f[name][()] for f in files)
+            if a.dtype != b.dtype or a.shape != b.shape or a.tobytes() != b.tobytes():
+                raise AssertionError(f"the run files differ in {name}")
+        for f in files:
+            f.close()
     return result
 
 

@@ -32,7 +32,7 @@ from vehicle_fmu.state import VehicleState, WheelForces
 
 __all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 
-_METHODS = ("step", "_step_compiled", "_instant_args", "_warm_start")
+_METHODS = vehicle_model.COMPILED_METHODS
 """The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
 
 _WRAPPERS: dict[type, object] = {}

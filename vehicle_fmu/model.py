@@ -704,6 +704,43 @@ class VehicleModel:
         )
         return new_state, self._outputs(new_state, geo, creep, creepage, acc)
 
+    def _compiled_path_intact(self) -> bool:
+        """Whether :meth:`step_into`'s compiled call is what :meth:`step` would do: the
+        methods and module functions of :data:`COMPILED_STEP_PATH` neither replaced on this
+        instance, nor overridden by its class, nor replaced in this module (a test that
+        injects a failure into ``step``, say, then sees it through :meth:`step_into`)."""
+        cls, own = type(self), self.__dict__
+        for name, function in _COMPILED_PATH_METHODS:
+            if name in own or getattr(cls, name) is not function:
+                return False
+        return bdf2_step is _COMPILED_PATH_KERNEL and step_time is _COMPILED_PATH_TIME
+
+    def _check_step_into(self, rails: NDArray, on_rails: NDArray, acc: NDArray,
+                         force_out: NDArray, floor_out: NDArray, offset_out: NDArray) -> None:
+        """Refuse arrays of :meth:`step_into` of other shapes (the compiled call does not
+        check its indices) and outputs that are not writeable float64 arrays."""
+        shapes = self._step_into_shapes
+        given = (rails.shape, on_rails.shape, acc.shape, force_out.shape, floor_out.shape,
+                 offset_out.shape)
+        float64 = np.float64
+        if (given == shapes and force_out.dtype == float64 and floor_out.dtype == float64
+                and offset_out.dtype == float64 and force_out.flags.writeable
+                and floor_out.flags.writeable and offset_out.flags.writeable):
+            return
+        names = ("rails", "on_rails", "ground_acc", "force_out", "floor_out", "offset_out")
+        for name, got, shape in zip(names, given, shapes, strict=True):
+            if got != shape:
+                raise ValueError(f"step_into: {name} must have shape {shape}, got {got}")
+        raise ValueError("step_into: force_out, floor_out and offset_out must be writeable "
+                         "float64 arrays")
+
+    @cached_property
+    def _step_into_shapes(self) -> tuple[tuple[int, ...], ...]:
+        """The shapes :meth:`_check_step_into` asks for, in its order."""
+        nw = self.n_wheels
+        return ((nw, 8), (nw,), (3,), (nw, 3), (self._kernel_data["floor_arms"].shape[0], 2),
+                (len(self._wheelset_y),))
+
     def _warm_start(self, state: VehicleState, h: float, warm: bool
                     ) -> tuple[bool, NDArray, NDArray]:
         """Where a compiled step starts Newton's method: ``(reuse, q̈, N)``, the last
@@ -791,10 +828,15 @@ class VehicleModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        if not self.compiled:
-            rail = RailKinematics.of_packed(np.where(np.asarray(on_rails, bool)[:, None],
-                                                     rails, 0.0))
-            new, wheel = self.step(state, h, rail, ground_acc, tol, max_iter, warm)
+        rails = np.ascontiguousarray(rails, dtype=float)
+        on_rails = np.ascontiguousarray(on_rails, dtype=bool)
+        acc = np.zeros(3) if ground_acc is None else np.ascontiguousarray(ground_acc,
+                                                                          dtype=float)
+        self._check_step_into(rails, on_rails, acc, force_out, floor_out, offset_out)
+        if not (self.compiled and self._compiled_path_intact()):
+            # the model's own step (NumPy, or a step replaced to inject a failure, say)
+            rail = RailKinematics.of_packed(np.where(on_rails[:, None], rails, 0.0))
+            new, wheel = self.step(state, h, rail, acc, tol, max_iter, warm)
             force_out[...] = wheel.force
             floor_out[...] = wheel.floor_acceleration
             offset_out[...] = self.wheelset_lateral_position(new, rail)
@@ -806,7 +848,7 @@ class VehicleModel:
             out = bdf2_step_into(
                 rails, on_rails, force_out, floor_out, offset_out, self._wheelset_y, state.q,
                 state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
-                state.contact_lost_at, ground_acc, a1, a2, bh, float(t_new), float(tol),
+                state.contact_lost_at, acc, a1, a2, bh, float(t_new), float(tol),
                 int(max_iter), self._factors, self._pivots, reuse, *instant,
                 *self._kernel_args)
         except np.linalg.LinAlgError:  # a singular matrix formed on the way
@@ -814,8 +856,8 @@ class VehicleModel:
                 raise
             out = None
         if reuse and (out is None or not out[-2]):  # the kept factors did not serve
-            return self.step_into(state, h, rails, on_rails, ground_acc, force_out,
-                                  floor_out, offset_out, tol, max_iter)
+            return self.step_into(state, h, rails, on_rails, acc, force_out, floor_out,
+                                  offset_out, tol, max_iter)
         q, qd, qdd, normal, q_prev, qd_prev, lost, newly, iterations, increment = out
         if not iterations:
             raise VehicleStepError(t_new, "increment", float(increment))
@@ -1028,11 +1070,18 @@ def _off_rails(y: NDArray, rail_uy: NDArray) -> NDArray:
     return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
 
 
+COMPILED_METHODS = ("step", "_step_compiled", "_instant_args", "_warm_start")
+"""The methods of :meth:`VehicleModel.step`'s compiled path (:data:`COMPILED_STEP_PATH`)."""
+
 COMPILED_STEP_PATH: dict[str, object] = {
-    **{name: vars(VehicleModel)[name]
-       for name in ("step", "_step_compiled", "_instant_args", "_warm_start")},
+    **{name: vars(VehicleModel)[name] for name in COMPILED_METHODS},
     "bdf2_step": bdf2_step, "step_time": step_time}
 """The compiled path of :meth:`VehicleModel.step` as defined here: its methods, and the
 module functions it calls. :class:`vehicle_fmu.batch.VehicleBatch` reproduces this path and
 stands in for a step only while it is unchanged (recorded with the class, so that a later
 replacement, a test injecting a failure, is seen whatever was imported first)."""
+
+_COMPILED_PATH_METHODS = tuple((name, COMPILED_STEP_PATH[name]) for name in COMPILED_METHODS)
+_COMPILED_PATH_KERNEL = COMPILED_STEP_PATH["bdf2_step"]
+_COMPILED_PATH_TIME = COMPILED_STEP_PATH["step_time"]
+

@@ -134,7 +134,7 @@ class RunWriter:
         self._closed = False
         self._declared: set[str] = set()
         self._file: h5py.File | None = None  # open (in SWMR mode) from the first sample on
-        self._datasets: dict[str, h5py.Dataset] = {}  # of _file: the signals, then time
+        self._datasets: dict[str | None, h5py.Dataset] = {}  # of _file: signals, time
         self._previous: Path | None = None
         if _check_replaceable(self.path):
             self._previous = previous_run_path(self.path)
@@ -334,7 +334,7 @@ class RunWriter:
             self._datasets = {}
         return self._file
 
-    def _sample_datasets(self, f: h5py.File) -> dict[str, h5py.Dataset]:
+    def _sample_datasets(self, f: h5py.File) -> dict[str | None, h5py.Dataset]:
         """The signal datasets by key and the time dataset last (under ``None``), opened
         once per handle of the file: each flush resizes and writes them all, and looking
         each up by name again cost about as much as writing it."""

@@ -10,6 +10,8 @@ warm repeats, the NumPy model, and a failed step.
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -42,16 +44,23 @@ def _into(model, state, rows, on, **options):
     return new, out[:, 3:], floor, offset
 
 
+def _same_bits(a, b) -> bool:
+    """Equal dtype, shape and bytes (−0.0 differs from 0.0, a NaN from another NaN)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and np.ascontiguousarray(
+        a).tobytes() == np.ascontiguousarray(b).tobytes()
+
+
 def _assert_same(got, want):
     new, *outputs = got
     ref_state, *ref_outputs = want
     for name in ("q", "qd", "qdd", "normal_force", "q_prev", "qd_prev", "contact_lost_at"):
-        np.testing.assert_array_equal(getattr(new, name), getattr(ref_state, name),
-                                      err_msg=name, strict=True)
+        assert _same_bits(getattr(new, name), getattr(ref_state, name)), name
     for name in ("t", "h_prev", "t0", "k"):
         assert getattr(new, name) == getattr(ref_state, name), name
+        assert type(getattr(new, name)) is type(getattr(ref_state, name)), name
     for name, a, b in zip(("force", "floor", "wheelset"), outputs, ref_outputs, strict=True):
-        np.testing.assert_array_equal(a, b, err_msg=name)
+        assert _same_bits(a, b), name
 
 
 @pytest.mark.parametrize("mask", sorted(MASKS))
@@ -116,3 +125,94 @@ def test_a_failed_step_into_raises_and_writes_nothing():
     assert np.all(out == -7.0) and np.all(floor == -7.0) and np.all(offset == -7.0)
     with pytest.raises(ValueError, match="positive"):
         model.step_into(state, 0.0, rows, on, ACC, out, floor, offset)
+
+
+def test_a_warm_attempt_that_fails_is_taken_again_from_scratch(monkeypatch):
+    """A warm step whose kept factors do not serve (the kernel's warm call made to fail
+    here) is taken again from scratch: the result is that of the step from scratch, bit
+    for bit, and the kernel saw a warm call, then one from scratch."""
+    from vehicle_fmu import model as vehicle_model
+
+    model, reference = three_vehicles()[0], three_vehicles()[0]
+    state = model.equilibrium_state()
+    reference.equilibrium_state()
+    on = MASKS["all"]
+    rows = fleet_rails(H, 1, 0)[:8]
+    _into(model, state, rows, on)
+    kernel = vehicle_model.bdf2_step_into
+    names = list(inspect.signature(kernel.py_func).parameters)
+    reuse_at, max_iter_at = names.index("reuse"), names.index("max_iter")
+    calls = []
+
+    def failing_warm(*args):
+        calls.append(bool(args[reuse_at]))
+        if args[reuse_at]:  # max_iter 0: no iteration, not converged
+            args = (*args[:max_iter_at], 0, *args[max_iter_at + 1:])
+        return kernel(*args)
+
+    monkeypatch.setattr(vehicle_model, "bdf2_step_into", failing_warm)
+    rows = fleet_rails(H, 1, 1)[:8]
+    _assert_same(_into(model, state, rows, on, warm=True), _reference(reference, state, rows, on))
+    assert calls == [True, False]
+
+
+def test_a_replaced_step_is_what_step_into_takes(monkeypatch):
+    """A ``step`` replaced on the class (a test injecting a failure), on the instance or in
+    a subclass, or a compiled path replaced in the module, is the step ``step_into`` takes:
+    the failure reaches its caller, the vehicle FMU."""
+    from vehicle_fmu import model as vehicle_model
+    from vehicle_fmu.model import VehicleModel
+
+    model = three_vehicles()[0]
+    state = model.equilibrium_state()
+    on = MASKS["all"]
+    rows = fleet_rails(H, 1, 0)[:8]
+
+    def failing(self, *args, **kwargs):
+        raise VehicleStepError(0.0, "injected", 1.0)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(VehicleModel, "step", failing)
+        with pytest.raises(VehicleStepError, match="injected"):
+            _into(model, state, rows, on)
+    with monkeypatch.context() as patch:
+        patch.setattr(model, "step", failing.__get__(model), raising=False)
+        with pytest.raises(VehicleStepError, match="injected"):
+            _into(model, state, rows, on)
+
+    class Failing(VehicleModel):
+        step = failing
+
+    with monkeypatch.context() as patch:
+        patch.setattr(model, "__class__", Failing)
+        with pytest.raises(VehicleStepError, match="injected"):
+            _into(model, state, rows, on)
+    with monkeypatch.context() as patch:  # the kernel of step replaced: step takes it
+        patch.setattr(vehicle_model, "bdf2_step", lambda *a: failing(None))
+        with pytest.raises(VehicleStepError, match="injected"):
+            _into(model, state, rows, on)
+    _assert_same(_into(model, state, rows, on), _reference(model, state, rows, on))
+
+
+@pytest.mark.parametrize("wrong", ["rails", "on_rails", "ground", "force", "floor", "offset",
+                                   "dtype", "read-only"])
+def test_arrays_of_other_shapes_are_refused(wrong):
+    """The compiled call checks no index: arrays of other shapes, outputs not float64 or
+    not writeable are refused with a ValueError naming them, and nothing is written."""
+    model = three_vehicles()[0]
+    state = model.equilibrium_state()
+    arrays = {"rails": fleet_rails(H, 1, 0)[:8], "on_rails": MASKS["all"], "ground": ACC,
+              "force": np.full((8, 3), -7.0), "floor": np.full((3, 2), -7.0),
+              "offset": np.full(4, -7.0)}
+    bad = {"rails": np.zeros((7, 8)), "on_rails": np.ones(9, bool), "ground": np.zeros(2),
+           "force": np.zeros((8, 2)), "floor": np.zeros((2, 2)), "offset": np.zeros(5),
+           "dtype": np.zeros(4, dtype=np.float32)}
+    outputs = {name: arrays[name] for name in ("force", "floor", "offset")}
+    if wrong == "read-only":
+        arrays["offset"].flags.writeable = False
+    else:
+        arrays["offset" if wrong == "dtype" else wrong] = bad[wrong]
+    with pytest.raises(ValueError, match="step_into"):
+        model.step_into(state, H, *arrays.values())
+    for output in outputs.values():
+        assert np.all(output == -7.0)

@@ -265,7 +265,7 @@ class BridgeModel:
                                           else forces)
         if self._basis is None:
             if ground_acc is not None:
-                load = load - self._ground_load @ np.asarray(ground_acc, float)
+                load = load - self._ground_term(ground_acc)
             return load
         modal = self._basis.T @ load
         if ground_acc is not None:

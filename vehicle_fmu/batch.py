@@ -195,7 +195,7 @@ class VehicleBatch:
         """Whether each vehicle's step is still the one the batch reproduces: compiled, with
         the compiled path of :meth:`VehicleModel.step` as the model module defined it
         (:data:`~vehicle_fmu.model.COMPILED_STEP_PATH`: the methods ``step``,
-        ``_step_compiled``, ``_instant_args``, ``_warm_start`` and the module functions they
+        ``_step_compiled``, ``_instant_args``, ``_kernel_call`` and the module functions they
         call), none
         replaced on an instance or overridden by a class of its hierarchy, except a
         ``step`` recorded by :func:`reproduces_model_step` (every such class in the method

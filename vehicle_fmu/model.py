@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import math
 import operator
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -741,16 +742,38 @@ class VehicleModel:
         return ((nw, 8), (nw,), (3,), (nw, 3), (self._kernel_data["floor_arms"].shape[0], 2),
                 (len(self._wheelset_y),))
 
-    def _warm_start(self, state: VehicleState, h: float, warm: bool
-                    ) -> tuple[bool, NDArray, NDArray]:
-        """Where a compiled step starts Newton's method: ``(reuse, q̈, N)``, the last
-        compiled step's solution with its kept factors (``reuse``) when ``warm`` and that
-        step was from ``state`` with ``h``, else the start state's own. The kept step is
-        forgotten either way (the factors change from here)."""
-        last, self._last_step = self._last_step, None
+    def _kernel_call(self, state: VehicleState, h: float, t_new: float, warm: bool,
+                     call: Callable[[bool, NDArray, NDArray], tuple]) -> tuple:
+        """The outputs of a compiled step's kernel, ``call(reuse, q̈, N)`` (the kernel's
+        ``reuse`` and the q̈ and N its Newton iteration starts from; its outputs begin with
+        q, q̇, q̈, N and end with the iterations and the last increment).
+
+        With ``warm``, when this model's last compiled step was from ``state`` with ``h``,
+        the kernel starts from that step's solution with its kept factors, and again from
+        scratch (the start state's q̈ and N) when they do not serve (no convergence, or a
+        singular matrix on the way); otherwise from scratch. The step is kept for the next
+        warm one.
+
+        Raises
+        ------
+        VehicleStepError
+            The step from scratch did not converge (at ``t_new`` [s]).
+        """
+        last, self._last_step = self._last_step, None  # the factors change from here
+        out = None
         if warm and last is not None and last[0] is state and last[1] == h:
-            return True, last[2], last[3]
-        return False, state.qdd, state.normal_force
+            try:
+                out = call(True, last[2], last[3])
+            except np.linalg.LinAlgError:  # a singular matrix formed on the way
+                out = None
+            if out is not None and not out[-2]:  # the kept factors did not serve
+                out = None
+        if out is None:
+            out = call(False, state.qdd, state.normal_force)
+        if not out[-2]:
+            raise VehicleStepError(t_new, "increment", float(out[-1]))
+        self._last_step = (state, h, out[2], out[3])
+        return out
 
     def _step_compiled(self, state: VehicleState, h: float, t0: float, k: int, t_new: float,
                        rail: RailKinematics, ground_acc: ArrayLike | None, tol: float,
@@ -760,27 +783,18 @@ class VehicleModel:
         a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
         contiguous = np.ascontiguousarray
         acc = np.zeros(3) if ground_acc is None else contiguous(ground_acc, dtype=float)
-        reuse, start_qdd, start_normal = self._warm_start(state, h, warm)
-        try:
-            out = bdf2_step(
+        rail_arrays = tuple(contiguous(x, dtype=float)
+                            for x in (rail.u, rail.v, rail.a, rail.vx, rail.yaw))
+
+        def call(reuse: bool, start_qdd: NDArray, start_normal: NDArray) -> tuple:
+            return bdf2_step(
                 state.q, state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
-                state.contact_lost_at, contiguous(rail.u, dtype=float),
-                contiguous(rail.v, dtype=float), contiguous(rail.a, dtype=float),
-                contiguous(rail.vx, dtype=float), contiguous(rail.yaw, dtype=float), acc, a1,
-                a2, bh, float(t_new), float(tol), int(max_iter), self._factors, self._pivots,
-                reuse, *instant, *self._kernel_args)
-        except np.linalg.LinAlgError:  # a singular matrix formed on the way
-            if not reuse:
-                raise
-            out = None
-        if reuse and (out is None or not out[-2]):  # the kept factors did not serve
-            return self._step_compiled(state, h, t0, k, t_new, rail, ground_acc, tol,
-                                       max_iter)
+                state.contact_lost_at, *rail_arrays, acc, a1, a2, bh, float(t_new),
+                float(tol), int(max_iter), self._factors, self._pivots, reuse, *instant,
+                *self._kernel_args)
+
         (q, qd, qdd, normal, q_prev, qd_prev, lost, lost_out, newly, in_contact, force, indices,
-         creepage, floor, iterations, increment) = out
-        if not iterations:
-            raise VehicleStepError(t_new, "increment", float(increment))
-        self._last_step = (state, h, qdd, normal)
+         creepage, floor, _, _) = self._kernel_call(state, h, t_new, warm, call)
         if newly:
             _log_contact_loss(t_new, (normal <= 0.0) & np.isnan(state.contact_lost_at))
         new_state = VehicleState.of_arrays(t_new, q, qd, qdd, normal, q_prev, qd_prev, float(h),
@@ -843,25 +857,17 @@ class VehicleModel:
             return new
         t0, k, t_new = step_time(state, h)
         a1, a2, bh, instant = self._instant_args(t_new, h, state.h_prev)
-        reuse, start_qdd, start_normal = self._warm_start(state, h, warm)
-        try:
-            out = bdf2_step_into(
+
+        def call(reuse: bool, start_qdd: NDArray, start_normal: NDArray) -> tuple:
+            return bdf2_step_into(
                 rails, on_rails, force_out, floor_out, offset_out, self._wheelset_y, state.q,
                 state.qd, state.q_prev, state.qd_prev, start_qdd, start_normal,
                 state.contact_lost_at, acc, a1, a2, bh, float(t_new), float(tol),
                 int(max_iter), self._factors, self._pivots, reuse, *instant,
                 *self._kernel_args)
-        except np.linalg.LinAlgError:  # a singular matrix formed on the way
-            if not reuse:
-                raise
-            out = None
-        if reuse and (out is None or not out[-2]):  # the kept factors did not serve
-            return self.step_into(state, h, rails, on_rails, acc, force_out, floor_out,
-                                  offset_out, tol, max_iter)
-        q, qd, qdd, normal, q_prev, qd_prev, lost, newly, iterations, increment = out
-        if not iterations:
-            raise VehicleStepError(t_new, "increment", float(increment))
-        self._last_step = (state, h, qdd, normal)
+
+        q, qd, qdd, normal, q_prev, qd_prev, lost, newly, _, _ = self._kernel_call(
+            state, h, t_new, warm, call)
         if newly:
             _log_contact_loss(t_new, (normal <= 0.0) & np.isnan(state.contact_lost_at))
         return VehicleState.of_arrays(t_new, q, qd, qdd, normal, q_prev, qd_prev, float(h),
@@ -1070,7 +1076,7 @@ def _off_rails(y: NDArray, rail_uy: NDArray) -> NDArray:
     return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
 
 
-COMPILED_METHODS = ("step", "_step_compiled", "_instant_args", "_warm_start")
+COMPILED_METHODS = ("step", "_step_compiled", "_instant_args", "_kernel_call")
 """The methods of :meth:`VehicleModel.step`'s compiled path (:data:`COMPILED_STEP_PATH`)."""
 
 COMPILED_STEP_PATH: dict[str, object] = {

@@ -112,7 +112,7 @@ def test_vehicles_whose_step_was_replaced_are_stepped_one_by_one(monkeypatch):
     system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic()
     batch, first = system.batch, system.vehicles[0]
     assert batch.reproduces_steps()
-    for name in ("step", "_step_compiled", "_instant_args", "_warm_start"):
+    for name in ("step", "_step_compiled", "_instant_args", "_kernel_call"):
         with monkeypatch.context() as patch:
             patch.setattr(VehicleModel, name, getattr(VehicleModel, name))
             patch.setattr(VehicleModel, name, lambda *a, **k: None)

@@ -11,14 +11,18 @@ targets:
 3. co-simulation wall time / monolithic wall time (target ≤ 2);
 4. co-simulation wall time per macro step with 20 vehicles / with 10 (target ≤ 2.1; per
    step, since the longer train also takes longer to cross);
-5. peak memory (resident set) of the co-simulation process (target ≤ 1 GB);
+5. peak memory (resident set) of the co-simulation process, plus that of its worker process
+   when the scenario runs vehicle FMUs in one (``solver.processes = 2`` in the paper case)
+   (target ≤ 1 GB);
 
 plus the macro steps, the iterations per step with their tolerance (the co-simulation's
 coupling iterations from its run file; the monolithic solver's Newton iterations of the
 contact solve, counted on ``MonolithicSystem.step``), and a profile summary per run: the
 process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
 slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
-entries. Profiling slows a run down; the wall times are from runs without the profiler,
+entries (of the master's process: the vehicle FMUs in a worker process are not in it, and
+the master's wait for them shows as ``remote.py`` entries). Profiling slows a run down; the
+wall times are from runs without the profiler,
 the profile from a second, shorter run (``--profile-duration``). Each timed run is the
 first in its process, as a single ``cosim run``, and so includes the process's one-time
 costs (numba's compiled kernels loaded from its cache, the FMUs' first instantiation: about
@@ -177,7 +181,10 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
             run_plan(short, Path(tmp) / "profiled.h5", solver=solver, base_dir=SCENARIO.parent)
             profiler.disable()
             summary = profile_summary(pstats.Stats(profiler), top)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # kB on Linux
+    # kB on Linux; with vehicle FMUs in worker processes (solver.processes) the largest
+    # worker's peak is added: the run's peak memory, an upper bound when they differ in time
+    peak = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+            + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) * 1024
     out.write_text(json.dumps({
         "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
         "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,

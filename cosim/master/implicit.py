@@ -115,30 +115,84 @@ class ImplicitScheme(Scheme):
         self._sweep = [SweepInputs(system, block, self.forward) for block in system.blocks]
         self._discrete = [(system.inputs[k], system.outputs[k], system.source[k])
                           for k in DISCRETE if len(system.inputs[k])]
+        self._overlapped = [getattr(s, "asynchronous", False) and not self.stepper.interpolating[i]
+                            for i, s in enumerate(system.subsystems)]
+        # per subsystem: the subsystems whose outputs it reads
+        self._feeds = [frozenset(int(j) for k in system.source_subsystem
+                                 for j in system.source_subsystem[k][block.inputs[k]])
+                       for block in system.blocks]
+        self._groups = self._independent_groups()
         self.acceleration.initialize(system.n_coupled, self.check.scale, self)
+
+    def _independent_groups(self) -> list[tuple[list[int], list[int]]]:
+        """The sweep order cut into runs of consecutive subsystems none of which reads the
+        outputs of another in its run (Jacobi: one run), each as ``(asynchronous, own)``
+        indices in sweep order; without asynchronous subsystems, one run a subsystem (the
+        sweep in order)."""
+        if not any(self._overlapped):
+            return [([], [i]) for i in self.order]
+        groups: list[list[int]] = []
+        for i in self.order:
+            if groups and not (self.gauss_seidel and any(j in self._feeds[i]
+                                                         for j in groups[-1])):
+                groups[-1].append(i)
+            else:
+                groups.append([i])
+        return [([i for i in g if self._overlapped[i]], [i for i in g if not self._overlapped[i]])
+                for g in groups]
 
     # -------------------------------------------------------------- one iteration
     def _evaluate(self, x: np.ndarray, t: float, h: float) -> np.ndarray:
+        """One iteration: every subsystem stepped from the step start with the inputs of
+        ``x`` (Jacobi) or of the sweep (Gauss–Seidel), those with unchanged inputs skipped.
+
+        Asynchronous subsystems (FMUs in other processes, :mod:`cosim.master.remote`) run
+        while the master steps its own: the sweep order is cut into groups of consecutive
+        subsystems none of which reads another's outputs (:meth:`_independent_groups`; in a
+        train–bridge run the ground, the vehicles, the bridge); in each group the
+        asynchronous steps are started first, then the master's own are taken, and a
+        started step is finished when a later group reads its outputs (Gauss–Seidel) or at
+        the end of the sweep. Each subsystem gets the inputs the sweep in order gives it (no
+        member of a group reads another's outputs), so the results do not depend on where
+        the subsystems run.
+        """
         sys = self.system
         gauss_seidel, skip_unchanged = self.gauss_seidel, self.skip_unchanged
         if not gauss_seidel:
             sys.inputs[REAL][:] = x
             sys.transfer_discrete()
         sweep, stepped, states = self._sweep, self._stepped, self._states
-        subsystems, advance = sys.subsystems, self.stepper.advance
-        for i in self.order:
-            block_inputs = sweep[i]
-            if gauss_seidel:
-                block_inputs.apply(x)
-            inputs = block_inputs.key() if skip_unchanged else _STALE
-            last = stepped[i]
-            if last is not None:
-                if last is not _STALE and last == inputs:
-                    self.skipped += 1
-                    continue
-                subsystems[i].restore_state(states[i])
-            advance(i, t, h)
-            stepped[i] = inputs
+        subsystems, stepper, feeds = sys.subsystems, self.stepper, self._feeds
+        pending: list[int] = []
+        for started, own in self._groups:
+            if pending and gauss_seidel:
+                waited = [j for j in pending if any(j in feeds[i] for i in started + own)]
+                for j in waited:
+                    stepper.finish(j)
+                pending = [j for j in pending if j not in waited]
+            for overlapped, members in ((True, started), (False, own)):
+                for i in members:
+                    block_inputs = sweep[i]
+                    if gauss_seidel:
+                        block_inputs.apply(x)
+                    inputs = block_inputs.key() if skip_unchanged else _STALE
+                    last = stepped[i]
+                    restore = None
+                    if last is not None:
+                        if last is not _STALE and last == inputs:
+                            self.skipped += 1
+                            continue
+                        restore = states[i]
+                    if overlapped:
+                        stepper.start(i, t, h, restore)
+                        pending.append(i)
+                    else:
+                        if restore is not None:
+                            subsystems[i].restore_state(restore)
+                        stepper.advance(i, t, h)
+                    stepped[i] = inputs
+        for j in pending:
+            stepper.finish(j)
         self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
 

@@ -39,6 +39,20 @@ class SubsystemStepper:
             self.system.subsystems[i].advance(t, h)
         self.seconds[i] += perf_counter() - begin
 
+    def start(self, i: int, t: float, h: float, restore: int | None) -> None:
+        """Start the step of the asynchronous subsystem ``i`` (``start_advance``, after
+        restoring its state ``restore`` when given); :meth:`finish` waits for it. Each is
+        timed: for a subsystem in another process, the master's share of its step."""
+        begin = perf_counter()
+        self.system.subsystems[i].start_advance(t, h, restore)
+        self.seconds[i] += perf_counter() - begin
+
+    def finish(self, i: int) -> None:
+        """Wait for the step :meth:`start` started and read its outputs."""
+        begin = perf_counter()
+        self.system.subsystems[i].finish_advance()
+        self.seconds[i] += perf_counter() - begin
+
     def _advance_interpolated(self, i: int, t: float, h: float) -> None:
         sub = self.system.subsystems[i]
         sl = self.system.blocks[i].inputs[REAL]

@@ -168,6 +168,12 @@ class SolverSection:
         doc="end the run this long after the first vehicle enters the bridge (default: when "
         "the last vehicle has left it)",
     )
+    processes: int = field(
+        1, check=in_range(1, 64),
+        doc="processes the co-simulation's vehicle FMUs run in: 1, the master's; N > 1, the "
+        "vehicles taken in turn by the master and N - 1 worker processes, whose steps run "
+        "while the master steps its own (the same results; faster with N cores free)",
+    )
     retry_min_step_s: float | None = field(
         None, check=non_negative,
         doc="a macro step an FMU rejects (fmi2Discard) is retried in halves down to this "

@@ -19,9 +19,11 @@ motion do not change within a step.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import multiprocessing
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +35,7 @@ from cosim.master.coupling import CoupledSystem
 from cosim.master.execution import Execution, RunSummary
 from cosim.master.inprocess import InProcessSubsystem
 from cosim.master.observers import Observer, ProgressBar
+from cosim.master.remote import FmuHost
 from cosim.master.retry import DiscardRetry
 from cosim.master.schemes import Scheme, make_scheme
 from cosim.master.system import ConnectionSpec
@@ -283,6 +286,45 @@ class CosimRecorder(Observer):
                                self._coupling[:m, 0].astype(int), self._coupling[:m, 1].copy())
 
 
+_process_limit: int | None = None
+
+
+def limit_processes(limit: int | None) -> None:
+    """Let every later co-simulation in this process run its vehicle FMUs in at most
+    ``limit`` processes, whatever its ``solver.processes`` (``None``: no limit). A study
+    running its cases in parallel gives each worker its share of the cores
+    (:func:`cosim.study.study.run_study`)."""
+    global _process_limit
+    _process_limit = limit
+
+
+def _vehicle_places(processes: int, stack: contextlib.ExitStack
+                    ) -> Callable[[int], Callable]:
+    """Per vehicle number (1-based) the function that builds its FMU: the class itself for
+    the master's process, :meth:`~cosim.master.remote.FmuHost.add` of a worker's; vehicle m
+    goes to process (m − 1) mod ``processes`` (0: the master's), so the vehicles on the
+    bridge at any time are shared out. The workers start here (their start-up overlaps
+    the master's) and stop with ``stack``. At most :func:`limit_processes`' limit; in a
+    daemonic process (which may not start processes) every vehicle stays in it, with a
+    warning."""
+    if _process_limit is not None and processes > _process_limit:
+        log.info("solver.processes = %d: %d in this process's share of the cores", processes,
+                 _process_limit)
+        processes = _process_limit
+    if processes > 1 and multiprocessing.current_process().daemon:
+        log.warning("solver.processes = %d: this process may not start worker processes "
+                    "(it is daemonic); every vehicle FMU runs in it", processes)
+        processes = 1
+    hosts = [stack.enter_context(FmuHost(f"worker {k}")) for k in range(1, processes)]
+
+    def place(m: int) -> Callable:
+        k = (m - 1) % processes
+        if k == 0:
+            return lambda kind, *args: kind(*args)
+        return hosts[k - 1].add
+    return place
+
+
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
               progress: bool = False, observers: Sequence[Observer] = (),
               contact_loss: ContactLossMonitor | None = None,
@@ -335,7 +377,8 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         rail = [q for q in RAIL_TO_WHEEL if vehicle_fmu.declares(f"wheel[1].{q}", "input")]
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()
-    with tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
+    with contextlib.ExitStack() as hosts, tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
+        place = _vehicle_places(s.solver.processes, hosts)
         bridge_file = write_bridge_file(bridge_data(s), Path(tmp) / "bridge.toml")
         subsystems = [InProcessSubsystem(GroundSource(motion), "ground"),
                       DiscardNotingFmu(bridge_fmu, "bridge",
@@ -344,12 +387,13 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         start = {"bridge": bridge_start_values(plan)}
         for m in range(1, plan.n_vehicles + 1):
             if vehicle_fmu is None:
-                subsystems.append(DiscardNotingFmu(project_vehicle, vehicle_name(m),
-                                                   {"vehicle": s.train.vehicle,
-                                                    "contact": s.train.contact}, notes))
+                subsystems.append(place(m)(DiscardNotingFmu, project_vehicle, vehicle_name(m),
+                                           {"vehicle": s.train.vehicle,
+                                            "contact": s.train.contact}, notes))
                 start[vehicle_name(m)] = vehicle_start_values(plan, m)
             else:
-                vehicle = DiscardNotingFmu(vehicle_fmu.path, vehicle_name(m), {}, notes)
+                vehicle = place(m)(DiscardNotingFmu, vehicle_fmu.path, vehicle_name(m), {},
+                                   notes)
                 vehicle.present_as(vehicle_fmu.aliases())
                 subsystems.append(vehicle)
                 start[vehicle_name(m)] = third_party_start_values(plan, m, declared)

@@ -92,6 +92,13 @@ class DiscardNotingFmu(ParameterisedFmu):
         super().__init__(path, name, strings)
         self.notes = notes
 
+    def failed_remotely(self, error: BaseException) -> None:
+        """Note a rejection by this FMU's copy in a worker process
+        (:class:`~cosim.master.remote.RemoteFmu`), which noted it in its own copy of the
+        notes."""
+        if isinstance(error, StepRejectedError):
+            self.notes.note(error)
+
     def _check(self, call: str, status: int) -> None:
         # every FMI status other than fmi2OK passes here, on the fast path as well
         try:

@@ -113,14 +113,18 @@ def _run_one(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path |
 STOP_SIGNAL = signal.SIGTERM
 
 
-def _start_worker() -> None:
+def _start_worker(processes: int) -> None:
     """Initialiser of a study worker. First, Ctrl-C and :data:`STOP_SIGNAL` become stop
     requests that never raise where they land (:func:`cosim.interrupts.take_stop_requests`:
     a KeyboardInterrupt inside the pool's queue handling can leave its lock taken, and the
     study hung; one inside a run's set-up left its file without a status); a run then stops
-    before its first or next step. Then one BLAS thread."""
+    before its first or next step. Then one BLAS thread, and at most ``processes`` for a
+    co-simulation's vehicle FMUs (``solver.processes``: the worker's share of the cores)."""
     take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
+    from cosim.study.cosim_backend import limit_processes
+
+    limit_processes(processes)
 
 
 def _run_in_worker(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path | None
@@ -218,7 +222,9 @@ def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
     files of those that completed appended to ``finished`` (also when interrupted). A Ctrl-C
     stops the running runs and drops the others (:func:`_stop_workers`)."""
     failures = []
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker)
+    share = max(1, (os.cpu_count() or 1) // workers)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker,
+                               initargs=(share,))
     futures = []
     try:
         futures = [pool.submit(_run_in_worker, scenario, run, path, base)

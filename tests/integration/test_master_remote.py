@@ -1,0 +1,152 @@
+"""FMUs in a worker process (``cosim.master.remote``): the same results as in the master's
+process, bit for bit, under every scheme; their failures raised in the master with their
+type and message; a rejected step retried; a worker that dies reported, not waited for.
+
+The stiff split of ``test_master_stiff_split.py`` (two mass–spring C FMUs, penalty 1e4 N/m,
+H = 0.1 s) is run with one or both FMUs in a worker and compared with the run of the same
+system in the master's process: every recorded value and every iteration count must be
+equal (the same calls with the same values in the same order give the same bits; any
+reordering of a sweep or a value lost on the way would show).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from cosim.errors import SubsystemError
+from cosim.master.acceleration import make_acceleration
+from cosim.master.convergence import ConvergenceMeasure
+from cosim.master.coupling import CoupledSystem
+from cosim.master.execution import Execution
+from cosim.master.fmu import FmiCallError, FmuSubsystem, StepDiscardedError
+from cosim.master.observers import DiagnosticsRecorder, MemoryRecorder, Observer
+from cosim.master.remote import FmuHost, RemoteFmu
+from cosim.master.retry import DiscardRetry
+from cosim.master.schemes import make_scheme
+from cosim.master.testing.cfmu import build_mass_spring_fmu
+from cosim.master.testing.systems import STIFF_CONNECTIONS, stiff_split_fmus
+
+K_P = 1e4
+H = 0.1
+STOP = 3.0
+MEASURES = [ConvergenceMeasure("absolute", 1e-12, "mass.f_in", K_P),
+            ConvergenceMeasure("absolute", 1e-10, "penalty.u", 1.0)]
+
+
+@pytest.fixture(scope="module")
+def fmu():
+    return build_mass_spring_fmu()
+
+
+def system_with(fmu, host: FmuHost | None, remote: tuple[str, ...],
+                extra: dict | None = None) -> CoupledSystem:
+    """The stiff split with the FMUs named in ``remote`` in ``host``'s worker."""
+    reference = stiff_split_fmus(fmu, K_P)
+    subsystems = [host.add(FmuSubsystem, fmu, name) if name in remote
+                  else FmuSubsystem(fmu, name) for name in ("mass", "penalty")]
+    start = {k: dict(v) for k, v in reference.start_values.items()}
+    for name, values in (extra or {}).items():
+        start[name].update(values)
+    return CoupledSystem(subsystems, STIFF_CONNECTIONS, start)
+
+
+def scheme_for(kind: str):
+    if kind == "explicit gauss-seidel":
+        return make_scheme("gauss-seidel")
+    return make_scheme(kind, implicit=True, acceleration=make_acceleration("iqn-ils"),
+                       measures=MEASURES, max_iterations=100)
+
+
+def run(system: CoupledSystem, kind: str, **options):
+    memory, diagnostics = MemoryRecorder(), DiagnosticsRecorder()
+    Execution(system, scheme_for(kind), [memory, diagnostics], **options).run(STOP, H)
+    values = np.column_stack([memory.values(n) for n in
+                              ("mass.x", "mass.v", "penalty.x", "penalty.f_out")])
+    return values, [d.iterations for d in diagnostics.steps]
+
+
+@pytest.mark.parametrize("kind", ["gauss-seidel", "jacobi", "explicit gauss-seidel"])
+@pytest.mark.parametrize("remote", [("penalty",), ("mass", "penalty")])
+def test_results_are_those_of_the_fmus_in_the_master_process(fmu, kind, remote):
+    local_values, local_iterations = run(system_with(fmu, None, ()), kind)
+    with FmuHost() as host:
+        values, iterations = run(system_with(fmu, host, remote), kind)
+    assert values.tobytes() == local_values.tobytes()
+    assert iterations == local_iterations
+    if kind != "explicit gauss-seidel":
+        assert np.mean(iterations) > 1  # the re-iterations restore the remote states
+
+
+def test_a_remote_fmu_shows_the_variables_and_capabilities_of_its_class(fmu):
+    local = FmuSubsystem(fmu, "mass")
+    with FmuHost() as host:
+        remote = host.add(FmuSubsystem, fmu, "mass")
+        assert isinstance(remote, RemoteFmu) and remote.asynchronous
+        assert remote.name == "mass"
+        assert remote.capabilities == local.capabilities
+        assert sorted(remote.variables) == sorted(local.variables)
+
+
+def test_an_error_in_the_worker_is_raised_in_the_master_with_its_type_and_message(
+        fmu, caplog):
+    """The FMU fails its step ending after 0.25 s (fmi2Error): the run stops with the same
+    FmiCallError, naming the same instance, call and time, as in the master's process, and
+    the FMU's log message reaches the master's log."""
+    failing = {"penalty": {"fail_time": 0.25, "fail_until": 10.0, "fail_status": 3}}
+    with pytest.raises(FmiCallError) as local:
+        run(system_with(fmu, None, (), failing), "gauss-seidel")
+    caplog.clear()
+    with caplog.at_level(logging.INFO), FmuHost() as host, \
+            pytest.raises(FmiCallError) as remote:
+        run(system_with(fmu, host, ("penalty",), failing), "gauss-seidel")
+    assert type(remote.value) is type(local.value)
+    assert str(remote.value) == str(local.value)
+    assert (remote.value.instance, remote.value.call, remote.value.status) == (
+        "penalty", "fmi2DoStep", 3)
+    messages = [r.getMessage() for r in caplog.records if r.name == "cosim.master.fmu"]
+    assert any(m.startswith("penalty [") for m in messages)
+
+
+def test_a_rejected_step_in_the_worker_is_retried_as_in_the_master_process(fmu):
+    """fmi2Discard for steps ending in (0.25, 0.3] s longer than 0.025 s: the retry halves
+    the step as it does with the FMU in the master's process, to the same results."""
+    window = {"penalty": {"fail_time": 0.25, "fail_until": 0.3, "max_step": 0.025,
+                          "fail_status": 2}}
+    local = run(system_with(fmu, None, (), window), "jacobi",
+                discard=DiscardRetry(min_step_size=0.01))
+    with FmuHost() as host:
+        remote = run(system_with(fmu, host, ("penalty",), window), "jacobi",
+                     discard=DiscardRetry(min_step_size=0.01))
+    assert remote[0].tobytes() == local[0].tobytes()
+    assert remote[1] == local[1]
+    with FmuHost() as host, pytest.raises(StepDiscardedError):  # and without a retry
+        run(system_with(fmu, host, ("penalty",), window), "jacobi")
+
+
+class _KillWorker(Observer):
+    def __init__(self, host: FmuHost, at_step: int) -> None:
+        self.host, self.at_step = host, at_step
+
+    def recorded(self, step, time, system, diagnostics) -> None:
+        if step == self.at_step:
+            os.kill(self.host._process.pid, signal.SIGKILL)
+
+
+def test_a_worker_that_dies_is_reported_not_waited_for(fmu):
+    with FmuHost() as host:
+        system = system_with(fmu, host, ("penalty",))
+        with pytest.raises(SubsystemError, match=r"worker process .* exited with code -9"):
+            Execution(system, scheme_for("gauss-seidel"), [_KillWorker(host, 3)]).run(STOP, H)
+
+
+def test_a_closed_host_refuses_new_fmus(fmu):
+    host = FmuHost()
+    host.close()
+    host.close()  # safe twice
+    with pytest.raises(SubsystemError, match="stopped"):
+        host.add(FmuSubsystem, fmu, "mass")

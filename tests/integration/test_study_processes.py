@@ -1,0 +1,82 @@
+"""``solver.processes``: the vehicle FMUs of a co-simulation shared out between the master's
+process and worker processes (``cosim.master.remote``) give the run file of the run with
+every FMU in the master's process, dataset for dataset and bit for bit; a study running its
+cases in parallel keeps each run to its share of the cores."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.errors import ConfigurationError
+from cosim.paths import REPO_ROOT
+from cosim.scenario.config import load_scenario
+from cosim.study import cosim_backend
+from cosim.study.run import run_scenario_file
+
+QUICK = REPO_ROOT / "examples" / "quick.toml"
+CUT = {"solver.duration_s": 0.3, "train.vehicles": 3}
+"""Three vehicles (two in the master's process, one in a worker), 0.15 s on the approach and
+0.3 s with the first wheelsets on the deck: the re-iterations restore the worker's FMU."""
+
+
+def datasets(path) -> dict[str, np.ndarray]:
+    out = {}
+    with h5py.File(path) as f:
+        f.visititems(lambda name, item: out.__setitem__(name, item[()])
+                     if isinstance(item, h5py.Dataset) else None)
+    return out
+
+
+def test_vehicle_fmus_in_a_worker_give_the_run_file_of_one_process(tmp_path):
+    one, two = tmp_path / "one.h5", tmp_path / "two.h5"
+    assert run_scenario_file(QUICK, one, {**CUT, "solver.processes": 1}) is None
+    assert run_scenario_file(QUICK, two, {**CUT, "solver.processes": 2}) is None
+    a, b = datasets(one), datasets(two)
+    assert a.keys() == b.keys() and len(a) > 30
+    differ = [name for name in a if a[name].dtype != b[name].dtype
+              or a[name].tobytes() != b[name].tobytes()]
+    assert differ == []
+    iterations = a["signals/coupling/iterations"]
+    assert iterations.mean() > 1.5  # coupled: the worker's FMUs were restored and re-stepped
+
+
+def test_a_limit_caps_the_processes(monkeypatch, caplog):
+    started = []
+
+    class Host:
+        def __init__(self, name):
+            started.append(name)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return None
+
+        def add(self, *args):  # pragma: no cover - not called here
+            raise AssertionError
+
+    import contextlib
+
+    monkeypatch.setattr(cosim_backend, "FmuHost", Host)
+    with contextlib.ExitStack() as stack:
+        cosim_backend._vehicle_places(3, stack)
+    assert started == ["worker 1", "worker 2"]
+    started.clear()
+    monkeypatch.setattr(cosim_backend, "_process_limit", None)
+    cosim_backend.limit_processes(1)
+    try:
+        with contextlib.ExitStack() as stack:
+            place = cosim_backend._vehicle_places(3, stack)
+        assert started == []
+        assert place(2)(dict, {"a": 1}) == {"a": 1}  # built here, in the master's process
+    finally:
+        cosim_backend.limit_processes(None)
+
+
+@pytest.mark.parametrize("value", [0, -1, 65])
+def test_processes_out_of_range_are_refused(value):
+    with pytest.raises(ConfigurationError, match="processes"):
+        load_scenario(QUICK).with_overrides({"solver.processes": value})

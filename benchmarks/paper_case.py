@@ -12,7 +12,7 @@ targets:
 4. co-simulation wall time per macro step with 20 vehicles / with 10 (target ≤ 2.1; per
    step, since the longer train also takes longer to cross);
 5. peak memory (resident set) of the co-simulation process, plus that of its worker process
-   when the scenario runs vehicle FMUs in one (``solver.processes = 2`` in the paper case)
+   when the scenario runs vehicle FMUs in one (``solver.cores = 2`` in the paper case)
    (target ≤ 1 GB);
 
 plus the macro steps, the iterations per step with their tolerance (the co-simulation's
@@ -181,7 +181,7 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
             run_plan(short, Path(tmp) / "profiled.h5", solver=solver, base_dir=SCENARIO.parent)
             profiler.disable()
             summary = profile_summary(pstats.Stats(profiler), top)
-    # kB on Linux; with vehicle FMUs in worker processes (solver.processes) the largest
+    # kB on Linux; with vehicle FMUs in worker processes (solver.cores) the largest
     # worker's peak is added: the run's peak memory, an upper bound when they differ in time
     peak = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) * 1024

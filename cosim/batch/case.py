@@ -31,6 +31,7 @@ from cosim.batch.sweep import Case
 from cosim.errors import RecordError
 from cosim.scenario.config import Scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
+from cosim.study.cores import cores_limited
 
 logger = logging.getLogger(__name__)
 
@@ -178,7 +179,8 @@ def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
         return done
     start = time.perf_counter()
     try:
-        metrics = _execute(case, base, store, runner_ref, metrics_ref, base_dir)
+        with cores_limited(1):  # a sweep runs its cases in parallel: one core each
+            metrics = _execute(case, base, store, runner_ref, metrics_ref, base_dir)
     except Exception as exc:
         logger.info("case %s failed: %s", case.case_id, exc)
         record = failed_record(case, exc, time.perf_counter() - start)

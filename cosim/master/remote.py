@@ -347,7 +347,11 @@ class RemoteFmu(Subsystem):
         self._time = start_time
         names = ({t: list(self.inputs.names[t]) for t in TYPES},
                  {t: list(self.outputs.names[t]) for t in TYPES})
-        self._call("setup", segment, sizes, names, start_time, stop_time, dict(start_values))
+        # not waited for: the worker sets its FMU up (the first set-up also imports the
+        # FMU's modules there) while the master sets up the others; a failure is raised by
+        # the next call that waits (initialize)
+        self.host._send(("call", self.index, "setup",
+                         (segment, sizes, names, start_time, stop_time, dict(start_values))))
 
     def initialize(self) -> None:
         self._call("initialize")

@@ -168,11 +168,12 @@ class SolverSection:
         doc="end the run this long after the first vehicle enters the bridge (default: when "
         "the last vehicle has left it)",
     )
-    processes: int = field(
+    cores: int = field(
         1, check=in_range(1, 64),
-        doc="processes the co-simulation's vehicle FMUs run in: 1, the master's; N > 1, the "
-        "vehicles taken in turn by the master and N - 1 worker processes, whose steps run "
-        "while the master steps its own (the same results; faster with N cores free)",
+        doc="cores a co-simulation may use at once: its vehicle FMUs in that many processes "
+        "(vehicles taken in turn by the master's and cores - 1 worker processes, whose "
+        "steps run while the master steps its own); the same results whatever the number "
+        "(the monolithic solver uses one)",
     )
     retry_min_step_s: float | None = field(
         None, check=non_negative,

@@ -42,6 +42,7 @@ from cosim.master.system import ConnectionSpec
 from cosim.master.variables import VariableType
 from cosim.study.bridge_data import bridge_data, write_bridge_file
 from cosim.study.contact_loss import ContactLossMonitor, ContactLossObserver
+from cosim.study.cores import allowed_cores
 from cosim.study.fmus import VehicleFmu, project_fmus
 from cosim.study.ground import GROUND_OUTPUTS, GroundSource
 from cosim.study.retries import DiscardNotingFmu, RejectionNotes, RetryRecorder, retry_table
@@ -286,33 +287,21 @@ class CosimRecorder(Observer):
                                self._coupling[:m, 0].astype(int), self._coupling[:m, 1].copy())
 
 
-_process_limit: int | None = None
-
-
-def limit_processes(limit: int | None) -> None:
-    """Let every later co-simulation in this process run its vehicle FMUs in at most
-    ``limit`` processes, whatever its ``solver.processes`` (``None``: no limit). A study
-    running its cases in parallel gives each worker its share of the cores
-    (:func:`cosim.study.study.run_study`)."""
-    global _process_limit
-    _process_limit = limit
-
-
-def _vehicle_places(processes: int, stack: contextlib.ExitStack
-                    ) -> Callable[[int], Callable]:
+def vehicle_places(cores: int, n_vehicles: int, stack: contextlib.ExitStack
+                   ) -> Callable[[int], Callable]:
     """Per vehicle number (1-based) the function that builds its FMU: the class itself for
     the master's process, :meth:`~cosim.master.remote.FmuHost.add` of a worker's; vehicle m
     goes to process (m − 1) mod ``processes`` (0: the master's), so the vehicles on the
-    bridge at any time are shared out. The workers start here (their start-up overlaps
-    the master's) and stop with ``stack``. At most :func:`limit_processes`' limit; in a
-    daemonic process (which may not start processes) every vehicle stays in it, with a
-    warning."""
-    if _process_limit is not None and processes > _process_limit:
-        log.info("solver.processes = %d: %d in this process's share of the cores", processes,
-                 _process_limit)
-        processes = _process_limit
+    bridge at any time are shared out, with ``processes`` the ``cores`` within
+    :func:`~cosim.study.cores.allowed_cores` and no more than the vehicles. The workers
+    start here and stop with ``stack``: a caller that starts them before its own set-up
+    (:func:`cosim.study.run.run_plan`, before the ground motion and the run file) overlaps
+    their start-up (a new interpreter, its imports, the FMUs' loading: about 0.6 s) with
+    it. In a daemonic process (which may not start processes) every vehicle stays in it,
+    with a warning."""
+    processes = min(allowed_cores(cores), max(n_vehicles, 1))
     if processes > 1 and multiprocessing.current_process().daemon:
-        log.warning("solver.processes = %d: this process may not start worker processes "
+        log.warning("solver.cores = %d: this process may not start worker processes "
                     "(it is daemonic); every vehicle FMU runs in it", processes)
         processes = 1
     hosts = [stack.enter_context(FmuHost(f"worker {k}")) for k in range(1, processes)]
@@ -328,7 +317,8 @@ def _vehicle_places(processes: int, stack: contextlib.ExitStack
 def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
               progress: bool = False, observers: Sequence[Observer] = (),
               contact_loss: ContactLossMonitor | None = None,
-              vehicle_fmu: VehicleFmu | None = None) -> RunSummary:
+              vehicle_fmu: VehicleFmu | None = None,
+              places: Callable[[int], Callable] | None = None) -> RunSummary:
     """Co-simulate ``plan`` with the project's FMUs, recording into ``sink``.
 
     Parameters
@@ -352,6 +342,9 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
         project's, its variables presented under interface names and in SI units; it gets
         the parameters of :data:`cosim.study.fmus.STUDY_PARAMETERS` it declares and the
         interface's optional rail quantities it declares.
+    places
+        Where each vehicle's FMU runs (:func:`vehicle_places`, with workers started by the
+        caller); default: by ``solver.cores``, the workers started here.
 
     A macro step an FMU rejects (fmi2Discard) is retried in halves down to
     ``solver.retry_min_step_s`` (:class:`~cosim.master.retry.DiscardRetry`); each retry is
@@ -378,7 +371,7 @@ def run_cosim(plan: RunPlan, motion: GroundMotion | None, sink: RunSink,
     min_step = s.solver.retry_min_step
     notes = RejectionNotes()
     with contextlib.ExitStack() as hosts, tempfile.TemporaryDirectory(prefix="cosim_run_") as tmp:
-        place = _vehicle_places(s.solver.processes, hosts)
+        place = places or vehicle_places(s.solver.cores, plan.n_vehicles, hosts)
         bridge_file = write_bridge_file(bridge_data(s), Path(tmp) / "bridge.toml")
         subsystems = [InProcessSubsystem(GroundSource(motion), "ground"),
                       DiscardNotingFmu(bridge_fmu, "bridge",

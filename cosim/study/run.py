@@ -3,6 +3,7 @@ the batch sweeps (``cosim.study.run:run_scenario_file``)."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Mapping
@@ -93,28 +94,35 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
                  "a vehicle FMU runs with solver.kind = 'cosim'"], plan.scenario.scenario.name)
         if vehicle_fmu is None:  # checked in the case without vehicles too
             vehicle_fmu = named_vehicle_fmu(plan.scenario.train, base_dir)
-    motion = run_ground_motion(plan, base_dir)
-    out_file = Path(out_file)
-    started = time.perf_counter()
-    metadata = _metadata(plan, motion, solver, run_input_files(plan, base_dir, vehicle_fmu))
-    writer = RunWriter(out_file, metadata,
-                       flush_interval_s=plan.scenario.output.flush_s)
-    watched = plan.scenario.train.contact == "rigid" and plan.n_vehicles > 0
-    with writer:
-        sink = RunSink(writer, plan.n_vehicles, coupling=solver == "cosim",
-                       contact_events=watched)
-        monitor = (ContactLossMonitor(plan.scenario.solver.on_contact_loss, plan.n_vehicles,
-                                      plan.entry_time_s, sink.record_contact_loss)
-                   if watched else None)
-        if solver == "cosim":
-            from cosim.study.cosim_backend import run_cosim
+    with contextlib.ExitStack() as workers:
+        places = None
+        if solver == "cosim":  # vehicle FMUs' worker processes start first (solver.cores)
+            from cosim.study.cosim_backend import run_cosim, vehicle_places
 
-            run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor,
-                      vehicle_fmu=vehicle_fmu if plan.n_vehicles else None)
-        else:
-            from cosim.study.monolithic_backend import run_monolithic
+            places = vehicle_places(plan.scenario.solver.cores, plan.n_vehicles, workers)
+        motion = run_ground_motion(plan, base_dir)
+        out_file = Path(out_file)
+        started = time.perf_counter()
+        metadata = _metadata(plan, motion, solver,
+                             run_input_files(plan, base_dir, vehicle_fmu))
+        writer = RunWriter(out_file, metadata,
+                           flush_interval_s=plan.scenario.output.flush_s)
+        watched = plan.scenario.train.contact == "rigid" and plan.n_vehicles > 0
+        with writer:
+            sink = RunSink(writer, plan.n_vehicles, coupling=solver == "cosim",
+                           contact_events=watched)
+            monitor = (ContactLossMonitor(plan.scenario.solver.on_contact_loss,
+                                          plan.n_vehicles, plan.entry_time_s,
+                                          sink.record_contact_loss)
+                       if watched else None)
+            if solver == "cosim":
+                run_cosim(plan, motion, sink, progress=progress, contact_loss=monitor,
+                          vehicle_fmu=vehicle_fmu if plan.n_vehicles else None,
+                          places=places)
+            else:
+                from cosim.study.monolithic_backend import run_monolithic
 
-            run_monolithic(plan, motion, sink, progress=progress, contact_loss=monitor)
+                run_monolithic(plan, motion, sink, progress=progress, contact_loss=monitor)
     log.info("%s (%s, %s): %d steps in %.1f s -> %s", plan.scenario.scenario.name, plan.case,
              solver, plan.n_steps, time.perf_counter() - started, out_file)
     return out_file

@@ -119,12 +119,12 @@ def _start_worker(processes: int) -> None:
     a KeyboardInterrupt inside the pool's queue handling can leave its lock taken, and the
     study hung; one inside a run's set-up left its file without a status); a run then stops
     before its first or next step. Then one BLAS thread, and at most ``processes`` for a
-    co-simulation's vehicle FMUs (``solver.processes``: the worker's share of the cores)."""
+    co-simulation's vehicle FMUs (``solver.cores``: the worker's share of the cores)."""
     take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
-    from cosim.study.cosim_backend import limit_processes
+    from cosim.study.cores import limit_cores
 
-    limit_processes(processes)
+    limit_cores(processes)
 
 
 def _run_in_worker(scenario: Scenario, run: StudyRun, out_file: Path, base_dir: Path | None

@@ -128,6 +128,24 @@ def test_a_rejected_step_in_the_worker_is_retried_as_in_the_master_process(fmu):
         run(system_with(fmu, host, ("penalty",), window), "jacobi")
 
 
+class FailingSetup(FmuSubsystem):
+    """Refuses its set-up (in the worker; the local twin is never set up)."""
+
+    def setup(self, start_time, stop_time, start_values):
+        raise SubsystemError(self.name, "fmi2Instantiate", start_time, "refused for the test")
+
+
+def test_a_failed_set_up_in_the_worker_stops_the_run_before_its_first_step(fmu):
+    with FmuHost() as host:
+        subsystems = [FmuSubsystem(fmu, "mass"), host.add(FailingSetup, fmu, "penalty")]
+        system = CoupledSystem(subsystems, STIFF_CONNECTIONS,
+                               stiff_split_fmus(fmu, K_P).start_values)
+        memory = MemoryRecorder()
+        with pytest.raises(SubsystemError, match="penalty: fmi2Instantiate failed at t = 0 s: "
+                                                 "refused for the test"):
+            Execution(system, scheme_for("gauss-seidel"), [memory]).run(STOP, H)
+
+
 class _KillWorker(Observer):
     def __init__(self, host: FmuHost, at_step: int) -> None:
         self.host, self.at_step = host, at_step

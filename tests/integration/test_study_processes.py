@@ -1,9 +1,12 @@
-"""``solver.processes``: the vehicle FMUs of a co-simulation shared out between the master's
+"""``solver.cores``: the vehicle FMUs of a co-simulation shared out between the master's
 process and worker processes (``cosim.master.remote``) give the run file of the run with
 every FMU in the master's process, dataset for dataset and bit for bit; a study running its
 cases in parallel keeps each run to its share of the cores."""
 
 from __future__ import annotations
+
+import contextlib
+from typing import ClassVar
 
 import h5py
 import numpy as np
@@ -12,7 +15,7 @@ import pytest
 from cosim.errors import ConfigurationError
 from cosim.paths import REPO_ROOT
 from cosim.scenario.config import load_scenario
-from cosim.study import cosim_backend
+from cosim.study import cores, cosim_backend
 from cosim.study.run import run_scenario_file
 
 QUICK = REPO_ROOT / "examples" / "quick.toml"
@@ -31,8 +34,8 @@ def datasets(path) -> dict[str, np.ndarray]:
 
 def test_vehicle_fmus_in_a_worker_give_the_run_file_of_one_process(tmp_path):
     one, two = tmp_path / "one.h5", tmp_path / "two.h5"
-    assert run_scenario_file(QUICK, one, {**CUT, "solver.processes": 1}) is None
-    assert run_scenario_file(QUICK, two, {**CUT, "solver.processes": 2}) is None
+    assert run_scenario_file(QUICK, one, {**CUT, "solver.cores": 1}) is None
+    assert run_scenario_file(QUICK, two, {**CUT, "solver.cores": 2}) is None
     a, b = datasets(one), datasets(two)
     assert a.keys() == b.keys() and len(a) > 30
     differ = [name for name in a if a[name].dtype != b[name].dtype
@@ -42,41 +45,44 @@ def test_vehicle_fmus_in_a_worker_give_the_run_file_of_one_process(tmp_path):
     assert iterations.mean() > 1.5  # coupled: the worker's FMUs were restored and re-stepped
 
 
-def test_a_limit_caps_the_processes(monkeypatch, caplog):
-    started = []
+class _Host:
+    """Stands in for :class:`~cosim.master.remote.FmuHost`: records the workers started."""
 
-    class Host:
-        def __init__(self, name):
-            started.append(name)
+    started: ClassVar[list[str]] = []
 
-        def __enter__(self):
-            return self
+    def __init__(self, name: str) -> None:
+        self.started.append(name)
 
-        def __exit__(self, *exc):
-            return None
+    def __enter__(self):
+        return self
 
-        def add(self, *args):  # pragma: no cover - not called here
-            raise AssertionError
+    def __exit__(self, *exc) -> None:
+        return None
 
-    import contextlib
 
-    monkeypatch.setattr(cosim_backend, "FmuHost", Host)
+def test_workers_are_started_within_the_cores_allowed_and_the_vehicles(monkeypatch):
+    """cores = 3: two workers; within a limit of 1 (a study worker's share, a sweep's case)
+    none, every FMU built in the master's process, and the limit before it afterwards; one
+    vehicle: no worker."""
+    monkeypatch.setattr(cosim_backend, "FmuHost", _Host)
+    monkeypatch.setattr(_Host, "started", [])
     with contextlib.ExitStack() as stack:
-        cosim_backend._vehicle_places(3, stack)
-    assert started == ["worker 1", "worker 2"]
-    started.clear()
-    monkeypatch.setattr(cosim_backend, "_process_limit", None)
-    cosim_backend.limit_processes(1)
-    try:
+        cosim_backend.vehicle_places(3, 10, stack)
+    assert _Host.started == ["worker 1", "worker 2"]
+    _Host.started.clear()
+    with cores.cores_limited(1):
+        assert cores.allowed_cores(3) == 1
         with contextlib.ExitStack() as stack:
-            place = cosim_backend._vehicle_places(3, stack)
-        assert started == []
+            place = cosim_backend.vehicle_places(3, 10, stack)
         assert place(2)(dict, {"a": 1}) == {"a": 1}  # built here, in the master's process
-    finally:
-        cosim_backend.limit_processes(None)
+    assert _Host.started == []
+    assert cores.allowed_cores(3) == 3
+    with contextlib.ExitStack() as stack:
+        cosim_backend.vehicle_places(3, 1, stack)
+    assert _Host.started == []
 
 
 @pytest.mark.parametrize("value", [0, -1, 65])
-def test_processes_out_of_range_are_refused(value):
-    with pytest.raises(ConfigurationError, match="processes"):
-        load_scenario(QUICK).with_overrides({"solver.processes": value})
+def test_cores_out_of_range_are_refused(value):
+    with pytest.raises(ConfigurationError, match="cores"):
+        load_scenario(QUICK).with_overrides({"solver.cores": value})

@@ -10,10 +10,11 @@ the same cores.
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["allowed_cores", "cores_limited", "limit_cores"]
+__all__ = ["allowed_cores", "available_cores", "cores_limited", "limit_cores"]
 
 log = logging.getLogger(__name__)
 
@@ -27,12 +28,21 @@ def limit_cores(limit: int | None) -> None:
     _core_limit = limit
 
 
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity on this platform
+        return max(1, os.cpu_count() or 1)
+
+
 def allowed_cores(cores: int) -> int:
-    """``cores`` within the limit of :func:`limit_cores` (logged when cut)."""
-    if _core_limit is not None and cores > _core_limit:
-        log.info("solver.cores = %d: %d, this process's share of the cores", cores,
-                 _core_limit)
-        return _core_limit
+    """``cores`` within the limit of :func:`limit_cores` and the cores this process may run
+    on (logged when cut: more busy processes than cores only slow each other down)."""
+    limit = available_cores() if _core_limit is None else min(_core_limit, available_cores())
+    if cores > limit:
+        log.info("solver.cores = %d: %d, this process's share of the cores", cores, limit)
+        return limit
     return cores
 
 

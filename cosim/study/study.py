@@ -32,6 +32,7 @@ from cosim.errors import ConfigurationError
 from cosim.interrupts import stop_requested, take_stop_requests
 from cosim.results.labels import start_label
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
+from cosim.study.cores import available_cores
 from cosim.study.run import run_scenario
 
 log = logging.getLogger(__name__)
@@ -222,7 +223,7 @@ def _run_in_pool(scenario: Scenario, runs: list[StudyRun], files: list[Path],
     files of those that completed appended to ``finished`` (also when interrupted). A Ctrl-C
     stops the running runs and drops the others (:func:`_stop_workers`)."""
     failures = []
-    share = max(1, (os.cpu_count() or 1) // workers)
+    share = max(1, available_cores() // workers)
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker,
                                initargs=(share,))
     futures = []

@@ -6,14 +6,20 @@ cases in parallel keeps each run to its share of the cores."""
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
+import os
+import signal
+import threading
+import time
 from typing import ClassVar
 
 import h5py
 import numpy as np
 import pytest
 
-from cosim.errors import ConfigurationError
+from cosim.errors import ConfigurationError, SubsystemError
 from cosim.paths import REPO_ROOT
+from cosim.results import samples_written
 from cosim.scenario.config import load_scenario
 from cosim.study import cores, cosim_backend
 from cosim.study.run import run_scenario_file
@@ -66,6 +72,7 @@ def test_workers_are_started_within_the_cores_allowed_and_the_vehicles(monkeypat
     vehicle: no worker."""
     monkeypatch.setattr(cosim_backend, "FmuHost", _Host)
     monkeypatch.setattr(_Host, "started", [])
+    monkeypatch.setattr(cores, "available_cores", lambda: 8)
     with contextlib.ExitStack() as stack:
         cosim_backend.vehicle_places(3, 10, stack)
     assert _Host.started == ["worker 1", "worker 2"]
@@ -80,6 +87,41 @@ def test_workers_are_started_within_the_cores_allowed_and_the_vehicles(monkeypat
     with contextlib.ExitStack() as stack:
         cosim_backend.vehicle_places(3, 1, stack)
     assert _Host.started == []
+    monkeypatch.setattr(cores, "available_cores", lambda: 1)  # no more than the machine's
+    assert cores.allowed_cores(3) == 1
+
+
+def test_a_worker_killed_mid_run_fails_the_run_and_keeps_what_was_recorded(tmp_path):
+    """SIGKILL to the worker process once the run file holds samples: the run stops with a
+    SubsystemError naming the worker and its exit code, and its file is closed readable,
+    marked failed with that error, with the samples recorded before."""
+    out = tmp_path / "killed.h5"
+    killed = []
+
+    def kill_the_worker() -> None:
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline:
+            workers = [p for p in multiprocessing.active_children()
+                       if p.name.startswith("cosim worker")]
+            if workers and (samples_written(out) or 0) > 0:
+                os.kill(workers[0].pid, signal.SIGKILL)
+                killed.append(workers[0].pid)
+                return
+            time.sleep(0.01)
+
+    watcher = threading.Thread(target=kill_the_worker)
+    watcher.start()
+    try:
+        with pytest.raises(SubsystemError, match=r"worker process.* exited with code -9"):
+            run_scenario_file(QUICK, out, {"solver.duration_s": 30.0, "solver.cores": 2,
+                                           "output.flush_s": 0.05})
+    finally:
+        watcher.join()
+    assert killed
+    with h5py.File(out, "r") as run:
+        assert run.attrs["status"] == "failed"
+        assert "exited with code -9" in run.attrs["error"]
+        assert run["time"].shape[0] > 0
 
 
 @pytest.mark.parametrize("value", [0, -1, 65])

@@ -22,7 +22,8 @@ from cosim.paths import REPO_ROOT
 from cosim.results import samples_written
 from cosim.scenario.config import load_scenario
 from cosim.study import cores, cosim_backend
-from cosim.study.run import run_scenario_file
+from cosim.study.fmus import project_fmus
+from cosim.study.run import run_scenario, run_scenario_file
 
 QUICK = REPO_ROOT / "examples" / "quick.toml"
 CUT = {"solver.duration_s": 0.3, "train.vehicles": 3}
@@ -49,6 +50,20 @@ def test_vehicle_fmus_in_a_worker_give_the_run_file_of_one_process(tmp_path):
     assert differ == []
     iterations = a["signals/coupling/iterations"]
     assert iterations.mean() > 1.5  # coupled: the worker's FMUs were restored and re-stepped
+
+
+def test_a_third_party_vehicle_fmu_in_a_worker_gives_the_run_file_of_one_process(tmp_path):
+    """The C vehicle FMU (its variables presented under the interface's names, in the worker
+    too): the second of the quick scenario's two vehicles in a worker, the same run file."""
+    c_vehicle = project_fmus(16)[1].parent / "vehicle_c.fmu"  # built with the project's
+    base = load_scenario(QUICK).with_overrides({"solver.duration_s": 0.5,
+                                                "train.vehicle_fmu": str(c_vehicle)})
+    one, two = tmp_path / "one.h5", tmp_path / "two.h5"
+    run_scenario(base.with_overrides({"solver.cores": 1}), one)
+    run_scenario(base.with_overrides({"solver.cores": 2}), two)
+    a, b = datasets(one), datasets(two)
+    assert a.keys() == b.keys() and len(a) > 20
+    assert [n for n in a if a[n].tobytes() != b[n].tobytes()] == []
 
 
 class _Host:

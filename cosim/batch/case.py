@@ -31,7 +31,6 @@ from cosim.batch.sweep import Case
 from cosim.errors import RecordError
 from cosim.scenario.config import Scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
-from cosim.study.cores import cores_limited
 
 logger = logging.getLogger(__name__)
 
@@ -178,6 +177,8 @@ def run_case(case: Case, base: Scenario, out_dir: str, runner_ref: str,
         logger.info("case %s is done already; not run again", case.case_id)
         return done
     start = time.perf_counter()
+    from cosim.study.cores import cores_limited  # here: the batch does not need the study
+
     try:
         with cores_limited(1):  # a sweep runs its cases in parallel: one core each
             metrics = _execute(case, base, store, runner_ref, metrics_ref, base_dir)

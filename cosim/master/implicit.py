@@ -164,37 +164,68 @@ class ImplicitScheme(Scheme):
         sweep, stepped, states = self._sweep, self._stepped, self._states
         subsystems, stepper, feeds = sys.subsystems, self.stepper, self._feeds
         pending: list[int] = []
-        for started, own in self._groups:
-            if pending and gauss_seidel:
-                waited = [j for j in pending if any(j in feeds[i] for i in started + own)]
-                for j in waited:
-                    stepper.finish(j)
-                pending = [j for j in pending if j not in waited]
-            for overlapped, members in ((True, started), (False, own)):
-                for i in members:
-                    block_inputs = sweep[i]
-                    if gauss_seidel:
-                        block_inputs.apply(x)
-                    inputs = block_inputs.key() if skip_unchanged else _STALE
-                    last = stepped[i]
-                    restore = None
-                    if last is not None:
-                        if last is not _STALE and last == inputs:
-                            self.skipped += 1
-                            continue
-                        restore = states[i]
-                    if overlapped:
-                        stepper.start(i, t, h, restore)
-                        pending.append(i)
-                    else:
-                        if restore is not None:
-                            subsystems[i].restore_state(restore)
-                        stepper.advance(i, t, h)
-                    stepped[i] = inputs
-        for j in pending:
-            stepper.finish(j)
+        current = None
+        try:
+            for started, own in self._groups:
+                if pending and gauss_seidel:
+                    waited = [j for j in pending
+                              if any(j in feeds[i] for i in started + own)]
+                    for j in waited:
+                        current = j
+                        stepper.finish(j)
+                        pending.remove(j)
+                for overlapped, members in ((True, started), (False, own)):
+                    for i in members:
+                        current = i
+                        block_inputs = sweep[i]
+                        if gauss_seidel:
+                            block_inputs.apply(x)
+                        inputs = block_inputs.key() if skip_unchanged else _STALE
+                        last = stepped[i]
+                        restore = None
+                        if last is not None:
+                            if last is not _STALE and last == inputs:
+                                self.skipped += 1
+                                continue
+                            restore = states[i]
+                        if overlapped:
+                            stepper.start(i, t, h, restore)
+                            pending.append(i)
+                        else:
+                            if restore is not None:
+                                subsystems[i].restore_state(restore)
+                            stepper.advance(i, t, h)
+                        stepped[i] = inputs
+            while pending:
+                current = pending[0]
+                stepper.finish(current)
+                pending.pop(0)
+        except BaseException as exc:
+            if not pending:
+                raise
+            raise self._first_error(current, exc, pending) from None
         self._check_outputs(t + h, self.order)
         return sys.coupled_inputs()
+
+    def _first_error(self, failing: int | None, error: BaseException,
+                     pending: list[int]) -> BaseException:
+        """The error a sweep in order would have met first: ``error`` of subsystem
+        ``failing``, or that of a started step (in ``pending``, each waited for here, its
+        outputs not read) of a subsystem before it in the order. In the master's process
+        the subsystems after a failing one are not stepped: the errors of their started
+        steps are dropped."""
+        rank = {i: k for k, i in enumerate(self.order)}
+        first = (rank.get(failing, len(rank)), error)
+        for j in pending:
+            if j == failing:
+                continue
+            try:
+                found = self.system.subsystems[j].abandon_advance()
+            except BaseException as exc:  # its worker is gone, say
+                found = exc
+            if found is not None and rank[j] < first[0]:
+                first = (rank[j], found)
+        return first[1]
 
     def _discrete_settled(self) -> bool:
         """True when every Integer and Boolean input equals its source's current output."""

@@ -68,15 +68,23 @@ _POSTED, _DONE, _FAILED = 0, 1, 2
 _SAVE, _RESTORE, _RELEASE, _ADVANCE = 1.0, 2.0, 3.0, 4.0
 
 
-def _portable(exc: BaseException) -> tuple:
-    """An exception as ``(type, args, attributes)``, which pickles when the exception does
-    not (a custom ``__init__``); a ``SubsystemError`` with its text when even that fails."""
+def _portable(exc: BaseException) -> bytes:
+    """An exception as bytes for the other process: pickled itself when it comes back from
+    a pickle with its type and text (the OSError family keeps its fields that way); else as
+    ``(type, args, attributes)``, which pickles where the exception does not (a custom
+    ``__init__``, as :class:`~cosim.errors.SubsystemError`'s); a ``RuntimeError`` with its
+    type's name and text when even that fails."""
     try:
-        state = (type(exc), exc.args, dict(vars(exc)))
-        pickle.dumps(state)
-        return state
+        payload = pickle.dumps(exc)
+        back = pickle.loads(payload)
+        if type(back) is type(exc) and str(back) == str(exc):
+            return payload
     except Exception:
-        return (RuntimeError, (f"{type(exc).__name__}: {exc}",), {})
+        pass
+    try:
+        return pickle.dumps(("rebuild", type(exc), exc.args, dict(vars(exc))))
+    except Exception:
+        return pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
 
 
 def _typed_arrays(buffer, sizes: list[int]) -> list[np.ndarray]:
@@ -103,8 +111,12 @@ def _attached(name: str) -> shared_memory.SharedMemory:
     return shared_memory.SharedMemory(name=name)
 
 
-def _rebuilt(state: tuple) -> BaseException:
-    kind, args, attributes = state
+def _rebuilt(payload: bytes) -> BaseException:
+    """The exception :func:`_portable` made bytes of."""
+    found = pickle.loads(payload)
+    if isinstance(found, BaseException):
+        return found
+    _, kind, args, attributes = found
     exc = kind.__new__(kind)
     BaseException.__init__(exc, *args)
     vars(exc).update(attributes)
@@ -177,8 +189,9 @@ class FmuHost:
 
     def _call(self, message: tuple) -> Any:
         """Work off the ring, send ``message`` and return the worker's reply (raising its
-        error, or that of an earlier call)."""
-        self.wait(self._posted, None)
+        error, or that of an earlier call or posted command)."""
+        if message[0] != "errors":
+            self.wait(self._posted, None)
         self._send(message)
         first_error, result = None, None
         while self._replies:
@@ -186,10 +199,15 @@ class FmuHost:
                 if not self._process.is_alive():
                     self._lost(None, f"exited with code {self._process.exitcode}")
             try:
-                ok, value = self._pipe.recv()
+                reply = self._pipe.recv_bytes()
             except EOFError:
                 self._lost(None, "closed its end")
-            self._replies -= 1
+            self._replies -= 1  # counted as soon as it is read, whatever it holds
+            try:
+                ok, value = pickle.loads(reply)
+            except Exception as exc:  # a reply that does not unpickle here
+                ok, value = False, _portable(RuntimeError(
+                    f"{self.name}: a reply of the worker process could not be read: {exc}"))
             if not ok and first_error is None:
                 first_error = value
             result = value
@@ -200,25 +218,35 @@ class FmuHost:
     # -- the ring ---------------------------------------------------------------------------
     def post(self, op: float, index: int, argument: float = 0.0, t: float = 0.0,
              h: float = 0.0) -> int:
-        """Post one command to the ring; its sequence number."""
+        """Post one command to the ring; its sequence number (1, 2, …)."""
         self._refuse_if_closed()
-        control = self._control
-        while self._posted - control[_DONE] >= _RING:  # full: let the worker catch up
-            self._spin_until(self._posted - _RING + 1, None)
+        control, sequence = self._control, self._posted + 1
+        while sequence - control[_DONE] > _RING:  # full: let the worker catch up
+            self._spin_until(sequence - _RING, None)
         self._ring[self._posted % _RING] = (op, index, argument, t, h)
-        self._posted += 1
-        control[_POSTED] = self._posted
-        return self._posted
+        control[_POSTED] = sequence  # published after the slot (x86-64 keeps store order)
+        self._posted = sequence
+        return sequence
 
     def wait(self, sequence: int, fmu: RemoteFmu | None) -> None:
-        """Until the commands up to ``sequence`` are done; raise the first error among
-        them (or an earlier one not raised yet)."""
+        """Until the commands up to ``sequence`` are done; raise the error of the first of
+        them that failed (the errors of the others up to ``sequence`` dropped: in the
+        master's process the calls after a failed one would not have been made)."""
+        errors = self.settle(sequence, fmu)
+        if errors:
+            raise errors[0]
+
+    def settle(self, sequence: int, fmu: RemoteFmu | None = None) -> list[BaseException]:
+        """Until the commands up to ``sequence`` are done; the errors of those that failed,
+        in the order posted, taken from the worker."""
+        self._refuse_if_closed()
         control = self._control
         if control[_DONE] < sequence:
             self._spin_until(sequence, fmu)
-        if control[_FAILED]:
-            control[_FAILED] = 0.0
-            raise _rebuilt(self._call(("error",)))
+        failed = control[_FAILED]
+        if not failed or failed > sequence:
+            return []
+        return [_rebuilt(e) for e in self._call(("errors", sequence))]
 
     def _spin_until(self, sequence: float, fmu: RemoteFmu | None) -> None:
         control, process = self._control, self._process
@@ -329,7 +357,8 @@ class RemoteFmu(Subsystem):
             raise
 
     def _failed_remotely(self, exc: BaseException) -> None:
-        """Let the local twin see a failure of its worker copy (a rejected step noted, say)."""
+        """Let the local twin see a failure of a worker's FMU (a rejected step noted, say:
+        its own copy of the notes is the worker's)."""
         hook = getattr(self.local, "failed_remotely", None)
         if hook is not None:
             hook(exc)
@@ -362,6 +391,7 @@ class RemoteFmu(Subsystem):
         self._call("expect_rollback", rollback)
 
     def set_inputs(self) -> None:
+        self.host.wait(self._last, self)  # a posted step still reads the input buffers
         self._inputs_out()
         self._call("set_inputs")
 
@@ -403,12 +433,11 @@ class RemoteFmu(Subsystem):
         """Post a step from ``t`` over ``h`` [s] with the current inputs (after restoring
         the state ``restore``, when given); :meth:`finish_advance` reads its outputs."""
         host = self.host
-        if host._control is not None and host._control[_DONE] < self._last:
-            try:
-                host.wait(self._last, self)  # its last step still reads the input buffers
-            except BaseException as exc:
-                self._failed_remotely(exc)
-                raise
+        try:
+            host.wait(self._last, self)  # its last step still reads the input buffers
+        except BaseException as exc:
+            self._failed_remotely(exc)
+            raise
         self._inputs_out()
         if restore is not None:
             host.post(_RESTORE, self.index, restore)
@@ -423,6 +452,15 @@ class RemoteFmu(Subsystem):
             self._failed_remotely(exc)
             raise
         self._outputs_in()
+
+    def abandon_advance(self) -> BaseException | None:
+        """Wait for the step posted last without reading its outputs (a subsystem before
+        it in the sweep failed); its error, if it failed (taken from the worker, not
+        raised), else None."""
+        errors = self.host.settle(self._last, self)
+        for exc in errors:
+            self._failed_remotely(exc)
+        return errors[0] if errors else None
 
     def advance(self, t: float, h: float) -> None:
         self.start_advance(t, h)
@@ -453,7 +491,9 @@ class _Worker:
         self.fmus: list[Any] = []
         self.states: list[dict[int, int]] = []
         self.segments: list[shared_memory.SharedMemory] = []
-        self.error: tuple | None = None
+        self.errors: list[tuple[int, bytes]] = []
+        """(sequence number, :func:`_portable` error) of the failed commands not yet
+        taken, in order."""
 
     def run(self) -> None:
         """Work off the ring as commands come, answer the pipe in between; poll without a
@@ -465,7 +505,7 @@ class _Worker:
         worked, spins = False, 0
         while True:
             if done < control[_POSTED]:
-                self.execute(self.ring[done % _RING])
+                self.execute(done + 1, self.ring[done % _RING])
                 done += 1
                 control[_DONE] = done
                 worked = True
@@ -489,7 +529,7 @@ class _Worker:
                 if done < control[_POSTED] or pipe.poll():
                     idle_since = time.perf_counter()
 
-    def execute(self, command: np.ndarray) -> None:
+    def execute(self, sequence: int, command: np.ndarray) -> None:
         op, index, argument, t, h = command
         fmu = self.fmus[int(index)]
         try:
@@ -502,9 +542,9 @@ class _Worker:
             elif op == _RELEASE:
                 fmu.release_state(self.states[int(index)].pop(int(argument)))
         except BaseException as exc:
-            if self.error is None:
-                self.error = _portable(exc)
-                self.control[_FAILED] = 1.0
+            self.errors.append((sequence, _portable(exc)))
+            if not self.control[_FAILED]:
+                self.control[_FAILED] = sequence
 
     def answer(self, message: tuple) -> bool:
         """Carry out one pipe call and reply; False for ``stop``."""
@@ -515,10 +555,12 @@ class _Worker:
                     fmu.terminate()
             return False
         try:
-            if kind == "error":
-                error, self.error = self.error, None
-                self.pipe.send((True, error if error is not None else
-                                _portable(RuntimeError("no error recorded"))))
+            if kind == "errors":  # those of the commands up to a sequence number
+                up_to = message[1]
+                taken = [e for q, e in self.errors if q <= up_to]
+                self.errors = [(q, e) for q, e in self.errors if q > up_to]
+                self.control[_FAILED] = self.errors[0][0] if self.errors else 0.0
+                self.pipe.send((True, taken))
                 return True
             if kind == "add":
                 _, cls, args, kwargs = message

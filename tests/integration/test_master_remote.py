@@ -146,6 +146,75 @@ def test_a_failed_set_up_in_the_worker_stops_the_run_before_its_first_step(fmu):
             Execution(system, scheme_for("gauss-seidel"), [memory]).run(STOP, H)
 
 
+def test_rejections_in_both_processes_are_retried_as_in_one(fmu):
+    """Both FMUs reject the steps ending in (0.25, 0.3] s longer than 0.025 s, one of them
+    in a worker, under Jacobi (the worker's step started before the master's own): the
+    attempt fails with the error the sweep in order meets first, the other's error of that
+    attempt is dropped (in one process its step would not have been taken), and the retries,
+    values and iterations are those of the run in one process."""
+    window = {"fail_time": 0.25, "fail_until": 0.3, "max_step": 0.025, "fail_status": 2}
+    both = {"mass": dict(window), "penalty": dict(window)}
+
+    def retried(host, remote):
+        memory, diagnostics = MemoryRecorder(), DiagnosticsRecorder()
+        Execution(system_with(fmu, host, remote, both), scheme_for("jacobi"),
+                  [memory, diagnostics], discard=DiscardRetry(min_step_size=0.01)).run(STOP, H)
+        values = np.column_stack([memory.values(n) for n in ("mass.x", "penalty.x")])
+        return values.tobytes(), list(diagnostics.iterations), diagnostics.retries
+
+    local = retried(None, ())
+    with FmuHost() as host:
+        for remote in (("mass",), ("penalty",)):
+            assert retried(host, remote) == local
+    assert [name for *_, name in local[2]] == ["mass", "mass"]
+
+
+class FileMissingSetup(FmuSubsystem):
+    """Fails its set-up with an OSError (whose text keeps the file name only when the
+    exception itself crosses the process boundary)."""
+
+    def setup(self, start_time, stop_time, start_values):
+        open("/nonexistent/parameters.toml")
+
+
+def test_an_os_error_in_the_worker_keeps_its_type_and_text(fmu):
+    with FmuHost() as host:
+        subsystems = [FmuSubsystem(fmu, "mass"), host.add(FileMissingSetup, fmu, "penalty")]
+        system = CoupledSystem(subsystems, STIFF_CONNECTIONS,
+                               stiff_split_fmus(fmu, K_P).start_values)
+        with pytest.raises(FileNotFoundError,
+                           match=r"\[Errno 2\] .*: '/nonexistent/parameters.toml'"):
+            Execution(system, scheme_for("gauss-seidel"), []).run(STOP, H)
+
+
+def test_an_unreadable_reply_is_an_error_and_the_next_call_is_answered(fmu, monkeypatch):
+    with FmuHost() as host:
+        remote = host.add(FmuSubsystem, fmu, "penalty")
+        system = CoupledSystem([FmuSubsystem(fmu, "mass"), remote], STIFF_CONNECTIONS,
+                               stiff_split_fmus(fmu, K_P).start_values)
+        for sub in system.subsystems:
+            sub.setup(0.0, STOP, system.start_values[sub.name])
+        real = host._pipe.recv_bytes
+        garbled = iter([True])
+        monkeypatch.setattr(host._pipe, "recv_bytes",
+                            lambda: real()[:-3] if next(garbled, False) else real())
+        with pytest.raises(RuntimeError, match="could not be read"):
+            remote.initialize()
+        remote.get_outputs()  # answered: the replies are counted as read
+        for sub in system.subsystems:
+            sub.terminate()
+
+
+def test_a_remote_fmu_of_a_closed_host_refuses_its_calls(fmu):
+    host = FmuHost()
+    remote = host.add(FmuSubsystem, fmu, "penalty")
+    host.close()
+    for call in (lambda: remote.start_advance(0.0, H), remote.set_inputs, remote.save_state):
+        with pytest.raises(SubsystemError, match="stopped"):
+            call()
+    remote.terminate()  # nothing to do, no error
+
+
 class _KillWorker(Observer):
     def __init__(self, host: FmuHost, at_step: int) -> None:
         self.host, self.at_step = host, at_step

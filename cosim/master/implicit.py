@@ -115,7 +115,7 @@ class ImplicitScheme(Scheme):
         self._sweep = [SweepInputs(system, block, self.forward) for block in system.blocks]
         self._discrete = [(system.inputs[k], system.outputs[k], system.source[k])
                           for k in DISCRETE if len(system.inputs[k])]
-        self._overlapped = [getattr(s, "asynchronous", False) and not self.stepper.interpolating[i]
+        self._overlapped = [s.asynchronous and not self.stepper.interpolating[i]
                             for i, s in enumerate(system.subsystems)]
         # per subsystem: the subsystems whose outputs it reads
         self._feeds = [frozenset(int(j) for k in system.source_subsystem

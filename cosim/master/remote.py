@@ -22,10 +22,12 @@ Transport:
 - every other call (set-up, initialisation, termination, the slow path of
   ``set_inputs``/``do_step``/``get_outputs``, the directional derivatives) goes through a
   pipe, after the ring has been worked off;
-- an error of a posted command is raised by the next call that waits for the worker (with
-  its type and message: a rejected step is a
+- an error of a posted command is kept with its sequence number and raised by the first
+  wait for that command or a later one (with its type and message: a rejected step is a
   :class:`~cosim.master.rejection.StepRejectedError` in the master too); the worker goes on
-  with the commands after it, as the FMU's own later calls would fail or not;
+  with the commands after it, as the FMU's own later calls would fail or not, and a
+  failed sweep takes the errors of the steps it no longer needs
+  (:meth:`RemoteFmu.abandon_advance`);
 - the worker's log records are passed on to the master's loggers of the same names;
 - a worker that dies is reported as a :class:`~cosim.errors.SubsystemError` naming the FMU
   waited for and the exit code, not waited for forever.
@@ -63,8 +65,10 @@ during long pauses of the master it leaves the core alone."""
 _NAP_S = 2e-4
 _RING = 512
 
-# control words: commands posted, commands done, first failed command (0: none), stop
+# control words: commands posted, commands done, the first failed command not yet reported
+# (0: none)
 _POSTED, _DONE, _FAILED = 0, 1, 2
+_CONTROL_WORDS = 8
 _SAVE, _RESTORE, _RELEASE, _ADVANCE = 1.0, 2.0, 3.0, 4.0
 
 
@@ -87,22 +91,28 @@ def _portable(exc: BaseException) -> bytes:
         return pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
 
 
+def _buffer_layout(sizes: list[int]) -> tuple[list[tuple[int, int, np.dtype]], int]:
+    """Where the arrays of a buffers segment lie: per type of :data:`TYPES` the inputs'
+    values, then per type the outputs' (``sizes`` in that order), each of its type's dtype
+    and aligned to 8 bytes, as ``(offset, size, dtype)``; and the segment's size [bytes]."""
+    layout, offset = [], 0
+    for size, dtype in zip(sizes, [np.dtype(t.dtype) for t in TYPES] * 2, strict=True):
+        layout.append((offset, size, dtype))
+        offset += 8 * -(-size * dtype.itemsize // 8)
+    return layout, max(offset, 8)
+
+
 def _typed_arrays(buffer, sizes: list[int]) -> list[np.ndarray]:
-    """The arrays of a buffers segment: per type of :data:`TYPES` the inputs' values, then
-    per type the outputs' (``sizes`` in that order), each of its type's dtype, aligned to
-    8 bytes."""
-    dtypes = [t.dtype for t in TYPES] * 2
-    arrays, offset = [], 0
-    for size, dtype in zip(sizes, dtypes, strict=True):
-        arrays.append(np.ndarray(size, dtype, buffer, offset))
-        offset += 8 * -(-size * np.dtype(dtype).itemsize // 8)
-    return arrays
+    """The arrays of a buffers segment (:func:`_buffer_layout`)."""
+    return [np.ndarray(size, dtype, buffer, offset)
+            for offset, size, dtype in _buffer_layout(sizes)[0]]
 
 
-def _segment_size(sizes: list[int]) -> int:
-    dtypes = [t.dtype for t in TYPES] * 2
-    return max(8, sum(8 * -(-n * np.dtype(d).itemsize // 8)
-                      for n, d in zip(sizes, dtypes, strict=True)))
+def _control_arrays(buffer) -> tuple[np.ndarray, np.ndarray]:
+    """The control words and the command ring ((_RING, 5): operation, FMU, argument, t, h)
+    of a host's control segment."""
+    words = np.ndarray(_CONTROL_WORDS + 5 * _RING, np.float64, buffer)
+    return words[:_CONTROL_WORDS], words[_CONTROL_WORDS:].reshape(_RING, 5)
 
 
 def _attached(name: str) -> shared_memory.SharedMemory:
@@ -148,10 +158,10 @@ class FmuHost:
     def __init__(self, name: str = "worker") -> None:
         self.name = name
         context = multiprocessing.get_context("spawn")
-        self._control_memory = shared_memory.SharedMemory(create=True, size=8 * (8 + 5 * _RING))
-        words = np.ndarray(8 + 5 * _RING, np.float64, self._control_memory.buf)
-        words[:] = 0.0
-        self._control, self._ring = words[:8], words[8:].reshape(_RING, 5)
+        self._control_memory = shared_memory.SharedMemory(
+            create=True, size=8 * (_CONTROL_WORDS + 5 * _RING))
+        self._control, self._ring = _control_arrays(self._control_memory.buf)
+        self._control[:] = 0.0
         self._posted = 0
         self._log_queue = context.Queue()
         self._listener = logging.handlers.QueueListener(self._log_queue, _Forwarder())
@@ -276,7 +286,7 @@ class FmuHost:
     def buffers(self, sizes: list[int]) -> tuple[str, list[np.ndarray]]:
         """A shared segment of the arrays of :func:`_typed_arrays` (zeros): its name and
         the arrays."""
-        memory = shared_memory.SharedMemory(create=True, size=_segment_size(sizes))
+        memory = shared_memory.SharedMemory(create=True, size=_buffer_layout(sizes)[1])
         self._buffers.append(memory)
         memory.buf[:] = bytes(memory.size)
         return memory.name, _typed_arrays(memory.buf, sizes)
@@ -340,7 +350,6 @@ class RemoteFmu(Subsystem):
         self._last = 0
         self._in_pairs: list[tuple[np.ndarray, np.ndarray]] = []
         self._out_pairs: list[tuple[np.ndarray, np.ndarray]] = []
-        self._time: float | None = None
 
     def present_as(self, aliases: Mapping[str, Any]) -> None:
         """As :meth:`~cosim.master.fmu.FmuSubsystem.present_as`, here and in the worker."""
@@ -373,7 +382,6 @@ class RemoteFmu(Subsystem):
                           for a, t in zip(arrays[:n], TYPES, strict=True) if len(a)]
         self._out_pairs = [(a, self.outputs.values[t])
                            for a, t in zip(arrays[n:], TYPES, strict=True) if len(a)]
-        self._time = start_time
         names = ({t: list(self.inputs.names[t]) for t in TYPES},
                  {t: list(self.outputs.names[t]) for t in TYPES})
         # not waited for: the worker sets its FMU up (the first set-up also imports the
@@ -400,7 +408,6 @@ class RemoteFmu(Subsystem):
 
     def do_step(self, t: float, h: float) -> None:
         self._call("do_step", t, h)
-        self._time = t + h
 
     def get_outputs(self) -> None:
         self._call("get_outputs")
@@ -442,7 +449,6 @@ class RemoteFmu(Subsystem):
         if restore is not None:
             host.post(_RESTORE, self.index, restore)
         self._last = host.post(_ADVANCE, self.index, 0.0, t, h)
-        self._time = t + h
 
     def finish_advance(self) -> None:
         """Wait for the step posted last and copy its outputs into the bound views."""
@@ -486,8 +492,7 @@ class _Worker:
     def __init__(self, pipe, control_name: str) -> None:
         self.pipe = pipe
         self.memory = _attached(control_name)
-        words = np.ndarray(8 + 5 * _RING, np.float64, self.memory.buf)
-        self.control, self.ring = words[:8], words[8:].reshape(_RING, 5)
+        self.control, self.ring = _control_arrays(self.memory.buf)
         self.fmus: list[Any] = []
         self.states: list[dict[int, int]] = []
         self.segments: list[shared_memory.SharedMemory] = []

@@ -83,6 +83,9 @@ class Subsystem(ABC):
         String variables by name (parameters that take a start value, never connected).
     capabilities
         A :class:`Capabilities`.
+    asynchronous
+        Whether ``start_advance(t, h, restore)`` and ``finish_advance()`` step it while the
+        master goes on (an FMU in another process, :mod:`cosim.master.remote`); False here.
     output_call
         Name of the call that delivers the outputs, for error messages.
     unit_definitions
@@ -94,6 +97,7 @@ class Subsystem(ABC):
     variables: Mapping[str, Variable]
     string_variables: Mapping[str, Variable] = {}
     capabilities: Capabilities = Capabilities()
+    asynchronous: bool = False
     output_call: str = "get_outputs"
     unit_definitions: Mapping[str, UnitDefinition] = {}
 

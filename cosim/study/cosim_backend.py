@@ -296,9 +296,9 @@ def vehicle_places(cores: int, n_vehicles: int, stack: contextlib.ExitStack
     :func:`~cosim.study.cores.allowed_cores` and no more than the vehicles. The workers
     start here and stop with ``stack``: a caller that starts them before its own set-up
     (:func:`cosim.study.run.run_plan`, before the ground motion and the run file) overlaps
-    their start-up (a new interpreter, its imports, the FMUs' loading: about 0.6 s) with
-    it. In a daemonic process (which may not start processes) every vehicle stays in it,
-    with a warning."""
+    their start-up with it (a new interpreter and its imports, about 0.8 s, then the FMUs'
+    set-up and first initialisation). In a daemonic process (which may not start
+    processes) every vehicle stays in it, with a warning."""
     processes = min(allowed_cores(cores), max(n_vehicles, 1))
     if processes > 1 and multiprocessing.current_process().daemon:
         log.warning("solver.cores = %d: this process may not start worker processes "

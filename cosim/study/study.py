@@ -32,7 +32,7 @@ from cosim.errors import ConfigurationError
 from cosim.interrupts import stop_requested, take_stop_requests
 from cosim.results.labels import start_label
 from cosim.scenario.config import TIMING_STARTS_S, Scenario
-from cosim.study.cores import available_cores
+from cosim.study.cores import available_cores, limit_cores
 from cosim.study.run import run_scenario
 
 log = logging.getLogger(__name__)
@@ -123,8 +123,6 @@ def _start_worker(processes: int) -> None:
     co-simulation's vehicle FMUs (``solver.cores``: the worker's share of the cores)."""
     take_stop_requests(signal.SIGINT, STOP_SIGNAL)
     single_threaded_blas()
-    from cosim.study.cores import limit_cores
-
     limit_cores(processes)
 
 

@@ -22,10 +22,17 @@ from bridge_fmu.damping import DEFAULT_DAMPING, RayleighDamping
 from bridge_fmu.deck_interpolation import DeckInterpolation
 from bridge_fmu.mesh import BridgeMesh, build_mesh
 from bridge_fmu.modal import DIRECTIONS, ModalResult, eigen_solve, energy_fractions
-from bridge_fmu.newmark import FullIntegrator, ModalIntegrator, NewmarkCoefficients
+from bridge_fmu.newmark import GAMMA, FullIntegrator, ModalIntegrator, NewmarkCoefficients
 from bridge_fmu.parameters import BridgeParameters
 from bridge_fmu.rail_kernel import rail_load, rail_motion, row_pair_products
 from bridge_fmu.rail_operator import RailOperator, RailOperatorCache
+from bridge_fmu.step_kernel import (
+    FINITE,
+    NONFINITE_DISPLACEMENTS,
+    NONFINITE_LOADS,
+    NONFINITE_RAILS,
+    full_step,
+)
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 
 __all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "RailOperator"]
@@ -66,6 +73,13 @@ class BridgeState:
 def _floats(x: NDArray) -> NDArray:
     """x as a C-contiguous float array (no copy when it is one)."""
     return np.ascontiguousarray(x, dtype=float)
+
+
+_NONFINITE = {NONFINITE_LOADS: "loads (forces or ground acceleration)",
+              NONFINITE_DISPLACEMENTS: "displacements",
+              NONFINITE_RAILS: "rail motion (a contact point's speed)"}
+"""What :class:`BridgeStepError` names for each status of
+:func:`~bridge_fmu.step_kernel.full_step`."""
 
 
 def _frozen_state(t: float, u: NDArray, v: NDArray, a: NDArray) -> BridgeState:
@@ -136,6 +150,9 @@ class BridgeModel:
         self._deck_axis_cache: dict[bytes, tuple[NDArray, NDArray]] = {}
         self._midpoint_rows: sp.csr_matrix | None = None
         self._ground_kept: tuple[bytes, NDArray] | None = None
+        self._no_ground = np.zeros(self.stiffness.shape[0])
+        """The ground term of a step without a ground acceleration (read-only)."""
+        self._no_ground.flags.writeable = False
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -321,27 +338,62 @@ class BridgeModel:
         """
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        if self._basis is not None or not len(points) or forces is None:
-            load = self._load(points, forces, ground_acc)
-            op = None
-        else:  # the terms of _load, the operator looked up once for load and kinematics
-            self._check_forces(points, forces)
-            op = self._operator(points)
-            load = self._nodal_load(op, points, forces) - self._ground_term(ground_acc)
         t1 = state.t + h if t_end is None else float(t_end)
+        if self._basis is None and len(points) and forces is not None:
+            new, (u, v, a, vx, yaw), _ = self._full_step(state, h, points, forces,
+                                                         ground_acc, t1)
+            return new, RailKinematics.trusted(u, v, a, vx, yaw)
+        load = self._load(points, forces, ground_acc)
         if not np.isfinite(load).all():
             raise BridgeStepError(t1, "loads (forces or ground acceleration)")
         u, v, a = self._integrator.step(state.u, state.v, state.a, load, h)
         if not np.isfinite(u).all():
             raise BridgeStepError(t1, "displacements")
         new = _frozen_state(t1, u, v, a)
-        if op is None:
-            rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
-        else:
-            rail = self._rail_motion(op, points, u, v, a)
+        rail = self.rail_kinematics(points, self.nodal(u), self.nodal(v), self.nodal(a))
         if not (np.isfinite(rail.v).all() and np.isfinite(rail.a).all()):  # u, vx, yaw: from u, v
             raise BridgeStepError(t1, "rail motion (a contact point's speed)")
         return new, rail
+
+    def step_packed(self, state: BridgeState, h: float, points: ContactPoints,
+                    forces: NDArray, ground_acc: NDArray, t_end: float | None = None
+                    ) -> tuple[BridgeState, NDArray]:
+        """:meth:`step` with the rail motion as one array (n, 8): per point u_y, u_z, v_y,
+        v_z, a_y, a_z, v_x, θ (:meth:`RailKinematics.packed`), zero at the inactive points
+        (the same values, bit for bit). Raises as :meth:`step`."""
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        if self._basis is None and len(points) and forces is not None:
+            t1 = state.t + h if t_end is None else float(t_end)
+            new, _, packed = self._full_step(state, h, points, forces, ground_acc, t1)
+            return new, packed
+        new, rail = self.step(state, h, points, forces, ground_acc, t_end)
+        return new, np.where(points.active[:, None], rail.packed(), 0.0)
+
+    def _full_step(self, state: BridgeState, h: float, points: ContactPoints,
+                   forces: NDArray, ground_acc: NDArray | None, t1: float
+                   ) -> tuple[BridgeState, tuple[NDArray, ...], NDArray]:
+        """A step of the full integrator at active ``points`` in one compiled call
+        (:func:`bridge_fmu.step_kernel.full_step`): the end state, the rail motion's arrays
+        and their packed form; raises :class:`BridgeStepError` where :meth:`step`'s
+        checks would."""
+        self._check_forces(points, forces)
+        op = self._operator(points)
+        ground = self._ground_term(ground_acc)
+        if not isinstance(ground, np.ndarray):
+            ground = self._no_ground
+        integrator = self._integrator
+        u0, v0 = _floats(state.u), _floats(state.v)
+        start = integrator.start(state.u, state.v, state.a, h)
+        status, u, v, a, rail, packed = full_step(
+            op.indptr, op.indices, op.data, _floats(forces),
+            np.ascontiguousarray(points.active), ground,
+            start.mass_term, start.damping_term, start.velocity_term,
+            start.acceleration_term, start.rate_term, u0, v0, NewmarkCoefficients(h).a0,
+            float(h), GAMMA, integrator.solver(h).factors, _floats(points.v))
+        if status != FINITE:
+            raise BridgeStepError(t1, _NONFINITE[status])
+        return _frozen_state(t1, u, v, a), rail, packed
 
     def _ground_term(self, ground_acc: NDArray | None) -> NDArray | float:
         """M·δ·a_g on the independent dofs (0.0 without a ground acceleration), the last

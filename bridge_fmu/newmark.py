@@ -6,8 +6,9 @@ taken at the end of the step. Two implementations share the formulas:
 - :class:`FullIntegrator`: sparse matrices, the effective stiffness K + M/(βh²) + γC/(βh)
   factorised once per step size (``scipy.sparse.linalg.splu``) and cached, a step solving
   with those factors by compiled triangular solves (:mod:`bridge_fmu.sparse_solve`); the
-  force-independent terms of a step (:class:`StepStart`) are kept for the last start state
-  and step size, since the iterations of a coupled step start from the same state;
+  force-independent terms of a step (:class:`StepStart`, formed in one compiled call) are
+  kept for the last start state and step size, since the iterations of a coupled step start
+  from the same state;
 - :class:`ModalIntegrator`: uncoupled modal equations η̈ + c_i·η̇ + ω_i²·η = φ_iᵀ·F, with
   modal damping c_i = α + β·ω_i² (exact for Rayleigh damping), vectorised over modes.
 """
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 from numpy.typing import NDArray
 
 from bridge_fmu.sparse_solve import FactorSolve
@@ -121,6 +123,8 @@ class FullIntegrator:
         self.stiffness = stiffness.tocsc()
         self.mass = mass.tocsr()
         self.damping = damping.tocsr()
+        self._mass_csr = _csr_arrays(self.mass)
+        self._damping_csr = _csr_arrays(self.damping)
         self._lu: dict[float, spla.SuperLU] = {}
         self._solvers: dict[float, FactorSolve] = {}
         self._inverse: dict[float, NDArray] = {}
@@ -157,11 +161,7 @@ class FullIntegrator:
         never taken as a key, since they could have been changed in place since. The
         result is the same either way, bit for bit.
         """
-        start = self._start
-        if start is None or not start.starts(u, v, a, h):
-            start = self.step_start(u, v, a, h)
-            if all(_immutable(x) for x in (u, v, a)):
-                self._start = start
+        start = self.start(u, v, a, h)
         rhs = force + start.mass_term + start.damping_term
         u1 = self.solver(h).solve(rhs)
         acc = NewmarkCoefficients(h).a0 * (u1 - u) - start.velocity_term \
@@ -169,11 +169,28 @@ class FullIntegrator:
         v1 = v + h * (start.rate_term + GAMMA * acc)
         return u1, v1, acc
 
+    def start(self, u: NDArray, v: NDArray, a: NDArray, h: float) -> StepStart:
+        """The force-independent terms of a step of size h [s] from (u, v, a): those of the
+        last start state when (u, v, a) are the same read-only arrays owning their data and
+        h the same (kept then), else :meth:`step_start`'s."""
+        start = self._start
+        if start is None or not start.starts(u, v, a, h):
+            start = self.step_start(u, v, a, h)
+            if all(_immutable(x) for x in (u, v, a)):
+                self._start = start
+        return start
+
     def step_start(self, u: NDArray, v: NDArray, a: NDArray, h: float) -> StepStart:
-        """The force-independent terms of a step of size h [s] from (u, v, a) (n,)."""
-        pm, pc = NewmarkCoefficients(h).predictors(u, v, a)
-        return StepStart(u, v, a, h, self.mass @ pm, self.damping @ pc, v / (BETA * h),
-                         (0.5 / BETA - 1.0) * a, (1.0 - GAMMA) * a)
+        """The force-independent terms of a step of size h [s] from (u, v, a) (n,): M·pm and
+        C·pc of :meth:`NewmarkCoefficients.predictors`, v/(βh), (1/(2β) − 1)·a and (1 − γ)·a,
+        in one compiled call (the NumPy and SciPy operations in their order, bit for bit)."""
+        c = NewmarkCoefficients(h)
+        floats = np.ascontiguousarray
+        terms = _step_terms(*self._mass_csr, *self._damping_csr, floats(u, dtype=float),
+                            floats(v, dtype=float), floats(a, dtype=float), c.a0, c.a1,
+                            BETA * h, 0.5 / BETA - 1.0, GAMMA / BETA - 1.0,
+                            0.5 * h * (GAMMA / BETA - 2.0), 1.0 - GAMMA)
+        return StepStart(u, v, a, h, *terms)
 
     def solve_load(self, h: float, loads: NDArray) -> NDArray:
         """∂u₁/∂F·loads: response of the end-of-step displacement to load columns (n, k)."""
@@ -204,6 +221,48 @@ class FullIntegrator:
     def initial_acceleration(self, force: NDArray) -> NDArray:
         """M⁻¹·F, the acceleration of the structure at rest under the load F."""
         return spla.spsolve(self.mass.tocsc(), force)
+
+
+def _csr_arrays(matrix: sp.csr_matrix) -> tuple[NDArray, NDArray, NDArray]:
+    """(indptr, indices, data) of a CSR matrix as it stores them (no entries summed or
+    sorted: the products sum in its stored order, as SciPy's)."""
+    return (np.ascontiguousarray(matrix.indptr), np.ascontiguousarray(matrix.indices),
+            np.ascontiguousarray(matrix.data, dtype=float))
+
+
+@njit(cache=True)
+def _csr_product(indptr, indices, data, x):
+    """A·x of a CSR matrix, each row summed from 0.0 in stored order (SciPy's
+    ``csr_matvec``)."""
+    out = np.empty(indptr.shape[0] - 1)
+    for i in range(out.shape[0]):
+        acc = 0.0
+        for jj in range(indptr[i], indptr[i + 1]):
+            acc += data[jj] * x[indices[jj]]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _step_terms(m_ptr, m_idx, m_val, c_ptr, c_idx, c_val, u, v, a, a0, a1, bh, c_acc, c_vel,
+                c_rate_acc, c_update):
+    """Kernel of :meth:`FullIntegrator.step_start`: pm = (a0·u + v/(βh)) + (1/(2β) − 1)·a,
+    pc = (a1·u + (γ/β − 1)·v) + h/2·(γ/β − 2)·a, then (M·pm, C·pc, v/(βh), (1/(2β) − 1)·a,
+    (1 − γ)·a), the scalars formed by the caller as NumPy's expressions form them."""
+    n = u.shape[0]
+    pm = np.empty(n)
+    pc = np.empty(n)
+    velocity = np.empty(n)
+    acceleration = np.empty(n)
+    rate = np.empty(n)
+    for i in range(n):
+        velocity[i] = v[i] / bh
+        acceleration[i] = c_acc * a[i]
+        pm[i] = (a0 * u[i] + velocity[i]) + acceleration[i]
+        pc[i] = (a1 * u[i] + c_vel * v[i]) + c_rate_acc * a[i]
+        rate[i] = c_update * a[i]
+    return (_csr_product(m_ptr, m_idx, m_val, pm), _csr_product(c_ptr, c_idx, c_val, pc),
+            velocity, acceleration, rate)
 
 
 class ModalIntegrator:

@@ -149,8 +149,7 @@ class RailOperatorCache:
         tr, s, y = points.track[act], points.s[act], points.y[act]
         m = len(act)
         offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
-        points5 = self._interp.rail_points(np.tile(tr, 5), np.tile(s, 5) + offsets,
-                                           np.tile(y, 5))
+        points5 = self._interp.rail_points(_five(tr), _five(s) + offsets, _five(y))
         sigma = points5[0][:m]  # the first stencil block is the points themselves
         self._check_on_deck(sigma)
         elem = self._interp.locate(sigma)
@@ -162,6 +161,12 @@ class RailOperatorCache:
         for x in arrays:
             x.flags.writeable = False
         return RailOperator(*arrays, self._t.shape[1])
+
+
+def _five(x: NDArray) -> NDArray:
+    """Five copies of ``x`` (m,) one after the other, (5m,): ``np.tile(x, 5)`` in a third
+    of its time."""
+    return np.concatenate((x, x, x, x, x))
 
 
 def _element_blocks(interp: DeckInterpolation, transformation: sp.csr_matrix

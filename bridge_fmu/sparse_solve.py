@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["FactorSolve"]
+__all__ = ["FactorSolve", "triangular_solve"]
 
 
 class FactorSolve:
@@ -38,6 +38,10 @@ class FactorSolve:
         self._upper_diag = np.ascontiguousarray(upper.diagonal(), dtype=float)
         self._perm_r = np.ascontiguousarray(lu.perm_r, dtype=np.int64)
         self._perm_c = np.ascontiguousarray(lu.perm_c, dtype=np.int64)
+        self.factors = (*self._lower, self._lower_diag, *self._upper, self._upper_diag,
+                        self._perm_r, self._perm_c)
+        """The arguments after ``b`` of :func:`triangular_solve`: L's and U's CSC arrays and
+        diagonals, SuperLU's row and column permutations."""
 
     def solve(self, b: NDArray) -> NDArray:
         """x with A·x = b, for b of shape (n,) (a new array owning its data)."""
@@ -45,8 +49,7 @@ class FactorSolve:
         if b.shape != (self.n,):
             raise ValueError(f"right-hand side must have shape ({self.n},), got {b.shape}")
         x = np.empty(self.n)
-        _solve(b, *self._lower, self._lower_diag, *self._upper, self._upper_diag,
-               self._perm_r, self._perm_c, x)
+        triangular_solve(b, *self.factors, x)
         return x
 
 
@@ -57,7 +60,8 @@ def _csc_parts(matrix) -> tuple[NDArray, NDArray, NDArray]:
 
 
 @njit(cache=True)
-def _solve(b, l_ptr, l_idx, l_val, l_diag, u_ptr, u_idx, u_val, u_diag, perm_r, perm_c, x):
+def triangular_solve(b, l_ptr, l_idx, l_val, l_diag, u_ptr, u_idx, u_val, u_diag, perm_r,
+                     perm_c, x):
     """x = Pc·U⁻¹·L⁻¹·Pr·b into ``x`` with L (lower) and U (upper) in CSC (indices in any
     order)."""
     n = b.shape[0]

@@ -34,6 +34,7 @@ __all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 
 _METHODS = vehicle_model.COMPILED_METHODS
 """The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
+_METHOD_SET = frozenset(_METHODS)
 
 _WRAPPERS: dict[type, object] = {}
 """Classes whose own ``step`` returns :meth:`VehicleModel.step`'s results, with that
@@ -207,9 +208,10 @@ class VehicleBatch:
                 for name in ("bdf2_step", "step_time")):
             return False
         for v in self.vehicles:
-            if not v.compiled or any(name in vars(v) for name in _METHODS):
+            if not v.compiled or not _METHOD_SET.isdisjoint(vars(v)):
                 return False
-            for klass in type(v).__mro__:
+        for cls in {type(v) for v in self.vehicles}:  # each class once
+            for klass in cls.__mro__:
                 if klass is VehicleModel:
                     break
                 for name in _METHODS:

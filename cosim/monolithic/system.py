@@ -46,7 +46,6 @@ from cosim.monolithic.contact_map import BridgeContactMap, WheelSet
 from cosim.monolithic.sensitivity import (
     RAIL_COMPONENTS,
     VehicleSensitivity,
-    pack_rail,
     rail_sensitivity,
     unpack_rail,
 )
@@ -335,10 +334,10 @@ class _ContactSolve:
         bridge = self.system.bridge
         if bridge is None:
             return None, np.zeros((len(self.on), RAIL_COMPONENTS))
-        loads = np.where(self.on[:, None], forces, 0.0)
-        end, rail = bridge.step(self.state.bridge, self.h, self.points, loads, self.acc,
-                                t_end=self.t_end)
-        return end, np.where(self.on[:, None], pack_rail(rail), 0.0)
+        # the points' active flags are ``on``: the bridge reads no force of, and gives zero
+        # rail motion at, the wheels off the bridge
+        return bridge.step_packed(self.state.bridge, self.h, self.points, forces, self.acc,
+                                  t_end=self.t_end)
 
     def _build_compliance(self) -> RailCompliance:
         """The bridge compliance at this step's points."""

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from bridge_fmu.cosim_bridge_slave import CosimBridge
-from bridge_fmu.model import BridgeModel, BridgeState
+from bridge_fmu.model import BridgeModel, BridgeState, BridgeStepError
 from bridge_fmu.newmark import FullIntegrator, NewmarkCoefficients
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
@@ -213,3 +213,50 @@ def test_model_step_without_forces_or_with_a_repeated_acceleration(model):
     _assert_states_equal(zero, fresh[0])
     with pytest.raises(ValueError, match="shape"):
         model.step(state, H, points, np.zeros((12, 3)), np.zeros((1, 3)))
+
+
+def test_packed_steps_equal_the_step_and_its_packed_rail_motion(model):
+    """``step_packed`` (the monolithic solver's and the slave's step) gives the state of
+    ``step`` and its rail motion packed (n, 8), zero at the inactive points, bit for bit;
+    without a ground acceleration, and with the modal integrator (its own path), too; the
+    forces of inactive points are not read (NaN there changes nothing)."""
+    rng = np.random.default_rng(25)
+    n = 20
+    modal = BridgeModel(BridgeParameters.paper(), integrator="modal", n_modes=12)
+    for bridge in (model, modal):
+        state = bridge.initial_state()
+        for k, acc in enumerate((rng.normal(0, 1.0, 3), None, rng.normal(0, 1.0, 3))):
+            points = _points(n, 0.05 * k, rng)
+            forces = _forces(n, rng)
+            want, rail = bridge.step(state, H, points, forces, acc)
+            forces[~points.active] = np.nan
+            got, packed = bridge.step_packed(state, H, points, forces, acc)
+            _assert_states_equal(got, want)
+            np.testing.assert_array_equal(
+                packed, np.where(points.active[:, None], rail.packed(), 0.0), strict=True)
+            assert not packed[~points.active].any()
+            state = got
+
+
+def test_non_finite_results_of_the_compiled_step_are_named(model):
+    """The compiled step checks what the step of NumPy operations checked, in its order:
+    a NaN force on an active point (the loads), a start velocity so large that the
+    right-hand side overflows (the displacements), a NaN point speed (the rail motion);
+    each a BridgeStepError naming the end time, for ``step`` and ``step_packed`` alike."""
+    rng = np.random.default_rng(26)
+    points = _points(10, 0.0, rng)
+    state = model.initial_state()
+    fast = BridgeState(state.t, state.u, np.full(model.n_dofs, 1e308), state.a)
+    slow = ContactPoints(points.track, points.s, np.where(np.arange(10) == 3, np.nan,
+                                                          points.v), points.y, points.active)
+    bad_force = _forces(10, rng)
+    bad_force[4, 2] = np.nan
+    cases = ((state, points, bad_force, "loads"), (fast, points, _forces(10, rng),
+                                                  "displacements"),
+             (state, slow, _forces(10, rng), "rail motion"))
+    for start, pts, forces, what in cases:
+        for step in (model.step, model.step_packed):
+            with (np.errstate(over="ignore", invalid="ignore"),  # the overflow wanted
+                  pytest.raises(BridgeStepError,
+                                match=rf"t = 0\.002 s gave non-finite {what}")):
+                step(start, H, pts, forces, np.zeros(3))

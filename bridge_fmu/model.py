@@ -32,6 +32,7 @@ from bridge_fmu.step_kernel import (
     NONFINITE_LOADS,
     NONFINITE_RAILS,
     full_step,
+    read_only,
 )
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 
@@ -151,8 +152,7 @@ class BridgeModel:
         self._midpoint_rows: sp.csr_matrix | None = None
         self._ground_kept: tuple[bytes, NDArray] | None = None
         self._no_ground = np.zeros(self.stiffness.shape[0])
-        """The ground term of a step without a ground acceleration (read-only)."""
-        self._no_ground.flags.writeable = False
+        """The ground term of a step without a ground acceleration."""
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -383,14 +383,13 @@ class BridgeModel:
         if not isinstance(ground, np.ndarray):
             ground = self._no_ground
         integrator = self._integrator
-        u0, v0 = _floats(state.u), _floats(state.v)
-        start = integrator.start(state.u, state.v, state.a, h)
+        start = integrator.start(state.u, state.v, state.a, h)  # checks the states' shapes
         status, u, v, a, rail, packed = full_step(
-            op.indptr, op.indices, op.data, _floats(forces),
-            np.ascontiguousarray(points.active), ground,
-            start.mass_term, start.damping_term, start.velocity_term,
-            start.acceleration_term, start.rate_term, u0, v0, NewmarkCoefficients(h).a0,
-            float(h), GAMMA, integrator.solver(h).factors, _floats(points.v))
+            op.indptr, op.indices, op.data, read_only(forces), read_only(points.active, bool),
+            read_only(ground), start.mass_term, start.damping_term, start.velocity_term,
+            start.acceleration_term, start.rate_term, read_only(state.u), read_only(state.v),
+            float(NewmarkCoefficients(h).a0), float(h), GAMMA, integrator.solver(h).factors,
+            read_only(points.v))
         if status != FINITE:
             raise BridgeStepError(t1, _NONFINITE[status])
         return _frozen_state(t1, u, v, a), rail, packed

@@ -24,6 +24,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from bridge_fmu.sparse_solve import FactorSolve
+from bridge_fmu.step_kernel import read_only
 
 __all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart"]
 
@@ -183,13 +184,18 @@ class FullIntegrator:
     def step_start(self, u: NDArray, v: NDArray, a: NDArray, h: float) -> StepStart:
         """The force-independent terms of a step of size h [s] from (u, v, a) (n,): M·pm and
         C·pc of :meth:`NewmarkCoefficients.predictors`, v/(βh), (1/(2β) − 1)·a and (1 − γ)·a,
-        in one compiled call (the NumPy and SciPy operations in their order, bit for bit)."""
+        in one compiled call (for float64 states the NumPy and SciPy operations in their
+        order, bit for bit; other states are taken as float64). ValueError for arrays of
+        another shape than (n,)."""
+        n = self.mass.shape[0]
+        if not np.shape(u) == np.shape(v) == np.shape(a) == (n,):
+            raise ValueError(f"the state's u, v and a must have shape ({n},), got "
+                             f"{np.shape(u)}, {np.shape(v)} and {np.shape(a)}")
         c = NewmarkCoefficients(h)
-        floats = np.ascontiguousarray
-        terms = _step_terms(*self._mass_csr, *self._damping_csr, floats(u, dtype=float),
-                            floats(v, dtype=float), floats(a, dtype=float), c.a0, c.a1,
-                            BETA * h, 0.5 / BETA - 1.0, GAMMA / BETA - 1.0,
-                            0.5 * h * (GAMMA / BETA - 2.0), 1.0 - GAMMA)
+        terms = _step_terms(*self._mass_csr, *self._damping_csr, read_only(u), read_only(v),
+                            read_only(a), float(c.a0), float(c.a1), float(BETA * h),
+                            0.5 / BETA - 1.0, GAMMA / BETA - 1.0,
+                            float(0.5 * h * (GAMMA / BETA - 2.0)), 1.0 - GAMMA)
         return StepStart(u, v, a, h, *terms)
 
     def solve_load(self, h: float, loads: NDArray) -> NDArray:

@@ -8,8 +8,10 @@ The same operations in the same order as the NumPy expressions and the kernels i
 :func:`bridge_fmu.rail_kernel.rail_motion`, :meth:`bridge_fmu.newmark.FullIntegrator.step`),
 so the results are theirs, bit for bit (``tests/unit/test_bridge_speed_step.py``). What it
 saves is the Python between them, some twenty NumPy calls: a step of the paper bridge at 80
-contact points took 72 µs through them and takes 58 µs (the monolithic solver's, with its
-rail motion packed, 80 → 59 µs; ``docs/performance.md``).
+contact points took 73–76 µs through them and takes 61–72 µs (the monolithic solver's, with
+its rail motion packed, 80–90 → 61–64 µs; ``docs/performance.md``). The kernel does not
+check its indices: its caller checks the shapes (:meth:`BridgeModel.step
+<bridge_fmu.model.BridgeModel.step>`).
 
 Units: forces [N], dofs [m, rad] and their rates, ṡ [m/s].
 """
@@ -25,7 +27,7 @@ from bridge_fmu.rail_kernel import rail_load, rail_motion
 from bridge_fmu.sparse_solve import triangular_solve
 
 __all__ = ["FINITE", "NONFINITE_DISPLACEMENTS", "NONFINITE_LOADS", "NONFINITE_RAILS",
-           "full_step"]
+           "full_step", "read_only"]
 
 FINITE = 0
 """Status of a step whose loads, displacements and rail motion are finite."""
@@ -37,12 +39,31 @@ NONFINITE_RAILS = 3
 """Status: a rail velocity or acceleration is not finite."""
 
 
+def read_only(x: object, dtype: type = float) -> np.ndarray:
+    """``x`` as a C-contiguous read-only array of ``dtype`` (itself when it is one, else a
+    read-only view or copy). numba compiles a kernel once per combination of its arguments'
+    writeability: inputs passed through this share one compiled version whoever made them
+    (the states' arrays are read-only, a caller's forces are not)."""
+    y = np.ascontiguousarray(x, dtype=dtype)
+    if y.flags.writeable:
+        y = y.view()
+        y.flags.writeable = False
+    return y
+
+
 @njit(cache=True)
 def _all_finite(x):
+    """Whether every entry of the vector ``x`` is finite."""
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
             return False
     return True
+
+
+@njit(cache=True)
+def _no_rail(n):
+    """The rail motion's arrays of a step stopped before it (zeros), n points."""
+    return np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n)
 
 
 @njit(cache=True)
@@ -80,7 +101,7 @@ def full_step(indptr, indices, data, forces, active, ground, mass_term, damping_
     -------
     status : int
         :data:`FINITE`, or which quantity is not finite (the arrays after it are then not
-        computed).
+        computed; the rail motion zeros).
     u1, v1, acc : ndarray, shape (n_dofs,)
         End-of-step displacements, velocities and accelerations.
     rail : tuple of ndarray
@@ -101,10 +122,8 @@ def full_step(indptr, indices, data, forces, active, ground, mass_term, damping_
     u1 = np.empty(n_dofs)
     v1 = np.empty(n_dofs)
     acc = np.empty(n_dofs)
-    rail = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n))
-    packed = np.zeros((n, 8))
     if not _all_finite(load):
-        return NONFINITE_LOADS, u1, v1, acc, rail, packed
+        return NONFINITE_LOADS, u1, v1, acc, _no_rail(n), np.zeros((n, 8))
     rhs = np.empty(n_dofs)
     for j in range(n_dofs):
         rhs[j] = (load[j] + mass_term[j]) + damping_term[j]
@@ -112,13 +131,14 @@ def full_step(indptr, indices, data, forces, active, ground, mass_term, damping_
     triangular_solve(rhs, l_ptr, l_idx, l_val, l_diag, u_ptr, u_idx, u_val, u_diag, perm_r,
                      perm_c, u1)
     if not _all_finite(u1):
-        return NONFINITE_DISPLACEMENTS, u1, v1, acc, rail, packed
+        return NONFINITE_DISPLACEMENTS, u1, v1, acc, _no_rail(n), np.zeros((n, 8))
     for j in range(n_dofs):
         acc[j] = (a0 * (u1[j] - u0[j]) - velocity_term[j]) - acceleration_term[j]
         v1[j] = v0[j] + h * (rate_term[j] + gamma * acc[j])
     rail = rail_motion(indptr, indices, data, u1, v1, acc, speed)
     ru, rv, ra, rvx, ryaw = rail
     status = FINITE
+    packed = np.zeros((n, 8))
     for i in range(n):
         for c in range(2):
             if not (math.isfinite(rv[i, c]) and math.isfinite(ra[i, c])):

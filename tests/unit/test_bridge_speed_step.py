@@ -43,7 +43,8 @@ def _reference_integrator_step(integrator: FullIntegrator, u, v, a, force, h):
 
 def _reference_rail_kinematics(op, points, q, qdot, qddot) -> RailKinematics:
     """Rail motion as written before the compiled product: one SciPy product with the
-    stacked operator, then the convective terms."""
+    stacked operator, then the convective terms; the rail's velocity along the track (x_T
+    of N·q̇) and its yaw (y_T of N'·q)."""
     vel = np.repeat(points.v, 3)
     n_rows = op.n0.shape[0]
     prod = op.stacked @ np.column_stack([q, qdot, qddot])
@@ -51,7 +52,8 @@ def _reference_rail_kinematics(op, points, q, qdot, qddot) -> RailKinematics:
     u = n0[:, 0]
     v = n0[:, 1] + vel * d1[:, 0]
     a = n0[:, 2] + 2 * vel * d1[:, 1] + vel**2 * d2[:, 0]
-    return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)))
+    return RailKinematics(*(x.reshape(-1, 3)[:, 1:] for x in (u, v, a)),
+                          n0[:, 1].reshape(-1, 3)[:, 0], d1[:, 0].reshape(-1, 3)[:, 1])
 
 
 def _reference_model_step(model: BridgeModel, state: BridgeState, h, points, forces, acc):
@@ -85,7 +87,7 @@ def _assert_states_equal(got: BridgeState, want: BridgeState) -> None:
 
 
 def _assert_rails_equal(got: RailKinematics, want: RailKinematics) -> None:
-    for name in ("u", "v", "a"):
+    for name in ("u", "v", "a", "vx", "yaw"):
         np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
 
 
@@ -215,48 +217,97 @@ def test_model_step_without_forces_or_with_a_repeated_acceleration(model):
         model.step(state, H, points, np.zeros((12, 3)), np.zeros((1, 3)))
 
 
-def test_packed_steps_equal_the_step_and_its_packed_rail_motion(model):
-    """``step_packed`` (the monolithic solver's and the slave's step) gives the state of
-    ``step`` and its rail motion packed (n, 8), zero at the inactive points, bit for bit;
-    without a ground acceleration, and with the modal integrator (its own path), too; the
-    forces of inactive points are not read (NaN there changes nothing)."""
+def test_packed_steps_equal_the_previous_formulation_packed(model):
+    """``step_packed`` (the monolithic solver's step) gives the state of the previous
+    formulation and its rail motion packed (n, 8), zero at the inactive points, bit for bit,
+    with and without a ground acceleration; the modal integrator's (its own path) equals its
+    ``step`` packed. Inactive points carry no load: NaN forces there change nothing."""
     rng = np.random.default_rng(25)
     n = 20
+    state = ref = model.initial_state()
+    for k, acc in enumerate((rng.normal(0, 1.0, 3), None, rng.normal(0, 1.0, 3))):
+        points = _points(n, 0.05 * k, rng)
+        forces = _forces(n, rng)
+        want, rail = _reference_model_step(model, ref, H, points, forces,
+                                           np.zeros(3) if acc is None else acc)
+        forces[~points.active] = np.nan
+        got, packed = model.step_packed(state, H, points, forces, acc)
+        _assert_states_equal(got, want)
+        np.testing.assert_array_equal(
+            packed, np.where(points.active[:, None], rail.packed(), 0.0), strict=True)
+        assert not packed[~points.active].any()
+        state, ref = got, want
     modal = BridgeModel(BridgeParameters.paper(), integrator="modal", n_modes=12)
-    for bridge in (model, modal):
-        state = bridge.initial_state()
-        for k, acc in enumerate((rng.normal(0, 1.0, 3), None, rng.normal(0, 1.0, 3))):
-            points = _points(n, 0.05 * k, rng)
-            forces = _forces(n, rng)
-            want, rail = bridge.step(state, H, points, forces, acc)
-            forces[~points.active] = np.nan
-            got, packed = bridge.step_packed(state, H, points, forces, acc)
-            _assert_states_equal(got, want)
-            np.testing.assert_array_equal(
-                packed, np.where(points.active[:, None], rail.packed(), 0.0), strict=True)
-            assert not packed[~points.active].any()
-            state = got
+    state = modal.initial_state()
+    points, forces, acc = _points(n, 0.0, rng), _forces(n, rng), rng.normal(0, 1.0, 3)
+    want, rail = modal.step(state, H, points, forces, acc)
+    got, packed = modal.step_packed(state, H, points, forces, acc)
+    _assert_states_equal(got, want)
+    np.testing.assert_array_equal(packed, np.where(points.active[:, None], rail.packed(), 0.0))
 
 
 def test_non_finite_results_of_the_compiled_step_are_named(model):
     """The compiled step checks what the step of NumPy operations checked, in its order:
     a NaN force on an active point (the loads), a start velocity so large that the
-    right-hand side overflows (the displacements), a NaN point speed (the rail motion);
-    each a BridgeStepError naming the end time, for ``step`` and ``step_packed`` alike."""
+    right-hand side overflows (the displacements), a NaN point speed, on an active point or
+    an inactive one (the rail motion); each a BridgeStepError naming the end time, for
+    ``step`` and ``step_packed`` alike."""
     rng = np.random.default_rng(26)
     points = _points(10, 0.0, rng)
     state = model.initial_state()
     fast = BridgeState(state.t, state.u, np.full(model.n_dofs, 1e308), state.a)
-    slow = ContactPoints(points.track, points.s, np.where(np.arange(10) == 3, np.nan,
-                                                          points.v), points.y, points.active)
     bad_force = _forces(10, rng)
     bad_force[4, 2] = np.nan
-    cases = ((state, points, bad_force, "loads"), (fast, points, _forces(10, rng),
-                                                  "displacements"),
-             (state, slow, _forces(10, rng), "rail motion"))
+    cases = [(state, points, bad_force, "loads"),
+             (fast, points, _forces(10, rng), "displacements")]
+    for slot in (3, 2):  # active, inactive
+        assert points.active[slot] == (slot == 3)
+        speed = np.where(np.arange(10) == slot, np.nan, points.v)
+        slow = ContactPoints(points.track, points.s, speed, points.y, points.active)
+        cases.append((state, slow, _forces(10, rng), "rail motion"))
     for start, pts, forces, what in cases:
         for step in (model.step, model.step_packed):
-            with (np.errstate(over="ignore", invalid="ignore"),  # the overflow wanted
-                  pytest.raises(BridgeStepError,
-                                match=rf"t = 0\.002 s gave non-finite {what}")):
+            with pytest.raises(BridgeStepError, match=rf"t = 0\.002 s gave non-finite {what}"):
                 step(start, H, pts, forces, np.zeros(3))
+
+
+def test_states_of_the_wrong_length_are_refused(model):
+    """A state whose arrays are not of the model's dofs is a ValueError (the compiled step
+    does not check its indices), for ``step``, ``step_packed`` and the step's terms."""
+    rng = np.random.default_rng(27)
+    points, forces = _points(10, 0.0, rng), _forces(10, rng)
+    n = model.n_dofs
+    for u, v, a in ((n - 1, n, n), (n, n + 5, n), (n, n, n - 200)):
+        state = BridgeState(0.0, np.zeros(u), np.zeros(v), np.zeros(a))
+        for step in (model.step, model.step_packed):
+            with pytest.raises(ValueError, match=rf"must have shape \({n},\)"):
+                step(state, H, points, forces, np.zeros(3))
+        with pytest.raises(ValueError, match="must have shape"):
+            model._integrator.step_start(state.u, state.v, state.a, H)
+
+
+def test_one_compiled_version_serves_every_caller(model):
+    """Writeable and read-only states, forces, speeds and flags (a caller's arrays, the
+    frozen states, read-only views) and a step size of another float type all run the one
+    compiled step and the one compiled start of a step (no compilation at run time)."""
+    from bridge_fmu import newmark, step_kernel
+
+    rng = np.random.default_rng(28)
+    points, forces = _points(12, 0.0, rng), _forces(12, rng)
+    frozen = model.initial_state()
+    writeable = BridgeState(0.0, *(np.zeros(model.n_dofs) for _ in range(3)))
+
+    def read_only(x):
+        x = x.copy()
+        x.flags.writeable = False
+        return x
+
+    locked = ContactPoints.trusted(points.track, points.s, read_only(points.v), points.y,
+                                   read_only(points.active))
+    for state in (frozen, writeable):
+        for pts, f in ((points, forces), (locked, read_only(forces))):
+            for h in (H, np.float32(H)):
+                model.step_packed(state, h, pts, f, np.zeros(3))
+                model.step(state, h, pts, f, None)
+    assert len(step_kernel.full_step.signatures) == 1
+    assert len(newmark._step_terms.signatures) == 1

@@ -291,7 +291,9 @@ class RunFile:
 def samples_written(path: str | Path) -> int | None:
     """Samples a reader sees in the run file at ``path`` now (up to the writer's last
     flush), or ``None`` while it is not readable as a run file (not created yet, or being
-    created): for watching a run as it goes."""
+    created): for watching a run as it goes, from another process than the writer's (in
+    the writer's own process HDF5 refuses the writer's next opening of the file while this
+    has it open)."""
     try:
         with RunFile(path) as run:
             return run.samples

@@ -9,6 +9,8 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from typing import ClassVar
@@ -19,7 +21,6 @@ import pytest
 
 from cosim.errors import ConfigurationError, SubsystemError
 from cosim.paths import REPO_ROOT
-from cosim.results import samples_written
 from cosim.scenario.config import load_scenario
 from cosim.study import cores, cosim_backend
 from cosim.study.fmus import project_fmus
@@ -106,19 +107,38 @@ def test_workers_are_started_within_the_cores_allowed_and_the_vehicles(monkeypat
     assert cores.allowed_cores(3) == 1
 
 
+_POLL_FOR_SAMPLES = """
+import sys, time
+from cosim.results import samples_written
+deadline = time.monotonic() + 120.0
+while time.monotonic() < deadline:
+    if (samples_written(sys.argv[1]) or 0) > 0:
+        print("samples", flush=True)
+        break
+    time.sleep(0.01)
+"""
+"""A reader in its own process: prints a line once the run file holds samples."""
+
+
 def test_a_worker_killed_mid_run_fails_the_run_and_keeps_what_was_recorded(tmp_path):
     """SIGKILL to the worker process once the run file holds samples: the run stops with a
     SubsystemError naming the worker and its exit code, and its file is closed readable,
     marked failed with that error, with the samples recorded before."""
     out = tmp_path / "killed.h5"
     killed = []
+    # the file is watched from another process, as a reader watches a run: in the writer's
+    # own process HDF5 refuses to open a file for writing while it is open for reading
+    poller = subprocess.Popen([sys.executable, "-c", _POLL_FOR_SAMPLES, str(out)],
+                              stdout=subprocess.PIPE, text=True)
 
     def kill_the_worker() -> None:
+        if not poller.stdout.readline():  # the poller gave up
+            return
         deadline = time.monotonic() + 120.0
         while time.monotonic() < deadline:
             workers = [p for p in multiprocessing.active_children()
                        if p.name.startswith("cosim worker")]
-            if workers and (samples_written(out) or 0) > 0:
+            if workers:
                 os.kill(workers[0].pid, signal.SIGKILL)
                 killed.append(workers[0].pid)
                 return
@@ -131,6 +151,8 @@ def test_a_worker_killed_mid_run_fails_the_run_and_keeps_what_was_recorded(tmp_p
             run_scenario_file(QUICK, out, {"solver.duration_s": 30.0, "solver.cores": 2,
                                            "output.flush_s": 0.05})
     finally:
+        poller.kill()  # (if it is still polling, its end wakes the watcher)
+        poller.wait()
         watcher.join()
     assert killed
     with h5py.File(out, "r") as run:

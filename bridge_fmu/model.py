@@ -339,7 +339,7 @@ class BridgeModel:
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
         t1 = state.t + h if t_end is None else float(t_end)
-        if self._basis is None and len(points) and forces is not None:
+        if self._compiled_step(points, forces):
             new, (u, v, a, vx, yaw), _ = self._full_step(state, h, points, forces,
                                                          ground_acc, t1)
             return new, RailKinematics.trusted(u, v, a, vx, yaw)
@@ -363,12 +363,17 @@ class BridgeModel:
         (the same values, bit for bit). Raises as :meth:`step`."""
         if not h > 0:
             raise ValueError(f"step size must be positive, got {h!r}")
-        if self._basis is None and len(points) and forces is not None:
+        if self._compiled_step(points, forces):
             t1 = state.t + h if t_end is None else float(t_end)
             new, _, packed = self._full_step(state, h, points, forces, ground_acc, t1)
             return new, packed
         new, rail = self.step(state, h, points, forces, ground_acc, t_end)
         return new, np.where(points.active[:, None], rail.packed(), 0.0)
+
+    def _compiled_step(self, points: ContactPoints, forces: NDArray | None) -> bool:
+        """Whether a step with these points and forces is :meth:`_full_step`'s: the full
+        integrator, contact points, forces."""
+        return self._basis is None and len(points) > 0 and forces is not None
 
     def _full_step(self, state: BridgeState, h: float, points: ContactPoints,
                    forces: NDArray, ground_acc: NDArray | None, t1: float

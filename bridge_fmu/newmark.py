@@ -23,7 +23,7 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from numpy.typing import NDArray
 
-from bridge_fmu.sparse_solve import FactorSolve
+from bridge_fmu.sparse_solve import FactorSolve, compressed_arrays
 from bridge_fmu.step_kernel import read_only
 
 __all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart"]
@@ -124,8 +124,8 @@ class FullIntegrator:
         self.stiffness = stiffness.tocsc()
         self.mass = mass.tocsr()
         self.damping = damping.tocsr()
-        self._mass_csr = _csr_arrays(self.mass)
-        self._damping_csr = _csr_arrays(self.damping)
+        self._mass_csr = compressed_arrays(self.mass)
+        self._damping_csr = compressed_arrays(self.damping)
         self._lu: dict[float, spla.SuperLU] = {}
         self._solvers: dict[float, FactorSolve] = {}
         self._inverse: dict[float, NDArray] = {}
@@ -227,13 +227,6 @@ class FullIntegrator:
     def initial_acceleration(self, force: NDArray) -> NDArray:
         """M⁻¹·F, the acceleration of the structure at rest under the load F."""
         return spla.spsolve(self.mass.tocsc(), force)
-
-
-def _csr_arrays(matrix: sp.csr_matrix) -> tuple[NDArray, NDArray, NDArray]:
-    """(indptr, indices, data) of a CSR matrix as it stores them (no entries summed or
-    sorted: the products sum in its stored order, as SciPy's)."""
-    return (np.ascontiguousarray(matrix.indptr), np.ascontiguousarray(matrix.indices),
-            np.ascontiguousarray(matrix.data, dtype=float))
 
 
 @njit(cache=True)

@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["FactorSolve", "triangular_solve"]
+__all__ = ["FactorSolve", "compressed_arrays", "triangular_solve"]
 
 
 class FactorSolve:
@@ -32,8 +32,8 @@ class FactorSolve:
         lower, upper = lu.L.tocsc(), lu.U.tocsc()
         n = lu.shape[0]
         self.n = n
-        self._lower = _csc_parts(lower)
-        self._upper = _csc_parts(upper)
+        self._lower = compressed_arrays(lower)
+        self._upper = compressed_arrays(upper)
         self._lower_diag = np.ascontiguousarray(lower.diagonal(), dtype=float)
         self._upper_diag = np.ascontiguousarray(upper.diagonal(), dtype=float)
         self._perm_r = np.ascontiguousarray(lu.perm_r, dtype=np.int64)
@@ -53,7 +53,10 @@ class FactorSolve:
         return x
 
 
-def _csc_parts(matrix) -> tuple[NDArray, NDArray, NDArray]:
+def compressed_arrays(matrix) -> tuple[NDArray, NDArray, NDArray]:
+    """(indptr, indices, data) of a CSC or CSR matrix as it stores them (64-bit indices,
+    float values; no entries summed or sorted), for compiled products and solves that sum in
+    its stored order."""
     return (np.ascontiguousarray(matrix.indptr, dtype=np.int64),
             np.ascontiguousarray(matrix.indices, dtype=np.int64),
             np.ascontiguousarray(matrix.data, dtype=float))

@@ -399,7 +399,7 @@ class RemoteFmu(Subsystem):
         self._call("expect_rollback", rollback)
 
     def set_inputs(self) -> None:
-        self.host.wait(self._last, self)  # a posted step still reads the input buffers
+        self._wait_for_last()  # a posted step still reads the input buffers
         self._inputs_out()
         self._call("set_inputs")
 
@@ -440,11 +440,7 @@ class RemoteFmu(Subsystem):
         """Post a step from ``t`` over ``h`` [s] with the current inputs (after restoring
         the state ``restore``, when given); :meth:`finish_advance` reads its outputs."""
         host = self.host
-        try:
-            host.wait(self._last, self)  # its last step still reads the input buffers
-        except BaseException as exc:
-            self._failed_remotely(exc)
-            raise
+        self._wait_for_last()  # its last step still reads the input buffers
         self._inputs_out()
         if restore is not None:
             host.post(_RESTORE, self.index, restore)
@@ -452,12 +448,17 @@ class RemoteFmu(Subsystem):
 
     def finish_advance(self) -> None:
         """Wait for the step posted last and copy its outputs into the bound views."""
+        self._wait_for_last()
+        self._outputs_in()
+
+    def _wait_for_last(self) -> None:
+        """Wait for this FMU's step posted last (and the commands before it); a failure of
+        those is raised, seen by the local twin first."""
         try:
             self.host.wait(self._last, self)
         except BaseException as exc:
             self._failed_remotely(exc)
             raise
-        self._outputs_in()
 
     def abandon_advance(self) -> BaseException | None:
         """Wait for the step posted last without reading its outputs (a subsystem before

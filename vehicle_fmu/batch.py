@@ -26,9 +26,11 @@ from numpy.typing import NDArray
 
 from vehicle_fmu import model as vehicle_model
 from vehicle_fmu.contact_data import RailKinematics
-from vehicle_fmu.model import VehicleModel, _log_contact_loss, step_time
+from vehicle_fmu.instant_kernel import uniform_instants
+from vehicle_fmu.model import VehicleModel, _bdf2_coefficients, _log_contact_loss, step_time
 from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
 from vehicle_fmu.state import VehicleState, WheelForces
+from vehicle_fmu.track import TrackLine
 
 __all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 
@@ -123,23 +125,116 @@ class BatchStep:
                                      a.floor[m])
 
 
+class _UniformTrack:
+    """The vehicles of a batch on one track line, and their instants' arguments as the
+    typed list the compiled steps take, kept from one instant to the next.
+
+    Where the track is uniform around a vehicle, two of its instant's arguments change from
+    one instant to the next (:meth:`VehicleModel._uniform_instant`): one compiled call
+    (:func:`~vehicle_fmu.instant_kernel.uniform_instants`) writes them for every vehicle
+    into arrays the list's tuples hold, and a vehicle's tuple is made anew only when it
+    comes onto another stretch (other curvature, cant or β·h) or off uniform track (there
+    its own :meth:`VehicleModel._instant_args` each instant). The values are those of each
+    vehicle's own ``_instant_args``, bit for bit. Build with :meth:`of`.
+    """
+
+    def __init__(self, vehicles: Sequence[VehicleModel]) -> None:
+        track = vehicles[0].track
+        grid, svals = track._table
+        self._line = (grid, svals, float(track.offset), track._segment_table)
+        self._offset = np.stack([v.layout.offset for v in vehicles]).astype(float)
+        self._dof = np.stack([v._kernel_dof for v in vehicles])
+        self._mass = np.stack([v.layout.mass for v in vehicles]).astype(float)
+        self._car = np.array([v._floor_points.car for v in vehicles], dtype=np.int64)
+        nv = len(vehicles)
+        self._ground = np.zeros((nv, self._dof.shape[1], 3))
+        self._car_rotation = np.zeros((nv, 3, 3))
+        self._fixed: list[list | None] = [None] * nv
+        """Per vehicle the list of :meth:`VehicleModel._uniform_fixed` its tuple in
+        ``_list`` was made from (None: made otherwise)."""
+        self._items: list[tuple | None] = [None] * nv
+        """Per vehicle the tuple of its instant's arguments in ``_list``."""
+        self._list = None
+
+    @classmethod
+    def of(cls, vehicles: Sequence[VehicleModel]) -> _UniformTrack | None:
+        """For vehicles on one :class:`~vehicle_fmu.track.TrackLine` (the class itself)
+        with the same number of bodies; ``None`` otherwise (each forms its own)."""
+        track = vehicles[0].track
+        if type(track) is not TrackLine or any(v.track is not track for v in vehicles):
+            return None
+        if len({v.layout.n_bodies for v in vehicles}) != 1:
+            return None
+        return cls(vehicles)
+
+    def instants(self, vehicles: Sequence[VehicleModel], t_new: NDArray, h: float,
+                 h_prev: Sequence[float]) -> tuple[NDArray, NDArray, NDArray, object]:
+        """The BDF2 coefficients a1, a2, β·h (nv,) and the typed list of the instants'
+        arguments of each vehicle's ``_instant_args(t_new[m], h, h_prev[m])``. The list
+        is the same object at every call and holds this call's values until the next."""
+        nv = len(vehicles)
+        uniform = np.zeros(nv, dtype=bool)
+        curvature, cant = np.empty(nv), np.empty(nv)
+        uniform_instants(np.array([v.s_front0 for v in vehicles], dtype=float),
+                         np.array([v.speed for v in vehicles], dtype=float), t_new,
+                         self._offset, vehicle_model._DS, *self._line, self._dof, self._mass,
+                         self._car, uniform, curvature, cant, self._ground,
+                         self._car_rotation)
+        a1, a2, bh = np.empty(nv), np.empty(nv), np.empty(nv)
+        coefficients: dict[float, tuple[float, float, float]] = {}
+        made: dict[int, tuple] = {}
+        fixed_now = list(self._fixed)
+        for m, v in enumerate(vehicles):
+            t = float(t_new[m])
+            if not uniform[m]:
+                a1[m], a2[m], bh[m], made[m] = v._instant_args(t, h, h_prev[m])
+                fixed_now[m] = None
+                continue
+            c = coefficients.get(h_prev[m])
+            if c is None:
+                first, second, step = _bdf2_coefficients(h, h_prev[m])
+                c = coefficients[h_prev[m]] = (first, second, float(step))
+            a1[m], a2[m], bh[m] = c
+            fixed = v._uniform_fixed(t, float(curvature[m]), float(cant[m]), c[2])
+            if fixed is not fixed_now[m]:
+                args = fixed.copy()
+                args[vehicle_model._GROUND_ARG] = self._ground[m]
+                if self._car[m] >= 0:
+                    args[vehicle_model._CAR_ROTATION_ARG] = self._car_rotation[m]
+                made[m] = tuple(args)
+                fixed_now[m] = fixed
+        if made:  # built anew in one compiled call (setting an item would compile one)
+            items = list(self._items)
+            for m, item in made.items():
+                items[m] = item
+            self._list = typed_list(tuple(items))
+            self._items = items
+        self._fixed = fixed_now
+        return a1, a2, bh, self._list
+
+
 class _Start:
     """The start states of one batch of steps, stacked, with the arguments of their
     instant (kept while the same states are stepped again)."""
 
     def __init__(self, vehicles: Sequence[VehicleModel], states: Sequence[VehicleState],
-                 h: float, last: BatchStep | None = None) -> None:
+                 h: float, last: BatchStep | None = None,
+                 track: _UniformTrack | None = None) -> None:
         self.states, self.h = states, float(h)
         times = [step_time(s, h) for s in states]
         self.t0 = np.array([t[0] for t in times])
         self.k = np.array([t[1] for t in times], dtype=np.int64)
         self.t_new = np.array([t[2] for t in times])
-        args = [v._instant_args(float(t), h, s.h_prev)
-                for v, s, t in zip(vehicles, states, self.t_new, strict=True)]
-        self.a1 = np.array([a[0] for a in args], dtype=float)
-        self.a2 = np.array([a[1] for a in args], dtype=float)
-        self.bh = np.array([a[2] for a in args], dtype=float)
-        self.instants = typed_list(tuple(a[3] for a in args))
+        if track is None:
+            args = [v._instant_args(float(t), h, s.h_prev)
+                    for v, s, t in zip(vehicles, states, self.t_new, strict=True)]
+            self.a1 = np.array([a[0] for a in args], dtype=float)
+            self.a2 = np.array([a[1] for a in args], dtype=float)
+            self.bh = np.array([a[2] for a in args], dtype=float)
+            self.instants = typed_list(tuple(a[3] for a in args))
+        else:  # the track's list, valid while this is the batch's start
+            self.a1, self.a2, self.bh, self.instants = track.instants(
+                vehicles, self.t_new, float(h), [s.h_prev for s in states])
         stacked = None if last is None else last.stacked_states(states)
         if stacked is None:  # states from elsewhere: stacked here
             stacked = tuple(np.stack([getattr(s, name) for s in states])
@@ -177,6 +272,7 @@ class VehicleBatch:
         """The vehicles whose rows of ``_factors`` are of a step from ``_start``."""
         self._same_wheelsets = all(np.array_equal(v._wheelset_y, first._wheelset_y)
                                    for v in self.vehicles)
+        self._track = _UniformTrack.of(self.vehicles)
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel]) -> VehicleBatch | None:
@@ -271,7 +367,7 @@ class VehicleBatch:
                              f"and {acc.shape}")
         start = self._start
         if start is None or start.states is not states or start.h != h:
-            start = self._start = _Start(self.vehicles, states, h, self._last)
+            start = self._start = _Start(self.vehicles, states, h, self._last, self._track)
             self._factored[:] = False
         if previous is None:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()

@@ -960,6 +960,19 @@ class VehicleModel:
         if found is None:
             return None
         rotation, curvature, cant = found
+        args = self._uniform_fixed(t_new, curvature, cant, bh).copy()
+        args[_GROUND_ARG] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
+        if self._floor_points.car >= 0:
+            args[_CAR_ROTATION_ARG] = rotation[self._floor_points.car]
+        return tuple(args)
+
+    def _uniform_fixed(self, t_new: float, curvature: float, cant: float,
+                       bh: float) -> list:
+        """:data:`~vehicle_fmu.newton_kernel.INSTANT_ARGS` (in order, a list the caller
+        copies before changing it) of the first instant on uniform track of ``curvature``
+        [1/m] and ``cant`` [rad] with β·h = ``bh`` [s] (formed at ``t_new`` [s] when there
+        was none): those of every such instant but the two that depend on the azimuth
+        (:meth:`_uniform_instant`). The same list object while it is kept."""
         key = (curvature, cant, bh)
         fixed = self._uniform_cache.get(key)
         if fixed is None:
@@ -967,11 +980,7 @@ class VehicleModel:
             if len(self._uniform_cache) > 16:
                 self._uniform_cache.clear()
             self._uniform_cache[key] = fixed
-        args = fixed.copy()
-        args[_GROUND_ARG] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
-        if self._floor_points.car >= 0:
-            args[_CAR_ROTATION_ARG] = rotation[self._floor_points.car]
-        return tuple(args)
+        return fixed
 
     def _newton_numpy(self, geo: _Geometry, rail: RailKinematics, acc: NDArray,
                       pos_pred: NDArray, vel_pred: NDArray, bh: float,
@@ -1076,7 +1085,8 @@ def _off_rails(y: NDArray, rail_uy: NDArray) -> NDArray:
     return y - 0.5 * (rail_uy[..., 0::2] + rail_uy[..., 1::2])
 
 
-COMPILED_METHODS = ("step", "_step_compiled", "_instant_args", "_kernel_call")
+COMPILED_METHODS = ("step", "_step_compiled", "_instant_args", "_kernel_call",
+                    "_uniform_instant", "_uniform_fixed", "body_arc_lengths")
 """The methods of :meth:`VehicleModel.step`'s compiled path (:data:`COMPILED_STEP_PATH`)."""
 
 COMPILED_STEP_PATH: dict[str, object] = {

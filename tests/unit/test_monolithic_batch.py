@@ -107,12 +107,13 @@ def test_vehicles_whose_step_was_replaced_are_stepped_one_by_one(monkeypatch):
     study's ``VehicleInstance`` (which renames errors) is batched."""
     from cosim.study.monolithic_backend import VehicleInstance
     from vehicle_fmu.batch import reproduces_model_step
-    from vehicle_fmu.model import VehicleModel
+    from vehicle_fmu.model import COMPILED_METHODS, VehicleModel
 
+    assert {"_uniform_instant", "_uniform_fixed", "body_arc_lengths"} <= set(COMPILED_METHODS)
     system = TrainOnBridge(s_front0=3.0, ground_acc=_shake).monolithic()
     batch, first = system.batch, system.vehicles[0]
     assert batch.reproduces_steps()
-    for name in ("step", "_step_compiled", "_instant_args", "_kernel_call"):
+    for name in COMPILED_METHODS:  # with those of the batch's instants (_uniform_fixed...)
         with monkeypatch.context() as patch:
             patch.setattr(VehicleModel, name, getattr(VehicleModel, name))
             patch.setattr(VehicleModel, name, lambda *a, **k: None)

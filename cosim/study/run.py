@@ -16,6 +16,7 @@ from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
 from cosim.scenario.config import SOLVERS, Scenario, TrainSection, load_scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
+from cosim.study.collection import young_collections_only
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
 from cosim.study.input_files import run_input_files
@@ -95,6 +96,7 @@ def run_plan(plan: RunPlan, out_file: str | Path, solver: str = "cosim",
         if vehicle_fmu is None:  # checked in the case without vehicles too
             vehicle_fmu = named_vehicle_fmu(plan.scenario.train, base_dir)
     with contextlib.ExitStack() as workers:
+        workers.enter_context(young_collections_only())
         places = None
         if solver == "cosim":  # vehicle FMUs' worker processes start first (solver.cores)
             from cosim.study.cosim_backend import run_cosim, vehicle_places

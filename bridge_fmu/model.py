@@ -36,7 +36,7 @@ from bridge_fmu.step_kernel import (
 )
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 
-__all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "RailOperator"]
+__all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "PreparedStep", "RailOperator"]
 
 class BridgeStepError(RuntimeError):
     """A bridge step produced a non-finite result; names the time and the quantity."""
@@ -90,6 +90,36 @@ def _frozen_state(t: float, u: NDArray, v: NDArray, a: NDArray) -> BridgeState:
     for x in arrays:
         x.flags.writeable = False
     return BridgeState(t, *arrays)
+
+
+def _check_force_shape(n: int, forces: NDArray) -> None:
+    if np.shape(forces) != (n, 3):
+        raise ValueError(f"forces must have shape ({n}, 3), got {np.shape(forces)}")
+
+
+class PreparedStep:
+    """One step of the full bridge model with everything but the contact forces formed
+    (:meth:`BridgeModel.prepare_step`): the arguments of the compiled step
+    (:func:`bridge_fmu.step_kernel.full_step`) other than the forces."""
+
+    __slots__ = ("_active", "_n", "_operator", "_rest", "t_end")
+
+    def __init__(self, t_end: float, operator: tuple[NDArray, NDArray, NDArray],
+                 active: NDArray, rest: tuple, n: int) -> None:
+        self.t_end = t_end
+        self._operator, self._active, self._rest, self._n = operator, active, rest, n
+
+    def run(self, forces: NDArray) -> tuple[BridgeState, tuple[NDArray, ...], NDArray]:
+        """The step with end-of-step ``forces`` (n, 3) on the rails [N] (T components):
+        the end state, the rail motion's arrays (u, v, a, v_x, θ) and their packed form
+        (n, 8). Raises :class:`BridgeStepError` for non-finite loads or results, ValueError
+        for forces of another shape."""
+        _check_force_shape(self._n, forces)
+        status, u, v, a, rail, packed = full_step(*self._operator, read_only(forces),
+                                                  self._active, *self._rest)
+        if status != FINITE:
+            raise BridgeStepError(self.t_end, _NONFINITE[status])
+        return _frozen_state(self.t_end, u, v, a), rail, packed
 
 
 class BridgeModel:
@@ -214,9 +244,7 @@ class BridgeModel:
 
     @staticmethod
     def _check_forces(points: ContactPoints, forces: NDArray) -> None:
-        if np.shape(forces) != (len(points), 3):
-            raise ValueError(f"forces must have shape ({len(points)}, 3), got "
-                             f"{np.shape(forces)}")
+        _check_force_shape(len(points), forces)
 
     def nodal_load(self, points: ContactPoints, forces: NDArray) -> NDArray:
         """Consistent load on the independent dofs of forces on the rails.
@@ -383,21 +411,38 @@ class BridgeModel:
         and their packed form; raises :class:`BridgeStepError` where :meth:`step`'s
         checks would."""
         self._check_forces(points, forces)
+        return self._prepared(state, h, points, ground_acc, t1).run(forces)
+
+    def _prepared(self, state: BridgeState, h: float, points: ContactPoints,
+                  ground_acc: NDArray | None, t1: float) -> PreparedStep:
         op = self._operator(points)
         ground = self._ground_term(ground_acc)
         if not isinstance(ground, np.ndarray):
             ground = self._no_ground
         integrator = self._integrator
         start = integrator.start(state.u, state.v, state.a, h)  # checks the states' shapes
-        status, u, v, a, rail, packed = full_step(
-            op.indptr, op.indices, op.data, read_only(forces), read_only(points.active, bool),
-            read_only(ground), start.mass_term, start.damping_term, start.velocity_term,
-            start.acceleration_term, start.rate_term, read_only(state.u), read_only(state.v),
-            float(NewmarkCoefficients(h).a0), float(h), GAMMA, integrator.solver(h).factors,
-            read_only(points.v))
-        if status != FINITE:
-            raise BridgeStepError(t1, _NONFINITE[status])
-        return _frozen_state(t1, u, v, a), rail, packed
+        return PreparedStep(
+            t1, (op.indptr, op.indices, op.data), read_only(points.active, bool),
+            (read_only(ground), start.mass_term, start.damping_term, start.velocity_term,
+             start.acceleration_term, start.rate_term, read_only(state.u),
+             read_only(state.v), float(NewmarkCoefficients(h).a0), float(h), GAMMA,
+             integrator.solver(h).factors, read_only(points.v)), len(points))
+
+    def prepare_step(self, state: BridgeState, h: float, points: ContactPoints,
+                     ground_acc: NDArray, t_end: float | None = None) -> PreparedStep | None:
+        """:meth:`step_packed` from ``state`` over ``h`` [s] at ``points`` under
+        ``ground_acc`` with the force-independent work done once, for a caller that tries
+        several forces (a contact solve's iterates): ``prepare_step(...).run(forces)``
+        returns what ``step_packed(state, h, points, forces, ground_acc, t_end)`` does, bit
+        for bit, and raises as it does. ``None`` where :meth:`step_packed` does not take one
+        compiled call (the modal integrator, no contact points): call it then. Raises
+        ValueError as :meth:`step` for a bad step size, points or ground acceleration."""
+        if not h > 0:
+            raise ValueError(f"step size must be positive, got {h!r}")
+        if self._basis is not None or not len(points):
+            return None
+        t1 = state.t + h if t_end is None else float(t_end)
+        return self._prepared(state, h, points, ground_acc, t1)
 
     def _ground_term(self, ground_acc: NDArray | None) -> NDArray | float:
         """M·δ·a_g on the independent dofs (0.0 without a ground acceleration), the last

@@ -68,6 +68,9 @@ SLOW_RATE = 0.1
 """Refresh the Newton matrix (the compliance first, then the vehicle sensitivities) when the
 residual falls by less than this factor in an iteration."""
 
+_UNPREPARED = object()
+"""A contact solve's bridge step not yet prepared (:meth:`BridgeModel.prepare_step`)."""
+
 PREDICTOR_ORDER = 2
 """Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial
 through the last forces that starts a step's Newton iteration, lower after a change of step
@@ -285,6 +288,7 @@ class _ContactSolve:
         self._last_steps: list[tuple[bytes, tuple[VehicleState, WheelForces]] | None] = (
             [None] * len(system.vehicles))
         self._last_batch: _Evaluation | None = None
+        self._prepared: object = _UNPREPARED  # a PreparedStep, or None: step_packed
         batch = system.batch
         self.batch = batch if batch is not None and batch.reproduces_steps() else None
         self.warm = self.batch is not None and system.warm_steps
@@ -336,8 +340,14 @@ class _ContactSolve:
             return None, np.zeros((len(self.on), RAIL_COMPONENTS))
         # the points' active flags are ``on``: the bridge reads no force of, and gives zero
         # rail motion at, the wheels off the bridge
-        return bridge.step_packed(self.state.bridge, self.h, self.points, forces, self.acc,
-                                  t_end=self.t_end)
+        if self._prepared is _UNPREPARED:  # the force-independent work once a step
+            self._prepared = bridge.prepare_step(self.state.bridge, self.h, self.points,
+                                                 self.acc, t_end=self.t_end)
+        if self._prepared is None:
+            return bridge.step_packed(self.state.bridge, self.h, self.points, forces,
+                                      self.acc, t_end=self.t_end)
+        end, _, packed = self._prepared.run(forces)
+        return end, packed
 
     def _build_compliance(self) -> RailCompliance:
         """The bridge compliance at this step's points."""

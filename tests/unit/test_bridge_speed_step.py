@@ -246,6 +246,40 @@ def test_packed_steps_equal_the_previous_formulation_packed(model):
     np.testing.assert_array_equal(packed, np.where(points.active[:, None], rail.packed(), 0.0))
 
 
+def test_a_prepared_step_gives_step_packed_for_every_force(model):
+    """``prepare_step(...).run(forces)`` (the contact solve's iterates of one step) gives
+    ``step_packed``'s state and packed rail motion bit for bit, for several forces in turn
+    from one preparation, with and without a ground acceleration; it refuses forces of
+    another shape and names non-finite loads; there is none for the modal integrator or
+    without points (their steps are ``step_packed``'s own)."""
+    rng = np.random.default_rng(29)
+    n = 16
+    state = model.initial_state()
+    for k, acc in enumerate((rng.normal(0, 1.0, 3), None)):
+        points = _points(n, 0.07 * k, rng)
+        prepared = model.prepare_step(state, H, points, acc, t_end=0.002)
+        for _ in range(3):
+            forces = _forces(n, rng)
+            want, want_packed = model.step_packed(state, H, points, forces, acc, t_end=0.002)
+            got, _, packed = prepared.run(forces)
+            _assert_states_equal(got, want)
+            np.testing.assert_array_equal(packed, want_packed, strict=True)
+        state = got
+    with pytest.raises(ValueError, match=r"forces must have shape \(16, 3\)"):
+        prepared.run(np.zeros((15, 3)))
+    bad = _forces(n, rng)
+    bad[np.flatnonzero(points.active)[0], 1] = np.inf
+    with pytest.raises(BridgeStepError, match="non-finite loads"):
+        prepared.run(bad)
+    with pytest.raises(ValueError, match="step size must be positive"):
+        model.prepare_step(state, 0.0, points, None)
+    modal = BridgeModel(BridgeParameters.paper(), integrator="modal", n_modes=12)
+    assert modal.prepare_step(modal.initial_state(), H, points, None) is None
+    none = ContactPoints(np.ones(0, dtype=int), np.zeros(0), np.zeros(0), np.zeros(0),
+                         np.zeros(0, dtype=bool))
+    assert model.prepare_step(state, H, none, None) is None
+
+
 def test_non_finite_results_of_the_compiled_step_are_named(model):
     """The compiled step checks what the step of NumPy operations checked, in its order:
     a NaN force on an active point (the loads), a start velocity so large that the

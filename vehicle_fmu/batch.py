@@ -385,16 +385,20 @@ class VehicleBatch:
                 raise
             hot[:] = False
             out = self._call(start, stepped, rails, acc, tol, max_iter, arrays, hot)
-        retry = stepped & hot & (out.iterations == 0)
-        if retry.any():  # the kept factors did not serve: from scratch
-            out = self._call(start, retry, rails, acc, tol, max_iter, out,
-                             np.zeros(nv, dtype=bool))
-        for m in np.flatnonzero(stepped & (out.iterations == 0)):
-            self._raise_failure(int(m), states, h, rails, acc, float(out.increment[m]), tol,
-                                max_iter)
-        for m in np.flatnonzero(stepped & out.newly_lost):
-            _log_contact_loss(float(start.t_new[m]),
-                              (out.normal[m] <= 0.0) & np.isnan(start.lost0[m]))
+        failed = out.iterations == 0  # (rows not stepped: those of converged steps)
+        if failed.any():
+            retry = stepped & hot & failed
+            if retry.any():  # the kept factors did not serve: from scratch
+                out = self._call(start, retry, rails, acc, tol, max_iter, out,
+                                 np.zeros(nv, dtype=bool))
+                failed = out.iterations == 0
+            for m in np.flatnonzero(stepped & failed):
+                self._raise_failure(int(m), states, h, rails, acc, float(out.increment[m]),
+                                    tol, max_iter)
+        if out.newly_lost.any():
+            for m in np.flatnonzero(stepped & out.newly_lost):
+                _log_contact_loss(float(start.t_new[m]),
+                                  (out.normal[m] <= 0.0) & np.isnan(start.lost0[m]))
         self._last = BatchStep(start, out)
         return self._last
 

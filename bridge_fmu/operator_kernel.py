@@ -19,7 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rail_operator_data", "rail_operator_indices"]
+from vehicle_fmu.track import _bisect_right, _track_points
+
+__all__ = ["rail_operator_arrays", "rail_operator_data", "rail_operator_indices"]
 
 
 @njit(cache=True)
@@ -191,3 +193,42 @@ def rail_operator_indices(elem, slots, n_slots, element_cols):
     for r in range(3 * rows):
         indptr[r + 1] += indptr[r]
     return indptr, indices
+
+
+@njit(cache=True)
+def rail_operator_arrays(s, sigma, y, grid, svals, line_offset, segments, rotations, lengths,
+                         deck_sigma, starts, t_ptr, t_rows, t_vals, ds, slots, n_slots,
+                         element_cols):
+    """The whole operator of m active contact points on one track in one call: the rail
+    points of the five stencil arc lengths (:func:`vehicle_fmu.track._track_points`, the
+    kernel of ``TrackLine.points``, with the lateral offset along the frame's y axis, as
+    ``DeckInterpolation.rail_points`` forms them), their deck elements (``locate``), then
+    :func:`rail_operator_data` and :func:`rail_operator_indices`; the same numbers in the
+    same operations as those steps one after the other.
+
+    ``s`` and ``sigma`` (5m,) are the stencil's arc lengths on the track [m] and the deck
+    arc lengths abreast of them [m] (``TrackLine.sigma``); ``y`` (m,) the points' lateral
+    positions [m]; ``grid``, ``svals``, ``line_offset``, ``segments`` the track line's
+    tables; the deck, T and CSR arguments are those of :func:`rail_operator_data` and
+    :func:`rail_operator_indices`. Returns ``(indptr, indices, data)``, data (3, m, 3, w).
+    """
+    n5 = s.shape[0]
+    m = n5 // 5
+    kappa, dkappa = np.empty(n5), np.empty(n5)
+    phi, dphi, ddphi = np.empty(n5), np.empty(n5), np.empty(n5)
+    frame = np.empty((n5, 3, 3))
+    position = np.empty((n5, 3))
+    _track_points(s, grid, svals, line_offset, segments, kappa, dkappa, phi, dphi, ddphi,
+                  frame, position)
+    for i in range(n5):
+        yi = y[i % m]
+        for c in range(3):
+            position[i, c] = position[i, c] + yi * frame[i, c, 1]
+    ne = lengths.shape[0]
+    elem = np.empty(m, dtype=np.int64)
+    for p in range(m):  # searchsorted(side="right") − 1, clipped to the elements
+        elem[p] = min(max(_bisect_right(deck_sigma, sigma[p]) - 1, 0), ne - 1)
+    data = rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_sigma,
+                              starts, t_ptr, t_rows, t_vals, ds)
+    indptr, indices = rail_operator_indices(elem, slots, n_slots, element_cols)
+    return indptr, indices, data

@@ -25,7 +25,11 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from bridge_fmu.deck_interpolation import DeckInterpolation
-from bridge_fmu.operator_kernel import rail_operator_data, rail_operator_indices
+from bridge_fmu.operator_kernel import (
+    rail_operator_arrays,
+    rail_operator_data,
+    rail_operator_indices,
+)
 from vehicle_fmu.contact_data import ContactPoints
 
 __all__ = ["RailOperator", "RailOperatorCache", "element_columns"]
@@ -149,14 +153,26 @@ class RailOperatorCache:
         tr, s, y = points.track[act], points.s[act], points.y[act]
         m = len(act)
         offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
-        points5 = self._interp.rail_points(_five(tr), _five(s) + offsets, _five(y))
-        sigma = points5[0][:m]  # the first stencil block is the points themselves
-        self._check_on_deck(sigma)
-        elem = self._interp.locate(sigma)
-        data = rail_operator_data(elem, *points5, *self._element_geometry, *self._elem_t, _DS)
+        s5 = _five(s) + offsets
+        if m and tr.min() == tr.max():  # one track: the rest in one compiled call
+            line = self._interp._track_line(tr[0])
+            sigma5 = line.sigma(s5)
+            self._check_on_deck(sigma5[:m])  # the first stencil block: the points
+            grid, svals = line._table
+            indptr, indices, data = rail_operator_arrays(
+                s5, sigma5, np.ascontiguousarray(y, dtype=float), grid, svals,
+                float(line.offset), line._segment_table, *self._element_geometry,
+                *self._elem_t, _DS, act, len(points), self._elem_cols)
+        else:
+            points5 = self._interp.rail_points(_five(tr), s5, _five(y))
+            sigma = points5[0][:m]
+            self._check_on_deck(sigma)
+            elem = self._interp.locate(sigma)
+            data = rail_operator_data(elem, *points5, *self._element_geometry, *self._elem_t,
+                                      _DS)
+            indptr, indices = rail_operator_indices(elem, act, len(points), self._elem_cols)
         if data.size >= 2**31:
             raise ValueError(f"too many contact points for one operator: {len(points)}")
-        indptr, indices = rail_operator_indices(elem, act, len(points), self._elem_cols)
         arrays = (indptr, indices, data.reshape(-1))
         for x in arrays:
             x.flags.writeable = False

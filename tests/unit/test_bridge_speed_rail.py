@@ -1,7 +1,8 @@
 """The rail operator's build and products against the formulation they replace.
 
 The operator build leaves out the zero entries of the element blocks of T, assembles the
-CSR structure in a compiled loop and looks up a single track without selections; the rail
+CSR structure in a compiled loop and, on a single track, forms the rail points, their
+elements and the operator in one compiled call (on several, by selections); the rail
 motion, the nodal load and the deck-midpoint monitor are compiled products in SciPy's order
 of summation (``bridge_fmu.rail_kernel``). None of this changes a floating-point operation
 that contributes to a result, so each is compared bit for bit (``assert_array_equal``) with
@@ -143,9 +144,9 @@ def test_element_blocks_of_a_non_canonical_transformation():
 
 @pytest.mark.parametrize("tracks", [(1,), (2,), (1, 2)])
 def test_operator_build_equals_the_previous_assembly(model, tracks):
-    """Stacked operator and N, structure and values, bit for bit, on one track (the path
-    without selections) and on both; the SciPy matrices are copies of the operator's
-    read-only arrays."""
+    """Stacked operator and N, structure and values, bit for bit, on one track (the rail
+    points, elements and operator in one compiled call) and on both; the SciPy matrices
+    are copies of the operator's read-only arrays."""
     points = _points(30, tracks, seed=len(tracks) + tracks[0])
     op = model._operator._build(points)
     stacked, n0 = _previous_build(model, points)
@@ -212,3 +213,20 @@ def test_midpoint_motion_equals_deck_displacement(model, integrator):
     a = bridge.deck_displacement(state.a, sigma)[0]
     assert bridge.midpoint_motion(state) == (u[2], u[1], a[2], a[1])
     assert abs(u[1]) > 0 and abs(a[2]) > 0
+
+
+@pytest.mark.parametrize("tracks", [(1,), (1, 2)])
+def test_an_active_point_off_the_deck_is_refused(model, tracks):
+    """An active point beyond the deck's end is a ValueError naming the deck, on one track
+    (the one-call build) and on two; an inactive one there is ignored."""
+    points = _points(12, tracks, seed=7)
+    s = points.s.copy()
+    s[5] = model.params.length + 5.0
+    off = ContactPoints(points.track, s, points.v, points.y, points.active)
+    assert off.active[5]
+    with pytest.raises(ValueError, match="an active contact point lies outside the bridge"):
+        model._operator._build(off)
+    active = points.active.copy()
+    active[5] = False
+    parked = ContactPoints(points.track, s, points.v, points.y, active)
+    assert model._operator._build(parked).n_rows == 3 * 12  # rows of N: three a point

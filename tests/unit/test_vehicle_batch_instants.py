@@ -127,3 +127,28 @@ def test_vehicles_on_different_lines_form_their_own_instants():
     other = _transition_line()
     other.__class__ = OtherLine
     assert _UniformTrack.of([VehicleModel(params, other, SPEED, 60.0)]) is None
+
+
+def test_vehicles_of_one_kind_share_their_constant_and_instant_arrays():
+    """Equal arrays are passed as one object (each vehicle's values still its own, the
+    tests above); arrays that differ (a Hertz vehicle's contact constants, the ground
+    coupling of each instant) are each vehicle's own."""
+    line = _arc_line()
+    train = _train(line)  # rigid, rigid, Hertz
+    batch = VehicleBatch.of(train)
+    constants = [batch._constants[m] for m in range(3)]
+    for a, b in zip(constants[0], constants[1], strict=True):
+        if isinstance(a, np.ndarray):
+            assert a is b  # the two rigid vehicles: every array one object
+    assert any(isinstance(a, np.ndarray) and a is not c and not np.array_equal(a, c)
+               for a, c in zip(constants[0], constants[2], strict=True))
+    states = tuple(v.equilibrium_state() for v in train)
+    batch.step(states, H, np.zeros((24, 8)), np.zeros(3))
+    instants = [batch._start.instants[m] for m in range(3)]
+    ground = INSTANT_ARGS.index("ground")
+    for name, a, b in zip(INSTANT_ARGS, instants[0], instants[1], strict=True):
+        if name in ("ground", "car_rotation"):
+            assert a is not b
+        elif np.array_equal(a, b):
+            assert a is b, name
+    assert not np.shares_memory(instants[0][ground], instants[1][ground])

@@ -72,7 +72,8 @@ class DeferredInterrupt:
     @property
     def noted(self) -> bool:
         """Whether SIGINT arrived (and was noted by a context of this kind)."""
-        return signal.getsignal(signal.SIGINT) is _note and _Note.noted
+        return _Note.noted and signal.getsignal(signal.SIGINT) is _note  # the flag first:
+        # the runs ask every step, and getsignal makes an enum of the signal each time
 
     def check(self) -> None:
         """Raise :class:`KeyboardInterrupt` if SIGINT was noted."""

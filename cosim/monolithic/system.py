@@ -60,7 +60,7 @@ from vehicle_fmu.contact_data import ContactPoints
 from vehicle_fmu.model import WARM_STEP_TOLERANCE, VehicleModel
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["MonolithicSystem", "predicted_forces"]
+__all__ = ["MonolithicSystem", "corrects", "predicted_forces"]
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +70,19 @@ residual falls by less than this factor in an iteration."""
 
 _UNPREPARED = object()
 """A contact solve's bridge step not yet prepared (:meth:`BridgeModel.prepare_step`)."""
+
+def corrects(residual: float, last: float, tolerance: float) -> bool:
+    """Whether a Newton step after an iteration from relative residual ``last`` to
+    ``residual`` takes the secant correction of a kept compliance
+    (:class:`~cosim.monolithic.compliance.SecantCorrection`): when the plain step's next
+    residual, at this iteration's rate, would not lie a tenth of the ``tolerance`` below
+    (the first iteration, ``last`` infinite, has no pairs for it). While the kept matrix
+    serves, the plain step converges as fast and the correction's solves and products
+    cost 3–4 % of the paper case's run (its steps reduce the residual 200–300 times an
+    iteration, from a few hundred tolerances: never corrected); a reference solve to
+    1e-10 takes the correction (as many iterations as with it always, the tests)."""
+    return residual * residual > 0.1 * tolerance * last
+
 
 PREDICTOR_ORDER = 2
 """Earlier converged forces kept for the predictor (0, 1 or 2): the degree of the polynomial
@@ -460,13 +473,14 @@ class _ContactSolve:
                 return found, iteration, residual
             if iteration == sys.max_iterations:  # no Newton step that nothing would try
                 break
+            corrected = corrects(residual, last, sys.tolerance)
             if iteration == 1:
                 self._prepare(found)
             elif residual > SLOW_RATE * last:
                 self._speed_up(found)
             last = residual
             secant = self._secant(secant)
-            step = self._correction(r, secant)
+            step = self._correction(r, secant if corrected else None)
             forces = self._moved(forces, step)
         raise ConvergenceError(self.k, self.t_end, sys.max_iterations,
                                residual, what="monolithic contact solve")

@@ -9,6 +9,7 @@ against a separate solve of the exactly condensed system ``F = F_v(r_free + G·F
 
 from __future__ import annotations
 
+import copy
 from dataclasses import replace
 
 import numpy as np
@@ -216,3 +217,49 @@ def test_a_slow_iteration_rebuilds_g_then_d(run):
     assert (spoiled.compliance_updates, spoiled.jacobian_updates) == (1, 1)
     assert spoiled.iterations > out.iterations
     _agree_within_the_residuals(system, before, h, out, spoiled)
+
+
+def test_the_secant_correction_is_taken_when_the_plain_step_would_not_converge(run,
+                                                                              monkeypatch):
+    """Kept matrices spoiled in four ways at four steps, solved to 1e-10: as many
+    iterations as with the correction at every Newton step, and fewer than with none.
+    The same steps to 1e-5 (the paper case's tolerance) converge without it, in as many
+    iterations as with it at every step."""
+    from cosim.monolithic import compliance
+    from cosim.monolithic import system as system_module
+
+    system, history = run
+    assert system.tolerance == 1e-10
+    spoilings = ((0.0, 1.0), (0.3, 1.0), (1.0, 0.7), (1.0, 1.0))
+
+    def iterations(tolerance=None):
+        total = 0
+        for k in (5, 9, 13, 17):
+            before = history[k][0]
+            for g, d in spoilings:
+                solver = system if tolerance is None else _with_tolerance(system, tolerance)
+                total += solver.step(_spoiled(system, before, g, d), STEPS[k])[1].iterations
+        return total
+
+    chosen = iterations()
+    with monkeypatch.context() as patch:
+        patch.setattr(system_module, "corrects", lambda *a: True)
+        always = iterations()
+        loose_always = iterations(1e-5)
+        patch.setattr(system_module, "corrects", lambda *a: False)
+        never = iterations()
+    assert chosen == always < never
+    solves = []
+    with monkeypatch.context() as patch:
+        original = compliance.SecantCorrection.solve
+        patch.setattr(compliance.SecantCorrection, "solve",
+                      lambda self, *a: solves.append(1) or original(self, *a))
+        assert iterations(1e-5) == loose_always
+    assert not solves
+
+
+def _with_tolerance(system, tolerance):
+    """``system`` solving to another tolerance (the same models)."""
+    other = copy.copy(system)
+    other.tolerance = tolerance
+    return other

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from vehicle_fmu.batch import VehicleBatch
 from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.state import VehicleState
@@ -45,7 +46,7 @@ def unpack_rail(values: NDArray) -> RailKinematics:
 
 def rail_sensitivity(
     vehicle: VehicleModel, state: VehicleState, h: float, rail: NDArray, ground_acc: NDArray,
-    wheels: NDArray, forces: NDArray | None = None,
+    wheels: NDArray, forces: NDArray | None = None, batch: VehicleBatch | None = None,
 ) -> NDArray:
     """∂F/∂r of one vehicle step at the rail motion ``rail``.
 
@@ -61,6 +62,11 @@ def rail_sensitivity(
         motion (the other columns are zero).
     forces
         Wheel forces (n_wheels, 3) of the step at ``rail``, if already known.
+    batch
+        The vehicle alone as a :class:`~vehicle_fmu.batch.VehicleBatch` that reproduces
+        its step (``reproduces_steps``): the steps are then its compiled calls from one set
+        of instant arguments (the same results bit for bit, without a dispatch of the
+        step's 84 arguments each). Default: :meth:`VehicleModel.step`.
 
     Returns
     -------
@@ -68,8 +74,16 @@ def rail_sensitivity(
         Row 3k + c: force component c of wheel k; column 8k' + j: rail value j of wheel k'.
     """
     n = vehicle.n_wheels
+    if batch is None:
+        def step_forces(values: NDArray) -> NDArray:
+            return vehicle.step(state, h, unpack_rail(values), ground_acc)[1].force
+    else:
+        states = (state,)  # one object: the batch keeps the instant's arguments
+
+        def step_forces(values: NDArray) -> NDArray:
+            return batch.step(states, h, values, ground_acc).forces
     if forces is None:
-        forces = vehicle.step(state, h, unpack_rail(rail), ground_acc)[1].force
+        forces = step_forces(np.asarray(rail, dtype=float))
     base = np.asarray(forces, dtype=float).ravel()
     jac = np.zeros((3 * n, RAIL_COMPONENTS * n))
     flat = np.asarray(rail, dtype=float).ravel()
@@ -77,8 +91,7 @@ def rail_sensitivity(
         delta = _STEPS[col % RAIL_COMPONENTS]
         moved = flat.copy()
         moved[col] += delta
-        perturbed = vehicle.step(state, h, unpack_rail(moved.reshape(n, -1)), ground_acc)[1]
-        jac[:, col] = (perturbed.force.ravel() - base) / delta
+        jac[:, col] = (step_forces(moved.reshape(n, -1)).ravel() - base) / delta
     return jac
 
 

@@ -151,11 +151,21 @@ class MonolithicSystem:
         self._stacked_positions = all(
             "wheelset_lateral_position" not in vars(v) and type(v).wheelset_lateral_position
             is VehicleModel.wheelset_lateral_position for v in self.vehicles)
+        self._alone: dict[int, VehicleBatch] = {}
         self.warm_steps = self.tolerance >= WARM_STEP_TOLERANCE
         """Whether the batch takes a step's evaluations after its first warm (from the last
         results and Newton factors, ``VehicleBatch.step(..., warm=True)``): at tolerances of
         :data:`~vehicle_fmu.model.WARM_STEP_TOLERANCE` and above. Vehicles stepped one by
         one are stepped from scratch."""
+
+    def alone(self, m: int) -> VehicleBatch:
+        """Vehicle m as a batch of its own, for the steps of its sensitivities
+        (:func:`~cosim.monolithic.sensitivity.rail_sensitivity`), made when first asked
+        for."""
+        batch = self._alone.get(m)
+        if batch is None:
+            batch = self._alone[m] = VehicleBatch([self.vehicles[m]])
+        return batch
 
     # -- states ------------------------------------------------------------------------------
     def initial_state(self) -> MonolithicState:
@@ -377,7 +387,8 @@ class _ContactSolve:
             # evaluation's forces differ from it within the Newton tolerance)
             base = None if self.warm else found.steps[m][1].force
             matrix = rail_sensitivity(self.system.vehicles[m], self.state.vehicles[m], self.h,
-                                      found.rails[sl], self.acc, on, base)
+                                      found.rails[sl], self.acc, on, base,
+                                      None if self.batch is None else self.system.alone(m))
             self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
         self.updates += 1
 

@@ -263,3 +263,23 @@ def _with_tolerance(system, tolerance):
     other = copy.copy(system)
     other.tolerance = tolerance
     return other
+
+
+def test_sensitivities_from_the_vehicle_alone_as_a_batch_are_its_own(run):
+    """``rail_sensitivity`` with the vehicle as a batch of its own (what the solver passes)
+    gives the matrix of its own steps bit for bit, with and without the base forces."""
+    from vehicle_fmu.batch import VehicleBatch
+
+    system, history = run
+    state = history[9][0]
+    h, acc = STEPS[9], np.array([0.3, -0.2, 0.1])
+    rng = np.random.default_rng(31)
+    for m, v in enumerate(system.vehicles):
+        rail = rng.normal(0.0, 1e-4, (v.n_wheels, RAIL_COMPONENTS))
+        on = np.arange(v.n_wheels) % 3 != 1
+        base = v.step(state.vehicles[m], h, unpack_rail(rail), acc)[1].force
+        batch = VehicleBatch([v])
+        for forces in (None, base):
+            np.testing.assert_array_equal(
+                rail_sensitivity(v, state.vehicles[m], h, rail, acc, on, forces, batch),
+                rail_sensitivity(v, state.vehicles[m], h, rail, acc, on, forces), strict=True)

@@ -62,7 +62,8 @@ def test_warm_batched_steps_give_the_run_to_within_the_contact_tolerance(monkeyp
     step = VehicleBatch.step
 
     def recorded(batch, *args, **options):
-        warm.append(options.get("warm", False))
+        if len(batch.vehicles) > 1:  # the train's batch, not a sensitivity's steps
+            warm.append(options.get("warm", False))
         return step(batch, *args, **options)
 
     monkeypatch.setattr(VehicleBatch, "step", recorded)
@@ -85,7 +86,8 @@ def test_the_batch_steps_a_vehicle_off_the_bridge_once_per_step(monkeypatch):
     step = VehicleBatch.step
 
     def recorded(batch, states, h, rails, acc, stepped=None, previous=None, **options):
-        masks.append(np.ones(2, bool) if stepped is None else np.asarray(stepped).copy())
+        if batch is system.batch:  # not a sensitivity's steps (the vehicle alone)
+            masks.append(np.ones(2, bool) if stepped is None else np.asarray(stepped).copy())
         return step(batch, states, h, rails, acc, stepped, previous, **options)
 
     monkeypatch.setattr(VehicleBatch, "step", recorded)

@@ -280,7 +280,7 @@ def test_the_monolithic_sensitivities_are_differences_about_a_base_from_scratch(
         sensitivity = system_module.rail_sensitivity
 
         def recorded(*args, _bases=bases, _real=sensitivity):
-            _bases.append(args[-1])
+            _bases.append(args[6])  # the base forces (then the vehicle alone as a batch)
             return _real(*args)
 
         monkeypatch.setattr(system_module, "rail_sensitivity", recorded)

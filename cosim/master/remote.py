@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim.collection import young_collections_only
 from cosim.errors import SubsystemError
 from cosim.master.subsystem import IOBinding, Subsystem
 from cosim.master.variables import TYPES
@@ -605,7 +606,8 @@ def _serve(pipe, control_name: str, log_queue, level: int) -> None:
     root.setLevel(level)
     worker = _Worker(pipe, control_name)
     try:
-        worker.run()
+        with young_collections_only():  # as the master's run
+            worker.run()
     finally:
         with contextlib.suppress(Exception):
             log_queue.close()

@@ -11,12 +11,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cosim import input_record
+from cosim.collection import young_collections_only
 from cosim.errors import ConfigurationError
 from cosim.ground_motion import GroundMotion
 from cosim.results import RunMetadata, RunWriter
 from cosim.scenario.config import SOLVERS, Scenario, TrainSection, load_scenario, to_dict
 from cosim.scenario.toml_writer import dumps_tables
-from cosim.study.collection import young_collections_only
 from cosim.study.contact_loss import ContactLossMonitor
 from cosim.study.ground import run_ground_motion
 from cosim.study.input_files import run_input_files

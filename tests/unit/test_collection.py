@@ -1,4 +1,4 @@
-"""A run defers Python's full garbage collections (``cosim.study.collection``) and gives
+"""A run defers Python's full garbage collections (``cosim.collection``) and gives
 the thresholds back as they were, also when it fails, when runs overlap in threads and
 when they nest."""
 
@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from cosim.study.collection import FULL_COLLECTIONS_DEFERRED, young_collections_only
+from cosim.collection import FULL_COLLECTIONS_DEFERRED, young_collections_only
 
 
 @pytest.fixture

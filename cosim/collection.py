@@ -4,7 +4,8 @@ A full collection traverses every object the process holds: after a monolithic r
 set-up of the paper case about 160 000 (numba's loaded kernels and types, SciPy, the
 models), 40–80 ms a traversal. The allocation bursts of a run's set-up (numba loading its
 cached kernels) trigger two of them, about 0.1 s of a 5–6 s run (``docs/performance.md``).
-Inside :func:`young_collections_only` the collector goes on collecting its two young
+Inside :func:`young_collections_only` (a run, ``cosim.study.run.run_plan``, and a worker
+process of vehicle FMUs, ``cosim.master.remote``) the collector goes on collecting its two young
 generations, which is where the cycles a step makes die, and leaves the oldest one until
 the last run in the process has ended: the thresholds are then restored, and the next
 collection that reaches the oldest generation takes whatever a run left there.

@@ -92,6 +92,20 @@ def _frozen_state(t: float, u: NDArray, v: NDArray, a: NDArray) -> BridgeState:
     return BridgeState(t, *arrays)
 
 
+def _immutable(x: NDArray) -> bool:
+    """Whether ``x`` is read-only and owns its data (no writeable base can change it)."""
+    return x.base is None and not x.flags.writeable
+
+
+def _step_key(h: float, t1: float, points: ContactPoints, ground_acc: NDArray | None
+              ) -> tuple:
+    """What a prepared step depends on besides its start state, by value."""
+    acc = None if ground_acc is None else np.asarray(ground_acc, float).tobytes()
+    return (float(h), float(t1), acc, b"".join(
+        np.ascontiguousarray(x).tobytes()
+        for x in (points.track, points.s, points.v, points.y, points.active)))
+
+
 def _check_force_shape(n: int, forces: NDArray) -> None:
     if np.shape(forces) != (n, 3):
         raise ValueError(f"forces must have shape ({n}, 3), got {np.shape(forces)}")
@@ -182,6 +196,8 @@ class BridgeModel:
         self._midpoint_rows: sp.csr_matrix | None = None
         self._ground_kept: tuple[bytes, NDArray] | None = None
         self._no_ground = np.zeros(self.stiffness.shape[0])
+        self._last_prepared: tuple | None = None
+        """(start state, key, PreparedStep) of the last step prepared (:meth:`_prepared`)."""
         """The ground term of a step without a ground acceleration."""
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
@@ -415,6 +431,20 @@ class BridgeModel:
 
     def _prepared(self, state: BridgeState, h: float, points: ContactPoints,
                   ground_acc: NDArray | None, t1: float) -> PreparedStep:
+        """The :class:`PreparedStep` of these arguments: the last one again when they are
+        the same (a coupled step's iterations: the bridge rolled back to the same frozen
+        state, the same points, ground acceleration, step size and end time)."""
+        key = _step_key(h, t1, points, ground_acc)
+        kept = self._last_prepared
+        if (kept is not None and kept[0] is state and kept[1] == key
+                and all(_immutable(x) for x in (state.u, state.v, state.a))):
+            return kept[2]
+        prepared = self._prepare_anew(state, h, points, ground_acc, t1)
+        self._last_prepared = (state, key, prepared)
+        return prepared
+
+    def _prepare_anew(self, state: BridgeState, h: float, points: ContactPoints,
+                      ground_acc: NDArray | None, t1: float) -> PreparedStep:
         op = self._operator(points)
         ground = self._ground_term(ground_acc)
         if not isinstance(ground, np.ndarray):

@@ -345,3 +345,36 @@ def test_one_compiled_version_serves_every_caller(model):
                 model.step(state, h, pts, f, None)
     assert len(step_kernel.full_step.signatures) == 1
     assert len(newmark._step_terms.signatures) == 1
+
+
+def test_a_repeated_step_reuses_its_preparation(model):
+    """A coupled step's iterations (the same frozen start state, equal points in new
+    objects, the same ground acceleration, step size and end time) reuse the last prepared
+    step; another state, ground acceleration or point set prepares anew; a writeable state
+    is never taken as the same. The results stay those of ``step_packed``."""
+    rng = np.random.default_rng(30)
+    points = _points(12, 0.0, rng)
+    state, acc = model.initial_state(), rng.normal(0, 1.0, 3)
+
+    def again(p):
+        return ContactPoints(p.track.copy(), p.s.copy(), p.v.copy(), p.y.copy(),
+                             p.active.copy())
+
+    first = model._prepared(state, H, points, acc, 0.002)
+    assert model._prepared(state, H, again(points), acc.copy(), 0.002) is first
+    assert model._prepared(state, H, points, acc + 1e-3, 0.002) is not first
+    moved = again(points)
+    moved.s[0] += 1e-3
+    assert model._prepared(state, H, moved, acc, 0.002) is not model._prepared(
+        state, H, points, acc, 0.002)
+    end, _, _ = first.run(_forces(12, rng))
+    assert model._prepared(end, H, points, acc, 0.004) is not first
+    writeable = BridgeState(0.0, *(np.zeros(model.n_dofs) for _ in range(3)))
+    kept = model._prepared(writeable, H, points, acc, 0.002)
+    assert model._prepared(writeable, H, points, acc, 0.002) is not kept
+    forces = _forces(12, rng)
+    for start in (state, writeable):
+        want = model.step_packed(start, H, points, forces, acc, t_end=0.002)
+        got = model.step_packed(start, H, again(points), forces, acc, t_end=0.002)
+        _assert_states_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1], strict=True)

@@ -100,7 +100,8 @@ def _immutable(x: NDArray) -> bool:
 def _step_key(h: float, t1: float, points: ContactPoints, ground_acc: NDArray | None
               ) -> tuple:
     """What a prepared step depends on besides its start state, by value."""
-    acc = None if ground_acc is None else np.asarray(ground_acc, float).tobytes()
+    acc = None if ground_acc is None else np.asarray(ground_acc, float)
+    acc = None if acc is None else (acc.shape, acc.tobytes())
     return (float(h), float(t1), acc, b"".join(
         np.ascontiguousarray(x).tobytes()
         for x in (points.track, points.s, points.v, points.y, points.active)))
@@ -433,7 +434,10 @@ class BridgeModel:
                   ground_acc: NDArray | None, t1: float) -> PreparedStep:
         """The :class:`PreparedStep` of these arguments: the last one again when they are
         the same (a coupled step's iterations: the bridge rolled back to the same frozen
-        state, the same points, ground acceleration, step size and end time)."""
+        state, the same points, ground acceleration, step size and end time). A state is
+        the same when it is the same object with read-only arrays owning their data, as
+        :func:`_frozen_state` makes them (an owner that writes into such arrays after all
+        is not covered, as for the integrator's kept start terms)."""
         key = _step_key(h, t1, points, ground_acc)
         kept = self._last_prepared
         if (kept is not None and kept[0] is state and kept[1] == key
@@ -451,12 +455,12 @@ class BridgeModel:
             ground = self._no_ground
         integrator = self._integrator
         start = integrator.start(state.u, state.v, state.a, h)  # checks the states' shapes
-        return PreparedStep(
-            t1, (op.indptr, op.indices, op.data), read_only(points.active, bool),
+        return PreparedStep(  # the points' flags and speeds copied: kept for later calls
+            t1, (op.indptr, op.indices, op.data), read_only(np.array(points.active, bool)),
             (read_only(ground), start.mass_term, start.damping_term, start.velocity_term,
              start.acceleration_term, start.rate_term, read_only(state.u),
              read_only(state.v), float(NewmarkCoefficients(h).a0), float(h), GAMMA,
-             integrator.solver(h).factors, read_only(points.v)), len(points))
+             integrator.solver(h).factors, read_only(np.array(points.v, float))), len(points))
 
     def prepare_step(self, state: BridgeState, h: float, points: ContactPoints,
                      ground_acc: NDArray, t_end: float | None = None) -> PreparedStep | None:

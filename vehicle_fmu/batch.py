@@ -126,15 +126,16 @@ class BatchStep:
 
 
 def _same(a: object, b: object) -> bool:
-    """Whether ``a`` and ``b`` are arrays of one type, dtype, shape and values."""
+    """Whether ``a`` and ``b`` are arrays of one type, dtype, shape and bits (a signed zero
+    or a NaN's payload included)."""
     return (type(a) is np.ndarray and type(b) is np.ndarray and a.dtype == b.dtype
             and a.shape == b.shape and a.flags.c_contiguous == b.flags.c_contiguous
-            and np.array_equal(a, b))
+            and a.tobytes() == b.tobytes())
 
 
 def shared_arrays(args: tuple, like: tuple) -> tuple:
     """``args`` with each array equal to the one in its place of ``like`` (type, dtype,
-    shape, contiguity and values) replaced by that one; the others as they are.
+    shape, contiguity and bits) replaced by that one; the others as they are.
 
     The compiled steps only read their constant and instant arguments, so vehicles of one
     kind (ten of them in the paper case, every constant array equal) can share one copy:
@@ -393,8 +394,11 @@ class VehicleBatch:
                              f"and {acc.shape}")
         start = self._start
         if start is None or start.states is not states or start.h != h:
-            start = self._start = _Start(self.vehicles, states, h, self._last, self._track)
+            # no start kept while the new one is formed: the instants' arrays it shares with
+            # the one before are overwritten first, so a failed start leaves none to reuse
+            self._start = None
             self._factored[:] = False
+            start = self._start = _Start(self.vehicles, states, h, self._last, self._track)
         if previous is None:
             stepped, arrays = np.ones(nv, dtype=bool), self._blank_outputs()
         else:

@@ -230,3 +230,26 @@ def test_an_active_point_off_the_deck_is_refused(model, tracks):
     active[5] = False
     parked = ContactPoints(points.track, s, points.v, points.y, active)
     assert model._operator._build(parked).n_rows == 3 * 12  # rows of N: three a point
+
+
+def test_points_in_the_deck_s_end_elements_equal_the_previous_assembly(model):
+    """Points in the first and the last deck element, and at the deck's two ends (within
+    the check's tolerance), on one track (the one-call build): the operator of the previous
+    assembly bit for bit."""
+    interp = model._interp
+    line = interp.mesh.tracks[0]
+    length = model.params.length
+    sigma = np.array([0.0, 1e-4, 1.0, 3.0, length - 3.0, length - 1.0, length - 1e-4,
+                      length + 1e-7])
+    s = line.s(sigma)
+    n = len(s)
+    y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+    points = ContactPoints(np.ones(n, dtype=int), s, np.full(n, 30.0), y,
+                           np.ones(n, dtype=bool))
+    elements = interp.locate(interp.track_sigma(points.track, points.s))
+    assert elements.min() == 0 and elements.max() == len(interp.element_geometry()[1]) - 1
+    op = model._operator._build(points)
+    stacked, _ = _previous_build(model, points)
+    np.testing.assert_array_equal(op.indptr, stacked.indptr)
+    np.testing.assert_array_equal(op.indices, stacked.indices)
+    np.testing.assert_array_equal(op.data, stacked.data)

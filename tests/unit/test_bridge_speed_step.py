@@ -369,6 +369,22 @@ def test_a_repeated_step_reuses_its_preparation(model):
         state, H, points, acc, 0.002)
     end, _, _ = first.run(_forces(12, rng))
     assert model._prepared(end, H, points, acc, 0.004) is not first
+    other, _, _ = model._prepared(state, H, points, acc, 0.002).run(_forces(12, rng))
+    twin = BridgeState(end.t, end.u, end.v, end.a)  # another object, the same arrays
+    again_end = model._prepared(end, H, points, acc, 0.004)
+    assert model._prepared(other, H, points, acc, 0.004) is not again_end  # other values
+    assert model._prepared(twin, H, points, acc, 0.004) is not again_end  # another state
+    forces = _forces(12, rng)
+    for start in (end, other):  # each from its own start terms
+        want = model.step_packed(start, H, points, forces, acc, t_end=0.004)
+        got = model._prepared(start, H, again(points), acc, 0.004).run(forces)
+        _assert_states_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[2], want[1], strict=True)
+    flags = points.active.copy()
+    kept = model._prepared(end, H, ContactPoints(points.track, points.s, points.v, points.y,
+                                                 flags), acc, 0.006)
+    flags[:] = False  # the caller's buffer changed after the preparation
+    assert kept._active.any()
     writeable = BridgeState(0.0, *(np.zeros(model.n_dofs) for _ in range(3)))
     kept = model._prepared(writeable, H, points, acc, 0.002)
     assert model._prepared(writeable, H, points, acc, 0.002) is not kept

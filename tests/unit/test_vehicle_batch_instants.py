@@ -23,6 +23,7 @@ from vehicle_fmu.batch import VehicleBatch, _UniformTrack
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.newton_kernel import INSTANT_ARGS
 from vehicle_fmu.parameters import VehicleParameters
+from vehicle_fmu.state import VehicleState
 from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
 
 H = 5e-3
@@ -152,3 +153,24 @@ def test_vehicles_of_one_kind_share_their_constant_and_instant_arrays():
         elif np.array_equal(a, b):
             assert a is b, name
     assert not np.shares_memory(instants[0][ground], instants[1][ground])
+
+
+def test_a_start_that_fails_leaves_no_start_to_reuse():
+    """The instants' arrays are rewritten when a new start is formed: if forming it fails
+    (a state of the wrong length), stepping the earlier states again must not reuse the
+    earlier start with the failed instant's values in its arrays."""
+    line = _arc_line()
+    train = _train(line, contact=("rigid", "rigid", "rigid"))
+    batch = VehicleBatch.of(train)
+    s0 = tuple(v.equilibrium_state() for v in train)
+    acc = np.array([3.0, 2.0, 0.5])
+    first = batch.step(s0, H, np.zeros((24, 8)), acc).forces.copy()
+    later = tuple(VehicleState(**{**vars(s), "t": 0.2, "t0": 0.2}) for s in s0)
+    batch.step(later, H, np.zeros((24, 8)), acc)
+    assert np.array_equal(batch.step(s0, H, np.zeros((24, 8)), acc).forces, first)
+    short = list(later)
+    short[2] = VehicleState(**{**vars(later[2]), "q": later[2].q[:-1]})
+    with pytest.raises(ValueError):
+        batch.step(tuple(short), H, np.zeros((24, 8)), acc)
+    np.testing.assert_array_equal(batch.step(s0, H, np.zeros((24, 8)), acc).forces, first,
+                                  strict=True)

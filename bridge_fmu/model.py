@@ -22,7 +22,13 @@ from bridge_fmu.damping import DEFAULT_DAMPING, RayleighDamping
 from bridge_fmu.deck_interpolation import DeckInterpolation
 from bridge_fmu.mesh import BridgeMesh, build_mesh
 from bridge_fmu.modal import DIRECTIONS, ModalResult, eigen_solve, energy_fractions
-from bridge_fmu.newmark import GAMMA, FullIntegrator, ModalIntegrator, NewmarkCoefficients
+from bridge_fmu.newmark import (
+    GAMMA,
+    FullIntegrator,
+    ModalIntegrator,
+    NewmarkCoefficients,
+    immutable,
+)
 from bridge_fmu.parameters import BridgeParameters
 from bridge_fmu.rail_kernel import rail_load, rail_motion, row_pair_products
 from bridge_fmu.rail_operator import RailOperator, RailOperatorCache
@@ -92,11 +98,6 @@ def _frozen_state(t: float, u: NDArray, v: NDArray, a: NDArray) -> BridgeState:
     return BridgeState(t, *arrays)
 
 
-def _immutable(x: NDArray) -> bool:
-    """Whether ``x`` is read-only and owns its data (no writeable base can change it)."""
-    return x.base is None and not x.flags.writeable
-
-
 def _step_key(h: float, t1: float, points: ContactPoints, ground_acc: NDArray | None
               ) -> tuple:
     """What a prepared step depends on besides its start state, by value."""
@@ -105,6 +106,14 @@ def _step_key(h: float, t1: float, points: ContactPoints, ground_acc: NDArray | 
     return (float(h), float(t1), acc, b"".join(
         np.ascontiguousarray(x).tobytes()
         for x in (points.track, points.s, points.v, points.y, points.active)))
+
+
+def _end_time(state: BridgeState, h: float, t_end: float | None) -> float:
+    """The end time [s] of a step of size ``h`` from ``state``: ``t_end`` when the caller
+    keeps an integer time grid, else ``state.t + h``; ValueError unless h > 0."""
+    if not h > 0:
+        raise ValueError(f"step size must be positive, got {h!r}")
+    return state.t + h if t_end is None else float(t_end)
 
 
 def _check_force_shape(n: int, forces: NDArray) -> None:
@@ -197,9 +206,9 @@ class BridgeModel:
         self._midpoint_rows: sp.csr_matrix | None = None
         self._ground_kept: tuple[bytes, NDArray] | None = None
         self._no_ground = np.zeros(self.stiffness.shape[0])
+        """The ground term of a step without a ground acceleration."""
         self._last_prepared: tuple | None = None
         """(start state, key, PreparedStep) of the last step prepared (:meth:`_prepared`)."""
-        """The ground term of a step without a ground acceleration."""
         self._operator = RailOperatorCache(self._interp, self.mesh.transformation,
                                            params.length)
         if integrator == "full":
@@ -381,9 +390,7 @@ class BridgeModel:
             Non-finite loads or results (a non-finite contact-point speed makes the rail
             velocities and accelerations so).
         """
-        if not h > 0:
-            raise ValueError(f"step size must be positive, got {h!r}")
-        t1 = state.t + h if t_end is None else float(t_end)
+        t1 = _end_time(state, h, t_end)
         if self._compiled_step(points, forces):
             new, (u, v, a, vx, yaw), _ = self._full_step(state, h, points, forces,
                                                          ground_acc, t1)
@@ -406,10 +413,8 @@ class BridgeModel:
         """:meth:`step` with the rail motion as one array (n, 8): per point u_y, u_z, v_y,
         v_z, a_y, a_z, v_x, θ (:meth:`RailKinematics.packed`), zero at the inactive points
         (the same values, bit for bit). Raises as :meth:`step`."""
-        if not h > 0:
-            raise ValueError(f"step size must be positive, got {h!r}")
+        t1 = _end_time(state, h, t_end)
         if self._compiled_step(points, forces):
-            t1 = state.t + h if t_end is None else float(t_end)
             new, _, packed = self._full_step(state, h, points, forces, ground_acc, t1)
             return new, packed
         new, rail = self.step(state, h, points, forces, ground_acc, t_end)
@@ -418,7 +423,12 @@ class BridgeModel:
     def _compiled_step(self, points: ContactPoints, forces: NDArray | None) -> bool:
         """Whether a step with these points and forces is :meth:`_full_step`'s: the full
         integrator, contact points, forces."""
-        return self._basis is None and len(points) > 0 and forces is not None
+        return forces is not None and self._compiled_points(points)
+
+    def _compiled_points(self, points: ContactPoints) -> bool:
+        """Whether a step at these points with forces is one compiled call: the full
+        integrator and at least one contact point."""
+        return self._basis is None and len(points) > 0
 
     def _full_step(self, state: BridgeState, h: float, points: ContactPoints,
                    forces: NDArray, ground_acc: NDArray | None, t1: float
@@ -441,7 +451,7 @@ class BridgeModel:
         key = _step_key(h, t1, points, ground_acc)
         kept = self._last_prepared
         if (kept is not None and kept[0] is state and kept[1] == key
-                and all(_immutable(x) for x in (state.u, state.v, state.a))):
+                and all(immutable(x) for x in (state.u, state.v, state.a))):
             return kept[2]
         prepared = self._prepare_anew(state, h, points, ground_acc, t1)
         self._last_prepared = (state, key, prepared)
@@ -471,11 +481,9 @@ class BridgeModel:
         for bit, and raises as it does. ``None`` where :meth:`step_packed` does not take one
         compiled call (the modal integrator, no contact points): call it then. Raises
         ValueError as :meth:`step` for a bad step size, points or ground acceleration."""
-        if not h > 0:
-            raise ValueError(f"step size must be positive, got {h!r}")
-        if self._basis is not None or not len(points):
+        t1 = _end_time(state, h, t_end)
+        if not self._compiled_points(points):
             return None
-        t1 = state.t + h if t_end is None else float(t_end)
         return self._prepared(state, h, points, ground_acc, t1)
 
     def _ground_term(self, ground_acc: NDArray | None) -> NDArray | float:

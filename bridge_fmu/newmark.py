@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from bridge_fmu.sparse_solve import FactorSolve, compressed_arrays
 from bridge_fmu.step_kernel import read_only
 
-__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart"]
+__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart", "immutable"]
 
 GAMMA = 0.5
 BETA = 0.25
@@ -106,7 +106,7 @@ class StepStart:
         return self.u is u and self.v is v and self.a is a and self.h == h
 
 
-def _immutable(x: NDArray) -> bool:
+def immutable(x: NDArray) -> bool:
     """Whether x is read-only and owns its data (no writeable base can change it)."""
     return x.base is None and not x.flags.writeable
 
@@ -177,7 +177,7 @@ class FullIntegrator:
         start = self._start
         if start is None or not start.starts(u, v, a, h):
             start = self.step_start(u, v, a, h)
-            if all(_immutable(x) for x in (u, v, a)):
+            if all(immutable(x) for x in (u, v, a)):
                 self._start = start
         return start
 

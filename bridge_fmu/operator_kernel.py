@@ -209,8 +209,9 @@ def rail_operator_arrays(s, sigma, y, grid, svals, line_offset, segments, rotati
     ``s`` and ``sigma`` (5m,) are the stencil's arc lengths on the track [m] and the deck
     arc lengths abreast of them [m] (``TrackLine.sigma``); ``y`` (m,) the points' lateral
     positions [m]; ``grid``, ``svals``, ``line_offset``, ``segments`` the track line's
-    tables; the deck, T and CSR arguments are those of :func:`rail_operator_data` and
-    :func:`rail_operator_indices`. Returns ``(indptr, indices, data)``, data (3, m, 3, w).
+    tables (``TrackLine.kernel_tables``); the deck, T and CSR arguments are those of
+    :func:`rail_operator_data` and :func:`rail_operator_indices`. Returns ``(indptr,
+    indices, data)``, data (3, m, 3, w).
     """
     n5 = s.shape[0]
     m = n5 // 5

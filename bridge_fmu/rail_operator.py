@@ -158,11 +158,10 @@ class RailOperatorCache:
             line = self._interp._track_line(tr[0])
             sigma5 = line.sigma(s5)
             self._check_on_deck(sigma5[:m])  # the first stencil block: the points
-            grid, svals = line._table
             indptr, indices, data = rail_operator_arrays(
-                s5, sigma5, np.ascontiguousarray(y, dtype=float), grid, svals,
-                float(line.offset), line._segment_table, *self._element_geometry,
-                *self._elem_t, _DS, act, len(points), self._elem_cols)
+                s5, sigma5, np.ascontiguousarray(y, dtype=float), *line.kernel_tables,
+                *self._element_geometry, *self._elem_t, _DS, act, len(points),
+                self._elem_cols)
         else:
             points5 = self._interp.rail_points(_five(tr), s5, _five(y))
             sigma = points5[0][:m]

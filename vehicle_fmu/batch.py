@@ -158,9 +158,7 @@ class _UniformTrack:
     """
 
     def __init__(self, vehicles: Sequence[VehicleModel]) -> None:
-        track = vehicles[0].track
-        grid, svals = track._table
-        self._line = (grid, svals, float(track.offset), track._segment_table)
+        self._line = vehicles[0].track.kernel_tables
         self._offset = np.stack([v.layout.offset for v in vehicles]).astype(float)
         self._dof = np.stack([v._kernel_dof for v in vehicles])
         self._mass = np.stack([v.layout.mass for v in vehicles]).astype(float)

@@ -42,7 +42,7 @@ def uniform_instants(s_front0, speed, t_new, offset, margin, grid, svals, line_o
         Length [m] the track must stay uniform beyond the first and the last body.
     grid, svals, line_offset, segments
         The track line's σ(s) table, lateral offset [m] and segment table
-        (``TrackLine._table``, ``offset``, ``_segment_table``).
+        (``TrackLine.kernel_tables``).
     dof, mass, car
         Per vehicle its DOFs' body slots (nv, n_dof), body masses (nv, nb) [kg] and car
         body index (nv,) (−1: none).

@@ -378,13 +378,12 @@ class TrackLine:
         is extended linearly as by :meth:`sigma`.
         """
         s = np.ascontiguousarray(s, dtype=float).reshape(-1)
-        grid, svals = self._table
         n = len(s)
         points = TrackPoints(np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
                              np.empty((n, 3, 3)), np.empty((n, 3)))
-        _track_points(s, grid, svals, self.offset, self._segment_table, points.curvature,
-                      points.curvature_rate, points.cant, points.cant_rate,
-                      points.cant_rate_rate, points.frame, points.position)
+        _track_points(s, *self.kernel_tables, points.curvature, points.curvature_rate,
+                      points.cant, points.cant_rate, points.cant_rate_rate, points.frame,
+                      points.position)
         return points
 
     def uniform_frames(self, s: ArrayLike, margin: float
@@ -395,11 +394,9 @@ class TrackLine:
         first point): the frames, curvature and cant of :meth:`points`, bit for bit, without
         its positions and rates."""
         s = np.ascontiguousarray(s, dtype=float).reshape(-1)
-        grid, svals = self._table
         n = len(s)
         kappa, phi, frame = np.empty(n), np.empty(n), np.empty((n, 3, 3))
-        if not _uniform_frames(s, float(margin), grid, svals, self.offset,
-                               self._segment_table, kappa, phi, frame):
+        if not _uniform_frames(s, float(margin), *self.kernel_tables, kappa, phi, frame):
             return None
         return frame, float(kappa[0]), float(phi[0])
 
@@ -407,9 +404,15 @@ class TrackLine:
         """Whether curvature and cant have one constant value over [min(s) − margin,
         max(s) + margin] [m] (the interval lies on one tangent or arc, or on adjacent ones
         alike), so that frames in it differ by a rigid motion only."""
-        grid, svals = self._table
         s = np.asarray(s, dtype=float).reshape(-1)
-        return _uniform_around(s, float(margin), grid, svals, self.offset, self._segment_table)
+        return _uniform_around(s, float(margin), *self.kernel_tables)
+
+    @cached_property
+    def kernel_tables(self) -> tuple[NDArray, NDArray, float, NDArray]:
+        """What the compiled track kernels take after the arc lengths (and a margin): the
+        σ ↔ s table (σ grid, s values), the lateral offset [m] and the segment table."""
+        grid, svals = self._table
+        return grid, svals, self.offset, self._segment_table
 
     @cached_property
     def _segment_table(self) -> NDArray:

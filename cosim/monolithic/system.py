@@ -71,6 +71,7 @@ residual falls by less than this factor in an iteration."""
 _UNPREPARED = object()
 """A contact solve's bridge step not yet prepared (:meth:`BridgeModel.prepare_step`)."""
 
+
 def corrects(residual: float, last: float, tolerance: float) -> bool:
     """Whether a Newton step after an iteration from relative residual ``last`` to
     ``residual`` takes the secant correction of a kept compliance

@@ -18,23 +18,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from vehicle_step_support import SPEED, assert_same_step, fleet_rails, own_step
+from vehicle_step_support import transition_line as _transition_line
 
 from vehicle_fmu.batch import VehicleBatch, _UniformTrack
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.newton_kernel import INSTANT_ARGS
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState
-from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
+from vehicle_fmu.track import Alignment
 
 H = 5e-3
-
-
-def _transition_line():
-    r = 1.0 / 750.0
-    return Alignment([Tangent(40.0), Clothoid(50.0, 0.0, r, 0.0, 0.105), Arc(60.0, r, 0.105),
-                      Clothoid(50.0, r, 0.0, 0.105, 0.0), Tangent(30.0),
-                      Clothoid(40.0, 0.0, r, 0.0, 0.105), Arc(80.0, r, 0.105)],
-                     azimuth0=0.3).track(-0.75)
 
 
 def _arc_line():

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from vehicle_step_support import transition_line as _transition_line
 
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.contact_data import RailKinematics
@@ -26,7 +27,7 @@ from vehicle_fmu.inertia import FrameLoads, ground_on_dof
 from vehicle_fmu.model import _INSTANT_ORDER, VehicleModel, _bdf2_coefficients
 from vehicle_fmu.newton_kernel import INSTANT_ARGS
 from vehicle_fmu.parameters import VehicleParameters
-from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
+from vehicle_fmu.track import Alignment, Tangent
 
 H = 5e-3
 SPEED = 33.33
@@ -36,14 +37,6 @@ def _paper_line():
     bridge = BridgeParameters.paper()
     return Alignment.circular_through(bridge.radius, 1000.0, 0.4, 100.0,
                                       cant=bridge.cant).track(0.75)
-
-
-def _transition_line():
-    r = 1.0 / 750.0
-    return Alignment([Tangent(40.0), Clothoid(50.0, 0.0, r, 0.0, 0.105), Arc(60.0, r, 0.105),
-                      Clothoid(50.0, r, 0.0, 0.105, 0.0), Tangent(30.0),
-                      Clothoid(40.0, 0.0, r, 0.0, 0.105), Arc(80.0, r, 0.105)],
-                     azimuth0=0.3).track(-0.75)
 
 
 def _straight_line():

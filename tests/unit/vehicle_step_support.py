@@ -1,5 +1,6 @@
 """Shared by the vehicle step tests: a check that two steps' results are equal bit for
-bit, and the three vehicles and rail motions of the batch and warm-step tests."""
+bit, the three vehicles and rail motions of the batch and warm-step tests, and a line of
+tangents, clothoids and arcs."""
 
 from __future__ import annotations
 
@@ -12,10 +13,20 @@ from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState, WheelForces
-from vehicle_fmu.track import Alignment
+from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
 
 SPEED = 120 / 3.6
 FALL = range(12, 15)  # steps with the rail under vehicle 0's wheel 1 falling away at 6 g
+
+
+def transition_line():
+    """A track line of tangents, clothoids and 750 m arcs in turn (cant 0.105 rad on the
+    arcs), the same curvature coming back on a later arc, 0.75 m right of its axis."""
+    r = 1.0 / 750.0
+    return Alignment([Tangent(40.0), Clothoid(50.0, 0.0, r, 0.0, 0.105), Arc(60.0, r, 0.105),
+                      Clothoid(50.0, r, 0.0, 0.105, 0.0), Tangent(30.0),
+                      Clothoid(40.0, 0.0, r, 0.0, 0.105), Arc(80.0, r, 0.105)],
+                     azimuth0=0.3).track(-0.75)
 
 
 def three_vehicles() -> list[VehicleModel]:

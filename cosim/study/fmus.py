@@ -17,7 +17,6 @@ from pathlib import Path
 from fmpy.model_description import ModelDescription
 
 from cosim.errors import ConfigurationError
-from cosim.fmu_build.build_all import build_all
 from cosim.interface import InterfaceMapping, check_fmu, vehicle_parameters, vehicle_variables
 from cosim.master.aliases import VariableAlias
 from cosim.master.fmu import FmuSubsystem
@@ -37,6 +36,10 @@ def project_fmus(n_wheels: int) -> tuple[Path, Path]:
     folder = DEFAULT_FMU_DIR if slots == DEFAULT_SLOTS else DEFAULT_FMU_DIR / f"slots_{slots}"
     folder.mkdir(parents=True, exist_ok=True)
     # Runs in parallel processes must not rebuild the same files at once.
+    # the builders are loaded here, not with the module: a worker process that runs these
+    # FMUs (cosim.master.remote) imports this module and never builds
+    from cosim.fmu_build.build_all import build_all
+
     with open(folder / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:

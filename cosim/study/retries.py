@@ -22,15 +22,17 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from cosim.errors import SubsystemError
 from cosim.master.observers import Observer
 from cosim.master.rejection import StepRejectedError
 from cosim.master.retry import DiscardNotRetriedError
-from cosim.results import RunWriter
 from cosim.results.events import RETRIES, RETRIES_TABLE, RetryEvent
 from cosim.study.fmus import ParameterisedFmu
+
+if TYPE_CHECKING:
+    from cosim.results import RunWriter
 
 log = logging.getLogger(__name__)
 

@@ -17,9 +17,10 @@ import pytest
 HEAVY = ("matplotlib", "distributed", "dask", "scipy.signal", "scipy.stats", "numba")
 
 
-def _loaded_after(code: str) -> set[str]:
-    """The packages of ``HEAVY`` in ``sys.modules`` after running ``code`` in a new process."""
-    probe = f"{code}\nimport sys\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+def _loaded_after(code: str, watched: tuple[str, ...] = HEAVY) -> set[str]:
+    """The modules of ``watched`` in ``sys.modules`` after running ``code`` in a new
+    process."""
+    probe = f"{code}\nimport sys\nprint(' '.join(m for m in {watched!r} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True)
     return set(out.stdout.split())
@@ -37,6 +38,19 @@ def test_the_parser_of_every_command_loads_no_heavy_package():
 ])
 def test_library_modules_load_only_what_they_need(module, allowed):
     assert _loaded_after(f"import {module}") <= allowed
+
+
+def test_a_worker_process_of_vehicle_fmus_loads_no_run_file_or_build_code():
+    """A worker process (``solver.cores``) imports :mod:`cosim.master.remote` and, to
+    unpickle the FMU class of a study run, :mod:`cosim.study.retries`: neither may bring the
+    run file's writer and summary (h5py, SciPy's FFT for the spectra) or the FMU builders,
+    which cost it about 0.25 s before its first step, on the run's critical path."""
+    watched = ("h5py", "scipy.fft", "cosim.results.summary", "cosim.results.writer",
+               "cosim.fmu_build")
+    assert _loaded_after("import cosim.master.remote, cosim.study.retries", watched) == set()
+    # the names stay where they were, loaded on first use
+    assert _loaded_after("from cosim.results import RunWriter, summary_metrics",
+                         watched) >= {"h5py", "cosim.results.summary", "cosim.results.writer"}
 
 
 def test_the_commands_still_find_what_they_import_when_they_run(tmp_path):

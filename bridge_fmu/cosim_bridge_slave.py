@@ -190,13 +190,9 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
     def _advance(self, current_time: float, step_size: float) -> None:
         check_step_start(current_time, self._state.t)
         forces = np.where(self._active[:, None], self._inputs[:, 3:], 0.0)
-        self._state, rail = self._model.step(self._state, step_size, self._points(), forces,
-                                             self._ground.copy(),
-                                             t_end=current_time + step_size)
-        # (u, v, a) side by side per slot, then v_x and the yaw; zero for the inactive slots
-        out = self._rail
-        out[:, 0:2], out[:, 2:4], out[:, 4:6] = rail.u, rail.v, rail.a
-        out[:, 6], out[:, 7] = rail.vx, rail.yaw
-        if np.count_nonzero(self._active) < self.n_contacts:
-            self._rail[~self._active] = 0.0
+        # the rail motion packed as the outputs lie, per slot (u, v, a) side by side, then
+        # v_x and the yaw (_RAIL_OUT), zero for the inactive slots: one copy
+        self._state, self._rail[...] = self._model.step_packed(
+            self._state, step_size, self._points(), forces, self._ground.copy(),
+            t_end=current_time + step_size)
         self._monitor[:] = self._model.midpoint_motion(self._state)

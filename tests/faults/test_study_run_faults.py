@@ -3,11 +3,12 @@ NaN, coupling non-convergence with policy ``raise``, and a vehicle step raising 
 monolithic solver.
 
 The project's FMUs are pythonfmu slaves running in this process on the installed physics
-packages, so patching ``VehicleModel.step`` or ``BridgeModel.step`` reaches them (the error
-naming the injected time and value shows it did). Each case runs through the command line:
-exit status 2, the error as one paragraph on standard error naming the instance, the call,
-the time and the values; the run file opens with ``status = failed`` and the error, and
-holds exactly the samples before the fault, equal bit for bit to a clean run's.
+packages, so patching ``VehicleModel.step`` or ``BridgeModel.step_packed`` reaches them
+(the error naming the injected time and value shows it did). Each case runs through the
+command line: exit status 2, the error as one paragraph on standard error naming the
+instance, the call, the time and the values; the run file opens with ``status = failed``
+and the error, and holds exactly the samples before the fault, equal bit for bit to a clean
+run's.
 """
 
 from __future__ import annotations
@@ -92,15 +93,16 @@ def test_bridge_output_becoming_nan(tmp_path, capsys, monkeypatch, clean):
     loaded contact points: the master names the bridge, the call (fmi2GetReal), the time of
     the outputs (the step's end) and every non-finite variable with its value, here the
     slots of the wheels the clean run has on the bridge at that time."""
-    original = BridgeModel.step
+    original = BridgeModel.step_packed  # the bridge FMU's step (rail motion packed)
 
-    def step(self, state, h, points, forces, ground_acc, t_end=None):
+    def step_packed(self, state, h, points, forces, ground_acc, t_end=None):
         new, rail = original(self, state, h, points, forces, ground_acc, t_end=t_end)
         if (state.t + h if t_end is None else t_end) > FAULT_TIME_S - h / 2:
-            rail.u[np.asarray(points.active)] = np.nan
+            rail = rail.copy()
+            rail[np.asarray(points.active), 0:2] = np.nan  # u_y, u_z
         return new, rail
 
-    monkeypatch.setattr(BridgeModel, "step", step)
+    monkeypatch.setattr(BridgeModel, "step_packed", step_packed)
     with RunFile(clean["cosim"]) as run:
         at_fault = np.argmin(np.abs(run.time + ENTRY_TIME_S - FAULT_TIME_S))
         loaded = np.flatnonzero(run.signal("vehicle_01/on_bridge")[at_fault]) + 1

@@ -379,18 +379,37 @@ class _ContactSolve:
         self._fresh_compliance = True
         return rail_compliance(self.system.bridge, self.state.bridge, self.h, self.points)
 
-    def _differentiate(self, found: _Evaluation, vehicles: Sequence[int]) -> None:
-        """Sensitivities of the ``vehicles`` (indices) at the rail motion of ``found``."""
+    def _differentiate(self, found: _Evaluation, vehicles: Sequence[int],
+                       afresh: bool = False) -> None:
+        """Sensitivities of the ``vehicles`` (indices) at the rail motion of ``found``.
+
+        Without ``afresh``, a vehicle with a kept sensitivity of this step size keeps its
+        columns and only those of its wheels on the bridge that it does not cover are
+        differentiated (a vehicle coming onto the bridge wheelset by wheelset: each
+        wheelset's 16 columns once, instead of all its wheels' again at each entry); the
+        kept columns are of an earlier state, which costs iterations, never accuracy
+        (:attr:`MonolithicState.sensitivity`). ``afresh`` differentiates every wheel on the
+        bridge (a slow iteration after a fresh compliance)."""
         for m in vehicles:
             sl = self.wheels.slots[m]
             on = self.on[sl]
+            kept = self.sensitivity[m]
+            wanted = on
+            if not afresh and kept is not None and kept.h == self.h:
+                wanted = on & ~kept.wheels
             # the differences are of steps from scratch: so is their base (a warm
             # evaluation's forces differ from it within the Newton tolerance)
             base = None if self.warm else found.steps[m][1].force
             matrix = rail_sensitivity(self.system.vehicles[m], self.state.vehicles[m], self.h,
-                                      found.rails[sl], self.acc, on, base,
+                                      found.rails[sl], self.acc, wanted, base,
                                       None if self.batch is None else self.system.alone(m))
-            self.sensitivity[m] = VehicleSensitivity(matrix, on, self.h)
+            covered = on
+            if wanted is not on:  # the kept columns and the new ones
+                columns = np.repeat(wanted, RAIL_COMPONENTS)
+                merged = kept.matrix.copy()
+                merged[:, columns] = matrix[:, columns]
+                matrix, covered = merged, kept.wheels | on
+            self.sensitivity[m] = VehicleSensitivity(matrix, covered, self.h)
         self.updates += 1
 
     def _on_bridge(self) -> list[int]:
@@ -399,7 +418,8 @@ class _ContactSolve:
 
     def _prepare(self, found: _Evaluation) -> None:
         """Newton factors for this step's wheels: the kept ones when they serve, else the
-        kept compliance and sensitivities where they cover the wheels, built where not."""
+        kept compliance where it covers the wheels (built where not) and the kept
+        sensitivities, extended to the wheels they do not cover."""
         if self.newton is not None and self.newton.serves(self.on, self.h, self.sensitivity):
             return
         kept = self.newton.compliance if self.newton is not None else None
@@ -416,7 +436,7 @@ class _ContactSolve:
         """The iteration slowed: rebuild the compliance at this step's points, or, if it was
         built in this step, re-differentiate every vehicle on the bridge at ``found``."""
         if self._fresh_compliance:
-            self._differentiate(found, self._on_bridge())
+            self._differentiate(found, self._on_bridge(), afresh=True)
             self._factor(self.newton.compliance)
         else:
             self._factor(self._build_compliance())

@@ -219,6 +219,69 @@ def test_a_slow_iteration_rebuilds_g_then_d(run):
     _agree_within_the_residuals(system, before, h, out, spoiled)
 
 
+def _recording_differences(monkeypatch) -> list[tuple[np.ndarray, tuple]]:
+    """The wheel masks the solver asks ``rail_sensitivity`` to differentiate, in order, each
+    with the call's other arguments."""
+    from cosim.monolithic import system as system_module
+
+    asked: list[tuple[np.ndarray, tuple]] = []
+    real = system_module.rail_sensitivity
+
+    def recording(vehicle, state, h, rail, ground_acc, wheels, *rest):
+        asked.append((np.array(wheels, dtype=bool),
+                      (vehicle, state, h, np.array(rail), ground_acc, rest)))
+        return real(vehicle, state, h, rail, ground_acc, wheels, *rest)
+
+    monkeypatch.setattr(system_module, "rail_sensitivity", recording)
+    return asked
+
+
+def test_a_wheelset_coming_onto_the_bridge_is_differentiated_alone(run, monkeypatch):
+    """At the step where the second wheelset comes onto the deck, the first vehicle's kept
+    sensitivity (of the first wheelset) is extended by differences of the new wheels' rail
+    motion only: the differentiation is asked for those wheels, the kept columns stay as
+    they were, bit for bit, and the new ones are those of a differentiation of every wheel
+    on the bridge at the same rail motion."""
+    system, history = run
+    slots = system.contacts.slots[0]
+
+    def active(i):
+        return system.contacts.at(history[i][2].t).points.active[slots]
+
+    k = next(i for i in range(1, len(STEPS)) if active(i).sum() > active(i - 1).sum()
+             and STEPS[i] == STEPS[i - 1])
+    before = history[k][0]
+    kept = before.sensitivity[0]
+    on = active(k)
+    assert kept is not None and kept.h == STEPS[k] and not kept.wheels[on].all()
+    asked = _recording_differences(monkeypatch)
+    new, _ = system.step(before, STEPS[k])
+    assert len(asked) == 1
+    wanted, (vehicle, state, h, rail, ground_acc, rest) = asked[0]
+    assert np.array_equal(wanted, on & ~kept.wheels)
+    got = new.sensitivity[0]
+    assert np.array_equal(got.wheels, kept.wheels | on)
+    old_columns = np.repeat(kept.wheels, RAIL_COMPONENTS)
+    assert np.array_equal(got.matrix[:, old_columns], kept.matrix[:, old_columns])
+    everyone = rail_sensitivity(vehicle, state, h, rail, ground_acc, on, *rest)
+    new_columns = np.repeat(wanted, RAIL_COMPONENTS)
+    assert np.any(everyone[:, new_columns])
+    assert np.array_equal(got.matrix[:, new_columns], everyone[:, new_columns])
+
+
+def test_a_slow_iteration_differentiates_every_wheel_on_the_bridge_again(run, monkeypatch):
+    """The slow iteration of ``test_a_slow_iteration_rebuilds_g_then_d`` (D spoiled, G
+    rebuilt first): its re-differentiation is asked for every wheel on the bridge, not only
+    those the kept sensitivity lacks (it covers them all)."""
+    system, history = run
+    before, _, out = history[13]
+    h = STEPS[13]
+    asked = _recording_differences(monkeypatch)
+    system.step(_spoiled(system, before, 1.0, -10.0), h)
+    on = system.contacts.at(out.t).points.active[system.contacts.slots[0]]
+    assert asked and np.array_equal(asked[0][0], on) and on.any()
+
+
 def test_the_secant_correction_is_taken_when_the_plain_step_would_not_converge(run,
                                                                               monkeypatch):
     """Kept matrices spoiled in four ways at four steps, solved to 1e-10: as many

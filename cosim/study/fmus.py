@@ -35,11 +35,11 @@ def project_fmus(n_wheels: int) -> tuple[Path, Path]:
     slots = max(DEFAULT_SLOTS, n_wheels)
     folder = DEFAULT_FMU_DIR if slots == DEFAULT_SLOTS else DEFAULT_FMU_DIR / f"slots_{slots}"
     folder.mkdir(parents=True, exist_ok=True)
-    # Runs in parallel processes must not rebuild the same files at once.
-    # the builders are loaded here, not with the module: a worker process that runs these
-    # FMUs (cosim.master.remote) imports this module and never builds
+    # The builders are loaded here, not with the module: a worker process that runs these
+    # FMUs (cosim.master.remote) imports this module and never builds.
     from cosim.fmu_build.build_all import build_all
 
+    # Runs in parallel processes must not rebuild the same files at once.
     with open(folder / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:

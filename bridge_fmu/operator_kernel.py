@@ -196,9 +196,9 @@ def rail_operator_indices(elem, slots, n_slots, element_cols):
 
 
 @njit(cache=True)
-def rail_operator_arrays(s, sigma, y, grid, svals, line_offset, segments, rotations, lengths,
-                         deck_sigma, starts, t_ptr, t_rows, t_vals, ds, slots, n_slots,
-                         element_cols):
+def rail_operator_arrays(s, sigma, y, source, grid, svals, line_offset, segments, rotations,
+                         lengths, deck_sigma, starts, t_ptr, t_rows, t_vals, ds, slots,
+                         n_slots, element_cols):
     """The whole operator of m active contact points on one track in one call: the rail
     points of the five stencil arc lengths (:func:`vehicle_fmu.track._track_points`, the
     kernel of ``TrackLine.points``, with the lateral offset along the frame's y axis, as
@@ -206,30 +206,43 @@ def rail_operator_arrays(s, sigma, y, grid, svals, line_offset, segments, rotati
     :func:`rail_operator_data` and :func:`rail_operator_indices`; the same numbers in the
     same operations as those steps one after the other.
 
-    ``s`` and ``sigma`` (5m,) are the stencil's arc lengths on the track [m] and the deck
-    arc lengths abreast of them [m] (``TrackLine.sigma``); ``y`` (m,) the points' lateral
-    positions [m]; ``grid``, ``svals``, ``line_offset``, ``segments`` the track line's
-    tables (``TrackLine.kernel_tables``); the deck, T and CSR arguments are those of
-    :func:`rail_operator_data` and :func:`rail_operator_indices`. Returns ``(indptr,
-    indices, data)``, data (3, m, 3, w).
+    The track is evaluated once per distinct arc length: ``s`` and ``sigma`` (5k,) are the
+    stencil's arc lengths on the track [m] and the deck arc lengths abreast of them [m]
+    (``TrackLine.sigma``) of k ≤ m distinct points, and point p takes the track point and σ
+    of distinct point ``source[p]`` (m,) (the two wheels of a wheelset share their arc
+    length); ``y`` (m,) the points' lateral positions [m]; ``grid``, ``svals``,
+    ``line_offset``, ``segments`` the track line's tables (``TrackLine.kernel_tables``);
+    the deck, T and CSR arguments are those of :func:`rail_operator_data` and
+    :func:`rail_operator_indices`. Returns ``(indptr, indices, data)``, data (3, m, 3, w).
     """
-    n5 = s.shape[0]
-    m = n5 // 5
-    kappa, dkappa = np.empty(n5), np.empty(n5)
-    phi, dphi, ddphi = np.empty(n5), np.empty(n5), np.empty(n5)
+    n5k = s.shape[0]
+    k = n5k // 5
+    m = y.shape[0]
+    kappa, dkappa = np.empty(n5k), np.empty(n5k)
+    phi, dphi, ddphi = np.empty(n5k), np.empty(n5k), np.empty(n5k)
+    frame_k = np.empty((n5k, 3, 3))
+    position_k = np.empty((n5k, 3))
+    _track_points(s, grid, svals, line_offset, segments, kappa, dkappa, phi, dphi, ddphi,
+                  frame_k, position_k)
+    n5 = 5 * m
     frame = np.empty((n5, 3, 3))
     position = np.empty((n5, 3))
-    _track_points(s, grid, svals, line_offset, segments, kappa, dkappa, phi, dphi, ddphi,
-                  frame, position)
-    for i in range(n5):
-        yi = y[i % m]
-        for c in range(3):
-            position[i, c] = position[i, c] + yi * frame[i, c, 1]
+    sigma_p = np.empty(n5)
+    for b in range(5):
+        for p in range(m):
+            i = b * m + p
+            j = b * k + source[p]
+            sigma_p[i] = sigma[j]
+            yi = y[p]
+            for c in range(3):
+                for d in range(3):
+                    frame[i, c, d] = frame_k[j, c, d]
+                position[i, c] = position_k[j, c] + yi * frame_k[j, c, 1]
     ne = lengths.shape[0]
     elem = np.empty(m, dtype=np.int64)
     for p in range(m):  # searchsorted(side="right") − 1, clipped to the elements
-        elem[p] = min(max(_bisect_right(deck_sigma, sigma[p]) - 1, 0), ne - 1)
-    data = rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_sigma,
+        elem[p] = min(max(_bisect_right(deck_sigma, sigma_p[p]) - 1, 0), ne - 1)
+    data = rail_operator_data(elem, sigma_p, position, frame, rotations, lengths, deck_sigma,
                               starts, t_ptr, t_rows, t_vals, ds)
     indptr, indices = rail_operator_indices(elem, slots, n_slots, element_cols)
     return indptr, indices, data

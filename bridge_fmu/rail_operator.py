@@ -39,6 +39,10 @@ __all__ = ["RailOperator", "RailOperatorCache", "element_columns"]
 #: up to the slow rotation of the track frame: exact but for terms of order (δ/R)⁴.
 _DS = 1.0e-2
 
+#: The stencil's arc lengths in steps of :data:`_DS` from the point, in the order of the five
+#: blocks of the stencil arrays (the point, s + δ, s + 2δ, s − δ, s − 2δ).
+_STENCIL = np.array([0.0, 1.0, 2.0, -1.0, -2.0])
+
 
 @dataclass(frozen=True, eq=False)
 class RailOperator:
@@ -152,17 +156,23 @@ class RailOperatorCache:
         act = np.flatnonzero(points.active)
         tr, s, y = points.track[act], points.s[act], points.y[act]
         m = len(act)
-        offsets = np.repeat(np.array([0.0, 1.0, 2.0, -1.0, -2.0]) * _DS, m)
-        s5 = _five(s) + offsets
         if m and tr.min() == tr.max():  # one track: the rest in one compiled call
+            # a point at the arc length of the one before it (the other wheel of its
+            # wheelset) shares its track point: the track evaluated once per distinct s
+            distinct = np.ones(m, dtype=bool)
+            distinct[1:] = s[1:] != s[:-1]
+            source = np.cumsum(distinct) - 1
+            k = int(source[-1]) + 1
+            s5 = _five(s[distinct]) + np.repeat(_STENCIL * _DS, k)
             line = self._interp._track_line(tr[0])
             sigma5 = line.sigma(s5)
-            self._check_on_deck(sigma5[:m])  # the first stencil block: the points
+            self._check_on_deck(sigma5[:k])  # the first stencil block: the points
             indptr, indices, data = rail_operator_arrays(
-                s5, sigma5, np.ascontiguousarray(y, dtype=float), *line.kernel_tables,
-                *self._element_geometry, *self._elem_t, _DS, act, len(points),
-                self._elem_cols)
+                s5, sigma5, np.ascontiguousarray(y, dtype=float), source,
+                *line.kernel_tables, *self._element_geometry, *self._elem_t, _DS, act,
+                len(points), self._elem_cols)
         else:
+            s5 = _five(s) + np.repeat(_STENCIL * _DS, m)
             points5 = self._interp.rail_points(_five(tr), s5, _five(y))
             sigma = points5[0][:m]
             self._check_on_deck(sigma)

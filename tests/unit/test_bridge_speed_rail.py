@@ -160,6 +160,28 @@ def test_operator_build_equals_the_previous_assembly(model, tracks):
     assert not np.shares_memory(op.stacked.data, op.data)
 
 
+def test_wheels_sharing_an_arc_length_equal_the_previous_assembly(model):
+    """Points in pairs at one arc length, left and right (the two wheels of a wheelset, as
+    the vehicles place them), with a pair split by an inactive point and a lone point: the
+    one-call build, which evaluates the track once per distinct arc length, gives the
+    operator of the previous assembly bit for bit."""
+    rng = np.random.default_rng(41)
+    s = np.repeat(np.sort(rng.uniform(0.5, 200.0, 12)), 2)
+    s = np.append(s, 201.0)  # a lone point last
+    n = len(s)
+    y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+    active = np.ones(n, dtype=bool)
+    active[[5, 14]] = False
+    points = ContactPoints(np.ones(n, dtype=int), s, rng.uniform(20.0, 40.0, n), y, active)
+    on = points.s[points.active]
+    assert np.count_nonzero(on[1:] == on[:-1]) >= 9  # the shared track points are used
+    op = model._operator._build(points)
+    stacked, _ = _previous_build(model, points)
+    np.testing.assert_array_equal(op.indptr, stacked.indptr)
+    np.testing.assert_array_equal(op.indices, stacked.indices)
+    assert op.data.tobytes() == stacked.data.tobytes()
+
+
 def test_single_track_lookup_equals_the_selection_loop(model):
     """rail_points on one track (no selections) and on mixed tracks equal the per-track
     loop bit for bit; an unknown track is refused on either path."""

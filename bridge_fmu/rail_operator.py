@@ -163,7 +163,7 @@ class RailOperatorCache:
             distinct[1:] = s[1:] != s[:-1]
             source = np.cumsum(distinct) - 1
             k = int(source[-1]) + 1
-            s5 = _five(s[distinct]) + np.repeat(_STENCIL * _DS, k)
+            s5 = _stencil_arc_lengths(s[distinct])
             line = self._interp._track_line(tr[0])
             sigma5 = line.sigma(s5)
             self._check_on_deck(sigma5[:k])  # the first stencil block: the points
@@ -172,7 +172,7 @@ class RailOperatorCache:
                 *line.kernel_tables, *self._element_geometry, *self._elem_t, _DS, act,
                 len(points), self._elem_cols)
         else:
-            s5 = _five(s) + np.repeat(_STENCIL * _DS, m)
+            s5 = _stencil_arc_lengths(s)
             points5 = self._interp.rail_points(_five(tr), s5, _five(y))
             sigma = points5[0][:m]
             self._check_on_deck(sigma)
@@ -186,6 +186,12 @@ class RailOperatorCache:
         for x in arrays:
             x.flags.writeable = False
         return RailOperator(*arrays, self._t.shape[1])
+
+
+def _stencil_arc_lengths(s: NDArray) -> NDArray:
+    """The stencil's arc lengths [m] of points at ``s`` (m,), (5m,): block b holds
+    ``s + _STENCIL[b]·δ``."""
+    return _five(s) + np.repeat(_STENCIL * _DS, len(s))
 
 
 def _five(x: NDArray) -> NDArray:

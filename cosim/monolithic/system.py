@@ -394,9 +394,8 @@ class _ContactSolve:
             sl = self.wheels.slots[m]
             on = self.on[sl]
             kept = self.sensitivity[m]
-            wanted = on
-            if not afresh and kept is not None and kept.h == self.h:
-                wanted = on & ~kept.wheels
+            extend = not afresh and kept is not None and kept.h == self.h
+            wanted = on & ~kept.wheels if extend else on
             # the differences are of steps from scratch: so is their base (a warm
             # evaluation's forces differ from it within the Newton tolerance)
             base = None if self.warm else found.steps[m][1].force
@@ -404,7 +403,7 @@ class _ContactSolve:
                                       found.rails[sl], self.acc, wanted, base,
                                       None if self.batch is None else self.system.alone(m))
             covered = on
-            if wanted is not on:  # the kept columns and the new ones
+            if extend:  # the kept columns and the new ones
                 columns = np.repeat(wanted, RAIL_COMPONENTS)
                 merged = kept.matrix.copy()
                 merged[:, columns] = matrix[:, columns]

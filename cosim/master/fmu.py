@@ -33,6 +33,7 @@ from cosim.master.extraction import (
     release_unzip_folder,
 )
 from cosim.master.fmu_messages import RecentMessages
+from cosim.master.held_inputs import HeldInputs
 from cosim.master.rejection import StepRejectedError
 from cosim.master.subsystem import Capabilities, IOBinding, Subsystem
 from cosim.master.units import declared_unit, unit_definitions
@@ -94,9 +95,10 @@ def variables_from_model_description(model_description, strings: bool = False
 
 
 class _Transfer:
-    """A cached FMI get/set call for one type: function, value references, buffer pointer."""
+    """A cached FMI get/set call for one type: function, value references, buffer (and its
+    pointer)."""
 
-    __slots__ = ("count", "function", "pointer", "vrs")
+    __slots__ = ("count", "function", "pointer", "values", "vrs")
 
     def __init__(self, function, vrs: list[int], values: np.ndarray, ctype) -> None:
         self.count = len(vrs)
@@ -104,6 +106,7 @@ class _Transfer:
         self.vrs = (ctypes.c_uint * max(self.count, 1))(*vrs)
         if self.count and not values.flags.c_contiguous:
             raise ValueError("coupling buffer views must be contiguous")
+        self.values = values
         self.pointer = values.ctypes.data_as(ctypes.POINTER(ctype))
 
 
@@ -212,6 +215,8 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
         self._get: list[_Transfer] = []
+        self._discrete_set: list[tuple[_Transfer, str]] = []  # Integer and Boolean inputs
+        self._held = HeldInputs(0)
         self._aliases: dict[str, VariableAlias] = {}
         self._in_conversion: Conversion | None = None
         self._out_conversion: Conversion | None = None
@@ -322,6 +327,10 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                                self.outputs.values[t], _C_TYPES[t]) for t in TYPES]
         self._set_active = [(tr, _SET[t]) for tr, t in zip(self._set, TYPES, strict=True)
                             if tr.count]
+        # the discrete inputs are set only when they differ from what the instance holds
+        self._discrete_set = [(tr, _SET[t]) for tr, t in zip(self._set, TYPES, strict=True)
+                              if tr.count and t is not VariableType.REAL]
+        self._held = HeldInputs(len(self._discrete_set))
         self._get_active = [(tr, _GET[t]) for tr, t in zip(self._get, TYPES, strict=True)
                             if tr.count]
         self.advance = self._converting(self._make_advance())
@@ -341,14 +350,21 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         symbols without declared argument types, called with arguments that are ctypes
         objects already (instance pointer, value-reference array, ``size_t`` count, buffer
         pointer), so no argument is converted per call; the C functions and what they
-        receive are those of FMPy's typed functions.
+        receive are those of FMPy's typed functions. The Real inputs are set at every step;
+        the Integer and Boolean ones only when they differ from what the instance holds
+        (:class:`~cosim.master.held_inputs.HeldInputs`).
         """
         c, do_step, check = self._c, self._function("fmi2DoStep"), self._check
         no_set_prior = fmi2.fmi2False if self.rollback else fmi2.fmi2True
-        sets = [self._unconverted_call(tr, call) for tr, call in self._set_active]
+        discrete = {id(tr) for tr, _ in self._discrete_set}
+        sets = [self._unconverted_call(tr, call) for tr, call in self._set_active
+                if id(tr) not in discrete]
+        discrete_sets = [(*self._unconverted_call(tr, call), tr.values, k)
+                         for k, (tr, call) in enumerate(self._discrete_set)]
         gets = [self._unconverted_call(tr, call) for tr, call in self._get_active]
+        held = self._held
 
-        if len(sets) == 1 and len(gets) == 1:
+        if len(sets) == 1 and len(gets) == 1 and not discrete_sets:
             (f_set, a_set, c_set), (f_get, a_get, c_get) = sets[0], gets[0]
 
             def advance_one(t: float, h: float) -> None:
@@ -373,6 +389,15 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                 if status:
                     self._time = t
                     check(call, status)
+            for function, arguments, call, values, k in discrete_sets:
+                if held.unchanged(k, values):
+                    continue
+                held.held[k] = None  # unknown until the call has succeeded
+                status = function(*arguments)
+                if status:
+                    self._time = t
+                    check(call, status)
+                held.sent(k, values)
             status = do_step(c, t, h, no_set_prior)
             if status:
                 self._time = t
@@ -448,10 +473,34 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._refuse_if_failed("fmi2SetReal")
         self._in_conversion.to_fmu()
         c = self._c
+        held = self._held
+        positions = {id(tr): k for k, (tr, _) in enumerate(self._discrete_set)}
         for transfer, call in self._set_active:
+            k = positions.get(id(transfer))
+            if k is not None:
+                held.held[k] = None
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
             if status:
                 self._check(call, status)
+            if k is not None:
+                held.sent(k, transfer.values)
+
+    def save_state(self) -> int:
+        index = super().save_state()
+        self._held.saved(index)
+        return index
+
+    def restore_state(self, index: int) -> None:
+        try:
+            super().restore_state(index)
+        except BaseException:
+            self._held.forget()
+            raise
+        self._held.restored(index)
+
+    def release_state(self, index: int) -> None:
+        self._held.released(index)
+        super().release_state(index)
 
     def set_input_slopes(self, slopes: np.ndarray) -> None:
         n = len(self._slope_names)
@@ -530,6 +579,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         elif self._fmu is not None:  # the library loaded but fmi2Instantiate failed
             self._fmu.freeLibrary()
         self.__dict__.pop("advance", None)  # the closure calls into the library
+        self._held = HeldInputs(0)
         fmi_logging.unregister(self.name, self._on_message)
         self._fmu = None
         if self._unzip is not None:

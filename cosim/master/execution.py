@@ -89,9 +89,15 @@ class Execution:
         try:
             for sub in system.subsystems:
                 sub.setup(start_time, stop_time, system.start_values.get(sub.name, {}))
+            # the subsystems in other processes initialise while the master's own do
             for sub in system.subsystems:
-                sub.initialize()
-                sub.get_outputs()
+                if sub.asynchronous:
+                    sub.start_initialize()
+            for sub in system.subsystems:
+                if not sub.asynchronous:
+                    sub.start_initialize()
+            for sub in system.subsystems:
+                sub.finish_initialize()
             check_finite_outputs(system, start_time)
             self.scheme.initialize(system)
             advance = (self.scheme.step if self.discard is None

@@ -168,7 +168,8 @@ class FmuHost:
         self._listener = logging.handlers.QueueListener(self._log_queue, _Forwarder())
         self._listener.start()
         self._pipe, child = context.Pipe()
-        self._replies = 0
+        self._replies = 0  # calls sent whose reply is still to be read
+        self._sent = 0  # calls sent
         self._fmus: list[RemoteFmu] = []
         self._buffers: list[shared_memory.SharedMemory] = []
         self._process = context.Process(
@@ -197,6 +198,7 @@ class FmuHost:
         self._refuse_if_closed()
         self._pipe.send(message)
         self._replies += 1
+        self._sent += 1
 
     def _call(self, message: tuple) -> Any:
         """Work off the ring, send ``message`` and return the worker's reply (raising its
@@ -204,8 +206,13 @@ class FmuHost:
         if message[0] != "errors":
             self.wait(self._posted, None)
         self._send(message)
+        return self.collect(self._sent)
+
+    def collect(self, sent: int) -> Any:
+        """Read the replies of the calls sent so far up to the ``sent``-th (of this host's
+        calls, counted from 1); the last one read, or the first error among them raised."""
         first_error, result = None, None
-        while self._replies:
+        while self._replies and self._sent - self._replies < sent:
             while not self._pipe.poll(1.0):
                 if not self._process.is_alive():
                     self._lost(None, f"exited with code {self._process.exitcode}")
@@ -349,6 +356,7 @@ class RemoteFmu(Subsystem):
         self.output_call = local.output_call
         self._next_state = 0
         self._last = 0
+        self._initialized = 0  # the host's call count after start_initialize
         self._in_pairs: list[tuple[np.ndarray, np.ndarray]] = []
         self._out_pairs: list[tuple[np.ndarray, np.ndarray]] = []
 
@@ -393,6 +401,25 @@ class RemoteFmu(Subsystem):
 
     def initialize(self) -> None:
         self._call("initialize")
+        self._outputs_in()
+
+    def start_initialize(self) -> None:
+        """Send ``initialize`` and ``get_outputs`` without waiting: the worker initialises
+        its FMU (and, the first time, loads what its step needs) while the master goes on;
+        :meth:`finish_initialize` reads the replies."""
+        self.host.wait(self.host._posted, None)
+        self.host._send(("call", self.index, "initialize", ()))
+        self.host._send(("call", self.index, "get_outputs", ()))
+        self._initialized = self.host._sent
+
+    def finish_initialize(self) -> None:
+        """Wait for the calls :meth:`start_initialize` sent (and those sent before them),
+        raise the first error among them, read the outputs at the start time."""
+        try:
+            self.host.collect(self._initialized)
+        except BaseException as exc:
+            self._failed_remotely(exc)
+            raise
         self._outputs_in()
 
     def expect_rollback(self, rollback: bool) -> None:

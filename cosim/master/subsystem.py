@@ -120,6 +120,18 @@ class Subsystem(ABC):
     def initialize(self) -> None:
         """Leave initialization; outputs are valid at the start time after this call."""
 
+    def start_initialize(self) -> None:
+        """Leave initialization and read the outputs, or, for an asynchronous subsystem,
+        start doing so while the master goes on (:meth:`finish_initialize` completes it);
+        here :meth:`initialize` and :meth:`get_outputs`."""
+        self.initialize()
+        self.get_outputs()
+
+    def finish_initialize(self) -> None:
+        """Complete :meth:`start_initialize`: the outputs at the start time are in the
+        bound views (nothing left to do here)."""
+        return None
+
     @abstractmethod
     def set_inputs(self) -> None:
         """Transfer the current values of the bound input views to the subsystem."""

@@ -169,6 +169,58 @@ def test_rejections_in_both_processes_are_retried_as_in_one(fmu):
     assert [name for *_, name in local[2]] == ["mass", "mass"]
 
 
+class FailingInitialize(FmuSubsystem):
+    """Refuses to leave initialisation."""
+
+    def initialize(self):
+        raise SubsystemError(self.name, "fmi2ExitInitializationMode", 0.0,
+                             "refused for the test")
+
+
+class RecordedInitialize(FmuSubsystem):
+    """Notes its initialisation in ``INITIALIZED`` (in the master's process)."""
+
+    def initialize(self):
+        INITIALIZED.append(self.name)
+        super().initialize()
+
+
+INITIALIZED: list[str] = []
+
+
+def test_a_failed_initialisation_in_the_worker_is_raised_after_the_masters_own(fmu):
+    """The worker's FMUs initialise while the master's do (sent first, read last): a worker
+    FMU that refuses is raised with its message once the master's own have initialised, and
+    the host still serves a run after it."""
+    INITIALIZED.clear()
+    with FmuHost() as host:
+        subsystems = [host.add(FailingInitialize, fmu, "penalty"),
+                      RecordedInitialize(fmu, "mass")]
+        system = CoupledSystem(subsystems, STIFF_CONNECTIONS,
+                               stiff_split_fmus(fmu, K_P).start_values)
+        with pytest.raises(SubsystemError, match="penalty: fmi2ExitInitializationMode failed "
+                                                 "at t = 0 s: refused for the test"):
+            Execution(system, scheme_for("gauss-seidel"), []).run(STOP, H)
+        assert INITIALIZED == ["mass"]
+        values, _ = run(system_with(fmu, host, ("penalty",)), "gauss-seidel")
+    assert values.tobytes() == run(system_with(fmu, None, ()), "gauss-seidel")[0].tobytes()
+
+
+def test_a_failed_initialisation_in_the_master_leaves_the_workers_replies_read(fmu):
+    """The master's own FMU refuses while the worker's initialisation is under way: that
+    error is raised, the worker's replies are read when its FMU terminates, and the host
+    serves the next call."""
+    with FmuHost() as host:
+        subsystems = [FailingInitialize(fmu, "mass"), host.add(FmuSubsystem, fmu, "penalty")]
+        system = CoupledSystem(subsystems, STIFF_CONNECTIONS,
+                               stiff_split_fmus(fmu, K_P).start_values)
+        with pytest.raises(SubsystemError, match="mass: fmi2ExitInitializationMode"):
+            Execution(system, scheme_for("gauss-seidel"), []).run(STOP, H)
+        assert host._replies == 0
+        values, _ = run(system_with(fmu, host, ("penalty",)), "gauss-seidel")
+    assert values.tobytes() == run(system_with(fmu, None, ()), "gauss-seidel")[0].tobytes()
+
+
 class FileMissingSetup(FmuSubsystem):
     """Fails its set-up with an OSError (whose text keeps the file name only when the
     exception itself crosses the process boundary)."""

@@ -156,7 +156,11 @@ class RailOperatorCache:
         act = np.flatnonzero(points.active)
         tr, s, y = points.track[act], points.s[act], points.y[act]
         m = len(act)
-        if m and tr.min() == tr.max():  # one track: the rest in one compiled call
+        if not m:  # no point on the deck: the empty operator, without the compiled kernels
+            indptr = np.zeros(9 * len(points) + 1, dtype=np.int32)
+            indices = np.zeros(0, dtype=np.int32)
+            data = np.zeros((3, 0, 3, self._elem_cols.shape[1]))
+        elif tr.min() == tr.max():  # one track: the rest in one compiled call
             # a point at the arc length of the one before it (the other wheel of its
             # wheelset) shares its track point: the track evaluated once per distinct s
             distinct = np.ones(m, dtype=bool)

@@ -17,7 +17,7 @@ import pytest
 import scipy.sparse as sp
 
 from bridge_fmu.model import BridgeModel, BridgeState
-from bridge_fmu.operator_kernel import rail_operator_data
+from bridge_fmu.operator_kernel import rail_operator_data, rail_operator_indices
 from bridge_fmu.parameters import BridgeParameters
 from bridge_fmu.rail_operator import _DS, _element_blocks, element_columns
 from vehicle_fmu.contact_data import ContactPoints
@@ -180,6 +180,27 @@ def test_wheels_sharing_an_arc_length_equal_the_previous_assembly(model):
     np.testing.assert_array_equal(op.indptr, stacked.indptr)
     np.testing.assert_array_equal(op.indices, stacked.indices)
     assert op.data.tobytes() == stacked.data.tobytes()
+
+
+def test_no_point_on_the_deck_gives_the_kernels_empty_operator(model):
+    """Every slot inactive (a run before the first wheel reaches the bridge): the operator
+    built without the compiled kernels has their arrays, dtypes and shapes included, and its
+    products are zero."""
+    n = 16
+    points = ContactPoints(np.ones(n, dtype=int), np.linspace(1.0, 30.0, n),
+                           np.full(n, 33.3), np.where(np.arange(n) % 2 == 0, 0.75, -0.75),
+                           np.zeros(n, dtype=bool))
+    cache = model._operator
+    op = cache._build(points)
+    empty = np.zeros(0, dtype=np.int64)
+    data = rail_operator_data(empty, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
+                              *cache._element_geometry, *cache._elem_t, _DS)
+    indptr, indices = rail_operator_indices(empty, empty, n, cache._elem_cols)
+    for got, want in ((op.indptr, indptr), (op.indices, indices), (op.data, data.reshape(-1))):
+        assert got.dtype == want.dtype and got.shape == want.shape
+        np.testing.assert_array_equal(got, want)
+    assert not (op.data.flags.writeable or op.indptr.flags.writeable)
+    assert op.stacked.shape == (9 * n, cache._t.shape[1]) and op.stacked.nnz == 0
 
 
 def test_single_track_lookup_equals_the_selection_loop(model):

@@ -51,8 +51,10 @@ def step_count(start_time: float, stop_time: float, step_size: float) -> int:
 class Execution:
     """Runs ``system`` with ``scheme`` and tells ``observers``.
 
-    Time is ``t_k = t0 + k·H``. Subsystems are set up and initialized by :meth:`run` and
-    terminated at its end, also when a subsystem fails; observers are then told the error, so
+    Time is ``t_k = t0 + k·H``. Subsystems are set up and initialized by :meth:`run` (the
+    asynchronous ones' initialisation started first, so that it runs beside the others',
+    :meth:`~cosim.master.subsystem.Subsystem.start_initialize`) and terminated at its end,
+    also when a subsystem fails; observers are then told the error, so
     recorders can mark their files. Ctrl-C is taken before the next macro step
     (:class:`~cosim.interrupts.DeferredInterrupt`: an interrupt raised inside a Python FMU
     would become an FMI error status), as a :class:`KeyboardInterrupt` from :meth:`run`.

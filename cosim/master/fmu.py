@@ -215,6 +215,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._failed_status = fmi2.fmi2OK
         self._set: list[_Transfer] = []
         self._get: list[_Transfer] = []
+        self._real_set: list[tuple[_Transfer, str]] = []  # the Real inputs' set call
         self._discrete_set: list[tuple[_Transfer, str]] = []  # Integer and Boolean inputs
         self._held = HeldInputs(0)
         self._aliases: dict[str, VariableAlias] = {}
@@ -325,11 +326,10 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                                self.inputs.values[t], _C_TYPES[t]) for t in TYPES]
         self._get = [_Transfer(self._function(_GET[t]), self._by_name(self.outputs.names[t]),
                                self.outputs.values[t], _C_TYPES[t]) for t in TYPES]
-        self._set_active = [(tr, _SET[t]) for tr, t in zip(self._set, TYPES, strict=True)
-                            if tr.count]
+        active = [(tr, _SET[t], t) for tr, t in zip(self._set, TYPES, strict=True) if tr.count]
+        self._real_set = [(tr, call) for tr, call, t in active if t is VariableType.REAL]
         # the discrete inputs are set only when they differ from what the instance holds
-        self._discrete_set = [(tr, _SET[t]) for tr, t in zip(self._set, TYPES, strict=True)
-                              if tr.count and t is not VariableType.REAL]
+        self._discrete_set = [(tr, call) for tr, call, t in active if t is not VariableType.REAL]
         self._held = HeldInputs(len(self._discrete_set))
         self._get_active = [(tr, _GET[t]) for tr, t in zip(self._get, TYPES, strict=True)
                             if tr.count]
@@ -356,9 +356,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         """
         c, do_step, check = self._c, self._function("fmi2DoStep"), self._check
         no_set_prior = fmi2.fmi2False if self.rollback else fmi2.fmi2True
-        discrete = {id(tr) for tr, _ in self._discrete_set}
-        sets = [self._unconverted_call(tr, call) for tr, call in self._set_active
-                if id(tr) not in discrete]
+        sets = [self._unconverted_call(tr, call) for tr, call in self._real_set]
         discrete_sets = [(*self._unconverted_call(tr, call), tr.values, k)
                          for k, (tr, call) in enumerate(self._discrete_set)]
         gets = [self._unconverted_call(tr, call) for tr, call in self._get_active]
@@ -473,17 +471,17 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
         self._refuse_if_failed("fmi2SetReal")
         self._in_conversion.to_fmu()
         c = self._c
-        held = self._held
-        positions = {id(tr): k for k, (tr, _) in enumerate(self._discrete_set)}
-        for transfer, call in self._set_active:
-            k = positions.get(id(transfer))
-            if k is not None:
-                held.held[k] = None
+        for transfer, call in self._real_set:
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
             if status:
                 self._check(call, status)
-            if k is not None:
-                held.sent(k, transfer.values)
+        held = self._held
+        for k, (transfer, call) in enumerate(self._discrete_set):
+            held.held[k] = None  # unknown until the call has succeeded
+            status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
+            if status:
+                self._check(call, status)
+            held.sent(k, transfer.values)
 
     def save_state(self) -> int:
         index = super().save_state()

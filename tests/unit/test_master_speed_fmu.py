@@ -107,7 +107,8 @@ def test_advance_passes_and_returns_what_the_typed_calls_do(fmu, all_types):
             else:
                 assert outputs.values[k].tolist() == values
         t += h
-    assert len(sub._set_active) == len(sub._get_active) == (3 if all_types else 1)
+    assert len(sub._real_set) + len(sub._discrete_set) == len(sub._get_active) == (
+        3 if all_types else 1)
     if all_types:  # the counter counts steps and is part of the state: restored steps count once
         assert outputs.values[INTEGER][outputs.names[INTEGER].index("counter")] == 10
     sub.terminate()

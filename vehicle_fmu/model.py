@@ -78,6 +78,13 @@ this tolerance is about 15 times above that scatter. A tighter one takes none: t
 tests' run at 1e-6 goes another way with warm steps, and a reference solution to 1e-10 relies
 on each step being a function of its arguments."""
 
+EQUILIBRIUM_NEWTON_ITERATIONS = 12
+"""Iterations :meth:`VehicleModel.equilibrium_state` gives Newton's method on the coordinates
+and the normal forces together before the iteration on the coordinates alone decides. From
+the level static loads it converges in 5–7 on the paper's curve up to 220 km/h; where no
+equilibrium on the rails exists (friction cannot hold the curving force) it wanders for
+dozens before it finds a root with the wheelsets metres aside."""
+
 
 def arc_lengths(s_front0: NDArray | float, speed: NDArray | float, t: float,
                 offset: NDArray) -> NDArray:
@@ -560,10 +567,19 @@ class VehicleModel:
                           max_iter: int = 50) -> VehicleState:
         """Quasi-static equilibrium on rigid track at the position of time ``t``.
 
-        Solves F(q, 0) + Gᵀ·N = 0 (gravity, centrifugal and curving creep forces, cant) with
-        q̇ = q̈ = 0, by Newton's method with the least-squares step (the vehicle's longitudinal
+        Solves Tᵀ·F(q, N) = 0 for the independent coordinates, N = −S_N·M⁻¹·F(q, N) the
+        rigid contact's multipliers at q̈ = 0 (gravity, centrifugal and curving creep
+        forces, cant; q̇ = q̈ = 0), with least-squares steps (the vehicle's longitudinal
         position is indeterminate on straight track; the minimum-norm solution keeps it).
-        For Hertz contact the static wheel approach is included.
+        It stops when the coordinates' step is below ``tol`` [m, rad] and the multipliers
+        change by less than 1e-7 of the weight in an iteration. Newton's method on the
+        coordinates and the normal forces together comes first
+        (:meth:`_equilibrium_newton`, 5–7 iterations on the paper's curve up to 220 km/h);
+        when it has not converged within :data:`EQUILIBRIUM_NEWTON_ITERATIONS`, the
+        iteration on the coordinates with the multipliers of each evaluation decides
+        (:meth:`_equilibrium_fixed_point`, which diverges where friction cannot hold the
+        vehicle in the curve, while the joint iteration may wander off to a root metres
+        off the rails). For Hertz contact the static wheel approach is included.
 
         Raises
         ------
@@ -572,21 +588,70 @@ class VehicleModel:
         """
         geo = self._geometry_at(t)
         rail = RailKinematics.zeros(self.n_wheels)
-        cg = self.geometry
+        found = self._equilibrium_newton(geo, rail, tol, min(max_iter,
+                                                             EQUILIBRIUM_NEWTON_ITERATIONS))
+        ind, normal = found if found is not None else self._equilibrium_fixed_point(
+            geo, rail, tol, max_iter)
+        q = self.geometry.reduction @ ind
+        if self.contact == "hertz":
+            q = self._hertz_equilibrium(q, normal, geo, rail, tol, max_iter)
+        state = self.initial_state(q, np.zeros(self.n_dof), normal)
+        return VehicleState(**{**state.__dict__, "t": float(t), "t0": float(t)})
+
+    def _equilibrium_newton(self, geo: _Geometry, rail: RailKinematics, tol: float,
+                            max_iter: int) -> tuple[NDArray, NDArray] | None:
+        """Newton's method on the independent coordinates and the normal forces of the
+        equilibrium together, from the level static loads: the residual (TᵀF, S(F) − N),
+        S(F) = −S_N·M⁻¹·F, with F's derivatives −K (``d_dq``) and ∂F/∂N (``d_dnormal``,
+        the creep forces' and the turn's). Returns the coordinates and the normal forces of
+        the last step, or None if the tests of :meth:`equilibrium_state` are not met within
+        ``max_iter`` iterations."""
+        zero_qd = np.zeros(self.n_dof)
+        normal = self._static_loads.copy()
+        red = self.geometry.reduction
+        n_x, n_w = red.shape[1], self.n_wheels
+        ind = np.zeros(n_x)
+        per_mass = self._newton_constants[2]  # S_N·M⁻¹
+        jacobian = np.empty((n_x + n_w, n_x + n_w))
+        for _ in range(max_iter):
+            ev = self._evaluate(red @ ind, zero_qd, geo, rail, np.zeros(3), normal,
+                                elastic=False)
+            new_normal = self._multipliers(np.zeros(self.n_dof), ev.force)
+            residual = np.concatenate([red.T @ ev.force, new_normal - normal])
+            k_red = ev.d_dq @ red
+            jacobian[:n_x, :n_x] = red.T @ k_red
+            jacobian[:n_x, n_x:] = -(red.T @ ev.d_dnormal)
+            jacobian[n_x:, :n_x] = -(per_mass @ k_red)
+            jacobian[n_x:, n_x:] = np.eye(n_w) + per_mass @ ev.d_dnormal
+            if not (np.isfinite(jacobian).all() and np.isfinite(residual).all()):
+                return None
+            step = scipy.linalg.lstsq(jacobian, residual, cond=1e-12)[0]
+            ind = ind + step[:n_x]
+            normal = normal + step[n_x:]
+            if (np.max(np.abs(step[:n_x])) < tol
+                    and np.max(np.abs(new_normal - normal)) < 1e-7 * self._weight):
+                return ind, normal
+        return None
+
+    def _equilibrium_fixed_point(self, geo: _Geometry, rail: RailKinematics, tol: float,
+                                 max_iter: int) -> tuple[NDArray, NDArray]:
+        """The equilibrium by Newton's method on the coordinates alone, the normal forces
+        the multipliers of each evaluation (linear convergence: 18 iterations on the
+        paper's curve at 120 km/h): the coordinates and the last multipliers. Raises
+        :class:`VehicleStepError` (with :meth:`_curving_hint`) if it does not converge."""
+        t = geo.t
         zero_qd = np.zeros(self.n_dof)
         normal = self._static_loads.copy()
         weight = self.layout.mass.sum() * self.gravity
         red = self.geometry.reduction
-        t_map = cg.dependent_from_rail
         ind = np.zeros(red.shape[1])
-        zero_c = np.zeros(self.n_wheels)
 
         def failed(increment: float) -> VehicleStepError:
             return VehicleStepError(t, "equilibrium increment", increment, self._curving_hint(t))
 
         for _ in range(max_iter):
-            q = red @ ind + t_map @ zero_c
-            ev = self._evaluate(q, zero_qd, geo, rail, np.zeros(3), normal, elastic=False)
+            ev = self._evaluate(red @ ind, zero_qd, geo, rail, np.zeros(3), normal,
+                                elastic=False)
             residual = red.T @ ev.force
             jacobian = red.T @ ev.d_dq @ red
             if not (np.isfinite(jacobian).all() and np.isfinite(residual).all()):
@@ -597,14 +662,8 @@ class VehicleModel:
             change = np.max(np.abs(new_normal - normal))
             normal = new_normal
             if np.max(np.abs(step)) < tol and change < 1e-7 * weight:
-                break
-        else:
-            raise failed(float(np.max(np.abs(step))))
-        q = red @ ind
-        if self.contact == "hertz":
-            q = self._hertz_equilibrium(q, normal, geo, rail, tol, max_iter)
-        state = self.initial_state(q, zero_qd, normal)
-        return VehicleState(**{**state.__dict__, "t": float(t), "t0": float(t)})
+                return ind, normal
+        raise failed(float(np.max(np.abs(step))))
 
     def _curving_hint(self, t: float) -> str:
         """Why a curving equilibrium may not exist: the uncompensated lateral acceleration

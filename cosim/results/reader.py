@@ -82,6 +82,9 @@ def _open(path: Path) -> h5py.File:
 class RunFile:
     """A run file opened for reading (layout version 1).
 
+    Each dataset is looked up once per reader; the samples of a run still going that were
+    written after the reader opened it are read by a reader opened after them.
+
     Parameters
     ----------
     path
@@ -102,6 +105,8 @@ class RunFile:
         except RunFileError:
             self._file.close()
             raise
+        self._time = self._file[layout.TIME_DATASET]
+        self._entries: dict[str, tuple[h5py.Dataset, object] | None] = {}
 
     def _check(self) -> None:
         attrs = self._file.attrs
@@ -187,36 +192,46 @@ class RunFile:
     @property
     def time(self) -> np.ndarray:
         """Sample instants [s], shape (n,)."""
-        return self._file[layout.TIME_DATASET][...]
+        return self._time[...]
 
     @property
     def samples(self) -> int:
-        return int(self._file[layout.TIME_DATASET].shape[0])
+        return int(self._time.shape[0])
 
-    def _dataset(self, key: str) -> h5py.Dataset:
-        ds = self._file[layout.SIGNALS_GROUP].get(key)
-        if not isinstance(ds, h5py.Dataset):
+    def _entry(self, key: str) -> tuple[h5py.Dataset, object] | None:
+        """``/signals/<key>`` and its ``kind`` attribute (None: no dataset there), looked
+        up once per reader: the metrics of a run ask of each signal whether it is there,
+        then read it (two lookups and two attribute reads a signal, before)."""
+        entries = self._entries
+        if key not in entries:
+            ds = self._file[layout.SIGNALS_GROUP].get(key)
+            entries[key] = ((ds, ds.attrs.get("kind")) if isinstance(ds, h5py.Dataset)
+                            else None)
+        return entries[key]
+
+    def _dataset(self, key: str, kind: str | None = None) -> h5py.Dataset:
+        """``/signals/<key>``, of ``kind`` when given; :class:`RunFileError` if there is
+        none, or it is of another kind."""
+        entry = self._entry(key)
+        if entry is None:
             raise RunFileError(self.path, f"no signal {key!r}")
-        return ds
+        if kind is not None and entry[1] != kind:
+            raise RunFileError(self.path, f"{key!r} is a constant, not a time series"
+                               if kind == layout.KIND_SERIES else f"{key!r} is not a constant")
+        return entry[0]
 
     def has(self, key: str) -> bool:
         """True when ``/signals/<key>`` is a time series of this file."""
-        ds = self._file[layout.SIGNALS_GROUP].get(key)
-        return isinstance(ds, h5py.Dataset) and ds.attrs.get("kind") == layout.KIND_SERIES
+        entry = self._entry(key)
+        return entry is not None and entry[1] == layout.KIND_SERIES
 
     def signal(self, key: str) -> np.ndarray:
         """Time series ``"<group>/<name>"``, shape (n,) or (n, k), trimmed to ``len(time)``."""
-        ds = self._dataset(key)
-        if ds.attrs.get("kind") != layout.KIND_SERIES:
-            raise RunFileError(self.path, f"{key!r} is a constant, not a time series")
-        return ds[: self.samples]
+        return self._dataset(key, layout.KIND_SERIES)[: self.samples]
 
     def constant(self, key: str) -> np.ndarray:
         """Constant ``"<group>/<name>"`` (e.g. ``"vehicle_01/P_static"``)."""
-        ds = self._dataset(key)
-        if ds.attrs.get("kind") != layout.KIND_CONSTANT:
-            raise RunFileError(self.path, f"{key!r} is not a constant")
-        return ds[...]
+        return self._dataset(key, layout.KIND_CONSTANT)[...]
 
     def unit(self, key: str) -> str:
         return str(self._dataset(key).attrs.get("unit", ""))

@@ -832,14 +832,34 @@ def bdf2_step_into(rails, on_rails, force_out, floor_out, offset_out, wheelset_y
 RAIL_COLUMNS = ("u_y", "u_z", "v_y", "v_z", "a_y", "a_z", "v_x", "yaw")
 
 
-@njit(cache=True)
-def typed_list(items):
-    """A numba typed List of ``items``, a tuple of tuples of one type: built here, where
-    appending from Python costs about 30 µs an item (each crosses the dispatcher)."""
-    out = List()
-    for i in range(len(items)):
-        out.append(items[i])
+def typed_list(items: tuple) -> List:
+    """A numba typed List of ``items``, a non-empty tuple of tuples of one type, built by
+    two compiled functions of one item each (:func:`_list_of`, :func:`_appended`), whose
+    types do not depend on the number of items: a batch of ten vehicles and one of a
+    single vehicle load the same two (a function of the whole tuple was compiled, and
+    loaded from the cache, once for each length: 67 ms of loading in the paper case's
+    monolithic run, against about 30 for these). Each item crosses the dispatcher once
+    (about 20 µs); numba's own ``List.append`` from Python compiles on first use."""
+    if not items:
+        raise ValueError("typed_list needs at least one item")
+    out = _list_of(items[0])
+    for item in items[1:]:
+        _appended(out, item)
     return out
+
+
+@njit(cache=True)
+def _list_of(item):
+    """A typed List holding ``item``."""
+    out = List()
+    out.append(item)
+    return out
+
+
+@njit(cache=True)
+def _appended(items, item):
+    """``item`` appended to the typed List ``items`` (in place)."""
+    items.append(item)
 
 
 @njit(cache=True)

@@ -82,8 +82,8 @@ def _open(path: Path) -> h5py.File:
 class RunFile:
     """A run file opened for reading (layout version 1).
 
-    Each dataset is looked up once per reader; the samples of a run still going that were
-    written after the reader opened it are read by a reader opened after them.
+    Each dataset is looked up once per reader: to read further into a run still going,
+    open a new reader.
 
     Parameters
     ----------

@@ -571,8 +571,8 @@ class VehicleModel:
         rigid contact's multipliers at q̈ = 0 (gravity, centrifugal and curving creep
         forces, cant; q̇ = q̈ = 0), with least-squares steps (the vehicle's longitudinal
         position is indeterminate on straight track; the minimum-norm solution keeps it).
-        It stops when the coordinates' step is below ``tol`` [m, rad] and the multipliers
-        change by less than 1e-7 of the weight in an iteration. Newton's method on the
+        It stops when the coordinates' step is below ``tol`` [m, rad] and the normal
+        forces change by less than 1e-7 of the weight in an iteration. Newton's method on the
         coordinates and the normal forces together comes first
         (:meth:`_equilibrium_newton`, 5–7 iterations on the paper's curve up to 220 km/h);
         when it has not converged within :data:`EQUILIBRIUM_NEWTON_ITERATIONS`, the
@@ -629,7 +629,7 @@ class VehicleModel:
             ind = ind + step[:n_x]
             normal = normal + step[n_x:]
             if (np.max(np.abs(step[:n_x])) < tol
-                    and np.max(np.abs(new_normal - normal)) < 1e-7 * self._weight):
+                    and np.max(np.abs(step[n_x:])) < 1e-7 * self._weight):
                 return ind, normal
         return None
 

@@ -17,7 +17,10 @@ targets:
 
 plus the macro steps, the iterations per step with their tolerance (the co-simulation's
 coupling iterations from its run file; the monolithic solver's Newton iterations of the
-contact solve, counted on ``MonolithicSystem.step``), and a profile summary per run: the
+contact solve, counted on ``MonolithicSystem.step``), for the monolithic run where its
+wall time goes (the set-up before its first step, its steps with the recording between
+them, the close after the last, timed on ``MonolithicSystem.step``), and a profile summary
+per run: the
 process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
 slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
 entries (of the master's process: the vehicle FMUs in a worker process are not in it, and
@@ -122,17 +125,24 @@ the process's one-time costs are the warm-up's, printed apart."""
 
 
 class _NewtonCount:
-    """Counts the monolithic solver's contact-solve iterations (its run file keeps none):
-    wraps ``MonolithicSystem.step`` while inside."""
+    """Counts the monolithic solver's contact-solve iterations (its run file keeps none)
+    and notes when its first step starts and its last ends (``first``, ``last``:
+    ``time.perf_counter()`` values, None before a step): wraps ``MonolithicSystem.step``
+    while inside."""
 
     def __enter__(self) -> _NewtonCount:
         from cosim.monolithic import system
 
         self.steps, self.iterations = 0, 0
+        self.first: float | None = None
+        self.last: float | None = None
         self._owner, self._step = system.MonolithicSystem, system.MonolithicSystem.step
 
         def counted(inner, state, h):
+            if self.first is None:
+                self.first = time.perf_counter()
             new, outputs = self._step(inner, state, h)
+            self.last = time.perf_counter()
             self.steps += 1
             self.iterations += outputs.iterations
             return new, outputs
@@ -171,8 +181,13 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
         with _NewtonCount() as newton:
             begin = time.perf_counter()
             run_plan(plan, run_file, solver=solver, base_dir=SCENARIO.parent)
-            wall = time.perf_counter() - begin
+            end = time.perf_counter()
+        wall = end - begin
         iterations = newton.per_step() if monolithic else _iterations(run_file)
+        phases = None
+        if monolithic and newton.first is not None:
+            phases = {"setup_s": newton.first - begin, "steps_s": newton.last - newton.first,
+                      "close_s": end - newton.last, "steps": newton.steps}
         summary = None
         if profile_duration > 0:
             short = _plan(n_vehicles, min(profile_duration, plan.n_steps * plan.step_s), solver)
@@ -189,7 +204,7 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
         "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
         "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,
         "step_s": plan.step_s, "iterations_per_step": iterations, "tolerance": tolerance,
-        "peak_bytes": peak, "warm_up": warmed,
+        "peak_bytes": peak, "warm_up": warmed, "phases": phases,
         "profile": summary,
     }))
 
@@ -214,6 +229,11 @@ def _report(run: dict) -> None:
     if warm_up:
         print(f"  after a warm-up run of {warm_up['steps']} steps in {warm_up['wall_s']:.2f} s "
               "(with the process's one-time costs)")
+    phases = run.get("phases")
+    if phases:
+        print(f"  set-up to the first step {phases['setup_s']:.2f} s, the steps with their "
+              f"recording {phases['steps_s'] / phases['steps'] * 1e3:.2f} ms each, the close "
+              f"after the last {phases['close_s']:.2f} s")
     if run["iterations_per_step"] is not None:
         what = ("Newton iterations of the contact solve" if run["solver"] == "monolithic"
                 else "coupling iterations")

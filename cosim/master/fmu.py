@@ -390,7 +390,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
             for function, arguments, call, values, k in discrete_sets:
                 if held.unchanged(k, values):
                     continue
-                held.held[k] = None  # unknown until the call has succeeded
+                held.sending(k)
                 status = function(*arguments)
                 if status:
                     self._time = t
@@ -477,7 +477,7 @@ class FmuSubsystem(FmuStateHandling, Subsystem):
                 self._check(call, status)
         held = self._held
         for k, (transfer, call) in enumerate(self._discrete_set):
-            held.held[k] = None  # unknown until the call has succeeded
+            held.sending(k)
             status = transfer.function(c, transfer.vrs, transfer.count, transfer.pointer)
             if status:
                 self._check(call, status)

@@ -45,6 +45,11 @@ class HeldInputs:
         held = self.held[k]
         return held is not None and held == values.tobytes()
 
+    def sending(self, k: int) -> None:
+        """Transfer ``k``'s set call is being made: its values unknown until :meth:`sent`
+        (a call that fails leaves them so)."""
+        self.held[k] = None
+
     def sent(self, k: int, values: np.ndarray) -> None:
         """Transfer ``k``'s set call of ``values`` succeeded."""
         self.held[k] = values.tobytes()

@@ -642,7 +642,6 @@ class VehicleModel:
         t = geo.t
         zero_qd = np.zeros(self.n_dof)
         normal = self._static_loads.copy()
-        weight = self.layout.mass.sum() * self.gravity
         red = self.geometry.reduction
         ind = np.zeros(red.shape[1])
 
@@ -661,7 +660,7 @@ class VehicleModel:
             ind = ind + step
             change = np.max(np.abs(new_normal - normal))
             normal = new_normal
-            if np.max(np.abs(step)) < tol and change < 1e-7 * weight:
+            if np.max(np.abs(step)) < tol and change < 1e-7 * self._weight:
                 return ind, normal
         raise failed(float(np.max(np.abs(step))))
 

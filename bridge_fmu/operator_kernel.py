@@ -19,9 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from vehicle_fmu.track import _bisect_right, _track_points
+from vehicle_fmu.track import _bisect_right, _sigma, _track_points
 
-__all__ = ["rail_operator_arrays", "rail_operator_data", "rail_operator_indices"]
+__all__ = ["one_track_operator", "rail_operator_arrays", "rail_operator_data",
+           "rail_operator_indices"]
 
 
 @njit(cache=True)
@@ -246,3 +247,68 @@ def rail_operator_arrays(s, sigma, y, source, grid, svals, line_offset, segments
                               starts, t_ptr, t_rows, t_vals, ds)
     indptr, indices = rail_operator_indices(elem, slots, n_slots, element_cols)
     return indptr, indices, data
+
+
+@njit(cache=True)
+def one_track_operator(track, s, y, active, line, stencil, ds, grid, svals, line_offset,
+                       segments, rotations, lengths, deck_sigma, starts, t_ptr, t_rows, t_vals,
+                       element_cols):
+    """:func:`rail_operator_arrays` of the active contact points of one point set when they
+    all lie on track ``line``, with what it takes formed here from the points themselves.
+
+    ``track``, ``s``, ``y``, ``active`` (n,) are the point set's arrays (int64, float64,
+    float64, bool; at least one point active). The active points' arc lengths [m], in slot
+    order, give the distinct arc lengths (a point at the arc length of the point before it,
+    the other wheel of its wheelset, shares its track point), the stencil's arc lengths
+    ``s + stencil[b]·ds`` (block b, ``stencil`` (5,) in steps of ``ds`` [m]) and their
+    deck arc lengths σ(s) (:func:`vehicle_fmu.track._sigma`, the kernel of
+    ``TrackLine.sigma``): the same numbers as ``TrackLine.sigma`` of the NumPy stencil
+    ``s + np.repeat(stencil·ds, k)`` (``tests/unit/test_bridge_speed_rail.py``), for the
+    call of :func:`rail_operator_arrays` that this makes with the other arguments as given
+    (those of ``line``'s track tables, the deck and T). One call instead of the dozen NumPy
+    operations around it: about a third of the build's time (``docs/performance.md``).
+
+    Returns ``(on_line, indptr, indices, data, sigma_min, sigma_max)``: whether every active
+    point is on ``line`` (if not, the other values are empty and the caller builds the
+    operator otherwise), the operator's arrays, and the smallest and largest deck arc length
+    of the points themselves [m] (for the caller's check that they lie on the deck).
+    """
+    n = s.shape[0]
+    m = 0
+    for i in range(n):
+        if active[i]:
+            if track[i] != line:
+                return (False, np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32),
+                        np.zeros((3, 0, 3, element_cols.shape[1])), 0.0, 0.0)
+            m += 1
+    act = np.empty(m, dtype=np.int64)
+    ya = np.empty(m)
+    source = np.empty(m, dtype=np.int64)
+    distinct = np.empty(m)
+    k = 0
+    p = 0
+    for i in range(n):
+        if active[i]:
+            act[p] = i
+            ya[p] = y[i]
+            if p == 0 or s[i] != distinct[k - 1]:
+                distinct[k] = s[i]
+                k += 1
+            source[p] = k - 1
+            p += 1
+    s5 = np.empty(5 * k)
+    sigma5 = np.empty(5 * k)
+    for b in range(5):
+        step = stencil[b] * ds
+        for j in range(k):
+            s5[b * k + j] = distinct[j] + step
+            sigma5[b * k + j] = _sigma(s5[b * k + j], grid, svals, line_offset, segments)[0]
+    low = sigma5[0]
+    high = sigma5[0]
+    for j in range(1, k):
+        low = min(low, sigma5[j])
+        high = max(high, sigma5[j])
+    indptr, indices, data = rail_operator_arrays(
+        s5, sigma5, ya, source, grid, svals, line_offset, segments, rotations, lengths,
+        deck_sigma, starts, t_ptr, t_rows, t_vals, ds, act, n, element_cols)
+    return True, indptr, indices, data, low, high

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from bridge_fmu.deck_interpolation import DeckInterpolation
 from bridge_fmu.operator_kernel import (
-    rail_operator_arrays,
+    one_track_operator,
     rail_operator_data,
     rail_operator_indices,
 )
@@ -145,47 +145,49 @@ class RailOperatorCache:
             self._cache.move_to_end(key)
         return op
 
-    def _check_on_deck(self, sigma: NDArray) -> None:
+    def _check_on_deck(self, low: float, high: float) -> None:
+        """ValueError unless the deck arc lengths ``low`` … ``high`` [m] of the active points
+        lie on the deck (to 1e-6 of its length)."""
         tol = 1e-6 * self._length + 1e-9
-        if len(sigma) and (sigma.min() < -tol or sigma.max() > self._length + tol):
+        if low < -tol or high > self._length + tol:
             raise ValueError("an active contact point lies outside the bridge "
-                             f"(sigma in [{sigma.min():.3f}, {sigma.max():.3f}] m, deck "
+                             f"(sigma in [{low:.3f}, {high:.3f}] m, deck "
                              f"0..{self._length} m)")
 
     def _build(self, points: ContactPoints) -> RailOperator:
         act = np.flatnonzero(points.active)
-        tr, s, y = points.track[act], points.s[act], points.y[act]
-        m = len(act)
-        if not m:  # no point on the deck: the empty operator, without the compiled kernels
+        if not len(act):  # no point on the deck: the empty operator, without the kernels
             indptr = np.zeros(9 * len(points) + 1, dtype=np.int32)
             indices = np.zeros(0, dtype=np.int32)
             data = np.zeros((3, 0, 3, self._elem_cols.shape[1]))
-        elif tr.min() == tr.max():  # one track: the rest in one compiled call
-            # a point at the arc length of the one before it (the other wheel of its
-            # wheelset) shares its track point: the track evaluated once per distinct s
-            distinct = np.ones(m, dtype=bool)
-            distinct[1:] = s[1:] != s[:-1]
-            source = np.cumsum(distinct) - 1
-            k = int(source[-1]) + 1
-            s5 = _stencil_arc_lengths(s[distinct])
-            line = self._interp._track_line(tr[0])
-            sigma5 = line.sigma(s5)
-            self._check_on_deck(sigma5[:k])  # the first stencil block: the points
-            indptr, indices, data = rail_operator_arrays(
-                s5, sigma5, np.ascontiguousarray(y, dtype=float), source,
-                *line.kernel_tables, *self._element_geometry, *self._elem_t, _DS, act,
-                len(points), self._elem_cols)
+            return self._operator_of(indptr, indices, data, len(points))
+        first = int(points.track[act[0]])
+        line = self._interp._track_line(first)
+        # one track (the common case): the rest in one compiled call, the track evaluated
+        # once per distinct arc length (the two wheels of a wheelset share theirs)
+        on_line, indptr, indices, data, low, high = one_track_operator(
+            points.track, points.s, points.y, points.active, first, _STENCIL, _DS,
+            *line.kernel_tables, *self._element_geometry, *self._elem_t, self._elem_cols)
+        if on_line:
+            self._check_on_deck(low, high)
         else:
+            tr, s, y = points.track[act], points.s[act], points.y[act]
+            m = len(act)
             s5 = _stencil_arc_lengths(s)
             points5 = self._interp.rail_points(_five(tr), s5, _five(y))
             sigma = points5[0][:m]
-            self._check_on_deck(sigma)
+            self._check_on_deck(float(sigma.min()), float(sigma.max()))
             elem = self._interp.locate(sigma)
             data = rail_operator_data(elem, *points5, *self._element_geometry, *self._elem_t,
                                       _DS)
             indptr, indices = rail_operator_indices(elem, act, len(points), self._elem_cols)
+        return self._operator_of(indptr, indices, data, len(points))
+
+    def _operator_of(self, indptr: NDArray, indices: NDArray, data: NDArray,
+                     n_points: int) -> RailOperator:
+        """The read-only :class:`RailOperator` of these CSR arrays (data (3, m, 3, w))."""
         if data.size >= 2**31:
-            raise ValueError(f"too many contact points for one operator: {len(points)}")
+            raise ValueError(f"too many contact points for one operator: {n_points}")
         arrays = (indptr, indices, data.reshape(-1))
         for x in arrays:
             x.flags.writeable = False

@@ -17,9 +17,14 @@ import pytest
 import scipy.sparse as sp
 
 from bridge_fmu.model import BridgeModel, BridgeState
-from bridge_fmu.operator_kernel import rail_operator_data, rail_operator_indices
+from bridge_fmu.operator_kernel import (
+    one_track_operator,
+    rail_operator_arrays,
+    rail_operator_data,
+    rail_operator_indices,
+)
 from bridge_fmu.parameters import BridgeParameters
-from bridge_fmu.rail_operator import _DS, _element_blocks, element_columns
+from bridge_fmu.rail_operator import _DS, _STENCIL, _element_blocks, element_columns
 from vehicle_fmu.contact_data import ContactPoints
 
 
@@ -296,3 +301,40 @@ def test_points_in_the_deck_s_end_elements_equal_the_previous_assembly(model):
     np.testing.assert_array_equal(op.indptr, stacked.indptr)
     np.testing.assert_array_equal(op.indices, stacked.indices)
     np.testing.assert_array_equal(op.data, stacked.data)
+
+
+def test_one_track_operator_forms_the_numpy_stencil_and_sigma(model):
+    """The one-call build's kernel takes the point set's own arrays: its arc lengths of the
+    distinct points, their stencil and σ(s) are those of the NumPy expressions (the
+    previous build's), so the operator is ``rail_operator_arrays``' of those bit for bit,
+    and its σ range is that of the points themselves. Points on two tracks, or on another
+    track than the one named, are left to the caller."""
+    cache = model._operator
+    rng = np.random.default_rng(53)
+    s = np.repeat(np.sort(rng.uniform(0.5, 200.0, 9)), 2)
+    n = len(s)
+    y = np.where(np.arange(n) % 2 == 0, 0.75, -0.75)
+    active = np.ones(n, dtype=bool)
+    active[[0, 7]] = False  # the first slot and one wheel of a pair inactive
+    points = ContactPoints(np.ones(n, dtype=int), s, np.full(n, 33.3), y, active)
+    line = cache._interp._track_line(1)
+    rest = (*line.kernel_tables, *cache._element_geometry, *cache._elem_t, cache._elem_cols)
+    on_line, indptr, indices, data, low, high = one_track_operator(
+        points.track, points.s, points.y, points.active, 1, _STENCIL, _DS, *rest)
+    act = np.flatnonzero(active)
+    sa = s[act]
+    distinct = np.ones(len(act), dtype=bool)
+    distinct[1:] = sa[1:] != sa[:-1]
+    s5 = np.concatenate([sa[distinct]] * 5) + np.repeat(_STENCIL * _DS, distinct.sum())
+    sigma5 = line.sigma(s5)
+    want = rail_operator_arrays(
+        s5, sigma5, y[act], np.cumsum(distinct) - 1, *line.kernel_tables,
+        *cache._element_geometry, *cache._elem_t, _DS, act, n, cache._elem_cols)
+    assert on_line
+    for got, expected in zip((indptr, indices, data), want, strict=True):
+        assert got.dtype == expected.dtype and got.tobytes() == expected.tobytes()
+    assert (low, high) == (line.sigma(sa).min(), line.sigma(sa).max())
+    for track, name in ((np.where(np.arange(n) == 9, 2, 1), 1), (np.ones(n, dtype=int), 2)):
+        other = ContactPoints(track, s, points.v, y, active)
+        assert not one_track_operator(other.track, other.s, other.y, other.active, name,
+                                      _STENCIL, _DS, *rest)[0]

@@ -153,8 +153,10 @@ class _UniformTrack:
     (:func:`~vehicle_fmu.instant_kernel.uniform_instants`) writes them for every vehicle
     into arrays the list's tuples hold, and a vehicle's tuple is made anew only when it
     comes onto another stretch (other curvature, cant or β·h) or off uniform track (there
-    its own :meth:`VehicleModel._instant_args` each instant). The values are those of each
-    vehicle's own ``_instant_args``, bit for bit. Build with :meth:`of`.
+    its own :meth:`VehicleModel._instant_args` each instant). A call with every vehicle on
+    the stretch of the last call and the same step sizes goes no further than that compiled
+    call (the paper case's usual instant). The values are those of each vehicle's own
+    ``_instant_args``, bit for bit. Build with :meth:`of`.
     """
 
     def __init__(self, vehicles: Sequence[VehicleModel]) -> None:
@@ -175,6 +177,12 @@ class _UniformTrack:
         self._items: list[tuple | None] = [None] * nv
         """Per vehicle the tuple of its instant's arguments in ``_list``."""
         self._list = None
+        self._front = np.array([v.s_front0 for v in vehicles], dtype=float)
+        self._speed = np.array([v.speed for v in vehicles], dtype=float)
+        self._stretch: tuple | None = None
+        """(h, h_prev, curvature, cant, a1, a2, β·h) of the last call when every vehicle
+        was on uniform track with its tuple made from its uniform instant: a call with the
+        same values has nothing to make (:meth:`instants`)."""
 
     @classmethod
     def of(cls, vehicles: Sequence[VehicleModel]) -> _UniformTrack | None:
@@ -195,11 +203,17 @@ class _UniformTrack:
         nv = len(vehicles)
         uniform = np.zeros(nv, dtype=bool)
         curvature, cant = np.empty(nv), np.empty(nv)
-        uniform_instants(np.array([v.s_front0 for v in vehicles], dtype=float),
-                         np.array([v.speed for v in vehicles], dtype=float), t_new,
-                         self._offset, vehicle_model._DS, *self._line, self._dof, self._mass,
-                         self._car, uniform, curvature, cant, self._ground,
-                         self._car_rotation)
+        uniform_instants(self._front, self._speed, t_new, self._offset, vehicle_model._DS,
+                         *self._line, self._dof, self._mass, self._car, uniform, curvature,
+                         cant, self._ground, self._car_rotation)
+        kept, h_prev = self._stretch, tuple(h_prev)
+        if (kept is not None and uniform.all() and kept[0] == h and kept[1] == h_prev
+                and np.array_equal(kept[2], curvature) and np.array_equal(kept[3], cant)):
+            # every vehicle on the stretch of its last call: each tuple holds the arrays
+            # of the same uniform instant (the call above rewrote the two that move on),
+            # so the loop below would make none
+            return kept[4].copy(), kept[5].copy(), kept[6].copy(), self._list
+        self._stretch = None
         a1, a2, bh = np.empty(nv), np.empty(nv), np.empty(nv)
         coefficients: dict[float, tuple[float, float, float]] = {}
         made: dict[int, tuple] = {}
@@ -234,6 +248,8 @@ class _UniformTrack:
             self._list = typed_list(tuple(items))
             self._items = items
         self._fixed = fixed_now
+        if uniform.all():
+            self._stretch = (h, h_prev, curvature, cant, a1.copy(), a2.copy(), bh.copy())
         return a1, a2, bh, self._list
 
 

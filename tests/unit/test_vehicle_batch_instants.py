@@ -25,7 +25,7 @@ from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.newton_kernel import INSTANT_ARGS
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState
-from vehicle_fmu.track import Alignment
+from vehicle_fmu.track import Alignment, Arc, Clothoid, Tangent
 
 H = 5e-3
 
@@ -73,6 +73,34 @@ def test_the_kept_list_holds_each_vehicles_own_arguments_at_every_instant(line):
         assert general_seen == 0 and kept > 200
     else:
         assert uniform_seen > 200 and general_seen > 200 and made > 100
+
+
+def test_a_call_on_another_stretch_makes_its_instants_anew():
+    """Calls on one uniform stretch after the other keep the list (nothing to make: the
+    kernel rewrites the two arrays that move on), but a call whose vehicles are all on
+    uniform track of another curvature and cant, with no call in between, makes each
+    vehicle's tuple anew: at every call the arguments are each vehicle's own, also when the
+    calls jump from a tangent to an arc and back."""
+    r = 1.0 / 750.0
+    line = Alignment([Tangent(400.0), Clothoid(50.0, 0.0, r, 0.0, 0.105),
+                      Arc(400.0, r, 0.105)]).track(0.75)
+    train, twins = _train(line), _train(line)
+    track = _UniformTrack.of(train)
+    h_prev = [H, H, H]
+    times = (2.0, 2.02, 2.04, 14.0, 14.02, 2.06, 2.08)  # front at 127 m, then at 527 m
+    previous, kept = None, 0
+    for t in times:
+        a1, a2, bh, instants = track.instants(train, np.full(3, t), H, h_prev)
+        kept += instants is previous
+        previous = instants
+        for m, twin in enumerate(twins):
+            want = twin._instant_args(t, H, H)
+            assert twin._uniform_instant(t, want[2]) is not None  # all on uniform track
+            assert (a1[m], a2[m], bh[m]) == want[:3]
+            for name, got, expected in zip(INSTANT_ARGS, instants[m], want[3], strict=True):
+                np.testing.assert_array_equal(np.asarray(got), expected, strict=True,
+                                              err_msg=f"{name}, vehicle {m}, t = {t}")
+    assert kept == 4  # kept on each stretch, made at the jumps
 
 
 def test_batched_steps_over_transitions_are_each_vehicles_own_steps():

@@ -17,6 +17,7 @@ under each wheel in the track frame T [m, m/s, m/s², rad], ground acceleration 
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -37,6 +38,11 @@ __all__ = ["BatchOutputs", "BatchStep", "VehicleBatch", "reproduces_model_step"]
 _METHODS = vehicle_model.COMPILED_METHODS
 """The methods of :data:`~vehicle_fmu.model.COMPILED_STEP_PATH` a vehicle must not replace."""
 _METHOD_SET = frozenset(_METHODS)
+_class_methods = operator.itemgetter(*_METHODS)
+"""The class dictionary's entries of :data:`_METHODS`, in their order, as one tuple."""
+_PATH = vehicle_model.COMPILED_STEP_PATH
+_PATH_METHODS = tuple(_PATH[name] for name in _METHODS)
+"""The compiled path's functions of :data:`_METHODS`, in their order."""
 
 _WRAPPERS: dict[type, object] = {}
 """Classes whose own ``step`` returns :meth:`VehicleModel.step`'s results, with that
@@ -339,10 +345,13 @@ class VehicleBatch:
         ``step`` recorded by :func:`reproduces_model_step` (every such class in the method
         resolution order). A caller whose vehicles' step has been replaced (a test injecting
         failures, say) steps them one by one."""
-        path = vehicle_model.COMPILED_STEP_PATH
-        if any(vars(VehicleModel).get(name) is not path[name] for name in _METHODS) or any(
-                getattr(vehicle_model, name) is not path[name]
-                for name in ("bdf2_step", "step_time")):
+        try:  # the class's methods, looked up at once (asked at every monolithic step)
+            methods = _class_methods(vars(VehicleModel))
+        except KeyError:  # one deleted
+            return False
+        if not all(map(operator.is_, methods, _PATH_METHODS)) or (
+                vehicle_model.bdf2_step is not _PATH["bdf2_step"]
+                or vehicle_model.step_time is not _PATH["step_time"]):
             return False
         for v in self.vehicles:
             if not v.compiled or not _METHOD_SET.isdisjoint(vars(v)):
@@ -351,10 +360,12 @@ class VehicleBatch:
             for klass in cls.__mro__:
                 if klass is VehicleModel:
                     break
-                for name in _METHODS:
-                    if name in vars(klass) and not (
-                            name == "step" and _WRAPPERS.get(klass) is vars(klass)["step"]):
-                        return False
+                own = vars(klass)
+                if _METHOD_SET.isdisjoint(own):
+                    continue
+                if not (_METHOD_SET.intersection(own) == {"step"}
+                        and _WRAPPERS.get(klass) is own["step"]):
+                    return False
         return True
 
     def step(self, states: Sequence[VehicleState], h: float, rails: NDArray,

@@ -31,6 +31,15 @@ call, :data:`INSTANT_ARGS` and :data:`CONSTANT_ARGS`, so that a call passes two 
 tuples; the output kernels live in this module because numba's cache of a compiled function
 is not invalidated when a function it calls in another module changes.
 
+The kernels are compiled with numba's NumPy error model (``error_model='numpy'``): a float
+division by zero gives an infinity or NaN instead of raising, which spares the check before
+each division. Every division here is guarded (the creep law's by its zero-load case, the
+factorisation's pivot by its singularity test) or has a divisor the model validates (wheel
+radius, speed), and a NaN that non-finite inputs bring in fails the Newton test, so the step
+raises ``VehicleStepError`` as before (``tests/unit/test_vehicle_speed_newton.py``). The
+results are those of the default error model bit for bit; a step from scratch in ten
+vehicles' batch is about 4 % faster (``benchmarks/warm_steps.py``, ``docs/performance.md``).
+
 Units are those of the model: coordinates [m, rad], forces [N, N·m], times [s]. Arrays are
 float64 and C-contiguous; shapes use n (DOF), nx (independent DOF), nw (wheels), nb (bodies).
 """
@@ -83,7 +92,7 @@ class CreepConstants:
         self.friction = float(law.friction)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def creep_forces(xi, magnitude, size, m_a, m_b, coef, friction):
     """Shen–Hedrick–Elkins creep forces of nw contacts (``CreepLaw.forces``).
 
@@ -150,7 +159,7 @@ def creep_forces(xi, magnitude, size, m_a, m_b, coef, friction):
     return forces, jac, rate
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
               frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
               pair_rows, pair_cols, pair_body, pair_i, pair_j,
@@ -286,7 +295,7 @@ def _evaluate(q, qd, force0, ground, ground_acc, stiffness0, damping0, xq, xi0,
     return force, block_q, block_qd, gyro, normal, d_dn, xi, creep
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part):
     """q = T·ind + E·c with T given by its non-zero entries."""
     out = rail_map @ rail_part
@@ -295,7 +304,7 @@ def _expand(t_rows, t_cols, t_vals, ind_part, rail_map, rail_part):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
                 normal_scaled):
     """The frame-fixed part of the Newton matrix for one geometry and step: with
@@ -316,7 +325,7 @@ def newton_base(stiffness0, damping0, bh, t_rows, t_cols, t_vals, reduced_mass,
     return jac, normal_scaled @ d_dx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _remaining(increment, last):
     """The error left after an iteration's ``increment`` by the rate of a linearly
     converging iteration, ``increment / last`` (``REFRESH_RATE`` when there is no earlier
@@ -332,7 +341,7 @@ def _remaining(increment, last):
     return increment * rate / (1.0 - rate)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_acc,
                 force0, ground, stiffness0, damping0, xq,
                 frame_rate, inertia, spin_momentum, rot_dof, rot_body, rot_axis,
@@ -479,7 +488,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, c_v, c_a, xi0, ground_
     return x, normal, creep, xi, iterations, increment
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_factor(a, piv):
     """LU factorisation with partial pivoting in place: ``a`` (n, n) becomes L (unit lower,
     below the diagonal) and U (upper), ``piv`` (n,) the row swapped with row k at step k
@@ -512,7 +521,7 @@ def lu_factor(a, piv):
                     a[i, j] -= f * a[k, j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_solve(lu, piv, b):
     """The solution x of A·x = b from :func:`lu_factor`'s ``lu`` and ``piv`` (a new
     array)."""
@@ -537,13 +546,13 @@ def lu_solve(lu, piv, b):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _rail_offset(rail, side, conicity):
     """c_k = u_z − σλu_y of rail motions (nw, 2) (``ContactGeometry.rail_offset``)."""
     return rail[:, 1] - side * conicity * rail[:, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, rail_v,
               rail_a, rail_vx, rail_yaw, yaw_rate, side, conicity, semi_spacing,
               wheel_radius, speed, ground_acc, force0, ground, stiffness0, damping0, xq,
@@ -592,7 +601,7 @@ def bdf2_solve(q0, qd0, q_prev, qd_prev, x0, normal0, ind, a1, a2, bh, rail_u, r
     return q, qd, qdd, normal, creep, xi, iterations, increment
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def wheel_indices(normal, creep, side, conicity, static_loads, q, wheel_roll, tilt, force,
                   out):
     """The forces on the rails, minus :meth:`ContactGeometry.wheel_forces` (the rail's force
@@ -620,12 +629,12 @@ def wheel_indices(normal, creep, side, conicity, static_loads, q, wheel_roll, ti
         out[3, k] = (static_loads[k] - p) / static_loads[k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def floor_kinematics(q, qd, qdd, dofs, om, om_rate, rot, ground_acc, speed, gravity, height,
                      arms, out):
     """Car-body floor accelerations (:meth:`vehicle_fmu.outputs.FloorPoints.acceleration`)
@@ -687,7 +696,7 @@ CONSTANT_ARGS = ("ind", "side", "conicity", "semi_spacing", "wheel_radius", "spe
                  "roll_lever")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, rail_a,
               rail_vx, rail_yaw, ground_acc, a1, a2, bh, t_new, tol, max_iter, factors,
               pivots, reuse, yaw_rate, force0, ground, stiffness0, damping0, xq, frame_rate,
@@ -757,7 +766,7 @@ def bdf2_step(q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rail_u, rail_v, ra
             in_contact, force, indices, xi, floor, iterations, increment)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def bdf2_step_into(rails, on_rails, force_out, floor_out, offset_out, wheelset_y, q0, qd0,
                    q_prev, qd_prev, qdd0, normal0, lost0, ground_acc, a1, a2, bh, t_new, tol,
                    max_iter, factors, pivots, reuse, yaw_rate, force0, ground, stiffness0,
@@ -848,7 +857,7 @@ def typed_list(items: tuple) -> List:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _list_of(item):
     """A typed List holding ``item``."""
     out = List()
@@ -856,13 +865,13 @@ def _list_of(item):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _appended(items, item):
     """``item`` appended to the typed List ``items`` (in place)."""
     items.append(item)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def bdf2_steps(stepped, q0, qd0, q_prev, qd_prev, qdd0, normal0, lost0, rails, ground_acc,
                a1, a2, bh, t_new, tol, max_iter, instants, constants, previous, factors,
                pivots, warm):

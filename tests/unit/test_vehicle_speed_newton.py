@@ -114,3 +114,27 @@ def test_the_matrix_is_kept(monkeypatch):
     steps = 200  # two calls per instant
     assert len(solves) / steps < 5  # iterations per step
     assert len(factorisations) / len(solves) < 0.6
+
+
+@pytest.mark.parametrize("where", ["rail", "ground"])
+def test_non_finite_inputs_fail_the_step_with_its_error(where):
+    """The kernels divide without raising (numba's NumPy error model): a NaN in the rail
+    motion or the ground acceleration must still end in the step's own error, for the
+    model's compiled step and for a batch of it, not in a silent NaN state."""
+    from vehicle_fmu.batch import VehicleBatch
+    from vehicle_fmu.model import VehicleStepError
+
+    model = _model("rigid")
+    state = model.equilibrium_state()
+    rails = np.zeros((model.n_wheels, 8))
+    acc = np.array([0.3, 0.2, 0.1])
+    if where == "rail":
+        rails[2, 1] = np.nan
+    else:
+        acc[1] = np.nan
+    rail = RailKinematics(rails[:, 0:2], rails[:, 2:4], rails[:, 4:6], rails[:, 6], rails[:, 7])
+    with pytest.raises(VehicleStepError):
+        model.step(state, H, rail, acc)
+    batch = VehicleBatch.of([model])
+    with pytest.raises(VehicleStepError):
+        batch.step((state,), H, rails, acc)

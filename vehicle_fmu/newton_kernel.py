@@ -34,10 +34,11 @@ is not invalidated when a function it calls in another module changes.
 The kernels are compiled with numba's NumPy error model (``error_model='numpy'``): a float
 division by zero gives an infinity or NaN instead of raising, which spares the check before
 each division. Every division here is guarded (the creep law's by its zero-load case, the
-factorisation's pivot by its singularity test) or has a divisor the model validates (wheel
-radius, speed), and a NaN that non-finite inputs bring in fails the Newton test, so the step
-raises ``VehicleStepError`` as before (``tests/unit/test_vehicle_speed_newton.py``). The
-results are those of the default error model bit for bit; a step from scratch in ten
+factorisation's pivot by its singularity test, Q/P by P > 0) or has a divisor that is not
+zero for a model whose parameters pass its checks (the wheel radius, the speed, the level
+static loads, √(1 + λ²)), and a NaN that non-finite inputs bring in fails the Newton test, so
+the step raises ``VehicleStepError`` as before (``tests/unit/test_vehicle_speed_newton.py``).
+The results are those of the default error model bit for bit; a step from scratch in ten
 vehicles' batch is about 4 % faster (``benchmarks/warm_steps.py``, ``docs/performance.md``).
 
 Units are those of the model: coordinates [m, rad], forces [N, N·m], times [s]. Arrays are

@@ -24,7 +24,13 @@ from bridge_fmu.operator_kernel import (
     rail_operator_indices,
 )
 from bridge_fmu.parameters import BridgeParameters
-from bridge_fmu.rail_operator import _DS, _STENCIL, _element_blocks, element_columns
+from bridge_fmu.rail_operator import (
+    _DS,
+    _STENCIL,
+    _element_blocks,
+    _stencil_arc_lengths,
+    element_columns,
+)
 from vehicle_fmu.contact_data import ContactPoints
 
 
@@ -325,7 +331,7 @@ def test_one_track_operator_forms_the_numpy_stencil_and_sigma(model):
     sa = s[act]
     distinct = np.ones(len(act), dtype=bool)
     distinct[1:] = sa[1:] != sa[:-1]
-    s5 = np.concatenate([sa[distinct]] * 5) + np.repeat(_STENCIL * _DS, distinct.sum())
+    s5 = _stencil_arc_lengths(sa[distinct])
     sigma5 = line.sigma(s5)
     want = rail_operator_arrays(
         s5, sigma5, y[act], np.cumsum(distinct) - 1, *line.kernel_tables,

@@ -13,16 +13,16 @@ into the (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) order of
 
 The monolithic solver evaluates ``r(F)`` by the bridge step itself and uses ``G`` only in
 its Newton matrix ``I − D·G`` (:class:`NewtonMatrix`), where a ``G`` kept from an earlier
-step (contact points some wheel travels back) costs iterations, never accuracy; within a
-step, :class:`SecantCorrection` makes a kept ``G`` exact on the directions of the bridge
-steps taken. :func:`condense_bridge` is the exact affine form of one step, the reference the
-solver's tests compare with.
+step (contact points some wheel travels back) costs iterations, never accuracy (the
+iterates' secant pairs correct the kept matrix, :mod:`cosim.monolithic.secant`).
+:func:`condense_bridge` is the exact affine form of one step, the reference the solver's
+tests compare with.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -33,12 +33,8 @@ from bridge_fmu.model import BridgeModel, BridgeState
 from cosim.monolithic.sensitivity import RAIL_COMPONENTS, VehicleSensitivity, pack_rail
 from vehicle_fmu.contact_data import ContactPoints
 
-__all__ = ["CondensedBridge", "NewtonMatrix", "RailCompliance", "SecantCorrection",
-           "condense_bridge", "rail_compliance"]
-
-BLOCKS_KEPT = 8
-"""Index pairs whose block :meth:`RailCompliance.block` keeps per compliance."""
-
+__all__ = ["CondensedBridge", "NewtonMatrix", "RailCompliance", "condense_bridge",
+           "rail_compliance"]
 
 @dataclass(frozen=True)
 class CondensedBridge:
@@ -80,23 +76,6 @@ class RailCompliance:
     matrix: NDArray
     active: NDArray
     h: float
-    _blocks: dict[tuple[bytes, bytes], NDArray] = field(
-        default_factory=dict, init=False, repr=False, compare=False)
-
-    def block(self, cols: NDArray, rows: NDArray) -> NDArray:
-        """``matrix[np.ix_(cols, rows)]``, read-only: G from the force components ``rows``
-        to the rail values ``cols`` (indices into the flattened (n, 3) and (n, 8) arrays).
-        Cached per index pair, since a kept compliance serves many steps with the same
-        wheels on the bridge (the gather costs about 0.1 ms at 80 wheels)."""
-        key = (cols.tobytes(), rows.tobytes())
-        hit = self._blocks.get(key)
-        if hit is None:
-            if len(self._blocks) >= BLOCKS_KEPT:
-                self._blocks.clear()
-            hit = self.matrix[np.ix_(cols, rows)]
-            hit.flags.writeable = False
-            self._blocks[key] = hit
-        return hit
 
     def covers(self, active: NDArray, h: float) -> bool:
         """Whether it holds the rows and columns of every point in ``active`` for step
@@ -196,7 +175,8 @@ class NewtonMatrix:
 
     def solve(self, residual: NDArray) -> NDArray:
         """The Newton correction ``(I − D·G)⁻¹·residual`` (residual on the active wheels'
-        force components, shape (3·active,) [N]).
+        force components, shape (3·active,) [N], or several residuals as the columns of a
+        (3·active, k) array).
 
         LAPACK's ``getrs`` on the factors, as :func:`scipy.linalg.lu_solve` calls it (the
         same result, bit for bit), without that wrapper's checks of finite values and
@@ -207,88 +187,3 @@ class NewtonMatrix:
         if info:
             raise ValueError(f"LAPACK getrs: illegal argument {-info}")
         return x
-
-
-MAX_PAIRS = 8
-"""Most recent force/rail differences used by :class:`SecantCorrection`."""
-
-FILTER = 1e-10
-"""Differences whose QR diagonal is below this fraction of the largest are dropped (nearly
-dependent on the others)."""
-
-
-class SecantCorrection:
-    """The exact compliance on the iterates' directions, as a low-rank correction of a kept
-    Newton matrix.
-
-    The bridge step is linear in the forces, so two evaluations of one step with forces
-    F_a, F_b give ``G·(F_b − F_a) = r_b − r_a`` exactly, for the ``G`` of this step's
-    points. With a compliance ``G₀`` kept from earlier points, the matrix
-    ``J_s = I − D·(G₀ + (Y − G₀·S)·S⁺)`` (S, Y: the force and rail differences recorded,
-    ``S⁺`` the pseudo-inverse) equals ``I − D·G`` on the span of S. Its inverse is applied
-    by the Woodbury identity on the kept factors of ``J₀ = I − D·G₀``:
-    ``J_s⁻¹ = J₀⁻¹ + J₀⁻¹·U·(I − S⁺·J₀⁻¹·U)⁻¹·S⁺·J₀⁻¹`` with ``U = D·(Y − G₀·S)``.
-
-    Parameters
-    ----------
-    compliance
-        The kept ``G₀``.
-    rows, cols
-        Indices of the active force components (into the flattened (n, 3) forces) and of
-        the active rail values (into the flattened (n, 8) rail motion).
-    """
-
-    def __init__(self, compliance: RailCompliance, rows: NDArray, cols: NDArray) -> None:
-        self.compliance = compliance
-        self._g = compliance.block(cols, rows)
-        self._s: list[NDArray] = []
-        self._y: list[NDArray] = []
-        self._solved: list[NDArray] = []
-        self._newton: NewtonMatrix | None = None
-
-    def add(self, d_forces: NDArray, d_rails: NDArray) -> None:
-        """Record a difference of two evaluations: forces on the rows [N], rail motion on
-        the cols."""
-        self._s.append(np.asarray(d_forces, float))
-        self._y.append(np.asarray(d_rails, float))
-
-    def solve(self, newton: NewtonMatrix, apply_d: Callable[[NDArray], NDArray],
-              residual: NDArray) -> NDArray:
-        """``J_s⁻¹·residual`` (rows,); ``newton`` holds the factors of ``J₀`` (and the D of
-        ``apply_d``, which maps a rail vector on the cols to D times it on the rows)."""
-        x0 = newton.solve(residual)
-        if not self._s:
-            return x0
-        if newton is not self._newton:
-            self._newton, self._solved = newton, []
-        for s, y in zip(self._s[len(self._solved):], self._y[len(self._solved):],
-                        strict=True):
-            self._solved.append(newton.solve(apply_d(y - self._g @ s)))
-        window = min(len(self._s), len(residual), MAX_PAIRS)
-        s = np.column_stack(self._s[-window:])
-        a = np.column_stack(self._solved[-window:])
-        q, r = _reduced_qr(s)
-        diagonal = np.abs(np.diag(r))
-        keep = diagonal > FILTER * diagonal.max()
-        if not keep.all():
-            s, a = s[:, keep], a[:, keep]
-            q, r = _reduced_qr(s)
-        try:
-            return x0 + a @ np.linalg.solve(r - q.T @ a, q.T @ x0)
-        except np.linalg.LinAlgError:
-            return x0
-
-
-def _reduced_qr(s: NDArray) -> tuple[NDArray, NDArray]:
-    """Reduced QR factors ``(q, r)`` of ``s`` (m, k), m ≥ k: LAPACK's ``geqrf`` and
-    ``orgqr``, the routines of ``numpy.linalg.qr(s)``, at a third of its cost for the few
-    columns of a secant correction."""
-    k = s.shape[1]
-    packed, tau, _, info = lapack.dgeqrf(s)
-    if info:
-        raise ValueError(f"LAPACK geqrf: illegal argument {-info}")
-    r = np.triu(packed[:k])
-    q, _, info = lapack.dorgqr(packed, tau)
-    if info:
-        raise ValueError(f"LAPACK orgqr: illegal argument {-info}")
-    return q, r

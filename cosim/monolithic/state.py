@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from bridge_fmu.model import BridgeState
 from cosim.monolithic.compliance import NewtonMatrix
+from cosim.monolithic.secant import SecantPairs
 from cosim.monolithic.sensitivity import VehicleSensitivity
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.state import VehicleState, WheelForces
@@ -49,6 +50,11 @@ class MonolithicState:
         same shape as ``forces`` and each one step ``h`` earlier than the one before it
         (empty in the initial state; after a step of a new size only the forces at its
         start). Kept like the sensitivities: the predictor extrapolates from them.
+    secant
+        The secant pairs of the last contact solves (None before the first step with wheels
+        on the bridge; a step without passes them on): the differences of their iterates
+        that correct the Newton matrix (:class:`~cosim.monolithic.secant.SecantPairs`).
+        Kept like the sensitivities: they only speed up Newton's method.
     """
 
     t: float
@@ -61,6 +67,7 @@ class MonolithicState:
     sensitivity: tuple[VehicleSensitivity | None, ...]
     newton: NewtonMatrix | None = None
     force_history: tuple[NDArray, ...] = ()
+    secant: SecantPairs | None = None
 
 
 @dataclass(frozen=True)

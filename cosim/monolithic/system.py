@@ -18,9 +18,12 @@ Jacobian ``I − D·G``: ``G`` the bridge compliance ∂r/∂F (:mod:`cosim.mono
 are kept across iterations and steps, with the factors of ``I − D·G``, and refreshed when
 new wheels come onto the bridge, when h changes or when the iteration slows (``G`` first,
 ``D`` if it is still slow): only the residual decides convergence, so a stale matrix costs
-iterations, never accuracy. A ``G`` kept from earlier contact points is corrected within the
-step by the exact ``G·ΔF = Δr`` of pairs of bridge steps (the iterates', and one bridge step
-alone at each trial step; :class:`~cosim.monolithic.compliance.SecantCorrection`). The
+iterations, never accuracy. Each Newton step is that of the kept matrix corrected by
+secant pairs of the iterates (their force and residual differences,
+:class:`~cosim.monolithic.secant.SecantPairs`): in a step's first Newton step the newest
+:data:`~cosim.monolithic.secant.KEEP`, of the steps before, in the later ones this step's.
+They make the Jacobian exact on the directions taken, for the kept G of earlier contact
+points and the kept D of earlier states alike. The
 end-of-step bridge state is that of the converged evaluation. See ``docs/monolithic.md``
 for why this is the constrained solve of the paper's eqs. 8–11.
 """
@@ -36,13 +39,9 @@ from numpy.typing import NDArray
 from bridge_fmu.model import BridgeModel, BridgeState
 from cosim.errors import ConfigurationError, ConvergenceError
 from cosim.master.extrapolation import extrapolated
-from cosim.monolithic.compliance import (
-    NewtonMatrix,
-    RailCompliance,
-    SecantCorrection,
-    rail_compliance,
-)
+from cosim.monolithic.compliance import NewtonMatrix, RailCompliance, rail_compliance
 from cosim.monolithic.contact_map import BridgeContactMap, WheelSet
+from cosim.monolithic.secant import KEEP, SecantPairs
 from cosim.monolithic.sensitivity import (
     RAIL_COMPONENTS,
     VehicleSensitivity,
@@ -60,7 +59,7 @@ from vehicle_fmu.contact_data import ContactPoints
 from vehicle_fmu.model import WARM_STEP_TOLERANCE, VehicleModel
 from vehicle_fmu.state import VehicleState, WheelForces
 
-__all__ = ["MonolithicSystem", "corrects", "predicted_forces"]
+__all__ = ["MonolithicSystem", "predicted_forces"]
 
 log = logging.getLogger(__name__)
 
@@ -70,19 +69,6 @@ residual falls by less than this factor in an iteration."""
 
 _UNPREPARED = object()
 """A contact solve's bridge step not yet prepared (:meth:`BridgeModel.prepare_step`)."""
-
-
-def corrects(residual: float, last: float, tolerance: float) -> bool:
-    """Whether a Newton step after an iteration from relative residual ``last`` to
-    ``residual`` takes the secant correction of a kept compliance
-    (:class:`~cosim.monolithic.compliance.SecantCorrection`): when the plain step's next
-    residual, at this iteration's rate, would not lie a tenth of the ``tolerance`` below
-    (the first iteration, ``last`` infinite, has no pairs for it). While the kept matrix
-    serves, the plain step converges as fast and the correction's solves and products
-    cost 3–4 % of the paper case's run (its steps reduce the residual 200–300 times an
-    iteration, from a few hundred tolerances: never corrected); a reference solve to
-    1e-10 takes the correction (as many iterations as with it always, the tests)."""
-    return residual * residual > 0.1 * tolerance * last
 
 
 PREDICTOR_ORDER = 2
@@ -206,7 +192,7 @@ class MonolithicSystem:
         history = (state.forces,) + (state.force_history if h == state.h else ())
         new = MonolithicState(t1, t0, k, float(h), found.bridge, found.states(), found.forces,
                               tuple(solve.sensitivity), solve.newton,
-                              history[:PREDICTOR_ORDER])
+                              history[:PREDICTOR_ORDER], solve.pairs)
 
         def vehicle_outputs() -> tuple[VehicleOutputs, ...]:
             return tuple(VehicleOutputs(wheels.of_vehicle(m), wf,
@@ -302,13 +288,14 @@ class _ContactSolve:
         self.points = _loaded_points(wheels.points)
         self.sensitivity = list(state.sensitivity)
         self.newton = state.newton
+        self.pairs = state.secant
+        """The secant pairs: the state's, then, after :meth:`run`, those it ended with."""
         self.updates = 0
         self.compliance_updates = 0
         self._fresh_compliance = False
         on = wheels.active if system.bridge is not None else np.zeros(len(wheels.active), bool)
         self.on = on
         self.rows = np.flatnonzero(np.repeat(on, 3))
-        self.cols = np.flatnonzero(np.repeat(on, RAIL_COMPONENTS))
         self._last_steps: list[tuple[bytes, tuple[VehicleState, WheelForces]] | None] = (
             [None] * len(system.vehicles))
         self._last_batch: _Evaluation | None = None
@@ -440,19 +427,6 @@ class _ContactSolve:
         else:
             self._factor(self._build_compliance())
 
-    def _apply_d(self, rail: NDArray) -> NDArray:
-        """D times a rail-motion vector on the active values (cols,): forces on the rows."""
-        full = np.zeros(len(self.on) * RAIL_COMPONENTS)
-        full[self.cols] = rail
-        out = np.zeros(len(self.on) * 3)
-        for m, stored in enumerate(self.sensitivity):
-            sl = self.wheels.slots[m]
-            if stored is None or not self.on[sl].any():
-                continue
-            out[3 * sl.start:3 * sl.stop] = stored.matrix @ full[RAIL_COMPONENTS * sl.start:
-                                                                  RAIL_COMPONENTS * sl.stop]
-        return out[self.rows]
-
     def _factor(self, compliance: RailCompliance) -> None:
         self.newton = NewtonMatrix.factor(compliance, self.sensitivity, self.wheels.slots,
                                           self.on)
@@ -463,55 +437,61 @@ class _ContactSolve:
         flat[self.rows] -= step
         return flat.reshape(forces.shape)
 
-    def _secant(self, secant: SecantCorrection | None) -> SecantCorrection | None:
-        """The secant correction for the current factors: none on a compliance built in
-        this step (exact already), a new one when the compliance changed."""
-        if self._fresh_compliance:
-            return None
-        if secant is None or secant.compliance is not self.newton.compliance:
-            return SecantCorrection(self.newton.compliance, self.rows, self.cols)
-        return secant
-
-    def _correction(self, r: NDArray, secant: SecantCorrection | None) -> NDArray:
-        """The Newton step for the residual ``r`` (rows,): with a kept compliance, corrected
-        by the iterates' differences (the bridge steps alone at trial forces that once added
-        theirs no longer pay since the vehicles are stepped in one call,
-        ``docs/monolithic.md``)."""
-        if secant is None:
-            return self.newton.solve(r)
-        return secant.solve(self.newton, self._apply_d, r)
+    def _carried_pairs(self) -> SecantPairs:
+        """The state's secant pairs when they are of this step's active components and
+        step size, else none."""
+        kept = self.pairs
+        if kept is not None and kept.serve(self.rows, self.h):
+            return kept
+        return SecantPairs.empty(self.rows, self.h)
 
     def run(self, guess: NDArray) -> tuple[_Evaluation, int, float]:
         """Iterate from the force ``guess`` (n, 3); the converged evaluation, the
-        iterations and the final residual."""
+        iterations and the final residual.
+
+        Every Newton step is the kept matrix's corrected by secant pairs
+        (:meth:`SecantPairs.step`; one pair from each evaluation after the first). The
+        first, from the predicted forces, takes every pair kept, those of the steps before
+        included; the later ones take this step's own alone: they are exact for this step's
+        residual, where near the solution the pairs of earlier steps, exact for theirs,
+        would hold the iteration to the Jacobian of those steps. Two vehicles over 20 steps
+        solved to 1e-10 (the tests' run): 79 iterations, against 89 with every pair at
+        every Newton step, 78 with this step's alone, 86 with the kept matrix alone. The
+        paper case at 1e-5: 2.336 evaluations a step, against 2.337, and 2.598 with this
+        step's alone or the kept matrix alone (its steps of two evaluations have one Newton
+        step; ``docs/performance.md``). Pairs of another step size or of other wheels on
+        the bridge are not carried.
+        """
         sys = self.system
         forces = np.where(self.on[:, None], guess, 0.0)
         found = self._evaluate(forces)
         if not len(self.rows):
             return found, 1, 0.0
+        pairs = self._carried_pairs()
         last = np.inf
-        secant, step = None, None
+        step = previous = None
         for iteration in range(1, sys.max_iterations + 1):
             if iteration > 1:
-                previous, found = found, self._evaluate(forces)
-                if secant is not None:
-                    secant.add(-step, (found.rails - previous.rails).ravel()[self.cols])
+                found = self._evaluate(forces)
             r = (forces - found.forces).ravel()[self.rows]
+            if iteration > 1:
+                pairs = pairs.added(-step, r - previous)
             residual = float(np.max(np.abs(r))) / sys.force_scale
             log.debug("t = %.6g s, iteration %d: residual %.3e", self.t_end, iteration,
                       residual)
             if residual <= sys.tolerance:
+                self.pairs = pairs
                 return found, iteration, residual
             if iteration == sys.max_iterations:  # no Newton step that nothing would try
                 break
-            corrected = corrects(residual, last, sys.tolerance)
             if iteration == 1:
                 self._prepare(found)
             elif residual > SLOW_RATE * last:
                 self._speed_up(found)
-            last = residual
-            secant = self._secant(secant)
-            step = self._correction(r, secant if corrected else None)
+            last, previous = residual, r
+            # the first Newton step with every pair kept, the later ones with this step's
+            step, pairs = pairs.step(self.newton, r, iteration > 1,
+                                     KEEP if iteration == 1 else iteration - 1)
             forces = self._moved(forces, step)
         raise ConvergenceError(self.k, self.t_end, sys.max_iterations,
                                residual, what="monolithic contact solve")

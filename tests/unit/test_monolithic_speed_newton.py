@@ -189,34 +189,43 @@ def _agree_within_the_residuals(system, before, h, good, other):
         assert np.abs(a.forces.force - b.forces.force).max() <= bound
 
 
-def test_a_kept_compliance_far_off_is_corrected_by_the_secant_update(run):
-    """A kept Newton matrix formed with G = 0 (the vehicles' D right): the iterates' bridge
-    steps give the exact G on every direction taken (the secant correction), so the step
-    converges without building G, in at most one iteration more than with the good matrix,
-    to the same forces."""
+def test_a_kept_compliance_far_off_is_corrected_by_the_secant_pairs(run):
+    """A kept Newton matrix formed with G = 0 (the vehicles' D right): the secant pairs
+    (the carried ones in the first Newton step, this step's in the later ones) make the
+    Jacobian right on the directions taken, so the step converges without building G, in
+    at most one iteration more than with the good matrix, to the same forces; with the
+    pairs of the steps before and without them."""
     system, history = run
     before, _, out = history[13]
     h = STEPS[13]
     assert before.newton.serves(system.contacts.at(out.t).points.active, h,
                                 before.sensitivity)
-    _, spoiled = system.step(_spoiled(system, before, 0.0, 1.0), h)
-    assert (spoiled.compliance_updates, spoiled.jacobian_updates) == (0, 0)
-    assert spoiled.iterations <= out.iterations + 1
-    _agree_within_the_residuals(system, before, h, out, spoiled)
+    assert len(before.secant) > 0
+    for state in (_spoiled(system, before, 0.0, 1.0),
+                  replace(_spoiled(system, before, 0.0, 1.0), secant=None)):
+        _, spoiled = system.step(state, h)
+        assert (spoiled.compliance_updates, spoiled.jacobian_updates) == (0, 0)
+        assert spoiled.iterations <= out.iterations + 1
+        _agree_within_the_residuals(system, before, h, out, spoiled)
 
 
 def test_a_slow_iteration_rebuilds_g_then_d(run):
-    """A kept Newton matrix with every vehicle's D scaled by −10: the residual falls by less
-    than a factor 10, the solver first rebuilds G at this step's points (no help), then
-    re-differentiates the vehicles, and converges to the forces of the good matrix (the
-    stale matrix costs iterations, never accuracy)."""
+    """A kept Newton matrix with every vehicle's D scaled by −100 and no pairs carried:
+    the residual falls by less than a factor 10, the solver first rebuilds G at this
+    step's points (no help), then re-differentiates the vehicles, and converges to the
+    forces of the good matrix (the stale matrix costs iterations, never accuracy)."""
     system, history = run
     before, _, out = history[13]
     h = STEPS[13]
-    _, spoiled = system.step(_spoiled(system, before, 1.0, -10.0), h)
+    _, spoiled = system.step(_without_pairs(_spoiled(system, before, 1.0, -100.0)), h)
     assert (spoiled.compliance_updates, spoiled.jacobian_updates) == (1, 1)
     assert spoiled.iterations > out.iterations
     _agree_within_the_residuals(system, before, h, out, spoiled)
+
+
+def _without_pairs(state):
+    """``state`` with no secant pairs to carry."""
+    return replace(state, secant=None)
 
 
 def _recording_differences(monkeypatch) -> list[tuple[np.ndarray, tuple]]:
@@ -277,48 +286,91 @@ def test_a_slow_iteration_differentiates_every_wheel_on_the_bridge_again(run, mo
     before, _, out = history[13]
     h = STEPS[13]
     asked = _recording_differences(monkeypatch)
-    system.step(_spoiled(system, before, 1.0, -10.0), h)
+    system.step(_without_pairs(_spoiled(system, before, 1.0, -100.0)), h)
     on = system.contacts.at(out.t).points.active[system.contacts.slots[0]]
     assert asked and np.array_equal(asked[0][0], on) and on.any()
 
 
-def test_the_secant_correction_is_taken_when_the_plain_step_would_not_converge(run,
-                                                                              monkeypatch):
-    """Kept matrices spoiled in four ways at four steps, solved to 1e-10: as many
-    iterations as with the correction at every Newton step, and fewer than with none.
-    The same steps to 1e-5 (the paper case's tolerance) converge without it, in as many
-    iterations as with it at every step."""
-    from cosim.monolithic import compliance
+def _iterations(system, tolerance, monkeypatch, pairs="solver"):
+    """Newton iterations of the fixture's run solved to ``tolerance`` with the secant pairs
+    as the solver takes them ("solver"), every pair kept at every Newton step ("always"),
+    this step's alone ("own") or none (the kept matrix alone, "none")."""
+    from cosim.monolithic import secant as secant_module
     from cosim.monolithic import system as system_module
 
-    system, history = run
+    solver = _with_tolerance(system, tolerance)
+    with monkeypatch.context() as patch:
+        step = secant_module.SecantPairs.step
+        if pairs == "always":
+            patch.setattr(secant_module.SecantPairs, "step",
+                          lambda self, newton, r, follows, newest=0:
+                          step(self, newton, r, follows, secant_module.KEEP))
+        elif pairs == "none":
+            patch.setattr(secant_module.SecantPairs, "step",
+                          lambda self, newton, r, *rest: (newton.solve(r), self))
+        elif pairs == "own":
+            patch.setattr(system_module._ContactSolve, "_carried_pairs",
+                          lambda self: secant_module.SecantPairs.empty(self.rows, self.h))
+        state, total = solver.initial_state(), 0
+        for h in STEPS:
+            state, out = solver.step(state, h)
+            total += out.iterations
+    return total
+
+
+def test_the_pairs_of_the_steps_before_enter_the_first_newton_step(run, monkeypatch):
+    """Over the run: solved to 1e-10, fewer iterations than with every kept pair at every
+    Newton step (near the solution the pairs of earlier steps hold the iteration to their
+    Jacobian) and than with the kept matrix alone; to 1e-5 (the paper case's tolerance,
+    whose steps have one or two Newton steps), fewer than with this step's pairs alone."""
+    system, _ = run
     assert system.tolerance == 1e-10
-    spoilings = ((0.0, 1.0), (0.3, 1.0), (1.0, 0.7), (1.0, 1.0))
+    chosen = _iterations(system, 1e-10, monkeypatch)
+    assert chosen < _iterations(system, 1e-10, monkeypatch, "always")
+    assert chosen < _iterations(system, 1e-10, monkeypatch, "none")
+    assert _iterations(system, 1e-5, monkeypatch) < _iterations(system, 1e-5, monkeypatch,
+                                                                 "own")
 
-    def iterations(tolerance=None):
-        total = 0
-        for k in (5, 9, 13, 17):
-            before = history[k][0]
-            for g, d in spoilings:
-                solver = system if tolerance is None else _with_tolerance(system, tolerance)
-                total += solver.step(_spoiled(system, before, g, d), STEPS[k])[1].iterations
-        return total
 
-    chosen = iterations()
-    with monkeypatch.context() as patch:
-        patch.setattr(system_module, "corrects", lambda *a: True)
-        always = iterations()
-        loose_always = iterations(1e-5)
-        patch.setattr(system_module, "corrects", lambda *a: False)
-        never = iterations()
-    assert chosen == always < never
-    solves = []
-    with monkeypatch.context() as patch:
-        original = compliance.SecantCorrection.solve
-        patch.setattr(compliance.SecantCorrection, "solve",
-                      lambda self, *a: solves.append(1) or original(self, *a))
-        assert iterations(1e-5) == loose_always
-    assert not solves
+def test_a_step_is_a_function_of_its_state(run):
+    """Stepping one state twice, and again after a step from it that failed (one iteration
+    allowed), gives the same outputs bit for bit and leaves the state's pairs as they were
+    (the pairs are values: a retried step repeats)."""
+    from cosim.errors import ConvergenceError
+
+    system, history = run
+    before = history[9][0]
+    kept = [x.copy() for x in (before.secant.s, before.secant.w, before.secant.a)]
+    first = system.step(before, STEPS[9])
+    failing = copy.copy(system)
+    failing.max_iterations = 1
+    with pytest.raises(ConvergenceError):
+        failing.step(before, STEPS[9])
+    for again in (system.step(before, STEPS[9]), system.step(before, STEPS[9])):
+        for a, b in zip(first[1].vehicles, again[1].vehicles, strict=True):
+            np.testing.assert_array_equal(a.forces.force, b.forces.force, strict=True)
+        np.testing.assert_array_equal(first[0].bridge.u, again[0].bridge.u)
+        np.testing.assert_array_equal(first[0].secant.s, again[0].secant.s)
+    for x, k in zip((before.secant.s, before.secant.w, before.secant.a), kept, strict=True):
+        np.testing.assert_array_equal(x, k)
+
+
+def test_pairs_restart_when_the_wheels_on_the_bridge_or_h_change(run):
+    """A step keeps the pairs of the step before and adds one for each evaluation after
+    its first (the newest KEEP kept); where the wheels on the bridge or h change it starts
+    from none, on the new active components."""
+    from cosim.monolithic.secant import KEEP
+
+    system, history = run
+    restarts = 0
+    for (before, after, out), h in zip(history[1:], STEPS[1:], strict=True):
+        rows = np.flatnonzero(np.repeat(system.contacts.at(out.t).points.active, 3))
+        np.testing.assert_array_equal(after.secant.rows, rows)
+        assert after.secant.h == h
+        carried = len(before.secant) if before.secant.serve(rows, h) else 0
+        restarts += not carried
+        assert len(after.secant) == min(carried + out.iterations - 1, KEEP)
+    assert restarts >= 2  # the second wheelset's entry and the change of h
 
 
 def _with_tolerance(system, tolerance):

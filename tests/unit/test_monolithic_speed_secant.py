@@ -1,12 +1,13 @@
-"""The contact Newton matrix ``I − D·G`` and its secant correction against dense linear
-algebra on random blocks (two vehicles of 8 wheels, some off the bridge)."""
+"""The contact Newton matrix ``I − D·G`` and the secant pairs that correct it, against dense
+linear algebra on random blocks (two vehicles of 8 wheels, some off the bridge)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from cosim.monolithic.compliance import NewtonMatrix, RailCompliance, SecantCorrection
+from cosim.monolithic.compliance import NewtonMatrix, RailCompliance
+from cosim.monolithic.secant import KEEP, SecantPairs
 from cosim.monolithic.sensitivity import RAIL_COMPONENTS as R
 from cosim.monolithic.sensitivity import VehicleSensitivity
 
@@ -33,10 +34,6 @@ def _problem(seed: int):
     return rng, compliance, blocks, d, rows, cols
 
 
-def _apply_d(d, rows, cols):
-    return lambda rail: d[np.ix_(rows, cols)] @ rail
-
-
 def test_newton_matrix_solves_the_dense_system():
     """The factored matrix on the active wheels solves ``(I − D·G₀) x = r`` as a dense
     solve of the same matrix does (1e-10 relative: a well-conditioned 27 × 27 system)."""
@@ -50,78 +47,105 @@ def test_newton_matrix_solves_the_dense_system():
     assert not newton.serves(ACTIVE, 5e-3, [blocks[0], None])
 
 
-def test_secant_correction_equals_the_dense_corrected_matrix():
-    """With three recorded differences, the Woodbury form equals a dense solve of
-    ``I − D·(G₀ + (Y − G₀·S)·S⁺)`` (1e-9 relative, the conditioning of the update)."""
-    rng, compliance, blocks, d, rows, cols = _problem(2)
+def _kept_and_true(seed: int):
+    """The kept factors of ``J₀ = I − D·G₀`` on the active components, and a true Jacobian
+    ``J`` of the residual: ``I − D·G`` with G off G₀ by a tenth, D by a fifth."""
+    rng, compliance, blocks, d, rows, cols = _problem(seed)
     newton = NewtonMatrix.factor(compliance, blocks, SLOTS, ACTIVE)
     g0 = compliance.matrix[np.ix_(cols, rows)]
-    g = g0 + rng.normal(0.0, 0.02, g0.shape)
-    secant = SecantCorrection(compliance, rows, cols)
-    s = rng.normal(size=(len(rows), 3))
-    for column in s.T:
-        secant.add(column, g @ column)
+    d_on = d[np.ix_(rows, cols)]
+    g = g0 + rng.normal(0.0, 0.01, g0.shape)
+    true = np.eye(len(rows)) - (d_on + rng.normal(0.0, 0.06, d_on.shape)) @ g
+    return rng, newton, np.eye(len(rows)) - d_on @ g0, true, rows
+
+
+def _walk(newton, true, rng, n_pairs, pairs):
+    """``n_pairs`` pairs of a linear residual ``R(F) = J·F`` added as the contact solve adds
+    them: the residual at each iterate solved (:meth:`SecantPairs.step`, every pair in),
+    then the pair to the next iterate, ``follows`` from the second on. The pairs and the
+    last residual."""
+    f = rng.normal(size=len(pairs.rows))
+    r = true @ f
+    follows = False
+    for _ in range(n_pairs):
+        _, pairs = pairs.step(newton, r, follows)
+        step = rng.normal(size=len(f))  # any direction: the pairs are of the map alone
+        f, r_next = f - step, true @ (f - step)
+        pairs, r, follows = pairs.added(-step, r_next - r), r_next, True
+    return pairs, r
+
+
+def test_the_step_is_the_dense_multi_secant_update():
+    """With five pairs, the step is a dense solve of ``J₀ + (W − J₀·S)·(SᵀS)⁻¹·Sᵀ`` (1e-9
+    relative: the update's conditioning), and not the kept matrix's."""
+    rng, newton, j0, true, rows = _kept_and_true(2)
+    pairs, _ = _walk(newton, true, rng, 5, SecantPairs.empty(rows, 5e-3))
+    s, w = pairs.s.T, pairs.w.T
+    updated = j0 + (w - j0 @ s) @ np.linalg.solve(s.T @ s, s.T)
     r = rng.normal(size=len(rows))
-    corrected = g0 + (g @ s - g0 @ s) @ np.linalg.pinv(s)
-    dense = np.eye(len(rows)) - d[np.ix_(rows, cols)] @ corrected
-    got = secant.solve(newton, _apply_d(d, rows, cols), r)
-    np.testing.assert_allclose(got, np.linalg.solve(dense, r), rtol=1e-9)
+    got, _ = pairs.step(newton, r, False)
+    want = np.linalg.solve(updated, r)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+    assert np.abs(newton.solve(r) - want).max() > 1e-3 * np.abs(want).max()
 
 
-@pytest.mark.parametrize("rank", [1, 4])
-def test_secant_correction_is_exact_on_its_span(rank):
-    """If the true compliance differs from G₀ only on the recorded directions
-    (``G = G₀ + E·P_S``), the corrected solve is the Newton solve with the true G: the
-    recorded differences are exact for a linear bridge (1e-9 relative)."""
-    rng, compliance, blocks, d, rows, cols = _problem(3 + rank)
-    newton = NewtonMatrix.factor(compliance, blocks, SLOTS, ACTIVE)
-    g0 = compliance.matrix[np.ix_(cols, rows)]
-    s = rng.normal(size=(len(rows), rank))
-    g = g0 + rng.normal(0.0, 0.05, g0.shape) @ (s @ np.linalg.pinv(s))
-    secant = SecantCorrection(compliance, rows, cols)
-    for column in s.T:
-        secant.add(column, g @ column)
-    r = rng.normal(size=len(rows))
-    true = np.eye(len(rows)) - d[np.ix_(rows, cols)] @ g
-    np.testing.assert_allclose(secant.solve(newton, _apply_d(d, rows, cols), r),
-                               np.linalg.solve(true, r), rtol=1e-9)
-    # without the differences it is the kept matrix's solve, which differs
-    plain = newton.solve(r)
-    assert np.abs(plain - np.linalg.solve(true, r)).max() > 1e-6 * np.abs(plain).max()
+@pytest.mark.parametrize("n_pairs", [1, 6, KEEP + 5])
+def test_the_updated_jacobian_maps_each_pair_exactly(n_pairs):
+    """``J⁻¹·w = s`` for every pair in (the secant equations, 1e-9 relative), the newest
+    :data:`KEEP` and at most as many as rows: the oldest beyond them are dropped."""
+    rng, newton, _, true, rows = _kept_and_true(3)
+    pairs, _ = _walk(newton, true, rng, n_pairs, SecantPairs.empty(rows, 5e-3))
+    assert len(pairs) == min(n_pairs, KEEP)
+    for s, w in zip(pairs.s, pairs.w, strict=True):
+        got, _ = pairs.step(newton, w, False)
+        np.testing.assert_allclose(got, s, rtol=1e-9, atol=1e-9 * np.abs(s).max())
+    np.testing.assert_allclose(pairs.w, pairs.s @ true.T, rtol=1e-12, atol=1e-12)
 
 
-def test_secant_correction_drops_dependent_and_old_differences():
-    """Twelve recorded differences spanning only two directions (each recorded six times,
-    scaled): the dependent ones are dropped (no singular solve) and the result is still the
-    exact Newton solve when G differs from G₀ only on those directions (1e-8 relative)."""
-    rng, compliance, blocks, d, rows, cols = _problem(9)
-    newton = NewtonMatrix.factor(compliance, blocks, SLOTS, ACTIVE)
-    g0 = compliance.matrix[np.ix_(cols, rows)]
-    s = rng.normal(size=(len(rows), 2))
-    g = g0 + rng.normal(0.0, 0.05, g0.shape) @ (s @ np.linalg.pinv(s))
-    secant = SecantCorrection(compliance, rows, cols)
-    for k in range(12):
-        column = s[:, k % 2] * (1.0 + k)
-        secant.add(column, g @ column)
-    r = rng.normal(size=len(rows))
-    true = np.eye(len(rows)) - d[np.ix_(rows, cols)] @ g
-    np.testing.assert_allclose(secant.solve(newton, _apply_d(d, rows, cols), r),
-                               np.linalg.solve(true, r), rtol=1e-8)
+def test_a_pair_that_follows_is_solved_from_the_residuals_solves():
+    """The ``J₀⁻¹·w`` of a pair that follows the last step, taken as the difference of the
+    two residuals' solves, equals its own solve (1e-12 relative), and so does every pair's
+    after new factors (all solved again with them)."""
+    rng, newton, _, true, rows = _kept_and_true(4)
+    pairs, r = _walk(newton, true, rng, 7, SecantPairs.empty(rows, 5e-3))
+    _, pairs = pairs.step(newton, r, True)
+    own = pairs.s - newton.solve(pairs.w.T).T
+    np.testing.assert_allclose(pairs.a, own, rtol=1e-12, atol=1e-12 * np.abs(own).max())
+    _, _, blocks, _, _, _ = _problem(4)
+    other = NewtonMatrix.factor(_problem(5)[1], blocks, SLOTS, ACTIVE)
+    _, again = pairs.step(other, r, False)
+    assert again.newton is other
+    np.testing.assert_allclose(again.a, pairs.s - other.solve(pairs.w.T).T, rtol=1e-12,
+                               atol=1e-12 * np.abs(own).max())
 
 
-def test_a_compliance_block_is_the_gather_kept_per_index_pair():
-    """``RailCompliance.block`` equals ``matrix[np.ix_(cols, rows)]``, is read-only, and is
-    the same array for the same indices (a kept compliance's steps share it); other
-    indices get their own, and the cache holds at most BLOCKS_KEPT pairs."""
-    from cosim.monolithic.compliance import BLOCKS_KEPT
+def test_pairs_are_values_and_only_the_newest_asked_for_enter():
+    """Adding and stepping leave the pairs they start from as they were; with ``newest``
+    zero the step is the kept matrix's, with ``newest = 2`` that of the two newest pairs
+    alone; dependent pairs (one direction recorded three times) give the kept matrix's
+    step instead of a singular solve."""
+    rng, newton, _, true, rows = _kept_and_true(6)
+    pairs, r = _walk(newton, true, rng, 6, SecantPairs.empty(rows, 5e-3))
+    copies = [x.copy() for x in (pairs.s, pairs.w, pairs.a)]
+    stepped, _ = pairs.step(newton, r, True)
+    pairs.added(r, r)
+    for x, kept in zip((pairs.s, pairs.w, pairs.a), copies, strict=True):
+        np.testing.assert_array_equal(x, kept)
+    np.testing.assert_array_equal(pairs.step(newton, r, True, 0)[0], newton.solve(r))
+    two = SecantPairs(rows, 5e-3, pairs.s[-2:], pairs.w[-2:], pairs.a[:0])
+    np.testing.assert_allclose(pairs.step(newton, r, True, 2)[0],
+                               two.step(newton, r, False)[0], rtol=1e-12)
+    assert not np.allclose(stepped, two.step(newton, r, False)[0], rtol=1e-6)
+    same = SecantPairs.empty(rows, 5e-3)
+    for _ in range(3):
+        same = same.added(pairs.s[0], pairs.w[0])
+    np.testing.assert_array_equal(same.step(newton, r, False)[0], newton.solve(r))
 
-    _, compliance, _, _, rows, cols = _problem(5)
-    block = compliance.block(cols, rows)
-    assert np.array_equal(block, compliance.matrix[np.ix_(cols, rows)])
-    assert not block.flags.writeable
-    assert compliance.block(cols.copy(), rows.copy()) is block
-    fewer = compliance.block(cols[:-6], rows[:-3])
-    assert np.array_equal(fewer, compliance.matrix[np.ix_(cols[:-6], rows[:-3])])
-    for k in range(BLOCKS_KEPT + 1):
-        compliance.block(cols[k:], rows)
-    assert len(compliance._blocks) <= BLOCKS_KEPT
+
+def test_pairs_serve_their_rows_and_step_size_only():
+    """``serve``: the same active components and step size."""
+    rows = np.array([0, 1, 2, 6, 7, 8])
+    pairs = SecantPairs.empty(rows, 5e-3)
+    assert pairs.serve(rows.copy(), 5e-3)
+    assert not pairs.serve(rows, 2.5e-3)
+    assert not pairs.serve(rows[:-3], 5e-3)

@@ -15,16 +15,18 @@ inverse, by the Woodbury identity with ``A = S − J₀⁻¹·W``, is applied as
 
     J⁻¹·r = x₀ + A·(Sᵀ·(S − A))⁻¹·Sᵀ·x₀,    x₀ = J₀⁻¹·r,
 
-one solve with the kept factors for ``x₀`` and one for each new pair's column of ``A``, no
-factorisation of the pairs. The pairs of the steps before are kept (the residual map of one
-step differs little from that of the next) up to :data:`KEEP`, in the
-:class:`~cosim.monolithic.state.MonolithicState`, for steps of the same size on the same
-active components; they only speed up the iteration (the residual decides convergence).
+one solve with the kept factors for ``x₀`` and one for each new pair's column of
+``B = J₀⁻¹·W = S − A``, no factorisation of the pairs: a k × k solve with
+``Sᵀ·(S − A) = Sᵀ·B``, whose rows and columns are added with the pairs. The pairs of the
+steps before are kept (the residual map of one step differs little from that of the next) up
+to :data:`KEEP`, in the :class:`~cosim.monolithic.state.MonolithicState`, for steps of the
+same size on the same active components; they only speed up the iteration (the residual
+decides convergence).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,17 +37,18 @@ from cosim.monolithic.compliance import NewtonMatrix
 __all__ = ["KEEP", "SecantPairs"]
 
 KEEP = 16
-"""The newest pairs a :class:`SecantPairs` keeps. On the paper case (tolerance 1e-5) 8, 16,
-24 and 32 gave 2.387, 2.337, 2.357 and 2.36 evaluations a step, against 2.60 with the
+"""The newest pairs a :class:`SecantPairs` keeps. On the paper case (tolerance 1e-5, the
+carried pairs in a step's first Newton step) 4, 8, 16, 24 and 32 gave 2.441, 2.385, 2.336,
+2.352 and 2.384 evaluations a step, against 2.598 without carried pairs, as with the
 bridge-only secant correction they replace (``docs/performance.md``)."""
 
 
-@dataclass(frozen=True)
 class SecantPairs:
     """The newest differences of a contact solve's iterates, oldest first.
 
-    Never changed once made: :meth:`added` and :meth:`step` return new pairs, so that a
-    state holding them is a value (a step retried from it repeats).
+    Never changed once made (a value: its arrays are not written after it is made, and
+    :meth:`added` and :meth:`step` return new pairs), so that a state holding them repeats
+    a step retried from it.
 
     Attributes
     ----------
@@ -58,30 +61,32 @@ class SecantPairs:
         Force differences [N], one pair a row, shape (k, m), k ≤ :data:`KEEP`.
     w
         The residual differences [N] of the same evaluations, shape (k, m).
-    a
-        ``s − J₀⁻¹·w`` of the first ``len(a)`` pairs, for the factors of :attr:`newton`,
-        shape (j, m), j ≤ k (the newer ones are solved when first used).
+    b
+        ``J₀⁻¹·w`` of the first ``len(b)`` pairs, for the factors of :attr:`newton`
+        [N], shape (j, m), j ≤ k (the newer ones are solved when first used).
+    m
+        ``Sᵀ·B`` of those j pairs, ``m[i, l] = s_i · b_l`` [N²], shape (j, j).
     newton
-        The Newton matrix ``J₀`` :attr:`a` was solved with (None: ``a`` is empty).
+        The Newton matrix ``J₀`` :attr:`b` was solved with (None: ``b`` is empty).
     x
         ``J₀⁻¹`` of the residual of the last :meth:`step`, with the factors of
         :attr:`newton` (None before one): with the next residual's, the ``J₀⁻¹·w`` of the
         pair between them, without a solve of its own (the solve is linear).
     """
 
-    rows: NDArray
-    h: float
-    s: NDArray
-    w: NDArray
-    a: NDArray
-    newton: NewtonMatrix | None = None
-    x: NDArray | None = None
+    __slots__ = ("b", "h", "m", "newton", "rows", "s", "w", "x")
+
+    def __init__(self, rows: NDArray, h: float, s: NDArray, w: NDArray, b: NDArray,
+                 m: NDArray, newton: NewtonMatrix | None = None,
+                 x: NDArray | None = None) -> None:
+        self.rows, self.h, self.s, self.w, self.b, self.m = rows, h, s, w, b, m
+        self.newton, self.x = newton, x
 
     @classmethod
     def empty(cls, rows: NDArray, h: float) -> SecantPairs:
         """No pairs, on the active components ``rows`` for steps of size ``h`` [s]."""
         none = np.zeros((0, len(rows)))
-        return cls(rows, float(h), none, none, none)
+        return cls(rows, float(h), none, none, none, np.zeros((0, 0)))
 
     def __len__(self) -> int:
         return len(self.s)
@@ -97,39 +102,46 @@ class SecantPairs:
         drop = max(len(self) + 1 - KEEP, 0)
         s = np.concatenate((self.s[drop:], d_forces[None]))
         w = np.concatenate((self.w[drop:], d_residual[None]))
-        return SecantPairs(self.rows, self.h, s, w, self.a[drop:], self.newton, self.x)
+        return SecantPairs(self.rows, self.h, s, w, self.b[drop:], self.m[drop:, drop:],
+                           self.newton, self.x)
 
     def step(self, newton: NewtonMatrix, residual: NDArray, follows: bool,
              newest: int = KEEP) -> tuple[NDArray, SecantPairs]:
         """The Newton step ``J⁻¹·residual`` [N] (m,) of the updated Jacobian on the factors
         of ``newton`` (which cover the same rows), and the pairs for the next call: every
-        pair's ``a`` solved with ``newton``.
+        pair's ``b`` solved with ``newton``.
 
         ``follows``: whether the newest pair was added from the residual of the last call
         to this one's (its ``J₀⁻¹·w`` is then the difference of the two calls' ``J₀⁻¹`` of
-        their residuals when both are of ``newton``; else every pair without ``a`` is
+        their residuals when both are of ``newton``; else every pair without ``b`` is
         solved). The ``newest`` pairs enter, at most k and m (more than m would be
-        dependent); none: the step of ``J₀`` alone, as when ``Sᵀ·(S − A)`` is singular to
+        dependent); none: the step of ``J₀`` alone, as when ``Sᵀ·B`` is singular to
         working precision.
         """
         x0 = newton.solve(residual)
-        a = self.a
+        s, b, m = self.s, self.b, self.m
         if newton is not self.newton:
-            a = a[:0]
-        missing = len(self) - len(a)
-        if missing == 1 and follows and newton is self.newton and self.x is not None:
-            a = np.concatenate((a, (self.s[-1] - (x0 - self.x))[None]))
-        elif missing == 1:  # a vector: LAPACK's solve of one column is the faster
-            a = np.concatenate((a, (self.s[-1] - newton.solve(self.w[-1]))[None]))
-        elif missing:
-            fresh = self.s[-missing:] - newton.solve(self.w[-missing:].T).T
-            a = np.concatenate((a, fresh))
-        pairs = SecantPairs(self.rows, self.h, self.s, self.w, a, newton, x0)
-        k = min(len(self), len(residual), newest)
-        if k <= 0:
+            b, m = b[:0], m[:0, :0]
+        j, k = len(b), len(s)
+        if j < k:
+            if k - j == 1 and follows and newton is self.newton and self.x is not None:
+                fresh = (x0 - self.x)[None]
+            elif k - j == 1:  # a vector: LAPACK's solve of one column is the faster
+                fresh = newton.solve(self.w[-1])[None]
+            else:
+                fresh = newton.solve(self.w[j:].T).T
+            b = np.concatenate((b, fresh))
+            grown = np.empty((k, k))
+            grown[:j, :j] = m
+            grown[:, j:] = s @ fresh.T
+            grown[j:, :j] = s[j:] @ b[:j].T
+            m = grown
+        pairs = SecantPairs(self.rows, self.h, s, self.w, b, m, newton, x0)
+        n = min(k, len(residual), newest)
+        if n <= 0:
             return x0, pairs
-        s, a = self.s[-k:], a[-k:]
-        _, _, c, info = lapack.dgesv(s @ (s - a).T, s @ x0)
-        if info or not np.isfinite(c @ c):
+        s, b = s[-n:], b[-n:]
+        _, _, c, info = lapack.dgesv(m[-n:, -n:], s @ x0)
+        if info or not math.isfinite(c @ c):
             return x0, pairs
-        return x0 + c @ a, pairs
+        return x0 + c @ s - c @ b, pairs

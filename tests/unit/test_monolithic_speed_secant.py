@@ -105,18 +105,23 @@ def test_the_updated_jacobian_maps_each_pair_exactly(n_pairs):
 def test_a_pair_that_follows_is_solved_from_the_residuals_solves():
     """The ``J₀⁻¹·w`` of a pair that follows the last step, taken as the difference of the
     two residuals' solves, equals its own solve (1e-12 relative), and so does every pair's
-    after new factors (all solved again with them)."""
+    after new factors (all solved again with them); ``Sᵀ·B``, grown a row and a column a
+    pair, equals its product formed anew."""
     rng, newton, _, true, rows = _kept_and_true(4)
     pairs, r = _walk(newton, true, rng, 7, SecantPairs.empty(rows, 5e-3))
     _, pairs = pairs.step(newton, r, True)
-    own = pairs.s - newton.solve(pairs.w.T).T
-    np.testing.assert_allclose(pairs.a, own, rtol=1e-12, atol=1e-12 * np.abs(own).max())
+    own = newton.solve(pairs.w.T).T
+    np.testing.assert_allclose(pairs.b, own, rtol=1e-12, atol=1e-12 * np.abs(own).max())
+    np.testing.assert_allclose(pairs.m, pairs.s @ pairs.b.T, rtol=1e-12,
+                               atol=1e-12 * np.abs(pairs.m).max())
     _, _, blocks, _, _, _ = _problem(4)
     other = NewtonMatrix.factor(_problem(5)[1], blocks, SLOTS, ACTIVE)
     _, again = pairs.step(other, r, False)
     assert again.newton is other
-    np.testing.assert_allclose(again.a, pairs.s - other.solve(pairs.w.T).T, rtol=1e-12,
+    np.testing.assert_allclose(again.b, other.solve(pairs.w.T).T, rtol=1e-12,
                                atol=1e-12 * np.abs(own).max())
+    np.testing.assert_allclose(again.m, again.s @ again.b.T, rtol=1e-12,
+                               atol=1e-12 * np.abs(again.m).max())
 
 
 def test_pairs_are_values_and_only_the_newest_asked_for_enter():
@@ -126,13 +131,13 @@ def test_pairs_are_values_and_only_the_newest_asked_for_enter():
     step instead of a singular solve."""
     rng, newton, _, true, rows = _kept_and_true(6)
     pairs, r = _walk(newton, true, rng, 6, SecantPairs.empty(rows, 5e-3))
-    copies = [x.copy() for x in (pairs.s, pairs.w, pairs.a)]
+    copies = [x.copy() for x in (pairs.s, pairs.w, pairs.b, pairs.m)]
     stepped, _ = pairs.step(newton, r, True)
     pairs.added(r, r)
-    for x, kept in zip((pairs.s, pairs.w, pairs.a), copies, strict=True):
+    for x, kept in zip((pairs.s, pairs.w, pairs.b, pairs.m), copies, strict=True):
         np.testing.assert_array_equal(x, kept)
     np.testing.assert_array_equal(pairs.step(newton, r, True, 0)[0], newton.solve(r))
-    two = SecantPairs(rows, 5e-3, pairs.s[-2:], pairs.w[-2:], pairs.a[:0])
+    two = SecantPairs(rows, 5e-3, pairs.s[-2:], pairs.w[-2:], pairs.b[:0], pairs.m[:0, :0])
     np.testing.assert_allclose(pairs.step(newton, r, True, 2)[0],
                                two.step(newton, r, False)[0], rtol=1e-12)
     assert not np.allclose(stepped, two.step(newton, r, False)[0], rtol=1e-6)

@@ -17,7 +17,8 @@ inverse, by the Woodbury identity with ``A = S − J₀⁻¹·W``, is applied as
 
 one solve with the kept factors for ``x₀`` and one for each new pair's column of
 ``B = J₀⁻¹·W = S − A``, no factorisation of the pairs: a k × k solve with
-``Sᵀ·(S − A) = Sᵀ·B``, whose rows and columns are added with the pairs. The pairs of the
+``Sᵀ·(S − A) = Sᵀ·B``, whose rows and columns are added with the pairs (the arithmetic
+besides the solves compiled, :mod:`cosim.monolithic.secant_kernel`). The pairs of the
 steps before are kept (the residual map of one step differs little from that of the next) up
 to :data:`KEEP`, in the :class:`~cosim.monolithic.state.MonolithicState`, for steps of the
 same size on the same active components; they only speed up the iteration (the residual
@@ -26,13 +27,11 @@ decides convergence).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 
 from cosim.monolithic.compliance import NewtonMatrix
+from cosim.monolithic.secant_kernel import corrected_step
 
 __all__ = ["KEEP", "SecantPairs"]
 
@@ -102,8 +101,8 @@ class SecantPairs:
         drop = max(len(self) + 1 - KEEP, 0)
         s = np.concatenate((self.s[drop:], d_forces[None]))
         w = np.concatenate((self.w[drop:], d_residual[None]))
-        return SecantPairs(self.rows, self.h, s, w, self.b[drop:], self.m[drop:, drop:],
-                           self.newton, self.x)
+        m = np.ascontiguousarray(self.m[drop:, drop:])  # one array layout for the kernel
+        return SecantPairs(self.rows, self.h, s, w, self.b[drop:], m, self.newton, self.x)
 
     def step(self, newton: NewtonMatrix, residual: NDArray, follows: bool,
              newest: int = KEEP) -> tuple[NDArray, SecantPairs]:
@@ -115,33 +114,21 @@ class SecantPairs:
         to this one's (its ``J₀⁻¹·w`` is then the difference of the two calls' ``J₀⁻¹`` of
         their residuals when both are of ``newton``; else every pair without ``b`` is
         solved). The ``newest`` pairs enter, at most k and m (more than m would be
-        dependent); none: the step of ``J₀`` alone, as when ``Sᵀ·B`` is singular to
-        working precision.
+        dependent); none: the step of ``J₀`` alone, as when ``Sᵀ·B`` is singular (a zero
+        pivot in its elimination).
         """
         x0 = newton.solve(residual)
         s, b, m = self.s, self.b, self.m
         if newton is not self.newton:
             b, m = b[:0], m[:0, :0]
         j, k = len(b), len(s)
-        if j < k:
-            if k - j == 1 and follows and newton is self.newton and self.x is not None:
-                fresh = (x0 - self.x)[None]
-            elif k - j == 1:  # a vector: LAPACK's solve of one column is the faster
-                fresh = newton.solve(self.w[-1])[None]
-            else:
-                fresh = newton.solve(self.w[j:].T).T
-            b = np.concatenate((b, fresh))
-            grown = np.empty((k, k))
-            grown[:j, :j] = m
-            grown[:, j:] = s @ fresh.T
-            grown[j:, :j] = s[j:] @ b[:j].T
-            m = grown
-        pairs = SecantPairs(self.rows, self.h, s, self.w, b, m, newton, x0)
-        n = min(k, len(residual), newest)
-        if n <= 0:
-            return x0, pairs
-        s, b = s[-n:], b[-n:]
-        _, _, c, info = lapack.dgesv(m[-n:, -n:], s @ x0)
-        if info or not math.isfinite(c @ c):
-            return x0, pairs
-        return x0 + c @ s - c @ b, pairs
+        if j == k:
+            fresh = s[:0]
+        elif k - j == 1 and follows and newton is self.newton and self.x is not None:
+            fresh = (x0 - self.x)[None]
+        elif k - j == 1:  # a vector: LAPACK's solve of one column is the faster
+            fresh = newton.solve(self.w[-1])[None]
+        else:
+            fresh = np.ascontiguousarray(newton.solve(self.w[j:].T).T)
+        step, b, m, _ = corrected_step(x0, s, b, m, fresh, min(k, len(residual), newest))
+        return step, SecantPairs(self.rows, self.h, s, self.w, b, m, newton, x0)

@@ -154,3 +154,29 @@ def test_pairs_serve_their_rows_and_step_size_only():
     assert pairs.serve(rows.copy(), 5e-3)
     assert not pairs.serve(rows, 2.5e-3)
     assert not pairs.serve(rows[:-3], 5e-3)
+
+
+def test_the_compiled_step_pivots_and_grows_as_numpy_does():
+    """``corrected_step`` against NumPy: the grown ``B`` and ``Sᵀ·B`` and the step on the
+    newest n pairs, for pairs whose ``Sᵀ·B`` needs row exchanges (a zero leading entry:
+    1e-12 relative), for each n; n = 0 gives the plain step, uncorrected."""
+    from cosim.monolithic.secant_kernel import corrected_step
+
+    rng = np.random.default_rng(12)
+    width, k, j = 9, 4, 2
+    s = rng.normal(size=(k, width))
+    b_all = rng.normal(size=(k, width))
+    b_all[0] -= (s[0] @ b_all[0]) / (s[0] @ s[0]) * s[0]  # s₀·b₀ = 0: the first pivot
+    x0 = rng.normal(size=width)
+    m_all = s @ b_all.T
+    for n in range(1, k + 1):
+        step, b, m, corrected = corrected_step(x0, s, b_all[:j].copy(), m_all[:j, :j].copy(),
+                                               b_all[j:].copy(), n)
+        assert corrected
+        np.testing.assert_allclose(b, b_all, rtol=1e-12)
+        np.testing.assert_allclose(m, m_all, rtol=1e-12, atol=1e-12)
+        lo = k - n
+        c = np.linalg.solve(m_all[lo:, lo:], s[lo:] @ x0)
+        np.testing.assert_allclose(step, x0 + c @ (s[lo:] - b_all[lo:]), rtol=1e-12)
+    step, _, _, corrected = corrected_step(x0, s, b_all, m_all, b_all[:0], 0)
+    assert not corrected and np.array_equal(step, x0)

@@ -36,6 +36,7 @@ from vehicle_fmu.contact_data import ContactPoints
 __all__ = ["CondensedBridge", "NewtonMatrix", "RailCompliance", "condense_bridge",
            "rail_compliance"]
 
+
 @dataclass(frozen=True)
 class CondensedBridge:
     """Rail motion of one bridge step as an affine function of the contact forces.

@@ -63,8 +63,8 @@ class SecantPairs:
     b
         ``J₀⁻¹·w`` of the first ``len(b)`` pairs, for the factors of :attr:`newton`
         [N], shape (j, m), j ≤ k (the newer ones are solved when first used).
-    m
-        ``Sᵀ·B`` of those j pairs, ``m[i, l] = s_i · b_l`` [N²], shape (j, j).
+    sb
+        ``Sᵀ·B`` of those j pairs, ``sb[i, l] = s_i · b_l`` [N²], shape (j, j).
     newton
         The Newton matrix ``J₀`` :attr:`b` was solved with (None: ``b`` is empty).
     x
@@ -73,12 +73,12 @@ class SecantPairs:
         pair between them, without a solve of its own (the solve is linear).
     """
 
-    __slots__ = ("b", "h", "m", "newton", "rows", "s", "w", "x")
+    __slots__ = ("b", "h", "newton", "rows", "s", "sb", "w", "x")
 
     def __init__(self, rows: NDArray, h: float, s: NDArray, w: NDArray, b: NDArray,
-                 m: NDArray, newton: NewtonMatrix | None = None,
+                 sb: NDArray, newton: NewtonMatrix | None = None,
                  x: NDArray | None = None) -> None:
-        self.rows, self.h, self.s, self.w, self.b, self.m = rows, h, s, w, b, m
+        self.rows, self.h, self.s, self.w, self.b, self.sb = rows, h, s, w, b, sb
         self.newton, self.x = newton, x
 
     @classmethod
@@ -101,8 +101,8 @@ class SecantPairs:
         drop = max(len(self) + 1 - KEEP, 0)
         s = np.concatenate((self.s[drop:], d_forces[None]))
         w = np.concatenate((self.w[drop:], d_residual[None]))
-        m = np.ascontiguousarray(self.m[drop:, drop:])  # one array layout for the kernel
-        return SecantPairs(self.rows, self.h, s, w, self.b[drop:], m, self.newton, self.x)
+        sb = np.ascontiguousarray(self.sb[drop:, drop:])  # one array layout for the kernel
+        return SecantPairs(self.rows, self.h, s, w, self.b[drop:], sb, self.newton, self.x)
 
     def step(self, newton: NewtonMatrix, residual: NDArray, follows: bool,
              newest: int = KEEP) -> tuple[NDArray, SecantPairs]:
@@ -118,9 +118,9 @@ class SecantPairs:
         pivot in its elimination).
         """
         x0 = newton.solve(residual)
-        s, b, m = self.s, self.b, self.m
+        s, b, sb = self.s, self.b, self.sb
         if newton is not self.newton:
-            b, m = b[:0], m[:0, :0]
+            b, sb = b[:0], sb[:0, :0]
         j, k = len(b), len(s)
         if j == k:
             fresh = s[:0]
@@ -130,5 +130,5 @@ class SecantPairs:
             fresh = newton.solve(self.w[-1])[None]
         else:
             fresh = np.ascontiguousarray(newton.solve(self.w[j:].T).T)
-        step, b, m, _ = corrected_step(x0, s, b, m, fresh, min(k, len(residual), newest))
-        return step, SecantPairs(self.rows, self.h, s, self.w, b, m, newton, x0)
+        step, b, sb, _ = corrected_step(x0, s, b, sb, fresh, min(k, len(residual), newest))
+        return step, SecantPairs(self.rows, self.h, s, self.w, b, sb, newton, x0)

@@ -24,7 +24,7 @@ def _dot(u: np.ndarray, v: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def corrected_step(x0, s, b_kept, m_kept, fresh, n):
+def corrected_step(x0, s, b_kept, sb_kept, fresh, n):
     """The multi-secant step and the grown pairs.
 
     Parameters
@@ -33,7 +33,7 @@ def corrected_step(x0, s, b_kept, m_kept, fresh, n):
         ``J₀⁻¹·r`` (width,).
     s
         The pairs' force differences, oldest first (k, width).
-    b_kept, m_kept
+    b_kept, sb_kept
         ``J₀⁻¹·w`` of the first j pairs (j, width) and their ``Sᵀ·B`` (j, j).
     fresh
         ``J₀⁻¹·w`` of the other k − j pairs (k − j, width).
@@ -42,33 +42,33 @@ def corrected_step(x0, s, b_kept, m_kept, fresh, n):
 
     Returns
     -------
-    step, b, m, corrected
+    step, b, sb, corrected
         ``x₀ + (S − B)·c`` with ``(Sᵀ·B)·c = Sᵀ·x₀`` on the newest n pairs (or a copy of
         ``x₀`` when n is 0 or that matrix is singular, ``corrected`` False then); ``B``
-        (k, width) and ``Sᵀ·B`` (k, k) of every pair (``b_kept`` and ``m_kept`` themselves
-        when ``fresh`` has no rows).
+        (k, width) and ``Sᵀ·B`` (k, k) of every pair (``b_kept`` and ``sb_kept``
+        themselves when ``fresh`` has no rows).
     """
     k, width = s.shape
     j = b_kept.shape[0]
     if j == k:
-        b, m = b_kept, m_kept
+        b, sb = b_kept, sb_kept
     else:
         b = np.empty((k, width))
         b[:j] = b_kept
         b[j:] = fresh
-        m = np.empty((k, k))
-        m[:j, :j] = m_kept
+        sb = np.empty((k, k))
+        sb[:j, :j] = sb_kept
         for r in range(k):
             for c in range(j, k):
-                m[r, c] = _dot(s[r], b[c])
+                sb[r, c] = _dot(s[r], b[c])
         for r in range(j, k):
             for c in range(j):
-                m[r, c] = _dot(s[r], b[c])
+                sb[r, c] = _dot(s[r], b[c])
     step = x0.copy()
     if n <= 0:
-        return step, b, m, False
+        return step, b, sb, False
     lo = k - n
-    a = m[lo:, lo:].copy()
+    a = sb[lo:, lo:].copy()
     rhs = np.empty(n)
     for r in range(n):
         rhs[r] = _dot(s[lo + r], x0)
@@ -78,7 +78,7 @@ def corrected_step(x0, s, b_kept, m_kept, fresh, n):
             if abs(a[r, col]) > abs(a[pivot, col]):
                 pivot = r
         if a[pivot, col] == 0.0:
-            return step, b, m, False
+            return step, b, sb, False
         if pivot != col:
             for c in range(col, n):
                 a[col, c], a[pivot, c] = a[pivot, c], a[col, c]
@@ -95,8 +95,8 @@ def corrected_step(x0, s, b_kept, m_kept, fresh, n):
             total -= a[r, c] * coef[c]
         coef[r] = total / a[r, r]
     if not np.isfinite(_dot(coef, coef)):
-        return step, b, m, False
+        return step, b, sb, False
     for r in range(n):
         for i in range(width):
             step[i] += coef[r] * (s[lo + r, i] - b[lo + r, i])
-    return step, b, m, True
+    return step, b, sb, True

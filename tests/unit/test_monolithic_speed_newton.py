@@ -341,7 +341,7 @@ def test_a_step_is_a_function_of_its_state(run):
     system, history = run
     before = history[9][0]
     kept = [x.copy() for x in (before.secant.s, before.secant.w, before.secant.b,
-                               before.secant.m)]
+                               before.secant.sb)]
     first = system.step(before, STEPS[9])
     failing = copy.copy(system)
     failing.max_iterations = 1
@@ -352,7 +352,7 @@ def test_a_step_is_a_function_of_its_state(run):
             np.testing.assert_array_equal(a.forces.force, b.forces.force, strict=True)
         np.testing.assert_array_equal(first[0].bridge.u, again[0].bridge.u)
         np.testing.assert_array_equal(first[0].secant.s, again[0].secant.s)
-    for x, k in zip((before.secant.s, before.secant.w, before.secant.b, before.secant.m),
+    for x, k in zip((before.secant.s, before.secant.w, before.secant.b, before.secant.sb),
                     kept, strict=True):
         np.testing.assert_array_equal(x, k)
 

@@ -112,16 +112,16 @@ def test_a_pair_that_follows_is_solved_from_the_residuals_solves():
     _, pairs = pairs.step(newton, r, True)
     own = newton.solve(pairs.w.T).T
     np.testing.assert_allclose(pairs.b, own, rtol=1e-12, atol=1e-12 * np.abs(own).max())
-    np.testing.assert_allclose(pairs.m, pairs.s @ pairs.b.T, rtol=1e-12,
-                               atol=1e-12 * np.abs(pairs.m).max())
+    np.testing.assert_allclose(pairs.sb, pairs.s @ pairs.b.T, rtol=1e-12,
+                               atol=1e-12 * np.abs(pairs.sb).max())
     _, _, blocks, _, _, _ = _problem(4)
     other = NewtonMatrix.factor(_problem(5)[1], blocks, SLOTS, ACTIVE)
     _, again = pairs.step(other, r, False)
     assert again.newton is other
     np.testing.assert_allclose(again.b, other.solve(pairs.w.T).T, rtol=1e-12,
                                atol=1e-12 * np.abs(own).max())
-    np.testing.assert_allclose(again.m, again.s @ again.b.T, rtol=1e-12,
-                               atol=1e-12 * np.abs(again.m).max())
+    np.testing.assert_allclose(again.sb, again.s @ again.b.T, rtol=1e-12,
+                               atol=1e-12 * np.abs(again.sb).max())
 
 
 def test_pairs_are_values_and_only_the_newest_asked_for_enter():
@@ -131,13 +131,13 @@ def test_pairs_are_values_and_only_the_newest_asked_for_enter():
     step instead of a singular solve."""
     rng, newton, _, true, rows = _kept_and_true(6)
     pairs, r = _walk(newton, true, rng, 6, SecantPairs.empty(rows, 5e-3))
-    copies = [x.copy() for x in (pairs.s, pairs.w, pairs.b, pairs.m)]
+    copies = [x.copy() for x in (pairs.s, pairs.w, pairs.b, pairs.sb)]
     stepped, _ = pairs.step(newton, r, True)
     pairs.added(r, r)
-    for x, kept in zip((pairs.s, pairs.w, pairs.b, pairs.m), copies, strict=True):
+    for x, kept in zip((pairs.s, pairs.w, pairs.b, pairs.sb), copies, strict=True):
         np.testing.assert_array_equal(x, kept)
     np.testing.assert_array_equal(pairs.step(newton, r, True, 0)[0], newton.solve(r))
-    two = SecantPairs(rows, 5e-3, pairs.s[-2:], pairs.w[-2:], pairs.b[:0], pairs.m[:0, :0])
+    two = SecantPairs(rows, 5e-3, pairs.s[-2:], pairs.w[-2:], pairs.b[:0], pairs.sb[:0, :0])
     np.testing.assert_allclose(pairs.step(newton, r, True, 2)[0],
                                two.step(newton, r, False)[0], rtol=1e-12)
     assert not np.allclose(stepped, two.step(newton, r, False)[0], rtol=1e-6)
@@ -168,15 +168,15 @@ def test_the_compiled_step_pivots_and_grows_as_numpy_does():
     b_all = rng.normal(size=(k, width))
     b_all[0] -= (s[0] @ b_all[0]) / (s[0] @ s[0]) * s[0]  # s₀·b₀ = 0: the first pivot
     x0 = rng.normal(size=width)
-    m_all = s @ b_all.T
+    sb_all = s @ b_all.T
     for n in range(1, k + 1):
-        step, b, m, corrected = corrected_step(x0, s, b_all[:j].copy(), m_all[:j, :j].copy(),
-                                               b_all[j:].copy(), n)
+        step, b, sb, corrected = corrected_step(x0, s, b_all[:j].copy(), sb_all[:j, :j].copy(),
+                                                b_all[j:].copy(), n)
         assert corrected
         np.testing.assert_allclose(b, b_all, rtol=1e-12)
-        np.testing.assert_allclose(m, m_all, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(sb, sb_all, rtol=1e-12, atol=1e-12)
         lo = k - n
-        c = np.linalg.solve(m_all[lo:, lo:], s[lo:] @ x0)
+        c = np.linalg.solve(sb_all[lo:, lo:], s[lo:] @ x0)
         np.testing.assert_allclose(step, x0 + c @ (s[lo:] - b_all[lo:]), rtol=1e-12)
-    step, _, _, corrected = corrected_step(x0, s, b_all, m_all, b_all[:0], 0)
+    step, _, _, corrected = corrected_step(x0, s, b_all, sb_all, b_all[:0], 0)
     assert not corrected and np.array_equal(step, x0)

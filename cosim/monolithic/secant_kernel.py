@@ -2,8 +2,9 @@
 
 What a step does besides its solves with the kept LU factors, in one call instead of a
 dozen NumPy operations on arrays of at most 16 rows: the pairs' ``B = J₀⁻¹·W`` and
-``Sᵀ·B`` grown by the rows just solved, the k × k solve for the pairs' coefficients
-(Gaussian elimination with partial pivoting), and the corrected step. Units are those of the
+``Sᵀ·B`` grown by the rows just solved, the k × k solve for the pairs' coefficients (the
+vehicle kernel's LU with partial pivoting, :func:`vehicle_fmu.newton_kernel.lu_factor`),
+and the corrected step. Units are those of the
 caller (forces [N]); the arrays are read, the returned ones new unless nothing grew.
 """
 
@@ -11,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from vehicle_fmu.newton_kernel import lu_factor, lu_solve
 
 __all__ = ["corrected_step"]
 
@@ -72,28 +75,12 @@ def corrected_step(x0, s, b_kept, sb_kept, fresh, n):
     rhs = np.empty(n)
     for r in range(n):
         rhs[r] = _dot(s[lo + r], x0)
-    for col in range(n):  # elimination with partial pivoting
-        pivot = col
-        for r in range(col + 1, n):
-            if abs(a[r, col]) > abs(a[pivot, col]):
-                pivot = r
-        if a[pivot, col] == 0.0:
-            return step, b, sb, False
-        if pivot != col:
-            for c in range(col, n):
-                a[col, c], a[pivot, c] = a[pivot, c], a[col, c]
-            rhs[col], rhs[pivot] = rhs[pivot], rhs[col]
-        for r in range(col + 1, n):
-            factor = a[r, col] / a[col, col]
-            for c in range(col, n):
-                a[r, c] -= factor * a[col, c]
-            rhs[r] -= factor * rhs[col]
-    coef = np.empty(n)
-    for r in range(n - 1, -1, -1):
-        total = rhs[r]
-        for c in range(r + 1, n):
-            total -= a[r, c] * coef[c]
-        coef[r] = total / a[r, r]
+    pivots = np.empty(n, dtype=np.int64)
+    try:
+        lu_factor(a, pivots)
+    except Exception:  # singular: a zero pivot
+        return step, b, sb, False
+    coef = lu_solve(a, pivots, rhs)
     if not np.isfinite(_dot(coef, coef)):
         return step, b, sb, False
     for r in range(n):

@@ -44,6 +44,9 @@ from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 
 __all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "PreparedStep", "RailOperator"]
 
+_RAIL_VALUES = 8
+"""Values of the packed rail motion per point (:meth:`BridgeModel.step_packed`)."""
+
 class BridgeStepError(RuntimeError):
     """A bridge step produced a non-finite result; names the time and the quantity."""
 
@@ -517,30 +520,56 @@ class BridgeModel:
             (:attr:`RailKinematics.vx`, :attr:`RailKinematics.yaw`), shape (n, 3n) each.
         """
         del state
+        n = len(points)
+        packed = self.packed_rail_compliance(h, points).reshape(n, _RAIL_VALUES, 3 * n)
+        d0 = packed[:, 0:2].reshape(2 * n, 3 * n)
+        if not derivatives:
+            return d0
+        return (d0, packed[:, 2:4].reshape(2 * n, 3 * n), packed[:, 4:6].reshape(2 * n, 3 * n),
+                packed[:, 6], packed[:, 7])
+
+    def packed_rail_compliance(self, h: float, points: ContactPoints) -> NDArray:
+        """Derivative of :meth:`step_packed`'s rail motion with respect to its forces, the
+        step over ``h`` [s] at ``points``: shape (8n, 3n), row 8i + j value j of point i in
+        the packed order (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ; m, m/s, m/s², m/s, rad),
+        column 3i' + k force component k ∈ (x_T, y_T, z_T) at point i' [per N]. Rows and
+        columns of the inactive points are zero. Exact: the step is linear in the forces.
+
+        With N, ∂N/∂s and ∂²N/∂s² of the points (:class:`RailOperator`) and the step's
+        ∂u₁/∂F: ∂u/∂F = N·∂u₁/∂F·Nᵀ, the velocity a₁·∂u/∂F + v·∂N/∂s·∂u₁/∂F·Nᵀ, the
+        acceleration a₀·∂u/∂F + 2·v·a₁·∂N/∂s·(…) + v²·∂²N/∂s²·(…), ∂v_x/∂F = a₁·∂u_x/∂F
+        (q̇ of the Newmark step depends on the end-of-step load through a₁·∂q/∂F only) and
+        the yaw ∂θ/∂F that of the lateral row of ∂N/∂s.
+        """
         op = self._operator(points)
         n = len(points)
         coef = NewmarkCoefficients(h)
-        yz = np.flatnonzero(np.arange(3 * n) % 3 != 0)
+        active = np.flatnonzero(np.asarray(points.active, bool))
+        # the active points' rows; the operator's rows of the others are empty, so their
+        # rows and columns of the compliance are zero
+        rows = (3 * active[:, None] + np.arange(3)).ravel()
         if self._basis is None:
-            dq = self._integrator.sparse_load_response(h, op.n0.T)
-            n0 = op.n0 @ dq
-            d0, dx = n0[yz], n0[0::3]
-            d1, d2 = ((m @ dq)[yz] for m in (op.d1, op.d2))
+            n0, n1, n2 = self._integrator.operator_compliance(h, op.indptr, op.indices,
+                                                              op.data, rows)
         else:
             # rail rows on the modes: (N·Φ)·diag(gain)·(N·Φ)ᵀ, no nodal-size products
             g = self._integrator.gain(h)
-            n0_modal = op.n0 @ self._basis
-            load_modal = n0_modal.T * g[:, None]
-            d0, dx = n0_modal[yz] @ load_modal, n0_modal[0::3] @ load_modal
-            d1, d2 = ((m @ self._basis)[yz] @ load_modal for m in (op.d1, op.d2))
-        if not derivatives:
-            return d0
-        vel = np.repeat(points.v, 3)[yz, None]
-        dv = coef.a1 * d0 + vel * d1
-        da = coef.a0 * d0 + 2 * vel * coef.a1 * d1 + vel**2 * d2
-        # q̇ of the Newmark step depends on the end-of-step load through a1·∂q/∂F only
-        dvx = coef.a1 * dx
-        return d0, dv, da, dvx, d1[0::2]
+            on = [(m[rows] @ self._basis) for m in (op.n0, op.d1, op.d2)]
+            load_modal = on[0].T * g[:, None]
+            n0, n1, n2 = (m @ load_modal for m in on)
+        k, na = len(rows), len(active)
+        n0, n1, n2 = (x.reshape(na, 3, k) for x in (n0, n1, n2))
+        vel = np.asarray(points.v, float)[active][:, None, None]
+        block = np.empty((na, _RAIL_VALUES, k))
+        block[:, 0:2] = n0[:, 1:]
+        block[:, 2:4] = coef.a1 * n0[:, 1:] + vel * n1[:, 1:]
+        block[:, 4:6] = coef.a0 * n0[:, 1:] + 2 * vel * coef.a1 * n1[:, 1:] + vel**2 * n2[:, 1:]
+        block[:, 6] = coef.a1 * n0[:, 0]
+        block[:, 7] = n1[:, 1]
+        out = np.zeros((n, _RAIL_VALUES, n, 3))
+        out[active[:, None], :, active[None, :], :] = (
+            block.reshape(na, _RAIL_VALUES, na, 3).transpose(0, 2, 1, 3))
+        return out.reshape(_RAIL_VALUES * n, 3 * n)
 
     def static_displacement(
         self,

@@ -228,6 +228,64 @@ class FullIntegrator:
         """M⁻¹·F, the acceleration of the structure at rest under the load F."""
         return spla.spsolve(self.mass.tocsc(), force)
 
+    def operator_compliance(self, h: float, indptr: NDArray, indices: NDArray,
+                            data: NDArray, rows: NDArray) -> NDArray:
+        """The compliance between the rows ``rows`` (k,) of a stacked operator's first
+        block and those rows of each of its three blocks, (3, k, k): entry (b, i, j) is
+        ``B_b[rows[i]]·∂u₁/∂F·B_0[rows[j]]ᵀ``, the reading of row ``rows[i]`` of block b
+        under the load pattern of row ``rows[j]`` of block 0.
+
+        The operator is (3m, n) in CSR arrays (``indptr`` of 3m + 1 entries), the blocks its
+        rows 0..m−1, m..2m−1 and 2m..3m−1. Up to :data:`DENSE_INVERSE_LIMIT` dofs one
+        compiled call on the cached inverse at the dofs the rows touch: the sums of
+        :meth:`sparse_load_response` and of the blocks' sparse products with it, term by
+        term in the same order (bit for bit); by solves beyond."""
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        m = (len(indptr) - 1) // 3
+        if self.stiffness.shape[0] > DENSE_INVERSE_LIMIT:
+            stacked = sp.csr_matrix((data, indices, indptr),
+                                    shape=(3 * m, self.stiffness.shape[0]))
+            response = self.solve_load(h, stacked[rows].T.toarray())
+            return np.stack([(stacked[b * m + rows] @ response) for b in range(3)])
+        return _operator_compliance(self.inverse(h), indptr, indices, data, rows, m)
+
+
+@njit(cache=True)
+def _operator_compliance(inverse, indptr, indices, data, rows, m):
+    """Kernel of :meth:`FullIntegrator.operator_compliance` (``inverse`` (n, n))."""
+    k = rows.shape[0]
+    position = np.full(inverse.shape[0], -1)
+    used = np.empty(inverse.shape[0], np.int64)
+    n_used = 0
+    for b in range(3):
+        for i in range(k):
+            row = b * m + rows[i]
+            for jj in range(indptr[row], indptr[row + 1]):
+                dof = indices[jj]
+                if position[dof] < 0:
+                    position[dof] = n_used
+                    used[n_used] = dof
+                    n_used += 1
+    # the load patterns' responses at the dofs read: K⁻¹·B_0[rows[j]]ᵀ, summed as a CSR
+    # product with K⁻ᵀ sums row j (from zero, in the stored order)
+    response = np.zeros((k, n_used))
+    for j in range(k):
+        row = rows[j]
+        for jj in range(indptr[row], indptr[row + 1]):
+            dof, value = indices[jj], data[jj]
+            for u in range(n_used):
+                response[j, u] += value * inverse[used[u], dof]
+    by_dof = np.ascontiguousarray(response[:, :n_used].T)  # (dofs read, k)
+    out = np.zeros((3, k, k))
+    for b in range(3):
+        for i in range(k):
+            row = b * m + rows[i]
+            for jj in range(indptr[row], indptr[row + 1]):
+                value, u = data[jj], position[indices[jj]]
+                for j in range(k):
+                    out[b, i, j] += value * by_dof[u, j]
+    return out
+
 
 @njit(cache=True)
 def _csr_product(indptr, indices, data, x):

@@ -7,9 +7,8 @@ the rail motion at the end of the step is exactly
     r(F) = r_free + G·F,
 
 with ``r_free`` the motion under the ground acceleration alone (forces zero) and ``G`` the
-compliance of ``BridgeModel.rail_compliance(..., derivatives=True)`` rearranged per wheel
-into the (u_y, u_z, v_y, v_z, a_y, a_z, v_x, θ) order of
-:func:`cosim.monolithic.sensitivity.pack_rail`.
+compliance of ``BridgeModel.packed_rail_compliance``, per wheel in the (u_y, u_z, v_y, v_z,
+a_y, a_z, v_x, θ) order of :func:`cosim.monolithic.sensitivity.pack_rail`.
 
 The monolithic solver evaluates ``r(F)`` by the bridge step itself and uses ``G`` only in
 its Newton matrix ``I − D·G`` (:class:`NewtonMatrix`), where a ``G`` kept from an earlier
@@ -91,16 +90,9 @@ def rail_compliance(bridge: BridgeModel, state: BridgeState, h: float,
     Rows and columns of the inactive points are zero. Exact: the step is linear in the
     forces (``state`` does not enter).
     """
-    n = len(points)
-    du, dv, da, dvx, dyaw = bridge.rail_compliance(state, h, points, derivatives=True)
-    g = np.empty((n, RAIL_COMPONENTS, 3 * n))
-    for j, block in enumerate((du, dv, da)):
-        g[:, 2 * j:2 * j + 2, :] = block.reshape(n, 2, 3 * n)
-    g[:, 6, :], g[:, 7, :] = dvx, dyaw
+    del state
     on = np.asarray(points.active, bool)
-    g[~on] = 0.0
-    g.reshape(n, RAIL_COMPONENTS, n, 3)[:, :, ~on, :] = 0.0
-    return RailCompliance(g.reshape(RAIL_COMPONENTS * n, 3 * n), on.copy(), float(h))
+    return RailCompliance(bridge.packed_rail_compliance(h, points), on.copy(), float(h))
 
 
 def condense_bridge(bridge: BridgeModel, state: BridgeState, h: float, points: ContactPoints,

@@ -1,5 +1,8 @@
 """Contact-point loads and rail kinematics of the curved bridge: virtual work, total time
-derivatives along moving points, and the compliance of one step."""
+derivatives along moving points, and the compliance of one step (at the active points only,
+``BridgeModel.packed_rail_compliance`` and ``FullIntegrator.operator_compliance``: the
+derivative of ``step_packed`` with inactive points among the active ones, the compiled sums
+against the sparse products they replace, the solves of large models)."""
 
 from __future__ import annotations
 
@@ -9,6 +12,7 @@ import pickle
 import numpy as np
 import pytest
 
+import bridge_fmu.newmark as newmark
 from bridge_fmu.model import BridgeModel, BridgeStepError
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.contact_data import ContactPoints
@@ -255,3 +259,86 @@ def test_a_non_finite_contact_speed_raises_with_the_time(full):
                                 np.array([0.75]), np.array([True]))
     with pytest.raises(BridgeStepError, match=r"t = 0\.02 s gave non-finite rail motion"):
         full.step(state, 0.01, pts, np.array([[0.0, 0.0, -7e4]]), np.zeros(3))
+
+
+def _points_with_inactive(rng, n: int, inactive: list[int]) -> ContactPoints:
+    """Random points on both tracks, those of ``inactive`` off the bridge (s = 500 m)."""
+    active = np.ones(n, bool)
+    active[inactive] = False
+    s = np.where(active, rng.uniform(5.0, 200.0, n), 500.0)
+    return ContactPoints(rng.integers(1, 3, n), s, rng.uniform(25.0, 40.0, n),
+                         rng.choice([0.75, -0.75], n), active)
+
+
+@pytest.mark.parametrize("which", ["full", "modal"])
+def test_packed_compliance_is_the_derivative_of_step_packed(which, full, modal):
+    """Inactive points between active ones: a 1 kN perturbation of each active force
+    component changes ``step_packed``'s rail motion by the compliance's column (the step is
+    linear in the forces: to 1e-7 of the largest entry, round-off of the difference); the
+    rows and columns of the inactive points are zero."""
+    model = full if which == "full" else modal
+    rng = np.random.default_rng(11)
+    pts = _points_with_inactive(rng, 6, inactive=[1, 4])
+    h = 0.005
+    ground = np.array([0.3, -0.2, 0.1])
+    state = model.initial_state()
+    for _ in range(2):
+        state, _ = model.step_packed(state, h, pts, rng.normal(size=(6, 3)) * 1e5, ground)
+    forces = rng.normal(size=(6, 3)) * 1e5
+    _, base = model.step_packed(state, h, pts, forces, ground)
+    g = model.packed_rail_compliance(h, pts)
+    assert g.shape == (48, 18)
+    eps = 1e3
+    for col in range(18):
+        f = forces.copy()
+        f.flat[col] += eps
+        _, moved = model.step_packed(state, h, pts, f, ground)
+        if not pts.active[col // 3]:
+            np.testing.assert_array_equal(moved, base)  # an inactive point takes no load
+            np.testing.assert_array_equal(g[:, col], 0.0)
+            continue
+        np.testing.assert_allclose(g[:, col], (moved - base).ravel() / eps, rtol=0,
+                                   atol=1e-7 * np.abs(g).max())
+    np.testing.assert_array_equal(g.reshape(6, 8, 18)[~pts.active], 0.0)
+
+
+def test_packed_compliance_does_not_depend_on_the_inactive_points(full):
+    """The active points' block is that of the same points alone, bit for bit (the sums run
+    over the same terms in the same order), wherever the inactive ones lie."""
+    rng = np.random.default_rng(12)
+    pts = _points_with_inactive(rng, 7, inactive=[0, 3, 6])
+    on = pts.active
+    alone = ContactPoints(pts.track[on], pts.s[on], pts.v[on], pts.y[on], pts.active[on])
+    g = full.packed_rail_compliance(0.005, pts).reshape(7, 8, 7, 3)
+    g_alone = full.packed_rail_compliance(0.005, alone).reshape(4, 8, 4, 3)
+    np.testing.assert_array_equal(g[np.ix_(on, np.arange(8), on, np.arange(3))], g_alone)
+
+
+def test_operator_compliance_is_the_sparse_products_bit_for_bit(full):
+    """The compiled sums equal the products they replace, ``B_b[rows]·(K⁻¹·B_0[rows]ᵀ)``
+    with K⁻¹·B_0ᵀ from ``sparse_load_response``, bit for bit."""
+    rng = np.random.default_rng(13)
+    pts = _points_with_inactive(rng, 5, inactive=[2])
+    h = 0.005
+    op = full._operator(pts)
+    rows = np.flatnonzero(np.repeat(pts.active, 3))
+    blocks = [op.n0, op.d1, op.d2]
+    response = full._integrator.sparse_load_response(h, blocks[0][rows].T)
+    expected = np.stack([b[rows] @ response for b in blocks])
+    found = full._integrator.operator_compliance(h, op.indptr, op.indices, op.data, rows)
+    assert np.abs(expected).max() > 0
+    np.testing.assert_array_equal(found, expected)
+
+
+def test_operator_compliance_by_solves_beyond_the_dense_limit(full, monkeypatch):
+    """A model above :data:`DENSE_INVERSE_LIMIT` takes solves instead of the inverse: the
+    same compliance to round-off (1e-10 of the largest entry)."""
+    rng = np.random.default_rng(14)
+    pts = _points_with_inactive(rng, 4, inactive=[1])
+    h = 0.005
+    op = full._operator(pts)
+    rows = np.flatnonzero(np.repeat(pts.active, 3))
+    dense = full._integrator.operator_compliance(h, op.indptr, op.indices, op.data, rows)
+    monkeypatch.setattr(newmark, "DENSE_INVERSE_LIMIT", 10)
+    solved = full._integrator.operator_compliance(h, op.indptr, op.indices, op.data, rows)
+    np.testing.assert_allclose(solved, dense, rtol=0, atol=1e-10 * np.abs(dense).max())

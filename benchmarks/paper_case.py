@@ -19,8 +19,12 @@ plus the macro steps, the iterations per step with their tolerance (the co-simul
 coupling iterations from its run file; the monolithic solver's Newton iterations of the
 contact solve, counted on ``MonolithicSystem.step``), for the monolithic run where its
 wall time goes (the set-up before its first step, its steps with the recording between
-them, the close after the last, timed on ``MonolithicSystem.step``), and a profile summary
-per run: the
+them, the close after the last, timed on ``MonolithicSystem.step``), the same phases for the
+co-simulation with a macro step's parts by the master's own timers (timed on
+``ImplicitScheme.step``: the bridge FMU, the vehicle FMUs in the master, the master's
+posting of and wait for those in the worker process, its own work — accelerations,
+convergence, the sweep's inputs, the FMU states — and what lies between two steps, the
+recording), and a profile summary per run: the
 process's own time (cProfile) by where it is spent — vehicle physics, bridge physics, FMU
 slave adapters, FMI calls (FMPy and the pythonfmu wrapper), master, recording — and the top
 entries (of the master's process: the vehicle FMUs in a worker process are not in it, and
@@ -157,6 +161,70 @@ class _NewtonCount:
         return self.iterations / self.steps if self.steps else None
 
 
+class _MacroStepClock:
+    """Where a co-simulated macro step's wall time goes, by the master's own timers: wraps
+    ``ImplicitScheme.step`` while inside, and keeps its wall time and the per-subsystem
+    seconds of its :class:`~cosim.master.schemes.StepDiagnostics` (each subsystem's
+    inputs, step and outputs; for an FMU in the worker process the master's share: posting
+    the step and waiting for it), and when the first step starts and the last ends
+    (``first``, ``last``: ``time.perf_counter()`` values). A few clock readings a step: the
+    run's own timers, without a profiler's distortion."""
+
+    def __enter__(self) -> _MacroStepClock:
+        from cosim.master import implicit
+        from cosim.master.remote import RemoteFmu
+
+        self.steps, self.step_s = 0, 0.0
+        self.seconds: dict[str, float] = {}
+        self.first: float | None = None
+        self.last: float | None = None
+        self._owner, self._step = implicit.ImplicitScheme, implicit.ImplicitScheme.step
+
+        def timed(scheme, n, t, h):
+            begin = time.perf_counter()
+            if self.first is None:
+                self.first = begin
+            diagnostics = self._step(scheme, n, t, h)
+            self.last = time.perf_counter()
+            self.steps += 1
+            self.step_s += self.last - begin
+            for sub, seconds in zip(scheme.system.subsystems, diagnostics.seconds,
+                                    strict=True):
+                part = _part_of(sub, RemoteFmu)
+                self.seconds[part] = self.seconds.get(part, 0.0) + seconds
+            return diagnostics
+
+        self._owner.step = timed
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._owner.step = self._step
+
+    def breakdown(self) -> dict | None:
+        """Per macro step [s]: the parts of :func:`_part_of`, the scheme's own work (the
+        step's wall time less its subsystems': accelerations, convergence, the sweep's
+        inputs, the states) and what lies between two steps (recording, observers); None
+        without a step."""
+        if not self.steps:
+            return None
+        per = {part: seconds / self.steps for part, seconds in sorted(self.seconds.items())}
+        per["master: acceleration, convergence, inputs, states"] = (
+            self.step_s / self.steps - sum(per.values()))
+        if self.steps > 1:
+            per["between steps: recording, observers"] = (
+                (self.last - self.first) - self.step_s) / (self.steps - 1)
+        return per
+
+
+def _part_of(subsystem, remote_class: type) -> str:
+    """The part of a macro step a subsystem's seconds count in."""
+    if isinstance(subsystem, remote_class):
+        return "vehicle FMUs in the worker (posting, waiting)"
+    if subsystem.name.startswith("vehicle"):
+        return "vehicle FMUs in the master"
+    return f"{subsystem.name} FMU" if subsystem.name == "bridge" else subsystem.name
+
+
 def one_run(solver: str, n_vehicles: int, duration: float | None, profile_duration: float,
             top: int, out: Path, warm_up: bool = False) -> None:
     """Run one case in this process (after a run of :data:`WARM_UP_S` with ``warm_up``)
@@ -178,16 +246,19 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
             run_plan(short, Path(tmp) / "warm-up.h5", solver=solver, base_dir=SCENARIO.parent)
             warmed = {"steps": short.n_steps, "wall_s": time.perf_counter() - begin}
         run_file = Path(tmp) / "run.h5"
-        with _NewtonCount() as newton:
+        with _NewtonCount() as newton, _MacroStepClock() as clock:
             begin = time.perf_counter()
             run_plan(plan, run_file, solver=solver, base_dir=SCENARIO.parent)
             end = time.perf_counter()
         wall = end - begin
         iterations = newton.per_step() if monolithic else _iterations(run_file)
-        phases = None
-        if monolithic and newton.first is not None:
-            phases = {"setup_s": newton.first - begin, "steps_s": newton.last - newton.first,
-                      "close_s": end - newton.last, "steps": newton.steps}
+        phases, parts = None, None
+        timer = newton if monolithic else clock
+        if timer.first is not None:
+            phases = {"setup_s": timer.first - begin, "steps_s": timer.last - timer.first,
+                      "close_s": end - timer.last, "steps": timer.steps}
+        if not monolithic:
+            parts = clock.breakdown()
         summary = None
         if profile_duration > 0:
             short = _plan(n_vehicles, min(profile_duration, plan.n_steps * plan.step_s), solver)
@@ -204,7 +275,7 @@ def one_run(solver: str, n_vehicles: int, duration: float | None, profile_durati
         "solver": solver, "vehicles": n_vehicles, "wall_s": wall,
         "simulated_s": plan.n_steps * plan.step_s, "macro_steps": plan.n_steps,
         "step_s": plan.step_s, "iterations_per_step": iterations, "tolerance": tolerance,
-        "peak_bytes": peak, "warm_up": warmed, "phases": phases,
+        "peak_bytes": peak, "warm_up": warmed, "phases": phases, "parts": parts,
         "profile": summary,
     }))
 
@@ -234,6 +305,11 @@ def _report(run: dict) -> None:
         print(f"  set-up to the first step {phases['setup_s']:.2f} s, the steps with their "
               f"recording {phases['steps_s'] / phases['steps'] * 1e3:.2f} ms each, the close "
               f"after the last {phases['close_s']:.2f} s")
+    parts = run.get("parts")
+    if parts:
+        print("  a macro step by the master's timers [ms]:")
+        for label, seconds in parts.items():
+            print(f"    {label:52s} {seconds * 1e3:7.3f}")
     if run["iterations_per_step"] is not None:
         what = ("Newton iterations of the contact solve" if run["solver"] == "monolithic"
                 else "coupling iterations")

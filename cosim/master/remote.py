@@ -42,7 +42,10 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
+import threading
 import time
+import weakref
 from collections.abc import Mapping
 from multiprocessing import shared_memory
 from typing import Any
@@ -54,7 +57,7 @@ from cosim.errors import SubsystemError
 from cosim.master.subsystem import IOBinding, Subsystem
 from cosim.master.variables import TYPES
 
-__all__ = ["SPIN_S", "FmuHost", "RemoteFmu"]
+__all__ = ["SPIN_S", "FmuHost", "RemoteFmu", "start_method"]
 
 log = logging.getLogger(__name__)
 
@@ -71,6 +74,27 @@ _RING = 512
 _POSTED, _DONE, _FAILED = 0, 1, 2
 _CONTROL_WORDS = 8
 _SAVE, _RESTORE, _RELEASE, _ADVANCE = 1.0, 2.0, 3.0, 4.0
+
+
+def start_method() -> str:
+    """How a worker process starts: ``fork`` on Linux while the master runs no other
+    thread (the worker then inherits the master's imported modules and numba's initialised
+    registries: the paper case's set-up 0.67–0.88 s instead of 1.00–1.40 s; the threads
+    forwarding the log records of workers started before do not count),
+    else ``spawn`` (a new interpreter: on macOS and Windows, where forking is not safe or
+    not available, and beside other threads, a lock one of them holds at the fork would
+    stay held in the worker)."""
+    others = [t for t in threading.enumerate()
+              if t is not threading.current_thread() and t not in _FORWARDING]
+    if sys.platform.startswith("linux") and not others:
+        return "fork"
+    return "spawn"
+
+
+_FORWARDING: weakref.WeakSet[threading.Thread] = weakref.WeakSet()
+"""The threads forwarding the workers' log records (:class:`FmuHost`): waiting on their
+queues, whose locks a forked process does not use, they do not keep a later worker from
+being forked."""
 
 
 def _portable(exc: BaseException) -> bytes:
@@ -117,8 +141,9 @@ def _control_arrays(buffer) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _attached(name: str) -> shared_memory.SharedMemory:
-    """A segment the master made (and unlinks). A spawned worker shares the master's
-    resource tracker, whose record of the segment is a set: attaching adds nothing."""
+    """A segment the master made (and unlinks). A worker (forked or spawned) shares the
+    master's resource tracker, whose record of the segment is a set: attaching adds
+    nothing."""
     return shared_memory.SharedMemory(name=name)
 
 
@@ -151,14 +176,19 @@ class FmuHost:
     ----------
     name
         For messages (``"worker 1"``, say).
+    method
+        How the worker starts, ``"fork"`` or ``"spawn"``; default :func:`start_method`.
 
     Use as a context manager, or call :meth:`close`: the worker is stopped (and killed if it
     does not stop) and the shared memory freed.
     """
 
-    def __init__(self, name: str = "worker") -> None:
+    def __init__(self, name: str = "worker", method: str | None = None) -> None:
         self.name = name
-        context = multiprocessing.get_context("spawn")
+        self.method = start_method() if method is None else method
+        if self.method not in ("fork", "spawn"):
+            raise ValueError(f"start method must be 'fork' or 'spawn', got {self.method!r}")
+        context = multiprocessing.get_context(self.method)
         self._control_memory = shared_memory.SharedMemory(
             create=True, size=8 * (_CONTROL_WORDS + 5 * _RING))
         self._control, self._ring = _control_arrays(self._control_memory.buf)
@@ -166,7 +196,6 @@ class FmuHost:
         self._posted = 0
         self._log_queue = context.Queue()
         self._listener = logging.handlers.QueueListener(self._log_queue, _Forwarder())
-        self._listener.start()
         self._pipe, child = context.Pipe()
         self._replies = 0  # calls sent whose reply is still to be read
         self._sent = 0  # calls sent
@@ -177,6 +206,8 @@ class FmuHost:
             args=(child, self._control_memory.name, self._log_queue,
                   logging.getLogger().getEffectiveLevel()))
         self._process.start()
+        self._listener.start()  # after the start: a forked worker inherits no thread of it
+        _FORWARDING.add(self._listener._thread)
         child.close()
         self._closed = False
 
@@ -628,6 +659,10 @@ def _serve(pipe, control_name: str, log_queue, level: int) -> None:
     process group, is the master's to handle (it stops the run between steps and then this
     process): ignored here, where it would fail the step under way."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # forked: not the master's handler
+    for logger in logging.Logger.manager.loggerDict.values():  # forked: the master's
+        if isinstance(logger, logging.Logger):  # handlers would write here too
+            logger.handlers.clear()
     root = logging.getLogger()
     root.handlers[:] = [logging.handlers.QueueHandler(log_queue)]
     root.setLevel(level)

@@ -1,6 +1,7 @@
 """FMUs in a worker process (``cosim.master.remote``): the same results as in the master's
 process, bit for bit, under every scheme; their failures raised in the master with their
-type and message; a rejected step retried; a worker that dies reported, not waited for.
+type and message; a rejected step retried; a worker that dies reported, not waited for;
+a forked worker (Linux, no other thread in the master) and a spawned one alike.
 
 The stiff split of ``test_master_stiff_split.py`` (two mass–spring C FMUs, penalty 1e4 N/m,
 H = 0.1 s) is run with one or both FMUs in a worker and compared with the run of the same
@@ -12,12 +13,17 @@ reordering of a sweep or a value lost on the way would show).
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 import signal
+import subprocess
+import sys
+import threading
 
 import numpy as np
 import pytest
 
+import cosim.master.remote as remote_module
 from cosim.errors import SubsystemError
 from cosim.master.acceleration import make_acceleration
 from cosim.master.convergence import ConvergenceMeasure
@@ -80,6 +86,66 @@ def test_results_are_those_of_the_fmus_in_the_master_process(fmu, kind, remote):
     assert iterations == local_iterations
     if kind != "explicit gauss-seidel":
         assert np.mean(iterations) > 1  # the re-iterations restore the remote states
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_a_forked_and_a_spawned_worker_give_the_same_results(fmu, method):
+    """Either way of starting the worker gives the master process's results bit for bit
+    (the test run's own timeout thread makes :func:`remote.start_method` spawn it here)."""
+    if method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"no {method} on this platform")
+    local_values, local_iterations = run(system_with(fmu, None, ()), "gauss-seidel")
+    with FmuHost(method=method) as host:
+        assert host.method == method
+        values, iterations = run(system_with(fmu, host, ("mass", "penalty")),
+                                 "gauss-seidel")
+    assert values.tobytes() == local_values.tobytes()
+    assert iterations == local_iterations
+
+
+def test_the_worker_is_forked_on_linux_unless_other_threads_run():
+    """Forked on Linux while the master runs no other thread than those forwarding its
+    workers' log records; spawned beside one (a lock it held at the fork would stay held
+    in the worker) and off Linux."""
+    if not sys.platform.startswith("linux"):
+        assert remote_module.start_method() == "spawn"
+        return
+    # a process of one thread (this one runs the timeout's too), with two workers: the
+    # first one's log forwarding thread does not keep the second from being forked
+    alone = subprocess.run(
+        [sys.executable, "-c", "from cosim.master.remote import FmuHost\n"
+         "with FmuHost('a') as a, FmuHost('b') as b: print(a.method, b.method)"],
+        capture_output=True, text=True, check=True, timeout=60)
+    assert alone.stdout.split() == ["fork", "fork"]
+    release = threading.Event()
+    other = threading.Thread(target=release.wait)
+    other.start()
+    try:
+        assert remote_module.start_method() == "spawn"
+    finally:
+        release.set()
+        other.join()
+
+
+def test_a_forked_worker_does_not_write_through_the_masters_handlers(fmu, tmp_path):
+    """A handler of the master's on a named logger (a file, whose descriptor a forked
+    worker inherits) gets the worker's log record once, forwarded by the master, not a
+    second time from the worker itself."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork on this platform")
+    failing = {"penalty": {"fail_time": 0.25, "fail_until": 10.0, "fail_status": 3}}
+    logger = logging.getLogger("cosim.master.fmu")
+    handler = logging.FileHandler(tmp_path / "log.txt")
+    logger.addHandler(handler)
+    try:
+        with FmuHost(method="fork") as host, pytest.raises(FmiCallError):
+            run(system_with(fmu, host, ("penalty",), failing), "gauss-seidel")
+    finally:
+        logger.removeHandler(handler)
+        handler.close()
+    lines = (tmp_path / "log.txt").read_text().splitlines()
+    failed = [line for line in lines if line.startswith("penalty [")]
+    assert len(failed) == 1, lines
 
 
 def test_a_remote_fmu_shows_the_variables_and_capabilities_of_its_class(fmu):

@@ -19,6 +19,7 @@ the ground source.
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Sequence
 
@@ -27,7 +28,7 @@ import numpy as np
 from cosim.errors import ConfigurationError, ConvergenceError
 from cosim.master.acceleration import Acceleration, NoAcceleration
 from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
-from cosim.master.coupling import CoupledSystem, SweepInputs, gauss_seidel_order
+from cosim.master.coupling import Block, CoupledSystem, SweepInputs, gauss_seidel_order
 from cosim.master.rejection import StepRejectedError
 from cosim.master.schemes import POLICIES, Scheme, StepDiagnostics
 from cosim.master.variables import VariableType
@@ -122,7 +123,26 @@ class ImplicitScheme(Scheme):
                                  for j in system.source_subsystem[k][block.inputs[k]])
                        for block in system.blocks]
         self._groups = self._independent_groups()
+        # per group: its members' inputs written at once where their blocks adjoin (the
+        # vehicles of a train), else None (each member's written before its step)
+        self._group_sweeps = [self._joint_sweep(started + own) for started, own in self._groups]
         self.acceleration.initialize(system.n_coupled, self.check.scale, self)
+
+    def _joint_sweep(self, members: list[int]) -> SweepInputs | None:
+        """The inputs of ``members`` (none reads another's outputs) as one block's: their
+        blocks' slices of every type one after the other; None for one member or where they
+        do not adjoin. Writing them at once writes what each member's would, in one gather
+        and one copy instead of a pair per member."""
+        if len(members) < 2:
+            return None
+        blocks = [self.system.blocks[i] for i in members]
+        joint: dict[VariableType, slice] = {}
+        for kind in blocks[0].inputs:
+            parts = sorted((b.inputs[kind] for b in blocks), key=lambda sl: sl.start)
+            if any(a.stop != b.start for a, b in itertools.pairwise(parts)):
+                return None
+            joint[kind] = slice(parts[0].start, parts[-1].stop)
+        return SweepInputs(self.system, Block({}, joint), self.forward)
 
     def _independent_groups(self) -> list[tuple[list[int], list[int]]]:
         """The sweep order cut into runs of consecutive subsystems none of which reads the
@@ -166,7 +186,7 @@ class ImplicitScheme(Scheme):
         pending: list[int] = []
         current = None
         try:
-            for started, own in self._groups:
+            for (started, own), joint in zip(self._groups, self._group_sweeps, strict=True):
                 if pending and gauss_seidel:
                     waited = [j for j in pending
                               if any(j in feeds[i] for i in started + own)]
@@ -174,11 +194,13 @@ class ImplicitScheme(Scheme):
                         current = j
                         stepper.finish(j)
                         pending.remove(j)
+                if gauss_seidel and joint is not None:
+                    joint.apply(x)
                 for overlapped, members in ((True, started), (False, own)):
                     for i in members:
                         current = i
                         block_inputs = sweep[i]
-                        if gauss_seidel:
+                        if gauss_seidel and joint is None:
                             block_inputs.apply(x)
                         inputs = block_inputs.key() if skip_unchanged else _STALE
                         last = stepped[i]

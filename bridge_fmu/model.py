@@ -28,6 +28,7 @@ from bridge_fmu.newmark import (
     ModalIntegrator,
     NewmarkCoefficients,
     immutable,
+    packed_compliance,
 )
 from bridge_fmu.parameters import BridgeParameters
 from bridge_fmu.rail_kernel import rail_load, rail_motion, row_pair_products
@@ -554,22 +555,15 @@ class BridgeModel:
         else:
             # rail rows on the modes: (N·Φ)·diag(gain)·(N·Φ)ᵀ, no nodal-size products
             g = self._integrator.gain(h)
-            on = [(m[rows] @ self._basis) for m in (op.n0, op.d1, op.d2)]
+            every = len(rows) == 3 * n
+            on = [m @ self._basis if every else (m @ self._basis)[rows]
+                  for m in (op.n0, op.d1, op.d2)]
             load_modal = on[0].T * g[:, None]
             n0, n1, n2 = (m @ load_modal for m in on)
-        k, na = len(rows), len(active)
-        n0, n1, n2 = (x.reshape(na, 3, k) for x in (n0, n1, n2))
-        vel = np.asarray(points.v, float)[active][:, None, None]
-        block = np.empty((na, _RAIL_VALUES, k))
-        block[:, 0:2] = n0[:, 1:]
-        block[:, 2:4] = coef.a1 * n0[:, 1:] + vel * n1[:, 1:]
-        block[:, 4:6] = coef.a0 * n0[:, 1:] + 2 * vel * coef.a1 * n1[:, 1:] + vel**2 * n2[:, 1:]
-        block[:, 6] = coef.a1 * n0[:, 0]
-        block[:, 7] = n1[:, 1]
-        out = np.zeros((n, _RAIL_VALUES, n, 3))
-        out[active[:, None], :, active[None, :], :] = (
-            block.reshape(na, _RAIL_VALUES, na, 3).transpose(0, 2, 1, 3))
-        return out.reshape(_RAIL_VALUES * n, 3 * n)
+        speed = np.ascontiguousarray(np.asarray(points.v, float)[active])
+        return packed_compliance(np.ascontiguousarray(n0), np.ascontiguousarray(n1),
+                                 np.ascontiguousarray(n2), active, speed, float(coef.a0),
+                                 float(coef.a1), n)
 
     def static_displacement(
         self,

@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 from bridge_fmu.sparse_solve import FactorSolve, compressed_arrays
 from bridge_fmu.step_kernel import read_only
 
-__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart", "immutable"]
+__all__ = ["FullIntegrator", "ModalIntegrator", "NewmarkCoefficients", "StepStart", "immutable",
+           "packed_compliance"]
 
 GAMMA = 0.5
 BETA = 0.25
@@ -252,38 +253,61 @@ class FullIntegrator:
 
 @njit(cache=True)
 def _operator_compliance(inverse, indptr, indices, data, rows, m):
-    """Kernel of :meth:`FullIntegrator.operator_compliance` (``inverse`` (n, n))."""
+    """Kernel of :meth:`FullIntegrator.operator_compliance` (``inverse`` (n, n), F-ordered:
+    its columns contiguous). The response to load row j is summed over the whole columns
+    of its dofs (contiguous, in the row's stored order from zero, as a CSR product with
+    K⁻ᵀ sums it), then read at the dofs the rows touch."""
     k = rows.shape[0]
-    position = np.full(inverse.shape[0], -1)
-    used = np.empty(inverse.shape[0], np.int64)
-    n_used = 0
-    for b in range(3):
-        for i in range(k):
-            row = b * m + rows[i]
-            for jj in range(indptr[row], indptr[row + 1]):
-                dof = indices[jj]
-                if position[dof] < 0:
-                    position[dof] = n_used
-                    used[n_used] = dof
-                    n_used += 1
-    # the load patterns' responses at the dofs read: K⁻¹·B_0[rows[j]]ᵀ, summed as a CSR
-    # product with K⁻ᵀ sums row j (from zero, in the stored order)
-    response = np.zeros((k, n_used))
+    n = inverse.shape[0]
+    response = np.zeros((k, n))
     for j in range(k):
         row = rows[j]
         for jj in range(indptr[row], indptr[row + 1]):
-            dof, value = indices[jj], data[jj]
-            for u in range(n_used):
-                response[j, u] += value * inverse[used[u], dof]
-    by_dof = np.ascontiguousarray(response[:, :n_used].T)  # (dofs read, k)
+            value = data[jj]
+            column = inverse[:, indices[jj]]
+            for u in range(n):
+                response[j, u] += value * column[u]
+    by_dof = np.ascontiguousarray(response.T)  # (n, k): a dof's responses side by side
     out = np.zeros((3, k, k))
     for b in range(3):
         for i in range(k):
             row = b * m + rows[i]
+            target = out[b, i]
             for jj in range(indptr[row], indptr[row + 1]):
-                value, u = data[jj], position[indices[jj]]
+                value = data[jj]
+                responses = by_dof[indices[jj]]
                 for j in range(k):
-                    out[b, i, j] += value * by_dof[u, j]
+                    target[j] += value * responses[j]
+    return out
+
+
+@njit(cache=True)
+def packed_compliance(n0, n1, n2, active, speed, a0, a1, n):
+    """The packed rail compliance (8n, 3n) of n points from the (3k, 3k) compliances
+    ``n0``, ``n1``, ``n2`` between the ``active`` points' (k,) rows of N, ∂N/∂s and
+    ∂²N/∂s² (``BridgeModel.packed_rail_compliance``): per active point i of speed v (its
+    ``speed``) and force column c, u = N0, v = a₁·N0 + v·N1, a = a₀·N0 + 2·v·a₁·N1 + v²·N2
+    of the y and z rows, v_x = a₁·N0 of the x row, θ = N1 of the y row (NumPy's operations
+    in its order); zero rows and columns at the inactive points."""
+    k = active.shape[0]
+    out = np.zeros((8 * n, 3 * n))
+    for p in range(k):
+        v = speed[p]
+        twice = 2 * v * a1
+        square = v * v
+        base = 8 * active[p]
+        for q in range(k):
+            col = 3 * active[q]
+            for f in range(3):
+                c = 3 * q + f
+                for comp in range(2):
+                    r = 3 * p + 1 + comp
+                    d0, d1, d2 = n0[r, c], n1[r, c], n2[r, c]
+                    out[base + comp, col + f] = d0
+                    out[base + 2 + comp, col + f] = a1 * d0 + v * d1
+                    out[base + 4 + comp, col + f] = a0 * d0 + twice * d1 + square * d2
+                out[base + 6, col + f] = a1 * n0[3 * p, c]
+                out[base + 7, col + f] = n1[3 * p + 1, c]
     return out
 
 

@@ -316,9 +316,14 @@ def test_packed_compliance_does_not_depend_on_the_inactive_points(full):
 
 def test_operator_compliance_is_the_sparse_products_bit_for_bit(full):
     """The compiled sums equal the products they replace, ``B_b[rows]·(K⁻¹·B_0[rows]ᵀ)``
-    with K⁻¹·B_0ᵀ from ``sparse_load_response``, bit for bit."""
+    with K⁻¹·B_0ᵀ from ``sparse_load_response``, bit for bit; points at both ends of the
+    deck among them (the first and last dofs)."""
     rng = np.random.default_rng(13)
-    pts = _points_with_inactive(rng, 5, inactive=[2])
+    some = _points_with_inactive(rng, 5, inactive=[2])
+    length = BridgeParameters.paper().length
+    pts = ContactPoints(np.r_[some.track, 1, 2], np.r_[some.s, 0.2, length - 0.2],
+                        np.r_[some.v, 30.0, 30.0], np.r_[some.y, 0.75, -0.75],
+                        np.r_[some.active, True, True])
     h = 0.005
     op = full._operator(pts)
     rows = np.flatnonzero(np.repeat(pts.active, 3))

@@ -48,6 +48,7 @@ __all__ = ["BridgeModel", "BridgeState", "BridgeStepError", "PreparedStep", "Rai
 _RAIL_VALUES = 8
 """Values of the packed rail motion per point (:meth:`BridgeModel.step_packed`)."""
 
+
 class BridgeStepError(RuntimeError):
     """A bridge step produced a non-finite result; names the time and the quantity."""
 

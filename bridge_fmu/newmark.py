@@ -238,15 +238,15 @@ class FullIntegrator:
 
         The operator is (3m, n) in CSR arrays (``indptr`` of 3m + 1 entries), the blocks its
         rows 0..m−1, m..2m−1 and 2m..3m−1. Up to :data:`DENSE_INVERSE_LIMIT` dofs one
-        compiled call on the cached inverse at the dofs the rows touch: the sums of
+        compiled call on the columns of the cached inverse: the sums of
         :meth:`sparse_load_response` and of the blocks' sparse products with it, term by
-        term in the same order (bit for bit); by solves beyond."""
+        term in the same order (bit for bit); beyond, those products themselves (solves)."""
         rows = np.ascontiguousarray(rows, dtype=np.int64)
         m = (len(indptr) - 1) // 3
         if self.stiffness.shape[0] > DENSE_INVERSE_LIMIT:
             stacked = sp.csr_matrix((data, indices, indptr),
                                     shape=(3 * m, self.stiffness.shape[0]))
-            response = self.solve_load(h, stacked[rows].T.toarray())
+            response = self.sparse_load_response(h, stacked[rows].T)
             return np.stack([(stacked[b * m + rows] @ response) for b in range(3)])
         return _operator_compliance(self.inverse(h), indptr, indices, data, rows, m)
 

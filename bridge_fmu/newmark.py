@@ -319,7 +319,7 @@ def _csr_product(indptr, indices, data, x):
     for i in range(out.shape[0]):
         acc = 0.0
         for jj in range(indptr[i], indptr[i + 1]):
-            acc += data[jj] * x[indices[jj]]
+            acc += data[jj] * x[np.uint64(indices[jj])]  # no wraparound test (unsigned)
         out[i] = acc
     return out
 

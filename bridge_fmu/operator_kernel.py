@@ -151,7 +151,7 @@ def rail_operator_data(elem, sigma, position, frame, rotations, lengths, deck_si
                 for j in range(w):
                     acc = 0.0
                     for k in range(t_ptr[e, j], t_ptr[e, j + 1]):
-                        acc += v[d, i, t_rows[k]] * t_vals[k]
+                        acc += v[d, i, np.uint64(t_rows[k])] * t_vals[k]
                     out[d, p, i, j] = acc
     return out
 

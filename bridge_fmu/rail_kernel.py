@@ -28,7 +28,7 @@ def _row_products(indptr, indices, data, row, q, qdot, qddot):
     pv = 0.0
     pa = 0.0
     for jj in range(indptr[row], indptr[row + 1]):
-        j = indices[jj]
+        j = np.uint64(indices[jj])  # unsigned: no wraparound test of a negative index
         w = data[jj]
         pq += w * q[j]
         pv += w * qdot[j]
@@ -107,7 +107,7 @@ def rail_load(indptr, indices, data, forces, n_dofs):
     for r in range(forces.shape[0]):
         f = forces[r]
         for jj in range(indptr[r], indptr[r + 1]):
-            out[indices[jj]] += data[jj] * f
+            out[np.uint64(indices[jj])] += data[jj] * f
     return out
 
 
@@ -133,7 +133,7 @@ def row_pair_products(indptr, indices, data, x, y):
         px = 0.0
         py = 0.0
         for jj in range(indptr[r], indptr[r + 1]):
-            j = indices[jj]
+            j = np.uint64(indices[jj])  # unsigned: no wraparound test of a negative index
             w = data[jj]
             px += w * x[j]
             py += w * y[j]

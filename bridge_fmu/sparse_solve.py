@@ -71,20 +71,22 @@ def triangular_solve(b, l_ptr, l_idx, l_val, l_diag, u_ptr, u_idx, u_val, u_diag
     z = np.empty(n)
     for i in range(n):
         z[perm_r[i]] = b[i]
-    for j in range(n):  # L·w = Pr·b, column by column
+    # unsigned row indices: no wraparound test of a negative index in the inner loops
+    for j in range(np.uint64(n)):  # L·w = Pr·b, column by column
         w = z[j] / l_diag[j]
         z[j] = w
         if w != 0.0:
-            for p in range(l_ptr[j], l_ptr[j + 1]):
-                i = l_idx[p]
+            for p in range(np.uint64(l_ptr[j]), np.uint64(l_ptr[j + 1])):
+                i = np.uint64(l_idx[p])
                 if i > j:
                     z[i] -= l_val[p] * w
-    for j in range(n - 1, -1, -1):  # U·y = w
+    for jr in range(np.uint64(n)):  # U·y = w, the last column first
+        j = np.uint64(n - 1) - jr
         y = z[j] / u_diag[j]
         z[j] = y
         if y != 0.0:
-            for p in range(u_ptr[j], u_ptr[j + 1]):
-                i = u_idx[p]
+            for p in range(np.uint64(u_ptr[j]), np.uint64(u_ptr[j + 1])):
+                i = np.uint64(u_idx[p])
                 if i < j:
                     z[i] -= u_val[p] * y
     for i in range(n):

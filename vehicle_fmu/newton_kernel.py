@@ -238,7 +238,7 @@ def _evaluate(q, qd, force_base, stiffness0, damping0, xq, xi0,
         for i in range(3):
             acc = 0.0
             for a in range(m):
-                d = wheel_dofs[k, a]
+                d = np.uint64(wheel_dofs[k, a])
                 acc += xq[k, i, d] * q[d] + creep_v[k, i, d] * qd[d]
             xi[k, i] += acc
     magnitude = np.empty(nw)
@@ -248,7 +248,7 @@ def _evaluate(q, qd, force_base, stiffness0, damping0, xq, xi0,
     d_dn = np.zeros((n, nw))
     for k in range(nw):
         for a in range(m):
-            d = wheel_dofs[k, a]
+            d = np.uint64(wheel_dofs[k, a])
             f_d = 0.0
             r_d = 0.0
             for i in range(3):
@@ -259,7 +259,7 @@ def _evaluate(q, qd, force_base, stiffness0, damping0, xq, xi0,
         # −∂(creep map · F(ξ))/∂q on the wheel's block: cmap · (∂F/∂ξ) · X
         for a in range(m):
             for c in range(m):
-                col = wheel_dofs[k, c]
+                col = np.uint64(wheel_dofs[k, c])
                 s_q = 0.0
                 s_v = 0.0
                 for i in range(3):
@@ -303,7 +303,7 @@ def _expand(t_rows, t_cols, t_vals, ind_part, rail_part):
     of a step)."""
     out = rail_part.copy()
     for e in range(t_rows.shape[0]):
-        out[t_rows[e]] += t_vals[e] * ind_part[t_cols[e]]
+        out[np.uint64(t_rows[e])] += t_vals[e] * ind_part[np.uint64(t_cols[e])]
     return out
 
 
@@ -419,7 +419,7 @@ def newton_step(pos_pred, vel_pred, x0, normal0, bh, c_u, rail_u_part, rail_v_pa
         gen = mass * qdd - force
         residual = np.zeros(nx)
         for e in range(t_rows.shape[0]):
-            residual[t_cols[e]] += t_vals[e] * gen[t_rows[e]]
+            residual[np.uint64(t_cols[e])] += t_vals[e] * gen[np.uint64(t_rows[e])]
         if rigid:  # N − S_N(q̈ − M⁻¹F) = 0 alongside the reduced equations
             acc_free = qdd - force / mass
             res_n = normal - normal_solve @ acc_free

@@ -526,7 +526,7 @@ def lu_factor(a, piv):
             a[i, k] = f
             if f != 0.0:
                 # an unsigned index: no wraparound test of a negative one, so the loop is
-                # vectorised (the same operations, 38 × 38 in 5 instead of 13 µs)
+                # vectorised (the same operations; a 38 × 38 matrix in 6.1 instead of 12.7 µs)
                 for j in range(np.uint64(k + 1), np.uint64(n)):
                     a[i, j] -= f * a[k, j]
 

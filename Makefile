@@ -9,9 +9,14 @@ STAMP  := $(VENV)/.installed
 
 # A .venv whose interpreter no longer runs or that does not import this checkout's cosim
 # (a removed Python, a copied or moved checkout) is made again.
+# The packages are byte-compiled here (only files changed since are compiled again): an
+# editable install leaves that to the first import, which in an environment with
+# PYTHONDONTWRITEBYTECODE set (common in containers) compiles them anew in every process,
+# about 0.1 s of each co-simulated run's set-up.
 setup:
 	@if ! (cd / && "$(CURDIR)/$(BIN)/python" -c 'import cosim, pathlib, sys; sys.exit(pathlib.Path(cosim.__file__).resolve().parents[1] != pathlib.Path("$(CURDIR)").resolve())') >/dev/null 2>&1; then rm -f $(STAMP); fi
 	@$(MAKE) --no-print-directory $(STAMP)
+	@$(BIN)/python -m compileall -q cosim bridge_fmu vehicle_fmu benchmarks >/dev/null
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "cosim needs Python >= 3.11, $(PYTHON) is " + sys.version.split()[0] + ": make PYTHON=python3.11 ...")'

@@ -41,7 +41,7 @@ else:
     prefer_installed(["bridge_fmu", "vehicle_fmu"])
 
 from bridge_fmu.damping import RayleighDamping
-from bridge_fmu.model import BridgeModel
+from bridge_fmu.model import BridgeModel, PreparedStep
 from bridge_fmu.parameters import BridgeParameters
 from vehicle_fmu.array_variables import ArrayVariables
 from vehicle_fmu.contact_data import ContactPoints
@@ -95,6 +95,7 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
         self._buffers = self._block.memory  # the bytes of every buffer
         self._model: BridgeModel | None = None
         self._state = None
+        self._kept_step: tuple | None = None  # (state, inputs key, PreparedStep or None)
         self._start_time = 0.0  # fmi2SetupExperiment's startTime: the clock's origin
         self._failure = ""
         self._register()
@@ -192,7 +193,34 @@ class CosimBridge(SlaveStates, ArrayVariables, Fmi2Slave):
         forces = np.where(self._active[:, None], self._inputs[:, 3:], 0.0)
         # the rail motion packed as the outputs lie, per slot (u, v, a) side by side, then
         # v_x and the yaw (_RAIL_OUT), zero for the inactive slots: one copy
-        self._state, self._rail[...] = self._model.step_packed(
-            self._state, step_size, self._points(), forces, self._ground.copy(),
-            t_end=current_time + step_size)
+        prepared = self._prepared_step(current_time, step_size)
+        if prepared is None:  # not one compiled call (the modal integrator, no active slot)
+            self._state, self._rail[...] = self._model.step_packed(
+                self._state, step_size, self._points(), forces, self._ground.copy(),
+                t_end=current_time + step_size)
+        else:
+            self._state, _, self._rail[...] = prepared.run(forces)
         self._monitor[:] = self._model.midpoint_motion(self._state)
+
+    def _prepared_step(self, current_time: float, step_size: float) -> PreparedStep | None:
+        """The model's step from the current state to ``current_time + step_size`` at the
+        slots' points under the ground input, all but the forces formed
+        (:meth:`BridgeModel.prepare_step`: its ``run(forces)`` is
+        :meth:`BridgeModel.step_packed`, bit for bit; ``None`` where that is not one
+        compiled call).
+
+        Kept while the state is the same object and the times and the slots' point and
+        ground inputs are bitwise those of the last call: the iterations of a coupled macro
+        step, each restored to the state of its start, ask for the same step with new
+        forces only, and go no further than this comparison."""
+        inputs = self._inputs
+        key = (current_time, step_size, inputs[:, :3].tobytes(), self._ground.tobytes(),
+               self._track.tobytes(), self._active.tobytes())
+        kept = self._kept_step
+        if kept is not None and kept[0] is self._state and kept[1] == key:
+            return kept[2]
+        prepared = self._model.prepare_step(self._state, step_size, self._points(),
+                                            self._ground.copy(),
+                                            t_end=current_time + step_size)
+        self._kept_step = (self._state, key, prepared)
+        return prepared

@@ -38,7 +38,8 @@ from vehicle_fmu.contact import ContactGeometry
 from vehicle_fmu.contact_data import ContactPoints, RailKinematics
 from vehicle_fmu.creep import CreepLaw
 from vehicle_fmu.frames import TrajectoryFrames, trajectory_frames
-from vehicle_fmu.inertia import FrameLoads, body_loads, ground_on_dof
+from vehicle_fmu.inertia import FrameLoads, body_loads
+from vehicle_fmu.instant_kernel import uniform_instants
 from vehicle_fmu.layout import Layout, free_wheelset_layout, vehicle_layout
 from vehicle_fmu.newton_kernel import (
     CONSTANT_ARGS,
@@ -1011,18 +1012,36 @@ class VehicleModel:
         since curvature and cant are the segment's constants and the gravity terms use
         only the frames' vertical row (0, −sin φ, cos φ). Only the ground-acceleration
         coupling −m·Rᵀ and the car body's rotation depend on the azimuth; they are formed
-        from the frames alone (:meth:`TrackLine.uniform_frames`, :func:`ground_on_dof`).
-        The other arguments are those of the first instant with the same curvature, cant
-        and β·h."""
-        found = self.track.uniform_frames(self.body_arc_lengths(t_new), _DS)
-        if found is None:
+        from the frames alone, with the test of the track and the frames, in one compiled
+        call (:func:`~vehicle_fmu.instant_kernel.uniform_instants` for this vehicle alone:
+        the values of :meth:`TrackLine.uniform_frames` and
+        :func:`~vehicle_fmu.inertia.ground_on_dof`, bit for bit). The other arguments are
+        those of the first instant with the same curvature, cant and β·h."""
+        front, speed, t, offset, dof, mass, car, uniform, curvature, cant = \
+            self._uniform_instant_inputs
+        t[0] = t_new
+        ground = np.empty((1, dof.shape[1], 3))
+        car_rotation = np.empty((1, 3, 3))  # new arrays: a kept instant holds them
+        uniform_instants(front, speed, t, offset, _DS, *self.track.kernel_tables, dof, mass,
+                         car, uniform, curvature, cant, ground, car_rotation)
+        if not uniform[0]:
             return None
-        rotation, curvature, cant = found
-        args = self._uniform_fixed(t_new, curvature, cant, bh).copy()
-        args[_GROUND_ARG] = ground_on_dof(self._kernel_dof, self.layout.mass, rotation)
-        if self._floor_points.car >= 0:
-            args[_CAR_ROTATION_ARG] = rotation[self._floor_points.car]
+        args = self._uniform_fixed(t_new, float(curvature[0]), float(cant[0]), bh).copy()
+        args[_GROUND_ARG] = ground[0]
+        if car[0] >= 0:
+            args[_CAR_ROTATION_ARG] = car_rotation[0]
         return tuple(args)
+
+    @cached_property
+    def _uniform_instant_inputs(self) -> tuple[NDArray, ...]:
+        """:func:`~vehicle_fmu.instant_kernel.uniform_instants`' per-vehicle arrays for this
+        vehicle alone (the end time ``t`` (1,) set at each call) and its outputs
+        ``uniform``, ``curvature`` and ``cant`` (1,)."""
+        return (np.array([self.s_front0], dtype=float), np.array([self.speed], dtype=float),
+                np.zeros(1), np.ascontiguousarray(self.layout.offset, dtype=float)[None],
+                self._kernel_dof[None], np.ascontiguousarray(self.layout.mass, dtype=float)[None],
+                np.array([self._floor_points.car], dtype=np.int64), np.zeros(1, dtype=bool),
+                np.zeros(1), np.zeros(1))
 
     def _uniform_fixed(self, t_new: float, curvature: float, cant: float,
                        bh: float) -> list:

@@ -8,36 +8,33 @@ residuals. Near-dependent columns are dropped (QR filter: a column whose ``|R_ii
 ``filter_eps`` times its norm goes, newest kept first). Columns of the last ``reuse`` steps are
 kept and used from the first iteration of the next step.
 
-The columns live in preallocated arrays (:class:`ColumnStore`), and the economic QR of the
-columns in use is updated rather than recomputed from one iteration to the next: the newest
-column is inserted in front (``scipy.linalg.qr_insert``) and columns that leave the model at
-the old end are cut off. The factorisation is recomputed (:func:`filtered_least_squares`)
-when the filter drops a column, when columns leave at the new end (a step retried), and every
-``REFACTOR_EVERY`` updates, so that round-off does not accumulate in ``Q``. The scaled
-residual, the new column pair and the copy of ``H(x)`` kept for the next column are formed in
-buffers allocated once per :meth:`IQNILS.initialize`; an iterate returned is always a new array
+The columns live in preallocated arrays (:class:`ColumnStore`), and the QR factorisation of
+the columns in use is updated rather than recomputed from one iteration to the next: the
+newest column is inserted in front and columns that leave the model at the old end are cut
+off. An update's vector work, the factorisation's update, the least-squares solve and the
+next iterate are two compiled calls (:mod:`cosim.master.iqn_kernel`). The factorisation is
+recomputed (:func:`filtered_least_squares`, LAPACK's Householder QR) when the filter drops a
+column, when columns leave at the new end (a step retried), and every ``REFACTOR_EVERY``
+updates, so that round-off does not accumulate in ``Q``. The scaled residual, the new
+column pair and the copy of ``H(x)`` kept for the next column are formed in buffers
+allocated once per :meth:`IQNILS.initialize`; an iterate returned is always a new array
 (the caller may keep it), and the caller may change its ``x`` and ``H(x)`` after the call.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Any
 
 import numpy as np
-from scipy.linalg import LinAlgError, qr, qr_insert, qr_multiply, solve_triangular
-from scipy.linalg.lapack import dtrtrs
+from scipy.linalg import qr, qr_multiply, solve_triangular
 
 from cosim.master.acceleration import Acceleration
+from cosim.master.iqn_kernel import SOLVED, column_pair, least_squares_iterate
 
 REFACTOR_EVERY = 128
 """Updates of the QR factorisation between two factorisations from scratch."""
-
-# ``scipy.linalg.qr_insert`` is the compiled update behind a wrapper that broadcasts over
-# stacks of matrices (recent scipy); the factorisation here is never a stack, so the update
-# itself is called where the wrapper exposes it (the same routine: the same results)
-_qr_insert = getattr(qr_insert, "__wrapped__", qr_insert)
-
 
 def filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float
                            ) -> tuple[np.ndarray, np.ndarray]:
@@ -83,13 +80,24 @@ class ColumnStore:
 
     def append(self, v: np.ndarray, w: np.ndarray) -> None:
         """Add a column pair at the new end (compacting or growing the arrays when full)."""
-        if self.stop - self.base == len(self.V):
-            self._make_room()
-        i = self.stop - self.base
+        i = self.reserve()
         self.V[i] = v
         self.W[i] = w
-        self.norms[i] = np.sqrt(v @ v)
-        self.nonzeros[i] = np.count_nonzero(v)
+        self.commit(math.sqrt(v @ v), int(np.count_nonzero(v)))
+
+    def reserve(self) -> int:
+        """The array row of the next column (room made), for a caller that writes the pair
+        into ``V`` and ``W`` itself and then calls :meth:`commit`."""
+        if self.stop - self.base == len(self.V):
+            self._make_room()
+        return self.stop - self.base
+
+    def commit(self, norm: float, nonzeros: int) -> None:
+        """Add the column pair written into the row :meth:`reserve` gave, with the
+        Euclidean norm and the non-zero count of its ``V`` column."""
+        i = self.stop - self.base
+        self.norms[i] = norm
+        self.nonzeros[i] = nonzeros
         self.stop += 1
 
     def _make_room(self) -> None:
@@ -134,8 +142,9 @@ class IQNILS(Acceleration):
         # column counts of the earlier steps kept, newest first
         self._old: deque[int] = deque(maxlen=max(reuse, 0))
         self._store: ColumnStore | None = None
-        # economic QR (Q (n, k), R (k, k)) of the columns lo ≤ p < hi, all kept, newest first
-        self._qr: tuple[np.ndarray, np.ndarray, int, int] | None = None
+        # (lo, hi): the columns lo ≤ p < hi, all kept, newest first, whose QR factorisation
+        # the buffers _Qt, _R hold (cosim.master.iqn_kernel's layout); None: none
+        self._qr: tuple[int, int] | None = None
         self._qr_updates = 0
 
     def initialize(self, n: int, scale: np.ndarray, problem: Any = None) -> None:
@@ -145,8 +154,10 @@ class IQNILS(Acceleration):
         self._store = ColumnStore(n, max(2 * self.max_columns, 16))
         self._old.clear()
         self._qr = None
+        rank = min(self.max_columns, n) + 1
+        self._Qt = np.zeros((rank, n))
+        self._R = np.zeros((rank, rank))
         self._r_buffers = (np.empty(n), np.empty(n))
-        self._difference = (np.empty(n), np.empty(n))
         self._xt_buffer = np.empty(n)
 
     def start_step(self) -> None:
@@ -159,77 +170,70 @@ class IQNILS(Acceleration):
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
         store = self._store
-        # r and the previous r alternate between two preallocated buffers, the column pair is
-        # formed in two more and copied into the store: the operations and operands of
-        # temporaries, so the same bits
+        # r and the previous r alternate between two preallocated buffers; the column pair
+        # is written into the store's next row
         r = self._r_buffers[self._r is self._r_buffers[0]]
-        np.subtract(x_tilde, x, out=r)
-        np.divide(r, self.scale, out=r)
-        if self._r is not None:
-            dr, dxt = self._difference
-            np.subtract(r, self._r, out=dr)
-            np.subtract(x_tilde, self._xt, out=dxt)
-            store.append(dr, dxt)
+        if self._r is None:
+            column_pair(x, x_tilde, self.scale, r, r, self._xt_buffer, r, r, False)
+        else:
+            i = store.reserve()
+            squared, nonzeros = column_pair(x, x_tilde, self.scale, r, self._r,
+                                            self._xt_buffer, store.V[i], store.W[i], True)
+            store.commit(math.sqrt(squared), nonzeros)
         self._r = r
         self._xt = self._xt_buffer
-        np.copyto(self._xt, x_tilde)
         lo = max(store.first, store.stop - self.max_columns)
-        c = self._coefficients(r, lo, store.stop) if lo < store.stop else None
-        if c is None:
+        iterate = self._iterate(r, x_tilde, lo, store.stop) if lo < store.stop else None
+        if iterate is None:
             return x + self.omega_init * (x_tilde - x)
-        # c is ordered newest first, the rows of W oldest first
-        return x_tilde + c[::-1] @ store.W[store.rows(lo, store.stop)]
+        return iterate
 
-    def _coefficients(self, r: np.ndarray, lo: int, hi: int) -> np.ndarray | None:
-        """Least-squares coefficients of the columns ``lo ≤ p < hi`` (newest first), zero for
-        the columns the filter drops; ``None`` if it drops all of them."""
+    def _iterate(self, r: np.ndarray, x_tilde: np.ndarray, lo: int, hi: int
+                 ) -> np.ndarray | None:
+        """``H(x) + W·c`` with the least-squares coefficients of the columns ``lo ≤ p < hi``
+        (zero for the columns the filter drops); ``None`` if it drops all of them. From the
+        kept factorisation updated where it can be
+        (:func:`~cosim.master.iqn_kernel.least_squares_iterate`), else from one formed
+        anew."""
         store = self._store
         rows = store.rows(lo, hi)
-        qr_kept = self._qr_updated(lo, hi)
-        if qr_kept is not None:
-            Q, R = qr_kept
-            bad = np.abs(R.diagonal()) < self.filter_eps * np.maximum(store.norms[rows][::-1],
-                                                                      1e-300)
-            if not bad.any():
-                c, info = dtrtrs(R, -(r @ Q))
-                if info == 0:
-                    self._qr = (Q, R, lo, hi)
-                    self._qr_updates += 1
-                    return c
+        kept = self._kept_columns(lo, hi)
+        if kept is not None:
+            status, iterate = least_squares_iterate(
+                self._Qt, self._R, kept, hi == self._qr[1] + 1, store.V, store.W,
+                store.norms, store.nonzeros, rows.start, rows.stop, r, x_tilde,
+                self.filter_eps)
+            if status == SOLVED:
+                self._qr = (lo, hi)
+                self._qr_updates += 1
+                return iterate
         V = store.V[rows][::-1].T
-        c_kept, kept = filtered_least_squares(V, r, self.filter_eps)
+        c_kept, kept_columns = filtered_least_squares(V, r, self.filter_eps)
         self._qr = None
-        if len(kept) == hi - lo:
-            self._qr = (*qr(V, mode="economic", check_finite=False), lo, hi)
+        k = hi - lo
+        if len(kept_columns) == k:
+            Q, R = qr(V, mode="economic", check_finite=False)
+            self._Qt[:k] = Q.T
+            self._R[:k, :k] = R
+            self._qr = (lo, hi)
             self._qr_updates = 0
-        if not len(kept):
+        if not len(kept_columns):
             return None
-        c = np.zeros(hi - lo)
-        c[kept] = c_kept
-        return c
+        c = np.zeros(k)
+        c[kept_columns] = c_kept
+        # c is ordered newest first, the rows of W oldest first
+        return x_tilde + c[::-1] @ store.W[rows]
 
-    def _qr_updated(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """The QR of the columns ``lo ≤ p < hi`` from the kept one, or ``None`` when it must be
-        recomputed: no QR kept, columns gone at the new end, more columns than the support of
-        any one column (the row cap of :func:`filtered_least_squares` might apply), the update
-        count reached, or a new column that ``qr_insert`` finds dependent."""
+    def _kept_columns(self, lo: int, hi: int) -> int | None:
+        """How many of the kept factorisation's columns (the newest) serve the columns
+        ``lo ≤ p < hi``, the newest of which may be new; ``None`` when it must be formed anew:
+        none kept, columns gone at the new end, the update count reached."""
         if self._qr is None or self._qr_updates >= REFACTOR_EVERY:
             return None
-        Q, R, lo_qr, hi_qr = self._qr
-        store = self._store
+        lo_qr, hi_qr = self._qr
         if not (lo_qr <= lo < hi_qr and hi_qr <= hi <= hi_qr + 1):
             return None
-        if hi - lo > store.nonzeros[store.rows(lo, hi)].max():
-            return None
-        k = hi_qr - lo
-        Q, R = Q[:, :k], R[:k, :k]
-        if hi == hi_qr + 1:
-            try:
-                Q, R = _qr_insert(Q, R, store.V[hi - 1 - store.base], 0, which="col",
-                                  check_finite=False)
-            except LinAlgError:
-                return None
-        return Q, R
+        return hi_qr - lo
 
     def end_step(self, iterations: int, converged: bool) -> None:
         store = self._store

@@ -1,19 +1,14 @@
-"""IQN-ILS updates formed in preallocated buffers, against the temporaries they replace.
+"""IQN-ILS updates formed in preallocated buffers and compiled calls.
 
 ``IQNILS.update`` forms the scaled residual, the column pair ``(Δr, ΔH(x))`` and its copy of
-``H(x)`` in buffers allocated once per :meth:`~cosim.master.iqn.IQNILS.initialize` instead
-of new arrays at every call. Every entry is the result of the same IEEE operations on the
-same operands (a subtraction, then a division by the scale; differences of two vectors), so
-the iterates must agree **bitwise** with the previous formulation (``PreviousUpdate`` below,
-the earlier ``update`` copied unchanged on top of the same column store and least squares).
-
-Reused buffers add aliasing hazards the temporaries did not have: an iterate handed back
-must not change in later updates, and a caller changing its ``x`` or ``H(x)`` arrays after
-the call must not change the model. Both are checked bitwise as well. The least-squares
-iterate itself is checked against a from-scratch ``numpy.linalg.lstsq`` solution.
-
-The QR update calls the compiled ``qr_insert`` behind scipy's batching wrapper directly; the
-iterates must be bitwise those with the public ``scipy.linalg.qr_insert``.
+``H(x)`` in buffers allocated once per :meth:`~cosim.master.iqn.IQNILS.initialize` (the pair
+written straight into the column store) and the next iterate in a compiled call
+(:mod:`cosim.master.iqn_kernel`). Reused buffers add aliasing hazards temporaries do not
+have: an iterate handed back must not change in later updates, and a caller changing its
+``x`` or ``H(x)`` arrays after the call must not change the model. Both are checked bitwise.
+The iterates are checked against the earlier formulation (NumPy temporaries, SciPy's
+``qr_insert`` and LAPACK's triangular solve: ``PreviousIQNILS`` below) to round-off, and the
+least-squares iterate itself against a from-scratch ``numpy.linalg.lstsq`` solution.
 
 The input sequence mimics the paper case: 993 coupled inputs, a third of them idle (zero in
 every column), 2–3 columns per macro step, reuse of old steps, a nearly dependent column
@@ -23,17 +18,19 @@ every column), 2–3 columns per macro step, reuse of old steps, a nearly depend
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import LinAlgError, qr, qr_insert
+from scipy.linalg.lapack import dtrtrs
 
-from cosim.master import iqn
-from cosim.master.iqn import IQNILS
+from cosim.master.iqn import IQNILS, REFACTOR_EVERY, filtered_least_squares
 
 N = 993
 
 
-class PreviousUpdate(IQNILS):
-    """``IQNILS`` with the earlier ``update`` (new arrays for ``r``, ``Δr``, ``ΔH(x)`` and
-    the copy of ``H(x)`` at every call)."""
+class PreviousIQNILS(IQNILS):
+    """``IQNILS`` with the earlier update, copied: NumPy temporaries for ``r``, ``Δr``,
+    ``ΔH(x)`` and the copy of ``H(x)``, the economic QR (Q (n, k), R) updated by SciPy's
+    ``qr_insert`` and the coefficients by LAPACK's ``dtrtrs``; its factorisation is kept in
+    ``_qr`` as ``(Q, R, lo, hi)``, which the base class only ever resets to ``None``."""
 
     def update(self, x, x_tilde):
         store = self._store
@@ -46,6 +43,51 @@ class PreviousUpdate(IQNILS):
         if c is None:
             return x + self.omega_init * (x_tilde - x)
         return x_tilde + c[::-1] @ store.W[store.rows(lo, store.stop)]
+
+    def _coefficients(self, r, lo, hi):
+        store = self._store
+        rows = store.rows(lo, hi)
+        kept = self._qr_updated(lo, hi)
+        if kept is not None:
+            Q, R = kept
+            bad = np.abs(R.diagonal()) < self.filter_eps * np.maximum(store.norms[rows][::-1],
+                                                                      1e-300)
+            if not bad.any():
+                c, info = dtrtrs(R, -(r @ Q))
+                if info == 0:
+                    self._qr = (Q, R, lo, hi)
+                    self._qr_updates += 1
+                    return c
+        V = store.V[rows][::-1].T
+        c_kept, kept = filtered_least_squares(V, r, self.filter_eps)
+        self._qr = None
+        if len(kept) == hi - lo:
+            self._qr = (*qr(V, mode="economic", check_finite=False), lo, hi)
+            self._qr_updates = 0
+        if not len(kept):
+            return None
+        c = np.zeros(hi - lo)
+        c[kept] = c_kept
+        return c
+
+    def _qr_updated(self, lo, hi):
+        if self._qr is None or self._qr_updates >= REFACTOR_EVERY:
+            return None
+        Q, R, lo_qr, hi_qr = self._qr
+        store = self._store
+        if not (lo_qr <= lo < hi_qr and hi_qr <= hi <= hi_qr + 1):
+            return None
+        if hi - lo > store.nonzeros[store.rows(lo, hi)].max():
+            return None
+        k = hi_qr - lo
+        Q, R = Q[:, :k], R[:k, :k]
+        if hi == hi_qr + 1:
+            try:
+                Q, R = qr_insert(Q, R, store.V[hi - 1 - store.base], 0, which="col",
+                                 check_finite=False)
+            except LinAlgError:
+                return None
+        return Q, R
 
 
 def coupling_sequence(seed: int, steps: int = 14, retried: int = 6, dependent: int = 9):
@@ -107,28 +149,20 @@ def replay(acceleration: IQNILS, scale: np.ndarray, events, mutate_inputs: bool 
     return out
 
 
-def test_iterates_are_bitwise_those_of_the_previous_update() -> None:
-    """Same operations on the same operands: every iterate of every update identical to the
-    last bit, over reuse, the filter dropping a column, a retried step and the column cap."""
+def test_iterates_equal_those_of_the_previous_formulation_to_round_off() -> None:
+    """Every iterate of every update within 1e-12 of ``max |x|`` of the earlier formulation's
+    (NumPy, SciPy's ``qr_insert``, LAPACK), over reuse, the filter dropping a column, a
+    retried step and the column cap: both are backward-stable orthogonal factorisations of
+    the same columns (condition numbers of order ten here), so they agree to a few 1e-16;
+    the bound leaves three orders of magnitude. The filter drops a column at the same
+    updates in both (the iterate there is the same to round-off)."""
     for seed, max_columns in ((1, 100), (2, 7)):
         scale, events = coupling_sequence(seed)
         new = replay(IQNILS(max_columns=max_columns), scale, events)
-        old = replay(PreviousUpdate(max_columns=max_columns), scale, events)
+        old = replay(PreviousIQNILS(max_columns=max_columns), scale, events)
         assert len(new) == len(old) == sum(e[0] == "update" for e in events)
         for a, b in zip(new, old, strict=True):
-            assert np.array_equal(a, b)
-
-
-def test_qr_update_is_bitwise_that_of_the_public_qr_insert(monkeypatch) -> None:
-    """The same sequence with ``scipy.linalg.qr_insert`` (the batching wrapper) in place of
-    the routine called: identical iterates, over reuse, the column the filter drops and a
-    retried step."""
-    scale, events = coupling_sequence(5)
-    direct = replay(IQNILS(), scale, events)
-    monkeypatch.setattr(iqn, "_qr_insert", scipy.linalg.qr_insert)
-    public = replay(IQNILS(), scale, events)
-    for a, b in zip(direct, public, strict=True):
-        assert np.array_equal(a, b)
+            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
 
 
 def test_returned_iterates_and_model_do_not_alias_the_buffers() -> None:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ConfigurationError
+from cosim.master.vector_kernel import measure_norms
 
 log = logging.getLogger(__name__)
 
@@ -119,7 +120,12 @@ class ConvergenceCheck:
             self.scale[idx] = m.scale
         self._kinds = [m.kind for m in self.measures]
         self._floors = [float(m.floor) for m in self.measures]
-        self._any_relative = "relative" in self._kinds
+        # the measures' entries one after the other, for one compiled call
+        # (cosim.master.vector_kernel.measure_norms)
+        self._order = np.concatenate([np.zeros(0, dtype=np.intp), *self.indices]).astype(
+            np.intp)
+        self._bounds = np.cumsum([0] + [len(idx) for idx in self.indices], dtype=np.int64)
+        self._relative = np.array([k == "relative" for k in self._kinds], dtype=bool)
         self._first: list[float] | None = None
 
     def start_step(self) -> None:
@@ -131,25 +137,22 @@ class ConvergenceCheck:
 
         ``x`` and ``x_tilde`` have shape (n_coupled,). The scaled residual is
         ``(x_tilde − x) / scale``, each measure's norm ``sqrt(v·v)`` of its entries gathered
-        into a new array: the operations of ``numpy.linalg.norm`` on the same values.
+        in order: the operations of ``numpy.linalg.norm`` on the same values, in one
+        compiled call (:func:`~cosim.master.vector_kernel.measure_norms`).
         """
-        r = x_tilde - x
-        np.divide(r, self.scale, out=r)
-        scaled = np.divide(x_tilde, self.scale) if self._any_relative else None
-        norms = []
-        for idx in self.indices:
-            v = r[idx]
-            norms.append(math.sqrt(v.dot(v)))
+        norms, references = measure_norms(np.asarray(x, dtype=float),
+                                          np.asarray(x_tilde, dtype=float), self.scale,
+                                          self._order, self._bounds, self._relative)
+        norms, references = norms.tolist(), references.tolist()
         if self._first is None:
             self._first = norms
         out = []
-        for kind, idx, norm, first, floor in zip(self._kinds, self.indices, norms,
-                                                 self._first, self._floors, strict=True):
+        for kind, norm, reference, first, floor in zip(self._kinds, norms, references,
+                                                       self._first, self._floors, strict=True):
             if kind == "absolute":
                 out.append(norm)
             elif kind == "relative":
-                v = scaled[idx]
-                ref = max(math.sqrt(v.dot(v)), floor)
+                ref = max(reference, floor)
                 out.append(norm / ref if ref > 0 else (0.0 if norm == 0 else math.inf))
             else:
                 out.append(norm / first if first > 0 else 0.0)

@@ -26,6 +26,7 @@ from cosim.master.subsystem import IOBinding, Subsystem
 from cosim.master.system import ConnectionSpec
 from cosim.master.validation import validate_system
 from cosim.master.variables import TYPES, VariableType
+from cosim.master.vector_kernel import connected_values, sweep_reals
 
 
 @dataclass(frozen=True)
@@ -147,6 +148,10 @@ class CoupledSystem:
         product and the sum rounded separately (one array, no other temporaries).
         """
         y = self.outputs[VariableType.REAL] if outputs is None else outputs
+        if type(y) is np.ndarray and y.dtype == np.float64 and y.ndim == 1:
+            # one compiled call, the same operations (cosim.master.vector_kernel)
+            return connected_values(y, self.source[VariableType.REAL], self.scale,
+                                    self.offset)
         values = y.take(self.source[VariableType.REAL]).astype(np.float64, copy=False)
         np.multiply(values, self.scale, out=values)
         np.add(values, self.offset, out=values)
@@ -166,13 +171,8 @@ class CoupledSystem:
         return rank[self.source_subsystem[t]] < rank[self.target_subsystem[t]]
 
 
-def as_slice(positions: np.ndarray) -> slice | np.ndarray:
-    """``positions`` (ascending buffer indices) as a slice when they are consecutive, else as
-    they are: indexing with the slice gives the same entries as a view, without a gather."""
-    n = len(positions)
-    if n and positions[-1] - positions[0] == n - 1 and np.all(np.diff(positions) == 1):
-        return slice(int(positions[0]), int(positions[0]) + n)
-    return positions
+_NO_ITERATE = np.zeros(0)
+"""The iterate of a sweep without one (every Real input fresh: an explicit sweep)."""
 
 
 class SweepInputs:
@@ -196,8 +196,8 @@ class SweepInputs:
         fresh output in the sweep.
     """
 
-    __slots__ = ("_discrete", "_fresh", "_fresh_offset", "_fresh_scale", "_fresh_scatter",
-                 "_fresh_source", "_held", "_key_views", "_outputs", "_u")
+    __slots__ = ("_discrete", "_fresh", "_fresh_offset", "_fresh_scale", "_fresh_source",
+                 "_held", "_key_views", "_outputs", "_u")
 
     def __init__(self, system: CoupledSystem, block: Block, forward: np.ndarray) -> None:
         real = VariableType.REAL
@@ -210,12 +210,8 @@ class SweepInputs:
         self._fresh_source = system.source[real][fresh]
         self._fresh_scale = system.scale[fresh]
         self._fresh_offset = system.offset[fresh]
-        # fresh values are formed in place where their inputs are consecutive (a view of the
-        # input buffer), else in a buffer scattered to them
-        target = as_slice(fresh) if len(fresh) else None
-        self._fresh = self._u[target] if isinstance(target, slice) else np.empty(len(fresh))
-        self._fresh_scatter = target if isinstance(target, np.ndarray) else None
-        self._held = as_slice(held) if len(held) else None
+        self._fresh = fresh  # the positions in the input buffer of each kind
+        self._held = held
         self._discrete = [(system.outputs[t], system.source[t][block.inputs[t]],
                            system.inputs[t][block.inputs[t]])
                           for t in (VariableType.INTEGER, VariableType.BOOLEAN)
@@ -227,16 +223,10 @@ class SweepInputs:
         """Write the block's inputs: fresh outputs, the iterate ``x`` (n_coupled,), discrete.
         ``x`` is read only for the inputs that are not forward (none when every input is:
         an explicit sweep)."""
-        fresh = self._fresh
-        if len(fresh):
-            self._outputs.take(self._fresh_source, out=fresh, mode="clip")
-            np.multiply(fresh, self._fresh_scale, out=fresh)
-            np.add(fresh, self._fresh_offset, out=fresh)
-            if self._fresh_scatter is not None:
-                self._u[self._fresh_scatter] = fresh
-        held = self._held
-        if held is not None:
-            self._u[held] = x[held]
+        # one compiled call (cosim.master.vector_kernel): scale · output + offset at the
+        # fresh positions, the iterate at the held ones
+        sweep_reals(self._u, self._outputs, self._fresh, self._fresh_source, self._fresh_scale,
+                    self._fresh_offset, self._held, _NO_ITERATE if x is None else x)
         for outputs, source, inputs in self._discrete:
             outputs.take(source, out=inputs, mode="clip")
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from cosim.master.convergence import ConvergenceCheck, ConvergenceMeasure
-from cosim.master.coupling import CoupledSystem, SweepInputs, as_slice
+from cosim.master.coupling import CoupledSystem, SweepInputs
 from cosim.master.subsystem import Capabilities, Subsystem
 from cosim.master.system import ConnectionSpec
 from cosim.master.variables import TYPES, Variable, VariableType
@@ -205,18 +205,6 @@ def test_sweep_key_tells_apart_exactly_what_changes_the_inputs_bitwise():
     system.inputs[INTEGER][:] = 0
     system.inputs[BOOLEAN][system.blocks[1].inputs[BOOLEAN]] = 1
     assert keyed.key() != first
-
-
-def test_consecutive_positions_become_slices():
-    """Consecutive ascending positions give the slice over them; gaps, a reversal or no
-    position at all keep the array; both index the same entries."""
-    values = np.arange(100.0, 120.0)
-    for positions, is_slice in (([3, 4, 5, 6], True), ([7], True), ([3, 5, 6], False),
-                                ([6, 5, 4], False), ([], False)):
-        positions = np.array(positions, dtype=np.intp)
-        selection = as_slice(positions)
-        assert isinstance(selection, slice) is is_slice
-        np.testing.assert_array_equal(values[selection], values[positions])
 
 
 def _norm_reference(check: ConvergenceCheck, x, x_tilde, first):

@@ -595,17 +595,19 @@ class _Worker:
                     idle_since = time.perf_counter()
 
     def execute(self, sequence: int, command: np.ndarray) -> None:
-        op, index, argument, t, h = command
-        fmu = self.fmus[int(index)]
+        # the ring's row as Python floats at once: no NumPy scalar on the way
+        op, index, argument, t, h = command.tolist()
+        index = int(index)
+        fmu = self.fmus[index]
         try:
             if op == _ADVANCE:
-                fmu.advance(float(t), float(h))
-            elif op == _SAVE:
-                self.states[int(index)][int(argument)] = fmu.save_state()
+                fmu.advance(t, h)
             elif op == _RESTORE:
-                fmu.restore_state(self.states[int(index)][int(argument)])
+                fmu.restore_state(self.states[index][int(argument)])
+            elif op == _SAVE:
+                self.states[index][int(argument)] = fmu.save_state()
             elif op == _RELEASE:
-                fmu.release_state(self.states[int(index)].pop(int(argument)))
+                fmu.release_state(self.states[index].pop(int(argument)))
         except BaseException as exc:
             self.errors.append((sequence, _portable(exc)))
             if not self.control[_FAILED]:

@@ -50,7 +50,7 @@ else:
     prefer_installed(["vehicle_fmu"])
 
 from vehicle_fmu.array_variables import ArrayVariables
-from vehicle_fmu.contact_data import ContactPoints, RailKinematics
+from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.model import VehicleModel
 from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.slave_state import SlaveStates, check_step_start
@@ -83,8 +83,6 @@ class _Instant:
 
     Attributes
     ----------
-    points : ContactPoints
-        The contact points (arc lengths from the line's origin).
     on_bridge : ndarray of bool, shape (8,)
         Whether each wheel is on the bridge (its rail motion is taken from the inputs).
     outputs : ndarray, shape (8, 3)
@@ -93,16 +91,11 @@ class _Instant:
         The outputs ``wheel[k].track``.
     """
 
-    __slots__ = ("_mode", "on_bridge", "outputs", "points", "t", "track")
+    __slots__ = ("_mode", "on_bridge", "outputs", "t", "track")
 
-    def __init__(self, t: float, points: ContactPoints, on_bridge: np.ndarray,
-                 s_bridge: float) -> None:
-        self.t, self.points, self.on_bridge, self.track = t, points, on_bridge, points.track
-        self.outputs = np.empty((N_WHEELS, 3))
-        np.subtract(points.s, s_bridge, out=self.outputs[:, 0])
-        self.outputs[:, 1] = points.v
-        self.outputs[:, 2] = points.y
-        count = np.count_nonzero(on_bridge)
+    def __init__(self, t: float, outputs: np.ndarray, on_bridge: np.ndarray, count: int,
+                 track: np.ndarray) -> None:
+        self.t, self.outputs, self.on_bridge, self.track = t, outputs, on_bridge, track
         self._mode = "all" if count == N_WHEELS else "mixed" if count else "none"
 
     def rail_kinematics(self, rail: np.ndarray) -> RailKinematics:
@@ -285,11 +278,11 @@ class CosimVehicle(SlaveStates, ArrayVariables, Fmi2Slave):
         is prescribed: they depend on ``t`` only)."""
         instant = self._instant
         if instant is None or instant.t != t:
-            points = self._model.wheel_points(t)
-            instant = self._instant = _Instant(t, points, self._on_bridge_of(points.s),
-                                               self._s_bridge)
+            # the contact points (model.wheel_points), their outputs and whether they lie
+            # on the bridge, both ends included, in one compiled call
+            model = self._model
+            outputs, on_bridge, count = model.published_wheel_points(t, self._s_bridge,
+                                                                     self._bridge_span)
+            instant = self._instant = _Instant(t, outputs, on_bridge, count,
+                                               model.wheel_tracks)
         return instant
-
-    def _on_bridge_of(self, s: np.ndarray) -> np.ndarray:
-        """Whether each arc length ``s`` [m] (from the line's origin) lies on the bridge."""
-        return (s >= self._bridge_span[0]) & (s <= self._bridge_span[1])

@@ -55,6 +55,7 @@ from vehicle_fmu.parameters import VehicleParameters
 from vehicle_fmu.state import VehicleState, WheelForces
 from vehicle_fmu.suspension import SuspensionForces, suspension_forces
 from vehicle_fmu.track import TrackLine
+from vehicle_fmu.wheel_instant import published_points
 
 __all__ = ["VehicleModel", "VehicleStepError", "arc_lengths", "step_time"]
 
@@ -415,6 +416,24 @@ class VehicleModel:
         offset, track, speed, y, active = self._wheel_point_constants
         s = arc_lengths(self.s_front0, self.speed, float(t), offset)  # float64 (n,)
         return ContactPoints.trusted(track, s, speed, y, active)
+
+    def published_wheel_points(self, t: float, s_origin: float, span: tuple[float, float]
+                               ) -> tuple[NDArray, NDArray, int]:
+        """The wheels' contact points at time ``t`` [s] as a vehicle FMU publishes them, in
+        one compiled call (:func:`vehicle_fmu.wheel_instant.published_points`): ``outputs``
+        (n, 3), per wheel its arc length from ``s_origin`` [m] (that of :meth:`wheel_points`
+        minus ``s_origin``, bit for bit), speed [m/s] and lateral position [m]; ``within``
+        (n,) bool, whether :meth:`wheel_points`' arc length lies in ``span`` = (low, high)
+        [m], both included; and how many do. The tracks are :attr:`wheel_tracks`."""
+        offset, _, speed, y, _ = self._wheel_point_constants
+        return published_points(self.s_front0, self.speed, float(t), offset, speed, y,
+                                float(s_origin), float(span[0]), float(span[1]))
+
+    @property
+    def wheel_tracks(self) -> NDArray:
+        """The track index of each wheel's contact point, int64 (n_wheels,), read-only (the
+        ``track`` of :meth:`wheel_points`)."""
+        return self._wheel_point_constants[1]
 
     @property
     def wheel_offsets(self) -> NDArray:

@@ -139,3 +139,26 @@ def test_slave_steps_equal_the_model_stepped_directly(s_front0):
         state = new
     if s_front0 == 4.3:
         assert len(entered) > 1  # the steps crossed instants with different wheels on
+
+
+def test_published_wheel_points_are_the_wheel_points():
+    """``VehicleModel.published_wheel_points`` (one compiled call) against
+    ``wheel_points`` and the comparisons written out, exactly: the arc lengths from the
+    origin, the speeds and lateral positions, which wheels lie in the span (both ends
+    included: the span's ends are put on a wheel's arc length) and how many; the tracks."""
+    slave = CosimVehicle(instance_name="v")
+    slave.exit_initialization_mode()
+    model = slave._model
+    origin = 123.456
+    for t in np.linspace(0.0, 9.0, 61):
+        points = model.wheel_points(t)
+        for span in ((points.s[5], points.s[2]), (points.s[0], 1e9), (-1e9, points.s[7]),
+                     (points.s[7] + 1.0, points.s[7] + 2.0)):
+            outputs, within, count = model.published_wheel_points(t, origin, span)
+            assert np.array_equal(outputs[:, 0], points.s - origin)
+            assert np.array_equal(outputs[:, 1], points.v)
+            assert np.array_equal(outputs[:, 2], points.y)
+            expected = (points.s >= span[0]) & (points.s <= span[1])
+            assert np.array_equal(within, expected) and count == expected.sum()
+            assert within.dtype == np.bool_
+    assert np.array_equal(model.wheel_tracks, points.track)

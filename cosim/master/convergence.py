@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ConfigurationError
-from cosim.master.vector_kernel import measure_norms
 
 log = logging.getLogger(__name__)
 
@@ -120,8 +119,11 @@ class ConvergenceCheck:
             self.scale[idx] = m.scale
         self._kinds = [m.kind for m in self.measures]
         self._floors = [float(m.floor) for m in self.measures]
-        # the measures' entries one after the other, for one compiled call
-        # (cosim.master.vector_kernel.measure_norms)
+        # the measures' entries one after the other, for one compiled call; numba is
+        # imported with the first check (the command line's parser imports this module)
+        from cosim.master.vector_kernel import measure_norms
+
+        self._measure_norms = measure_norms
         self._order = np.concatenate([np.zeros(0, dtype=np.intp), *self.indices]).astype(
             np.intp)
         self._bounds = np.cumsum([0] + [len(idx) for idx in self.indices], dtype=np.int64)
@@ -140,9 +142,10 @@ class ConvergenceCheck:
         in order: the operations of ``numpy.linalg.norm`` on the same values, in one
         compiled call (:func:`~cosim.master.vector_kernel.measure_norms`).
         """
-        norms, references = measure_norms(np.asarray(x, dtype=float),
-                                          np.asarray(x_tilde, dtype=float), self.scale,
-                                          self._order, self._bounds, self._relative)
+        norms, references = self._measure_norms(np.asarray(x, dtype=float),
+                                                np.asarray(x_tilde, dtype=float),
+                                                self.scale, self._order, self._bounds,
+                                                self._relative)
         norms, references = norms.tolist(), references.tolist()
         if self._first is None:
             self._first = norms

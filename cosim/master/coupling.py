@@ -26,7 +26,6 @@ from cosim.master.subsystem import IOBinding, Subsystem
 from cosim.master.system import ConnectionSpec
 from cosim.master.validation import validate_system
 from cosim.master.variables import TYPES, VariableType
-from cosim.master.vector_kernel import connected_values, sweep_reals
 
 
 @dataclass(frozen=True)
@@ -127,6 +126,9 @@ class CoupledSystem:
                                 if len(in_names[t])]
         self.scale = np.array([c.scale for c in in_conns[VariableType.REAL]])
         self.offset = np.array([c.offset for c in in_conns[VariableType.REAL]])
+        from cosim.master.vector_kernel import connected_values  # numba: with a system
+
+        self._connected_values = connected_values
         for sub, block in zip(self.subsystems, blocks, strict=True):
             local = lambda full, sl: [n.split(".", 1)[1] for n in full[sl]]  # noqa: E731
             sub.bind(
@@ -150,8 +152,8 @@ class CoupledSystem:
         y = self.outputs[VariableType.REAL] if outputs is None else outputs
         if type(y) is np.ndarray and y.dtype == np.float64 and y.ndim == 1:
             # one compiled call, the same operations (cosim.master.vector_kernel)
-            return connected_values(y, self.source[VariableType.REAL], self.scale,
-                                    self.offset)
+            return self._connected_values(y, self.source[VariableType.REAL], self.scale,
+                                          self.offset)
         values = y.take(self.source[VariableType.REAL]).astype(np.float64, copy=False)
         np.multiply(values, self.scale, out=values)
         np.add(values, self.offset, out=values)
@@ -197,7 +199,7 @@ class SweepInputs:
     """
 
     __slots__ = ("_discrete", "_fresh", "_fresh_offset", "_fresh_scale", "_fresh_source",
-                 "_held", "_key_views", "_outputs", "_u")
+                 "_held", "_key_views", "_outputs", "_sweep_reals", "_u")
 
     def __init__(self, system: CoupledSystem, block: Block, forward: np.ndarray) -> None:
         real = VariableType.REAL
@@ -212,6 +214,9 @@ class SweepInputs:
         self._fresh_offset = system.offset[fresh]
         self._fresh = fresh  # the positions in the input buffer of each kind
         self._held = held
+        from cosim.master.vector_kernel import sweep_reals  # numba: with the first sweep
+
+        self._sweep_reals = sweep_reals
         self._discrete = [(system.outputs[t], system.source[t][block.inputs[t]],
                            system.inputs[t][block.inputs[t]])
                           for t in (VariableType.INTEGER, VariableType.BOOLEAN)
@@ -225,8 +230,9 @@ class SweepInputs:
         an explicit sweep)."""
         # one compiled call (cosim.master.vector_kernel): scale · output + offset at the
         # fresh positions, the iterate at the held ones
-        sweep_reals(self._u, self._outputs, self._fresh, self._fresh_source, self._fresh_scale,
-                    self._fresh_offset, self._held, _NO_ITERATE if x is None else x)
+        self._sweep_reals(self._u, self._outputs, self._fresh, self._fresh_source,
+                          self._fresh_scale, self._fresh_offset, self._held,
+                          _NO_ITERATE if x is None else x)
         for outputs, source, inputs in self._discrete:
             outputs.take(source, out=inputs, mode="clip")
 

@@ -3,7 +3,9 @@ NaN, coupling non-convergence with policy ``raise``, and a vehicle step raising 
 monolithic solver.
 
 The project's FMUs are pythonfmu slaves running in this process on the installed physics
-packages, so patching ``VehicleModel.step`` or ``BridgeModel.step_packed`` reaches them
+packages, so patching ``VehicleModel.step`` or ``PreparedStep.run`` (the bridge's compiled
+step with its forces, which the bridge slave's step and ``BridgeModel.step_packed`` take)
+reaches them
 (the error naming the injected time and value shows it did). Each case runs through the
 command line: exit status 2, the error as one paragraph on standard error naming the
 instance, the call, the time and the values; the run file opens with ``status = failed``
@@ -19,7 +21,7 @@ import numpy as np
 import pytest
 from study_fault_scenario import ENTRY_TIME_S, STEP_S, assert_prefix_of, cli_arguments
 
-from bridge_fmu.model import BridgeModel
+from bridge_fmu.model import PreparedStep
 from cosim.cli import main
 from cosim.results import RunFile
 from vehicle_fmu.model import VehicleModel, VehicleStepError
@@ -93,16 +95,16 @@ def test_bridge_output_becoming_nan(tmp_path, capsys, monkeypatch, clean):
     loaded contact points: the master names the bridge, the call (fmi2GetReal), the time of
     the outputs (the step's end) and every non-finite variable with its value, here the
     slots of the wheels the clean run has on the bridge at that time."""
-    original = BridgeModel.step_packed  # the bridge FMU's step (rail motion packed)
+    original = PreparedStep.run  # the bridge FMU's step with its forces
 
-    def step_packed(self, state, h, points, forces, ground_acc, t_end=None):
-        new, rail = original(self, state, h, points, forces, ground_acc, t_end=t_end)
-        if (state.t + h if t_end is None else t_end) > FAULT_TIME_S - h / 2:
-            rail = rail.copy()
-            rail[np.asarray(points.active), 0:2] = np.nan  # u_y, u_z
-        return new, rail
+    def run(self, forces):
+        new, rail, packed = original(self, forces)
+        if self.t_end > FAULT_TIME_S - STEP_S / 2:
+            packed = packed.copy()  # the rail motion as the FMU's outputs lie
+            packed[np.asarray(self._active) != 0, 0:2] = np.nan  # u_y, u_z at the active points
+        return new, rail, packed
 
-    monkeypatch.setattr(BridgeModel, "step_packed", step_packed)
+    monkeypatch.setattr(PreparedStep, "run", run)
     with RunFile(clean["cosim"]) as run:
         at_fault = np.argmin(np.abs(run.time + ENTRY_TIME_S - FAULT_TIME_S))
         loaded = np.flatnonzero(run.signal("vehicle_01/on_bridge")[at_fault]) + 1

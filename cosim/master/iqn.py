@@ -162,7 +162,6 @@ class IQNILS(Acceleration):
 
     def start_step(self) -> None:
         self._r: np.ndarray | None = None
-        self._xt: np.ndarray | None = None
         store = self._store
         if store is not None and store.stop != store.committed:  # a step not ended: retried
             store.stop = store.committed
@@ -181,7 +180,6 @@ class IQNILS(Acceleration):
                                             self._xt_buffer, store.V[i], store.W[i], True)
             store.commit(math.sqrt(squared), nonzeros)
         self._r = r
-        self._xt = self._xt_buffer
         lo = max(store.first, store.stop - self.max_columns)
         iterate = self._iterate(r, x_tilde, lo, store.stop) if lo < store.stop else None
         if iterate is None:

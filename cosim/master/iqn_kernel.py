@@ -30,15 +30,15 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["DEPENDENT", "FILTERED", "SINGULAR", "SOLVED", "SUPPORT", "column_pair",
+__all__ = ["DEPENDENT", "FILTERED", "SOLVED", "SUPPORT", "column_pair",
            "least_squares_iterate"]
 
-SOLVED, SUPPORT, DEPENDENT, FILTERED, SINGULAR = 0, 1, 2, 3, 4
+SOLVED, SUPPORT, DEPENDENT, FILTERED = 0, 1, 2, 3
 """Outcomes of :func:`least_squares_iterate`: the iterate formed; or, the factorisation to
 be formed from scratch instead (the caller's
 :func:`~cosim.master.iqn.filtered_least_squares`): more columns than the support of any one
-of them, a new column in the span of the others to round-off, a column the QR filter drops,
-a zero diagonal."""
+of them, a new column in the span of the others to round-off, a column the QR filter drops
+(among them any with a zero diagonal entry of R, so the back substitution divides by none)."""
 
 _DEPENDENT_RATIO = 1e-14
 """A new column whose part orthogonal to the kept ones is below this fraction of its norm
@@ -169,8 +169,6 @@ def least_squares_iterate(Qt, R, keep, insert, V, W, norms, nonzeros, row_lo, ro
         total = -y[i]
         for j in range(i + 1, k):
             total -= R[i, j] * c[j]
-        if R[i, i] == 0.0:
-            return SINGULAR, np.empty(0)
         c[i] = total / R[i, i]
     iterate = x_tilde.copy()
     n = iterate.shape[0]

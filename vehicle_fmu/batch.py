@@ -28,7 +28,13 @@ from numpy.typing import NDArray
 from vehicle_fmu import model as vehicle_model
 from vehicle_fmu.contact_data import RailKinematics
 from vehicle_fmu.instant_kernel import uniform_instants
-from vehicle_fmu.model import VehicleModel, _bdf2_coefficients, _log_contact_loss, step_time
+from vehicle_fmu.model import (
+    VehicleModel,
+    _bdf2_coefficients,
+    _log_contact_loss,
+    step_time,
+    uniform_instant_vehicles,
+)
 from vehicle_fmu.newton_kernel import bdf2_steps, typed_list
 from vehicle_fmu.state import VehicleState, WheelForces
 from vehicle_fmu.track import TrackLine
@@ -167,10 +173,8 @@ class _UniformTrack:
 
     def __init__(self, vehicles: Sequence[VehicleModel]) -> None:
         self._line = vehicles[0].track.kernel_tables
-        self._offset = np.stack([v.layout.offset for v in vehicles]).astype(float)
-        self._dof = np.stack([v._kernel_dof for v in vehicles])
-        self._mass = np.stack([v.layout.mass for v in vehicles]).astype(float)
-        self._car = np.array([v._floor_points.car for v in vehicles], dtype=np.int64)
+        (self._front, self._speed, self._offset, self._dof, self._mass,
+         self._car) = uniform_instant_vehicles(vehicles)
         nv = len(vehicles)
         self._ground = np.zeros((nv, self._dof.shape[1], 3))
         self._car_rotation = np.zeros((nv, 3, 3))
@@ -183,8 +187,6 @@ class _UniformTrack:
         self._items: list[tuple | None] = [None] * nv
         """Per vehicle the tuple of its instant's arguments in ``_list``."""
         self._list = None
-        self._front = np.array([v.s_front0 for v in vehicles], dtype=float)
-        self._speed = np.array([v.speed for v in vehicles], dtype=float)
         self._stretch: tuple | None = None
         """(h, h_prev, curvature, cant, a1, a2, β·h) of the last call when every vehicle
         was on uniform track with its tuple made from its uniform instant: a call with the

@@ -26,7 +26,7 @@ from __future__ import annotations
 import logging
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -57,7 +57,8 @@ from vehicle_fmu.suspension import SuspensionForces, suspension_forces
 from vehicle_fmu.track import TrackLine
 from vehicle_fmu.wheel_instant import published_points
 
-__all__ = ["VehicleModel", "VehicleStepError", "arc_lengths", "step_time"]
+__all__ = ["VehicleModel", "VehicleStepError", "arc_lengths", "step_time",
+           "uniform_instant_vehicles"]
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +96,20 @@ def arc_lengths(s_front0: NDArray | float, speed: NDArray | float, t: float,
     offset``, in that order (so that a train's points formed at once, per-point
     ``s_front0`` and ``speed``, are each vehicle's own bit for bit)."""
     return s_front0 + speed * t - offset
+
+
+def uniform_instant_vehicles(vehicles: Sequence[VehicleModel]) -> tuple[NDArray, ...]:
+    """The per-vehicle arrays :func:`~vehicle_fmu.instant_kernel.uniform_instants` takes,
+    stacked over ``vehicles`` (of one number of bodies and DOFs): the fronts' arc lengths at
+    t = 0 [m] and the speeds [m/s] (nv,), the bodies' offsets behind the front (nv, nb) [m],
+    the DOFs' body slots (nv, n_dof), the body masses (nv, nb) [kg] and the car body's index
+    (nv,) (−1: none)."""
+    return (np.array([v.s_front0 for v in vehicles], dtype=float),
+            np.array([v.speed for v in vehicles], dtype=float),
+            np.stack([v.layout.offset for v in vehicles]).astype(float),
+            np.stack([v._kernel_dof for v in vehicles]),
+            np.stack([v.layout.mass for v in vehicles]).astype(float),
+            np.array([v._floor_points.car for v in vehicles], dtype=np.int64))
 
 
 def _bdf2_coefficients(h: float, h_prev: float) -> tuple[float, float, float]:
@@ -1054,12 +1069,10 @@ class VehicleModel:
     @cached_property
     def _uniform_instant_inputs(self) -> tuple[NDArray, ...]:
         """:func:`~vehicle_fmu.instant_kernel.uniform_instants`' per-vehicle arrays for this
-        vehicle alone (the end time ``t`` (1,) set at each call) and its outputs
-        ``uniform``, ``curvature`` and ``cant`` (1,)."""
-        return (np.array([self.s_front0], dtype=float), np.array([self.speed], dtype=float),
-                np.zeros(1), np.ascontiguousarray(self.layout.offset, dtype=float)[None],
-                self._kernel_dof[None], np.ascontiguousarray(self.layout.mass, dtype=float)[None],
-                np.array([self._floor_points.car], dtype=np.int64), np.zeros(1, dtype=bool),
+        vehicle alone (:func:`uniform_instant_vehicles`; the end time ``t`` (1,) set at each
+        call) and its outputs ``uniform``, ``curvature`` and ``cant`` (1,)."""
+        front, speed, offset, dof, mass, car = uniform_instant_vehicles([self])
+        return (front, speed, np.zeros(1), offset, dof, mass, car, np.zeros(1, dtype=bool),
                 np.zeros(1), np.zeros(1))
 
     def _uniform_fixed(self, t_new: float, curvature: float, cant: float,
